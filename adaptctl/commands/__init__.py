@@ -1,0 +1,1 @@
+"""Subcommands of ``adaptctl``: each module defines ``register(subparsers)``."""
