@@ -4,7 +4,21 @@ Interactor matrices and high-frequency gains, frequency and gain analysis, cvxpy
 empirical L2 gains and DAE structure algorithms.
 """
 
-__all__: list[str] = []
+from analysis.interactor import (
+    Interactor,
+    as_square_strictly_proper,
+    high_frequency_gain,
+    interactor,
+    relative_degrees,
+)
+
+__all__: list[str] = [
+    "Interactor",
+    "as_square_strictly_proper",
+    "high_frequency_gain",
+    "interactor",
+    "relative_degrees",
+]
 
 from analysis.gains import dissipation_margin, dissipation_rate, l2_gain, signal_energy  # noqa: E402
 

@@ -1,0 +1,522 @@
+"""Relative degrees, the modified left interactor matrix and the high-frequency gain.
+
+For a square, strictly proper, full-rank plant ``G(D) = C (D I - A)^-1 B`` (``D = s`` in
+continuous time, ``D = z`` in discrete time) the modified left interactor matrix ``xi_m(D)`` is
+lower triangular,
+
+``xi_m(D) = [[d_1(D), 0, ...], [h_21(D), d_2(D), 0, ...], ...]``,
+
+with monic stable diagonal ``d_i(D)`` of degree ``l_i`` and polynomial ``h_ij(D)``, such that the
+high-frequency gain ``K_p = lim_{D -> oo} xi_m(D) G(D)`` is finite and nonsingular
+(Tao & Burkholder (2011), eqs. (16)-(17)).  ``W_m(D) = xi_m(D)^-1`` is the reference model of the
+output-tracking MRAC designs.
+
+Algorithm
+---------
+The construction is Wolovich and Falb's, carried out exactly on the Markov parameters
+``G_k = C A^(k-1) B`` (``G(D) = sum_k G_k D^-k``).  For a row polynomial
+``p(D) = sum_j p_j D^j`` the coefficient of ``D^t`` in ``p(D) G(D)`` is
+
+``c_t = sum_j p_j G_(j-t)``   over ``j - t >= 1``.
+
+For each row ``i``: start from ``p = e_i^T``; find the largest ``t*`` with ``c_t* != 0`` and
+multiply ``p`` by ``(D + a_i)^(-t*)``; the new ``r = c_0`` is the candidate row of ``K_p``.  If
+``r`` is linearly independent of the rows ``r_1 .. r_(i-1)`` already found, row ``i`` is done;
+otherwise ``r = sum_j alpha_j r_j``, set ``p <- p - sum_j alpha_j xi_j`` (which annihilates
+``c_0``) and repeat.  Only rows ``j < i`` are subtracted, so ``xi_m`` is lower triangular with
+diagonal ``(D + a_i)^(l_i)``.
+
+If ``c_t = 0`` for ``t = -1, ..., -n`` the strictly proper part of ``p G`` vanishes (its Markov
+parameters are ``(sum_j p_j C A^j) A^(k-1) B`` and Cayley-Hamilton applies), hence ``p G = 0``
+and ``G`` is rank deficient; this is reported as a ``ValueError``.
+
+Tolerances
+----------
+Two numerical decisions are made, both relative:
+
+* ``c_t`` is treated as zero when ``||c_t|| <= rtol * sum_j ||p_j|| ||G_(j-t)||``, i.e. when it is
+  at round-off level of the terms that formed it;
+* ``r`` is dependent on the earlier rows when the residual of its least-squares projection onto
+  their span is ``<= rtol * ||r||``.
+
+The default ``rtol = 1e-9`` suits well-scaled plants; badly scaled ones (very fast and very slow
+modes together) should be balanced first.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+
+__all__ = [
+    "Interactor",
+    "interactor",
+    "relative_degrees",
+    "high_frequency_gain",
+    "as_square_strictly_proper",
+]
+
+DEFAULT_RTOL = 1e-9
+
+
+def as_square_strictly_proper(sys: control.LTI) -> control.StateSpace:
+    """Return ``sys`` as a ``StateSpace`` after checking it is square and strictly proper.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        The plant.  A transfer function is realised with ``control.ss``.
+
+    Returns
+    -------
+    control.StateSpace
+
+    Raises
+    ------
+    ValueError
+        If the plant is not an LTI system, not square, has no states, or has ``D != 0``.
+
+    Examples
+    --------
+    >>> import control
+    >>> as_square_strictly_proper(control.tf([1], [1, 1])).nstates
+    1
+    """
+    if isinstance(sys, control.TransferFunction):
+        sys = control.ss(sys)
+    if not isinstance(sys, control.StateSpace):
+        raise ValueError(f"plant must be a control.StateSpace or TransferFunction, got {type(sys)}")
+    if sys.ninputs != sys.noutputs:
+        raise ValueError(
+            f"plant must be square: it has {sys.noutputs} outputs and {sys.ninputs} inputs"
+        )
+    if sys.nstates == 0:
+        raise ValueError("plant has no states: a static gain is not strictly proper")
+    D = np.asarray(sys.D, dtype=float)
+    if np.any(D != 0):
+        raise ValueError(f"plant must be strictly proper (D = 0), got D = {D.tolist()}")
+    return sys
+
+
+def _is_discrete(sys: control.LTI) -> bool:
+    return bool(control.isdtime(sys, strict=True))
+
+
+def _poly(coeffs: np.ndarray) -> np.poly1d:
+    """``numpy.poly1d`` of a highest-first coefficient array with leading zeros removed."""
+    trimmed = np.trim_zeros(np.asarray(coeffs, dtype=float), "f")
+    return np.poly1d(trimmed if trimmed.size else [0.0])
+
+
+class _Markov:
+    """Lazily computed Markov parameters ``G_k = C A^(k-1) B`` (k >= 1)."""
+
+    def __init__(self, sys: control.StateSpace):
+        self.A = np.asarray(sys.A, dtype=float)
+        self._AkB = [np.asarray(sys.B, dtype=float)]  # A^(k-1) B for k = 1, 2, ...
+        self.C = np.asarray(sys.C, dtype=float)
+        self._G: list[np.ndarray] = []
+        self._norms: list[float] = []
+
+    def __call__(self, k: int) -> np.ndarray:
+        while len(self._G) < k:
+            idx = len(self._G)
+            if idx >= len(self._AkB):
+                self._AkB.append(self.A @ self._AkB[-1])
+            G = self.C @ self._AkB[idx]
+            self._G.append(G)
+            self._norms.append(float(np.linalg.norm(G)))
+        return self._G[k - 1]
+
+    def norm(self, k: int) -> float:
+        self(k)
+        return self._norms[k - 1]
+
+
+def _check_shift(a, M: int, discrete: bool) -> np.ndarray:
+    if a is None:
+        a = 0.0 if discrete else 1.0
+    a_arr = np.asarray(a, dtype=float)
+    if a_arr.ndim == 0:
+        a_arr = np.full(M, float(a_arr))
+    if a_arr.shape != (M,):
+        raise ValueError(f"a must be a scalar or have one value per output row ({M}), got {a}")
+    if not np.all(np.isfinite(a_arr)):
+        raise ValueError(f"a must be finite, got {a_arr.tolist()}")
+    if discrete:
+        bad = np.abs(a_arr) >= 1
+        if np.any(bad):
+            raise ValueError(
+                "discrete-time d_i(z) = (z + a_i)^l_i must be stable: root -a_i must satisfy "
+                f"|root| < 1, got a = {a_arr[bad].tolist()}"
+            )
+    else:
+        bad = a_arr <= 0
+        if np.any(bad):
+            raise ValueError(
+                "continuous-time d_i(s) = (s + a_i)^l_i must be stable: a_i must be positive, "
+                f"got a = {a_arr[bad].tolist()}"
+            )
+    return a_arr
+
+
+def _poly_mul_shift(p: np.ndarray, a: float, times: int) -> np.ndarray:
+    """Multiply the row polynomial ``p`` (ascending powers, shape (J+1, M)) by ``(D + a)^times``."""
+    for _ in range(times):
+        q = np.zeros((p.shape[0] + 1, p.shape[1]))
+        q[1:] += p
+        q[:-1] += a * p
+        p = q
+    return p
+
+
+def _pad(p: np.ndarray, length: int) -> np.ndarray:
+    if p.shape[0] >= length:
+        return p
+    return np.vstack([p, np.zeros((length - p.shape[0], p.shape[1]))])
+
+
+def _coefficient(p: np.ndarray, t: int, markov: _Markov) -> tuple[np.ndarray, float]:
+    """Coefficient ``c_t`` of ``D^t`` in ``p(D) G(D)`` and the scale of the terms forming it."""
+    c = np.zeros(p.shape[1])
+    scale = 0.0
+    for j in range(max(t + 1, 0), p.shape[0]):
+        pj = p[j]
+        if not np.any(pj):
+            continue
+        c = c + pj @ markov(j - t)
+        scale += float(np.linalg.norm(pj)) * markov.norm(j - t)
+    return c, scale
+
+
+def _leading_order(p: np.ndarray, markov: _Markov, n: int, rtol: float, row: int) -> int:
+    """Largest ``t < 0`` with ``c_t != 0``, searching ``t = -1, ..., -n``.
+
+    Called only when ``c_t = 0`` for all ``t >= 0`` by construction (``p = e_i``, or ``p`` just
+    had its ``c_0`` cancelled), so round-off left in ``c_0`` is never mistaken for a new row.
+    """
+    for t in range(-1, -n - 1, -1):
+        c, scale = _coefficient(p, t, markov)
+        if np.linalg.norm(c) > rtol * scale and np.linalg.norm(c) > 0:
+            return t
+    raise ValueError(
+        f"plant transfer matrix is rank deficient: row {row} of the interactor construction "
+        "annihilates G(D) (G is not full rank)"
+    )
+
+
+@dataclass
+class Interactor:
+    """Modified left interactor matrix ``xi_m(D)`` of a square plant and its ``K_p``.
+
+    Attributes
+    ----------
+    coeffs : ndarray, shape (M, M, deg + 1)
+        Polynomial coefficients of ``xi_m``, highest power first (``numpy.polyval`` order), all
+        rows padded to the largest degree ``deg = max(l_i)``.
+    degrees : list of int
+        Degrees ``l_i`` of the diagonal entries ``d_i(D) = (D + a_i)^l_i``.
+    Kp : ndarray, shape (M, M)
+        High-frequency gain ``lim xi_m(D) G(D)`` (Tao & Burkholder (2011), eq. (17)).
+    a : ndarray, shape (M,)
+        Shifts of the diagonal ``d_i(D) = (D + a_i)^l_i``.
+    dt : float or None
+        Sampling period of the plant (``None`` or 0 for continuous time).
+    """
+
+    coeffs: np.ndarray
+    degrees: list[int]
+    Kp: np.ndarray
+    a: np.ndarray
+    dt: float | None = None
+    _rows_ascending: list[np.ndarray] = field(default_factory=list, repr=False)
+
+    @property
+    def M(self) -> int:
+        """Number of outputs (= inputs)."""
+        return self.Kp.shape[0]
+
+    @property
+    def is_diagonal(self) -> bool:
+        """True when every off-diagonal polynomial ``h_ij`` is zero."""
+        off = self.coeffs.copy()
+        for i in range(self.M):
+            off[i, i] = 0.0
+        return not np.any(off)
+
+    @property
+    def is_discrete(self) -> bool:
+        """True for a discrete-time plant."""
+        return bool(self.dt)
+
+    def __call__(self, s: complex) -> np.ndarray:
+        """Value of ``xi_m`` at the complex point ``s`` (an ``M x M`` complex array)."""
+        out = np.zeros((self.M, self.M), dtype=complex)
+        for i in range(self.M):
+            for j in range(i + 1):
+                out[i, j] = np.polyval(self.coeffs[i, j], s)
+        return out
+
+    def row_polynomials(self, i: int) -> list[np.poly1d]:
+        """Entries of row ``i`` of ``xi_m`` as ``numpy.poly1d`` (zero beyond the diagonal)."""
+        return [_poly(self.coeffs[i, j]) for j in range(self.M)]
+
+    def diagonal_polynomial(self, i: int) -> np.ndarray:
+        """Coefficients of ``d_i(D)``, highest power first (monic, degree ``l_i``)."""
+        return np.trim_zeros(self.coeffs[i, i], "f")
+
+    def matrix_coefficients(self) -> np.ndarray:
+        """``Xi_k`` with ``xi_m(D) = sum_k Xi_k D^k``, shape (deg + 1, M, M), ascending ``k``."""
+        return np.moveaxis(self.coeffs[:, :, ::-1], 2, 0)
+
+    def psi(self, sys: control.StateSpace) -> np.ndarray:
+        """``Psi = sum_k Xi_k C A^k`` so that ``xi_m(D)[y] = Psi x + K_p u`` (eq. (56)).
+
+        The derivative terms of ``u`` vanish because ``xi_m G`` is proper.
+        """
+        A = np.asarray(sys.A, dtype=float)
+        C = np.asarray(sys.C, dtype=float)
+        out = np.zeros((self.M, A.shape[0]))
+        CAk = C.copy()
+        for Xi in self.matrix_coefficients():
+            out += Xi @ CAk
+            CAk = CAk @ A
+        return out
+
+    def reference_model(self, name: str = "reference_model") -> control.StateSpace:
+        """Reference model ``W_m(D) = xi_m(D)^-1`` as a minimal ``StateSpace``.
+
+        Inputs ``r[i]``, outputs ``y_m[i]``, states ``x_m[k]``, with the plant's ``dt``.
+        The inverse of the lower-triangular ``xi_m`` is computed exactly by forward
+        substitution on polynomials, ``W_ii = 1/d_i`` and
+        ``W_ij = -(1/d_i) sum_(k=j)^(i-1) h_ik W_kj``, then realised (minimal) with slycot.
+        """
+        M = self.M
+        rows = [[_poly(self.coeffs[i, j]) for j in range(M)] for i in range(M)]
+        d = [rows[i][i] for i in range(M)]
+        num: list[list[np.poly1d]] = [[np.poly1d([0.0]) for _ in range(M)] for _ in range(M)]
+        den: list[list[np.poly1d]] = [[np.poly1d([1.0]) for _ in range(M)] for _ in range(M)]
+        for j in range(M):
+            num[j][j] = np.poly1d([1.0])
+            den[j][j] = d[j]
+            for i in range(j + 1, M):
+                # common denominator prod_{m=j}^{i} d_m
+                acc = np.poly1d([0.0])
+                for k in range(j, i):
+                    if not np.any(rows[i][k].coeffs):
+                        continue
+                    term = rows[i][k] * num[k][j]
+                    for m in range(k + 1, i):
+                        term = term * d[m]
+                    acc = acc - term
+                num[i][j] = acc
+                den[i][j] = den[i - 1][j] * d[i] if i - 1 >= j else d[i]
+        numl = [[list(np.atleast_1d(num[i][j].coeffs)) for j in range(M)] for i in range(M)]
+        denl = [[list(np.atleast_1d(den[i][j].coeffs)) for j in range(M)] for i in range(M)]
+        dt = self.dt if self.dt else 0
+        W = control.tf(numl, denl, dt=dt)
+        Wss = control.ss(W)
+        return control.ss(
+            Wss.A, Wss.B, Wss.C, Wss.D, dt=dt, name=name,
+            inputs=[f"r[{i}]" for i in range(M)],
+            outputs=[f"y_m[{i}]" for i in range(M)],
+            states=[f"x_m[{k}]" for k in range(Wss.nstates)],
+        )
+
+
+def relative_degrees(sys: control.LTI, rtol: float = DEFAULT_RTOL) -> list[int]:
+    """Row relative degrees ``sigma_i`` of a square strictly proper plant.
+
+    ``sigma_i`` is the smallest ``k`` with row ``i`` of the Markov parameter ``C A^(k-1) B``
+    nonzero (relative to ``rtol * ||c_i|| ||B||``).
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        Square, strictly proper plant.
+    rtol : float, default 1e-9
+        Relative tolerance of the zero test.
+
+    Returns
+    -------
+    list of int
+
+    Raises
+    ------
+    ValueError
+        Non-square or not strictly proper plant, or an output row with ``G_i(D) = 0``.
+
+    Examples
+    --------
+    >>> from plants import aircraft_lateral
+    >>> relative_degrees(aircraft_lateral())
+    [2, 2]
+    """
+    sys = as_square_strictly_proper(sys)
+    A, B, C = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C))
+    n = A.shape[0]
+    out = []
+    for i in range(C.shape[0]):
+        ci = C[i]
+        row = ci
+        scale = float(np.linalg.norm(ci)) * float(np.linalg.norm(B, 2))
+        normA = float(np.linalg.norm(A, 2))
+        for k in range(1, n + 1):
+            g = np.linalg.norm(row @ B)
+            if g > 0 and g > rtol * scale:
+                out.append(k)
+                break
+            scale *= normA
+            row = row @ A
+        else:
+            raise ValueError(f"output row {i} has G_i(D) = 0: it is not reachable from the inputs")
+    return out
+
+
+def interactor(
+    sys: control.LTI,
+    a: float | Sequence[float] | None = None,
+    rtol: float = DEFAULT_RTOL,
+) -> Interactor:
+    """Modified left interactor matrix ``xi_m(D)`` and high-frequency gain ``K_p``.
+
+    Tao & Burkholder (2011), eqs. (16)-(17); Wolovich-Falb construction on Markov parameters
+    (see the module docstring for the algorithm and its tolerances).
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        Square, strictly proper, full-rank plant, continuous (``dt = 0``) or discrete.
+    a : float or sequence of float, optional
+        Shifts of the diagonal ``d_i(D) = (D + a_i)^l_i``, a scalar or one per row.  Default:
+        ``1.0`` in continuous time (``d_i(s) = (s + 1)^l_i``), ``0.0`` in discrete time
+        (``d_i(z) = z^l_i``).  Must give stable ``d_i``: ``a_i > 0`` (continuous),
+        ``|a_i| < 1`` (discrete).
+    rtol : float, default 1e-9
+        Relative tolerance of the rank decisions.
+
+    Returns
+    -------
+    Interactor
+
+    Raises
+    ------
+    ValueError
+        Non-square or not strictly proper plant, rank-deficient ``G``, or ``a`` giving
+        unstable ``d_i``.
+
+    Examples
+    --------
+    The non-diagonal example ``G = [[1/(s+1), 1/(s+2)], [1/(s+3), 1/(s+4)]]``:
+
+    >>> import control
+    >>> G = control.tf([[[1], [1]], [[1], [1]]], [[[1, 1], [1, 2]], [[1, 3], [1, 4]]])
+    >>> xi = interactor(G, a=2.0)
+    >>> xi.degrees, xi.is_diagonal
+    ([1, 3], False)
+    >>> xi.Kp.round(8)
+    array([[1., 1.],
+           [2., 4.]])
+
+    The 747 with roll and yaw angle outputs has a diagonal interactor and ``K_p = C A B``:
+
+    >>> from plants import aircraft_lateral
+    >>> P = aircraft_lateral()
+    >>> xi = interactor(P)
+    >>> xi.degrees, xi.is_diagonal
+    ([2, 2], True)
+    >>> bool(np.allclose(xi.Kp, P.C @ P.A @ P.B))
+    True
+    """
+    sys = as_square_strictly_proper(sys)
+    discrete = _is_discrete(sys)
+    M = sys.noutputs
+    n = sys.nstates
+    a_arr = _check_shift(a, M, discrete)
+    markov = _Markov(sys)
+
+    rows: list[np.ndarray] = []  # xi_i, ascending coefficient arrays (J+1, M)
+    kp_rows: list[np.ndarray] = []
+    degrees: list[int] = []
+    for i in range(M):
+        p = np.zeros((1, M))
+        p[0, i] = 1.0
+        l_i = 0
+        # each pass raises the degree of the diagonal; it is bounded by n + deg of earlier rows
+        max_passes = n + sum(degrees) + M + 1
+        for _ in range(max_passes):
+            t_star = _leading_order(p, markov, n, rtol, i)
+            p = _poly_mul_shift(p, a_arr[i], -t_star)
+            l_i += -t_star
+            r, _ = _coefficient(p, 0, markov)
+            if not kp_rows:
+                break
+            R = np.array(kp_rows)
+            alpha, *_ = np.linalg.lstsq(R.T, r, rcond=None)
+            residual = r - alpha @ R
+            if np.linalg.norm(residual) > rtol * max(np.linalg.norm(r), np.finfo(float).tiny):
+                break
+            length = max(p.shape[0], *(q.shape[0] for q in rows))
+            p = _pad(p, length)
+            for j, alpha_j in enumerate(alpha):
+                p = p - alpha_j * _pad(rows[j], length)
+            # remove exact trailing zeros in the highest powers
+            while p.shape[0] > 1 and not np.any(p[-1]):
+                p = p[:-1]
+        else:  # pragma: no cover - guarded by the rank test in _leading_order
+            raise ValueError(f"interactor construction did not terminate on row {i}")
+        rows.append(p)
+        kp_rows.append(r)
+        degrees.append(l_i)
+
+    deg = max(q.shape[0] for q in rows) - 1
+    coeffs = np.zeros((M, M, deg + 1))
+    for i, q in enumerate(rows):
+        q = _pad(q, deg + 1)
+        coeffs[i] = q[::-1].T  # (M, deg+1), highest first
+    # enforce exact structure: zeros above the diagonal, monic diagonal (D + a_i)^l_i
+    for i in range(M):
+        coeffs[i, i + 1:] = 0.0
+        diag = np.poly1d([1.0])
+        for _ in range(degrees[i]):
+            diag = diag * np.poly1d([1.0, a_arr[i]])
+        coeffs[i, i] = _pad(diag.coeffs[::-1].reshape(-1, 1), deg + 1)[::-1, 0]
+    return Interactor(
+        coeffs=coeffs,
+        degrees=degrees,
+        Kp=np.array(kp_rows),
+        a=a_arr,
+        dt=sys.dt if discrete else None,
+        _rows_ascending=rows,
+    )
+
+
+def high_frequency_gain(
+    sys: control.LTI, a: float | Sequence[float] | None = None, rtol: float = DEFAULT_RTOL
+) -> np.ndarray:
+    """High-frequency gain ``K_p = lim_{D -> oo} xi_m(D) G(D)`` (Tao & Burkholder (2011), (17)).
+
+    Parameters
+    ----------
+    sys : control.StateSpace or control.TransferFunction
+        Square, strictly proper, full-rank plant.
+    a : float or sequence of float, optional
+        Shifts of the interactor's diagonal, see :func:`interactor`.
+    rtol : float, default 1e-9
+        Relative tolerance of the rank decisions.
+
+    Returns
+    -------
+    ndarray, shape (M, M)
+
+    Examples
+    --------
+    >>> from plants import aircraft_lateral
+    >>> high_frequency_gain(aircraft_lateral()).round(4)
+    array([[ 0.041 ,  0.231 ],
+           [-0.151 ,  0.0264]])
+    """
+    return interactor(sys, a=a, rtol=rtol).Kp
