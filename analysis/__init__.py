@@ -23,3 +23,11 @@ __all__: list[str] = [
 from analysis.gains import dissipation_margin, dissipation_rate, l2_gain, signal_energy  # noqa: E402
 
 __all__ += ["l2_gain", "signal_energy", "dissipation_rate", "dissipation_margin"]
+
+from analysis.certificates import (  # noqa: E402
+    CertificateError,
+    LyapunovCertificate,
+    lyapunov_certificate,
+)
+
+__all__ += ["CertificateError", "LyapunovCertificate", "lyapunov_certificate"]
