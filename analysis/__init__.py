@@ -31,3 +31,7 @@ from analysis.certificates import (  # noqa: E402
 )
 
 __all__ += ["CertificateError", "LyapunovCertificate", "lyapunov_certificate"]
+
+from analysis import dae  # noqa: E402
+
+__all__ += ["dae"]
