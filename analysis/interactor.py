@@ -112,28 +112,34 @@ def _poly(coeffs: np.ndarray) -> np.poly1d:
 
 
 class _Markov:
-    """Lazily computed Markov parameters ``G_k = C A^(k-1) B`` (k >= 1)."""
+    """Lazily computed Markov parameters ``G_k = C A^(k-1) B`` (k >= 1).
+
+    Also keeps ``C A^(k-1)`` so that zero tests can be made relative to the size of the terms
+    ``p_j C A^(k-1) B`` before cancellation inside ``B``.
+    """
 
     def __init__(self, sys: control.StateSpace):
         self.A = np.asarray(sys.A, dtype=float)
-        self._AkB = [np.asarray(sys.B, dtype=float)]  # A^(k-1) B for k = 1, 2, ...
-        self.C = np.asarray(sys.C, dtype=float)
+        self.B = np.asarray(sys.B, dtype=float)
+        self.normB = float(np.linalg.norm(self.B, 2))
+        self._CA = [np.asarray(sys.C, dtype=float)]  # C A^(k-1) for k = 1, 2, ...
+        self._row_norms: list[np.ndarray] = []  # ||(C A^(k-1))_m|| ||B|| per output row m
         self._G: list[np.ndarray] = []
-        self._norms: list[float] = []
 
     def __call__(self, k: int) -> np.ndarray:
         while len(self._G) < k:
             idx = len(self._G)
-            if idx >= len(self._AkB):
-                self._AkB.append(self.A @ self._AkB[-1])
-            G = self.C @ self._AkB[idx]
-            self._G.append(G)
-            self._norms.append(float(np.linalg.norm(G)))
+            if idx >= len(self._CA):
+                self._CA.append(self._CA[-1] @ self.A)
+            self._G.append(self._CA[idx] @ self.B)
+            self._row_norms.append(np.linalg.norm(self._CA[idx], axis=1) * self.normB)
         return self._G[k - 1]
 
-    def norm(self, k: int) -> float:
+    def term_scale(self, row: np.ndarray, k: int) -> float:
+        """``sum_m |row_m| ||(C A^(k-1))_m|| ||B||``: the size of the products summed into
+        ``row G_k`` before any cancellation (across outputs or inside ``B``)."""
         self(k)
-        return self._norms[k - 1]
+        return float(np.abs(row) @ self._row_norms[k - 1])
 
 
 def _check_shift(a, M: int, discrete: bool) -> np.ndarray:
@@ -188,7 +194,7 @@ def _coefficient(p: np.ndarray, t: int, markov: _Markov) -> tuple[np.ndarray, fl
         if not np.any(pj):
             continue
         c = c + pj @ markov(j - t)
-        scale += float(np.linalg.norm(pj)) * markov.norm(j - t)
+        scale += markov.term_scale(pj, j - t)
     return c, scale
 
 
@@ -331,7 +337,7 @@ def relative_degrees(sys: control.LTI, rtol: float = DEFAULT_RTOL) -> list[int]:
     """Row relative degrees ``sigma_i`` of a square strictly proper plant.
 
     ``sigma_i`` is the smallest ``k`` with row ``i`` of the Markov parameter ``C A^(k-1) B``
-    nonzero (relative to ``rtol * ||c_i|| ||B||``).
+    nonzero (relative to ``rtol * ||c_i A^(k-1)|| ||B||``).
 
     Parameters
     ----------
@@ -356,21 +362,15 @@ def relative_degrees(sys: control.LTI, rtol: float = DEFAULT_RTOL) -> list[int]:
     [2, 2]
     """
     sys = as_square_strictly_proper(sys)
-    A, B, C = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C))
-    n = A.shape[0]
+    markov = _Markov(sys)
     out = []
-    for i in range(C.shape[0]):
-        ci = C[i]
-        row = ci
-        scale = float(np.linalg.norm(ci)) * float(np.linalg.norm(B, 2))
-        normA = float(np.linalg.norm(A, 2))
-        for k in range(1, n + 1):
-            g = np.linalg.norm(row @ B)
-            if g > 0 and g > rtol * scale:
+    for i in range(sys.noutputs):
+        e_i = np.eye(sys.noutputs)[i]
+        for k in range(1, sys.nstates + 1):
+            g = float(np.linalg.norm(markov(k)[i]))
+            if g > 0 and g > rtol * markov.term_scale(e_i, k):
                 out.append(k)
                 break
-            scale *= normA
-            row = row @ A
         else:
             raise ValueError(f"output row {i} has G_i(D) = 0: it is not reachable from the inputs")
     return out

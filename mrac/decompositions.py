@@ -24,7 +24,8 @@ import numpy as np
 
 __all__ = ["leading_minors", "ldu", "sdu", "KpConditioning", "kp_conditioning"]
 
-#: A leading minor with ``|Delta_k| <= MINOR_RTOL * ||K[:k, :k]||_2^k`` is treated as zero.
+#: A leading minor with ``|Delta_k| <= MINOR_RTOL * ||K||_2^k`` is treated as zero (it is at
+#: round-off level of a matrix of that size).
 MINOR_RTOL = 1e-12
 
 
@@ -51,8 +52,9 @@ def leading_minors(K: np.ndarray) -> np.ndarray:
 
 def _check_minors(K: np.ndarray) -> np.ndarray:
     minors = leading_minors(K)
+    norm = np.linalg.norm(K, 2)
     for k, delta in enumerate(minors, start=1):
-        scale = np.linalg.norm(K[:k, :k], 2) ** k
+        scale = norm**k
         if abs(delta) <= MINOR_RTOL * scale:
             raise ValueError(
                 f"leading principal minor Delta_{k} of K is zero (Delta_{k} = {delta:.3e}); "
