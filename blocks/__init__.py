@@ -4,3 +4,14 @@ Actuator nonlinearities and their (adaptive) inverses, estimators and signal sou
 """
 
 __all__: list[str] = []
+
+from blocks.actuator_systems import (  # noqa: E402
+    adaptive_deadzone_inverse,
+    adaptive_signal_names,
+    deadzone,
+    deadzone_inverse,
+)
+from blocks.deadzone_model import DeadZone  # noqa: E402
+
+__all__ += ["DeadZone", "deadzone", "deadzone_inverse", "adaptive_deadzone_inverse",
+            "adaptive_signal_names"]

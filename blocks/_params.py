@@ -1,0 +1,111 @@
+"""Validation and broadcasting of per-channel nonlinearity parameters (internal)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+__all__ = [
+    "DEFAULT_M_MIN",
+    "DEFAULT_TAU",
+    "channel_array",
+    "check_positive",
+    "check_m_min",
+    "check_dt",
+    "channel_names",
+]
+
+#: Default projection floor for slope estimates used by the adaptive inverses.
+DEFAULT_M_MIN = 1e-3
+
+#: Default relaxation time constant of the continuous-time memory nonlinearities [s].
+DEFAULT_TAU = 1e-2
+
+
+def channel_array(name: str, value, channels: int | None = None) -> np.ndarray:
+    """Return ``value`` as a finite float array of shape ``(M,)``.
+
+    Scalars are broadcast to ``channels`` entries (1 if ``channels`` is None); a sequence must
+    have exactly ``channels`` entries when ``channels`` is given.
+    """
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim > 1:
+        raise ValueError(
+            f"parameter {name} must be a scalar or a 1-D sequence, got shape {arr.shape}"
+        )
+    if arr.ndim == 0:
+        arr = np.full(1 if channels is None else channels, float(arr))
+    elif channels is not None and arr.size != channels:
+        raise ValueError(
+            f"parameter {name} has {arr.size} entries but {channels} channels are required"
+        )
+    if arr.size == 0:
+        raise ValueError(f"parameter {name} is empty")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"parameter {name} must be finite, got {arr.tolist()}")
+    return arr
+
+
+def broadcast_channels(**params) -> tuple[int, dict[str, np.ndarray]]:
+    """Broadcast named scalar/sequence parameters to a common channel count ``M``."""
+    sizes = {k: np.size(v) for k, v in params.items() if np.ndim(v) > 0}
+    lengths = set(sizes.values())
+    if len(lengths) > 1:
+        raise ValueError(f"per-channel parameters have inconsistent lengths: {sizes}")
+    channels = lengths.pop() if lengths else 1
+    return channels, {k: channel_array(k, v, channels) for k, v in params.items()}
+
+
+def check_positive(name: str, arr: np.ndarray, strict: bool = True) -> None:
+    """Raise ``ValueError`` naming ``name`` unless every entry is positive (or non-negative)."""
+    bad = arr <= 0 if strict else arr < 0
+    if np.any(bad):
+        rel = "positive" if strict else "non-negative"
+        raise ValueError(f"parameter {name} must be {rel}, got {arr.tolist()}")
+
+
+def check_m_min(m_min: float) -> float:
+    """Validate the projection floor ``m_min > 0``."""
+    m_min = float(m_min)
+    if not np.isfinite(m_min) or m_min <= 0:
+        raise ValueError(f"projection floor m_min must be a positive finite number, got {m_min}")
+    return m_min
+
+
+def check_dt(dt) -> float | bool:
+    """Validate a python-control sampling time: 0 (continuous), ``True`` or a positive number."""
+    if dt is None:
+        return 0
+    if dt is True:
+        return True
+    dt_f = float(dt)
+    if not np.isfinite(dt_f) or dt_f < 0:
+        raise ValueError(f"sampling time dt must be 0 (continuous) or positive, got {dt}")
+    return dt_f
+
+
+def check_tau(tau: float) -> float:
+    """Validate a relaxation time constant ``tau > 0``."""
+    tau = float(tau)
+    if not np.isfinite(tau) or tau <= 0:
+        raise ValueError(f"relaxation time constant tau must be positive, got {tau}")
+    return tau
+
+
+def channel_names(prefix: str, count: int) -> list[str]:
+    """Indexed signal names ``prefix[0] ... prefix[count-1]``."""
+    return [f"{prefix}[{i}]" for i in range(count)]
+
+
+def check_vector(name: str, value, length: int) -> np.ndarray:
+    """Return ``value`` as a float vector of exactly ``length`` entries."""
+    arr = np.asarray(value, dtype=float).reshape(-1)
+    if arr.size != length:
+        raise ValueError(f"{name} must have {length} entries, got {arr.size}")
+    return arr
+
+
+def as_sequence(value) -> Sequence:
+    """Wrap a scalar in a tuple."""
+    return value if isinstance(value, Sequence) and not isinstance(value, str) else (value,)

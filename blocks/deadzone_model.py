@@ -1,0 +1,254 @@
+"""Dead-zone actuator characteristic, its inverse and their linear parametrizations.
+
+The dead-zone of Tao & Kokotović (1994), used channel-wise by Tao & Burkholder (2011),
+eqs. (5)-(6), is
+
+.. math::
+
+    u = N(v) = \\begin{cases} m_r (v - b_r) & v \\ge b_r \\\\ 0 & b_l < v < b_r \\\\
+    m_l (v - b_l) & v \\le b_l \\end{cases}
+
+with slopes ``m_r, m_l > 0`` and break points ``b_r >= 0 >= b_l``.  It is linear in
+``theta* = [m_r, m_r b_r, m_l, m_l b_l]``: ``u = theta*^T omega* + a*`` with
+``omega* = [chi_r v, -chi_r, chi_l v, -chi_l]`` (``chi_r = 1`` iff ``v >= b_r``, ``chi_l = 1`` iff
+``v <= b_l``) and ``a* = 0``.
+
+The inverse built from an estimate ``theta = [theta_1, ..., theta_4]`` is (eqs. (7)-(9))
+
+``v = (u_d + theta_2)/theta_1`` if ``u_d > 0``, ``0`` if ``u_d = 0``,
+``v = (u_d + theta_4)/theta_3`` if ``u_d < 0``,
+
+with ``omega = [chi_hat_r v, -chi_hat_r, chi_hat_l v, -chi_hat_l]`` (``chi_hat_r = 1`` iff
+``u_d > 0``, ``chi_hat_l = 1`` iff ``u_d < 0``) so that ``u_d = theta^T omega + a``.
+
+Projection floor: slope estimates ``theta_1, theta_3`` at or below ``m_min > 0`` are replaced by
+``m_min`` when computing ``v`` (never a division by zero, never an exception).  The difference is
+carried by the known signal ``a = (theta_bar - theta)^T omega`` (``theta_bar`` the floored
+estimate), so ``u_d = theta^T omega + a`` holds exactly for *every* estimate; ``a = 0`` whenever
+both slope estimates are above the floor.
+
+Control error (Tao & Burkholder (2011), eqs. (10)-(11)):
+``u - u_d = -(theta - theta*)^T omega + d_N`` with ``d_N = theta*^T (omega* - omega) + a* - a``.
+``d_N = 0`` when ``theta = theta*`` (then ``a = 0`` as ``m_r, m_l`` exceed any valid floor below
+them).  Bound (derived in :func:`deadzone_disturbance_bound`): with ``b_hat_r = theta_2 /
+theta_bar_1`` and ``b_hat_l = theta_4 / theta_bar_3``,
+
+``|d_N| <= max(m_r (b_r - b_hat_r)^+ + m_l (b_l - b_hat_r)^+,
+m_l (b_hat_l - b_l)^+ + m_r (b_hat_l - b_r)^+) + |a|``,
+
+which reduces to ``max(m_r b_r, -m_l b_l)`` whenever the estimated break points have the right
+signs (``theta_2 >= 0 >= theta_4``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from blocks._params import DEFAULT_M_MIN, channel_array, check_m_min, check_positive
+
+__all__ = [
+    "DeadZone",
+    "deadzone_characteristic",
+    "deadzone_model_regressor",
+    "deadzone_inverse_regressor",
+    "deadzone_disturbance_bound",
+    "validate_deadzone",
+]
+
+#: Number of parameters per channel.
+N_PARAMS = 4
+
+
+def validate_deadzone(mr, ml, br, bl, channels: int | None = None):
+    """Check dead-zone parameters; return them as float arrays of shape ``(M,)``.
+
+    Raises
+    ------
+    ValueError
+        If a slope is not positive (``mr``, ``ml``), ``br < 0``, ``bl > 0`` or the per-channel
+        lengths disagree.  The message names the offending parameter and value.
+    """
+    if channels is None:
+        sizes = {np.size(p) for p in (mr, ml, br, bl) if np.ndim(p) > 0}
+        if len(sizes) > 1:
+            raise ValueError(
+                "dead-zone parameters mr, ml, br, bl have inconsistent lengths "
+                f"{[np.size(p) for p in (mr, ml, br, bl)]}"
+            )
+        channels = sizes.pop() if sizes else 1
+    mr_a = channel_array("mr", mr, channels)
+    ml_a = channel_array("ml", ml, channels)
+    br_a = channel_array("br", br, channels)
+    bl_a = channel_array("bl", bl, channels)
+    check_positive("mr", mr_a)
+    check_positive("ml", ml_a)
+    if np.any(br_a < 0):
+        raise ValueError(f"parameter br (right break point) must be >= 0, got {br_a.tolist()}")
+    if np.any(bl_a > 0):
+        raise ValueError(f"parameter bl (left break point) must be <= 0, got {bl_a.tolist()}")
+    return mr_a, ml_a, br_a, bl_a
+
+
+def deadzone_characteristic(v: ArrayLike, mr, ml, br, bl) -> np.ndarray:
+    """Dead-zone output ``u = N(v)`` (vectorised, parameters broadcast against ``v``).
+
+    Examples
+    --------
+    >>> deadzone_characteristic([-2.0, 0.1, 2.0], 1.0, 2.0, 0.5, -0.5)
+    array([-3. ,  0. ,  1.5])
+    """
+    v = np.asarray(v, dtype=float)
+    return np.where(v >= br, mr * (v - br), np.where(v <= bl, ml * (v - bl), 0.0))
+
+
+def deadzone_model_regressor(v: ArrayLike, br, bl) -> tuple[np.ndarray, np.ndarray]:
+    """Model regressor ``(omega*, a*)`` with ``N(v) = theta*^T omega* + a*``.
+
+    ``omega*`` has shape ``v.shape + (4,)``; ``a*`` is identically zero.
+    """
+    v = np.asarray(v, dtype=float)
+    chi_r = (v >= br).astype(float)
+    chi_l = (v <= bl).astype(float) * (1.0 - chi_r)
+    omega = np.stack([chi_r * v, -chi_r, chi_l * v, -chi_l], axis=-1)
+    return omega, np.zeros_like(v)
+
+
+def deadzone_inverse_regressor(
+    ud: ArrayLike, theta: ArrayLike, m_min: float = DEFAULT_M_MIN
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Adaptive dead-zone inverse: ``(v, omega, a)`` for desired ``ud`` and estimate ``theta``.
+
+    ``theta`` has shape ``(..., 4)`` broadcastable against ``ud``; slope estimates
+    ``theta[..., 0]`` and ``theta[..., 2]`` below ``m_min`` are replaced by ``m_min`` (projection
+    floor) and the difference is carried by ``a`` so that ``ud = theta^T omega + a`` exactly.
+
+    Examples
+    --------
+    >>> v, omega, a = deadzone_inverse_regressor([1.0, 0.0, -1.0], [2.0, 1.0, 1.0, -0.5])
+    >>> v
+    array([ 1. ,  0. , -1.5])
+    >>> omega @ [2.0, 1.0, 1.0, -0.5] + a
+    array([ 1.,  0., -1.])
+    """
+    ud = np.asarray(ud, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    t1 = np.maximum(theta[..., 0], m_min)
+    t3 = np.maximum(theta[..., 2], m_min)
+    chi_r = (ud > 0).astype(float)
+    chi_l = (ud < 0).astype(float)
+    v = chi_r * (ud + theta[..., 1]) / t1 + chi_l * (ud + theta[..., 3]) / t3
+    omega = np.stack(np.broadcast_arrays(chi_r * v, -chi_r, chi_l * v, -chi_l), axis=-1)
+    a = (t1 - theta[..., 0]) * omega[..., 0] + (t3 - theta[..., 2]) * omega[..., 2]
+    return v, omega, a
+
+
+def deadzone_disturbance_bound(
+    theta: ArrayLike, mr, ml, br, bl, m_min: float = DEFAULT_M_MIN
+) -> np.ndarray:
+    """Bound on ``|d_N| - |a|`` of the dead-zone inverse with estimate ``theta``.
+
+    Derivation.  For ``u_d > 0`` the inverse gives ``v > b_hat_r = theta_2/theta_bar_1`` and
+    ``theta*^T omega = m_r (v - b_r)``, so ``d_N + a = N(v) - m_r (v - b_r)`` is ``0`` for
+    ``v >= b_r``, ``m_r (b_r - v) in (0, m_r (b_r - b_hat_r))`` for ``b_l < v < b_r`` and
+    ``m_l (v - b_l) + m_r (b_r - v)``, of modulus below ``m_l (b_l - b_hat_r) + m_r (b_r -
+    b_hat_r)``, for ``b_hat_r < v <= b_l``.  Hence ``|d_N + a| <= m_r (b_r - b_hat_r)^+ + m_l (b_l
+    - b_hat_r)^+``; ``u_d < 0`` is the mirror image and ``u_d = 0`` gives ``d_N = N(0) = 0``.
+
+    Examples
+    --------
+    >>> float(deadzone_disturbance_bound([1.0, 0.0, 1.0, 0.0], 1.0, 1.0, 0.3, -0.2))
+    0.3
+    >>> float(deadzone_disturbance_bound([1.0, 0.3, 1.0, -0.2], 1.0, 1.0, 0.3, -0.2))
+    0.0
+    """
+    theta = np.asarray(theta, dtype=float)
+    bhr = theta[..., 1] / np.maximum(theta[..., 0], m_min)
+    bhl = theta[..., 3] / np.maximum(theta[..., 2], m_min)
+    pos = np.maximum
+    right = mr * pos(br - bhr, 0.0) + ml * pos(bl - bhr, 0.0)
+    left = ml * pos(bhl - bl, 0.0) + mr * pos(bhl - br, 0.0)
+    return np.maximum(right, left)
+
+
+class DeadZone:
+    """Dead-zone characteristic ``u = N(v)`` of one actuator channel.
+
+    Parameters
+    ----------
+    mr, ml : float
+        Right and left slopes, positive.
+    br, bl : float
+        Right and left break points, ``br >= 0 >= bl``.
+
+    Raises
+    ------
+    ValueError
+        Non-positive slope, ``br < 0`` or ``bl > 0`` (the message names the parameter).
+
+    Notes
+    -----
+    Tao & Burkholder (2011), eqs. (5)-(11); see the module docstring for the parametrization,
+    the inverse, the projection floor and the bound on ``d_N``.
+
+    Examples
+    --------
+    >>> dz = DeadZone(mr=1.0, ml=1.5, br=0.2, bl=-0.1)
+    >>> dz.theta
+    array([ 1.  ,  0.2 ,  1.5 , -0.15])
+    >>> dz([0.0, 1.2, -1.1])
+    array([ 0. ,  1. , -1.5])
+    >>> dz(dz.inverse([1.0, -1.5]))
+    array([ 1. , -1.5])
+    """
+
+    n_params = N_PARAMS
+
+    def __init__(self, mr: float, ml: float, br: float, bl: float) -> None:
+        for name, value in (("mr", mr), ("ml", ml), ("br", br), ("bl", bl)):
+            if np.ndim(value) != 0:
+                raise ValueError(f"parameter {name} of DeadZone must be a scalar, got {value!r}")
+        mr_a, ml_a, br_a, bl_a = validate_deadzone(mr, ml, br, bl, channels=1)
+        self.mr, self.ml, self.br, self.bl = (float(mr_a[0]), float(ml_a[0]), float(br_a[0]),
+                                              float(bl_a[0]))
+
+    def __repr__(self) -> str:
+        return f"DeadZone(mr={self.mr!r}, ml={self.ml!r}, br={self.br!r}, bl={self.bl!r})"
+
+    @property
+    def theta(self) -> np.ndarray:
+        """True parameter vector ``theta* = [m_r, m_r b_r, m_l, m_l b_l]``."""
+        return np.array([self.mr, self.mr * self.br, self.ml, self.ml * self.bl])
+
+    def __call__(self, v: ArrayLike) -> np.ndarray:
+        """Characteristic ``u = N(v)``, vectorised."""
+        return deadzone_characteristic(v, self.mr, self.ml, self.br, self.bl)
+
+    def model_regressor(self, v: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """``(omega*, a*)`` with ``N(v) = theta*^T omega* + a*``."""
+        return deadzone_model_regressor(v, self.br, self.bl)
+
+    def inverse(
+        self, ud: ArrayLike, theta: ArrayLike | None = None, m_min: float = DEFAULT_M_MIN
+    ) -> np.ndarray:
+        """Inverse output ``v`` for desired ``ud`` (estimate ``theta``, default ``theta*``)."""
+        return self.regressor(ud, theta, m_min)[0]
+
+    def regressor(
+        self, ud: ArrayLike, theta: ArrayLike | None = None, m_min: float = DEFAULT_M_MIN
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(v, omega, a)`` of the inverse with estimate ``theta`` (default ``theta*``)."""
+        check_m_min(m_min)
+        return deadzone_inverse_regressor(ud, self.theta if theta is None else theta, m_min)
+
+    def disturbance(
+        self, ud: ArrayLike, theta: ArrayLike, m_min: float = DEFAULT_M_MIN
+    ) -> np.ndarray:
+        """``d_N = theta*^T (omega* - omega) + a* - a`` for the inverse with estimate ``theta``."""
+        v, omega, a = self.regressor(ud, theta, m_min)
+        omega_s, a_s = self.model_regressor(v)
+        return (omega_s - omega) @ self.theta + a_s - a
+
+    def disturbance_bound(self, theta: ArrayLike, m_min: float = DEFAULT_M_MIN) -> np.ndarray:
+        """Bound on ``|d_N| - |a|``, see :func:`deadzone_disturbance_bound`."""
+        return deadzone_disturbance_bound(theta, self.mr, self.ml, self.br, self.bl, m_min)
