@@ -292,6 +292,33 @@ class Interactor:
             CAk = CAk @ A
         return out
 
+    def entry_strings(self, var: str | None = None, precision: int = 6) -> list[list[str]]:
+        """Entries of ``xi_m`` as polynomial strings in ``var`` (default ``s`` or ``z``).
+
+        Examples
+        --------
+        >>> import control
+        >>> interactor(control.tf([1], [1, 2, 0.5])).entry_strings()
+        [['s^2 + 2*s + 1']]
+        """
+        var = var or ("z" if self.is_discrete else "s")
+        return [
+            [_format_polynomial(self.coeffs[i, j], var, precision) for j in range(self.M)]
+            for i in range(self.M)
+        ]
+
+    def to_dict(self) -> dict:
+        """JSON-serialisable description (degrees, shifts, coefficients, ``K_p``)."""
+        return {
+            "degrees": list(self.degrees),
+            "a": self.a.tolist(),
+            "dt": self.dt,
+            "is_diagonal": self.is_diagonal,
+            "xi_m": self.entry_strings(),
+            "coeffs": self.coeffs.tolist(),
+            "Kp": self.Kp.tolist(),
+        }
+
     def reference_model(self, name: str = "reference_model") -> control.StateSpace:
         """Reference model ``W_m(D) = xi_m(D)^-1`` as a minimal ``StateSpace``.
 
@@ -331,6 +358,28 @@ class Interactor:
             outputs=[f"y_m[{i}]" for i in range(M)],
             states=[f"x_m[{k}]" for k in range(Wss.nstates)],
         )
+
+
+def _format_polynomial(coeffs: np.ndarray, var: str, precision: int) -> str:
+    """``[1, 2, 0.5] -> 's^2 + 2*s + 0.5'`` (highest power first)."""
+    coeffs = np.trim_zeros(np.asarray(coeffs, dtype=float), "f")
+    if coeffs.size == 0:
+        return "0"
+    deg = coeffs.size - 1
+    parts: list[str] = []
+    for k, c in enumerate(coeffs):
+        power = deg - k
+        if c == 0:
+            continue
+        mag = f"{abs(c):.{precision}g}"
+        monomial = "" if power == 0 else (var if power == 1 else f"{var}^{power}")
+        if monomial:
+            term = monomial if mag == "1" else f"{mag}*{monomial}"
+        else:
+            term = mag
+        sign = "-" if c < 0 else "+"
+        parts.append(f"{sign} {term}" if parts else (f"-{term}" if c < 0 else term))
+    return " ".join(parts)
 
 
 def relative_degrees(sys: control.LTI, rtol: float = DEFAULT_RTOL) -> list[int]:

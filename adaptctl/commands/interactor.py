@@ -1,0 +1,88 @@
+"""``adaptctl interactor``: relative degrees, xi_m, K_p and its LDU/SDU for a plant."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from adaptctl.plantfile import load_plant
+from analysis import interactor, relative_degrees
+from mrac import kp_conditioning, ldu, sdu
+
+
+def interactor_report(plant, a=None) -> dict:
+    """Everything ``adaptctl interactor`` prints, as a JSON-serialisable dict."""
+    xi = interactor(plant, a=a)
+    out = {"relative_degrees": relative_degrees(plant), **xi.to_dict()}
+    try:
+        L, D, U = ldu(xi.Kp)
+        S, Ds, Us = sdu(xi.Kp)
+        cond = kp_conditioning(xi.Kp)
+    except ValueError as exc:  # zero leading minor: no LDU/SDU, say why
+        out["ldu"] = out["sdu"] = None
+        out["decomposition_error"] = str(exc)
+        return out
+    out["ldu"] = {"L": L.tolist(), "D": np.diag(D).tolist(), "U": U.tolist()}
+    out["sdu"] = {"S": S.tolist(), "Ds": np.diag(Ds).tolist(), "Us": Us.tolist()}
+    out["leading_minors"] = cond.minors.tolist()
+    out["cond_S"] = cond.cond_S
+    return out
+
+
+def format_report(report: dict) -> str:
+    """Plain-text rendering of :func:`interactor_report`."""
+    def matrix(m) -> str:
+        return np.array2string(np.asarray(m), precision=6, suppress_small=True)
+
+    def diag(values) -> str:
+        return "diag(" + ", ".join(f"{v:.6g}" for v in values) + ")"
+
+    lines = [f"relative degrees: {report['relative_degrees']}",
+             f"interactor degrees l_i: {report['degrees']}  (diagonal: {report['is_diagonal']})",
+             "xi_m(D):"]
+    for row in report["xi_m"]:
+        lines.append("  [" + ", ".join(row) + "]")
+    lines += ["K_p =", matrix(report["Kp"])]
+    if report["ldu"] is None:
+        lines.append(f"no LDU/SDU: {report['decomposition_error']}")
+    else:
+        minors = ", ".join(f"{v:.6g}" for v in report["leading_minors"])
+        lines += [f"leading minors: {minors}",
+                  "LDU: L =", matrix(report["ldu"]["L"]),
+                  f"     D* = {diag(report['ldu']['D'])}",
+                  "     U =", matrix(report["ldu"]["U"]),
+                  "SDU: S =", matrix(report["sdu"]["S"]),
+                  f"     D_s = {diag(report['sdu']['Ds'])}",
+                  "     U_s =", matrix(report["sdu"]["Us"]),
+                  f"cond(S) = {report['cond_S']:.3g}"]
+    return "\n".join(lines)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``interactor`` subcommand."""
+    p = sub.add_parser(
+        "interactor",
+        help="interactor matrix, K_p and its LDU/SDU of a plant",
+        description="Relative degrees, modified left interactor xi_m(D), high-frequency gain "
+        "K_p and its LDU/SDU decompositions (Tao & Burkholder 2011, eqs. (16)-(27)).",
+        epilog="examples: adaptctl interactor aircraft --json;  "
+        "adaptctl interactor plant.json --a 2  (plant.json: {\"A\":..,\"B\":..,\"C\":..,\"dt\":0})",
+    )
+    p.add_argument("plant", nargs="?", default="aircraft",
+                   help="'aircraft' (747 lateral, y=[phi, psi]) or a JSON plant file")
+    p.add_argument("--a", type=float, nargs="+", default=None, metavar="A",
+                   help="shift(s) a_i of d_i(D) = (D + a_i)^l_i (default 1 continuous, 0 discrete)")
+    p.add_argument("--dt", type=float, default=None,
+                   help="for 'aircraft': zero-order-hold sampling period")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    plant = load_plant(args.plant, dt=args.dt)
+    a = None if args.a is None else (args.a[0] if len(args.a) == 1 else args.a)
+    report = interactor_report(plant, a=a)
+    print(json.dumps(report, indent=2) if args.json else format_report(report))
+    return 0
