@@ -409,7 +409,7 @@ table { border-collapse: collapse; margin: .4em 0 1em 0; }
 th, td { border: 1px solid #ccc; padding: .2em .6em; text-align: left; vertical-align: top; }
 th { background: #eef2f6; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; }
-table.matrix td { border: none; padding: 0 .5em; text-align: right;
+table.matrix td { border: none; padding: 0 .5em; text-align: right; white-space: nowrap;
                   font-variant-numeric: tabular-nums; }
 table.matrix { border-left: 2px solid #444; border-right: 2px solid #444; margin: 0; }
 .ok { color: #17632a; font-weight: bold; }
@@ -424,6 +424,8 @@ figcaption { font-size: .85em; color: #555; }
 
 _MAX_INLINE = 8
 _MAX_MATRIX = 12
+_MAX_CASES = 8
+_MAX_COLUMNS = 10
 
 
 def _e(text: Any) -> str:
@@ -448,14 +450,21 @@ def _fmt_number(value: Any) -> str:
 
 
 def _is_matrix(value: Any) -> bool:
-    return (
+    """A short list of equally long short rows of numbers (or of strings, e.g. polynomials)."""
+    if not (
         isinstance(value, list | tuple)
         and 0 < len(value) <= _MAX_MATRIX
         and all(isinstance(row, list | tuple) for row in value)
         and len({len(row) for row in value}) == 1
         and 0 < len(value[0]) <= _MAX_MATRIX
-        and all(_is_number(x) for row in value for x in row)
-    )
+    ):
+        return False
+    entries = [x for row in value for x in row]
+    return all(_is_number(x) for x in entries) or all(isinstance(x, str) for x in entries)
+
+
+def _cell(x: Any) -> str:
+    return _e(x) if isinstance(x, str) else _fmt_number(x)
 
 
 def _is_leaf(value: Any) -> bool:
@@ -474,7 +483,7 @@ def _leaf_html(value: Any) -> str:
         return _e(value)
     if _is_matrix(value):
         rows = "".join(
-            "<tr>" + "".join(f"<td>{_fmt_number(x)}</td>" for x in row) + "</tr>" for row in value
+            "<tr>" + "".join(f"<td>{_cell(x)}</td>" for x in row) + "</tr>" for row in value
         )
         return f'<table class="matrix">{rows}</table>'
     if isinstance(value, list | tuple) and all(_is_number(x) for x in value):
@@ -491,12 +500,13 @@ def _leaf_html(value: Any) -> str:
 
 
 def _is_record_table(value: Any) -> bool:
-    """A mapping of two or more records (mappings of leaf values), e.g. one per design."""
+    """Two or more records (mappings of a few leaf values each), e.g. one per design."""
     return (
         isinstance(value, Mapping)
         and len(value) >= 2
         and all(isinstance(v, Mapping) and v for v in value.values())
         and all(_is_leaf(x) for v in value.values() for x in v.values())
+        and len({k for v in value.values() for k in v}) <= _MAX_COLUMNS
     )
 
 
@@ -516,10 +526,50 @@ def _record_table_html(records: Mapping[str, Mapping[str, Any]]) -> str:
     return f"<table>{head}{body}</table>"
 
 
+def _flatten(mapping: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
+    """``[(dotted key, leaf value), ...]`` of a nested mapping, in order."""
+    out: list[tuple[str, Any]] = []
+    for key, value in mapping.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping) and value:
+            out += _flatten(value, name + ".")
+        else:
+            out.append((name, value))
+    return out
+
+
+def _is_case_table(value: Any) -> bool:
+    """A few named cases (mappings, possibly nested) to compare side by side."""
+    return (
+        isinstance(value, Mapping)
+        and 2 <= len(value) <= _MAX_CASES
+        and all(isinstance(v, Mapping) and v for v in value.values())
+    )
+
+
+def _case_table_html(cases: Mapping[str, Mapping[str, Any]]) -> str:
+    """One column per case, one row per (dotted) metric."""
+    flat = {name: dict(_flatten(case)) for name, case in cases.items()}
+    rows: list[str] = []
+    for f in flat.values():
+        rows += [k for k in f if k not in rows]
+    head = "<tr><th></th>" + "".join(f"<th>{_e(c)}</th>" for c in cases) + "</tr>"
+    body = ""
+    for row in rows:
+        cells = ""
+        for f in flat.values():
+            v = f.get(row)
+            cls = ' class="num"' if _is_number(v) else ""
+            cells += f"<td{cls}>{_leaf_html(v)}</td>"
+        body += f"<tr><th>{_e(row)}</th>{cells}</tr>"
+    return f"<table>{head}{body}</table>"
+
+
 def _metrics_html(metrics: Mapping[str, Any], depth: int = 0) -> str:
-    """Leaves in a key/value table, collections of records as grids, other mappings nested."""
-    leaves = [(k, v) for k, v in metrics.items() if _is_leaf(v) and not (depth == 0 and
-                                                                          k == "scenario")]
+    """Leaves in a key/value table; records as a grid (a row per record), a few nested cases
+    side by side (a column per case); other mappings as nested sections."""
+    leaves = [(k, v) for k, v in metrics.items()
+              if _is_leaf(v) and not (depth == 0 and k == "scenario")]
     parts = []
     if leaves:
         rows = "".join(
@@ -535,6 +585,8 @@ def _metrics_html(metrics: Mapping[str, Any], depth: int = 0) -> str:
         parts.append(f"<h{level}>{_e(key)}</h{level}>")
         if _is_record_table(value):
             parts.append(_record_table_html(value))
+        elif _is_case_table(value):
+            parts.append(_case_table_html(value))
         elif value:
             parts.append(_metrics_html(value, depth + 1))
         else:

@@ -1,0 +1,472 @@
+"""The HTML report: machinery on a small registry of its own, then the real reference scenarios."""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import math
+import os
+import pty
+import shutil
+import struct
+import subprocess
+import sys
+import termios
+import textwrap
+import zlib
+from html.parser import HTMLParser
+from pathlib import Path
+
+import control
+import numpy as np
+import pytest
+
+import adaptctl.scenarios as registry
+from adaptctl.cli import main
+from adaptctl.report import render_report, run_scenario, scenario_options
+from adaptctl.scenarios import Scenario, ScenarioResult
+
+ROOT = Path(__file__).resolve().parents[1]
+SHORT_T_FINAL = 1.0
+
+# --------------------------------------------------------------------------------------------
+# independent checkers: PNG structure and the page's links
+
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_CHANNELS = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}
+
+
+def png_size(path: Path) -> tuple[int, int]:
+    """Validate a PNG with the standard library only and return ``(width, height)``.
+
+    Checks the signature, that IHDR comes first with legal fields, every chunk's CRC, that the
+    file ends with IEND, and that the inflated IDAT stream has exactly the bytes the header
+    implies (one filter byte per row).
+    """
+    data = Path(path).read_bytes()
+    assert data[:8] == PNG_SIGNATURE, f"{path}: not a PNG signature"
+    pos, chunks, idat = 8, [], b""
+    while pos < len(data):
+        assert pos + 12 <= len(data), f"{path}: truncated chunk at byte {pos}"
+        length, ctype = struct.unpack(">I4s", data[pos:pos + 8])
+        assert pos + 12 + length <= len(data), f"{path}: truncated {ctype!r} chunk"
+        body = data[pos + 8:pos + 8 + length]
+        (crc,) = struct.unpack(">I", data[pos + 8 + length:pos + 12 + length])
+        assert zlib.crc32(ctype + body) == crc, f"{path}: bad CRC in {ctype!r}"
+        chunks.append((ctype, body))
+        if ctype == b"IDAT":
+            idat += body
+        pos += 12 + length
+    assert chunks[0][0] == b"IHDR" and len(chunks[0][1]) == 13, f"{path}: IHDR is not first"
+    assert chunks[-1][0] == b"IEND", f"{path}: no IEND at the end"
+    width, height, depth, color, comp, filt, interlace = struct.unpack(">IIBBBBB", chunks[0][1])
+    assert width > 0 and height > 0
+    assert color in _CHANNELS and depth in (1, 2, 4, 8, 16)
+    assert (comp, filt, interlace) in {(0, 0, 0), (0, 0, 1)}
+    if interlace == 0:
+        row_bytes = math.ceil(width * _CHANNELS[color] * depth / 8)
+        assert len(zlib.decompress(idat)) == height * (1 + row_bytes), f"{path}: bad image data"
+    return width, height
+
+
+class _Links(HTMLParser):
+    """Collects tags, image sources, hrefs and ids of an HTML page."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.tags: list[str] = []
+        self.images: list[str] = []
+        self.hrefs: list[str] = []
+        self.ids: set[str] = set()
+        self.text: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        self.tags.append(tag)
+        if tag == "img":
+            self.images.append(attrs["src"])
+        if "href" in attrs:
+            self.hrefs.append(attrs["href"])
+        if "id" in attrs:
+            self.ids.add(attrs["id"])
+
+    def handle_data(self, data):
+        self.text.append(data)
+
+
+def parse_page(path: Path) -> _Links:
+    links = _Links()
+    links.feed(path.read_text(encoding="utf-8"))
+    return links
+
+
+def check_self_contained(outdir: Path) -> _Links:
+    """Every image and link is a relative file that exists (images valid PNGs); no network."""
+    page = parse_page(outdir / "index.html")
+    assert "script" not in page.tags and "link" not in page.tags and "iframe" not in page.tags
+    for src in page.images:
+        assert "://" not in src and not src.startswith(("/", "data:")), src
+        png_size(outdir / src)
+    for href in page.hrefs:
+        if href.startswith("#"):
+            assert href[1:] in page.ids, f"dangling anchor {href}"
+        else:
+            assert "://" not in href and not href.startswith("/"), href
+            assert (outdir / href).is_file(), f"link to missing file {href}"
+    return page
+
+
+def test_png_checker_rejects_damaged_files(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(2, 1), dpi=50)
+    ax.plot([0, 1], [1, 0])
+    good = tmp_path / "good.png"
+    fig.savefig(good)
+    plt.close(fig)
+    assert png_size(good) == (100, 50)
+    data = bytearray(good.read_bytes())
+    data[40] ^= 0xFF
+    bad = tmp_path / "bad.png"
+    bad.write_bytes(bytes(data))
+    with pytest.raises(AssertionError):
+        png_size(bad)
+    (tmp_path / "short.png").write_bytes(bytes(good.read_bytes()[:-20]))
+    with pytest.raises(AssertionError):
+        png_size(tmp_path / "short.png")
+
+
+# --------------------------------------------------------------------------------------------
+# a registry of small scenarios of the tests' own
+
+
+def _lag_run(t_final: float = 5.0, tau: float = 0.5, gain: float = 2.0) -> ScenarioResult:
+    """Step response of gain / (tau s + 1), simulated with python-control."""
+    sys_ = control.ss(control.tf([gain], [tau, 1.0]))
+    timepts = np.linspace(0.0, t_final, 101)
+    y = control.step_response(sys_, timepts).outputs
+    metrics = {
+        "scenario": "lag",
+        "t_final": t_final,
+        "y_final": float(y[-1]),
+        "A": np.asarray(sys_.A),  # numpy in the metrics is converted for JSON
+        "designs": {
+            "simulated": {"y_end": float(y[-1]), "rms": float(np.sqrt(np.mean(y**2)))},
+            "analytic": {"y_end": gain * (1.0 - math.exp(-t_final / tau))},
+        },
+        "inputs": ["r"],
+    }
+
+    def plot(outdir: Path) -> list[Path]:
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(3, 2), dpi=60)
+        ax.plot(timepts, y)
+        ax.set_xlabel("t [s]")
+        path = outdir / "step_response.png"
+        fig.savefig(path)
+        return [path]
+
+    return ScenarioResult(metrics, f"lag step, y({t_final:g}) = {y[-1]:.4f}", plot)
+
+
+def _static_run(size: int = 2) -> ScenarioResult:
+    cases = {name: {"n": n, "checks": {"trace_error": float(np.trace(np.eye(n)) - n)}}
+             for name, n in (("small", 1), ("large", size))}
+    return ScenarioResult({"scenario": "static", "identity": np.eye(size).tolist(),
+                           "ok": True, "cases": cases}, "identity")
+
+
+def _broken_run(t_final: float = 1.0) -> ScenarioResult:
+    raise ValueError(f"gain must be positive, got -1 (t_final={t_final})")
+
+
+def _missing_plot_run(t_final: float = 1.0) -> ScenarioResult:
+    return ScenarioResult({"scenario": "missing-plot"}, "",
+                          plot=lambda outdir: [outdir / "never_written.png"])
+
+
+def _static_arguments(parser) -> None:
+    parser.add_argument("--size", type=int, default=3)
+
+
+TINY = {
+    s.name: s
+    for s in [
+        Scenario("lag", "first-order lag step response", _lag_run,
+                 report_options={"t_final": 4.0, "tau": 0.25}, papers="Test lag, eq. (1)",
+                 order=1),
+        Scenario("static", "a static computation", _static_run, add_arguments=_static_arguments,
+                 papers="Test identity, eq. (2)", order=2),
+        Scenario("broken", "a scenario that raises", _broken_run, order=3),
+        Scenario("missing-plot", "a plot function that writes nothing", _missing_plot_run,
+                 order=4),
+    ]
+}
+
+
+@pytest.fixture
+def tiny(monkeypatch):
+    monkeypatch.setattr(registry, "scenarios", lambda: dict(TINY))
+    return TINY
+
+
+def test_scenario_options_layering(tiny):
+    assert scenario_options(tiny["lag"]) == {"t_final": 4.0, "tau": 0.25}
+    assert scenario_options(tiny["lag"], t_final=0.5, overrides={"gain": 3.0}) == {
+        "t_final": 0.5, "tau": 0.25, "gain": 3.0}
+    # the defaults of the scenario's own options are passed, as `adaptctl run` does;
+    # a run without a horizon gets none
+    assert scenario_options(tiny["static"], t_final=0.5) == {"size": 3}
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="t_final"):
+            scenario_options(tiny["lag"], t_final=bad)
+
+
+def test_tiny_report(tiny, tmp_path):
+    report = render_report(tmp_path, t_final=2.0, options={"lag": {"gain": 3.0}},
+                           progress=False)
+    status = {r.name: r.status for r in report.records}
+    assert status == {"lag": "ok", "static": "ok", "broken": "failed", "missing-plot": "failed"}
+    assert not report.ok
+    broken = next(r for r in report.records if r.name == "broken")
+    assert broken.error == "ValueError: gain must be positive, got -1 (t_final=2.0)"
+    missing = next(r for r in report.records if r.name == "missing-plot")
+    assert "FileNotFoundError" in missing.error and "never_written.png" in missing.error
+
+    # metrics.json: the --json payload of each scenario, with the options used
+    data = json.loads((tmp_path / "metrics.json").read_text())
+    assert set(data) >= {"generated", "versions", "t_final", "scenarios"}
+    assert list(data["scenarios"]) == ["lag", "static", "broken", "missing-plot"]
+    lag = data["scenarios"]["lag"]
+    assert lag["options"] == {"t_final": 2.0, "tau": 0.25, "gain": 3.0}
+    direct = _lag_run(t_final=2.0, tau=0.25, gain=3.0).metrics
+    assert lag["metrics"]["y_final"] == pytest.approx(direct["y_final"], rel=1e-12)
+    assert lag["metrics"]["A"] == direct["A"].tolist()
+    # the simulated step matches the analytic one (independent evidence that options arrived)
+    assert lag["metrics"]["y_final"] == pytest.approx(3.0 * (1 - math.exp(-2.0 / 0.25)),
+                                                      rel=1e-3)
+    assert lag["plots"] == ["lag/step_response.png"]
+    assert data["scenarios"]["static"]["metrics"]["identity"] == np.eye(3).tolist()
+    assert data["scenarios"]["static"]["plots"] == []
+    assert data["scenarios"]["broken"]["metrics"] is None
+    assert data["scenarios"]["broken"]["error"].startswith("ValueError: gain must be positive")
+
+    page = check_self_contained(tmp_path)
+    assert page.images == ["lag/step_response.png"]
+    assert {"lag", "static", "broken", "missing-plot"} <= page.ids
+    html = (tmp_path / "index.html").read_text()
+    text = " ".join(page.text)
+    assert "gain must be positive, got -1" in text
+    assert "Test lag, eq. (1)" in text and "Test identity, eq. (2)" in text
+    assert "2 of 4 scenarios failed" in text
+    # records render as a grid (a row per design), matrices as matrices
+    assert "<th>simulated</th>" in html and "<th>analytic</th>" in html and "<th>y_end</th>" in html
+    assert html.count('<table class="matrix">') == 2  # A of the lag, identity of the static
+    # nested cases side by side: a column per case, a row per dotted metric
+    assert "<th>small</th><th>large</th>" in html and "<th>checks.trace_error</th>" in html
+
+
+def test_only_and_unknown_names(tiny, tmp_path):
+    report = render_report(tmp_path, names=["static"], progress=False)
+    assert [r.name for r in report.records] == ["static"] and report.ok
+    assert list(json.loads((tmp_path / "metrics.json").read_text())["scenarios"]) == ["static"]
+    with pytest.raises(ValueError, match="unknown scenario 'nope'"):
+        render_report(tmp_path, names=["nope"], progress=False)
+    with pytest.raises(ValueError, match="not run: lag"):
+        render_report(tmp_path, names=["static"], options={"lag": {"tau": 1.0}},
+                      progress=False)
+
+
+def test_run_scenario_records_plot_failure(tmp_path):
+    def bad_plot(outdir):
+        raise RuntimeError("no display")
+
+    s = Scenario("p", "plot raises", lambda: ScenarioResult({"scenario": "p", "x": 1}, "x",
+                                                            bad_plot))
+    record = run_scenario(s, tmp_path, {})
+    assert record.status == "failed" and record.error == "RuntimeError: no display"
+    assert record.metrics == {"scenario": "p", "x": 1}
+
+
+def test_cli_report_exit_status(tiny, tmp_path, capsys):
+    assert main(["report", str(tmp_path / "all"), "--t-final", "1"]) == 1
+    out = capsys.readouterr().out
+    assert "scenario broken failed: ValueError: gain must be positive" in out
+    assert "2 of 4 scenarios ok" in out
+    assert main(["report", str(tmp_path / "ok"), "--only", "lag", "static"]) == 0
+    out = capsys.readouterr()
+    assert "report written to" in out.out and str(tmp_path / "ok" / "index.html") in out.out
+    assert out.err == ""  # not a terminal: no progress bar
+    check_self_contained(tmp_path / "ok")
+
+
+def test_progress_bar_forced(tiny, tmp_path, capsys):
+    render_report(tmp_path, names=["lag", "static"], progress=True)
+    err = capsys.readouterr().err
+    assert "scenarios" in err and "2/2" in err
+
+
+_SUBPROCESS_SCRIPT = textwrap.dedent("""
+    import sys
+    import adaptctl.scenarios as registry
+    from adaptctl.scenarios import Scenario, ScenarioResult
+    from adaptctl.cli import main
+    one = Scenario("one", "one scenario", lambda t_final=1.0: ScenarioResult(
+        {"scenario": "one", "t_final": t_final}, "done"))
+    registry.scenarios = lambda: {"one": one}
+    sys.exit(main(["report", sys.argv[1]]))
+""")
+
+
+def test_progress_bar_on_terminal_only(tmp_path):
+    cmd = [sys.executable, "-c", _SUBPROCESS_SCRIPT]
+    env = {**os.environ, "COLUMNS": "100"}
+    piped = subprocess.run(cmd + [str(tmp_path / "piped")], capture_output=True, text=True,
+                           cwd=ROOT, env=env, timeout=120)
+    assert piped.returncode == 0, piped.stderr
+    assert piped.stderr == "" and "1/1" not in piped.stdout
+    # on a pseudo-terminal the bar appears
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    proc = subprocess.Popen(cmd + [str(tmp_path / "tty")], stdout=slave, stderr=slave,
+                            stdin=subprocess.DEVNULL, cwd=ROOT, env=env)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:  # EIO once the child has closed the terminal
+            break
+        if not chunk:
+            break
+        chunks.append(chunk)
+    os.close(master)
+    assert proc.wait(timeout=120) == 0
+    screen = b"".join(chunks).decode(errors="replace")
+    assert "scenarios" in screen and "1/1" in screen and "report written to" in screen
+    assert json.loads((tmp_path / "tty" / "metrics.json").read_text())["scenarios"]["one"][
+        "metrics"] == {"scenario": "one", "t_final": 1.0}
+
+
+# --------------------------------------------------------------------------------------------
+# the real reference scenarios, short horizons
+
+
+@pytest.fixture(scope="module")
+def reference_report(tmp_path_factory):
+    outdir = tmp_path_factory.mktemp("report")
+    return render_report(outdir, t_final=SHORT_T_FINAL, progress=False)
+
+
+def test_reference_report(reference_report):
+    names = list(registry.scenarios())
+    assert names, "no reference scenario registered"
+    report = reference_report
+    outdir = report.outdir
+    assert [r.name for r in report.records] == names
+    failed = {r.name: r.error for r in report.failed}
+    assert not failed, failed
+
+    data = json.loads(report.metrics_path.read_text())
+    assert data["t_final"] == SHORT_T_FINAL
+    assert list(data["scenarios"]) == names
+    for name, entry in data["scenarios"].items():
+        assert set(entry) >= {"status", "summary", "papers", "options", "metrics", "plots",
+                              "error", "seconds"}
+        assert entry["status"] == "ok" and entry["error"] is None
+        assert entry["metrics"]["scenario"] == name
+        assert entry["papers"], f"{name} names no paper equations"
+        if "t_final" in entry["options"]:
+            assert entry["options"]["t_final"] == SHORT_T_FINAL
+        for rel in entry["plots"]:
+            assert rel.startswith(f"{name}/") and rel.endswith(".png")
+
+    page = check_self_contained(outdir)
+    linked = sorted(page.images)
+    assert linked == sorted(p for e in data["scenarios"].values() for p in e["plots"])
+    assert linked, "the reference report has no figures"
+    assert set(names) <= page.ids
+    text = " ".join(page.text)
+    for record in report.records:
+        assert record.papers in text
+
+
+def _chromium_image_check(outdir: Path, tmp_path: Path) -> dict:
+    """Load index.html in headless Chromium; return the images' load state as the browser saw it.
+
+    A harness page in the report directory frames index.html and, once the frame has loaded
+    (all images settled), writes which images have no decoded pixels into its own DOM, which
+    ``--dump-dom`` prints.
+    """
+    harness = outdir / "_image_check.html"
+    harness.write_text(textwrap.dedent("""\
+        <!DOCTYPE html><html><body>
+        <iframe id="f" src="index.html" style="width:1200px;height:900px"></iframe>
+        <script>
+        document.getElementById("f").addEventListener("load", function () {
+          var imgs = Array.from(this.contentDocument.images);
+          var out = document.createElement("pre");
+          out.id = "result";
+          out.textContent = JSON.stringify({
+            count: imgs.length,
+            broken: imgs.filter(function (i) { return !(i.complete && i.naturalWidth > 0); })
+                        .map(function (i) { return i.getAttribute("src"); })
+          });
+          document.body.appendChild(out);
+        });
+        </script></body></html>
+        """))
+    cmd = [
+        shutil.which("chromium"), "--headless", "--no-sandbox", "--disable-gpu",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync",
+        "--no-first-run", f"--user-data-dir={tmp_path / 'profile'}",
+        "--allow-file-access-from-files", "--virtual-time-budget=20000", "--dump-dom",
+        harness.as_uri(),
+    ]
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
+    finally:
+        harness.unlink()
+    assert done.returncode == 0, done.stderr[-2000:]
+    result = {}
+
+    class _Result(HTMLParser):
+        inside = False
+
+        def handle_starttag(self, tag, attrs):
+            self.inside = dict(attrs).get("id") == "result"
+
+        def handle_endtag(self, tag):
+            self.inside = False
+
+        def handle_data(self, data):
+            if self.inside:
+                result.update(json.loads(data))
+
+    _Result().feed(done.stdout)
+    assert result, f"the harness produced no result; DOM was:\n{done.stdout[:2000]}"
+    return result
+
+
+@pytest.mark.browser
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium is not installed")
+def test_reference_report_in_browser(reference_report, tmp_path):
+    result = _chromium_image_check(reference_report.outdir, tmp_path)
+    expected = len(parse_page(reference_report.index).images)
+    assert result["count"] == expected > 0
+    assert result["broken"] == []
+
+
+@pytest.mark.browser
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium is not installed")
+def test_browser_check_detects_broken_image(tiny, tmp_path):
+    outdir = tmp_path / "report"
+    render_report(outdir, names=["lag"], progress=False)
+    (outdir / "lag" / "step_response.png").write_bytes(b"not an image")
+    result = _chromium_image_check(outdir, tmp_path)
+    assert result == {"count": 1, "broken": ["lag/step_response.png"]}
