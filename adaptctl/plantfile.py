@@ -33,6 +33,17 @@ def load_plant(spec: str, dt: float | None = None) -> control.StateSpace:
     ------
     PlantFileError
         Unreadable file, invalid JSON, missing or inconsistent matrices.
+
+    Examples
+    --------
+    >>> load_plant("aircraft").output_labels
+    ['phi', 'psi']
+    >>> import json, tempfile, os
+    >>> with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
+    ...     json.dump({"A": [[-1.0]], "B": [[2.0]], "C": [[1.0]], "dt": 0.1}, f)
+    >>> load_plant(f.name).dt
+    0.1
+    >>> os.unlink(f.name)
     """
     if spec == "aircraft":
         return aircraft_lateral(dt=dt)

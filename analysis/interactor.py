@@ -282,6 +282,14 @@ class Interactor:
         """``Psi = sum_k Xi_k C A^k`` so that ``xi_m(D)[y] = Psi x + K_p u`` (eq. (56)).
 
         The derivative terms of ``u`` vanish because ``xi_m G`` is proper.
+
+        Examples
+        --------
+        >>> import control
+        >>> P = control.ss([[-2.0]], [[3.0]], [[1.0]], 0)  # y' = -2 y + 3 u
+        >>> xi = interactor(P, a=5.0)                       # (s + 5)[y] = 3 y + 3 u
+        >>> xi.psi(P), xi.Kp
+        (array([[3.]]), array([[3.]]))
         """
         A = np.asarray(sys.A, dtype=float)
         C = np.asarray(sys.C, dtype=float)
@@ -326,6 +334,13 @@ class Interactor:
         The inverse of the lower-triangular ``xi_m`` is computed exactly by forward
         substitution on polynomials, ``W_ii = 1/d_i`` and
         ``W_ij = -(1/d_i) sum_(k=j)^(i-1) h_ik W_kj``, then realised (minimal) with slycot.
+
+        Examples
+        --------
+        >>> import control
+        >>> Wm = interactor(control.tf([1], [1, 3, 2]), a=2.0).reference_model()
+        >>> Wm.nstates, complex(Wm(0.0)).real
+        (2, 0.25)
         """
         M = self.M
         rows = [[_poly(self.coeffs[i, j]) for j in range(M)] for i in range(M)]
