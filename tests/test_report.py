@@ -396,6 +396,18 @@ def test_reference_report(reference_report):
         assert record.papers in text
 
 
+def test_metrics_json_is_the_run_json_output(reference_report, capsys):
+    """metrics.json holds exactly what ``adaptctl run NAME --json`` prints for the same options."""
+    record = next(r for r in reference_report.records if r.name == "interactor")
+    argv = ["run", "interactor", "--json"]
+    if "t_final" in record.options:
+        argv += ["--t-final", str(record.options["t_final"])]
+    assert main(argv) == 0
+    printed = json.loads(capsys.readouterr().out)
+    stored = json.loads(reference_report.metrics_path.read_text())["scenarios"]["interactor"]
+    assert stored["metrics"] == printed
+
+
 def _chromium_image_check(outdir: Path, tmp_path: Path) -> dict:
     """Load index.html in headless Chromium; return the images' load state as the browser saw it.
 
