@@ -1,0 +1,119 @@
+"""Numeric (lambdified) forms of the symbolic DAE objects and python-control wrappers."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import sympy as sp
+
+from analysis.dae.linalg import lambdify_matrix
+from analysis.dae.model import SemiExplicitDAE
+
+__all__ = ["NumericDAE", "parameter_vector", "gauss_newton_project"]
+
+
+def parameter_vector(dae: SemiExplicitDAE, theta, params: Mapping | None = None) -> np.ndarray:
+    """Values of ``dae.theta``: ``params`` (python-control dict keyed by name) over ``theta``."""
+    names = dae.parameter_names
+    if theta is None:
+        base = np.full(len(names), np.nan)
+    elif isinstance(theta, Mapping):
+        base = np.array([float(theta[n]) if n in theta else np.nan for n in names])
+    else:
+        base = np.asarray(theta, dtype=float).ravel()
+        if base.size != len(names):
+            raise ValueError(f"theta has {base.size} values for {len(names)} parameters")
+    if params:
+        for i, n in enumerate(names):
+            if n in params:
+                base[i] = float(params[n])
+    if np.isnan(base).any():
+        missing = [n for n, b in zip(names, base, strict=True) if np.isnan(b)]
+        raise ValueError(f"no value given for the parameter(s) {', '.join(missing)}")
+    return base
+
+
+class NumericDAE:
+    """Lambdified coefficient matrices of a :class:`SemiExplicitDAE` (all functions of ``x``).
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x, z, u = sp.symbols("x z u")
+    >>> num = NumericDAE(SemiExplicitDAE([x], [z], [-x + z], [z - 2*u], u=[u]))
+    >>> num.solve_z([1.0], [3.0], [], [])
+    array([6.])
+    >>> num.xdot([1.0], [3.0], [6.0], [], [])
+    array([5.])
+    """
+
+    def __init__(self, dae: SemiExplicitDAE, F: sp.Matrix | None = None) -> None:
+        self.dae = dae
+        X = [list(dae.x)]
+        self._f = lambdify_matrix(dae.f, X)
+        self._xmats = [lambdify_matrix(m, X) for m in (dae.g, dae.p, dae.phi, dae.psi)]
+        self._F = lambdify_matrix(dae.F if F is None else F, X)
+        self._cmats = [lambdify_matrix(m, X) for m in (dae.G, dae.H, dae.Phi, dae.Psi)]
+        self._h = lambdify_matrix(dae.h, X)
+        self.nu, self.nz = len(dae.u), len(dae.z)
+        self.ntheta, self.nw = len(dae.theta), len(dae.w)
+
+    @staticmethod
+    def _combo(x, mats, vecs):
+        out = 0.0
+        for fun, v in zip(mats, vecs, strict=True):
+            v = np.asarray(v, dtype=float).ravel()
+            if v.size:
+                out = out + fun(x) @ v
+        return out
+
+    def xdot(self, x, u, z, theta, w) -> np.ndarray:
+        """``f + g u + p z + phi theta + psi w`` at ``x``."""
+        return self._f(x).ravel() + self._combo(x, self._xmats, [u, z, theta, w])
+
+    def residual(self, x, u, z, theta, w) -> np.ndarray:
+        """``F + G u + H z + Phi theta + Psi w`` at ``x``."""
+        return self._F(x).ravel() + self._combo(x, self._cmats, [u, z, theta, w])
+
+    def solve_z(self, x, u, theta, w) -> np.ndarray:
+        """Algebraic variables from the algebraic equation (needs ``H`` square, nonsingular)."""
+        if self.nz == 0:
+            return np.zeros(0)
+        H = self._cmats[1](x)
+        if H.shape[0] != H.shape[1]:
+            raise ValueError(
+                f"H is {H.shape[0]}x{H.shape[1]}: the algebraic variables cannot be solved from "
+                "the algebraic equation (regularize the DAE first)")
+        rhs = -(self._F(x).ravel() + self._combo(x, [self._cmats[0], self._cmats[2],
+                                                      self._cmats[3]], [u, theta, w]))
+        cond = np.linalg.cond(H)
+        if not np.isfinite(cond) or cond > 1e12:
+            raise ValueError(f"H is singular (condition number {cond:.3g}) at x = {np.asarray(x)}")
+        return np.linalg.solve(H, rhs)
+
+    def output(self, x) -> np.ndarray:
+        return self._h(x).ravel()
+
+
+def gauss_newton_project(fun, jac, x0: Sequence[float], free: Sequence[int] | None = None,
+                         tol: float = 1e-12, maxiter: int = 50) -> np.ndarray:
+    """Minimum-norm Gauss-Newton projection of ``x0`` onto ``{x : fun(x) = 0}``.
+
+    Only the coordinates in ``free`` are changed (default: all).
+    """
+    x = np.array(x0, dtype=float).ravel()
+    free = np.arange(x.size) if free is None else np.asarray(list(free), dtype=int)
+    for _ in range(maxiter):
+        r = np.asarray(fun(x), dtype=float).ravel()
+        if r.size == 0 or np.linalg.norm(r, np.inf) <= tol:
+            return x
+        J = np.asarray(jac(x), dtype=float)[:, free]
+        step, *_ = np.linalg.lstsq(J, r, rcond=None)
+        x[free] -= step
+    r = np.asarray(fun(x), dtype=float).ravel()
+    if np.linalg.norm(r, np.inf) <= 1e3 * tol:
+        return x
+    raise ValueError(
+        f"could not reach the constraint manifold from {np.asarray(x0)} (residual "
+        f"{np.linalg.norm(r, np.inf):.3g} after {maxiter} Gauss-Newton steps)")

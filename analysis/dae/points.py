@@ -1,0 +1,39 @@
+"""Operating points given as mappings or arrays over the differential variables."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import sympy as sp
+
+__all__ = ["as_point", "point_array"]
+
+
+def as_point(dae, point) -> dict | None:
+    """Normalise ``point`` (mapping by symbol or name, or array over ``dae.x``) to a dict."""
+    if point is None:
+        return None
+    if isinstance(point, Mapping):
+        by_name = {str(s): s for s in dae.x}
+        out = {}
+        for k, v in point.items():
+            key = k if isinstance(k, sp.Symbol) else by_name.get(str(k))
+            if key not in set(dae.x):
+                raise ValueError(f"point: {k!r} is not a differential variable of the DAE")
+            out[key] = float(v)
+        missing = [s for s in dae.x if s not in out]
+        if missing:
+            raise ValueError(f"point lacks values for {', '.join(map(str, missing))}")
+        return {s: out[s] for s in dae.x}
+    arr = np.asarray(point, dtype=float).ravel()
+    if arr.size != dae.n:
+        raise ValueError(f"point has {arr.size} entries, the DAE has {dae.n} states")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"point has non-finite entries: {arr}")
+    return dict(zip(dae.x, arr.tolist(), strict=True))
+
+
+def point_array(dae, point) -> np.ndarray:
+    p = as_point(dae, point)
+    return np.array([p[s] for s in dae.x])
