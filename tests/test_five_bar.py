@@ -1,0 +1,249 @@
+"""Five-bar robot model (Abareghi (2015), Ch. 4): regressor, skew-symmetry, loop closure."""
+
+import control
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from plants.five_bar import (
+    FIVE_BAR_INPUTS,
+    FIVE_BAR_OUTPUTS,
+    Q0_THESIS,
+    QD_THESIS,
+    FiveBarModel,
+    FiveBarParameters,
+    SingularConfigurationError,
+    constraint,
+    constraint_jacobian,
+    constraint_jacobian_rate,
+    coriolis_matrix,
+    five_bar_robot,
+    full_regressor,
+    full_state,
+    gravity_vector,
+    inertia_matrix,
+    passive_angles,
+    reduced_dynamics,
+    regressor,
+    velocity_map,
+    velocity_map_rate,
+)
+
+PARAMS = FiveBarParameters()
+THETA = PARAMS.theta
+
+angle = st.floats(-0.6, 0.6)
+rate = st.floats(-2.0, 2.0)
+vec2 = st.tuples(rate, rate)
+
+
+def _pose(d1, d2):
+    """A loop-closing pose near the thesis's motion (between the initial and desired poses)."""
+    qa = np.array([0.8 + d1, 0.8 + d2])
+    try:
+        return np.concatenate([qa, passive_angles(qa)])
+    except SingularConfigurationError:
+        assume(False)
+
+
+def _full_dae_acceleration(q, dq, tau4, d):
+    """Solve the index-1 form [M -Phi_q^T; Phi_q 0] [q''; lam] = [...] of the full DAE."""
+    M = inertia_matrix(q, THETA)
+    J = constraint_jacobian(q)
+    Jd = constraint_jacobian_rate(q, dq)
+    K = np.block([[M, -J.T], [J, np.zeros((2, 2))]])
+    rhs = np.concatenate([tau4 + d - coriolis_matrix(q, dq, THETA) @ dq - gravity_vector(q, THETA),
+                          -Jd @ dq])
+    sol = np.linalg.solve(K, rhs)
+    return sol[:4], sol[4:]
+
+
+def test_theta_matches_thesis_values():
+    expected = [0.0804, 0.0804, 0.0232, 0.0232, 0.0280, 0.0280, 1.7894, 1.7894, 0.5975, 0.5975]
+    np.testing.assert_allclose(THETA, expected, atol=6e-5)
+
+
+@settings(max_examples=40, deadline=None)
+@given(angle, angle, vec2, vec2, vec2, st.integers(0, 2**31 - 1))
+def test_reduced_regressor_reproduces_dynamics(d1, d2, dqa, a, b, seed):
+    q = _pose(d1, d2)
+    theta = np.random.default_rng(seed).uniform(0.01, 2.0, 10)  # linear in any Theta
+    Mr, Cr, Gr, W = reduced_dynamics(q, dqa, theta)
+    Y = regressor(q, dqa, a, b)
+    np.testing.assert_allclose(Mr @ a + Cr @ b + Gr, Y @ theta, atol=1e-10)
+    np.testing.assert_allclose(constraint_jacobian(q) @ W, 0.0, atol=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.floats(-3, 3), min_size=16, max_size=16))
+def test_full_regressor_at_random_states(values):
+    q, dq, acc, vel = np.reshape(values, (4, 4))
+    lhs = inertia_matrix(q, THETA) @ acc + coriolis_matrix(q, dq, THETA) @ vel
+    lhs = lhs + gravity_vector(q, THETA)
+    np.testing.assert_allclose(full_regressor(q, dq, acc, vel) @ THETA, lhs, atol=1e-10)
+
+
+@settings(max_examples=30, deadline=None)
+@given(angle, angle, vec2)
+def test_reduced_inertia_rate_minus_twice_coriolis_is_skew(d1, d2, dqa):
+    q = _pose(d1, d2)
+    dqa = np.asarray(dqa)
+    h = 1e-6
+
+    def mr(s):
+        qa = q[:2] + s * dqa
+        return reduced_dynamics(np.concatenate([qa, passive_angles(qa)]), dqa)[0]
+
+    mr_dot = (mr(h) - mr(-h)) / (2 * h)
+    Cr = reduced_dynamics(q, dqa)[1]
+    S = mr_dot - 2 * Cr
+    np.testing.assert_allclose(S, -S.T, atol=1e-6)
+    # and the full four-joint model, with the exact derivative of M
+    dq = velocity_map(q) @ dqa
+    m_dot = (inertia_matrix(q + h * dq) - inertia_matrix(q - h * dq)) / (2 * h)
+    S4 = m_dot - 2 * coriolis_matrix(q, dq)
+    np.testing.assert_allclose(S4, -S4.T, atol=1e-6)
+
+
+@settings(max_examples=30, deadline=None)
+@given(angle, angle, vec2)
+def test_velocity_map_rate_is_derivative_of_velocity_map(d1, d2, dqa):
+    q = _pose(d1, d2)
+    dqa = np.asarray(dqa)
+    h = 1e-6
+
+    def w(s):
+        qa = q[:2] + s * dqa
+        return velocity_map(np.concatenate([qa, passive_angles(qa)]))
+
+    dq = velocity_map(q) @ dqa
+    np.testing.assert_allclose(velocity_map_rate(q, dq), (w(h) - w(-h)) / (2 * h), atol=1e-6)
+
+
+@settings(max_examples=30, deadline=None)
+@given(angle, angle, vec2, st.tuples(rate, rate, rate, rate, rate, rate))
+def test_reduced_model_agrees_with_full_dae(d1, d2, dqa, torques):
+    """The plant's q_a'' equals the one of the full DAE solved for (q'', lambda)."""
+    q = _pose(d1, d2)
+    dqa = np.asarray(dqa)
+    u = np.asarray(torques)
+    robot = five_bar_robot()
+    x = np.concatenate([q[:2], dqa])
+    acc_reduced = robot._rhs(0.0, x, u)[2:]
+    dq = velocity_map(q) @ dqa
+    acc_full, _ = _full_dae_acceleration(q, dq, np.array([u[0], u[1], 0, 0]), u[2:])
+    np.testing.assert_allclose(acc_reduced, acc_full[:2], rtol=1e-8, atol=1e-8)
+
+
+def _pd_gravity_loop(robot):
+    """The robot under PD + gravity compensation, as one system (inputs d1..d4)."""
+    kp, kd = 20.0, 4.0
+    qd = QD_THESIS[:2]
+
+    def torque(x):
+        q = np.concatenate([x[:2], passive_angles(x[:2])])
+        return reduced_dynamics(q, x[2:4])[2] - kp * (x[:2] - qd) - kd * x[2:4]
+
+    def upd(t, x, u, prm):
+        return robot.updfcn(t, x, np.concatenate([torque(x), u]), prm)
+
+    def out(t, x, u, prm):
+        return np.concatenate([robot.outfcn(t, x, u, prm), torque(x)])
+
+    return control.nlsys(upd, out, name="pd_loop", states=robot.state_labels,
+                         inputs=["d1", "d2", "d3", "d4"],
+                         outputs=list(FIVE_BAR_OUTPUTS) + ["tau1", "tau2"])
+
+
+def test_loop_closure_along_ten_second_simulation():
+    robot = five_bar_robot()
+    loop = _pd_gravity_loop(robot)
+    T = np.linspace(0.0, 10.0, 501)
+    d = np.vstack([0.3 * np.sin(2 * T), 0.2 * np.cos(3 * T), 0.1 * np.sin(T), 0 * T])
+    res = control.input_output_response(loop, T, d, [0, 0, 0, 0],
+                                        solve_ivp_kwargs={"rtol": 1e-8, "atol": 1e-10})
+    q, dq, tau = res.outputs[:4], res.outputs[4:8], res.outputs[8:10]
+    worst_pos = max(np.abs(constraint(q[:, k])).max() for k in range(T.size))
+    worst_vel = max(np.abs(constraint_jacobian(q[:, k]) @ dq[:, k]).max() for k in range(T.size))
+    assert worst_pos < 1e-9
+    assert worst_vel < 1e-9
+    # passive velocities are the time derivatives of the passive angles (after the fast
+    # initial transient, which the 20 ms grid does not resolve for finite differences)
+    np.testing.assert_allclose(np.gradient(q[2:], T, axis=1)[:, 10:-1], dq[2:, 10:-1],
+                               rtol=2e-2, atol=2e-3)
+    # the reduced acceleration satisfies the differentiated constraint with multipliers:
+    for k in range(0, T.size, 25):
+        x = np.concatenate([q[:2, k], dq[:2, k]])
+        u = np.concatenate([tau[:, k], d[:, k]])
+        acc_a = robot._rhs(T[k], x, u)[2:]
+        acc = velocity_map(q[:, k]) @ acc_a + velocity_map_rate(q[:, k], dq[:, k]) @ dq[:2, k]
+        J = constraint_jacobian(q[:, k])
+        assert np.abs(J @ acc + constraint_jacobian_rate(q[:, k], dq[:, k]) @ dq[:, k]).max() < 1e-9
+        lhs = (inertia_matrix(q[:, k]) @ acc + coriolis_matrix(q[:, k], dq[:, k]) @ dq[:, k]
+               + gravity_vector(q[:, k]) - np.array([u[0], u[1], 0, 0]) - u[2:])
+        lam, *_ = np.linalg.lstsq(J.T, lhs, rcond=None)
+        assert np.abs(J.T @ lam - lhs).max() < 1e-9
+    # it reached the commanded set point up to the PD offset of the persistent disturbance
+    np.testing.assert_allclose(q[:2, -1], QD_THESIS[:2], atol=0.03)
+
+
+def test_thesis_poses_close_the_loop():
+    assert np.abs(constraint(Q0_THESIS)).max() < 1e-6
+    np.testing.assert_allclose(np.rad2deg(passive_angles(Q0_THESIS[:2])), [62.55, 117.44],
+                               atol=0.01)
+    np.testing.assert_allclose(passive_angles(QD_THESIS[:2]), QD_THESIS[2:], atol=1e-4)
+    assert np.abs(constraint(QD_THESIS)).max() < 1e-4
+    q, dq = full_state(QD_THESIS[:2], [0.0, 0.0])
+    assert np.abs(constraint(q)).max() < 1e-14
+
+
+def test_aligned_links_raise():
+    # links 3 and 4 aligned: q1 + q3 = q2 + q4
+    q = np.array([0.3, 0.5, 0.7, 0.5])
+    with pytest.raises(SingularConfigurationError, match="aligned"):
+        velocity_map(q)
+    with pytest.raises(ValueError, match="aligned"):
+        reduced_dynamics(q, [0.0, 0.0])
+    # an active pose at which the elbows are exactly l3 + l4 apart (links 3, 4 stretched)
+    from scipy.optimize import brentq
+
+    def gap(q2):
+        ax, ay = 0.46 * np.cos(np.pi), 0.46 * np.sin(np.pi)
+        return np.hypot(0.424 + 0.46 * np.cos(q2) - ax, 0.46 * np.sin(q2) - ay) - 0.92
+
+    q2 = brentq(gap, 1.0, 2.5, xtol=1e-15)
+    with pytest.raises(SingularConfigurationError, match="aligned|cannot close"):
+        passive_angles([np.pi, q2])
+    with pytest.raises(SingularConfigurationError, match="cannot close"):
+        passive_angles([np.pi, 0.0])
+
+
+def test_bad_input_raises():
+    with pytest.raises(ValueError, match="m must have length 4"):
+        FiveBarParameters(m=(1.0, 1.0, 1.0))
+    with pytest.raises(ValueError, match="lc must be finite and positive"):
+        FiveBarParameters(lc=(0.3, -0.3, 0.2, 0.2))
+    with pytest.raises(ValueError, match="d must be finite and positive"):
+        FiveBarParameters(d=0.0)
+    with pytest.raises(ValueError, match="theta must have length 10"):
+        inertia_matrix(Q0_THESIS, np.ones(9))
+    with pytest.raises(ValueError, match="q must have length 4"):
+        constraint([0.0, 0.0])
+    with pytest.raises(ValueError, match="branch"):
+        passive_angles([0.0, 0.0], branch=0)
+
+
+def test_system_signals_and_model_interface():
+    robot = five_bar_robot()
+    assert robot.input_labels == list(FIVE_BAR_INPUTS)
+    assert robot.state_labels == ["q1", "q2", "dq1", "dq2"]
+    assert robot.output_labels == list(FIVE_BAR_OUTPUTS)
+    model = FiveBarModel()
+    q = model.full_configuration([0.5, 0.9])
+    np.testing.assert_allclose(model.regressor(q, [0.1, 0.2], [0.3, 0.4], [0.5, 0.6]),
+                               regressor(q, [0.1, 0.2], [0.3, 0.4], [0.5, 0.6]))
+    # the mirror working mode also closes the loop
+    q_mirror = np.concatenate([[0.5, 0.9], passive_angles([0.5, 0.9], branch=-1)])
+    assert np.abs(constraint(q_mirror)).max() < 1e-14
+    assert not np.allclose(q_mirror, q)
