@@ -3,3 +3,12 @@
 from plants.aircraft import AIRCRAFT_INPUTS, AIRCRAFT_STATES, aircraft_lateral
 
 __all__ = ["aircraft_lateral", "AIRCRAFT_STATES", "AIRCRAFT_INPUTS"]
+
+from plants.five_bar import (  # noqa: E402
+    FiveBarModel,
+    FiveBarParameters,
+    SingularConfigurationError,
+    five_bar_robot,
+)
+
+__all__ += ["five_bar_robot", "FiveBarParameters", "FiveBarModel", "SingularConfigurationError"]
