@@ -15,3 +15,17 @@ from blocks.deadzone_model import DeadZone  # noqa: E402
 
 __all__ += ["DeadZone", "deadzone", "deadzone_inverse", "adaptive_deadzone_inverse",
             "adaptive_signal_names"]
+
+from blocks.actuator_systems import (  # noqa: E402
+    adaptive_backlash_inverse,
+    adaptive_hysteresis_inverse,
+    backlash,
+    backlash_inverse,
+    hysteresis,
+    hysteresis_inverse,
+)
+from blocks.backlash_model import Backlash  # noqa: E402
+from blocks.hysteresis_model import Hysteresis  # noqa: E402
+
+__all__ += ["Backlash", "backlash", "backlash_inverse", "adaptive_backlash_inverse",
+            "Hysteresis", "hysteresis", "hysteresis_inverse", "adaptive_hysteresis_inverse"]

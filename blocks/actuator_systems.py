@@ -26,20 +26,39 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
-from blocks._params import DEFAULT_M_MIN, channel_names, check_dt, check_m_min
-from blocks.deadzone_model import (
-    N_PARAMS as DZ_PARAMS,
+from blocks._params import (
+    DEFAULT_M_MIN,
+    DEFAULT_TAU,
+    channel_names,
+    check_dt,
+    check_m_min,
+    check_tau,
 )
+from blocks.backlash_model import N_PARAMS as BL_PARAMS
+from blocks.backlash_model import backlash_inverse_regressor, play, validate_backlash
+from blocks.deadzone_model import N_PARAMS as DZ_PARAMS
 from blocks.deadzone_model import (
     deadzone_characteristic,
     deadzone_inverse_regressor,
     validate_deadzone,
+)
+from blocks.hysteresis_model import N_PARAMS as HY_PARAMS
+from blocks.hysteresis_model import (
+    hysteresis_inverse_regressor,
+    hysteresis_memory,
+    validate_hysteresis,
 )
 
 __all__ = [
     "deadzone",
     "deadzone_inverse",
     "adaptive_deadzone_inverse",
+    "backlash",
+    "backlash_inverse",
+    "adaptive_backlash_inverse",
+    "hysteresis",
+    "hysteresis_inverse",
+    "adaptive_hysteresis_inverse",
     "adaptive_signal_names",
 ]
 
@@ -219,3 +238,373 @@ def adaptive_deadzone_inverse(
     array([ 1.,  1., -1.,  0., -0.,  0.])
     """
     return _adaptive_static(deadzone_inverse_regressor, channels, DZ_PARAMS, m_min, dt, name)
+
+
+def _nonlinear(updfcn, outfcn, inputs, outputs, states, dt, name) -> control.NonlinearIOSystem:
+    return control.NonlinearIOSystem(
+        updfcn, outfcn, inputs=inputs, outputs=outputs, states=states, dt=dt, name=name
+    )
+
+
+def _memory_dynamics(memory_fun, dt, tau):
+    """Update function from ``memory_fun(x, u) -> new memory`` (exact or relaxation)."""
+    if dt == 0:
+        def updfcn(t, x, u, params):
+            return (memory_fun(x, u) - x) / tau
+    else:
+        def updfcn(t, x, u, params):
+            return memory_fun(x, u)
+    return updfcn
+
+
+# ----------------------------------------------------------------------------------- backlash
+
+
+def backlash(
+    m: ArrayLike, cr: ArrayLike, cl: ArrayLike, *, dt: float = 0, tau: float = DEFAULT_TAU,
+    name: str = "backlash",
+) -> control.NonlinearIOSystem:
+    """Backlash actuator (play operator) ``u[i] = B_i(v[i])`` with a real memory state.
+
+    Discrete time: state ``u_mem[i] = u[k-1]``, ``u[k] = clip(u[k-1], m (v - cr), m (v - cl))``
+    (exact).  Continuous time: ``d u_mem/dt = (clip(u_mem, ...) - u_mem)/tau``, output
+    ``clip(u_mem, m (v - cr), m (v - cl))`` -- the play operator as ``tau -> 0``
+    (see :mod:`blocks.backlash_model`).  The initial state ``X0`` is the output held before
+    ``t = 0``.
+
+    Parameters
+    ----------
+    m, cr, cl : float or sequence of float
+        Per-channel slope (``> 0``) and crossings (``cr > cl``).
+    dt : float, optional
+        0 for continuous time (default) or the sampling time.
+    tau : float, optional
+        Relaxation time constant of the continuous-time memory (ignored for ``dt > 0``).
+    name : str, optional
+        System name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``v[i]``, outputs ``u[i]``, states ``u_mem[i]``.
+
+    Examples
+    --------
+    >>> sys = backlash(1.0, 0.5, -0.5, dt=1)
+    >>> resp = control.input_output_response(sys, np.arange(4), [0.0, 1.0, 0.8, 0.0], X0=0.0)
+    >>> np.asarray(resp.outputs)
+    array([0. , 0.5, 0.5, 0.5])
+    """
+    m, cr, cl = validate_backlash(m, cr, cl)
+    channels = m.size
+    dt = check_dt(dt)
+    tau = check_tau(tau)
+
+    def memory(x, u):
+        return play(u, x, m, cr, cl)
+
+    def outfcn(t, x, u, params):
+        return play(u, x, m, cr, cl)
+
+    return _nonlinear(
+        _memory_dynamics(memory, dt, tau), outfcn, channel_names("v", channels),
+        channel_names("u", channels), channel_names("u_mem", channels), dt, name,
+    )
+
+
+def _backlash_inverse_system(theta_of_u, inputs, outputs, out_of, channels, m_min, dt, tau,
+                             name):
+    """Shared body of the fixed and adaptive backlash inverses."""
+    if dt == 0:
+        def outfcn(t, x, u, params):
+            return out_of(u, *backlash_inverse_regressor(u[:channels], x, theta_of_u(u), m_min))
+
+        def updfcn(t, x, u, params):
+            return (u[:channels] - x) / tau
+
+        states = channel_names("ud_mem", channels)
+    else:
+        def outfcn(t, x, u, params):
+            res = backlash_inverse_regressor(
+                u[:channels], x[:channels], theta_of_u(u), m_min, x[channels:]
+            )
+            return out_of(u, *res)
+
+        def updfcn(t, x, u, params):
+            ud = u[:channels]
+            sigma = np.sign(ud - x[:channels])
+            return np.concatenate((ud, np.where(sigma == 0.0, x[channels:], sigma)))
+
+        states = channel_names("ud_mem", channels) + channel_names("side", channels)
+    return _nonlinear(updfcn, outfcn, inputs, outputs, states, dt, name)
+
+
+def backlash_inverse(
+    m: ArrayLike, cr: ArrayLike, cl: ArrayLike, *, dt: float = 0, tau: float = DEFAULT_TAU,
+    name: str = "backlash_inverse",
+) -> control.NonlinearIOSystem:
+    """Backlash inverse with fixed parameters (Tao & Burkholder (2011), eqs. (7)-(8)).
+
+    ``v = ud/m + cr`` while ``ud`` increases, ``ud/m + cl`` while it decreases, held otherwise
+    (the middle of the band before ``ud`` has moved).  States: ``ud_mem[i]`` (the inverse's
+    estimate of the actuator output: the previous ``ud`` in discrete time, ``d/dt ud_mem =
+    (ud - ud_mem)/tau`` in continuous time) and, in discrete time only, ``side[i]`` in
+    ``{-1, 0, 1}`` (the line in use).  Correct initialisation for ``series(inverse, backlash)``:
+    ``ud_mem(0)`` equal to the actuator's initial output (and the same ``tau``); ``side(0)`` is
+    arbitrary.
+
+    Parameters
+    ----------
+    m, cr, cl : float or sequence of float
+        The (believed) backlash parameters, validated as in :func:`backlash`.
+    dt : float, optional
+        0 (continuous, default) or the sampling time.
+    tau : float, optional
+        Time constant of ``ud_mem`` in continuous time.
+    name : str, optional
+        System name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``ud[i]``, outputs ``v[i]``.
+
+    Examples
+    --------
+    >>> inv = backlash_inverse(1.0, 0.5, -0.5, dt=1)
+    >>> ser = control.series(inv, backlash(1.0, 0.5, -0.5, dt=1))
+    >>> ud = [0.0, 1.0, 0.8, 0.8, -0.3]
+    >>> np.asarray(control.input_output_response(ser, np.arange(5), ud, X0=0.0).outputs)
+    array([ 0. ,  1. ,  0.8,  0.8, -0.3])
+    """
+    m, cr, cl = validate_backlash(m, cr, cl)
+    channels = m.size
+    theta = np.stack([m, m * cr, m * cl], axis=-1)
+
+    def out_of(u, v, omega, a, sigma):
+        return v
+
+    return _backlash_inverse_system(
+        lambda u: theta, channel_names("ud", channels), channel_names("v", channels), out_of,
+        channels, _TINY, check_dt(dt), check_tau(tau), name,
+    )
+
+
+def adaptive_backlash_inverse(
+    channels: int = 1, *, m_min: float = DEFAULT_M_MIN, dt: float = 0, tau: float = DEFAULT_TAU,
+    name: str = "adaptive_backlash_inverse",
+) -> control.NonlinearIOSystem:
+    """Adaptive backlash inverse driven by estimates ``thetaN`` (eqs. (7)-(9)).
+
+    Per channel ``thetaN[3i:3i+3]`` estimates ``[m, m cr, m cl]``; regressor ``omegaN =
+    [v, -chi_r, -chi_l]`` and ``aN = (max(m_hat, m_min) - m_hat) v`` (zero above the projection
+    floor), so ``ud = thetaN^T omegaN + aN``.  States as in :func:`backlash_inverse`.
+
+    Parameters
+    ----------
+    channels : int, optional
+        Number of channels ``M``.
+    m_min : float, optional
+        Projection floor of the slope estimate (``> 0``).
+    dt : float, optional
+        0 (continuous, default) or the sampling time.
+    tau : float, optional
+        Time constant of ``ud_mem`` in continuous time.
+    name : str, optional
+        System name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``ud[i]``, ``thetaN[k]``; outputs ``v[i]``, ``omegaN[k]``, ``aN[i]``.
+
+    Examples
+    --------
+    >>> inv = adaptive_backlash_inverse(1, dt=1)
+    >>> inv.output(0, [0.0, 0.0], [1.0, 2.0, 1.0, -1.0])  # v, omegaN[0..2], aN
+    array([ 1.,  1., -1., -0.,  0.])
+    """
+    channels = _check_channels(channels)
+    m_min = check_m_min(m_min)
+    names = adaptive_signal_names(channels, BL_PARAMS)
+    shape = (channels, BL_PARAMS)
+
+    def theta_of_u(u):
+        return u[channels:].reshape(shape)
+
+    def out_of(u, v, omega, a, sigma):
+        return np.concatenate((v, omega.reshape(-1), a))
+
+    return _backlash_inverse_system(
+        theta_of_u, names["ud"] + names["thetaN"], names["v"] + names["omegaN"] + names["aN"],
+        out_of, channels, m_min, check_dt(dt), check_tau(tau), name,
+    )
+
+
+# --------------------------------------------------------------------------------- hysteresis
+
+
+def hysteresis(
+    m: ArrayLike, mt: ArrayLike, cr: ArrayLike, cl: ArrayLike, *, dt: float = 0,
+    tau: float = DEFAULT_TAU, name: str = "hysteresis",
+) -> control.NonlinearIOSystem:
+    """Piecewise-linear hysteresis actuator with memory state (see :mod:`blocks.hysteresis_model`).
+
+    State ``q[i]`` (memory, ``u = mt v + q`` on an inner segment).  Discrete time: exact,
+    ``q[k] = clip(q[k-1], (m - mt) v - m cr, (m - mt) v - m cl)``, ``u = mt v + q[k]``.
+    Continuous time: ``dq/dt = (clip(q, ...) - q)/tau``, output ``mt v + clip(q, ...)``.
+
+    Parameters
+    ----------
+    m, mt, cr, cl : float or sequence of float
+        Per-channel outer slope, inner slope (``0 < mt < m``) and crossings (``cr > cl``).
+    dt : float, optional
+        0 for continuous time (default) or the sampling time.
+    tau : float, optional
+        Relaxation time constant of the continuous-time memory.
+    name : str, optional
+        System name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``v[i]``, outputs ``u[i]``, states ``q[i]``.
+
+    Examples
+    --------
+    >>> sys = hysteresis(1.0, 0.5, 0.5, -0.5, dt=1)
+    >>> resp = control.input_output_response(sys, np.arange(4), [0.0, 2.0, 1.0, 0.0], X0=0.0)
+    >>> np.asarray(resp.outputs)
+    array([0. , 1.5, 1. , 0.5])
+    """
+    m, mt, cr, cl = validate_hysteresis(m, mt, cr, cl)
+    channels = m.size
+    dt = check_dt(dt)
+    tau = check_tau(tau)
+
+    def memory(x, u):
+        return hysteresis_memory(u, x, m, mt, cr, cl)
+
+    def outfcn(t, x, u, params):
+        return mt * u + hysteresis_memory(u, x, m, mt, cr, cl)
+
+    return _nonlinear(
+        _memory_dynamics(memory, dt, tau), outfcn, channel_names("v", channels),
+        channel_names("u", channels), channel_names("q", channels), dt, name,
+    )
+
+
+def _hysteresis_inverse_system(theta_of_u, inputs, outputs, out_of, channels, m_min, dt, tau,
+                               name):
+    def outfcn(t, x, u, params):
+        return out_of(u, *hysteresis_inverse_regressor(u[:channels], x, theta_of_u(u), m_min))
+
+    if dt == 0:
+        def updfcn(t, x, u, params):
+            return (hysteresis_inverse_regressor(u[:channels], x, theta_of_u(u), m_min)[3]
+                    - x) / tau
+    else:
+        def updfcn(t, x, u, params):
+            return hysteresis_inverse_regressor(u[:channels], x, theta_of_u(u), m_min)[3]
+
+    return _nonlinear(updfcn, outfcn, inputs, outputs, channel_names("q_hat", channels), dt, name)
+
+
+def hysteresis_inverse(
+    m: ArrayLike, mt: ArrayLike, cr: ArrayLike, cl: ArrayLike, *, dt: float = 0,
+    tau: float = DEFAULT_TAU, name: str = "hysteresis_inverse",
+) -> control.NonlinearIOSystem:
+    """Hysteresis inverse with fixed parameters (eqs. (7)-(8)).
+
+    State ``q_hat[i]``, the inverse's copy of the actuator memory; the output ``v`` is the
+    unique input at which the model with memory ``q_hat`` produces ``ud``.  Correct
+    initialisation for ``series(inverse, hysteresis)``: ``q_hat(0) = q(0)`` (and equal ``tau``).
+
+    Parameters
+    ----------
+    m, mt, cr, cl : float or sequence of float
+        The (believed) hysteresis parameters, validated as in :func:`hysteresis`.
+    dt : float, optional
+        0 (continuous, default) or the sampling time.
+    tau : float, optional
+        Relaxation time constant of ``q_hat`` in continuous time.
+    name : str, optional
+        System name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``ud[i]``, outputs ``v[i]``, states ``q_hat[i]``.
+
+    Examples
+    --------
+    >>> p = (1.0, 0.5, 0.5, -0.5)
+    >>> ser = control.series(hysteresis_inverse(*p, dt=1), hysteresis(*p, dt=1))
+    >>> resp = control.input_output_response(ser, np.arange(4), [0.0, 1.5, 1.0, 0.5], X0=0.0)
+    >>> np.asarray(resp.outputs)
+    array([0. , 1.5, 1. , 0.5])
+    """
+    m, mt, cr, cl = validate_hysteresis(m, mt, cr, cl)
+    channels = m.size
+    theta = np.stack([m, m * cr, m * cl, mt], axis=-1)
+
+    def out_of(u, v, omega, a, q):
+        return v
+
+    return _hysteresis_inverse_system(
+        lambda u: theta, channel_names("ud", channels), channel_names("v", channels), out_of,
+        channels, _TINY, check_dt(dt), check_tau(tau), name,
+    )
+
+
+def adaptive_hysteresis_inverse(
+    channels: int = 1, *, m_min: float = DEFAULT_M_MIN, dt: float = 0, tau: float = DEFAULT_TAU,
+    name: str = "adaptive_hysteresis_inverse",
+) -> control.NonlinearIOSystem:
+    """Adaptive hysteresis inverse driven by estimates ``thetaN`` (eqs. (7)-(9)).
+
+    Per channel ``thetaN[4i:4i+4]`` estimates ``[m, m cr, m cl, mt]``; regressor ``omegaN`` is
+    ``[v, -1, 0, 0]`` (lower line), ``[v, 0, -1, 0]`` (upper line) or ``[0, 0, 0, v]`` (inner
+    segment) and ``aN = q_hat`` on an inner segment plus the projection-floor correction, so
+    ``ud = thetaN^T omegaN + aN``.  Both slope estimates are floored at ``m_min``.
+
+    Parameters
+    ----------
+    channels : int, optional
+        Number of channels ``M``.
+    m_min : float, optional
+        Projection floor of the slope estimates ``m`` and ``mt`` (``> 0``).
+    dt : float, optional
+        0 (continuous, default) or the sampling time.
+    tau : float, optional
+        Relaxation time constant of ``q_hat`` in continuous time.
+    name : str, optional
+        System name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``ud[i]``, ``thetaN[k]``; outputs ``v[i]``, ``omegaN[k]``, ``aN[i]``; states
+        ``q_hat[i]``.
+
+    Examples
+    --------
+    >>> inv = adaptive_hysteresis_inverse(1, dt=1)
+    >>> inv.output(0, [0.0], [0.25, 1.0, 0.5, -0.5, 0.5])  # inner segment: v = ud/mt
+    array([ 0.5,  0. , -0. , -0. ,  0.5,  0. ])
+    """
+    channels = _check_channels(channels)
+    m_min = check_m_min(m_min)
+    names = adaptive_signal_names(channels, HY_PARAMS)
+    shape = (channels, HY_PARAMS)
+
+    def theta_of_u(u):
+        return u[channels:].reshape(shape)
+
+    def out_of(u, v, omega, a, q):
+        return np.concatenate((v, omega.reshape(-1), a))
+
+    return _hysteresis_inverse_system(
+        theta_of_u, names["ud"] + names["thetaN"], names["v"] + names["omegaN"] + names["aN"],
+        out_of, channels, m_min, check_dt(dt), check_tau(tau), name,
+    )

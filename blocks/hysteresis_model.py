@@ -1,0 +1,302 @@
+"""Piecewise-linear hysteresis actuator characteristic, its inverse and parametrizations.
+
+Characteristic (a piecewise-linear hysteresis in the sense of Tao & Kokotović (1995), used
+channel-wise by Tao & Burkholder (2011), eqs. (5)-(6)).  Parameters: outer slope ``m > 0``,
+inner slope ``0 < m_t < m``, crossings ``c_r > c_l``.
+
+* lower (ascending) line ``u = m (v - c_r)``, followed while ``v`` increases and pushes;
+* upper (descending) line ``u = m (v - c_l)``, followed while ``v`` decreases and pushes;
+* inside the band between them ``u`` moves along an inner segment of slope ``m_t``,
+  ``u = m_t v + q``, whose offset ``q`` is the memory.
+
+Reversing inside the band therefore gives a minor loop along inner segments, and the outer
+loop is the parallelogram with sides on the two lines.  ``m_t -> 0`` is the backlash of
+:mod:`blocks.backlash_model`.  Equivalently ``u = m_t v + P(v; q)``, ``P`` a play operator of
+slope ``m - m_t`` on the memory ``q = u - m_t v``:
+
+``q <- clip(q, (m - m_t) v - m c_r, (m - m_t) v - m c_l)``, ``u = m_t v + q``.
+
+Discrete time (exact): state ``q[k-1]`` (explicit initial memory ``q0``; ``q0 = u0 - m_t v0``
+for an initial output ``u0`` at input ``v0``).  Continuous time: ``dq/dt = (clip(q, band_q(v)) -
+q)/tau``, output ``u = m_t v + clip(q, band_q(v))`` (always in the band; ``O(tau)`` from the
+exact operator, which it approaches as ``tau -> 0``).
+
+Parametrization: ``theta* = [m, m c_r, m c_l, m_t]``; ``u = theta*^T omega* + a*`` with
+``omega* = [(chi_r + chi_l) v, -chi_r, -chi_l, chi_t v]``, ``a* = chi_t q`` (``chi_r``/``chi_l``
+mark the pushed lower/upper line, ``chi_t = 1 - chi_r - chi_l`` the inner segment).
+
+Inverse (eqs. (7)-(9)) with estimate ``theta`` and memory estimate ``q_hat``: the model with
+memory ``q_hat`` is strictly increasing in ``v``, so it is inverted exactly by
+
+``v = min(max(v_t, v_u), v_l)``, ``v_t = (u_d - q_hat)/theta_bar_4``,
+``v_u = (u_d + theta_3)/theta_bar_1``, ``v_l = (u_d + theta_2)/theta_bar_1``
+
+(``theta_bar_1 = max(theta_1, m_min)``, ``theta_bar_4 = max(theta_4, m_min)``, the projection
+floor), with ``omega = [v, -1, 0, 0]`` on the lower line, ``[v, 0, -1, 0]`` on the upper line,
+``[0, 0, 0, v]`` on an inner segment, ``a = chi_t q_hat + (theta_bar - theta)^T omega``, so
+``u_d = theta^T omega + a`` exactly.  Memory update ``q_hat <- u_d - theta_bar_4 v`` (discrete)
+or ``dq_hat/dt = (u_d - theta_bar_4 v - q_hat)/tau`` (continuous) -- the same equation as the
+model's memory, so with ``theta = theta*``, equal ``tau`` and ``q_hat(0) = q(0)`` the series
+inverse -> model is the identity and ``d_N = 0``.
+
+Bound on ``d_N = theta*^T (omega* - omega) + a* - a`` (estimates above the floor): on a line
+``|d_N| <= m (c_r - c_l)`` (the output lies in the true band); on an inner segment ``d_N = q -
+q_hat`` with ``q`` in the true and ``q_hat`` in the estimated memory band, so
+``|d_N| <= |Delta| |v| + max(|theta_2 - m c_l|, |m c_r - theta_3|)``,
+``Delta = (m - m_t) - (theta_1 - theta_4)``.  Below the floor add ``|(theta_bar - theta)^T omega|``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from blocks._params import DEFAULT_M_MIN, channel_array, check_m_min, check_positive
+
+__all__ = [
+    "Hysteresis",
+    "hysteresis_memory",
+    "hysteresis_response",
+    "hysteresis_model_regressor",
+    "hysteresis_inverse_regressor",
+    "hysteresis_disturbance_bound",
+    "validate_hysteresis",
+]
+
+#: Number of parameters per channel.
+N_PARAMS = 4
+
+
+def validate_hysteresis(m, mt, cr, cl, channels: int | None = None):
+    """Check hysteresis parameters; return float arrays of shape ``(M,)``.
+
+    Raises
+    ------
+    ValueError
+        ``m <= 0``, ``mt <= 0``, ``mt >= m``, ``cr <= cl`` or inconsistent lengths (the message
+        names the parameter).
+    """
+    if channels is None:
+        sizes = {np.size(p) for p in (m, mt, cr, cl) if np.ndim(p) > 0}
+        if len(sizes) > 1:
+            raise ValueError(
+                "hysteresis parameters m, mt, cr, cl have inconsistent lengths "
+                f"{[np.size(p) for p in (m, mt, cr, cl)]}"
+            )
+        channels = sizes.pop() if sizes else 1
+    m_a = channel_array("m", m, channels)
+    mt_a = channel_array("mt", mt, channels)
+    cr_a = channel_array("cr", cr, channels)
+    cl_a = channel_array("cl", cl, channels)
+    check_positive("m", m_a)
+    check_positive("mt", mt_a)
+    if np.any(mt_a >= m_a):
+        raise ValueError(
+            f"parameter mt (inner slope) must be below m, got mt={mt_a.tolist()}, m={m_a.tolist()}"
+        )
+    if np.any(cr_a <= cl_a):
+        raise ValueError(
+            f"parameter cr (right crossing) must exceed cl (left crossing), got cr={cr_a.tolist()}"
+            f", cl={cl_a.tolist()}"
+        )
+    return m_a, mt_a, cr_a, cl_a
+
+
+def hysteresis_memory(v: ArrayLike, q: ArrayLike, m, mt, cr, cl) -> np.ndarray:
+    """New memory ``clip(q, (m - mt) v - m cr, (m - mt) v - m cl)``; the output is ``mt v + it``.
+
+    Examples
+    --------
+    >>> v = np.array([0.0, 2.0, -2.0])
+    >>> q = hysteresis_memory(v, 0.0, 1.0, 0.25, 0.5, -0.5)
+    >>> 0.25 * v + q
+    array([ 0. ,  1.5, -1.5])
+    """
+    v = np.asarray(v, dtype=float)
+    k = m - mt
+    return np.minimum(np.maximum(q, k * v - m * cr), k * v - m * cl)
+
+
+def hysteresis_response(v: ArrayLike, q0: ArrayLike, m, mt, cr, cl) -> np.ndarray:
+    """Exact discrete-time hysteresis output for the samples ``v[k]`` (time along axis 0).
+
+    Examples
+    --------
+    >>> hysteresis_response([0.0, 1.0, 2.0, 1.0], 0.0, 1.0, 0.5, 0.5, -0.5)
+    array([0. , 0.5, 1.5, 1. ])
+    """
+    v = np.asarray(v, dtype=float)
+    out = np.empty(np.broadcast_shapes(v.shape, (1,) + np.shape(q0)))
+    q = np.asarray(q0, dtype=float)
+    k = m - mt
+    lo = k * v - m * cr
+    hi = k * v - m * cl
+    for i in range(v.shape[0]):
+        q = np.minimum(np.maximum(q, lo[i]), hi[i])
+        out[i] = mt * v[i] + q
+    return out
+
+
+def hysteresis_model_regressor(
+    v: ArrayLike, q: ArrayLike, m, mt, cr, cl
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(omega*, a*)`` with output ``= theta*^T omega* + a*`` for input ``v``, memory ``q``."""
+    v = np.asarray(v, dtype=float)
+    q = np.asarray(q, dtype=float)
+    k = m - mt
+    chi_r = (q < k * v - m * cr).astype(float)
+    chi_l = (q > k * v - m * cl).astype(float)
+    chi_t = 1.0 - chi_r - chi_l
+    omega = np.stack(np.broadcast_arrays((chi_r + chi_l) * v, -chi_r, -chi_l, chi_t * v), axis=-1)
+    return omega, chi_t * q
+
+
+def hysteresis_inverse_regressor(
+    ud: ArrayLike, q_hat: ArrayLike, theta: ArrayLike, m_min: float = DEFAULT_M_MIN
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Hysteresis inverse: ``(v, omega, a, q_hat_new)`` for ``ud``, memory ``q_hat``, ``theta``.
+
+    Examples
+    --------
+    >>> theta = [1.0, 0.5, -0.5, 0.5]
+    >>> v, omega, a, q = hysteresis_inverse_regressor([0.5, 0.0], [0.0, 0.0], theta)
+    >>> v, q
+    (array([1., 0.]), array([0., 0.]))
+    >>> omega @ theta + a
+    array([0.5, 0. ])
+    """
+    ud = np.asarray(ud, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    t1 = np.maximum(theta[..., 0], m_min)
+    t4 = np.maximum(theta[..., 3], m_min)
+    v_in = (ud - q_hat) / t4
+    v_up = (ud + theta[..., 2]) / t1  # upper line: smallest admissible v
+    v_lo = (ud + theta[..., 1]) / t1  # lower line: largest admissible v
+    v_max = np.maximum(v_in, v_up)
+    on_r = v_max > v_lo
+    on_l = ~on_r & (v_up > v_in)
+    v = np.where(on_r, v_lo, v_max)
+    chi_r = on_r.astype(float)
+    chi_l = on_l.astype(float)
+    chi_t = 1.0 - chi_r - chi_l
+    line_v = (chi_r + chi_l) * v
+    omega = np.stack(np.broadcast_arrays(line_v, -chi_r, -chi_l, chi_t * v), axis=-1)
+    a = chi_t * q_hat + (t1 - theta[..., 0]) * line_v + (t4 - theta[..., 3]) * chi_t * v
+    return v, omega, a, ud - t4 * v
+
+
+def hysteresis_disturbance_bound(
+    v: ArrayLike, theta: ArrayLike, m, mt, cr, cl, m_min: float = DEFAULT_M_MIN
+) -> np.ndarray:
+    """Bound on ``|d_N + (theta_bar - theta)^T omega|`` at inverse output ``v`` (module doc).
+
+    Examples
+    --------
+    >>> float(hysteresis_disturbance_bound(3.0, [1.0, 0.5, -0.5, 0.5], 1.0, 0.5, 0.5, -0.5))
+    1.0
+    """
+    v = np.asarray(v, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    t1 = np.maximum(theta[..., 0], m_min)
+    t4 = np.maximum(theta[..., 3], m_min)
+    delta = (m - mt) - (t1 - t4)
+    inner = np.abs(delta * v) + np.maximum(np.abs(theta[..., 1] - m * cl),
+                                           np.abs(m * cr - theta[..., 2]))
+    return np.maximum(m * (cr - cl), inner)
+
+
+class Hysteresis:
+    """Piecewise-linear hysteresis of one actuator channel (see the module docstring).
+
+    Parameters
+    ----------
+    m : float
+        Slope of the two outer lines, positive.
+    mt : float
+        Slope of the inner segments, ``0 < mt < m``.
+    cr, cl : float
+        Crossings of the lower and upper line with ``u = 0``, ``cr > cl``.
+
+    Raises
+    ------
+    ValueError
+        Invalid parameter (named in the message).
+
+    Examples
+    --------
+    >>> h = Hysteresis(m=1.0, mt=0.5, cr=0.5, cl=-0.5)
+    >>> h.theta
+    array([ 1. ,  0.5, -0.5,  0.5])
+    >>> h.response([0.0, 1.0, 2.0, 1.0, 0.0], q0=0.0)  # up the lower line, back on a segment
+    array([0. , 0.5, 1.5, 1. , 0.5])
+    >>> ud = [0.0, 0.5, 1.5, 1.0, 0.5]
+    >>> h.response(h.inverse_response(ud, q0=0.0), q0=0.0)
+    array([0. , 0.5, 1.5, 1. , 0.5])
+    """
+
+    n_params = N_PARAMS
+
+    def __init__(self, m: float, mt: float, cr: float, cl: float) -> None:
+        for name, value in (("m", m), ("mt", mt), ("cr", cr), ("cl", cl)):
+            if np.ndim(value) != 0:
+                raise ValueError(
+                    f"parameter {name} of Hysteresis must be a scalar, got {value!r}"
+                )
+        m_a, mt_a, cr_a, cl_a = validate_hysteresis(m, mt, cr, cl, channels=1)
+        self.m, self.mt = float(m_a[0]), float(mt_a[0])
+        self.cr, self.cl = float(cr_a[0]), float(cl_a[0])
+
+    def __repr__(self) -> str:
+        return f"Hysteresis(m={self.m!r}, mt={self.mt!r}, cr={self.cr!r}, cl={self.cl!r})"
+
+    @property
+    def theta(self) -> np.ndarray:
+        """True parameter vector ``theta* = [m, m c_r, m c_l, m_t]``."""
+        return np.array([self.m, self.m * self.cr, self.m * self.cl, self.mt])
+
+    @property
+    def _p(self):
+        return self.m, self.mt, self.cr, self.cl
+
+    def memory(self, v: ArrayLike, q: ArrayLike) -> np.ndarray:
+        """New memory for input ``v`` and memory ``q``; the output is ``mt v + memory``."""
+        return hysteresis_memory(v, q, *self._p)
+
+    def step(self, v: ArrayLike, q: ArrayLike) -> np.ndarray:
+        """Output for input ``v`` and memory ``q``."""
+        return self.mt * np.asarray(v, dtype=float) + self.memory(v, q)
+
+    def response(self, v: ArrayLike, q0: float = 0.0) -> np.ndarray:
+        """Exact discrete-time response to the sequence ``v`` from memory ``q0``."""
+        return hysteresis_response(v, q0, *self._p)
+
+    def model_regressor(self, v: ArrayLike, q: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """``(omega*, a*)`` with ``step(v, q) = theta*^T omega* + a*``."""
+        return hysteresis_model_regressor(v, q, *self._p)
+
+    def inverse_step(
+        self, ud: ArrayLike, q_hat: ArrayLike, theta: ArrayLike | None = None,
+        m_min: float = DEFAULT_M_MIN,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(v, omega, a, q_hat_new)``, see :func:`hysteresis_inverse_regressor`."""
+        check_m_min(m_min)
+        theta = self.theta if theta is None else theta
+        return hysteresis_inverse_regressor(ud, q_hat, theta, m_min)
+
+    def inverse_response(
+        self, ud: ArrayLike, q0: float = 0.0, theta: ArrayLike | None = None,
+        m_min: float = DEFAULT_M_MIN,
+    ) -> np.ndarray:
+        """Discrete-time inverse output for the sequence ``ud`` from memory estimate ``q0``."""
+        ud = np.asarray(ud, dtype=float)
+        v = np.empty_like(ud)
+        q = q0
+        for k in range(ud.shape[0]):
+            v[k], _, _, q = self.inverse_step(ud[k], q, theta, m_min)
+        return v
+
+    def disturbance_bound(
+        self, v: ArrayLike, theta: ArrayLike, m_min: float = DEFAULT_M_MIN
+    ) -> np.ndarray:
+        """Bound on ``|d_N|`` at inverse output ``v``, see :func:`hysteresis_disturbance_bound`."""
+        return hysteresis_disturbance_bound(v, theta, *self._p, m_min)
