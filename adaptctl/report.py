@@ -23,7 +23,7 @@ import math
 import platform
 import sys
 import time
-import traceback
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -69,6 +69,8 @@ class ScenarioRecord:
         Figures, as POSIX paths relative to the report directory.
     error : str or None
         ``"ExceptionType: message"`` of a failed scenario.
+    warnings : list of str
+        Distinct warnings the run and the plotting emitted (``"Category: message"``).
     seconds : float
         Wall-clock time of the run and the plotting.
     """
@@ -82,6 +84,7 @@ class ScenarioRecord:
     text: str = ""
     plots: list[str] = field(default_factory=list)
     error: str | None = None
+    warnings: list[str] = field(default_factory=list)
     seconds: float = 0.0
 
     def as_json(self) -> dict[str, Any]:
@@ -94,6 +97,7 @@ class ScenarioRecord:
             "metrics": self.metrics,
             "plots": self.plots,
             "error": self.error,
+            "warnings": self.warnings,
             "seconds": round(self.seconds, 3),
         }
 
@@ -208,7 +212,9 @@ def run_scenario(scenario: Scenario, outdir: Path, options: Mapping[str, Any]) -
 
     An exception raised by the run or by the plotting is caught and recorded: the record's
     ``status`` is then ``"failed"`` and ``error`` holds the exception's type and message.
-    Metrics that are not JSON-serialisable also mark the scenario failed.
+    Metrics that are not JSON-serialisable also mark the scenario failed.  Warnings are
+    recorded, not printed.  PNG files left in the scenario's folder by an earlier report are
+    removed first, so the folder holds exactly this run's figures.
 
     Parameters
     ----------
@@ -235,34 +241,46 @@ def run_scenario(scenario: Scenario, outdir: Path, options: Mapping[str, Any]) -
         options=_jsonable(dict(options)),
     )
     start = time.perf_counter()
-    try:
-        result = scenario.run(**options)
-        record.text = str(result.summary)
-        record.metrics = _jsonable(dict(result.metrics))
-        if result.plot is not None:
-            figdir = outdir / scenario.name
-            figdir.mkdir(parents=True, exist_ok=True)
-            for path in result.plot(figdir):
-                path = Path(path)
-                if not path.is_absolute():
-                    path = figdir / path
-                if not path.is_file():
-                    raise FileNotFoundError(f"the plot function returned {path}, which is no file")
-                try:
-                    rel = path.resolve().relative_to(outdir.resolve())
-                except ValueError:
-                    raise ValueError(
-                        f"the plot function wrote {path} outside the report directory {outdir}"
-                    ) from None
-                record.plots.append(rel.as_posix())
-    except Exception as exc:  # a failing scenario is reported, never fatal to the report
-        record.status = "failed"
-        record.error = _error_text(exc)
-        record.text = record.text or "".join(traceback.format_exception_only(exc)).strip()
-    finally:
-        plt.close("all")
-        record.seconds = time.perf_counter() - start
+    figdir = outdir / scenario.name
+    with warnings.catch_warnings(record=True) as caught:  # the filters in force still apply
+        try:
+            result = scenario.run(**options)
+            record.text = str(result.summary)
+            record.metrics = _jsonable(dict(result.metrics))
+            if result.plot is not None:
+                figdir.mkdir(parents=True, exist_ok=True)
+                for stale in figdir.glob("*.png"):
+                    stale.unlink()
+                record.plots = _figures(result.plot(figdir), figdir, outdir)
+        except Exception as exc:  # a failing scenario is reported, never fatal to the report
+            record.status = "failed"
+            record.error = _error_text(exc)
+        finally:
+            plt.close("all")
+            record.seconds = time.perf_counter() - start
+    record.warnings = list(dict.fromkeys(
+        f"{w.category.__name__}: {w.message}" for w in caught
+    ))
     return record
+
+
+def _figures(paths: Iterable[str | Path], figdir: Path, outdir: Path) -> list[str]:
+    """Check the figures a plot function returned; their paths relative to ``outdir``."""
+    out = []
+    for path in paths:
+        path = Path(path)
+        if not path.is_absolute():
+            path = figdir / path
+        if not path.is_file():
+            raise FileNotFoundError(f"the plot function returned {path}, which is no file")
+        try:
+            rel = path.resolve().relative_to(outdir.resolve())
+        except ValueError:
+            raise ValueError(
+                f"the plot function wrote {path} outside the report directory {outdir}"
+            ) from None
+        out.append(rel.as_posix())
+    return out
 
 
 def _progress_enabled(progress: bool | None) -> bool:
@@ -616,6 +634,10 @@ def _scenario_html(record: ScenarioRecord) -> str:
         parts.append(f'<p class="papers"><b>Paper equations:</b> {_e(record.papers)}</p>')
     if record.error is not None:
         parts.append(f'<pre class="error">{_e(record.error)}</pre>')
+    if record.warnings:
+        items = "".join(f"<li><code>{_e(w)}</code></li>" for w in record.warnings)
+        parts.append(f'<details><summary>{len(record.warnings)} warning(s)</summary>'
+                     f"<ul>{items}</ul></details>")
     if record.metrics:
         parts.append("<h3>Metrics</h3>")
         parts.append(_metrics_html(record.metrics))

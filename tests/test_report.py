@@ -13,6 +13,7 @@ import subprocess
 import sys
 import termios
 import textwrap
+import warnings
 import zlib
 from html.parser import HTMLParser
 from pathlib import Path
@@ -182,6 +183,7 @@ def _static_run(size: int = 2) -> ScenarioResult:
 
 
 def _broken_run(t_final: float = 1.0) -> ScenarioResult:
+    warnings.warn("negative gain requested", RuntimeWarning, stacklevel=1)
     raise ValueError(f"gain must be positive, got -1 (t_final={t_final})")
 
 
@@ -211,7 +213,14 @@ TINY = {
 
 @pytest.fixture
 def tiny(monkeypatch):
-    monkeypatch.setattr(registry, "scenarios", lambda: dict(TINY))
+    """The registry holds just TINY (also for ``adaptctl run``, which binds the name itself)."""
+    import adaptctl.commands.run as run_command
+
+    def fake():
+        return dict(TINY)
+
+    monkeypatch.setattr(registry, "scenarios", fake)
+    monkeypatch.setattr(run_command, "scenarios", fake)
     return TINY
 
 
@@ -235,6 +244,7 @@ def test_tiny_report(tiny, tmp_path):
     assert not report.ok
     broken = next(r for r in report.records if r.name == "broken")
     assert broken.error == "ValueError: gain must be positive, got -1 (t_final=2.0)"
+    assert broken.warnings == ["RuntimeWarning: negative gain requested"]
     missing = next(r for r in report.records if r.name == "missing-plot")
     assert "FileNotFoundError" in missing.error and "never_written.png" in missing.error
 
@@ -262,6 +272,7 @@ def test_tiny_report(tiny, tmp_path):
     html = (tmp_path / "index.html").read_text()
     text = " ".join(page.text)
     assert "gain must be positive, got -1" in text
+    assert "RuntimeWarning: negative gain requested" in text
     assert "Test lag, eq. (1)" in text and "Test identity, eq. (2)" in text
     assert "2 of 4 scenarios failed" in text
     # records render as a grid (a row per design), matrices as matrices
@@ -377,7 +388,7 @@ def test_reference_report(reference_report):
     assert list(data["scenarios"]) == names
     for name, entry in data["scenarios"].items():
         assert set(entry) >= {"status", "summary", "papers", "options", "metrics", "plots",
-                              "error", "seconds"}
+                              "error", "warnings", "seconds"}
         assert entry["status"] == "ok" and entry["error"] is None
         assert entry["metrics"]["scenario"] == name
         assert entry["papers"], f"{name} names no paper equations"
