@@ -1,0 +1,733 @@
+"""Fast simulation of python-control interconnections.
+
+:func:`control.input_output_response` evaluates an :class:`control.InterconnectedSystem` by
+sweeping every subsystem repeatedly until the internal signals stop changing, copying arrays
+and parameter dictionaries on every call of the right-hand side. :func:`compile_system` does the
+block-diagram work once: it flattens nested interconnections into their leaf blocks, eliminates
+every linear (``StateSpace``) block symbolically so that all linear signal flow becomes a few
+matrix products, orders the nonlinear blocks topologically and resolves their parameters. The
+resulting right-hand side calls only the blocks' own update and output functions.
+:func:`simulate` integrates it with the same :func:`scipy.integrate.solve_ivp` settings that
+:func:`control.input_output_response` uses (or steps a discrete-time loop exactly), and returns
+a :class:`control.TimeResponseData`.
+"""
+
+from __future__ import annotations
+
+import bisect
+import dis
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import control
+import numpy as np
+import scipy.integrate
+from control.nlsys import InterconnectedSystem, NonlinearIOSystem
+
+__all__ = ["AlgebraicLoopError", "CompiledSystem", "compile_system", "simulate"]
+
+
+class AlgebraicLoopError(ValueError):
+    """The interconnection has an algebraic loop the compiled evaluation cannot resolve."""
+
+
+# --------------------------------------------------------------------------------------------
+# Leaves of the block diagram
+# --------------------------------------------------------------------------------------------
+
+_OPAQUE_NAMES = {"locals", "vars", "eval", "exec", "globals"}
+
+
+def _reads_argument(func: Callable, position: int) -> bool:
+    """Whether ``func`` may read its positional argument ``position`` (conservative).
+
+    The answer is ``False`` only when the argument provably never reaches the function body:
+    the compiled code neither loads nor captures it and does not introspect its frame.
+    """
+    code = getattr(func, "__code__", None)
+    if code is None and hasattr(func, "__func__"):
+        code = getattr(func.__func__, "__code__", None)
+        position += 1                                        # bound method: skip self
+    if code is None or position >= code.co_argcount:
+        return True
+    name = code.co_varnames[position]
+    if name in code.co_cellvars:
+        return True
+    for ins in dis.get_instructions(code):
+        arg = ins.argval
+        if ins.opname.endswith("FAST") or "FAST_" in ins.opname:
+            if arg == name or (isinstance(arg, tuple) and name in arg):
+                return True
+        if ins.opname in ("LOAD_GLOBAL", "LOAD_NAME") and arg in _OPAQUE_NAMES:
+            return True
+    return False
+
+
+@dataclass
+class _Leaf:
+    """One leaf block: where its states, inputs and outputs live in the flat problem."""
+
+    sys: Any
+    x0: int                       # first state index in the flat state vector
+    y0: int                       # first output index in the stacked leaf outputs
+    u0: int                       # first input index in the stacked leaf inputs
+    params: dict = field(default_factory=dict)
+
+    @property
+    def linear(self) -> bool:
+        return isinstance(self.sys, control.StateSpace)
+
+    @property
+    def xs(self) -> slice:
+        return slice(self.x0, self.x0 + self.sys.nstates)
+
+    def functions(self) -> _Functions:
+        """Output and update functions with their resolved parameters."""
+        sys, params = self.sys, self.params
+        base = (type(sys)._out is NonlinearIOSystem._out
+                and type(sys)._rhs is NonlinearIOSystem._rhs)
+        if not base:                                      # a subclass with its own evaluation
+            sys._update_params(params)
+            return _Functions(sys._out, sys._rhs, None, True, None)
+        if sys.outfcn is None:
+            ny = sys.nstates if sys.noutputs is None else sys.noutputs
+            return _Functions(None, sys.updfcn, params, False, ny)
+        return _Functions(sys.outfcn, sys.updfcn, params, _reads_argument(sys.outfcn, 2), None)
+
+
+def _is_leaf(sys) -> bool:
+    return not isinstance(sys, InterconnectedSystem) or isinstance(sys, control.StateSpace)
+
+
+def _collect_leaves(sys, params: dict | None, leaves: list, counters: list) -> None:
+    """Depth-first leaves in state order, with python-control's parameter resolution."""
+    if _is_leaf(sys):
+        current = dict(sys.params) if hasattr(sys, "params") else {}
+        current.update(params or {})
+        leaves.append(_Leaf(sys, counters[0], counters[1], counters[2], current))
+        counters[0] += sys.nstates
+        counters[1] += sys.noutputs
+        counters[2] += sys.ninputs
+        return
+    for sub in sys.syslist:
+        local = dict(sub.params)
+        local.update(sys.params)
+        local.update(params or {})
+        _collect_leaves(sub, local, leaves, counters)
+
+
+def _inverse_unit_minus(N: np.ndarray, what: str) -> np.ndarray:
+    """``(I - N)^{-1}``; a Neumann series when ``N`` is structurally nilpotent (exact zeros)."""
+    n = N.shape[0]
+    if n == 0:
+        return np.eye(0)
+    pattern = N != 0
+    power, reach = pattern.copy(), pattern.copy()
+    for _ in range(n):
+        if not power.any():
+            break
+        power = (power.astype(np.int64) @ pattern.astype(np.int64)) > 0
+        reach |= power
+    if not power.any():
+        inverse, term = np.eye(n), np.eye(n)
+        for _ in range(n):
+            term = term @ N
+            if not term.any():
+                break
+            inverse = inverse + term
+        return inverse
+    M = np.eye(n) - N
+    cond = np.linalg.cond(M)
+    if not np.isfinite(cond) or cond > 1e12:
+        raise AlgebraicLoopError(
+            f"{what}: the linear algebraic loop is ill-posed (condition number of I - D K "
+            f"is {cond:.3g})")
+    return np.linalg.inv(M)
+
+
+def _wire(sys, leaves_iter, nb: int):
+    """Signal algebra of ``sys`` over the basis ``b`` of stacked leaf outputs.
+
+    Returns ``(E, T, L, K)`` with outputs ``y = E b + T u`` and stacked leaf inputs
+    ``u_leaf = L b + K u`` (``u`` = inputs of ``sys``).
+    """
+    if _is_leaf(sys):
+        leaf = next(leaves_iter)
+        E = np.zeros((sys.noutputs, nb))
+        E[:, leaf.y0:leaf.y0 + sys.noutputs] = np.eye(sys.noutputs)
+        return (E, np.zeros((sys.noutputs, sys.ninputs)),
+                np.zeros((sys.ninputs, nb)), np.eye(sys.ninputs))
+    parts = [_wire(sub, leaves_iter, nb) for sub in sys.syslist]
+    E_sub = np.vstack([p[0] for p in parts])
+    T_sub = _block_diag([p[1] for p in parts])
+    L_sub = np.vstack([p[2] for p in parts])
+    K_sub = _block_diag([p[3] for p in parts])
+    connect, inmap = sys.connect_map, sys.input_map
+    n_sub_out = E_sub.shape[0]
+    out_y, out_u = sys.output_map[:, :n_sub_out], sys.output_map[:, n_sub_out:]
+    inv = _inverse_unit_minus(connect @ T_sub, f"interconnection '{sys.name}'")
+    Ub, Uu = inv @ (connect @ E_sub), inv @ inmap
+    E = out_y @ (E_sub + T_sub @ Ub) + out_u @ Ub
+    T = (out_y @ T_sub + out_u) @ Uu
+    return E, T, L_sub + K_sub @ Ub, K_sub @ Uu
+
+
+def _block_diag(blocks: list[np.ndarray]) -> np.ndarray:
+    rows = sum(b.shape[0] for b in blocks)
+    cols = sum(b.shape[1] for b in blocks)
+    out = np.zeros((rows, cols))
+    r = c = 0
+    for b in blocks:
+        out[r:r + b.shape[0], c:c + b.shape[1]] = b
+        r, c = r + b.shape[0], c + b.shape[1]
+    return out
+
+
+def _strongly_connected(nodes: list[int], succ: dict[int, list[int]]) -> list[list[int]]:
+    """Tarjan's algorithm; components in reverse topological order of the successor graph."""
+    index: dict[int, int] = {}
+    low: dict[int, int] = {}
+    stack: list[int] = []
+    on: set[int] = set()
+    out: list[list[int]] = []
+    counter = [0]
+
+    def visit(v: int) -> None:
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in succ.get(v, []):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            out.append(sorted(comp))
+
+    for v in nodes:
+        if v not in index:
+            visit(v)
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# Compiled system
+# --------------------------------------------------------------------------------------------
+
+class CompiledSystem:
+    """A python-control system compiled into a flat right-hand side.
+
+    Built by :func:`compile_system`. The flat problem uses the work vector
+    ``z = [x, u, y_N]`` (states, external inputs, outputs of the nonlinear blocks): the inputs of
+    every block, the state derivatives of the linear blocks and the system outputs are fixed
+    matrices applied to ``z``; the nonlinear blocks are evaluated in topological order.
+
+    Attributes
+    ----------
+    sys : InputOutputSystem
+        The system that was compiled.
+    nstates, ninputs, noutputs : int
+        Dimensions, equal to those of ``sys``.
+    dt : float, True, 0 or None
+        Time base of ``sys``.
+    loops : list of list of str
+        Names of the nonlinear blocks forming structural algebraic loops, evaluated by
+        fixed-point sweeps as :func:`control.input_output_response` does (empty when the
+        diagram is acyclic, the usual case).
+    """
+
+    def __init__(self, sys, params: Mapping | None = None):
+        if isinstance(sys, control.TransferFunction):
+            sys = control.ss(sys)
+        if not isinstance(sys, NonlinearIOSystem):
+            raise ValueError(
+                f"sys must be a python-control input/output system, got {type(sys).__name__}")
+        if params is not None and not isinstance(params, Mapping):
+            raise ValueError(f"params must be a mapping, got {type(params).__name__}")
+        self.sys = sys
+        self.nstates, self.ninputs, self.noutputs = sys.nstates, sys.ninputs, sys.noutputs
+        self.dt = sys.dt
+        leaves: list[_Leaf] = []
+        counters = [0, 0, 0]
+        _collect_leaves(sys, dict(params) if params else None, leaves, counters)
+        nx, nb, nu = counters[0], counters[1], sys.ninputs
+        if nx != sys.nstates:
+            raise RuntimeError(f"flattened {nx} states, system has {sys.nstates}")
+        E, T, L, K = _wire(sys, iter(leaves), nb)
+        self._build(leaves, E, T, L, K, nx, nb, nu)
+
+    def _build(self, leaves, E, T, L, K, nx, nb, nu) -> None:
+        lin = [leaf for leaf in leaves if leaf.linear]
+        nonlin = [leaf for leaf in leaves if not leaf.linear]
+        yL = np.concatenate([np.arange(f.y0, f.y0 + f.sys.noutputs) for f in lin] or
+                            [np.zeros(0, int)]).astype(int)
+        yN = np.concatenate([np.arange(f.y0, f.y0 + f.sys.noutputs) for f in nonlin] or
+                            [np.zeros(0, int)]).astype(int)
+        uL = np.concatenate([np.arange(f.u0, f.u0 + f.sys.ninputs) for f in lin] or
+                            [np.zeros(0, int)]).astype(int)
+        nN = yN.size
+        nz = nx + nu + nN
+        self._nz, self._nx, self._nu = nz, nx, nu
+        # Linear leaf outputs: b_L = C_L x + D_L (L_LL b_L + L_LN b_N + K_L u)
+        C_L = np.zeros((yL.size, nx))
+        D_L = _block_diag([np.atleast_2d(f.sys.D).reshape(f.sys.noutputs, f.sys.ninputs)
+                           for f in lin]) if lin else np.zeros((0, 0))
+        r = 0
+        for f in lin:
+            C_L[r:r + f.sys.noutputs, f.xs] = f.sys.C
+            r += f.sys.noutputs
+        L_lin = L[uL]
+        inv = _inverse_unit_minus(D_L @ L_lin[:, yL], f"linear blocks of '{self.sys.name}'")
+        Z_L = inv @ np.hstack([C_L, D_L @ K[uL], D_L @ L_lin[:, yN]])
+        # The leaf-output basis as a function of z
+        Bz = np.zeros((nb, nz))
+        Bz[yL] = Z_L
+        Bz[yN, nx + nu:] = np.eye(nN)
+        Kz = np.zeros((K.shape[0], nz))
+        Kz[:, nx:nx + nu] = K
+        Win = L @ Bz + Kz
+        Tz = np.zeros((self.noutputs, nz))
+        Tz[:, nx:nx + nu] = T
+        self._Wout = E @ Bz + Tz
+        # Linear state derivatives (or next states)
+        X = np.zeros((nx, nz))
+        for f in lin:
+            if f.sys.nstates:
+                X[f.xs] = f.sys.B @ Win[f.u0:f.u0 + f.sys.ninputs]
+                X[f.xs, f.xs] += f.sys.A
+        self._X = X
+        # Nonlinear blocks: slots in z, dependency graph, evaluation order
+        slots, pos = [], nx + nu
+        for f in nonlin:
+            slots.append(slice(pos, pos + f.sys.noutputs))
+            pos += f.sys.noutputs
+        funcs = [f.functions() for f in nonlin]
+        W = [Win[f.u0:f.u0 + f.sys.ninputs] for f in nonlin]
+        succ: dict[int, list[int]] = {}
+        for j in range(len(nonlin)):
+            for i in range(len(nonlin)):
+                if funcs[i].feedthrough and W[j][:, slots[i]].any():
+                    succ.setdefault(i, []).append(j)
+        comps = _strongly_connected(list(range(len(nonlin))), succ)[::-1]
+
+        def is_loop(c):
+            return len(c) > 1 or c[0] in succ.get(c[0], [])
+        self.loops = [[nonlin[k].sys.name for k in c] for c in comps if is_loop(c)]
+        first = [k for k in range(len(nonlin)) if not funcs[k].feedthrough]
+        order = [[k] for k in first] + [c for c in comps if not (len(c) == 1 and c[0] in first)]
+        self._generate(nonlin, funcs, W, slots, order, is_loop)
+
+    def _generate(self, nonlin, funcs, W, slots, order, is_loop) -> None:
+        """Write the flat evaluation as Python source, compiled once."""
+        nx, nu, nz = self._nx, self._nu, self._nz
+        ns: dict[str, Any] = {"_empty": np.empty, "_ravel": np.ravel, "_X": self._X,
+                              "_Wout": self._Wout, "_Loop": AlgebraicLoopError,
+                              "_settle": _settle}
+
+        def xs(f):
+            return f"x[{f.x0}:{f.x0 + f.sys.nstates}]"
+
+        def inp(k):
+            expr, value = _gather_source(W[k], k)
+            if value is not None:
+                ns[f"_g{k}"] = value
+            return expr
+
+        def call(k, which, u_expr):
+            fn = funcs[k]
+            f = getattr(fn, which)
+            ns[f"_{which[0]}{k}"] = f
+            if which == "output" and fn.passthrough is not None:
+                return f"x[{nonlin[k].x0}:{nonlin[k].x0 + fn.passthrough}]"
+            if fn.params is None:
+                return f"_{which[0]}{k}(t, {xs(nonlin[k])}, {u_expr})"
+            ns[f"_p{k}"] = fn.params
+            return f"_{which[0]}{k}(t, {xs(nonlin[k])}, {u_expr}, _p{k})"
+
+        def assign(target, expr):
+            return [f"    _r = {expr}", "    try:", f"        {target} = _r",
+                    "    except ValueError:", f"        {target} = _ravel(_r)"]
+
+        lines = [f"    z = _empty({nz})", f"    z[:{nx}] = x"]
+        head = list(lines)
+        if nu:
+            lines.append(f"    z[{nx}:{nx + nu}] = u")
+            head.append(f"    z[{nx}:{nx + nu}] = _ufun(t)")
+        body = []
+        for g, comp in enumerate(order):
+            if is_loop(comp):
+                ops = []
+                for k in comp:
+                    ns[f"_g{k}"] = None
+                    ops.append((_three_argument(funcs[k]), nonlin[k].xs,
+                                _gather_callable(W[k]), slots[k]))
+                ns[f"_loop{g}"] = (ops, [nonlin[k].sys.name for k in comp])
+                body.append(f"    _settle(t, x, z, *_loop{g})")
+                continue
+            k = comp[0]
+            if funcs[k].feedthrough:
+                u_expr = inp(k)
+            else:
+                ns[f"_zero{k}"] = np.zeros(nonlin[k].sys.ninputs)
+                u_expr = f"_zero{k}"
+            sl = slots[k]
+            body += assign(f"z[{sl.start}:{sl.stop}]", call(k, "output", u_expr))
+        signals = lines + body + ["    return z"]
+        finish = ["    xdot = _X @ z" if nx else "    xdot = _empty(0)"]
+        for k, f in enumerate(nonlin):
+            if f.sys.nstates:
+                finish += assign(f"xdot[{f.x0}:{f.x0 + f.sys.nstates}]",
+                                 call(k, "update", inp(k)))
+        finish.append("    return xdot")
+        source = "\n".join(
+            ["def _signals(t, x, u):"] + signals
+            + ["def _finish(t, x, z):"] + finish
+            + ["def _rhs(t, x):"] + head + body + finish)
+        self._source, self._namespace = source, ns
+        self._code = compile(source, f"<compiled {self.sys.name}>", "exec")
+        local = dict(ns, _ufun=None)
+        exec(self._code, local)
+        self._signals, self._finish = local["_signals"], local["_finish"]
+
+    # ----------------------------------------------------------------------------------------
+    def dynamics(self, t: float, x: np.ndarray, u=()) -> np.ndarray:
+        """State derivative (continuous time) or next state (discrete time).
+
+        Same value as ``sys.dynamics(t, x, u, params)`` of the compiled system.
+        """
+        x = np.asarray(x, dtype=float).reshape(-1)
+        return self._finish(t, x, self._signals(t, x, np.asarray(u, dtype=float).reshape(-1)))
+
+    def output(self, t: float, x: np.ndarray, u=()) -> np.ndarray:
+        """System outputs at time ``t`` (same value as ``sys.output(t, x, u, params)``)."""
+        x = np.asarray(x, dtype=float).reshape(-1)
+        return self._Wout @ self._signals(t, x, np.asarray(u, dtype=float).reshape(-1))
+
+    def step(self, t: float, x: np.ndarray, u=()) -> tuple[np.ndarray, np.ndarray]:
+        """Outputs and right-hand side from one evaluation of the diagram."""
+        z = self._signals(t, x, u)
+        return self._Wout @ z, self._finish(t, x, z)
+
+    def outputs(self, times: np.ndarray, states: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+        """Outputs along a trajectory (columns of ``states`` and ``inputs`` at ``times``)."""
+        nx, nu = self._nx, self._nu
+        if self._nz == nx + nu:                        # linear signal flow: one product
+            return self._Wout @ np.vstack([states, inputs]) if self._nz else \
+                np.zeros((self.noutputs, len(times)))
+        Z = np.empty((self._nz, len(times)))
+        for k, t in enumerate(times):
+            Z[:, k] = self._signals(t, states[:, k], inputs[:, k])
+        return self._Wout @ Z
+
+    def rhs(self, ufun: Callable[[float], np.ndarray] | None = None):
+        """``f(t, x)`` for :func:`scipy.integrate.solve_ivp`, inputs given by ``ufun(t)``.
+
+        Without ``ufun`` the external inputs are zero.
+        """
+        if ufun is None:
+            zero = np.zeros(self._nu)
+
+            def ufun(t):
+                return zero
+        local = dict(self._namespace, _ufun=ufun)
+        exec(self._code, local)
+        return local["_rhs"]
+
+
+@dataclass
+class _Functions:
+    output: Callable
+    update: Callable
+    params: dict | None           # None: the callables take (t, x, u)
+    feedthrough: bool
+    passthrough: int | None       # output = x[:passthrough] (outfcn=None)
+
+
+def _three_argument(fn: _Functions) -> Callable:
+    if fn.passthrough is not None:
+        n = fn.passthrough
+        return lambda t, x, u: x[:n]
+    if fn.params is None:
+        return fn.output
+    f, p = fn.output, fn.params
+    return lambda t, x, u: f(t, x, u, p)
+
+
+def _gather_source(W: np.ndarray, k: int) -> tuple[str, Any]:
+    """Source text evaluating ``W @ z``, and the constant it needs (or None)."""
+    if W.shape[0] == 0:
+        return "_empty(0)", None
+    nonzero = W != 0
+    if (nonzero.sum(axis=1) == 1).all() and (W[nonzero] == 1).all():
+        idx = np.argmax(nonzero, axis=1)
+        if (np.diff(idx) == 1).all():
+            return f"z[{int(idx[0])}:{int(idx[-1]) + 1}]", None
+        return f"z[_g{k}]", idx
+    return f"_g{k} @ z", np.ascontiguousarray(W)
+
+
+def _gather_callable(W: np.ndarray) -> Callable:
+    expr, value = _gather_source(W, 0)
+    return eval(f"lambda z: {expr}", {"_empty": np.empty, "_g0": value})
+
+
+def _settle(t, x, z, ops, names) -> None:
+    """Fixed-point evaluation of an algebraic-loop group (python-control's scheme)."""
+    for op in ops:
+        z[op[3]] = 0.0
+    previous = None
+    for _ in range(len(ops) + 2):                   # n + 1 sweeps, then the final check
+        current = [np.array(op[2](z)) for op in ops]
+        if previous is not None and all(
+                np.array_equal(a, b) for a, b in zip(current, previous, strict=True)):
+            return
+        for op, uk in zip(ops, current, strict=True):
+            z[op[3]] = np.ravel(op[0](t, x[op[1]], uk))
+        previous = current
+    raise AlgebraicLoopError(
+        f"algebraic loop detected among subsystems {names}: their outputs did not settle "
+        f"at t={t:g}")
+
+
+def compile_system(sys, params: Mapping | None = None) -> CompiledSystem:
+    """Compile a python-control system into a flat right-hand side.
+
+    Parameters
+    ----------
+    sys : control.InterconnectedSystem, control.NonlinearIOSystem or control.StateSpace
+        The system; nested interconnections are flattened into their leaf blocks.
+    params : dict, optional
+        Parameter values, resolved for every block exactly as
+        :func:`control.input_output_response` does (block defaults, then the
+        interconnection's parameters, then ``params``).
+
+    Returns
+    -------
+    CompiledSystem
+        With ``dynamics(t, x, u)``, ``output(t, x, u)`` and ``rhs(ufun)``.
+
+    Raises
+    ------
+    ValueError
+        If ``sys`` is not an input/output system.
+    AlgebraicLoopError
+        If a loop of linear feedthrough is ill-posed (``I - D K`` singular).
+
+    Notes
+    -----
+    Linear blocks (``StateSpace``, including linear interconnections) are eliminated exactly:
+    a well-posed loop of linear feedthrough is solved rather than iterated. A nonlinear block
+    has feedthrough unless its output function provably never reads its input argument (for
+    example ``outfcn=None`` or ``lambda t, x, u, params: x``). A loop through nonlinear blocks
+    with feedthrough is evaluated by fixed-point sweeps like python-control, and raises
+    :class:`AlgebraicLoopError` if the signals do not settle.
+
+    Examples
+    --------
+    >>> import control, numpy as np
+    >>> from analysis import compile_system
+    >>> plant = control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], inputs="u", outputs="y")
+    >>> sat = control.nlsys(None, lambda t, x, u, p: np.clip(u, -1, 1), inputs="e",
+    ...                     outputs="u", name="sat")
+    >>> err = control.summing_junction(["r", "-y"], "e")
+    >>> loop = control.interconnect([plant, sat, err], inplist="r", outlist="y")
+    >>> fast = compile_system(loop)
+    >>> fast.dynamics(0.0, [0.5], [3.0]), loop.dynamics(0.0, [0.5], [3.0])
+    (array([0.5]), array([0.5]))
+    """
+    return CompiledSystem(sys, params)
+
+
+def _input_array(inputs, T: np.ndarray, ninputs: int) -> np.ndarray:
+    """Inputs as an ``(ninputs, len(T))`` array, with python-control's broadcasting rules."""
+    nt = T.size
+    if isinstance(inputs, (tuple, list)) and len(inputs) != nt:
+        parts = []
+        for i, u in enumerate(inputs):
+            u = np.asarray(u, dtype=float)
+            if u.ndim == 0 or (u.ndim == 1 and u.shape[0] != nt):
+                u = np.outer(u, np.ones(nt))
+            elif not ((u.ndim == 1 and u.shape[0] == nt) or (u.ndim == 2 and u.shape[1] == nt)):
+                raise ValueError(f"input element {i} has inconsistent shape {u.shape}")
+            parts.append(np.atleast_2d(u))
+        U = np.vstack(parts) if parts else np.zeros((0, nt))
+    else:
+        U = np.asarray(inputs, dtype=float)
+        if U.ndim == 0:
+            U = np.full((ninputs, nt), float(U))
+    if ninputs == 1 and U.shape == (nt,):
+        U = U.reshape(1, nt)
+    if U.shape != (ninputs, nt):
+        raise ValueError(
+            f"inputs must have shape ({ninputs}, {nt}) for {ninputs} inputs and {nt} time "
+            f"points, got {U.shape}")
+    if not np.all(np.isfinite(U)):
+        raise ValueError("inputs contain non-finite values")
+    return U
+
+
+def _initial_state(X0, nstates: int) -> np.ndarray:
+    """Initial state, flattened and zero-padded as python-control does."""
+    if isinstance(X0, (tuple, list)):
+        x0 = np.concatenate([np.asarray(v, dtype=float).reshape(-1) for v in X0] or [[]])
+    elif np.isscalar(X0):
+        x0 = np.full(nstates, float(X0))
+    else:
+        x0 = np.asarray(X0, dtype=float).reshape(-1)
+    if x0.size > nstates:
+        raise ValueError(f"X0 has {x0.size} entries, the system has {nstates} states")
+    if x0.size < nstates:
+        x0 = np.concatenate([x0, np.zeros(nstates - x0.size)])
+    if not np.all(np.isfinite(x0)):
+        raise ValueError(f"X0 contains non-finite values: {x0}")
+    return x0
+
+
+def _interpolator(T: np.ndarray, U: np.ndarray) -> Callable[[float], np.ndarray]:
+    """Linear interpolation of the inputs, the same formula as python-control's."""
+    if U.shape[0] == 0:
+        empty = np.zeros(0)
+        return lambda t: empty
+    if (U == U[:, :1]).all():
+        constant = U[:, 0].copy()
+        return lambda t: constant
+    rows = [np.ascontiguousarray(U[:, k]) for k in range(U.shape[1])]
+    times = T.tolist()
+    last = len(times) - 1
+
+    def ufun(t):
+        idx = min(max(bisect.bisect_left(times, t), 1), last)
+        a = (t - times[idx - 1]) / (times[idx] - times[idx - 1])
+        return rows[idx - 1] * (1.0 - a) + rows[idx] * a
+    return ufun
+
+
+def simulate(sys, timepts, inputs=0.0, X0=0.0, params: Mapping | None = None, *,
+             solve_ivp_kwargs: Mapping | None = None, ignore_errors: bool = False,
+             return_states: bool = False, squeeze: bool | None = None,
+             **kwargs) -> control.TimeResponseData:
+    """Simulate a python-control system through its compiled right-hand side.
+
+    A drop-in replacement for :func:`control.input_output_response` that evaluates the
+    interconnection through :func:`compile_system`: same arguments, same solver defaults
+    (:func:`scipy.integrate.solve_ivp`, ``method='RK45'``, ``t_eval=timepts``), same input
+    interpolation, and the same :class:`control.TimeResponseData` result. Discrete-time
+    systems are stepped exactly, one sample per time point. Blocks with memory (such as a
+    backlash written with a real state) are integrated through their own update functions, so
+    they stay exact.
+
+    Parameters
+    ----------
+    sys : control.InterconnectedSystem, control.NonlinearIOSystem or control.StateSpace
+        System to simulate.
+    timepts : array_like
+        Increasing time points at which the inputs are given and the response is returned.
+    inputs : array_like, list or float, optional
+        Inputs, broadcast like :func:`control.input_output_response` (default 0).
+    X0 : array_like, list or float, optional
+        Initial state; a list is flattened and zero-padded (default 0).
+    params : dict, optional
+        Parameter values for the blocks.
+    solve_ivp_kwargs : dict, optional
+        Keywords for :func:`scipy.integrate.solve_ivp` (as in python-control).
+    ignore_errors : bool, optional
+        If True, a solver failure is reported through ``response.success`` and
+        ``response.message`` instead of raising.
+    return_states, squeeze : optional
+        As in :func:`control.input_output_response`.
+    **kwargs
+        Further :func:`scipy.integrate.solve_ivp` keywords (``method``, ``rtol``, ``atol``,
+        ``max_step``, ``t_eval``, ``events``, ...).
+
+    Returns
+    -------
+    control.TimeResponseData
+        Time, outputs, states and inputs, with the system's signal names.
+
+    Raises
+    ------
+    ValueError
+        On malformed time points, inputs or initial state, or a discrete-time system whose
+        sampling time differs from the spacing of ``timepts``.
+    RuntimeError
+        If the solver fails and ``ignore_errors`` is False.
+
+    Examples
+    --------
+    >>> import control, numpy as np
+    >>> from analysis import simulate
+    >>> plant = control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], inputs="u", outputs="y")
+    >>> sat = control.nlsys(None, lambda t, x, u, p: np.clip(u, -1, 1), inputs="e",
+    ...                     outputs="u", name="sat")
+    >>> err = control.summing_junction(["r", "-y"], "e")
+    >>> loop = control.interconnect([plant, sat, err], inplist="r", outlist="y")
+    >>> T = np.linspace(0, 5, 51)
+    >>> fast = simulate(loop, T, 2.0, rtol=1e-9, atol=1e-12)
+    >>> ref = control.input_output_response(loop, T, 2.0,
+    ...                                     solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-12))
+    >>> bool(np.allclose(fast.outputs, ref.outputs, rtol=1e-6, atol=1e-9))
+    True
+    """
+    T = np.asarray(timepts, dtype=float).reshape(-1)
+    if T.size < 2 or not np.all(np.isfinite(T)) or np.any(np.diff(T) <= 0):
+        raise ValueError(f"timepts must be at least two increasing finite values, got {T}")
+    options = dict(solve_ivp_kwargs or {})
+    if "solve_ivp_method" in kwargs:
+        options["method"] = kwargs.pop("solve_ivp_method")
+    options.update(kwargs)
+    options.setdefault("method", "RK45")
+    t_eval = options.pop("t_eval", T)
+    options.pop("vectorized", None)
+
+    fast = sys if isinstance(sys, CompiledSystem) else compile_system(sys, params)
+    model = fast.sys
+    U = _input_array(inputs, T, fast.ninputs)
+    x0 = _initial_state(X0, fast.nstates)
+    ufun = _interpolator(T, U)
+
+    success, message = True, None
+    if fast.nstates == 0:
+        times = T if t_eval is None else np.asarray(t_eval, dtype=float)
+        states = np.zeros((0, times.size))
+    elif control.isctime(model):
+        soln = scipy.integrate.solve_ivp(fast.rhs(ufun), (T[0], T[-1]), x0, t_eval=t_eval,
+                                         **options)
+        if not soln.success:
+            message = "solve_ivp failed: " + soln.message
+            success = False
+            if not ignore_errors:
+                raise RuntimeError(message)
+        times, states = soln.t, soln.y
+    else:
+        times = T if t_eval is None else np.asarray(t_eval, dtype=float)
+        step = times[1] - times[0]
+        if not np.allclose(np.diff(times), step):
+            raise ValueError("time points must be equally spaced for a discrete-time system")
+        if model.dt is not True and not np.isclose(step, model.dt):
+            raise ValueError(
+                f"time step {step:g} of timepts differs from the sampling time {model.dt:g}")
+        states = np.empty((fast.nstates, times.size))
+        outputs = np.empty((fast.noutputs, times.size))
+        x = x0
+        for k, t in enumerate(times):
+            states[:, k] = x
+            outputs[:, k], x = fast.step(t, x, ufun(t))
+    u_out = np.array([ufun(t) for t in times]).T.reshape(fast.ninputs, times.size)
+    if fast.nstates == 0 or control.isctime(model):
+        outputs = fast.outputs(times, states, u_out)
+    return control.TimeResponseData(
+        times, outputs, states, u_out, params=params, issiso=model.issiso(),
+        output_labels=model.output_labels, input_labels=model.input_labels,
+        state_labels=model.state_labels, sysname=model.name,
+        title="Input/output response for " + str(model.name), return_x=return_states,
+        squeeze=squeeze, success=success, message=message)
