@@ -35,3 +35,12 @@ __all__ += ["CertificateError", "LyapunovCertificate", "lyapunov_certificate"]
 from analysis import dae  # noqa: E402
 
 __all__ += ["dae"]
+
+from analysis.simulate import (  # noqa: E402
+    AlgebraicLoopError,
+    CompiledSystem,
+    compile_system,
+    simulate,
+)
+
+__all__ += ["simulate", "compile_system", "CompiledSystem", "AlgebraicLoopError"]
