@@ -29,3 +29,7 @@ from blocks.hysteresis_model import Hysteresis  # noqa: E402
 
 __all__ += ["Backlash", "backlash", "backlash_inverse", "adaptive_backlash_inverse",
             "Hysteresis", "hysteresis", "hysteresis_inverse", "adaptive_hysteresis_inverse"]
+
+from blocks.kalman import kalman_filter  # noqa: E402
+
+__all__ += ["kalman_filter"]
