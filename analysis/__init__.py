@@ -44,3 +44,12 @@ from analysis.simulate import (  # noqa: E402
 )
 
 __all__ += ["simulate", "compile_system", "CompiledSystem", "AlgebraicLoopError"]
+
+from analysis.montecarlo import (  # noqa: E402
+    MonteCarloResult,
+    SampleResult,
+    SerialExecutor,
+    monte_carlo,
+)
+
+__all__ += ["monte_carlo", "MonteCarloResult", "SampleResult", "SerialExecutor"]
