@@ -33,3 +33,7 @@ __all__ += ["Backlash", "backlash", "backlash_inverse", "adaptive_backlash_inver
 from blocks.kalman import kalman_filter  # noqa: E402
 
 __all__ += ["kalman_filter"]
+
+from blocks.sources import pulse, sine, source, step  # noqa: E402
+
+__all__ += ["step", "sine", "pulse", "source"]
