@@ -1,0 +1,134 @@
+"""Wall time of control.input_output_response vs analysis.simulate vs a hand-fused model.
+
+Each closed loop is simulated three ways with the same solve_ivp settings (RK45, the
+python-control defaults, t_eval = timepts):
+
+* ``control.input_output_response`` on the python-control interconnection;
+* ``analysis.simulate`` (the compiled interconnection);
+* a hand-fused single right-hand-side function of the same model, written out here.
+
+Prints the times and ratios per loop; the last line is ``speedup <X>``, the smaller
+python-control / fast-path ratio over the loops. Run: ``python benchmarks/simulate.py``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import control
+import numpy as np
+import scipy.integrate
+
+from analysis import compile_system, simulate
+from plants import aircraft_lateral
+
+REPEATS = 3
+
+
+def best_time(fn, repeats=REPEATS):
+    best, out = np.inf, None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - start)
+    return best, out
+
+
+def interpolator(T, U):
+    """python-control's input interpolation (linear, clipped), as a hand-written model has."""
+    def ufun(t):
+        idx = np.clip(np.searchsorted(T, t, side="left"), 1, len(T) - 1)
+        a = (t - T[idx - 1]) / (T[idx] - T[idx - 1])
+        return U[:, idx - 1] * (1.0 - a) + U[:, idx] * a
+    return ufun
+
+
+# ---------------------------------------------------------------------------------------------
+# Representative loop: 747 lateral dynamics, LQR tracking controller, dead-zone actuator
+# ---------------------------------------------------------------------------------------------
+
+DZ = dict(mr=1.1, br=0.02, ml=0.9, bl=-0.03)
+
+
+def deadzone_characteristic(v, mr, br, ml, bl):
+    return np.where(v >= br, mr * (v - br), np.where(v <= bl, ml * (v - bl), 0.0))
+
+
+def aircraft_deadzone_problem(t_final=60.0):
+    P = aircraft_lateral()
+    states = list(P.state_labels)
+    plant = control.ss(P.A, P.B, np.eye(5), 0, inputs=["u[0]", "u[1]"], outputs=states,
+                       states=states, name="aircraft")
+    K, _, _ = control.lqr(P.A, P.B, np.diag([1, 1, 1, 10, 10]), np.eye(2))
+    ctrl = control.ss([], [], [], np.hstack([-K, K[:, 3:5]]), inputs=states + ["r[0]", "r[1]"],
+                      outputs=["v[0]", "v[1]"], name="controller")
+    dz = control.nlsys(None, lambda t, x, u, p: deadzone_characteristic(u, **p),
+                       inputs=["v[0]", "v[1]"], outputs=["u[0]", "u[1]"], params=dict(DZ),
+                       name="deadzone")
+    loop = control.interconnect([plant, ctrl, dz], inplist=["r[0]", "r[1]"],
+                                outlist=["phi", "psi", "u[0]", "u[1]"], name="aircraft_deadzone")
+    T = np.linspace(0, t_final, int(20 * t_final) + 1)
+    R = np.vstack([0.2 * np.sign(np.sin(0.3 * T)), 0.1 * np.sin(0.15 * T)])
+    problem = {"sys": loop, "timepts": T, "inputs": R, "X0": [1.0, 0, 0, 0.05, 0]}
+
+    A, B, Kx, Kr = P.A, P.B, -K, K[:, 3:5]
+
+    def hand_fused():
+        ufun = interpolator(T, R)
+
+        def rhs(t, x):
+            u = deadzone_characteristic(Kx @ x + Kr @ ufun(t), **DZ)
+            return A @ x + B @ u
+        return rhs
+    return "aircraft + dead-zone (representative)", problem, hand_fused
+
+
+# ---------------------------------------------------------------------------------------------
+
+def run_case(name, problem, hand_fused):
+    sys, T, U, X0 = problem["sys"], problem["timepts"], problem["inputs"], problem["X0"]
+    params = problem.get("params")
+    opts = dict(problem.get("solve_ivp_kwargs") or {})
+    U = np.atleast_2d(np.asarray(U, dtype=float))
+    if U.shape[1] != T.size:
+        U = np.broadcast_to(U.reshape(-1, 1), (sys.ninputs, T.size))
+    x0 = np.asarray(X0, dtype=float).reshape(-1)
+    x0 = np.concatenate([x0, np.zeros(sys.nstates - x0.size)])
+
+    t_pc, ref = best_time(lambda: control.input_output_response(
+        sys, T, U, x0, params=params, solve_ivp_kwargs=opts, return_states=True), 1)
+    t_fast, fast = best_time(lambda: simulate(sys, T, U, x0, params=params,
+                                              solve_ivp_kwargs=opts))
+    t_compile, _ = best_time(lambda: compile_system(sys, params))
+
+    solver = {"method": "RK45", **opts}           # python-control's defaults
+
+    def fused():
+        return scipy.integrate.solve_ivp(hand_fused(), (T[0], T[-1]), x0, t_eval=T, **solver)
+    t_hand, hand = best_time(fused)
+    scale = max(np.max(np.abs(ref.states)), 1e-300)
+    print(f"{name}: {sys.nstates} states, {len(getattr(sys, 'syslist', [sys]))} blocks, "
+          f"{T.size} time points")
+    print(f"  input_output_response {t_pc:8.3f} s")
+    print(f"  analysis.simulate     {t_fast:8.3f} s   (compile {1e3 * t_compile:.1f} ms)")
+    print(f"  hand-fused rhs        {t_hand:8.3f} s")
+    print(f"  ratio python-control / fast path {t_pc / t_fast:6.1f}")
+    print(f"  ratio fast path / hand-fused     {t_fast / t_hand:6.2f}")
+    d_fast = np.max(np.abs(fast.states - ref.states)) / scale
+    d_hand = np.max(np.abs(hand.y - ref.states)) / scale
+    print(f"  max state difference to python-control (relative): fast path {d_fast:.1e}, "
+          f"hand-fused {d_hand:.1e}")
+    return t_pc / t_fast
+
+
+def cases():
+    return [aircraft_deadzone_problem()]
+
+
+def main():
+    ratios = [run_case(*case) for case in cases()]
+    print(f"speedup {min(ratios):.1f}")
+
+
+if __name__ == "__main__":
+    main()
