@@ -18,6 +18,7 @@ from analysis.dae.characteristic import (
     characteristic_number,
 )
 from analysis.dae.errors import DAEAssumptionError, RankDropError, SingularDecouplingError
+from analysis.dae.examples import cartesian_pendulum
 from analysis.dae.index import differential_index
 from analysis.dae.model import ALLOWED_FUNCTIONS, SemiExplicitDAE, parse_expression
 from analysis.dae.numeric import NumericDAE
@@ -40,6 +41,7 @@ __all__ = [
     "Standardization",
     "TriangularViolation",
     "NumericDAE",
+    "cartesian_pendulum",
     "DAEAssumptionError",
     "RankDropError",
     "SingularDecouplingError",

@@ -186,8 +186,9 @@ def characteristic_number(
         c = sampler.row_combination(a, E, f"{label}, step {k}") if a.shape[1] else sp.zeros(
             1, E.shape[0])
         if c is None:
-            sampler.check_rank_at_point(E.col_join(a), E.shape[0] + 1,
-                                        f"[E; d/dt {label} coefficient] at step {k}")
+            sampler.check_rank_at_point(
+                E.col_join(a), E.shape[0] + 1,
+                f"{label}: [E; coefficient of (u, z) in d/dt lam_{k}]")
             return CharacteristicNumber(k + 1, funcs, mults, thetas, ws, lf, a, lphi, lpsi,
                                         list(rows))
         if k == dae.n:

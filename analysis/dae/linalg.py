@@ -20,6 +20,7 @@ from analysis.dae.errors import RankDropError
 __all__ = ["Sampler", "lambdify_matrix", "numeric_rank", "format_point"]
 
 _RANK_RTOL = 1e-9
+_TIDY_OPS = 150
 
 
 def lambdify_matrix(mat: sp.MatrixBase, groups: Sequence[Sequence[sp.Symbol]]):
@@ -203,4 +204,6 @@ class Sampler:
             raise RankDropError(
                 f"{what}: the combination coefficients do not reproduce the row at every "
                 "sample point; the constant-rank assumption fails")
-        return sp.Matrix(c)
+        # tidy small coefficients (large ones are left alone to keep the algorithms fast)
+        return sp.Matrix(c).applyfunc(
+            lambda e: sp.cancel(e) if sp.count_ops(e) < _TIDY_OPS else e)

@@ -1,0 +1,194 @@
+"""Algorithm 3 (standardization): feedback, coordinates, triangular form and simulation."""
+
+import control
+import numpy as np
+import pytest
+import scipy.integrate
+import sympy as sp
+
+from analysis.dae import (
+    RankDropError,
+    SemiExplicitDAE,
+    SingularDecouplingError,
+    cartesian_pendulum,
+    standardize,
+)
+
+x1, x2, x3, z, u, th, w = sp.symbols("x1 x2 x3 z u th w")
+G = 9.81
+TOL = {"rtol": 1e-11, "atol": 1e-12}
+
+
+def zero_dynamics_dae():
+    """Index 1, input in the constraint, one complementary coordinate."""
+    return SemiExplicitDAE(
+        [x1, x2, x3], [z],
+        [x2 + th * sp.sin(x1), x3 + z + w * sp.cos(x1), -x3 + u + x1 * z],
+        [z - x2 + u], u=[u], y=[x1], theta=[th], w=[w], name="ex1")
+
+
+def hand_zero_dynamics_rhs(t, s, std, v_fun, w_fun, theta):
+    a, b, c = s
+    uu = std.feedback(s, [v_fun(t)])[0]
+    zz = b - uu
+    ww = w_fun(t)
+    return [b + theta * np.sin(a), c + zz + ww * np.cos(a), -c + uu + a * zz]
+
+
+def hand_pendulum_rhs(t, s, std, v_fun, w_fun, theta):
+    px, py, vx, vy = s
+    uu = std.feedback(s, [v_fun(t)])[0]
+    ww = w_fun(t)
+    lam = (vx**2 + vy**2 - G * py - theta * (px * vx + py * vy) + ww * px) / (px**2 + py**2)
+    return [vx, vy, -lam * px - uu * py - theta * vx + ww,
+            -lam * py - G + uu * px - theta * vy]
+
+
+def v_signal(t):
+    return 0.5 * np.cos(2.0 * t)
+
+
+def w_signal(t):
+    return 0.3 * np.sin(1.5 * t)
+
+
+def test_zero_dynamics_example_structure():
+    std = standardize(zero_dynamics_dae(), point=[0.0, 0.0, 0.0])
+    assert std.characteristic_numbers == [2]
+    assert list(std.zeta) == [x1, x2] and list(std.eta) == [x3]
+    assert sp.simplify(std.alpha[0] - (x2 + x3)) == 0
+    assert std.beta == sp.Matrix([[-1]])
+    assert std.check_triangular() == []
+    assert std.is_triangular
+    phis, psis = std.triangular_entries(np.array([0.3, 0.2, 0.1]))
+    np.testing.assert_allclose(phis[0].ravel(), [np.sin(0.3), 0.0], atol=1e-14)
+    np.testing.assert_allclose(psis[0].ravel(), [0.0, np.cos(0.3)], atol=1e-14)
+
+
+def test_pendulum_structure_and_feedback_identity():
+    dae = cartesian_pendulum()
+    std = standardize(dae, point=[0.2, -1.0, 0.0, 0.0])
+    assert std.characteristic_numbers == [2]
+    assert std.eta.shape[0] == 0  # 4 states = 2 output coordinates + 2 hidden constraints
+    assert std.point[dae.x[0]]**2 + std.point[dae.x[1]]**2 == pytest.approx(1.0)
+    assert std.check_triangular() == []
+    # with theta = w = 0 the feedback makes px'' = v exactly (pointwise)
+    rng = np.random.default_rng(3)
+    for _ in range(4):
+        ang, om, v = rng.uniform(-0.8, 0.8, 3)
+        s = np.array([np.sin(ang), -np.cos(ang), om * np.cos(ang), om * np.sin(ang)])
+        acc = hand_pendulum_rhs(0.0, s, std, lambda t, v=v: v, lambda t: 0.0, 0.0)[2]
+        assert acc == pytest.approx(v, abs=1e-10)
+
+
+def test_transform_roundtrip():
+    std = standardize(cartesian_pendulum(), point=[0.2, -1.0, 0.0, 0.0])
+    x = std.inverse_transform([0.3, -0.4])
+    np.testing.assert_allclose(std.transform(x), [0.3, -0.4], atol=1e-12)
+    assert x[1] < 0  # the branch of the operating point (hanging)
+    np.testing.assert_allclose(std.regularization.hidden_residual(x), 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("example", ["zero_dynamics", "pendulum"])
+def test_original_dae_and_standardized_ode_agree(example):
+    if example == "pendulum":
+        std = standardize(cartesian_pendulum(), point=[0.2, -1.0, 0.0, 0.0])
+        x0 = np.array([np.sin(0.3), -np.cos(0.3), 0.2 * np.cos(0.3), 0.2 * np.sin(0.3)])
+        rhs = hand_pendulum_rhs
+    else:
+        std = standardize(zero_dynamics_dae(), point=[0.0, 0.0, 0.0])
+        x0 = np.array([0.2, -0.1, 0.3])
+        rhs = hand_zero_dynamics_rhs
+    theta = 0.25
+    t = np.linspace(0.0, 2.0, 41)
+    U = np.vstack([v_signal(t), w_signal(t)])
+
+    # python-control interpolates inputs linearly between time points: use the same signals
+    def v_lin(s):
+        return np.interp(s, t, U[0])
+
+    def w_lin(s):
+        return np.interp(s, t, U[1])
+
+    ref = scipy.integrate.solve_ivp(rhs, (0.0, 2.0), x0, t_eval=t, method="DOP853",
+                                    args=(std, v_lin, w_lin, theta), **TOL)
+    sys = std.to_iosystem(theta=[theta])
+    assert sys.state_labels == std.zeta_names + std.eta_names
+    assert sys.input_labels == ["v[0]", "w"]
+    resp = control.input_output_response(sys, t, U, std.transform(x0),
+                                         solve_ivp_method="DOP853", solve_ivp_kwargs=TOL)
+    np.testing.assert_allclose(np.ravel(resp.outputs), ref.y[0], atol=1e-6)
+    # the same closed loop in the original coordinates
+    sys_x = std.to_iosystem(theta=[theta], coordinates="x")
+    resp_x = control.input_output_response(sys_x, t, U, x0, solve_ivp_method="DOP853",
+                                           solve_ivp_kwargs=TOL)
+    np.testing.assert_allclose(np.ravel(resp_x.outputs), ref.y[0], atol=1e-7)
+
+
+def test_integrator_chain_without_parameters_and_disturbance():
+    """theta = 0, w = 0: y'' = v, so y has a closed form for v = 0.5 cos(2t)."""
+    std = standardize(cartesian_pendulum(), point=[0.2, -1.0, 0.0, 0.0])
+    x0 = np.array([np.sin(0.3), -np.cos(0.3), 0.2 * np.cos(0.3), 0.2 * np.sin(0.3)])
+    t = np.linspace(0.0, 1.5, 31)
+    ref = scipy.integrate.solve_ivp(hand_pendulum_rhs, (0.0, 1.5), x0, t_eval=t,
+                                    method="DOP853", args=(std, v_signal, lambda s: 0.0, 0.0),
+                                    **TOL)
+    exact = x0[0] + x0[2] * t + 0.5 * (1.0 - np.cos(2.0 * t)) / 4.0
+    np.testing.assert_allclose(ref.y[0], exact, atol=1e-8)
+
+
+def test_check_triangular_reports_every_violation():
+    # x1' = x2 + th x2 + w x3: both entries of the first equation break the structure
+    dae = SemiExplicitDAE([x1, x2, x3], [], [x2 + th * x2 + w * x3, u, -x3], [], u=[u],
+                          y=[x1], theta=[th], w=[w])
+    std = standardize(dae, point=[0.1, 0.2, 0.3])
+    assert list(std.eta) == [x3]
+    found = {(v.equation, v.kind, v.entry, v.coordinate) for v in std.check_triangular()}
+    assert found == {("zeta1_1", "theta", "th", "zeta1_2"), ("zeta1_1", "w", "w", "eta1")}
+    assert not std.is_triangular
+    assert "depends on zeta1_2" in str(std.check_triangular()[0]) or \
+        "depends on zeta1_2" in str(std.check_triangular()[1])
+
+
+def test_structure_patterns_for_two_outputs():
+    a1, a2, b1, b2, u1, u2 = sp.symbols("a1 a2 b1 b2 u1 u2")
+    # a1' = b1 + th a2 (depends on the other output's first coordinate)
+    dae = SemiExplicitDAE([a1, b1, a2, b2], [], [b1 + th * a2, u1, b2, u2], [], u=[u1, u2],
+                          y=[a1, a2], theta=[th])
+    assert standardize(dae, point=[0.1] * 4, structure="level").check_triangular() == []
+    assert standardize(dae, point=[0.1] * 4, structure="sequential").check_triangular() != []
+    bad = standardize(dae, point=[0.1] * 4, structure="decoupled").check_triangular()
+    assert [(v.equation, v.coordinate) for v in bad] == [("zeta1_1", "zeta2_1")]
+    with pytest.raises(ValueError, match="structure"):
+        standardize(dae, structure="upper")
+
+
+def test_rank_drop_of_output_chain_names_the_point():
+    # horizontal pendulum (py = 0): the perpendicular force cannot move px, the output's
+    # characteristic number changes there
+    with pytest.raises(RankDropError, match=r"output px.*py=0"):
+        standardize(cartesian_pendulum(), point=[1.0, 0.0, 0.0, 0.0])
+
+
+def test_singular_decoupling_matrix_names_the_point():
+    u1, u2 = sp.symbols("u1 u2")
+    # D = [[1, 1], [1, x3]] is singular where x3 = 1
+    dae = SemiExplicitDAE([x1, x2, x3], [], [u1 + u2, u1 + x3 * u2, -x3], [], u=[u1, u2],
+                          y=[x1, x2])
+    assert standardize(dae, point=[0.0, 0.0, 0.5]).characteristic_numbers == [1, 1]
+    with pytest.raises(SingularDecouplingError, match=r"decoupling matrix.*x3=1"):
+        standardize(dae, point=[0.0, 0.0, 1.0])
+
+
+def test_non_square_decoupling_matrix():
+    dae = SemiExplicitDAE([x1, x2], [], [x2, u], [], u=[u], y=[x1, x2])
+    with pytest.raises(SingularDecouplingError, match="square"):
+        standardize(dae, point=[0.0, 0.0])
+
+
+def test_generically_singular_decoupling():
+    u1, u2 = sp.symbols("u1 u2")
+    dae = SemiExplicitDAE([x1, x2], [], [u1 + u2, 2 * u1 + 2 * u2], [], u=[u1, u2],
+                          y=[x1, x2])
+    with pytest.raises(SingularDecouplingError, match="every sample"):
+        standardize(dae)
