@@ -59,7 +59,9 @@ Table 4-1 of the thesis (column assignment reconstructed so that the thesis's in
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import control
 import numpy as np
@@ -87,6 +89,8 @@ __all__ = [
     "velocity_map",
     "velocity_map_rate",
     "reduced_dynamics",
+    "reduced_terms",
+    "RobotTerms",
     "full_regressor",
     "regressor",
 ]
@@ -621,9 +625,11 @@ def five_bar_robot(
     p = _params(params)
     theta = p.theta
 
+    zero = np.zeros(2)
+
     def updfcn(t, x, u, prm):
         q = _kinematics(x[0], x[1], p, branch)
-        Mr, Cr, Gr, W = reduced_dynamics(q, x[2:4], theta, p)
+        _, _, W, _, _, Mr, Cr, Gr = reduced_terms(q, x[2:4], zero, zero, theta, p)
         rhs = u[0:2] + W.T @ u[2:6] - Cr @ x[2:4] - Gr
         return np.concatenate([x[2:4], np.linalg.solve(Mr, rhs)])
 
@@ -636,6 +642,80 @@ def five_bar_robot(
         updfcn, outfcn, name=name, states=list(FIVE_BAR_STATES),
         inputs=list(FIVE_BAR_INPUTS), outputs=list(FIVE_BAR_OUTPUTS),
     )
+
+
+class RobotTerms(NamedTuple):
+    """Kinematic and dynamic terms of the reduced model at one state (see :func:`reduced_terms`).
+
+    ``Mr``, ``Cr``, ``Gr`` are ``None`` when no parameters were given.
+    """
+
+    q: np.ndarray
+    dq: np.ndarray
+    W: np.ndarray
+    Wdot: np.ndarray
+    Y: np.ndarray
+    Mr: np.ndarray | None
+    Cr: np.ndarray | None
+    Gr: np.ndarray | None
+
+
+def reduced_terms(
+    q: ArrayLike,
+    dqa: ArrayLike,
+    a: ArrayLike,
+    b: ArrayLike,
+    theta: ArrayLike | None = None,
+    params: FiveBarParameters | None = None,
+) -> RobotTerms:
+    """Everything the reduced model and its controllers need at one state, in one pass.
+
+    Equivalent to :func:`velocity_map`, :func:`velocity_map_rate`, :func:`regressor` and (with
+    ``theta``) :func:`reduced_dynamics`, sharing the trigonometry and the inverse of ``Phi_p``
+    (closed-form 2 x 2 inverse); this is the fast path used in simulation.
+
+    Examples
+    --------
+    >>> q = Q0_THESIS
+    >>> t = reduced_terms(q, [0.3, -0.2], [1.0, 2.0], [0.5, 0.1], FiveBarParameters().theta)
+    >>> bool(np.allclose(t.Y, regressor(q, [0.3, -0.2], [1.0, 2.0], [0.5, 0.1])))
+    True
+    >>> bool(np.allclose(t.Mr, reduced_dynamics(q, [0.3, -0.2])[0]))
+    True
+    """
+    p = _params(params)
+    q = _q4(q)
+    l1, l2, l3, l4 = p.l
+    q1, q2, q3, q4 = q
+    s1, c1, s2, c2 = math.sin(q1), math.cos(q1), math.sin(q2), math.cos(q2)
+    s13, c13 = math.sin(q1 + q3), math.cos(q1 + q3)
+    s24, c24 = math.sin(q2 + q4), math.cos(q2 + q4)
+    sin_rel = s13 * c24 - c13 * s24
+    if abs(sin_rel) < SINGULAR_TOL:
+        _check_regular(q, p)
+    det = l3 * l4 * sin_rel
+    inv = np.array([[-l4 * c24, -l4 * s24], [-l3 * c13, -l3 * s13]]) / det
+    jac_a = np.array([[-l1 * s1 - l3 * s13, l2 * s2 + l4 * s24],
+                      [l1 * c1 + l3 * c13, -l2 * c2 - l4 * c24]])
+    wp = -inv @ jac_a
+    W = np.vstack([np.eye(2), wp])
+    dqa = np.asarray(dqa, dtype=float)
+    dq = W @ dqa
+    w13, w24 = dq[0] + dq[2], dq[1] + dq[3]
+    rate_a = np.array([[-l1 * c1 * dq[0] - l3 * c13 * w13, l2 * c2 * dq[1] + l4 * c24 * w24],
+                       [-l1 * s1 * dq[0] - l3 * s13 * w13, l2 * s2 * dq[1] + l4 * s24 * w24]])
+    rate_p = np.array([[-l3 * c13 * w13, l4 * c24 * w24], [-l3 * s13 * w13, l4 * s24 * w24]])
+    Wd = np.vstack([np.zeros((2, 2)), -inv @ (rate_a + rate_p @ wp)])
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    Y = W.T @ full_regressor(q, dq, W @ a + Wd @ b, W @ b)
+    if theta is None:
+        return RobotTerms(q, dq, W, Wd, Y, None, None, None)
+    t = _theta(theta, p)
+    M = inertia_matrix(q, t)
+    C = coriolis_matrix(q, dq, t)
+    return RobotTerms(q, dq, W, Wd, Y, W.T @ M @ W, W.T @ (M @ Wd + C @ W),
+                      W.T @ gravity_vector(q, t))
 
 
 class FiveBarModel:
@@ -686,3 +766,10 @@ class FiveBarModel:
     def reduced_dynamics(self, q: ArrayLike, dqa: ArrayLike, theta: ArrayLike):
         """``(M_r, C_r, G_r, W)`` at the true parameters ``theta``."""
         return reduced_dynamics(q, dqa, theta, self.params)
+
+    def terms(
+        self, qa: ArrayLike, dqa: ArrayLike, a: ArrayLike, b: ArrayLike,
+        theta: ArrayLike | None = None,
+    ) -> RobotTerms:
+        """:func:`reduced_terms` at the active state ``(qa, dqa)`` (passive angles closed form)."""
+        return reduced_terms(self.full_configuration(qa), dqa, a, b, theta, self.params)

@@ -1,0 +1,469 @@
+r"""Adaptive backstepping for constrained (parallel) robots, Abareghi (2015), Section 4.5.
+
+Controllers (4-36) (adaptive almost disturbance decoupling, ADD) and (4-38) (plain adaptive
+backstepping) for a robot whose closed-chain dynamics, reduced to the active coordinates
+``q_a`` (for the five-bar robot see :mod:`plants.five_bar`), read
+
+    M_r(q) q_a'' + C_r(q, q_a') q_a' + G_r(q) = tau_a + W(q)^T d,                (4-27)-(4-28)
+
+with ``W = dq/dq_a``, ``M_r = M_r^T > 0``, ``M_r' - 2 C_r`` skew-symmetric and the left side linear
+in the unknown parameters: ``M_r a + C_r b + G_r = Y(q, q_a', a, b) Theta``.  The kinematics
+(``W`` and the passive angles) are known; ``Theta`` is not.
+
+Derivation
+----------
+Set point ``q_d`` (constant).  Step 1 (eqs. (4-29)-(4-31)): ``z_1 = q_a - q_d``,
+``V_1 = z_1^T z_1 / 2``, ``V_1' = z_1^T q_a'``.  With the virtual control ``alpha = -c_1 z_1`` and
+``z_2 = q_a' - alpha``: ``V_1' = -z_1^T c_1 z_1 + z_1^T z_2``.
+
+Step 2 (eqs. (4-32)-(4-35)): ``V = V_1 + z_2^T M_r z_2 / 2 + Theta~^T Gamma^-1 Theta~ / 2`` with
+``Theta~ = Theta - Theta^``.  Since ``alpha' = -c_1 q_a'`` and ``q_a' = z_2 + alpha``,
+
+    M_r z_2' = tau_a + W^T d - C_r z_2 - (M_r alpha' + C_r alpha + G_r)
+             = tau_a + W^T d - C_r z_2 - Y_alpha Theta,     Y_alpha = Y(q, q_a', alpha', alpha),
+
+and the skew-symmetry of ``M_r' - 2 C_r`` removes ``z_2^T (M_r'/2 - C_r) z_2``:
+
+    V' = -z_1^T c_1 z_1 + z_2^T (z_1 + tau_a - Y_alpha Theta + W^T d) - Theta~^T Gamma^-1 Theta^'.
+
+Young's inequality (eq. (3-5)) bounds the disturbance term,
+``z_2^T W^T d <= gamma^2 |d|^2 + |W z_2|^2 / (4 gamma^2)``, and the control and the update law
+(4-36)
+
+    tau_a = Y_alpha Theta^ - z_1 - c_2 z_2 - W^T W z_2 / (4 gamma^2),
+    Theta^' = -Gamma Y_alpha^T z_2
+
+(the sign of the update follows from ``Theta~ = Theta - Theta^``: it cancels
+``-z_2^T Y_alpha Theta~``) give the exact identity
+
+    V' = -z_1^T c_1 z_1 - z_2^T c_2 z_2 + gamma^2 |d|^2 - |gamma d - W z_2 / (2 gamma)|^2.   (4-37)
+
+Hence ``V' + |z_1|^2 - gamma^2 |d|^2 <= 0`` whenever ``c_1 >= I``, and integrating from a state
+with ``V = 0`` (set point reached, ``Theta^ = Theta``) gives ``int |z_1|^2 <= gamma^2 int |d|^2``:
+the L2 gain from ``d`` to ``z_1`` is at most ``gamma`` (for ``c_1 >= c I``, ``0 < c < 1``, the bound
+is ``gamma / sqrt(c)``).  With ``d = 0``, ``V' <= -z_1^T c_1 z_1 - z_2^T c_2 z_2`` and Barbalat's
+lemma gives ``z_1, z_2 -> 0``.  The plain controller (4-38) drops the term
+``W^T W z_2 / (4 gamma^2)``: ``V' = -z_1^T c_1 z_1 - z_2^T c_2 z_2 + z_2^T W^T d`` has no
+disturbance-attenuation guarantee.
+
+Defaults are the thesis's gains (Section 4.6): ``c_1 = diag(5, 5)``, ``c_2 = diag(15, 15)``,
+``Gamma = diag(30, 30, 30, 30, 30, 30, 30, 60, 150, 150)``, ``gamma = 0.1``.
+
+Robot models
+------------
+The functions take a *model* object (this package does not import the plant library) with
+attributes ``n_active``, ``n_joints``, ``n_params`` and a method ``terms(qa, dqa, a, b,
+theta=None)`` returning an object with attributes ``q`` (full configuration), ``W``, ``Y`` (the
+regressor ``Y(q, q_a', a, b)``) and, when ``theta`` is given, ``Mr``, ``Cr``, ``Gr``;
+:class:`plants.five_bar.FiveBarModel` is one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike
+
+__all__ = [
+    "THESIS_ROBOT_GAINS",
+    "RobotGains",
+    "robot_backstepping_law",
+    "robot_add_controller",
+    "robot_plain_controller",
+    "robot_closed_loop",
+    "robot_storage",
+    "robot_dissipation_identity",
+]
+
+#: Thesis gains, Abareghi (2015), Section 4.6.
+THESIS_ROBOT_GAINS: dict[str, Any] = {
+    "c1": (5.0, 5.0),
+    "c2": (15.0, 15.0),
+    "Gamma": (30.0, 30.0, 30.0, 30.0, 30.0, 30.0, 30.0, 60.0, 150.0, 150.0),
+    "gamma": 0.1,
+}
+
+
+def _positive_diag(value: ArrayLike, name: str, n: int) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.ndim == 2:
+        if arr.shape != (n, n) or not np.allclose(arr, np.diag(np.diag(arr))):
+            raise ValueError(f"{name} must be a diagonal {n}x{n} matrix, got {arr.tolist()}")
+        arr = np.diag(arr).copy()
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must have length {n}, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        raise ValueError(f"{name} must be finite and positive, got {arr.tolist()}")
+    return arr
+
+
+def _vector(value: ArrayLike, name: str, n: int) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must have length {n}, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+    return arr
+
+
+@dataclass(frozen=True)
+class RobotGains:
+    """Validated gains of (4-36)/(4-38): diagonals ``c1``, ``c2``, ``Gamma`` and ``gamma``.
+
+    ``gamma=None`` selects the plain controller (4-38).
+
+    Examples
+    --------
+    >>> g = RobotGains.build(2, 10)
+    >>> g.c1.tolist(), g.gamma
+    ([5.0, 5.0], 0.1)
+    >>> RobotGains.build(2, 10, gamma=-1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: gamma must be finite and positive, got -1.0
+    """
+
+    c1: np.ndarray
+    c2: np.ndarray
+    Gamma: np.ndarray
+    gamma: float | None
+
+    @classmethod
+    def build(
+        cls,
+        n_active: int,
+        n_params: int,
+        c1: ArrayLike | None = None,
+        c2: ArrayLike | None = None,
+        Gamma: ArrayLike | None = None,
+        gamma: float | None = THESIS_ROBOT_GAINS["gamma"],
+    ) -> RobotGains:
+        """Validate and broadcast the gains (thesis values where ``None``)."""
+        c1 = THESIS_ROBOT_GAINS["c1"] if c1 is None else c1
+        c2 = THESIS_ROBOT_GAINS["c2"] if c2 is None else c2
+        Gamma = THESIS_ROBOT_GAINS["Gamma"] if Gamma is None else Gamma
+        if gamma is not None:
+            gamma = float(gamma)
+            if not (np.isfinite(gamma) and gamma > 0):
+                raise ValueError(f"gamma must be finite and positive, got {gamma}")
+        return cls(
+            _positive_diag(c1, "c1", n_active),
+            _positive_diag(c2, "c2", n_active),
+            _positive_diag(Gamma, "Gamma", n_params),
+            gamma,
+        )
+
+
+def robot_backstepping_law(
+    model: Any,
+    qa: ArrayLike,
+    dqa: ArrayLike,
+    theta_hat: ArrayLike,
+    q_d: ArrayLike,
+    gains: RobotGains,
+    theta: ArrayLike | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Any]:
+    """Evaluate control (4-36) (or (4-38) when ``gains.gamma`` is None) and the update law.
+
+    Parameters
+    ----------
+    model : robot model (see the module docstring)
+    qa, dqa : array_like, shape (n_active,)
+        Active joint angles and velocities.
+    theta_hat : array_like, shape (n_params,)
+        Current estimate of Theta.
+    q_d : array_like, shape (n_active,)
+        Set point of the active joints.
+    gains : RobotGains
+    theta : array_like, optional
+        True parameters; when given, the returned terms also hold ``M_r, C_r, G_r`` (used to
+        simulate the plant in the same pass).
+
+    Returns
+    -------
+    tau, theta_hat_dot, z1, z2 : ndarray
+    terms : the model's terms at this state (``q``, ``W``, ``Y = Y_alpha``, ...)
+
+    Examples
+    --------
+    >>> from plants.five_bar import FiveBarModel, FiveBarParameters
+    >>> model = FiveBarModel()
+    >>> theta = FiveBarParameters().theta
+    >>> tau, dth, z1, z2, terms = robot_backstepping_law(
+    ...     model, [0.1, 0.2], [0.0, 0.0], theta, [0.1, 0.2], RobotGains.build(2, 10), theta)
+    >>> bool(np.allclose(tau, terms.Gr)), bool(np.allclose(dth, 0.0))  # at rest at the set point
+    (True, True)
+    """
+    qa = np.asarray(qa, dtype=float)
+    dqa = np.asarray(dqa, dtype=float)
+    theta_hat = np.asarray(theta_hat, dtype=float)
+    z1 = qa - np.asarray(q_d, dtype=float)
+    alpha = -gains.c1 * z1
+    alpha_dot = -gains.c1 * dqa
+    z2 = dqa - alpha
+    terms = model.terms(qa, dqa, alpha_dot, alpha, theta)
+    Y = terms.Y
+    tau = Y @ theta_hat - z1 - gains.c2 * z2
+    if gains.gamma is not None:
+        W = terms.W
+        tau = tau - (W.T @ (W @ z2)) / (4.0 * gains.gamma**2)
+    theta_hat_dot = -gains.Gamma * (Y.T @ z2)
+    return tau, theta_hat_dot, z1, z2, terms
+
+
+def _signal_names(model: Any) -> tuple[list[str], list[str], list[str]]:
+    na, nj = model.n_active, model.n_joints
+    q_names = [f"q{k + 1}" for k in range(nj)]
+    dq_names = [f"dq{k + 1}" for k in range(na)]
+    tau_names = [f"tau{k + 1}" for k in range(na)]
+    return q_names, dq_names, tau_names
+
+
+def _controller(model, q_d, gains, theta0, name):
+    na, npar = model.n_active, model.n_params
+    q_d = _vector(q_d, "q_d", na)
+    theta0 = _vector(theta0, "theta0", npar)
+    q_names, dq_names, tau_names = _signal_names(model)
+
+    def law(x, u):
+        return robot_backstepping_law(model, u[:na], u[na:], x, q_d, gains)
+
+    def updfcn(t, x, u, prm):
+        return law(x, u)[1]
+
+    def outfcn(t, x, u, prm):
+        return law(x, u)[0]
+
+    sys = control.nlsys(
+        updfcn, outfcn, name=name, states=[f"theta_hat[{k}]" for k in range(npar)],
+        inputs=q_names[:na] + dq_names, outputs=tau_names,
+    )
+    sys.x0 = theta0
+    return sys
+
+
+def robot_add_controller(
+    model: Any,
+    q_d: ArrayLike,
+    gamma: float = THESIS_ROBOT_GAINS["gamma"],
+    c1: ArrayLike | None = None,
+    c2: ArrayLike | None = None,
+    Gamma: ArrayLike | None = None,
+    theta0: ArrayLike | None = None,
+    name: str = "add_controller",
+) -> control.NonlinearIOSystem:
+    """Adaptive almost-disturbance-decoupling controller, Abareghi (2015), eq. (4-36).
+
+    ``tau_a = Y_alpha Theta^ - z_1 - c_2 z_2 - W^T W z_2 / (4 gamma^2)``,
+    ``Theta^' = -Gamma Y_alpha^T z_2`` (derivation in the module docstring).
+
+    Parameters
+    ----------
+    model : robot model (module docstring), e.g. ``plants.five_bar.FiveBarModel()``
+    q_d : array_like, shape (n_active,)
+        Set point of the active joints (rad).
+    gamma : float, default 0.1
+        Attenuation level: L2 gain from ``d`` to ``z_1 = q_a - q_d`` at most ``gamma`` (c1 >= 1).
+    c1, c2 : array_like, optional
+        Positive diagonal gains (default ``diag(5, 5)``, ``diag(15, 15)``).
+    Gamma : array_like, optional
+        Positive diagonal adaptation gain (default the thesis's).
+    theta0 : array_like, optional
+        Initial estimate, stored as ``sys.x0`` (default the thesis's ``Theta(0)`` for the
+        five-bar robot).
+    name : str
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        States ``theta_hat[0..p-1]``; inputs ``q1..q{n_active}, dq1..dq{n_active}`` (the passive
+        angles follow from the known kinematics inside ``model.terms``); outputs
+        ``tau1..tau{n_active}``.
+
+    Examples
+    --------
+    >>> from plants.five_bar import FiveBarModel, QD_THESIS
+    >>> ctrl = robot_add_controller(FiveBarModel(), QD_THESIS[:2])
+    >>> ctrl.input_labels
+    ['q1', 'q2', 'dq1', 'dq2']
+    >>> ctrl.output_labels, ctrl.nstates
+    (['tau1', 'tau2'], 10)
+    """
+    gains = RobotGains.build(model.n_active, model.n_params, c1, c2, Gamma, gamma)
+    return _controller(model, q_d, gains, _theta0(model, theta0), name)
+
+
+def robot_plain_controller(
+    model: Any,
+    q_d: ArrayLike,
+    c1: ArrayLike | None = None,
+    c2: ArrayLike | None = None,
+    Gamma: ArrayLike | None = None,
+    theta0: ArrayLike | None = None,
+    name: str = "plain_controller",
+) -> control.NonlinearIOSystem:
+    """Plain adaptive backstepping controller, Abareghi (2015), eq. (4-38).
+
+    (4-36) without the disturbance-attenuation term:
+    ``tau_a = Y_alpha Theta^ - z_1 - c_2 z_2``, ``Theta^' = -Gamma Y_alpha^T z_2``.
+    Same signals as :func:`robot_add_controller`.
+
+    Examples
+    --------
+    >>> from plants.five_bar import FiveBarModel, QD_THESIS
+    >>> robot_plain_controller(FiveBarModel(), QD_THESIS[:2]).output_labels
+    ['tau1', 'tau2']
+    """
+    gains = RobotGains.build(model.n_active, model.n_params, c1, c2, Gamma, None)
+    return _controller(model, q_d, gains, _theta0(model, theta0), name)
+
+
+def _theta0(model: Any, theta0: ArrayLike | None) -> np.ndarray:
+    if theta0 is not None:
+        return _vector(theta0, "theta0", model.n_params)
+    default = getattr(model, "theta0", None)
+    if default is None:
+        if model.n_params != 10:
+            raise ValueError("theta0 is required for a model other than the five-bar robot")
+        default = (0.08, 0.08, 0.02, 0.02, 0.03, 0.03, 1.8, 1.8, 0.6, 0.6)
+    return _vector(default, "theta0", model.n_params)
+
+
+def robot_closed_loop(
+    model: Any,
+    theta: ArrayLike,
+    q_d: ArrayLike,
+    design: str = "add",
+    gamma: float = THESIS_ROBOT_GAINS["gamma"],
+    c1: ArrayLike | None = None,
+    c2: ArrayLike | None = None,
+    Gamma: ArrayLike | None = None,
+    name: str | None = None,
+) -> control.NonlinearIOSystem:
+    """Robot (reduced model, true ``theta``) in closed loop with (4-36) or (4-38), one system.
+
+    The same dynamics as ``control.interconnect`` of the plant and the controller, evaluated in
+    one right-hand side (no signal routing), for fast simulation.
+
+    Parameters
+    ----------
+    model : robot model (module docstring)
+    theta : array_like
+        True parameters of the simulated robot.
+    q_d : array_like
+        Set point.
+    design : {"add", "plain"}
+        Controller (4-36) or (4-38).
+    gamma, c1, c2, Gamma :
+        Gains (thesis values by default); ``gamma`` is ignored by ``"plain"``.
+    name : str, optional
+        Default ``"robot_<design>"``.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        States ``q1..q{na}, dq1..dq{na}, theta_hat[0..p-1]``; inputs ``d1..d{n_joints}``;
+        outputs ``q1..q{n_joints}, dq1..dq{na}, tau1..tau{na}, z1_1..z1_{na}`` (joint errors
+        ``z_1 = q_a - q_d``).
+
+    Examples
+    --------
+    >>> from plants.five_bar import FiveBarModel, FiveBarParameters, QD_THESIS
+    >>> loop = robot_closed_loop(FiveBarModel(), FiveBarParameters().theta, QD_THESIS[:2])
+    >>> loop.nstates, loop.input_labels
+    (14, ['d1', 'd2', 'd3', 'd4'])
+    """
+    if design not in ("add", "plain"):
+        raise ValueError(f"design must be 'add' or 'plain', got {design!r}")
+    na, nj, npar = model.n_active, model.n_joints, model.n_params
+    gains = RobotGains.build(na, npar, c1, c2, Gamma, gamma if design == "add" else None)
+    theta = _vector(theta, "theta", npar)
+    q_d = _vector(q_d, "q_d", na)
+    q_names, dq_names, tau_names = _signal_names(model)
+
+    def updfcn(t, x, u, prm):
+        dqa = x[na:2 * na]
+        tau, dth, _, _, tm = robot_backstepping_law(model, x[:na], dqa, x[2 * na:], q_d, gains,
+                                                    theta)
+        acc = np.linalg.solve(tm.Mr, tau + tm.W.T @ u - tm.Cr @ dqa - tm.Gr)
+        return np.concatenate([dqa, acc, dth])
+
+    def outfcn(t, x, u, prm):
+        dqa = x[na:2 * na]
+        tau, _, z1, _, tm = robot_backstepping_law(model, x[:na], dqa, x[2 * na:], q_d, gains)
+        return np.concatenate([tm.q, dqa, tau, z1])
+
+    return control.nlsys(
+        updfcn, outfcn, name=name or f"robot_{design}",
+        states=q_names[:na] + dq_names + [f"theta_hat[{k}]" for k in range(npar)],
+        inputs=[f"d{k + 1}" for k in range(nj)],
+        outputs=q_names + dq_names + tau_names + [f"z1_{k + 1}" for k in range(na)],
+    )
+
+
+def robot_storage(
+    model: Any,
+    qa: ArrayLike,
+    dqa: ArrayLike,
+    theta_hat: ArrayLike,
+    theta: ArrayLike,
+    q_d: ArrayLike,
+    c1: ArrayLike | None = None,
+    Gamma: ArrayLike | None = None,
+) -> float:
+    """Storage function (4-32): ``V = |z_1|^2/2 + z_2^T M_r z_2 / 2 + Theta~^T Gamma^-1 Theta~/2``.
+
+    Examples
+    --------
+    >>> from plants.five_bar import FiveBarModel, FiveBarParameters
+    >>> model = FiveBarModel(); theta = FiveBarParameters().theta
+    >>> robot_storage(model, [0.1, 0.2], [0.0, 0.0], theta, theta, [0.1, 0.2])
+    0.0
+    """
+    gains = RobotGains.build(model.n_active, model.n_params, c1, None, Gamma, None)
+    qa = np.asarray(qa, dtype=float)
+    dqa = np.asarray(dqa, dtype=float)
+    theta = _vector(theta, "theta", model.n_params)
+    z1 = qa - np.asarray(q_d, dtype=float)
+    z2 = dqa + gains.c1 * z1
+    Mr = model.terms(qa, dqa, z2, z2, theta).Mr
+    err = theta - np.asarray(theta_hat, dtype=float)
+    return float(0.5 * z1 @ z1 + 0.5 * z2 @ Mr @ z2 + 0.5 * err @ (err / gains.Gamma))
+
+
+def robot_dissipation_identity(
+    model: Any,
+    qa: ArrayLike,
+    dqa: ArrayLike,
+    d: ArrayLike,
+    q_d: ArrayLike,
+    gamma: float = THESIS_ROBOT_GAINS["gamma"],
+    c1: ArrayLike | None = None,
+    c2: ArrayLike | None = None,
+) -> float:
+    """Right side of the identity (4-37) for ``V'`` under the ADD controller.
+
+    ``-z_1^T c_1 z_1 - z_2^T c_2 z_2 + gamma^2 |d|^2 - |gamma d - W z_2 / (2 gamma)|^2``.
+
+    Examples
+    --------
+    >>> from plants.five_bar import FiveBarModel
+    >>> model = FiveBarModel()
+    >>> robot_dissipation_identity(model, [0.1, 0.2], [0.0, 0.0], [0.0] * 4, [0.1, 0.2])
+    0.0
+    """
+    gains = RobotGains.build(model.n_active, model.n_params, c1, c2, None, gamma)
+    qa = np.asarray(qa, dtype=float)
+    dqa = np.asarray(dqa, dtype=float)
+    d = _vector(d, "d", model.n_joints)
+    z1 = qa - np.asarray(q_d, dtype=float)
+    z2 = dqa + gains.c1 * z1
+    W = model.terms(qa, dqa, z2, z2).W
+    g = gains.gamma
+    resid = g * d - W @ z2 / (2 * g)
+    return float(-z1 @ (gains.c1 * z1) - z2 @ (gains.c2 * z2) + g**2 * d @ d - resid @ resid)

@@ -1,0 +1,161 @@
+"""Robot controllers (4-36)/(4-38): dissipation along simulations, convergence, bad input."""
+
+import control
+import numpy as np
+import pytest
+
+from mrac.robot_control import (
+    THESIS_ROBOT_GAINS,
+    RobotGains,
+    robot_add_controller,
+    robot_backstepping_law,
+    robot_closed_loop,
+    robot_dissipation_identity,
+    robot_plain_controller,
+    robot_storage,
+)
+from plants.five_bar import (
+    Q0_THESIS,
+    QD_THESIS,
+    THETA0_THESIS,
+    FiveBarModel,
+    FiveBarParameters,
+    five_bar_robot,
+    inertia_matrix,
+    velocity_map_rate,
+)
+
+MODEL = FiveBarModel()
+THETA = FiveBarParameters().theta
+QD = QD_THESIS[:2]
+X0 = np.concatenate([Q0_THESIS[:2], [0.0, 0.0], THETA0_THESIS])
+# the ADD term W^T W z2 / (4 gamma^2) makes the loop stiff: implicit solver
+SOLVER = {"solve_ivp_method": "Radau", "solve_ivp_kwargs": {"rtol": 1e-7, "atol": 1e-9}}
+SOLVER_PLAIN = {"solve_ivp_kwargs": {"rtol": 1e-7, "atol": 1e-9}}
+
+
+def _disturbance(T, start=0.3, stop=2.3, amp=1.0):
+    on = (T >= start) & (T <= stop)
+    return np.vstack([amp * on * np.sin(2 * np.pi * (T - start)),
+                      amp * on * np.sin(np.pi * (T - start)),
+                      0.5 * amp * on * np.sin(3 * (T - start)),
+                      -0.3 * amp * on * np.ones_like(T)])
+
+
+def _inertia_rate(q, dq, theta):
+    """Exact dM/dt of the four-joint model (M depends on q3, q4 through cos)."""
+    Md = np.zeros((4, 4))
+    for a, p, k in ((0, 2, 0), (1, 3, 1)):
+        r = -theta[k + 4] * np.sin(q[p]) * dq[p]
+        Md[a, a] = 2 * r
+        Md[a, p] = Md[p, a] = r
+    return Md
+
+
+def _storage_rate(x, d, gains):
+    """V' by the chain rule along the closed-loop vector field (no skew-symmetry used)."""
+    q = MODEL.full_configuration(x[:2])
+    dqa, theta_hat = x[2:4], x[4:]
+    Mr, Cr, Gr, W = MODEL.reduced_dynamics(q, dqa, THETA)
+    tau, dth, z1, z2, _ = robot_backstepping_law(MODEL, x[:2], dqa, theta_hat, QD, gains)
+    acc = np.linalg.solve(Mr, tau + W.T @ d - Cr @ dqa - Gr)
+    dq = W @ dqa
+    Wd = velocity_map_rate(q, dq)
+    M = inertia_matrix(q, THETA)
+    Mr_dot = Wd.T @ M @ W + W.T @ _inertia_rate(q, dq, THETA) @ W + W.T @ M @ Wd
+    z1_dot = dqa
+    z2_dot = acc + gains.c1 * dqa
+    err = THETA - theta_hat
+    return (z1 @ z1_dot + z2 @ Mr @ z2_dot + 0.5 * z2 @ Mr_dot @ z2
+            - err @ (dth / gains.Gamma)), z1, z2, W
+
+
+@pytest.mark.parametrize("gamma", [0.1, 0.05])
+def test_add_dissipation_inequality_pointwise(gamma):
+    loop = robot_closed_loop(MODEL, THETA, QD, design="add", gamma=gamma)
+    T = np.linspace(0.0, 2.5, 251)
+    d = _disturbance(T)
+    res = control.input_output_response(loop, T, d, X0, return_x=True, **SOLVER)
+    gains = RobotGains.build(2, 10, gamma=gamma)
+    worst = -np.inf
+    for k in range(T.size):
+        vdot, z1, z2, W = _storage_rate(res.states[:, k], d[:, k], gains)
+        x = res.states[:, k]
+        identity = robot_dissipation_identity(MODEL, x[:2], x[2:4], d[:, k], QD, gamma)
+        assert abs(vdot - identity) <= 1e-8 * max(1.0, abs(vdot))
+        worst = max(worst, vdot + z1 @ z1 - gamma**2 * d[:, k] @ d[:, k])
+    assert worst <= 1e-8
+
+
+def test_plain_storage_rate_has_unattenuated_disturbance_term():
+    loop = robot_closed_loop(MODEL, THETA, QD, design="plain")
+    T = np.linspace(0.0, 2.5, 126)
+    d = _disturbance(T)
+    res = control.input_output_response(loop, T, d, X0, return_x=True, **SOLVER_PLAIN)
+    gains = RobotGains.build(2, 10, gamma=None)
+    for k in range(T.size):
+        vdot, z1, z2, W = _storage_rate(res.states[:, k], d[:, k], gains)
+        expected = -z1 @ (gains.c1 * z1) - z2 @ (gains.c2 * z2) + z2 @ W.T @ d[:, k]
+        assert abs(vdot - expected) <= 1e-8 * max(1.0, abs(vdot))
+
+
+def test_fused_loop_matches_interconnection_of_plant_and_controller():
+    robot = five_bar_robot()
+    for design, ctrl in (("add", robot_add_controller(MODEL, QD)),
+                         ("plain", robot_plain_controller(MODEL, QD))):
+        inter = control.interconnect([robot, ctrl], inplist=["d1", "d2", "d3", "d4"],
+                                     outlist=["q1", "q2", "tau1", "tau2"], check_unused=False)
+        fused = robot_closed_loop(MODEL, THETA, QD, design=design)
+        T = np.linspace(0.0, 0.3, 31)
+        d = _disturbance(T, start=0.05, stop=0.25)
+        x0_inter = np.concatenate([[0.0, 0.0, 0.0, 0.0], ctrl.x0])
+        r1 = control.input_output_response(inter, T, d, x0_inter, **SOLVER_PLAIN)
+        r2 = control.input_output_response(fused, T, d, X0, **SOLVER_PLAIN)
+        np.testing.assert_allclose(r1.outputs[:2], r2.outputs[:2], atol=1e-6)
+        np.testing.assert_allclose(r1.outputs[2:], r2.outputs[6:8], atol=1e-4)
+
+
+@pytest.mark.parametrize("design", ["add", "plain"])
+def test_reaches_set_point_without_disturbance(design):
+    loop = robot_closed_loop(MODEL, THETA, QD, design=design)
+    T = np.linspace(0.0, 4.0, 81)
+    res = control.input_output_response(loop, T, np.zeros((4, T.size)), X0, return_x=True,
+                                        **(SOLVER if design == "add" else SOLVER_PLAIN))
+    z1 = res.outputs[-2:]
+    assert np.abs(z1[:, 0]).max() > 1.5       # starts 90 degrees away
+    assert np.abs(z1[:, -1]).max() < 1e-3
+    assert np.abs(res.states[2:4, -1]).max() < 1e-2
+    # the storage function decreases along the undisturbed motion (V' <= -z'cz)
+    V = [robot_storage(MODEL, x[:2], x[2:4], x[4:], THETA, QD) for x in res.states.T]
+    assert np.all(np.diff(V) <= 1e-9)
+
+
+def test_controller_signals_and_initial_estimate():
+    ctrl = robot_add_controller(MODEL, QD)
+    assert ctrl.input_labels == ["q1", "q2", "dq1", "dq2"]
+    assert ctrl.output_labels == ["tau1", "tau2"]
+    np.testing.assert_array_equal(ctrl.x0, THETA0_THESIS)
+    assert THESIS_ROBOT_GAINS["gamma"] == 0.1
+    # at rest at the set point with the true parameters, the torque is gravity compensation
+    q = MODEL.full_configuration(QD)
+    tau = ctrl.output(0.0, THETA, np.concatenate([QD, [0.0, 0.0]]))
+    np.testing.assert_allclose(tau, MODEL.reduced_dynamics(q, [0.0, 0.0], THETA)[2], atol=1e-12)
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="gamma must be finite and positive, got 0.0"):
+        robot_add_controller(MODEL, QD, gamma=0.0)
+    with pytest.raises(ValueError, match="gamma must be finite and positive, got -0.1"):
+        robot_closed_loop(MODEL, THETA, QD, gamma=-0.1)
+    with pytest.raises(ValueError, match="c1 must be finite and positive"):
+        robot_add_controller(MODEL, QD, c1=(5.0, -1.0))
+    with pytest.raises(ValueError, match="c2 must be finite and positive"):
+        robot_plain_controller(MODEL, QD, c2=0.0)
+    with pytest.raises(ValueError, match="Gamma must have length 10"):
+        robot_add_controller(MODEL, QD, Gamma=np.ones(9))
+    with pytest.raises(ValueError, match="theta0 must have length 10"):
+        robot_add_controller(MODEL, QD, theta0=np.ones(11))
+    with pytest.raises(ValueError, match="q_d must have length 2"):
+        robot_add_controller(MODEL, [0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="design must be 'add' or 'plain'"):
+        robot_closed_loop(MODEL, THETA, QD, design="robust")
