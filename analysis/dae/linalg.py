@@ -21,6 +21,7 @@ __all__ = ["Sampler", "lambdify_matrix", "numeric_rank", "format_point"]
 
 _RANK_RTOL = 1e-9
 _TIDY_OPS = 150
+_ZERO_ATOL = 1e-10
 
 
 def lambdify_matrix(mat: sp.MatrixBase, groups: Sequence[Sequence[sp.Symbol]]):
@@ -160,7 +161,7 @@ class Sampler:
         if all(e == 0 for e in mat):
             return True
         vals = self.evaluate(mat)
-        return all(np.all(np.abs(v) <= 1e-12 * (1.0 + 0.0)) for v in vals)
+        return all(np.all(np.abs(v) <= _ZERO_ATOL) for v in vals)
 
     def row_combination(self, row: sp.MatrixBase, basis: sp.MatrixBase, what: str
                         ) -> sp.Matrix | None:
