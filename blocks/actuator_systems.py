@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike
 from blocks._params import (
     DEFAULT_M_MIN,
     DEFAULT_TAU,
+    channel_array,
     channel_names,
     check_dt,
     check_m_min,
@@ -240,10 +241,12 @@ def adaptive_deadzone_inverse(
     return _adaptive_static(deadzone_inverse_regressor, channels, DZ_PARAMS, m_min, dt, name)
 
 
-def _nonlinear(updfcn, outfcn, inputs, outputs, states, dt, name) -> control.NonlinearIOSystem:
-    return control.NonlinearIOSystem(
+def _nonlinear(updfcn, outfcn, inputs, outputs, states, dt, name, x0) -> control.NonlinearIOSystem:
+    sys = control.NonlinearIOSystem(
         updfcn, outfcn, inputs=inputs, outputs=outputs, states=states, dt=dt, name=name
     )
+    sys.x0 = np.asarray(x0, dtype=float)  # documented initial state (correct initialisation)
+    return sys
 
 
 def _memory_dynamics(memory_fun, dt, tau):
@@ -261,21 +264,23 @@ def _memory_dynamics(memory_fun, dt, tau):
 
 
 def backlash(
-    m: ArrayLike, cr: ArrayLike, cl: ArrayLike, *, dt: float = 0, tau: float = DEFAULT_TAU,
-    name: str = "backlash",
+    m: ArrayLike, cr: ArrayLike, cl: ArrayLike, *, u0: ArrayLike = 0.0, dt: float = 0,
+    tau: float = DEFAULT_TAU, name: str = "backlash",
 ) -> control.NonlinearIOSystem:
     """Backlash actuator (play operator) ``u[i] = B_i(v[i])`` with a real memory state.
 
     Discrete time: state ``u_mem[i] = u[k-1]``, ``u[k] = clip(u[k-1], m (v - cr), m (v - cl))``
     (exact).  Continuous time: ``d u_mem/dt = (clip(u_mem, ...) - u_mem)/tau``, output
     ``clip(u_mem, m (v - cr), m (v - cl))`` -- the play operator as ``tau -> 0``
-    (see :mod:`blocks.backlash_model`).  The initial state ``X0`` is the output held before
-    ``t = 0``.
+    (see :mod:`blocks.backlash_model`).  The initial state is the output held before ``t = 0``,
+    ``u0``; it is stored as the attribute ``sys.x0``.
 
     Parameters
     ----------
     m, cr, cl : float or sequence of float
         Per-channel slope (``> 0``) and crossings (``cr > cl``).
+    u0 : float or sequence of float, optional
+        Initial output (memory) per channel, default 0.
     dt : float, optional
         0 for continuous time (default) or the sampling time.
     tau : float, optional
@@ -309,11 +314,12 @@ def backlash(
     return _nonlinear(
         _memory_dynamics(memory, dt, tau), outfcn, channel_names("v", channels),
         channel_names("u", channels), channel_names("u_mem", channels), dt, name,
+        channel_array("u0", u0, channels),
     )
 
 
 def _backlash_inverse_system(theta_of_u, inputs, outputs, out_of, channels, m_min, dt, tau,
-                             name):
+                             name, u0):
     """Shared body of the fixed and adaptive backlash inverses."""
     if dt == 0:
         def outfcn(t, x, u, params):
@@ -323,6 +329,7 @@ def _backlash_inverse_system(theta_of_u, inputs, outputs, out_of, channels, m_mi
             return (u[:channels] - x) / tau
 
         states = channel_names("ud_mem", channels)
+        x0 = u0
     else:
         def outfcn(t, x, u, params):
             res = backlash_inverse_regressor(
@@ -336,12 +343,13 @@ def _backlash_inverse_system(theta_of_u, inputs, outputs, out_of, channels, m_mi
             return np.concatenate((ud, np.where(sigma == 0.0, x[channels:], sigma)))
 
         states = channel_names("ud_mem", channels) + channel_names("side", channels)
-    return _nonlinear(updfcn, outfcn, inputs, outputs, states, dt, name)
+        x0 = np.concatenate((u0, np.zeros(channels)))
+    return _nonlinear(updfcn, outfcn, inputs, outputs, states, dt, name, x0)
 
 
 def backlash_inverse(
-    m: ArrayLike, cr: ArrayLike, cl: ArrayLike, *, dt: float = 0, tau: float = DEFAULT_TAU,
-    name: str = "backlash_inverse",
+    m: ArrayLike, cr: ArrayLike, cl: ArrayLike, *, u0: ArrayLike = 0.0, dt: float = 0,
+    tau: float = DEFAULT_TAU, name: str = "backlash_inverse",
 ) -> control.NonlinearIOSystem:
     """Backlash inverse with fixed parameters (Tao & Burkholder (2011), eqs. (7)-(8)).
 
@@ -351,12 +359,14 @@ def backlash_inverse(
     (ud - ud_mem)/tau`` in continuous time) and, in discrete time only, ``side[i]`` in
     ``{-1, 0, 1}`` (the line in use).  Correct initialisation for ``series(inverse, backlash)``:
     ``ud_mem(0)`` equal to the actuator's initial output (and the same ``tau``); ``side(0)`` is
-    arbitrary.
+    arbitrary.  ``sys.x0`` holds ``ud_mem(0) = u0``, ``side(0) = 0``.
 
     Parameters
     ----------
     m, cr, cl : float or sequence of float
         The (believed) backlash parameters, validated as in :func:`backlash`.
+    u0 : float or sequence of float, optional
+        Initial estimate of the actuator output, default 0 (matching :func:`backlash`).
     dt : float, optional
         0 (continuous, default) or the sampling time.
     tau : float, optional
@@ -386,13 +396,13 @@ def backlash_inverse(
 
     return _backlash_inverse_system(
         lambda u: theta, channel_names("ud", channels), channel_names("v", channels), out_of,
-        channels, _TINY, check_dt(dt), check_tau(tau), name,
+        channels, _TINY, check_dt(dt), check_tau(tau), name, channel_array("u0", u0, channels),
     )
 
 
 def adaptive_backlash_inverse(
-    channels: int = 1, *, m_min: float = DEFAULT_M_MIN, dt: float = 0, tau: float = DEFAULT_TAU,
-    name: str = "adaptive_backlash_inverse",
+    channels: int = 1, *, m_min: float = DEFAULT_M_MIN, u0: ArrayLike = 0.0, dt: float = 0,
+    tau: float = DEFAULT_TAU, name: str = "adaptive_backlash_inverse",
 ) -> control.NonlinearIOSystem:
     """Adaptive backlash inverse driven by estimates ``thetaN`` (eqs. (7)-(9)).
 
@@ -406,6 +416,8 @@ def adaptive_backlash_inverse(
         Number of channels ``M``.
     m_min : float, optional
         Projection floor of the slope estimate (``> 0``).
+    u0 : float or sequence of float, optional
+        Initial estimate of the actuator output (``sys.x0``), default 0.
     dt : float, optional
         0 (continuous, default) or the sampling time.
     tau : float, optional
@@ -438,6 +450,7 @@ def adaptive_backlash_inverse(
     return _backlash_inverse_system(
         theta_of_u, names["ud"] + names["thetaN"], names["v"] + names["omegaN"] + names["aN"],
         out_of, channels, m_min, check_dt(dt), check_tau(tau), name,
+        channel_array("u0", u0, channels),
     )
 
 
@@ -445,19 +458,23 @@ def adaptive_backlash_inverse(
 
 
 def hysteresis(
-    m: ArrayLike, mt: ArrayLike, cr: ArrayLike, cl: ArrayLike, *, dt: float = 0,
-    tau: float = DEFAULT_TAU, name: str = "hysteresis",
+    m: ArrayLike, mt: ArrayLike, cr: ArrayLike, cl: ArrayLike, *, q0: ArrayLike = 0.0,
+    dt: float = 0, tau: float = DEFAULT_TAU, name: str = "hysteresis",
 ) -> control.NonlinearIOSystem:
     """Piecewise-linear hysteresis actuator with memory state (see :mod:`blocks.hysteresis_model`).
 
     State ``q[i]`` (memory, ``u = mt v + q`` on an inner segment).  Discrete time: exact,
     ``q[k] = clip(q[k-1], (m - mt) v - m cr, (m - mt) v - m cl)``, ``u = mt v + q[k]``.
     Continuous time: ``dq/dt = (clip(q, ...) - q)/tau``, output ``mt v + clip(q, ...)``.
+    The initial memory ``q0`` (``q0 = u0 - mt v0`` for output ``u0`` at input ``v0``) is stored
+    as ``sys.x0``.
 
     Parameters
     ----------
     m, mt, cr, cl : float or sequence of float
         Per-channel outer slope, inner slope (``0 < mt < m``) and crossings (``cr > cl``).
+    q0 : float or sequence of float, optional
+        Initial memory per channel, default 0.
     dt : float, optional
         0 for continuous time (default) or the sampling time.
     tau : float, optional
@@ -491,11 +508,12 @@ def hysteresis(
     return _nonlinear(
         _memory_dynamics(memory, dt, tau), outfcn, channel_names("v", channels),
         channel_names("u", channels), channel_names("q", channels), dt, name,
+        channel_array("q0", q0, channels),
     )
 
 
 def _hysteresis_inverse_system(theta_of_u, inputs, outputs, out_of, channels, m_min, dt, tau,
-                               name):
+                               name, q0):
     def outfcn(t, x, u, params):
         return out_of(u, *hysteresis_inverse_regressor(u[:channels], x, theta_of_u(u), m_min))
 
@@ -507,23 +525,28 @@ def _hysteresis_inverse_system(theta_of_u, inputs, outputs, out_of, channels, m_
         def updfcn(t, x, u, params):
             return hysteresis_inverse_regressor(u[:channels], x, theta_of_u(u), m_min)[3]
 
-    return _nonlinear(updfcn, outfcn, inputs, outputs, channel_names("q_hat", channels), dt, name)
+    return _nonlinear(
+        updfcn, outfcn, inputs, outputs, channel_names("q_hat", channels), dt, name, q0
+    )
 
 
 def hysteresis_inverse(
-    m: ArrayLike, mt: ArrayLike, cr: ArrayLike, cl: ArrayLike, *, dt: float = 0,
-    tau: float = DEFAULT_TAU, name: str = "hysteresis_inverse",
+    m: ArrayLike, mt: ArrayLike, cr: ArrayLike, cl: ArrayLike, *, q0: ArrayLike = 0.0,
+    dt: float = 0, tau: float = DEFAULT_TAU, name: str = "hysteresis_inverse",
 ) -> control.NonlinearIOSystem:
     """Hysteresis inverse with fixed parameters (eqs. (7)-(8)).
 
     State ``q_hat[i]``, the inverse's copy of the actuator memory; the output ``v`` is the
     unique input at which the model with memory ``q_hat`` produces ``ud``.  Correct
-    initialisation for ``series(inverse, hysteresis)``: ``q_hat(0) = q(0)`` (and equal ``tau``).
+    initialisation for ``series(inverse, hysteresis)``: ``q_hat(0) = q(0)`` (and equal ``tau``);
+    ``sys.x0`` holds ``q_hat(0) = q0``.
 
     Parameters
     ----------
     m, mt, cr, cl : float or sequence of float
         The (believed) hysteresis parameters, validated as in :func:`hysteresis`.
+    q0 : float or sequence of float, optional
+        Initial memory estimate, default 0 (matching :func:`hysteresis`).
     dt : float, optional
         0 (continuous, default) or the sampling time.
     tau : float, optional
@@ -553,13 +576,13 @@ def hysteresis_inverse(
 
     return _hysteresis_inverse_system(
         lambda u: theta, channel_names("ud", channels), channel_names("v", channels), out_of,
-        channels, _TINY, check_dt(dt), check_tau(tau), name,
+        channels, _TINY, check_dt(dt), check_tau(tau), name, channel_array("q0", q0, channels),
     )
 
 
 def adaptive_hysteresis_inverse(
-    channels: int = 1, *, m_min: float = DEFAULT_M_MIN, dt: float = 0, tau: float = DEFAULT_TAU,
-    name: str = "adaptive_hysteresis_inverse",
+    channels: int = 1, *, m_min: float = DEFAULT_M_MIN, q0: ArrayLike = 0.0, dt: float = 0,
+    tau: float = DEFAULT_TAU, name: str = "adaptive_hysteresis_inverse",
 ) -> control.NonlinearIOSystem:
     """Adaptive hysteresis inverse driven by estimates ``thetaN`` (eqs. (7)-(9)).
 
@@ -574,6 +597,8 @@ def adaptive_hysteresis_inverse(
         Number of channels ``M``.
     m_min : float, optional
         Projection floor of the slope estimates ``m`` and ``mt`` (``> 0``).
+    q0 : float or sequence of float, optional
+        Initial memory estimate (``sys.x0``), default 0.
     dt : float, optional
         0 (continuous, default) or the sampling time.
     tau : float, optional
@@ -607,4 +632,5 @@ def adaptive_hysteresis_inverse(
     return _hysteresis_inverse_system(
         theta_of_u, names["ud"] + names["thetaN"], names["v"] + names["omegaN"] + names["aN"],
         out_of, channels, m_min, check_dt(dt), check_tau(tau), name,
+        channel_array("q0", q0, channels),
     )

@@ -80,7 +80,7 @@ def kalman_filter(
         Discrete system (same ``dt``) with inputs the plant inputs followed by the measurements
         (labelled with the plant's input and output labels), outputs ``xhat[i]`` (the filtered
         estimate ``x_hat(k|k)``) and states ``xhat_prior[i]`` then ``P[i,j]`` (``vec(P)``,
-        column-major).  ``kf.initial_state`` is ``[x0, vec(P0)]``, the ``X0`` to simulate with.
+        column-major).  ``kf.x0`` is ``[x0, vec(P0)]``, the ``X0`` to simulate with.
 
     Raises
     ------
@@ -98,7 +98,7 @@ def kalman_filter(
     >>> kf = kalman_filter(G, Q=0.1, R=1.0)
     >>> kf.input_labels, kf.output_labels, kf.state_labels
     (['u[0]', 'y[0]'], ['xhat[0]'], ['xhat_prior[0]', 'P[0,0]'])
-    >>> float(kf.output(0, kf.initial_state, [0.0, 2.0])[0])  # P0 = R: halfway to z
+    >>> float(kf.output(0, kf.x0, [0.0, 2.0])[0])  # P0 = R: halfway to z
     1.0
     """
     if not isinstance(sys_d, control.StateSpace):
@@ -142,5 +142,5 @@ def kalman_filter(
         dt=sys_d.dt,
         name=name,
     )
-    kf.initial_state = np.concatenate((x0, P0.reshape(nn, order="F")))
+    kf.x0 = np.concatenate((x0, P0.reshape(nn, order="F")))
     return kf

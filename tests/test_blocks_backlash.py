@@ -95,9 +95,9 @@ def test_projection_floor_is_used_and_never_raises():
     np.testing.assert_allclose(out[0], 10.0)
 
 
-def _x0(sys, value):
-    return [0.0 if label.split(".")[-1].startswith("side") else value
-            for label in sys.state_labels]
+def _x0(loop):
+    """Initial state of an interconnection from its blocks' documented ``x0``."""
+    return np.concatenate([np.asarray(sys.x0, float) for sys in loop.syslist])
 
 
 PARAMS = dict(m=[1.0, 2.0], cr=[0.2, 0.5], cl=[-0.3, -0.1])
@@ -105,12 +105,13 @@ PARAMS = dict(m=[1.0, 2.0], cr=[0.2, 0.5], cl=[-0.3, -0.1])
 
 @pytest.mark.parametrize("dt", [0, 0.02])
 def test_series_inverse_model_is_identity(dt):
-    inv = blocks.backlash_inverse(**PARAMS, dt=dt, tau=0.05, name="inv")
-    model = blocks.backlash(**PARAMS, dt=dt, tau=0.05, name="bl")
+    inv = blocks.backlash_inverse(**PARAMS, u0=0.3, dt=dt, tau=0.05, name="inv")
+    model = blocks.backlash(**PARAMS, u0=0.3, dt=dt, tau=0.05, name="bl")
     ser = control.series(inv, model)
+    assert inv.x0.shape == (inv.nstates,) and model.x0.tolist() == [0.3, 0.3]
     t = np.arange(0, 6, 0.02)
     ud = np.vstack([0.3 + np.sin(2 * t), 0.3 - 0.5 * np.sin(1.3 * t) + 0.2 * np.sin(5 * t)])
-    resp = control.input_output_response(ser, t, ud, X0=_x0(ser, 0.3),
+    resp = control.input_output_response(ser, t, ud, X0=_x0(ser),
                                          solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-11))
     np.testing.assert_allclose(resp.outputs, ud, atol=1e-6)
     # the inverse really works: without it the backlash loses the signal
@@ -122,8 +123,8 @@ def test_series_inverse_model_is_identity(dt):
 def test_adaptive_inverse_with_exact_estimates_is_identity(dt):
     theta = np.concatenate([blocks.Backlash(*p).theta for p in zip(*PARAMS.values(),
                                                                      strict=True)])
-    inv = blocks.adaptive_backlash_inverse(2, dt=dt, tau=0.05, name="inv")
-    model = blocks.backlash(**PARAMS, dt=dt, tau=0.05, name="bl")
+    inv = blocks.adaptive_backlash_inverse(2, u0=[0.0, 1.0], dt=dt, tau=0.05, name="inv")
+    model = blocks.backlash(**PARAMS, u0=[0.0, 1.0], dt=dt, tau=0.05, name="bl")
     names = blocks.adaptive_signal_names(2, 3)
     loop = control.interconnect(
         [inv, model], inplist=names["ud"] + names["thetaN"],
@@ -131,9 +132,8 @@ def test_adaptive_inverse_with_exact_estimates_is_identity(dt):
     )
     t = np.arange(0, 4, 0.05)
     ud = np.vstack([np.sin(t), np.cos(1.7 * t)])
-    x0 = [0.0 if "side" in s else (1.0 if s.endswith("[1]") else 0.0) for s in loop.state_labels]
     resp = control.input_output_response(loop, t, np.vstack([ud, np.tile(theta, (t.size, 1)).T]),
-                                         X0=x0, solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-11))
+                                         X0=_x0(loop), solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-11))
     np.testing.assert_allclose(resp.outputs[:2], ud, atol=1e-6)
     omega = resp.outputs[2:8].reshape(2, 3, -1)
     # ud = theta^T omega + a along the trajectory

@@ -99,13 +99,14 @@ PARAMS = dict(m=[1.0, 2.0], mt=[0.3, 0.5], cr=[0.2, 0.5], cl=[-0.3, -0.1])
 
 @pytest.mark.parametrize("dt", [0, 0.02])
 def test_series_inverse_model_is_identity(dt):
-    inv = blocks.hysteresis_inverse(**PARAMS, dt=dt, tau=0.05)
-    model = blocks.hysteresis(**PARAMS, dt=dt, tau=0.05)
+    q0 = [0.1, -0.2]
+    inv = blocks.hysteresis_inverse(**PARAMS, q0=q0, dt=dt, tau=0.05)
+    model = blocks.hysteresis(**PARAMS, q0=q0, dt=dt, tau=0.05)
     ser = control.series(inv, model)
     t = np.arange(0, 6, 0.02)
     ud = np.vstack([np.sin(2 * t) + 0.3 * np.sin(7 * t), 0.2 - 0.5 * np.sin(1.3 * t)])
-    q0 = [0.1, -0.2]
-    resp = control.input_output_response(ser, t, ud, X0=q0 + q0,
+    X0 = np.concatenate([sys.x0 for sys in ser.syslist])
+    resp = control.input_output_response(ser, t, ud, X0=X0,
                                          solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-11))
     np.testing.assert_allclose(resp.outputs, ud, atol=1e-6)
     plain = control.input_output_response(model, t, ud, X0=q0)
@@ -116,8 +117,8 @@ def test_series_inverse_model_is_identity(dt):
 def test_adaptive_inverse_with_exact_estimates_is_identity(dt):
     theta = np.concatenate([blocks.Hysteresis(*p).theta for p in zip(*PARAMS.values(),
                                                                        strict=True)])
-    inv = blocks.adaptive_hysteresis_inverse(2, dt=dt, tau=0.05, name="inv")
-    model = blocks.hysteresis(**PARAMS, dt=dt, tau=0.05, name="hy")
+    inv = blocks.adaptive_hysteresis_inverse(2, q0=[0.0, 0.5], dt=dt, tau=0.05, name="inv")
+    model = blocks.hysteresis(**PARAMS, q0=[0.0, 0.5], dt=dt, tau=0.05, name="hy")
     names = blocks.adaptive_signal_names(2, 4)
     loop = control.interconnect(
         [inv, model], inplist=names["ud"] + names["thetaN"],
@@ -126,7 +127,7 @@ def test_adaptive_inverse_with_exact_estimates_is_identity(dt):
     t = np.arange(0, 4, 0.05)
     ud = np.vstack([np.sin(t), np.cos(1.7 * t)])
     resp = control.input_output_response(loop, t, np.vstack([ud, np.tile(theta, (t.size, 1)).T]),
-                                         X0=[0.0, 0.5, 0.0, 0.5],
+                                         X0=np.concatenate([s.x0 for s in loop.syslist]),
                                          solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-11))
     np.testing.assert_allclose(resp.outputs[:2], ud, atol=1e-6)
     omega = resp.outputs[2:10].reshape(2, 4, -1)

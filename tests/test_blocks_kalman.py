@@ -30,7 +30,7 @@ def noisy_run():
         x = A @ x + B @ u[:, k] + np.sqrt(np.diag(Q)) * rng.standard_normal(n)
     X, Z = np.array(xs).T, np.array(zs).T
     kf = blocks.kalman_filter(G, Q, R, x0=np.zeros(n), P0=np.eye(n))
-    resp = control.input_output_response(kf, t, np.vstack([u, Z]), X0=kf.initial_state,
+    resp = control.input_output_response(kf, t, np.vstack([u, Z]), X0=kf.x0,
                                          return_x=True)
     return dict(G=G, Q=Q, R=R, t=t, u=u, X=X, Z=Z, kf=kf, resp=resp, n=n)
 
@@ -79,7 +79,7 @@ def test_composes_with_plant_by_signal_name():
     t = np.arange(400) * DT
     u = np.vstack([0.01 * np.ones_like(t), 0.02 * np.sin(0.4 * t)])
     x0_plant = np.array([0.5, 0.01, -0.01, 0.05, 0.02])
-    X0 = np.concatenate([x0_plant, kf.initial_state])
+    X0 = np.concatenate([x0_plant, kf.x0])
     resp = control.input_output_response(loop, t, u, X0=X0, return_x=True)
     err = resp.outputs[:5] - resp.states[:5]
     assert np.max(np.abs(err[:, -50:])) < 1e-2 * np.max(np.abs(err[:, :5]))
