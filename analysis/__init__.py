@@ -26,11 +26,14 @@ __all__ += ["l2_gain", "signal_energy", "dissipation_rate", "dissipation_margin"
 
 from analysis.certificates import (  # noqa: E402
     CertificateError,
+    HinfBound,
     LyapunovCertificate,
+    hinf_bound,
     lyapunov_certificate,
 )
 
 __all__ += ["CertificateError", "LyapunovCertificate", "lyapunov_certificate"]
+__all__ += ["HinfBound", "hinf_bound"]
 
 from analysis import dae  # noqa: E402
 
