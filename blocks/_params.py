@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
 __all__ = [
@@ -14,6 +12,8 @@ __all__ = [
     "check_m_min",
     "check_dt",
     "channel_names",
+    "check_tau",
+    "stack_last",
 ]
 
 #: Default projection floor for slope estimates used by the adaptive inverses.
@@ -45,16 +45,6 @@ def channel_array(name: str, value, channels: int | None = None) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"parameter {name} must be finite, got {arr.tolist()}")
     return arr
-
-
-def broadcast_channels(**params) -> tuple[int, dict[str, np.ndarray]]:
-    """Broadcast named scalar/sequence parameters to a common channel count ``M``."""
-    sizes = {k: np.size(v) for k, v in params.items() if np.ndim(v) > 0}
-    lengths = set(sizes.values())
-    if len(lengths) > 1:
-        raise ValueError(f"per-channel parameters have inconsistent lengths: {sizes}")
-    channels = lengths.pop() if lengths else 1
-    return channels, {k: channel_array(k, v, channels) for k, v in params.items()}
 
 
 def check_positive(name: str, arr: np.ndarray, strict: bool = True) -> None:
@@ -98,14 +88,10 @@ def channel_names(prefix: str, count: int) -> list[str]:
     return [f"{prefix}[{i}]" for i in range(count)]
 
 
-def check_vector(name: str, value, length: int) -> np.ndarray:
-    """Return ``value`` as a float vector of exactly ``length`` entries."""
-    arr = np.asarray(value, dtype=float).reshape(-1)
-    if arr.size != length:
-        raise ValueError(f"{name} must have {length} entries, got {arr.size}")
-    return arr
-
-
-def as_sequence(value) -> Sequence:
-    """Wrap a scalar in a tuple."""
-    return value if isinstance(value, Sequence) and not isinstance(value, str) else (value,)
+def stack_last(*cols) -> np.ndarray:
+    """Stack broadcastable arrays along a new last axis (a faster ``np.stack(..., axis=-1)``)."""
+    shape = np.broadcast_shapes(*(np.shape(c) for c in cols))
+    out = np.empty(shape + (len(cols),))
+    for j, col in enumerate(cols):
+        out[..., j] = col
+    return out

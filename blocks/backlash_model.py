@@ -50,7 +50,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from blocks._params import DEFAULT_M_MIN, channel_array, check_m_min, check_positive
+from blocks._params import (
+    DEFAULT_M_MIN,
+    channel_array,
+    check_m_min,
+    check_positive,
+    stack_last,
+)
 
 __all__ = [
     "Backlash",
@@ -137,7 +143,7 @@ def backlash_model_regressor(
     chi_r = (x < m * (v - cr)).astype(float)
     chi_l = (x > m * (v - cl)).astype(float)
     moving = chi_r + chi_l
-    omega = np.stack(np.broadcast_arrays(moving * v, -chi_r, -chi_l), axis=-1)
+    omega = stack_last(moving * v, -chi_r, -chi_l)
     return omega, (1.0 - moving) * x
 
 
@@ -169,7 +175,7 @@ def backlash_inverse_regressor(
     chi_l = 0.5 * (1.0 - sigma)
     t1 = np.maximum(theta[..., 0], m_min)
     v = (ud + chi_r * theta[..., 1] + chi_l * theta[..., 2]) / t1
-    omega = np.stack(np.broadcast_arrays(v, -chi_r, -chi_l), axis=-1)
+    omega = stack_last(v, -chi_r, -chi_l)
     a = (t1 - theta[..., 0]) * v
     return v, omega, a, sigma
 

@@ -45,7 +45,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from blocks._params import DEFAULT_M_MIN, channel_array, check_m_min, check_positive
+from blocks._params import (
+    DEFAULT_M_MIN,
+    channel_array,
+    check_m_min,
+    check_positive,
+    stack_last,
+)
 
 __all__ = [
     "DeadZone",
@@ -110,7 +116,7 @@ def deadzone_model_regressor(v: ArrayLike, br, bl) -> tuple[np.ndarray, np.ndarr
     v = np.asarray(v, dtype=float)
     chi_r = (v >= br).astype(float)
     chi_l = (v <= bl).astype(float) * (1.0 - chi_r)
-    omega = np.stack([chi_r * v, -chi_r, chi_l * v, -chi_l], axis=-1)
+    omega = stack_last(chi_r * v, -chi_r, chi_l * v, -chi_l)
     return omega, np.zeros_like(v)
 
 
@@ -138,7 +144,7 @@ def deadzone_inverse_regressor(
     chi_r = (ud > 0).astype(float)
     chi_l = (ud < 0).astype(float)
     v = chi_r * (ud + theta[..., 1]) / t1 + chi_l * (ud + theta[..., 3]) / t3
-    omega = np.stack(np.broadcast_arrays(chi_r * v, -chi_r, chi_l * v, -chi_l), axis=-1)
+    omega = stack_last(chi_r * v, -chi_r, chi_l * v, -chi_l)
     a = (t1 - theta[..., 0]) * omega[..., 0] + (t3 - theta[..., 2]) * omega[..., 2]
     return v, omega, a
 

@@ -51,7 +51,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from blocks._params import DEFAULT_M_MIN, channel_array, check_m_min, check_positive
+from blocks._params import (
+    DEFAULT_M_MIN,
+    channel_array,
+    check_m_min,
+    check_positive,
+    stack_last,
+)
 
 __all__ = [
     "Hysteresis",
@@ -147,7 +153,7 @@ def hysteresis_model_regressor(
     chi_r = (q < k * v - m * cr).astype(float)
     chi_l = (q > k * v - m * cl).astype(float)
     chi_t = 1.0 - chi_r - chi_l
-    omega = np.stack(np.broadcast_arrays((chi_r + chi_l) * v, -chi_r, -chi_l, chi_t * v), axis=-1)
+    omega = stack_last((chi_r + chi_l) * v, -chi_r, -chi_l, chi_t * v)
     return omega, chi_t * q
 
 
@@ -180,7 +186,7 @@ def hysteresis_inverse_regressor(
     chi_l = on_l.astype(float)
     chi_t = 1.0 - chi_r - chi_l
     line_v = (chi_r + chi_l) * v
-    omega = np.stack(np.broadcast_arrays(line_v, -chi_r, -chi_l, chi_t * v), axis=-1)
+    omega = stack_last(line_v, -chi_r, -chi_l, chi_t * v)
     a = chi_t * q_hat + (t1 - theta[..., 0]) * line_v + (t4 - theta[..., 3]) * chi_t * v
     return v, omega, a, ud - t4 * v
 
