@@ -424,10 +424,12 @@ class CompiledSystem:
         if self._nz == nx + nu:                        # linear signal flow: one product
             return self._Wout @ np.vstack([states, inputs]) if self._nz else \
                 np.zeros((self.noutputs, len(times)))
-        Z = np.empty((self._nz, len(times)))
-        for k, t in enumerate(times):
-            Z[:, k] = self._signals(t, states[:, k], inputs[:, k])
-        return self._Wout @ Z
+        signals = self._signals
+        X, U = np.ascontiguousarray(states.T), np.ascontiguousarray(inputs.T)
+        Z = np.empty((len(times), self._nz))
+        for k, t in enumerate(np.asarray(times).tolist()):
+            Z[k] = signals(t, X[k], U[k])
+        return self._Wout @ Z.T
 
     def rhs(self, ufun: Callable[[float], np.ndarray] | None = None):
         """``f(t, x)`` for :func:`scipy.integrate.solve_ivp`, inputs given by ``ufun(t)``.
@@ -722,7 +724,10 @@ def simulate(sys, timepts, inputs=0.0, X0=0.0, params: Mapping | None = None, *,
         for k, t in enumerate(times):
             states[:, k] = x
             outputs[:, k], x = fast.step(t, x, ufun(t))
-    u_out = np.array([ufun(t) for t in times]).T.reshape(fast.ninputs, times.size)
+    if times.shape == T.shape and np.array_equal(times, T):
+        u_out = U.copy()                       # the interpolation is exact on the grid
+    else:
+        u_out = np.array([ufun(t) for t in times]).T.reshape(fast.ninputs, times.size)
     if fast.nstates == 0 or control.isctime(model):
         outputs = fast.outputs(times, states, u_out)
     return control.TimeResponseData(

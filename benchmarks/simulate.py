@@ -5,7 +5,8 @@ python-control defaults, t_eval = timepts):
 
 * ``control.input_output_response`` on the python-control interconnection;
 * ``analysis.simulate`` (the compiled interconnection);
-* a hand-fused single right-hand-side function of the same model, written out here.
+* a hand-fused single right-hand-side function of the same model, written out here (plus
+  its outputs at the time points, vectorised, so that both produce the same response).
 
 Prints the times and ratios per loop; the last line is ``speedup <X>``, the smaller
 python-control / fast-path ratio over the loops. Run: ``python benchmarks/simulate.py``.
@@ -79,7 +80,11 @@ def aircraft_deadzone_problem(t_final=60.0):
         def rhs(t, x):
             u = deadzone_characteristic(Kx @ x + Kr @ ufun(t), **DZ)
             return A @ x + B @ u
-        return rhs
+
+        def outputs(t, x):                     # vectorised over the time points
+            u = deadzone_characteristic(Kx @ x + Kr @ R, **DZ)
+            return np.vstack([x[3], x[4], u])
+        return rhs, outputs
     return "aircraft + dead-zone (representative)", problem, hand_fused
 
 
@@ -96,7 +101,7 @@ def run_case(name, problem, hand_fused):
     x0 = np.concatenate([x0, np.zeros(sys.nstates - x0.size)])
 
     t_pc, ref = best_time(lambda: control.input_output_response(
-        sys, T, U, x0, params=params, solve_ivp_kwargs=opts, return_states=True), 1)
+        sys, T, U, x0, params=params, solve_ivp_kwargs=opts, return_states=True))
     t_fast, fast = best_time(lambda: simulate(sys, T, U, x0, params=params,
                                               solve_ivp_kwargs=opts))
     t_compile, _ = best_time(lambda: compile_system(sys, params))
@@ -104,8 +109,10 @@ def run_case(name, problem, hand_fused):
     solver = {"method": "RK45", **opts}           # python-control's defaults
 
     def fused():
-        return scipy.integrate.solve_ivp(hand_fused(), (T[0], T[-1]), x0, t_eval=T, **solver)
-    t_hand, hand = best_time(fused)
+        rhs, outputs = hand_fused()
+        soln = scipy.integrate.solve_ivp(rhs, (T[0], T[-1]), x0, t_eval=T, **solver)
+        return soln, outputs(soln.t, soln.y)
+    t_hand, (hand, y_hand) = best_time(fused)
     scale = max(np.max(np.abs(ref.states)), 1e-300)
     print(f"{name}: {sys.nstates} states, {len(getattr(sys, 'syslist', [sys]))} blocks, "
           f"{T.size} time points")
@@ -116,6 +123,7 @@ def run_case(name, problem, hand_fused):
     print(f"  ratio fast path / hand-fused     {t_fast / t_hand:6.2f}")
     d_fast = np.max(np.abs(fast.states - ref.states)) / scale
     d_hand = np.max(np.abs(hand.y - ref.states)) / scale
+    assert y_hand.shape == ref.outputs.shape
     print(f"  max state difference to python-control (relative): fast path {d_fast:.1e}, "
           f"hand-fused {d_hand:.1e}")
     return t_pc / t_fast
