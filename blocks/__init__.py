@@ -37,3 +37,7 @@ __all__ += ["kalman_filter"]
 from blocks.sources import pulse, sine, source, step  # noqa: E402
 
 __all__ += ["step", "sine", "pulse", "source"]
+
+from blocks.actuator_systems import channel_parameters, stacked_theta  # noqa: E402
+
+__all__ += ["channel_parameters", "stacked_theta"]

@@ -22,6 +22,8 @@ per-channel work is vectorised numpy.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import control
 import numpy as np
 from numpy.typing import ArrayLike
@@ -61,6 +63,8 @@ __all__ = [
     "hysteresis_inverse",
     "adaptive_hysteresis_inverse",
     "adaptive_signal_names",
+    "channel_parameters",
+    "stacked_theta",
 ]
 
 _TINY = float(np.finfo(float).tiny)
@@ -91,6 +95,40 @@ def adaptive_signal_names(channels: int, n_params: int) -> dict[str, list[str]]:
         "omegaN": channel_names("omegaN", k),
         "aN": channel_names("aN", channels),
     }
+
+
+def channel_parameters(models: Sequence) -> dict[str, list[float]]:
+    """Per-channel keyword parameters of a list of models of one kind (channel ``i`` = models[i]).
+
+    Examples
+    --------
+    >>> from blocks.deadzone_model import DeadZone
+    >>> dzs = [DeadZone(1.0, 1.0, 0.1, -0.1), DeadZone(2.0, 1.5, 0.2, 0.0)]
+    >>> sys = deadzone(**channel_parameters(dzs))
+    >>> sys.ninputs
+    2
+    """
+    models = list(models)
+    if not models:
+        raise ValueError("models must contain at least one nonlinearity")
+    kinds = {type(mdl) for mdl in models}
+    if len(kinds) > 1 or not hasattr(models[0], "params"):
+        raise ValueError(f"models must all be DeadZone, Backlash or Hysteresis of one kind, got "
+                         f"{sorted(k.__name__ for k in kinds)}")
+    return {key: [mdl.params[key] for mdl in models] for key in models[0].params}
+
+
+def stacked_theta(models: Sequence) -> np.ndarray:
+    """True parameters ``theta*`` of all channels, flattened channel-major like ``thetaN``.
+
+    Examples
+    --------
+    >>> from blocks.backlash_model import Backlash
+    >>> stacked_theta([Backlash(1.0, 0.5, -0.5), Backlash(2.0, 0.25, -0.25)])
+    array([ 1. ,  0.5, -0.5,  2. ,  0.5, -0.5])
+    """
+    channel_parameters(models)  # validates
+    return np.concatenate([mdl.theta for mdl in models])
 
 
 def _static(outfcn, inputs, outputs, dt, name) -> control.NonlinearIOSystem:

@@ -224,6 +224,11 @@ class Backlash:
         return f"Backlash(m={self.m!r}, cr={self.cr!r}, cl={self.cl!r})"
 
     @property
+    def params(self) -> dict[str, float]:
+        """Keyword parameters, e.g. ``blocks.backlash(**bl.params)``."""
+        return {"m": self.m, "cr": self.cr, "cl": self.cl}
+
+    @property
     def theta(self) -> np.ndarray:
         """True parameter vector ``theta* = [m, m c_r, m c_l]``."""
         return np.array([self.m, self.m * self.cr, self.m * self.cl])

@@ -222,6 +222,11 @@ class DeadZone:
         return f"DeadZone(mr={self.mr!r}, ml={self.ml!r}, br={self.br!r}, bl={self.bl!r})"
 
     @property
+    def params(self) -> dict[str, float]:
+        """Keyword parameters, e.g. ``blocks.deadzone(**dz.params)``."""
+        return {"mr": self.mr, "ml": self.ml, "br": self.br, "bl": self.bl}
+
+    @property
     def theta(self) -> np.ndarray:
         """True parameter vector ``theta* = [m_r, m_r b_r, m_l, m_l b_l]``."""
         return np.array([self.mr, self.mr * self.br, self.ml, self.ml * self.bl])

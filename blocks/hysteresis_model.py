@@ -256,6 +256,11 @@ class Hysteresis:
         return f"Hysteresis(m={self.m!r}, mt={self.mt!r}, cr={self.cr!r}, cl={self.cl!r})"
 
     @property
+    def params(self) -> dict[str, float]:
+        """Keyword parameters, e.g. ``blocks.hysteresis(**h.params)``."""
+        return {"m": self.m, "mt": self.mt, "cr": self.cr, "cl": self.cl}
+
+    @property
     def theta(self) -> np.ndarray:
         """True parameter vector ``theta* = [m, m c_r, m c_l, m_t]``."""
         return np.array([self.m, self.m * self.cr, self.m * self.cl, self.mt])

@@ -174,3 +174,16 @@ def test_bad_lengths_and_options_raise():
         blocks.adaptive_deadzone_inverse(0)
     with pytest.raises(ValueError, match="dt"):
         blocks.deadzone(1.0, 1.0, 0.1, -0.1, dt=-1.0)
+
+
+def test_channel_parameters_build_multichannel_blocks_from_models():
+    dzs = [blocks.DeadZone(1.0, 2.0, 0.1, -0.2), blocks.DeadZone(0.5, 0.7, 0.0, -0.4)]
+    model = blocks.deadzone(**blocks.channel_parameters(dzs))
+    v = np.array([1.0, -1.0])
+    np.testing.assert_allclose(model.output(0, [], v), [dzs[0](1.0), dzs[1](-1.0)])
+    theta = blocks.stacked_theta(dzs)
+    np.testing.assert_allclose(theta[4:], dzs[1].theta)
+    with pytest.raises(ValueError, match="one kind"):
+        blocks.channel_parameters([dzs[0], blocks.Backlash(1.0, 0.1, -0.1)])
+    with pytest.raises(ValueError, match="at least one"):
+        blocks.stacked_theta([])
