@@ -85,7 +85,16 @@ class CharacteristicNumber:
         return self.number
 
     def last_equation(self, dae: SemiExplicitDAE) -> sp.Expr:
-        """``d/dt lam_(rho-1)`` as an expression in ``x, u, z, theta, w``."""
+        """``d/dt lam_(rho-1)`` as an expression in ``x, u, z, theta, w``.
+
+        Examples
+        --------
+        >>> import sympy as sp
+        >>> x1, x2, u = sp.symbols("x1 x2 u")
+        >>> dae = SemiExplicitDAE([x1, x2], [], [x2, -x1 + u], [], u=[u])
+        >>> characteristic_number(dae, x1).last_equation(dae)
+        u - x1
+        """
         xi = sp.Matrix(dae.u + dae.z)
         expr = self.last_drift + (self.last_row * xi)[0] if xi.shape[0] else self.last_drift
         if dae.theta:

@@ -217,6 +217,14 @@ class Regularization:
             Initial guess of ``x``.
         fixed : sequence of int or str, optional
             States kept at their guessed values (by index or name).
+
+        Examples
+        --------
+        >>> from analysis.dae import cartesian_pendulum, regularize
+        >>> reg = regularize(cartesian_pendulum())
+        >>> x = reg.consistent_state([0.6, -0.9, 1.0, 0.0], fixed=["px", "vx"])
+        >>> np.round(x, 6).tolist()
+        [0.6, -0.8, 1.0, 0.75]
         """
         free = None
         if fixed:
@@ -239,6 +247,14 @@ class Regularization:
         Each appended row ``d/dt lam_(rho-1) = 0`` becomes ``lam^(rho) + sum_k a_k lam^(k) = 0``
         with ``s^rho + sum_k a_k s^k = (s + alpha)^rho``, so hidden-constraint errors decay like
         ``exp(-alpha t)`` instead of drifting.
+
+        Examples
+        --------
+        >>> from analysis.dae import cartesian_pendulum, regularize
+        >>> reg = regularize(cartesian_pendulum(actuated=False, damping=False,
+        ...                                     disturbance=False))
+        >>> sp.expand(reg.stabilized_F(1.0)[0] - reg.regular.F[0])  # (s + 1)^2 = s^2 + 2 s + 1
+        1.0*px**2 + 4.0*px*vx + 1.0*py**2 + 4.0*py*vy - 1.0
         """
         alpha = float(alpha)
         if not alpha > 0:
@@ -278,6 +294,18 @@ class Regularization:
             Default parameter values (required if the DAE has parameters).
         stabilization : {None, 'baumgarte'}
             Baumgarte stabilisation of the hidden constraints with rate ``alpha``.
+
+        Examples
+        --------
+        >>> from analysis.dae import cartesian_pendulum, regularize
+        >>> reg = regularize(cartesian_pendulum())
+        >>> sys = reg.to_iosystem(theta=[0.0], stabilization="baumgarte", alpha=5.0)
+        >>> sys.input_labels, sys.output_labels, sys.nstates
+        (['u', 'w'], ['px'], 4)
+        >>> resp = control.input_output_response(sys, [0.0, 0.5], 0.0, [0.6, -0.8, 0.0, 0.0],
+        ...                                      solve_ivp_kwargs={"rtol": 1e-9, "atol": 1e-11})
+        >>> bool(abs(reg.hidden_residual(resp.states[:, -1])).max() < 1e-8)
+        True
         """
         dae = self.dae
         num = self._rhs_factory(stabilization, alpha)
@@ -326,6 +354,14 @@ class Regularization:
             Baumgarte stabilisation with rate ``alpha``.
         projection : bool
             Project the state onto the hidden-constraint manifold at every output time.
+
+        Examples
+        --------
+        >>> from analysis.dae import cartesian_pendulum, regularize
+        >>> reg = regularize(cartesian_pendulum())
+        >>> sim = reg.simulate(np.linspace(0.0, 1.0, 11), [0.6, -0.8, 0.0, 0.0], theta=[0.1])
+        >>> sim.states.shape, bool(sim.max_drift < 1e-8)
+        ((4, 11), True)
         """
         dae = self.dae
         t = np.asarray(timepts, dtype=float).ravel()

@@ -58,6 +58,7 @@ from analysis.dae.regularize import Regularization, regularize
 __all__ = ["Standardization", "TriangularViolation", "standardize"]
 
 _STRUCTURES = ("level", "sequential", "decoupled")
+_CONTINUATION_STEP = 0.5
 
 
 @dataclass(frozen=True)
@@ -192,14 +193,22 @@ class Standardization:
         return self.regularization.numeric
 
     def feedback(self, x, v) -> np.ndarray:
-        """Regular feedback ``u = alpha(x) + beta(x) v`` evaluated numerically."""
+        """Regular feedback ``u = alpha(x) + beta(x) v`` evaluated numerically.
+
+        Examples
+        --------
+        >>> from analysis.dae import cartesian_pendulum, standardize
+        >>> std = standardize(cartesian_pendulum(), point=[0.0, -1.0, 0.0, 0.0])
+        >>> float(np.round(std.feedback([0.0, -1.0, 0.0, 0.0], [2.0])[0], 12))
+        2.0
+        """
         dae = self.dae
         M, nu = len(self.chains), len(dae.u)
+        v = np.asarray(v, dtype=float).ravel()
+        if v.size != M:
+            raise ValueError(f"v must have {M} entries (one per output); got {v.size}")
         D = self._num["D"](x)
-        rhs = np.concatenate([np.asarray(v, dtype=float).ravel() - self._num["b"](x).ravel(),
-                              -self._regnum._F(x).ravel()])
-        if rhs.size != D.shape[0] or M != np.asarray(v).size:
-            raise ValueError(f"v must have {M} entries")
+        rhs = np.concatenate([v - self._num["b"](x).ravel(), -self._regnum._F(x).ravel()])
         return np.linalg.solve(D, rhs)[:nu]
 
     def closed_loop_xdot(self, x, v, theta, w) -> np.ndarray:
@@ -231,20 +240,47 @@ class Standardization:
         return phis, psis
 
     def transform(self, x) -> np.ndarray:
-        """``(zeta, eta)`` of a state ``x``."""
+        """``(zeta, eta)`` of a state ``x``.
+
+        Examples
+        --------
+        >>> from analysis.dae import cartesian_pendulum, standardize
+        >>> std = standardize(cartesian_pendulum(), point=[0.0, -1.0, 0.0, 0.0])
+        >>> std.transform([0.6, -0.8, 0.8, 0.6]).tolist()
+        [0.6, 0.8]
+        """
         k = len(self.zeta_names) + len(self.eta_names)
         return self._num["T"](x).ravel()[:k]
 
     def inverse_transform(self, zeta_eta, tol: float = 1e-13) -> np.ndarray:
         """State ``x`` on the consistent manifold with the given ``(zeta, eta)``.
 
-        Newton iterations on ``(zeta(x), eta(x), mu(x)) = (zeta, eta, 0)`` from the operating
+        Newton iterations on ``(zeta(x), eta(x), mu(x)) = (zeta, eta, 0)`` started at the
+        operating point, with continuation along the straight line from the point's
+        coordinates for distant targets, so the solution stays on the branch of the operating
         point (a pure function of its argument).
+
+        Examples
+        --------
+        >>> from analysis.dae import cartesian_pendulum, standardize
+        >>> std = standardize(cartesian_pendulum(), point=[0.0, -1.0, 0.0, 0.0])
+        >>> np.round(std.inverse_transform([0.6, 0.8]), 6).tolist()
+        [0.6, -0.8, 0.8, 0.6]
         """
         target = np.concatenate([np.asarray(zeta_eta, dtype=float).ravel(),
                                  np.zeros(self.hidden.shape[0])])
         T, J = self._num["T"], self._num["J"]
-        return gauss_newton_project(lambda x: T(x).ravel() - target, J, self._x0, tol=tol)
+        start = T(self._x0).ravel()
+        if target.size != start.size:
+            raise ValueError(f"expected {start.size - self.hidden.shape[0]} coordinates "
+                             f"({self.zeta_names + self.eta_names}); got {target.size}")
+        steps = max(1, int(np.ceil(np.linalg.norm(target - start) / _CONTINUATION_STEP)))
+        x = self._x0
+        for k in range(1, steps + 1):
+            goal = start + (target - start) * (k / steps)
+            x = gauss_newton_project(lambda xx, goal=goal: T(xx).ravel() - goal, J, x,
+                                     tol=tol if k == steps else 1e-8)
+        return x
 
     def _zeta_rhs(self, x, v, theta, w) -> np.ndarray:
         phis, psis = self.triangular_entries(x)
@@ -272,6 +308,18 @@ class Standardization:
             DAE in the original states under the regular feedback.
 
         Inputs are ``v[i]`` then the disturbances; outputs are the DAE outputs.
+
+        Examples
+        --------
+        >>> from analysis.dae import cartesian_pendulum, standardize
+        >>> std = standardize(cartesian_pendulum(), point=[0.0, -1.0, 0.0, 0.0])
+        >>> sys = std.to_iosystem(theta=[0.0])
+        >>> sys.state_labels, sys.input_labels
+        (['zeta1_1', 'zeta1_2'], ['v[0]', 'w'])
+        >>> resp = control.input_output_response(sys, [0.0, 1.0], [[1.0, 1.0], [0.0, 0.0]],
+        ...                                      [0.0, 0.0])
+        >>> float(np.round(np.ravel(resp.outputs)[-1], 6))  # px'' = v = 1
+        0.5
         """
         dae = self.dae
         M = len(self.chains)
@@ -342,6 +390,16 @@ class Standardization:
         The sensitivities ``d entry / d(zeta, eta)`` are evaluated by central differences in
         ``x`` composed with the inverse Jacobian of the coordinate map, at ``states`` (default:
         :meth:`sample_states`).  Returns an empty list when the structure holds.
+
+        Examples
+        --------
+        >>> import sympy as sp
+        >>> from analysis.dae import SemiExplicitDAE, standardize
+        >>> a, b, u, th = sp.symbols("a b u th")
+        >>> std = standardize(SemiExplicitDAE([a, b], [], [b + th * b, u], [], u=[u], y=[a],
+        ...                                   theta=[th]), point=[0.0, 0.0])
+        >>> [str(v).split(" (")[0] for v in std.check_triangular()]
+        ['theta entry th of d/dt zeta1_1 depends on zeta1_2']
         """
         dae = self.dae
         names = self.zeta_names + self.eta_names
