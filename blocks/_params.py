@@ -8,6 +8,7 @@ __all__ = [
     "DEFAULT_M_MIN",
     "DEFAULT_TAU",
     "channel_array",
+    "resolve_channels",
     "check_positive",
     "check_m_min",
     "check_dt",
@@ -45,6 +46,27 @@ def channel_array(name: str, value, channels: int | None = None) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"parameter {name} must be finite, got {arr.tolist()}")
     return arr
+
+
+def resolve_channels(**params) -> int:
+    """Channel count ``M`` of per-channel parameters: the length of the first sequence given.
+
+    Raises ``ValueError`` naming the first parameter whose length differs from that count.
+    """
+    channels = None
+    first = None
+    for key, value in params.items():
+        if np.ndim(value) == 0:
+            continue
+        size = int(np.size(value))
+        if channels is None:
+            channels, first = size, key
+        elif size != channels:
+            raise ValueError(
+                f"parameter {key} has {size} entries but {first} has {channels}: inconsistent "
+                "lengths of the per-channel parameters"
+            )
+    return 1 if channels is None else channels
 
 
 def check_positive(name: str, arr: np.ndarray, strict: bool = True) -> None:

@@ -55,6 +55,7 @@ from blocks._params import (
     channel_array,
     check_m_min,
     check_positive,
+    resolve_channels,
     stack_last,
 )
 
@@ -80,13 +81,7 @@ def validate_backlash(m, cr, cl, channels: int | None = None):
         ``m <= 0``, ``cr <= cl`` or inconsistent lengths (the message names the parameter).
     """
     if channels is None:
-        sizes = {np.size(p) for p in (m, cr, cl) if np.ndim(p) > 0}
-        if len(sizes) > 1:
-            raise ValueError(
-                "backlash parameters m, cr, cl have inconsistent lengths "
-                f"{[np.size(p) for p in (m, cr, cl)]}"
-            )
-        channels = sizes.pop() if sizes else 1
+        channels = resolve_channels(m=m, cr=cr, cl=cl)
     m_a = channel_array("m", m, channels)
     cr_a = channel_array("cr", cr, channels)
     cl_a = channel_array("cl", cl, channels)

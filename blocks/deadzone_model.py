@@ -50,6 +50,7 @@ from blocks._params import (
     channel_array,
     check_m_min,
     check_positive,
+    resolve_channels,
     stack_last,
 )
 
@@ -76,13 +77,7 @@ def validate_deadzone(mr, ml, br, bl, channels: int | None = None):
         lengths disagree.  The message names the offending parameter and value.
     """
     if channels is None:
-        sizes = {np.size(p) for p in (mr, ml, br, bl) if np.ndim(p) > 0}
-        if len(sizes) > 1:
-            raise ValueError(
-                "dead-zone parameters mr, ml, br, bl have inconsistent lengths "
-                f"{[np.size(p) for p in (mr, ml, br, bl)]}"
-            )
-        channels = sizes.pop() if sizes else 1
+        channels = resolve_channels(mr=mr, ml=ml, br=br, bl=bl)
     mr_a = channel_array("mr", mr, channels)
     ml_a = channel_array("ml", ml, channels)
     br_a = channel_array("br", br, channels)

@@ -56,6 +56,7 @@ from blocks._params import (
     channel_array,
     check_m_min,
     check_positive,
+    resolve_channels,
     stack_last,
 )
 
@@ -83,13 +84,7 @@ def validate_hysteresis(m, mt, cr, cl, channels: int | None = None):
         names the parameter).
     """
     if channels is None:
-        sizes = {np.size(p) for p in (m, mt, cr, cl) if np.ndim(p) > 0}
-        if len(sizes) > 1:
-            raise ValueError(
-                "hysteresis parameters m, mt, cr, cl have inconsistent lengths "
-                f"{[np.size(p) for p in (m, mt, cr, cl)]}"
-            )
-        channels = sizes.pop() if sizes else 1
+        channels = resolve_channels(m=m, mt=mt, cr=cr, cl=cl)
     m_a = channel_array("m", m, channels)
     mt_a = channel_array("mt", mt, channels)
     cr_a = channel_array("cr", cr, channels)

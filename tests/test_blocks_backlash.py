@@ -180,8 +180,10 @@ def test_bad_parameters_raise_naming_parameter(kwargs, name):
 
 
 def test_bad_lengths_and_options_raise():
-    with pytest.raises(ValueError, match="inconsistent lengths"):
+    with pytest.raises(ValueError, match="parameter cr has 3 entries but m has 2"):
         blocks.backlash([1.0, 1.0], [0.1, 0.1, 0.1], -0.1)
+    with pytest.raises(ValueError, match="parameter u0 has 3 entries"):
+        blocks.adaptive_backlash_inverse(2, u0=[0.0, 0.0, 0.0])
     with pytest.raises(ValueError, match="tau"):
         blocks.backlash(1.0, 0.1, -0.1, tau=0.0)
     with pytest.raises(ValueError, match="m_min"):

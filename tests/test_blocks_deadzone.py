@@ -166,8 +166,10 @@ def test_bad_parameters_raise_naming_parameter(kwargs, name):
 
 
 def test_bad_lengths_and_options_raise():
-    with pytest.raises(ValueError, match="inconsistent lengths"):
+    with pytest.raises(ValueError, match="parameter ml has 3 entries but mr has 2"):
         blocks.deadzone([1.0, 1.0], [1.0, 1.0, 1.0], 0.1, -0.1)
+    with pytest.raises(ValueError, match="parameter bl has 3 entries"):
+        blocks.deadzone_inverse([1.0, 1.0], 1.0, 0.1, [-0.1, -0.2, -0.3])
     with pytest.raises(ValueError, match="m_min"):
         blocks.adaptive_deadzone_inverse(1, m_min=0.0)
     with pytest.raises(ValueError, match="channels"):

@@ -166,7 +166,9 @@ def test_bad_parameters_raise_naming_parameter(kwargs, name):
 
 
 def test_bad_lengths_raise():
-    with pytest.raises(ValueError, match="inconsistent lengths"):
+    with pytest.raises(ValueError, match="parameter cr has 3 entries but m has 2"):
         blocks.hysteresis([1.0, 1.0], 0.5, [0.1, 0.1, 0.1], -0.1)
+    with pytest.raises(ValueError, match="parameter q0 has 2 entries"):
+        blocks.hysteresis_inverse(1.0, 0.5, 0.1, -0.1, q0=[0.0, 1.0])
     with pytest.raises(ValueError, match="2 channels"):
         validate_hysteresis(1.0, 0.5, [0.1, 0.2, 0.3], -0.1, channels=2)
