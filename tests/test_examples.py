@@ -15,7 +15,7 @@ EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
 
 def test_examples_present():
     names = {p.name for p in EXAMPLES}
-    assert "interactor_user_plant.py" in names
+    assert {"interactor_user_plant.py", "certificate.py", "robot_add.py"} <= names
 
 
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
