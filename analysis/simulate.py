@@ -331,7 +331,7 @@ class CompiledSystem:
         """Write the flat evaluation as Python source, compiled once."""
         nx, nu, nz = self._nx, self._nu, self._nz
         ns: dict[str, Any] = {"_empty": np.empty, "_ravel": np.ravel, "_X": self._X,
-                              "_Wout": self._Wout, "_Loop": AlgebraicLoopError,
+                              "_Wout": self._Wout,
                               "_settle": _settle}
 
         def xs(f):
@@ -358,46 +358,76 @@ class CompiledSystem:
             return [f"    _r = {expr}", "    try:", f"        {target} = _r",
                     "    except ValueError:", f"        {target} = _ravel(_r)"]
 
-        lines = [f"    z = _empty({nz})", f"    z[:{nx}] = x"]
+        def needed(mask: np.ndarray) -> set[int]:
+            """Blocks whose outputs reach the columns ``mask`` of z, with their upstream."""
+            want = {k for k in range(len(nonlin)) if mask[slots[k]].any()}
+            grow = True
+            while grow:
+                grow = False
+                for comp in order:
+                    if is_loop(comp) and want & set(comp) and not set(comp) <= want:
+                        want |= set(comp)
+                        grow = True
+                for k in list(want):
+                    if funcs[k].feedthrough:
+                        for i in range(len(nonlin)):
+                            if i not in want and W[k][:, slots[i]].any():
+                                want.add(i)
+                                grow = True
+            return want
+
+        def body(want: set[int]) -> list[str]:
+            out = []
+            for g, comp in enumerate(order):
+                if not want & set(comp):
+                    continue
+                if is_loop(comp):
+                    ops = [(_three_argument(funcs[k]), nonlin[k].xs, _gather_callable(W[k]),
+                            slots[k]) for k in comp]
+                    ns[f"_loop{g}"] = (ops, [nonlin[k].sys.name for k in comp])
+                    out.append(f"    _settle(t, x, z, *_loop{g})")
+                    continue
+                k = comp[0]
+                if funcs[k].feedthrough:
+                    u_expr = inp(k)
+                else:
+                    ns[f"_zero{k}"] = np.zeros(nonlin[k].sys.ninputs)
+                    u_expr = f"_zero{k}"
+                sl = slots[k]
+                out += assign(f"z[{sl.start}:{sl.stop}]", call(k, "output", u_expr))
+            return out
+
+        stateful = [k for k, f in enumerate(nonlin) if f.sys.nstates]
+        rhs_mask = (self._X != 0).any(axis=0)
+        for k in stateful:
+            rhs_mask |= (W[k] != 0).any(axis=0)
+        for_rhs = needed(rhs_mask)
+        for_out = needed((self._Wout != 0).any(axis=0))
+        # unevaluated slots stay exactly zero, so the products below never see garbage
+        lines = [f"    z = _zeros({nz})", f"    z[:{nx}] = x"]
         head = list(lines)
         if nu:
             lines.append(f"    z[{nx}:{nx + nu}] = u")
             head.append(f"    z[{nx}:{nx + nu}] = _ufun(t)")
-        body = []
-        for g, comp in enumerate(order):
-            if is_loop(comp):
-                ops = []
-                for k in comp:
-                    ns[f"_g{k}"] = None
-                    ops.append((_three_argument(funcs[k]), nonlin[k].xs,
-                                _gather_callable(W[k]), slots[k]))
-                ns[f"_loop{g}"] = (ops, [nonlin[k].sys.name for k in comp])
-                body.append(f"    _settle(t, x, z, *_loop{g})")
-                continue
-            k = comp[0]
-            if funcs[k].feedthrough:
-                u_expr = inp(k)
-            else:
-                ns[f"_zero{k}"] = np.zeros(nonlin[k].sys.ninputs)
-                u_expr = f"_zero{k}"
-            sl = slots[k]
-            body += assign(f"z[{sl.start}:{sl.stop}]", call(k, "output", u_expr))
-        signals = lines + body + ["    return z"]
+        ns["_zeros"] = np.zeros
         finish = ["    xdot = _X @ z" if nx else "    xdot = _empty(0)"]
-        for k, f in enumerate(nonlin):
-            if f.sys.nstates:
-                finish += assign(f"xdot[{f.x0}:{f.x0 + f.sys.nstates}]",
-                                 call(k, "update", inp(k)))
+        for k in stateful:
+            f = nonlin[k]
+            finish += assign(f"xdot[{f.x0}:{f.x0 + f.sys.nstates}]", call(k, "update", inp(k)))
         finish.append("    return xdot")
+        rhs_body = body(for_rhs)
         source = "\n".join(
-            ["def _signals(t, x, u):"] + signals
+            ["def _signals_rhs(t, x, u):"] + lines + rhs_body + ["    return z"]
+            + ["def _signals_out(t, x, u):"] + lines + body(for_out) + ["    return z"]
+            + ["def _signals(t, x, u):"] + lines + body(for_rhs | for_out) + ["    return z"]
             + ["def _finish(t, x, z):"] + finish
-            + ["def _rhs(t, x):"] + head + body + finish)
+            + ["def _rhs(t, x):"] + head + rhs_body + finish)
         self._source, self._namespace = source, ns
         self._code = compile(source, f"<compiled {self.sys.name}>", "exec")
         local = dict(ns, _ufun=None)
         exec(self._code, local)
         self._signals, self._finish = local["_signals"], local["_finish"]
+        self._signals_rhs, self._signals_out = local["_signals_rhs"], local["_signals_out"]
 
     # ----------------------------------------------------------------------------------------
     def dynamics(self, t: float, x: np.ndarray, u=()) -> np.ndarray:
@@ -406,12 +436,13 @@ class CompiledSystem:
         Same value as ``sys.dynamics(t, x, u, params)`` of the compiled system.
         """
         x = np.asarray(x, dtype=float).reshape(-1)
-        return self._finish(t, x, self._signals(t, x, np.asarray(u, dtype=float).reshape(-1)))
+        u = np.asarray(u, dtype=float).reshape(-1)
+        return self._finish(t, x, self._signals_rhs(t, x, u))
 
     def output(self, t: float, x: np.ndarray, u=()) -> np.ndarray:
         """System outputs at time ``t`` (same value as ``sys.output(t, x, u, params)``)."""
         x = np.asarray(x, dtype=float).reshape(-1)
-        return self._Wout @ self._signals(t, x, np.asarray(u, dtype=float).reshape(-1))
+        return self._Wout @ self._signals_out(t, x, np.asarray(u, dtype=float).reshape(-1))
 
     def step(self, t: float, x: np.ndarray, u=()) -> tuple[np.ndarray, np.ndarray]:
         """Outputs and right-hand side from one evaluation of the diagram."""
@@ -424,7 +455,7 @@ class CompiledSystem:
         if self._nz == nx + nu:                        # linear signal flow: one product
             return self._Wout @ np.vstack([states, inputs]) if self._nz else \
                 np.zeros((self.noutputs, len(times)))
-        signals = self._signals
+        signals = self._signals_out
         X, U = np.ascontiguousarray(states.T), np.ascontiguousarray(inputs.T)
         Z = np.empty((len(times), self._nz))
         for k, t in enumerate(np.asarray(times).tolist()):
