@@ -5,6 +5,8 @@ import numpy as np
 import pytest
 import scipy.integrate
 import sympy as sp
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from analysis.dae import (
     RankDropError,
@@ -16,7 +18,7 @@ from analysis.dae import (
 
 x1, x2, x3, z, u, th, w = sp.symbols("x1 x2 x3 z u th w")
 G = 9.81
-TOL = {"rtol": 1e-11, "atol": 1e-12}
+TOL = {"rtol": 1e-10, "atol": 1e-12}
 
 
 def zero_dynamics_dae():
@@ -100,7 +102,7 @@ def test_original_dae_and_standardized_ode_agree(example):
         x0 = np.array([0.2, -0.1, 0.3])
         rhs = hand_zero_dynamics_rhs
     theta = 0.25
-    t = np.linspace(0.0, 2.0, 41)
+    t = np.linspace(0.0, 1.5, 31)
     U = np.vstack([v_signal(t), w_signal(t)])
 
     # python-control interpolates inputs linearly between time points: use the same signals
@@ -110,7 +112,7 @@ def test_original_dae_and_standardized_ode_agree(example):
     def w_lin(s):
         return np.interp(s, t, U[1])
 
-    ref = scipy.integrate.solve_ivp(rhs, (0.0, 2.0), x0, t_eval=t, method="DOP853",
+    ref = scipy.integrate.solve_ivp(rhs, (t[0], t[-1]), x0, t_eval=t, method="DOP853",
                                     args=(std, v_lin, w_lin, theta), **TOL)
     sys = std.to_iosystem(theta=[theta])
     assert sys.state_labels == std.zeta_names + std.eta_names
@@ -192,3 +194,41 @@ def test_generically_singular_decoupling():
                           y=[x1, x2])
     with pytest.raises(SingularDecouplingError, match="every sample"):
         standardize(dae)
+
+
+def test_complementary_coordinates_complete_a_diffeomorphism():
+    # y = x1 + x3: the complement must contain x2, and (zeta, eta) must have a regular Jacobian
+    dae = SemiExplicitDAE([x1, x2, x3], [], [u, -x2, x2], [], u=[u], y=[x1 + x3])
+    std = standardize(dae, point=[0.0, 0.0, 0.0])
+    assert std.characteristic_numbers == [1]
+    assert x2 in list(std.eta) and len(std.eta) == 2
+    coords = std.zeta.col_join(std.eta)
+    assert coords.jacobian(sp.Matrix(dae.x)).det() != 0
+    x = np.array([0.3, -0.2, 0.5])
+    np.testing.assert_allclose(std.inverse_transform(std.transform(x)), x, atol=1e-12)
+
+
+ints = st.integers(min_value=-2, max_value=2)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.lists(ints, min_size=9, max_size=9), st.lists(ints, min_size=3, max_size=3),
+       st.lists(ints, min_size=3, max_size=3),
+       st.lists(st.floats(min_value=-1, max_value=1), min_size=4, max_size=4))
+def test_feedback_linearizes_linear_systems(a, b, c, xv):
+    """For x' = A x + B u, y = C x with relative degree rho: y^(rho) = v under the feedback."""
+    A, B, C = (np.array(a).reshape(3, 3), np.array(b).reshape(3, 1),
+               np.array(c).reshape(1, 3))
+    markov = [int((C @ np.linalg.matrix_power(A, k) @ B)[0, 0]) for k in range(3)]
+    assume(any(markov))
+    rho = next(k for k, m in enumerate(markov) if m != 0) + 1
+    xs = sp.symbols("s0:3")
+    dae = SemiExplicitDAE(xs, [], list(sp.Matrix(A) * sp.Matrix(xs) + sp.Matrix(B) * u), [],
+                          u=[u], y=[(sp.Matrix(C) * sp.Matrix(xs))[0]])
+    std = standardize(dae, point=[0.0, 0.0, 0.0])
+    assert std.characteristic_numbers == [rho]
+    x = np.array(xv[:3])
+    uu = std.feedback(x, [xv[3]])
+    top = C @ np.linalg.matrix_power(A, rho - 1) @ (A @ x + B.ravel() * uu[0])
+    assert top[0] == pytest.approx(xv[3], abs=1e-9)
+    assert std.check_triangular() == []

@@ -109,7 +109,14 @@ def gauss_newton_project(fun, jac, x0: Sequence[float], free: Sequence[int] | No
         if r.size == 0 or np.linalg.norm(r, np.inf) <= tol:
             return x
         J = np.asarray(jac(x), dtype=float)[:, free]
-        step, *_ = np.linalg.lstsq(J, r, rcond=None)
+        step = None
+        if J.shape[0] == J.shape[1]:
+            try:
+                step = np.linalg.solve(J, r)
+            except np.linalg.LinAlgError:
+                step = None
+        if step is None:
+            step, *_ = np.linalg.lstsq(J, r, rcond=None)
         x[free] -= step
     r = np.asarray(fun(x), dtype=float).ravel()
     if np.linalg.norm(r, np.inf) <= 1e3 * tol:

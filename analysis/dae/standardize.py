@@ -282,17 +282,17 @@ class Standardization:
                                      tol=tol if k == steps else 1e-8)
         return x
 
-    def _zeta_rhs(self, x, v, theta, w) -> np.ndarray:
+    def _zeta_rhs(self, x, coords, v, theta, w) -> np.ndarray:
         phis, psis = self.triangular_entries(x)
-        zeta = self.transform(x)
         out, pos = [], 0
         for i, c in enumerate(self.chains):
             rho = c.number
-            nxt = np.concatenate([zeta[pos + 1:pos + rho], [v[i]]])
+            nxt = np.concatenate([coords[pos + 1:pos + rho], [v[i]]])
             out.append(nxt + phis[i] @ theta + psis[i] @ w)
             pos += rho
-        eta_dot = self.closed_loop_xdot(x, v, theta, w)[self.eta_index]
-        return np.concatenate(out + [eta_dot])
+        if self.eta_index:
+            out.append(self.closed_loop_xdot(x, v, theta, w)[self.eta_index])
+        return np.concatenate(out)
 
     def to_iosystem(self, theta=None, coordinates: str = "zeta", name: str | None = None
                     ) -> control.NonlinearIOSystem:
@@ -350,7 +350,8 @@ class Standardization:
 
         def upd(t, s, u, params):
             v, w, th = split(u, params)
-            return self._zeta_rhs(self.inverse_transform(s), v, th, w)
+            s = np.asarray(s, dtype=float)
+            return self._zeta_rhs(self.inverse_transform(s), s, v, th, w)
 
         def out(t, s, u, params):
             return reg.output(self.inverse_transform(s))
