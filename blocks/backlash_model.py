@@ -249,6 +249,10 @@ class Backlash:
         theta = self.theta if theta is None else theta
         return backlash_inverse_regressor(ud, w, theta, m_min, side)
 
+    def disturbance_bound(self) -> float:
+        """Uniform bound ``m (c_r - c_l)`` on ``|d_N + a|`` (any estimate; module docstring)."""
+        return self.m * (self.cr - self.cl)
+
     def inverse_response(
         self, ud: ArrayLike, w0: float = 0.0, theta: ArrayLike | None = None,
         m_min: float = DEFAULT_M_MIN, side0: float = 0.0,

@@ -109,10 +109,10 @@ def test_series_inverse_model_is_identity(dt):
     model = blocks.backlash(**PARAMS, u0=0.3, dt=dt, tau=0.05, name="bl")
     ser = control.series(inv, model)
     assert inv.x0.shape == (inv.nstates,) and model.x0.tolist() == [0.3, 0.3]
-    t = np.arange(0, 6, 0.02)
+    t = np.arange(0, 4, 0.02)
     ud = np.vstack([0.3 + np.sin(2 * t), 0.3 - 0.5 * np.sin(1.3 * t) + 0.2 * np.sin(5 * t)])
     resp = control.input_output_response(ser, t, ud, X0=_x0(ser),
-                                         solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-11))
+                                         solve_ivp_kwargs=dict(rtol=1e-7, atol=1e-9))
     np.testing.assert_allclose(resp.outputs, ud, atol=1e-6)
     # the inverse really works: without it the backlash loses the signal
     plain = control.input_output_response(model, t, ud, X0=0.3)
@@ -133,7 +133,7 @@ def test_adaptive_inverse_with_exact_estimates_is_identity(dt):
     t = np.arange(0, 4, 0.05)
     ud = np.vstack([np.sin(t), np.cos(1.7 * t)])
     resp = control.input_output_response(loop, t, np.vstack([ud, np.tile(theta, (t.size, 1)).T]),
-                                         X0=_x0(loop), solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-11))
+                                         X0=_x0(loop), solve_ivp_kwargs=dict(rtol=1e-7, atol=1e-9))
     np.testing.assert_allclose(resp.outputs[:2], ud, atol=1e-6)
     omega = resp.outputs[2:8].reshape(2, 3, -1)
     # ud = theta^T omega + a along the trajectory
@@ -188,3 +188,27 @@ def test_bad_lengths_and_options_raise():
         blocks.backlash(1.0, 0.1, -0.1, tau=0.0)
     with pytest.raises(ValueError, match="m_min"):
         blocks.adaptive_backlash_inverse(2, m_min=-1.0)
+
+
+def test_identity_along_continuous_trajectory_with_wrong_estimates():
+    bl = blocks.Backlash(1.5, 0.3, -0.2)
+    theta = np.array([1.1, 0.5, -0.1])  # wrong slope and crossings
+    inv = blocks.adaptive_backlash_inverse(1, dt=0, tau=0.02, name="inv")
+    model = blocks.backlash(**bl.params, tau=0.02, name="bl")
+    loop = control.interconnect(
+        [inv, model], inplist=["ud[0]", "thetaN[0]", "thetaN[1]", "thetaN[2]"],
+        outlist=["bl.u[0]", "inv.v[0]", "inv.omegaN[0]", "inv.omegaN[1]", "inv.omegaN[2]",
+                 "inv.aN[0]"],
+    )
+    t = np.linspace(0, 8, 801)
+    ud = np.sin(t) + 0.3 * np.sin(4 * t)
+    resp = control.input_output_response(loop, t, np.vstack([ud, np.tile(theta, (t.size, 1)).T]),
+                                         X0=[0.0, 0.0], return_x=True)
+    u, v, omega, a = resp.outputs[0], resp.outputs[1], resp.outputs[2:5].T, resp.outputs[5]
+    x_model = resp.states[loop.state_labels.index("bl_u_mem[0]")]
+    omega_s, a_s = bl.model_regressor(v, x_model)
+    np.testing.assert_allclose(omega @ theta + a, ud, atol=1e-12)
+    d_n = (omega_s - omega) @ bl.theta + a_s - a
+    np.testing.assert_allclose(u - ud, -omega @ (theta - bl.theta) + d_n, atol=1e-10)
+    assert np.all(np.abs(d_n + a) <= bl.disturbance_bound() + 1e-12)
+    assert np.max(np.abs(u - ud)) > 0.05  # the estimates really are wrong

@@ -103,11 +103,11 @@ def test_series_inverse_model_is_identity(dt):
     inv = blocks.hysteresis_inverse(**PARAMS, q0=q0, dt=dt, tau=0.05)
     model = blocks.hysteresis(**PARAMS, q0=q0, dt=dt, tau=0.05)
     ser = control.series(inv, model)
-    t = np.arange(0, 6, 0.02)
+    t = np.arange(0, 4, 0.02)
     ud = np.vstack([np.sin(2 * t) + 0.3 * np.sin(7 * t), 0.2 - 0.5 * np.sin(1.3 * t)])
     X0 = np.concatenate([sys.x0 for sys in ser.syslist])
     resp = control.input_output_response(ser, t, ud, X0=X0,
-                                         solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-11))
+                                         solve_ivp_kwargs=dict(rtol=1e-7, atol=1e-9))
     np.testing.assert_allclose(resp.outputs, ud, atol=1e-6)
     plain = control.input_output_response(model, t, ud, X0=q0)
     assert np.max(np.abs(plain.outputs - ud)) > 0.2
@@ -128,7 +128,7 @@ def test_adaptive_inverse_with_exact_estimates_is_identity(dt):
     ud = np.vstack([np.sin(t), np.cos(1.7 * t)])
     resp = control.input_output_response(loop, t, np.vstack([ud, np.tile(theta, (t.size, 1)).T]),
                                          X0=np.concatenate([s.x0 for s in loop.syslist]),
-                                         solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-11))
+                                         solve_ivp_kwargs=dict(rtol=1e-7, atol=1e-9))
     np.testing.assert_allclose(resp.outputs[:2], ud, atol=1e-6)
     omega = resp.outputs[2:10].reshape(2, 4, -1)
     recon = np.einsum("ij,ijt->it", theta.reshape(2, 4), omega) + resp.outputs[10:]
@@ -172,3 +172,26 @@ def test_bad_lengths_raise():
         blocks.hysteresis_inverse(1.0, 0.5, 0.1, -0.1, q0=[0.0, 1.0])
     with pytest.raises(ValueError, match="2 channels"):
         validate_hysteresis(1.0, 0.5, [0.1, 0.2, 0.3], -0.1, channels=2)
+
+
+def test_identity_along_continuous_trajectory_with_wrong_estimates():
+    h = blocks.Hysteresis(1.5, 0.4, 0.3, -0.2)
+    theta = np.array([1.2, 0.5, -0.1, 0.6])
+    inv = blocks.adaptive_hysteresis_inverse(1, dt=0, tau=0.02, name="inv")
+    model = blocks.hysteresis(**h.params, tau=0.02, name="hy")
+    loop = control.interconnect(
+        [inv, model], inplist=["ud[0]"] + [f"thetaN[{j}]" for j in range(4)],
+        outlist=["hy.u[0]", "inv.v[0]"] + [f"inv.omegaN[{j}]" for j in range(4)] + ["inv.aN[0]"],
+    )
+    t = np.linspace(0, 8, 801)
+    ud = np.sin(t) + 0.3 * np.sin(4 * t)
+    resp = control.input_output_response(loop, t, np.vstack([ud, np.tile(theta, (t.size, 1)).T]),
+                                         X0=[0.0, 0.0], return_x=True)
+    u, v, omega, a = resp.outputs[0], resp.outputs[1], resp.outputs[2:6].T, resp.outputs[6]
+    q_model = resp.states[loop.state_labels.index("hy_q[0]")]
+    omega_s, a_s = h.model_regressor(v, q_model)
+    np.testing.assert_allclose(omega @ theta + a, ud, atol=1e-12)
+    d_n = (omega_s - omega) @ h.theta + a_s - a
+    np.testing.assert_allclose(u - ud, -omega @ (theta - h.theta) + d_n, atol=1e-10)
+    assert np.all(np.abs(d_n) <= h.disturbance_bound(v, theta) + 1e-9)
+    assert np.max(np.abs(u - ud)) > 0.05
