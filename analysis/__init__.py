@@ -35,6 +35,20 @@ from analysis.certificates import (  # noqa: E402
 __all__ += ["CertificateError", "LyapunovCertificate", "lyapunov_certificate"]
 __all__ += ["HinfBound", "hinf_bound"]
 
+from analysis.frequency import (  # noqa: E402
+    LoopMargins,
+    SingularValues,
+    linearize_loop,
+    loop_margins,
+    loop_transfer,
+    plot_singular_values,
+    singular_values,
+    state_feedback_loop,
+)
+
+__all__ += ["singular_values", "SingularValues", "plot_singular_values", "loop_transfer",
+            "state_feedback_loop", "loop_margins", "LoopMargins", "linearize_loop"]
+
 from analysis import dae  # noqa: E402
 
 __all__ += ["dae"]
