@@ -23,7 +23,7 @@ import scipy.integrate
 from analysis import compile_system, simulate
 from plants import aircraft_lateral
 
-REPEATS = 3
+REPEATS = 2
 
 
 def best_time(fn, repeats=REPEATS):
@@ -89,8 +89,56 @@ def aircraft_deadzone_problem(t_final=60.0):
 
 
 # ---------------------------------------------------------------------------------------------
+# robot-add: five-bar robot with the ADD controller (4-36)
+# ---------------------------------------------------------------------------------------------
 
-def run_case(name, problem, hand_fused):
+def robot_add_problem(t_final=3.0):
+    """The scenario's problem, its loop composed from the plant and controller blocks.
+
+    ``simulation_problem()`` returns the loop already fused by hand into one
+    ``NonlinearIOSystem`` (``mrac.robot_control.robot_closed_loop``); it is the hand-fused
+    baseline here. The python-control composition of the same model is
+    ``interconnect(five_bar_robot(), robot_add_controller(...))``, with the same states.
+    """
+    from adaptctl.scenarios import robot_add
+    from mrac.robot_control import robot_add_controller
+    from plants.five_bar import QD_THESIS, FiveBarModel, five_bar_robot
+
+    problem = robot_add.simulation_problem(t_final=t_final)
+    fused = problem["sys"]
+    plant = five_bar_robot()
+    ctrl = robot_add_controller(FiveBarModel(), QD_THESIS[:2])
+    composed = control.interconnect(
+        [plant, ctrl], inplist=list(fused.input_labels),
+        outlist=list(plant.output_labels) + list(ctrl.output_labels), name="robot_add")
+    x_test = problem["X0"] + 0.01
+    u_test = problem["inputs"][:, 3]
+    assert np.allclose(composed.dynamics(0.1, x_test, u_test),
+                       fused.dynamics(0.1, x_test, u_test), rtol=1e-12, atol=1e-12)
+    T, U = problem["timepts"], problem["inputs"]
+
+    def hand_fused():
+        ufun = interpolator(T, U)
+        upd, out = fused.updfcn, fused.outfcn
+
+        def rhs(t, x):
+            return upd(t, x, ufun(t), {})
+
+        def outputs(t, x):
+            return np.stack([out(tk, x[:, k], U[:, k], {}) for k, tk in enumerate(t)], axis=1)
+        return rhs, outputs
+    single = dict(problem)
+    problem = dict(problem, sys=composed)
+    return "robot-add (plant + ADD controller)", problem, hand_fused, single
+
+
+def aircraft_case():
+    return aircraft_deadzone_problem() + (None,)
+
+
+# ---------------------------------------------------------------------------------------------
+
+def run_case(name, problem, hand_fused, single=None):
     sys, T, U, X0 = problem["sys"], problem["timepts"], problem["inputs"], problem["X0"]
     params = problem.get("params")
     opts = dict(problem.get("solve_ivp_kwargs") or {})
@@ -126,11 +174,18 @@ def run_case(name, problem, hand_fused):
     assert y_hand.shape == ref.outputs.shape
     print(f"  max state difference to python-control (relative): fast path {d_fast:.1e}, "
           f"hand-fused {d_hand:.1e}")
+    if single is not None:                      # the scenario's own one-block system
+        s_sys = single["sys"]
+        t_pc1, _ = best_time(lambda: control.input_output_response(
+            s_sys, T, U, x0, solve_ivp_kwargs=opts))
+        t_fast1, _ = best_time(lambda: simulate(s_sys, T, U, x0, solve_ivp_kwargs=opts))
+        print(f"  (scenario's one-block system: input_output_response {t_pc1:.3f} s, "
+              f"analysis.simulate {t_fast1:.3f} s, ratio {t_pc1 / t_fast1:.2f})")
     return t_pc / t_fast
 
 
 def cases():
-    return [aircraft_deadzone_problem()]
+    return [aircraft_case(), robot_add_problem()]
 
 
 def main():
