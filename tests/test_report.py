@@ -29,6 +29,14 @@ from adaptctl.scenarios import Scenario, ScenarioResult
 
 ROOT = Path(__file__).resolve().parents[1]
 SHORT_T_FINAL = 1.0
+#: Scenarios whose events need a longer short horizon (the robot's disturbance starts at 2 s).
+SHORT_T_FINAL_FOR = {"robot-add": 2.5}
+
+
+def short_horizons() -> dict[str, dict[str, float]]:
+    """Per-scenario ``t_final`` overrides for a quick report of the whole registry."""
+    return {name: {"t_final": SHORT_T_FINAL_FOR.get(name, SHORT_T_FINAL)}
+            for name in registry.scenarios()}
 
 # --------------------------------------------------------------------------------------------
 # independent checkers: PNG structure and the page's links
@@ -371,7 +379,7 @@ def test_progress_bar_on_terminal_only(tmp_path):
 @pytest.fixture(scope="module")
 def reference_report(tmp_path_factory):
     outdir = tmp_path_factory.mktemp("report")
-    return render_report(outdir, t_final=SHORT_T_FINAL, progress=False)
+    return render_report(outdir, options=short_horizons(), progress=False)
 
 
 def test_reference_report(reference_report):
@@ -384,7 +392,7 @@ def test_reference_report(reference_report):
     assert not failed, failed
 
     data = json.loads(report.metrics_path.read_text())
-    assert data["t_final"] == SHORT_T_FINAL
+    assert data["t_final"] is None  # no global override: per-scenario horizons
     assert list(data["scenarios"]) == names
     for name, entry in data["scenarios"].items():
         assert set(entry) >= {"status", "summary", "papers", "options", "metrics", "plots",
@@ -393,7 +401,7 @@ def test_reference_report(reference_report):
         assert entry["metrics"]["scenario"] == name
         assert entry["papers"], f"{name} names no paper equations"
         if "t_final" in entry["options"]:
-            assert entry["options"]["t_final"] == SHORT_T_FINAL
+            assert entry["options"]["t_final"] == short_horizons()[name]["t_final"]
         for rel in entry["plots"]:
             assert rel.startswith(f"{name}/") and rel.endswith(".png")
 
