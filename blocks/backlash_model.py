@@ -79,6 +79,11 @@ def validate_backlash(m, cr, cl, channels: int | None = None):
     ------
     ValueError
         ``m <= 0``, ``cr <= cl`` or inconsistent lengths (the message names the parameter).
+
+    Examples
+    --------
+    >>> validate_backlash(1.0, [0.1, 0.2], -0.1)[1]
+    array([0.1, 0.2])
     """
     if channels is None:
         channels = resolve_channels(m=m, cr=cr, cl=cl)
@@ -132,7 +137,14 @@ def play_response(v: ArrayLike, u0: ArrayLike, m, cr, cl) -> np.ndarray:
 def backlash_model_regressor(
     v: ArrayLike, x: ArrayLike, m, cr, cl
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``(omega*, a*)`` with ``play(v, x) = theta*^T omega* + a*`` (``x`` the memory)."""
+    """``(omega*, a*)`` with ``play(v, x) = theta*^T omega* + a*`` (``x`` the memory).
+
+    Examples
+    --------
+    >>> omega, a = backlash_model_regressor([2.0, 0.1], [0.0, 0.3], 1.0, 0.5, -0.5)
+    >>> omega @ [1.0, 0.5, -0.5] + a  # pushed on the lower line; held at 0.3
+    array([1.5, 0.3])
+    """
     v = np.asarray(v, dtype=float)
     x = np.asarray(x, dtype=float)
     chi_r = (x < m * (v - cr)).astype(float)

@@ -75,6 +75,15 @@ def validate_deadzone(mr, ml, br, bl, channels: int | None = None):
     ValueError
         If a slope is not positive (``mr``, ``ml``), ``br < 0``, ``bl > 0`` or the per-channel
         lengths disagree.  The message names the offending parameter and value.
+
+    Examples
+    --------
+    >>> validate_deadzone([1.0, 2.0], 1.0, 0.1, -0.1)[0]
+    array([1., 2.])
+    >>> validate_deadzone(1.0, 1.0, -0.1, -0.1)
+    Traceback (most recent call last):
+    ...
+    ValueError: parameter br (right break point) must be >= 0, got [-0.1]
     """
     if channels is None:
         channels = resolve_channels(mr=mr, ml=ml, br=br, bl=bl)
@@ -107,6 +116,12 @@ def deadzone_model_regressor(v: ArrayLike, br, bl) -> tuple[np.ndarray, np.ndarr
     """Model regressor ``(omega*, a*)`` with ``N(v) = theta*^T omega* + a*``.
 
     ``omega*`` has shape ``v.shape + (4,)``; ``a*`` is identically zero.
+
+    Examples
+    --------
+    >>> omega, a = deadzone_model_regressor([2.0, 0.0], 0.5, -0.5)
+    >>> omega @ [1.0, 0.5, 1.0, -0.5] + a  # = N(v) for mr = ml = 1
+    array([1.5, 0. ])
     """
     v = np.asarray(v, dtype=float)
     chi_r = (v >= br).astype(float)

@@ -82,6 +82,11 @@ def validate_hysteresis(m, mt, cr, cl, channels: int | None = None):
     ValueError
         ``m <= 0``, ``mt <= 0``, ``mt >= m``, ``cr <= cl`` or inconsistent lengths (the message
         names the parameter).
+
+    Examples
+    --------
+    >>> validate_hysteresis(1.0, 0.5, 0.1, -0.1)[1]
+    array([0.5])
     """
     if channels is None:
         channels = resolve_channels(m=m, mt=mt, cr=cr, cl=cl)
@@ -141,7 +146,14 @@ def hysteresis_response(v: ArrayLike, q0: ArrayLike, m, mt, cr, cl) -> np.ndarra
 def hysteresis_model_regressor(
     v: ArrayLike, q: ArrayLike, m, mt, cr, cl
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``(omega*, a*)`` with output ``= theta*^T omega* + a*`` for input ``v``, memory ``q``."""
+    """``(omega*, a*)`` with output ``= theta*^T omega* + a*`` for input ``v``, memory ``q``.
+
+    Examples
+    --------
+    >>> omega, a = hysteresis_model_regressor([2.0, 0.0], [0.0, 0.2], 1.0, 0.5, 0.5, -0.5)
+    >>> omega @ [1.0, 0.5, -0.5, 0.5] + a  # lower line; inner segment 0.5 v + q
+    array([1.5, 0.2])
+    """
     v = np.asarray(v, dtype=float)
     q = np.asarray(q, dtype=float)
     k = m - mt

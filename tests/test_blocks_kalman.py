@@ -97,3 +97,24 @@ def test_bad_arguments_raise():
         blocks.kalman_filter(G, np.triu(np.ones((5, 5))), 1.0)
     with pytest.raises(ValueError, match="x0 must have 5"):
         blocks.kalman_filter(G, 1.0, 1.0, x0=[0.0, 1.0])
+
+
+def test_feedthrough_is_removed_from_the_measurement():
+    G = control.ss([[0.9, 0.1], [0.0, 0.8]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.5]], dt=0.2)
+    Q, R = np.diag([1e-3, 2e-3]), np.array([[1e-2]])
+    kf = blocks.kalman_filter(G, Q, R, x0=[0.1, -0.1], P0=0.5 * np.eye(2))
+    rng = np.random.default_rng(3)
+    t = np.arange(50) * 0.2
+    u = rng.normal(size=t.size)
+    z = rng.normal(size=t.size)
+    resp = control.input_output_response(kf, t, np.vstack([u, z]), X0=kf.x0)
+    A, B, C, D = G.A, G.B, G.C, G.D
+    x, P = np.array([0.1, -0.1]), 0.5 * np.eye(2)
+    for k in range(t.size):
+        S = C @ P @ C.T + R
+        K = P @ C.T @ np.linalg.inv(S)
+        x = x + K @ (z[k] - C @ x - D @ [u[k]])
+        P = P - K @ C @ P
+        np.testing.assert_allclose(resp.outputs[:, k], x, atol=1e-12)
+        x = A @ x + B @ [u[k]]
+        P = A @ P @ A.T + Q
