@@ -74,6 +74,19 @@ def test_pendulum_structure_and_feedback_identity():
     assert std.eta.shape[0] == 0  # 4 states = 2 output coordinates + 2 hidden constraints
     assert std.point[dae.x[0]]**2 + std.point[dae.x[1]]**2 == pytest.approx(1.0)
     assert std.check_triangular() == []
+    # symbolic lower-triangular form (2-46): px' = zeta1_2, vx' = v1 + phi th + psi w with
+    # psi = 1 - px^2 / (px^2 + py^2) (the rod force reacts to the horizontal disturbance)
+    px, py, vx, vy = dae.x
+    th, w_ = dae.theta[0], dae.w[0]
+    lt = std.lower_triangular
+    assert lt[0] == sp.Symbol("zeta1_2")
+    psi = sp.diff(lt[1], w_)
+    assert sp.simplify(psi - (1 - px**2 / (px**2 + py**2))) == 0
+    xs = np.array([0.6, -0.8, 0.3, 0.225])
+    phis, psis = std.triangular_entries(xs)
+    subs = dict(zip(dae.x, xs, strict=True))
+    assert float(sp.diff(lt[1], th).subs(subs)) == pytest.approx(phis[0][1, 0], abs=1e-12)
+    assert float(psi.subs(subs)) == pytest.approx(psis[0][1, 0], abs=1e-12)
     # with theta = w = 0 the feedback makes px'' = v exactly (pointwise)
     rng = np.random.default_rng(3)
     for _ in range(4):

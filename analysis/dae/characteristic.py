@@ -84,6 +84,22 @@ class CharacteristicNumber:
     def __int__(self) -> int:
         return self.number
 
+    def lambdify(self, dae: SemiExplicitDAE):
+        """Numeric ``x -> [lam_0(x), ..., lam_(rho-1)(x)]``.
+
+        Examples
+        --------
+        >>> import sympy as sp
+        >>> x1, x2, u = sp.symbols("x1 x2 u")
+        >>> dae = SemiExplicitDAE([x1, x2], [], [x2, -x1 + u], [], u=[u])
+        >>> characteristic_number(dae, x1**2).lambdify(dae)([3.0, 2.0]).tolist()
+        [9.0, 12.0]
+        """
+        from analysis.dae.linalg import lambdify_matrix
+
+        fun = lambdify_matrix(sp.Matrix(self.functions), [list(dae.x)])
+        return lambda x: fun(x).ravel()
+
     def last_equation(self, dae: SemiExplicitDAE) -> sp.Expr:
         """``d/dt lam_(rho-1)`` as an expression in ``x, u, z, theta, w``.
 

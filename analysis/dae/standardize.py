@@ -165,6 +165,53 @@ class Standardization:
         """``beta(x)`` of the regular feedback ``u = alpha(x) + beta(x) v`` (symbolic)."""
         return self._feedback_symbolic[1]
 
+    @cached_property
+    def lower_triangular(self) -> sp.Matrix:
+        """Right-hand sides of eq. (2-46), one row per coordinate ``zeta_i^j``.
+
+        ``zeta_i^(j+1)`` and ``v_i`` appear as the symbols ``zeta{i}_{j+1}`` and ``v{i}``; the
+        parameter and disturbance entries ``phi_i^j, psi_i^j`` are functions of the original
+        state ``x`` (use :meth:`inverse_transform` to evaluate them in the new coordinates).
+
+        Examples
+        --------
+        >>> import sympy as sp
+        >>> from analysis.dae import SemiExplicitDAE, standardize
+        >>> a, b, u, th = sp.symbols("a b u th")
+        >>> dae = SemiExplicitDAE([a, b], [], [b + th * sp.sin(a), u], [], u=[u], y=[a],
+        ...                       theta=[th])
+        >>> standardize(dae, point=[0.0, 0.0]).lower_triangular
+        Matrix([
+        [th*sin(a) + zeta1_2],
+        [               v1]])
+        """
+        dae = self.dae
+        nu = len(dae.u)
+        theta, w = sp.Matrix(dae.theta), sp.Matrix(dae.w)
+        corr_t = corr_w = None
+        if dae.z and (dae.theta or dae.w):
+            if dae.theta and not dae.Phi.is_zero_matrix:
+                corr_t = dae.H.LUsolve(dae.Phi)
+            if dae.w and not dae.Psi.is_zero_matrix:
+                corr_w = dae.H.LUsolve(dae.Psi)
+        rows = []
+        for i, c in enumerate(self.chains):
+            for j in range(c.number):
+                if j < c.number - 1:
+                    e = sp.Symbol(f"zeta{i + 1}_{j + 2}")
+                    pt, pw = c.theta_coeffs[j], c.w_coeffs[j]
+                else:
+                    e = sp.Symbol(f"v{i + 1}")
+                    az = c.last_row[:, nu:]
+                    pt = c.last_theta - (az * corr_t if corr_t is not None else 0 * c.last_theta)
+                    pw = c.last_w - (az * corr_w if corr_w is not None else 0 * c.last_w)
+                if dae.theta:
+                    e += (pt * theta)[0]
+                if dae.w:
+                    e += (pw * w)[0]
+                rows.append(e)
+        return sp.Matrix(rows)
+
     # ------------------------------------------------------------ numeric pieces
     @cached_property
     def _num(self):
