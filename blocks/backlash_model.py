@@ -33,7 +33,10 @@ Inverse (eqs. (7)-(9)).  Its state ``w`` is its estimate of the actuator output 
 i.e. ``v = (u_d + m c_r)/m`` when ``u_d`` increases, ``(u_d + m c_l)/m`` when it decreases and
 the middle of the estimated band when it has never moved.  ``theta_bar_1 = max(theta_1,
 m_min)`` is the projection floor; ``a = 0`` above it; ``u_d = theta^T omega + a`` exactly.
-Discrete state update ``w[k+1] = u_d[k]``; continuous ``dw/dt = (u_d - w)/tau``.  With exact
+Discrete state update ``w[k+1] = u_d[k]``; continuous ``dw/dt = (u_d - w)/tau`` (``w`` lags
+``u_d``, so ``sign(u_d - w)`` is the direction of motion of ``u_d``; a tie ``u_d = w`` happens
+only at rest, where the band centre is used, which leaves a correctly initialised actuator
+where it is).  With exact
 parameters, equal ``tau`` and ``w(0) = x(0)`` the series inverse -> model is the identity in
 both time domains (the inverse is chosen so that ``clip(w, lo(v), hi(v)) = u_d``; then ``w``
 and ``x`` obey the same equation).
