@@ -36,10 +36,9 @@ m_min)`` is the projection floor; ``a = 0`` above it; ``u_d = theta^T omega + a`
 Discrete state update ``w[k+1] = u_d[k]``; continuous ``dw/dt = (u_d - w)/tau`` (``w`` lags
 ``u_d``, so ``sign(u_d - w)`` is the direction of motion of ``u_d``; a tie ``u_d = w`` happens
 only at rest, where the band centre is used, which leaves a correctly initialised actuator
-where it is).  With exact
-parameters, equal ``tau`` and ``w(0) = x(0)`` the series inverse -> model is the identity in
-both time domains (the inverse is chosen so that ``clip(w, lo(v), hi(v)) = u_d``; then ``w``
-and ``x`` obey the same equation).
+where it is).  With exact parameters, equal ``tau`` and ``w(0) = x(0)`` the series inverse ->
+model is the identity in both time domains (the inverse is chosen so that ``clip(w, lo(v),
+hi(v)) = u_d``; then ``w`` and ``x`` obey the same equation).
 
 Control error: ``u - u_d = -(theta - theta*)^T omega + d_N``, ``d_N = theta*^T (omega* - omega) +
 a* - a``.  Because ``u`` lies in the true band at ``v`` and ``theta*^T omega = m (v - c_r)``,
