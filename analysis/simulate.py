@@ -122,13 +122,12 @@ def _inverse_unit_minus(N: np.ndarray, what: str) -> np.ndarray:
     n = N.shape[0]
     if n == 0:
         return np.eye(0)
-    pattern = N != 0
-    power, reach = pattern.copy(), pattern.copy()
+    pattern = (N != 0).astype(np.int64)
+    power = pattern.copy()
     for _ in range(n):
         if not power.any():
             break
-        power = (power.astype(np.int64) @ pattern.astype(np.int64)) > 0
-        reach |= power
+        power = ((power @ pattern) > 0).astype(np.int64)
     if not power.any():
         inverse, term = np.eye(n), np.eye(n)
         for _ in range(n):
