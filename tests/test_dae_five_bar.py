@@ -96,8 +96,20 @@ def test_five_bar_regularization_matches_robot_functions(robot_std):
 
 def test_five_bar_standardization_structure(robot_std):
     assert robot_std.characteristic_numbers == [2, 2]
-    assert robot_std.eta.shape[0] == 0
+    assert robot_std.eta.shape[0] == 0  # 8 states = 4 output coordinates + 4 hidden
     assert robot_std.check_triangular() == []
+    # the symbolic regular feedback equals the numeric one; q_a'' = v on the robot of plants
+    x = consistent_state([0.4, 0.9], [0.3, -0.2])
+    X = list(robot_std.dae.x)
+    alpha = sp.lambdify([X], robot_std.alpha, cse=True)(x)
+    beta = sp.lambdify([X], robot_std.beta, cse=True)(x)
+    v = np.array([0.7, -1.1])
+    tau = np.asarray(alpha, float).ravel() + np.asarray(beta, float) @ v
+    np.testing.assert_allclose(tau, robot_std.feedback(x, v), rtol=1e-9, atol=1e-9)
+    robot = fb.five_bar_robot()
+    xdot = robot.updfcn(0.0, np.concatenate([x[:2], x[4:6]]),
+                        np.concatenate([tau, np.zeros(4)]), {})
+    np.testing.assert_allclose(xdot[2:], v, atol=1e-8)
 
 
 @pytest.mark.slow

@@ -50,6 +50,14 @@ def test_pendulum_hidden_constraints_and_regular_form():
     assert reg.chains[0].chain.number == 2
 
 
+def test_index_one_dae_is_already_regular():
+    dae = SemiExplicitDAE([x1, x2], [z], [x2, z + u], [z - x1 * x2 + u], u=[u])
+    reg = regularize(dae)
+    assert reg.index == 1 and reg.hidden_constraints.shape[0] == 0
+    assert list(reg.regular.constraint) == list(dae.constraint)
+    assert reg.is_consistent([0.3, 0.4])  # no hidden constraint: every x is consistent
+
+
 def test_dependent_rows_give_hidden_constraint_with_combination():
     z1 = sp.Symbol("z1")
     dae = SemiExplicitDAE([x1, x2, x3], [z1], [x3, u + z1, -x3],
