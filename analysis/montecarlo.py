@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import inspect
 import os
+import pickle
 import time
 import traceback
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -334,7 +335,7 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
     ------
     ValueError
         On a malformed sample specification, ``n_samples``, ``max_workers`` or
-        ``divergence_bound``.
+        ``divergence_bound``, or an unpicklable ``build`` for the default process pool.
 
     Notes
     -----
@@ -377,6 +378,13 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
     defaults = {"timepts": timepts, "inputs": inputs, "X0": X0,
                 "solve_ivp_kwargs": dict(solve_ivp_kwargs or {})}
     own = executor is None
+    if own:
+        try:
+            pickle.dumps((build, metric, simulator))
+        except Exception as exc:
+            raise ValueError(
+                "build, metric and simulator must be picklable to run on local processes "
+                f"(module-level functions or functools.partial of them): {exc}") from None
     pool = ProcessPoolExecutor(max_workers or os.cpu_count() or 1) if own else executor
     try:
         futures = [pool.submit(_run_sample, build, i, p, children[i], defaults, metric,

@@ -161,6 +161,11 @@ def test_bad_campaigns_raise_value_error(kwargs, match):
         monte_carlo(first_order, timepts=T, **kwargs)
 
 
+def test_unpicklable_build_is_refused_for_local_processes():
+    with pytest.raises(ValueError, match="picklable"):
+        monte_carlo(lambda p: first_order(p), [{"a": 1.0, "br": 0.0}], T, 1.0)
+
+
 def test_missing_time_points_are_reported():
     res = monte_carlo(first_order, [{"a": 1.0, "br": 0.0}], executor=SerialExecutor())
     assert not res[0].success and "no time points" in res[0].error
