@@ -14,6 +14,9 @@ N = 30
 slope = st.floats(0.1, 5.0)
 half_gap = st.floats(0.01, 2.0)
 signal = arrays(float, N, elements=st.floats(-10.0, 10.0))
+# desired inputs with repeated values, so that the inverse's hold branch is exercised
+held_signal = arrays(float, N, elements=st.one_of(st.floats(-10.0, 10.0),
+                                                  st.sampled_from([-1.0, 0.0, 1.0])))
 estimates = arrays(float, (N, 3), elements=st.floats(-3.0, 5.0))
 
 
@@ -44,7 +47,7 @@ def test_model_parametrization_is_exact(bl, v, x):
 
 
 @settings(max_examples=60, deadline=None)
-@given(backlashes(), signal, estimates, st.floats(-5, 5), st.floats(-5, 5))
+@given(backlashes(), held_signal, estimates, st.floats(-5, 5), st.floats(-5, 5))
 def test_control_error_identity_and_uniform_bound(bl, ud, theta, u0, w0):
     gap = bl.m * (bl.cr - bl.cl)
     for k, (v, omega, a, omega_s, a_s, u) in enumerate(run_discrete(bl, ud, theta, u0, w0)):
@@ -56,7 +59,7 @@ def test_control_error_identity_and_uniform_bound(bl, ud, theta, u0, w0):
 
 
 @settings(max_examples=60, deadline=None)
-@given(backlashes(), signal, st.floats(-5, 5))
+@given(backlashes(), held_signal, st.floats(-5, 5))
 def test_exact_parameters_and_initialisation_give_zero_disturbance(bl, ud, u0):
     theta = np.tile(bl.theta, (N, 1))
     for k, (_, omega, a, omega_s, a_s, u) in enumerate(run_discrete(bl, ud, theta, u0, u0)):
