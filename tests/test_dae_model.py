@@ -86,6 +86,11 @@ def test_string_constructor_rejects_unsafe_text(text):
         SemiExplicitDAE.from_strings(["px"], [], [text], [])
 
 
+def test_symbolic_constructor_refuses_text():
+    with pytest.raises(ValueError, match="from_strings"):
+        SemiExplicitDAE([px], [], ["__import__('os').system('echo owned')"], [])
+
+
 def test_parse_expression_whitelist():
     a = sp.Symbol("a")
     assert parse_expression("atan2(a, 1) + sqrt(a)^2", {"a": a}) == sp.atan2(a, 1) + a
