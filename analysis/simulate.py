@@ -676,10 +676,10 @@ def simulate(sys, timepts, inputs=0.0, X0=0.0, params: Mapping | None = None, *,
         If True, a solver failure is reported through ``response.success`` and
         ``response.message`` instead of raising.
     return_states, squeeze : optional
-        As in :func:`control.input_output_response`.
+        As in :func:`control.input_output_response` (``return_x`` is accepted too).
     **kwargs
         Further :func:`scipy.integrate.solve_ivp` keywords (``method``, ``rtol``, ``atol``,
-        ``max_step``, ``t_eval``, ``events``, ...).
+        ``max_step``, ``t_eval`` or ``evaluation_times``, ``events``, ...).
 
     Returns
     -------
@@ -716,6 +716,9 @@ def simulate(sys, timepts, inputs=0.0, X0=0.0, params: Mapping | None = None, *,
     options = dict(solve_ivp_kwargs or {})
     if "solve_ivp_method" in kwargs:
         options["method"] = kwargs.pop("solve_ivp_method")
+    if "evaluation_times" in kwargs:                      # python-control's name for t_eval
+        options["t_eval"] = kwargs.pop("evaluation_times")
+    return_states = bool(kwargs.pop("return_x", return_states))
     options.update(kwargs)
     options.setdefault("method", "RK45")
     t_eval = options.pop("t_eval", T)

@@ -363,6 +363,10 @@ def test_response_metadata_and_argument_forms():
     np.testing.assert_allclose(out.outputs, 2 * (1 - np.exp(-T)), rtol=1e-2, atol=1e-3)
     tf = simulate(control.tf([1.0], [1.0, 1.0]), T, 1.0, rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(tf.outputs, 1 - np.exp(-T), atol=1e-8)
+    coarse = simulate(loop, T, 0.0, X0_LOOP, evaluation_times=T[::2], return_x=True)
+    ref = control.input_output_response(loop, T, 0.0, X0_LOOP, evaluation_times=T[::2])
+    np.testing.assert_array_equal(coarse.time, ref.time)
+    assert len(coarse) == 3 and coarse.outputs.shape == ref.outputs.shape
     static = control.nlsys(None, lambda t, x, u, p: u ** 2, inputs=1, outputs=1, name="sq")
     np.testing.assert_allclose(simulate(static, T, T).outputs, T ** 2)
 
