@@ -223,8 +223,8 @@ def state_feedback_loop(plant: control.StateSpace, K: ArrayLike, transpose: bool
     transpose : bool, default True
         Whether ``K`` is stored as ``(n, m)`` as in ``u = K' x``.
     name : str
-        Name of the returned system; its inputs and outputs are named ``<input>_in`` and
-        ``<input>_out`` after the plant inputs.
+        Name of the returned system; its inputs carry the plant input names and its outputs
+        ``<input>_return`` (the fed-back signal at the break).
 
     Examples
     --------
@@ -243,8 +243,8 @@ def state_feedback_loop(plant: control.StateSpace, K: ArrayLike, transpose: bool
         expected = (n, m) if transpose else (m, n)
         raise ValueError(f"K must have shape {expected} for a plant with {n} states and {m} "
                          f"inputs, got {k.shape}")
-    inputs = [f"{u}_in" for u in plant.input_labels]
-    outputs = [f"{u}_out" for u in plant.input_labels]
+    inputs = list(plant.input_labels)
+    outputs = [f"{u}_return" for u in plant.input_labels]
     return control.ss(plant.A, plant.B, -gain, np.zeros((m, m)), plant.dt,
                       inputs=inputs, outputs=outputs, states=plant.state_labels, name=name)
 
@@ -267,6 +267,13 @@ class LoopMargins:
         ``min |1 + L_i(jw)|``, the distance of the Nyquist curve to -1.
     omega_gain_margin, omega_phase_margin, omega_stability_margin : float
         Frequencies (rad/s) of the three margins (``nan`` where undefined).
+    gain_margins, omega_gain_margins, phase_margins, omega_phase_margins : tuple of float
+        Every crossing (``control.stability_margins(..., returnall=True)``): with several
+        phase crossovers the loop tolerates gains only inside an interval.
+    unstable_poles : int
+        Poles of ``L_i`` in the closed right half plane (outside the open unit disc); when
+        positive, the Nyquist criterion needs that many encirclements of -1 and the single
+        numbers above must be read with :attr:`gain_margins`.
     loop : control.LTI
         The scalar loop transfer ``L_i`` the margins were computed from.
     """
@@ -279,6 +286,11 @@ class LoopMargins:
     omega_gain_margin: float
     omega_phase_margin: float
     omega_stability_margin: float
+    gain_margins: tuple
+    omega_gain_margins: tuple
+    phase_margins: tuple
+    omega_phase_margins: tuple
+    unstable_poles: int
     loop: control.LTI
 
     def as_dict(self) -> dict:
@@ -294,6 +306,11 @@ class LoopMargins:
             "omega_gain_margin": float(self.omega_gain_margin),
             "omega_phase_margin": float(self.omega_phase_margin),
             "omega_stability_margin": float(self.omega_stability_margin),
+            "gain_margins": [float(v) for v in self.gain_margins],
+            "omega_gain_margins": [float(v) for v in self.omega_gain_margins],
+            "phase_margins_deg": [float(v) for v in self.phase_margins],
+            "omega_phase_margins": [float(v) for v in self.omega_phase_margins],
+            "unstable_poles": int(self.unstable_poles),
         }
 
 
@@ -352,12 +369,65 @@ def loop_margins(L: control.LTI, channels: Sequence[int] | None = None) -> list[
             if isinstance(Li, control.StateSpace):
                 Li = control.minreal(Li, verbose=False) if Li.nstates else Li
         gm, pm, sm, wpc, wgc, wms = control.stability_margins(Li)
+        gms, pms, _, wpcs, wgcs, _ = control.stability_margins(Li, returnall=True)
+        sm, wms = _stability_margin(Li, float(sm), float(wms))
+        poles = np.asarray(Li.poles())
+        if Li.isdtime(strict=True):
+            unstable = int(np.sum(np.abs(poles) >= 1.0))
+        else:
+            unstable = int(np.sum(poles.real >= 0.0))
         out.append(LoopMargins(
             channel=i, name=labels[i], gain_margin=float(gm), phase_margin=float(pm),
-            stability_margin=float(sm), omega_gain_margin=float(wpc),
-            omega_phase_margin=float(wgc), omega_stability_margin=float(wms), loop=Li,
+            stability_margin=sm, omega_gain_margin=float(wpc),
+            omega_phase_margin=float(wgc), omega_stability_margin=wms,
+            gain_margins=tuple(map(float, gms)), omega_gain_margins=tuple(map(float, wpcs)),
+            phase_margins=tuple(map(float, pms)), omega_phase_margins=tuple(map(float, wgcs)),
+            unstable_poles=unstable, loop=Li,
         ))
     return out
+
+
+def _stability_margin(Li: control.LTI, sm: float, wms: float) -> tuple[float, float]:
+    """``min_w |1 + L_i(jw)|`` checked on a dense grid refined by a bounded scalar search.
+
+    :func:`control.stability_margins` locates the minimum from stationary points and can miss
+    it (returning ``inf``, although ``|1 + L| -> |1 + L(inf)|`` is finite); every value found
+    here is attained, so the smaller of the two is kept.
+    """
+    from scipy.optimize import minimize_scalar
+
+    discrete = Li.isdtime(strict=True)
+    dt = float(Li.dt) if discrete and Li.dt is not True else 1.0
+    roots = np.abs(np.concatenate([np.atleast_1d(Li.poles()), np.atleast_1d(Li.zeros())]))
+    if discrete:
+        lo, hi = 1e-4 * np.pi / dt, np.pi / dt
+    else:
+        roots = roots[(roots > 0) & np.isfinite(roots)]
+        lo = 1e-3 * min(1.0, roots.min()) if roots.size else 1e-3
+        hi = 1e3 * max(1.0, roots.max()) if roots.size else 1e3
+
+    def distance(w: float) -> float:
+        s = np.exp(1j * w * dt) if discrete else 1j * w
+        with np.errstate(all="ignore"):
+            value = abs(1.0 + complex(np.squeeze(Li(s))))
+        return value if np.isfinite(value) else np.inf
+
+    grid = np.logspace(np.log10(lo), np.log10(hi), 2000)
+    values = np.array([distance(w) for w in grid])
+    k = int(np.argmin(values))
+    best_w, best = float(grid[k]), float(values[k])
+    a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+    if b > a:
+        res = minimize_scalar(lambda lw: distance(10.0**lw), bounds=(np.log10(a), np.log10(b)),
+                              method="bounded", options={"xatol": 1e-12})
+        if res.fun < best:
+            best_w, best = float(10.0**res.x), float(res.fun)
+    at_zero = distance(0.0)  # the minimum may sit at the end of the axis
+    if at_zero <= best:
+        best_w, best = 0.0, at_zero
+    if np.isfinite(sm) and sm <= best:
+        return sm, wms
+    return best, best_w
 
 
 def linearize_loop(

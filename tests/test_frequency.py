@@ -118,6 +118,25 @@ def test_loop_margins_of_siso_loops_equal_python_control(L):
             assert not np.isfinite(ours)
 
 
+def test_stability_margin_is_the_distance_of_the_nyquist_curve_to_minus_one():
+    # open-loop unstable loop whose closest approach to -1 is at w = 0, where
+    # control.stability_margins reports no stability margin at all
+    L = control.tf([1.03, 1.208, -0.118], [1.0, 1.029, -0.091, 0.176])
+    assert control.stability_margins(L)[2] == np.inf
+    (m,) = loop_margins(L)
+    assert m.stability_margin == pytest.approx(1 - 0.118 / 0.176, rel=1e-12)
+    assert m.omega_stability_margin == 0.0
+    assert m.unstable_poles == 2
+    assert len(m.gain_margins) == 2  # stable only for gains inside an interval
+    # and in general the margin is the minimum of |1 + L| on a dense grid
+    for L in [control.tf([2.0], [1.0, 1.0, 0.0]), control.tf([3.0, 1.0], [1.0, 4.0, 2.0, 1.0])]:
+        (m,) = loop_margins(L)
+        w = np.logspace(-3, 3, 20001)
+        dense = np.min(np.abs(1 + L(1j * w)))
+        assert m.stability_margin <= dense + 1e-12
+        assert m.stability_margin == pytest.approx(dense, rel=1e-5)
+
+
 def test_loop_at_a_time_margins_of_a_coupled_loop():
     """Channel i broken, channel j closed: check against the closed loop itself."""
     G = control.ss(control.tf([[[1.0], [0.5]], [[0.4], [2.0]]],
@@ -160,7 +179,7 @@ def test_state_feedback_loop_return_difference():
                        np.eye(n), 0, inputs=["a", "b"])
     K = rng.standard_normal((n, m))
     L = state_feedback_loop(plant, K)
-    assert L.input_labels == ["a_in", "b_in"] and L.output_labels == ["a_out", "b_out"]
+    assert L.input_labels == ["a", "b"] and L.output_labels == ["a_return", "b_return"]
     for s in [0.3 + 1j, -0.2 + 2j, 1.5]:
         lhs = np.linalg.det(np.eye(m) + np.atleast_2d(L(s)))
         rhs = (np.linalg.det(s * np.eye(n) - plant.A - plant.B @ K.T)
