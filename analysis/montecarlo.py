@@ -273,13 +273,18 @@ def _run_sample(build: Callable, index: int, params: dict, seed: np.random.SeedS
                         None, time.perf_counter() - start)
 
 
+def _run_chunk(build, items, *args) -> list[SampleResult]:
+    return [_run_sample(build, i, params, seed, *args) for i, params, seed in items]
+
+
 # --------------------------------------------------------------------------------------------
 # Campaign
 # --------------------------------------------------------------------------------------------
 
 def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
                 n_samples: int | None = None, executor: Executor | None = None,
-                max_workers: int | None = None, seed: int | np.random.SeedSequence | None = None,
+                max_workers: int | None = None, chunksize: int = 1,
+                seed: int | np.random.SeedSequence | None = None,
                 metric: Callable | None = None, keep_response: bool = True,
                 divergence_bound: float | None = None,
                 solve_ivp_kwargs: Mapping | None = None,
@@ -309,6 +314,8 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
         accepted, e.g. ``distributed.Client(...).get_executor()`` or :class:`SerialExecutor`.
     max_workers : int, optional
         Size of the default process pool (default: the number of CPUs).
+    chunksize : int, optional
+        Samples per task (default 1); larger chunks amortise the per-task cost of short runs.
     seed : int or numpy.random.SeedSequence, optional
         Seed of the campaign; None draws fresh entropy (recorded in ``result.seed``).
     metric : callable, optional
@@ -362,6 +369,9 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
         raise ValueError(f"build must be callable, got {type(build).__name__}")
     if max_workers is not None and (int(max_workers) != max_workers or max_workers < 1):
         raise ValueError(f"max_workers must be a positive integer, got {max_workers!r}")
+    if int(chunksize) != chunksize or chunksize < 1:
+        raise ValueError(f"chunksize must be a positive integer, got {chunksize!r}")
+    chunksize = int(chunksize)
     if divergence_bound is not None and not (np.isfinite(divergence_bound)
                                              and divergence_bound > 0):
         raise ValueError(f"divergence_bound must be positive and finite, got {divergence_bound}")
@@ -387,17 +397,20 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
                 f"(module-level functions or functools.partial of them): {exc}") from None
     pool = ProcessPoolExecutor(max_workers or os.cpu_count() or 1) if own else executor
     try:
-        futures = [pool.submit(_run_sample, build, i, p, children[i], defaults, metric,
-                               keep_response, divergence_bound, simulator)
-                   for i, p in enumerate(draws)]
+        chunks = [list(range(lo, min(lo + chunksize, len(draws))))
+                  for lo in range(0, len(draws), chunksize)]
+        futures = [pool.submit(_run_chunk, build, [(i, draws[i], children[i]) for i in chunk],
+                               defaults, metric, keep_response, divergence_bound, simulator)
+                   for chunk in chunks]
         results = []
-        for i, (p, fut) in enumerate(zip(draws, futures, strict=True)):
+        for chunk, fut in zip(chunks, futures, strict=True):
             try:
-                results.append(fut.result())
+                results += fut.result()
             except Exception as exc:                      # the worker itself failed
-                results.append(SampleResult(
-                    i, p, False, None, None, "worker failed: " + "".join(
-                        traceback.format_exception_only(type(exc), exc)).strip()))
+                reason = "worker failed: " + "".join(
+                    traceback.format_exception_only(type(exc), exc)).strip()
+                results += [SampleResult(i, draws[i], False, None, None, reason)
+                            for i in chunk]
     finally:
         if own:
             pool.shutdown()

@@ -72,8 +72,11 @@ def test_reproducible_from_the_seed_whatever_the_executor():
     with ThreadPoolExecutor(2) as pool:
         threads = monte_carlo(random_start, SPEC, n_samples=6, seed=11, executor=pool)
     processes = monte_carlo(random_start, SPEC, n_samples=6, seed=11, max_workers=2)
+    chunked = monte_carlo(random_start, SPEC, n_samples=6, seed=11, max_workers=2,
+                          chunksize=4)
     assert_same(serial, threads)
     assert_same(serial, processes)
+    assert_same(serial, chunked)
     again = monte_carlo(random_start, SPEC, n_samples=6, seed=serial.seed,
                         executor=SerialExecutor())
     assert_same(serial, again)
@@ -155,6 +158,7 @@ def test_python_control_simulator_gives_the_same_campaign():
     (dict(samples=[{"a": 1.0}], executor="pool"), "concurrent.futures.Executor"),
     (dict(samples=[{"a": 1.0}], divergence_bound=-1.0), "divergence_bound"),
     (dict(samples=[{"a": 1.0}], max_workers=0), "max_workers"),
+    (dict(samples=[{"a": 1.0}], chunksize=0), "chunksize"),
 ])
 def test_bad_campaigns_raise_value_error(kwargs, match):
     with pytest.raises(ValueError, match=match):
