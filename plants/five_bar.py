@@ -59,6 +59,7 @@ Table 4-1 of the thesis (column assignment reconstructed so that the thesis's in
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -671,8 +672,8 @@ def reduced_terms(
     """Everything the reduced model and its controllers need at one state, in one pass.
 
     Equivalent to :func:`velocity_map`, :func:`velocity_map_rate`, :func:`regressor` and (with
-    ``theta``) :func:`reduced_dynamics`, sharing the trigonometry and the inverse of ``Phi_p``
-    (closed-form 2 x 2 inverse); this is the fast path used in simulation.
+    ``theta``) :func:`reduced_dynamics`, evaluated by one lambdified closed-form function
+    (compiled once per process); this is the fast path used in simulation.
 
     Examples
     --------
@@ -685,37 +686,76 @@ def reduced_terms(
     """
     p = _params(params)
     q = _q4(q)
-    l1, l2, l3, l4 = p.l
-    q1, q2, q3, q4 = q
-    s1, c1, s2, c2 = math.sin(q1), math.cos(q1), math.sin(q2), math.cos(q2)
-    s13, c13 = math.sin(q1 + q3), math.cos(q1 + q3)
-    s24, c24 = math.sin(q2 + q4), math.cos(q2 + q4)
-    sin_rel = s13 * c24 - c13 * s24
-    if abs(sin_rel) < SINGULAR_TOL:
+    if abs(math.sin(q[0] + q[2] - q[1] - q[3])) < SINGULAR_TOL:
         _check_regular(q, p)
-    det = l3 * l4 * sin_rel
-    inv = np.array([[-l4 * c24, -l4 * s24], [-l3 * c13, -l3 * s13]]) / det
-    jac_a = np.array([[-l1 * s1 - l3 * s13, l2 * s2 + l4 * s24],
-                      [l1 * c1 + l3 * c13, -l2 * c2 - l4 * c24]])
-    wp = -inv @ jac_a
-    W = np.vstack([np.eye(2), wp])
     dqa = np.asarray(dqa, dtype=float)
-    dq = W @ dqa
-    w13, w24 = dq[0] + dq[2], dq[1] + dq[3]
-    rate_a = np.array([[-l1 * c1 * dq[0] - l3 * c13 * w13, l2 * c2 * dq[1] + l4 * c24 * w24],
-                       [-l1 * s1 * dq[0] - l3 * s13 * w13, l2 * s2 * dq[1] + l4 * s24 * w24]])
-    rate_p = np.array([[-l3 * c13 * w13, l4 * c24 * w24], [-l3 * s13 * w13, l4 * s24 * w24]])
-    Wd = np.vstack([np.zeros((2, 2)), -inv @ (rate_a + rate_p @ wp)])
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
-    Y = W.T @ full_regressor(q, dq, W @ a + Wd @ b, W @ b)
+    t = np.zeros(10) if theta is None else _theta(theta, p)
+    flat = _terms_function()(*q, *dqa, *a, *b, *t, *p.l)
+    W = np.array([[1.0, 0.0], [0.0, 1.0], flat[0:2], flat[2:4]])
+    Wd = np.array([[0.0, 0.0], [0.0, 0.0], flat[4:6], flat[6:8]])
+    Y = np.array(flat[8:28]).reshape(2, 10)
+    dq = W @ dqa
     if theta is None:
         return RobotTerms(q, dq, W, Wd, Y, None, None, None)
-    t = _theta(theta, p)
-    M = inertia_matrix(q, t)
-    C = coriolis_matrix(q, dq, t)
-    return RobotTerms(q, dq, W, Wd, Y, W.T @ M @ W, W.T @ (M @ Wd + C @ W),
-                      W.T @ gravity_vector(q, t))
+    return RobotTerms(q, dq, W, Wd, Y, np.array(flat[28:32]).reshape(2, 2),
+                      np.array(flat[32:36]).reshape(2, 2), np.array(flat[36:38]))
+
+
+@functools.lru_cache(maxsize=1)
+def _terms_function():
+    """Lambdify (once per process) closed-form ``W``, ``Wdot``, ``Y``, ``M_r``, ``C_r``, ``G_r``.
+
+    Built with sympy from the same formulas as the reference functions above
+    (``Phi_p^-1`` by its adjugate, ``Wdot`` by the chain rule) and compiled to straight-line
+    ``math`` code with common-subexpression elimination.
+    """
+    import sympy as sp
+
+    q = sp.symbols("q1:5")
+    w = sp.Matrix(sp.symbols("w1:3"))
+    a = sp.Matrix(sp.symbols("a1:3"))
+    b = sp.Matrix(sp.symbols("b1:3"))
+    th = sp.symbols("th1:11")
+    l1, l2, l3, l4 = ls = sp.symbols("l1:5")
+    phi = sp.Matrix([
+        l1 * sp.cos(q[0]) + l3 * sp.cos(q[0] + q[2]) - l2 * sp.cos(q[1]) - l4 * sp.cos(q[1] + q[3]),
+        l1 * sp.sin(q[0]) + l3 * sp.sin(q[0] + q[2]) - l2 * sp.sin(q[1]) - l4 * sp.sin(q[1] + q[3]),
+    ])
+    jac = phi.jacobian(q)
+    jac_a, jac_p = jac[:, :2], jac[:, 2:]
+    det = l3 * l4 * sp.sin(q[0] + q[2] - q[1] - q[3])
+    inv = jac_p.adjugate() / det
+    wp = -inv * jac_a
+    W = sp.Matrix.vstack(sp.eye(2), wp)
+    dq = W * w
+    rate = sum((jac.diff(q[k]) * dq[k] for k in range(4)), sp.zeros(2, 4))
+    wpd = -inv * (rate[:, :2] + rate[:, 2:] * wp)
+    Wd = sp.Matrix.vstack(sp.zeros(2, 2), wpd)
+
+    M = sp.zeros(4, 4)
+    C = sp.zeros(4, 4)
+    G = sp.zeros(4, 1)
+    for i, j, k in ((0, 2, 0), (1, 3, 1)):
+        c = sp.cos(q[j])
+        M[i, i] = th[k] + th[k + 2] + 2 * th[k + 4] * c
+        M[i, j] = M[j, i] = th[k + 2] + th[k + 4] * c
+        M[j, j] = th[k + 2]
+        h = th[k + 4] * sp.sin(q[j])
+        C[i, i] = -h * dq[j]
+        C[i, j] = -h * (dq[i] + dq[j])
+        C[j, i] = h * dq[i]
+        G[i] = th[k + 6] * sp.cos(q[i]) + th[k + 8] * sp.cos(q[i] + q[j])
+        G[j] = th[k + 8] * sp.cos(q[i] + q[j])
+    lhs = W.T * (M * (W * a + Wd * b) + C * (W * b) + G)
+    Y = lhs.jacobian(th)  # lhs is linear in Theta: Y Theta = lhs
+    Mr = W.T * M * W
+    Cr = W.T * (M * Wd + C * W)
+    Gr = W.T * G
+    out = list(wp) + list(wpd) + list(Y) + list(Mr) + list(Cr) + list(Gr)
+    args = (*q, *w, *a, *b, *th, *ls)
+    return sp.lambdify(args, out, modules="math", cse=True)
 
 
 class FiveBarModel:
