@@ -107,7 +107,7 @@ def singular_values(sys: control.LTI, omega: ArrayLike | None = None) -> Singula
         response = control.singular_values_response(sys, w)
     else:
         response = control.singular_values_response(sys)
-    sigma = np.abs(np.asarray(response.fresp))[:, 0, :]
+    sigma = np.abs(np.asarray(response.frdata))[:, 0, :]
     return SingularValues(omega=np.asarray(response.omega, dtype=float), sigma=sigma)
 
 
