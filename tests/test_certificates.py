@@ -193,7 +193,7 @@ def _check_against_linfnorm(sys, res, rtol=1e-5):
     with_d=st.booleans(),
     seed=st.integers(0, 2**31 - 1),
 )
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=40, deadline=None)
 def test_hinf_bound_agrees_with_linfnorm_on_random_stable_systems(n, m, p, discrete, with_d,
                                                                     seed):
     sys = _random_stable_system(np.random.default_rng(seed), n, m, p, discrete, with_d)
@@ -224,6 +224,19 @@ def test_hinf_bound_on_lightly_damped_mimo_systems(zeta, dt, repeated):
     assert res.omega_peak == pytest.approx(fpeak, rel=1e-6)
     assert res.witness in {"sdp", "riccati"}
     assert res.form == ("discrete" if dt else "continuous") or res.form == "cayley"
+
+
+def test_hinf_bound_frequency_units_of_sampled_systems():
+    # resonance at z = exp(j theta): omega_peak is theta / dt in rad/s, theta for dt=True
+    theta, r = 0.8, 0.97
+    A = r * np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
+    for dt, factor in [(0.5, 1 / 0.5), (True, 1.0)]:
+        sys = control.ss(A, [[1.0], [0.0]], [[1.0, 0.0]], 0, dt=dt)
+        res = hinf_bound(sys)
+        norm, fpeak = control.linfnorm(sys)
+        assert norm <= res.gamma <= norm * (1 + 1e-5)
+        assert res.omega_peak == pytest.approx(fpeak, rel=1e-6)
+        assert abs(res.omega_peak / factor - theta) < 0.05
 
 
 def test_hinf_storage_certifies_dissipation_along_a_simulation():
