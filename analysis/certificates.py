@@ -566,9 +566,11 @@ def hinf_bound(sys: control.StateSpace, solver: str | None = None) -> HinfBound:
     discarded (``gamma_sdp = None``) and the certificate starts from ``gamma_lower``; if no
     step-4 solve is optimal and verified, :class:`CertificateError` is raised.  The true norm
     lies in ``[gamma_lower, gamma]``.  In practice the bracket is ~1e-7 relative for random
-    systems and for continuous plants with damping ratios down to 1e-4; sampled plants whose
-    poles sit within ~1e-6 of the unit circle (e.g. damping 1e-4 sampled at 100 Hz) are beyond
-    the interior-point precision and are refused.
+    systems and for lightly damped ones (damping ratios down to 1e-4 in continuous time, 1e-3
+    sampled at 100 Hz).  Near-degenerate problems beyond the interior-point precision -- poles
+    within ~1e-6 of the unit circle (damping 1e-4 sampled at 100 Hz), or repeated resonances
+    in several channels with damping 1e-4 (1e-3 when sampled at 100 Hz) -- are refused with
+    :class:`CertificateError` rather than certified loosely.
 
     Parameters
     ----------
