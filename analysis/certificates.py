@@ -5,7 +5,7 @@ Two certificates a design can carry:
 * :func:`lyapunov_certificate` -- a matrix ``P = P' > 0`` with ``A'P + PA = -Q`` (continuous) or
   ``A'PA - P = -Q`` (discrete), found as a cvxpy feasibility problem and cross-checked against
   :func:`control.lyap` / :func:`control.dlyap`.  This is the ``P`` of the state-tracking MRAC
-  Lyapunov functions, ``P A_m + A_m' P = -Q`` in Tao & Burkholder (2011), eq. (58) and the
+  Lyapunov functions, ``P A_m + A_m' P = -Q`` in Tao & Burkholder (2011), eq. (102) and the
   adaptive laws after it.
 * :func:`hinf_bound` -- the bounded-real lemma LMI (see the function) in cvxpy, minimising the
   bound ``gamma`` and returning a witness ``P`` whose strict LMI is verified in floating point.
@@ -206,7 +206,7 @@ def lyapunov_certificate(
     ``P >= 0`` with the conic solver, checks the residual and positive definiteness, and
     cross-checks against the Bartels--Stewart solution of :func:`control.lyap` (continuous) or
     :func:`control.dlyap` (discrete).  For the MRAC state-tracking designs this is
-    ``P A_m + A_m' P = -Q`` of Tao & Burkholder (2011), eq. (58).
+    ``P A_m + A_m' P = -Q`` of Tao & Burkholder (2011), eq. (102).
 
     Parameters
     ----------
@@ -540,7 +540,7 @@ def hinf_bound(sys: control.StateSpace, solver: str | None = None) -> HinfBound:
 
     or (discrete) ``[[A'PA - P, A'PB, C'], [B'PA, B'PB - gamma I, D'], [C, D, -gamma I]] < 0``.
     With ``V = gamma x'Px`` it gives the dissipation inequality ``dV/dt + |y|^2 - gamma^2 |w|^2
-    < 0`` behind the L2-gain estimate of Abareghi (2015), eq. (3-5).
+    < 0`` behind the finite-gain property of Abareghi (2015), Definition 3.1.
 
     Steps:
 

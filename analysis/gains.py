@@ -4,9 +4,10 @@ For a nonlinear closed loop no frequency-domain bound is available, but a simula
 evidence: the energy ratio ``sqrt(int |y|^2 dt / int |w|^2 dt)`` is a lower bound on the L2 gain
 from ``w`` to ``y`` (from a zero initial state), and when a storage function ``V(x)`` is known the
 dissipation inequality ``dV/dt + |y|^2 - gamma^2 |w|^2 <= 0`` can be checked pointwise.  This is
-the empirical side of the almost-disturbance-decoupling property of Abareghi (2015), eq. (3-5)
-(``int |y|^2 <= gamma^2 int |w|^2 + V(x0)``), which the dissipation inequality implies by
-integration.
+the empirical side of the finite-gain property of Abareghi (2015), Definition 3.1
+(``int |y|^2 <= gamma^2 int |w|^2`` from a zero initial state), which the dissipation
+inequality implies by integration, as in the backstepping designs there (inequalities (3-9),
+(4-37)).
 
 Signals follow the python-control convention: a signal array has shape ``(nsignals, ntimes)``;
 a one-dimensional array of length ``ntimes`` is one signal.  Integrals use the trapezoidal rule
@@ -87,8 +88,8 @@ def l2_gain(timepts: ArrayLike, w: ArrayLike, y: ArrayLike) -> float:
     """Empirical L2 gain ``sqrt(int |y|^2 dt / int |w|^2 dt)`` of one simulated trajectory.
 
     From a zero initial state this is a lower bound on the L2 (for linear systems, H-infinity)
-    gain from ``w`` to ``y``; cf. the disturbance-attenuation bound of Abareghi (2015),
-    eq. (3-5).
+    gain from ``w`` to ``y``; cf. the finite-gain definition of Abareghi (2015),
+    Definition 3.1.
 
     Parameters
     ----------
@@ -193,7 +194,8 @@ def dissipation_margin(
 
     A non-positive margin means the storage function ``V`` certifies, along this trajectory,
     the dissipation inequality behind the L2-gain bound ``gamma``; integrating it gives the
-    almost-disturbance-decoupling estimate of Abareghi (2015), eq. (3-5).  See
+    finite-gain estimate of Abareghi (2015), Definition 3.1 (cf. the backstepping
+    inequalities (3-9) and (4-37) there).  See
     :func:`dissipation_rate` for the arguments.
 
     Returns
