@@ -19,10 +19,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import control
 import numpy as np
 from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = [
     "SingularValues",
@@ -117,7 +121,7 @@ def plot_singular_values(
     path: str | Path | None = None,
     labels: Sequence[str] | None = None,
     title: str | None = None,
-):
+) -> Figure:
     """Plot singular values (in dB) against frequency; optionally write the figure to ``path``.
 
     A thin layer over :func:`singular_values` that marks each system's peak.  The figure is

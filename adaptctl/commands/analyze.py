@@ -33,8 +33,21 @@ BREAK_POINT = ("plant input u, loop-at-a-time (one channel broken, the others cl
                "L(s) = -K1' (sI - A)^-1 B")
 
 
-def nominal_closed_loop(plant: control.StateSpace):
-    """Closed loop ``r -> y`` of ``u = K1' x + K2 r`` and the gains; ``ValueError`` if none."""
+def nominal_closed_loop(
+    plant: control.StateSpace,
+) -> tuple[control.StateSpace, np.ndarray, np.ndarray]:
+    """Closed loop ``r -> y`` of ``u = K1' x + K2 r`` (Tao & Burkholder (2011), eqs. (56)-(57)).
+
+    Returns ``(closed_loop, K1, K2)``; raises ``ValueError`` when the plant has no nominal
+    design (non-square, improper, rank-deficient or with unstable zeros).
+
+    Examples
+    --------
+    >>> from plants import aircraft_lateral
+    >>> closed, K1, K2 = nominal_closed_loop(aircraft_lateral())
+    >>> closed.input_labels, closed.output_labels, K1.shape
+    (['r[0]', 'r[1]'], ['phi', 'psi'], (5, 2))
+    """
     K1, K2 = output_tracking_gains(plant)
     closed = control.ss(
         plant.A + plant.B @ K1.T, plant.B @ K2, plant.C, np.zeros((plant.noutputs, plant.ninputs)),
@@ -54,7 +67,20 @@ def _finite(value):
 
 
 def analyze_report(plant: control.StateSpace) -> tuple[dict, list[control.StateSpace]]:
-    """Everything ``adaptctl analyze`` prints (JSON-serialisable) and the systems to plot."""
+    """Everything ``adaptctl analyze`` prints (JSON-serialisable) and the systems to plot.
+
+    Examples
+    --------
+    Unstable plant ``1/(s - 1)``: the nominal loop ``u = -2 x + r`` gives ``W_m = 1/(s + 1)``
+    (norm 1) and the loop ``L = 2/(s - 1)`` at the plant input has a 60 deg phase margin.
+
+    >>> import control
+    >>> report, systems = analyze_report(control.ss([[1.0]], [[1.0]], [[1.0]], 0, name="G"))
+    >>> report["hinf"]["status"], round(report["hinf"]["gamma"], 5)
+    ('certified', 1.0)
+    >>> [round(c["phase_margin_deg"], 6) for c in report["loop_margins"]["channels"]]
+    [60.0]
+    """
     report: dict = {
         "plant": plant.name,
         "states": plant.nstates,
