@@ -212,6 +212,21 @@ def _lightly_damped(zeta, dt, repeated=False):
     return control.c2d(G, dt) if dt else G
 
 
+@pytest.mark.slow
+@given(
+    n=st.integers(1, 10),
+    m=st.integers(1, 3),
+    p=st.integers(1, 3),
+    discrete=st.booleans(),
+    with_d=st.booleans(),
+    seed=st.integers(0, 2**31 - 1),
+)
+@settings(max_examples=300, deadline=None)
+def test_hinf_bound_agrees_with_linfnorm_on_many_random_systems(n, m, p, discrete, with_d, seed):
+    sys = _random_stable_system(np.random.default_rng(seed), n, m, p, discrete, with_d)
+    _check_against_linfnorm(sys, hinf_bound(sys))
+
+
 @pytest.mark.parametrize(
     ("zeta", "dt", "repeated"),
     [(1e-2, 0, False), (1e-3, 0, False), (1e-4, 0, False), (1e-2, 0.01, False),
