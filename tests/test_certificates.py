@@ -241,6 +241,24 @@ def test_hinf_bound_on_lightly_damped_mimo_systems(zeta, dt, repeated):
     assert res.form == ("discrete" if dt else "continuous") or res.form == "cayley"
 
 
+def test_cayley_form_witness_certifies_the_discrete_lmi(monkeypatch):
+    """When the discrete LMI yields no witness, the bilinear image's P is verified on it."""
+    import analysis.certificates as certificates
+
+    original = certificates._certify
+
+    def discrete_form_fails(solve_data, check_data, solve_discrete, *args):
+        if solve_discrete:
+            return "discrete form disabled for the test"
+        return original(solve_data, check_data, solve_discrete, *args)
+
+    monkeypatch.setattr(certificates, "_certify", discrete_form_fails)
+    sys = _random_stable_system(np.random.default_rng(8), 5, 2, 2, discrete=True, with_d=True)
+    res = hinf_bound(sys)
+    assert res.form == "cayley"
+    _check_against_linfnorm(sys, res)
+
+
 def test_hinf_bound_frequency_units_of_sampled_systems():
     # resonance at z = exp(j theta): omega_peak is theta / dt in rad/s, theta for dt=True
     theta, r = 0.8, 0.97
