@@ -79,6 +79,7 @@ __all__ = [
     "FIVE_BAR_OUTPUTS",
     "SingularConfigurationError",
     "five_bar_robot",
+    "five_bar_dae",
     "constraint",
     "constraint_jacobian",
     "constraint_jacobian_rate",
@@ -184,9 +185,15 @@ class FiveBarParameters:
         ])
 
 
+_DEFAULT_PARAMS: FiveBarParameters | None = None
+
+
 def _params(params: FiveBarParameters | None) -> FiveBarParameters:
+    global _DEFAULT_PARAMS
     if params is None:
-        return FiveBarParameters()
+        if _DEFAULT_PARAMS is None:  # immutable (frozen) Table 4-1 values, built once
+            _DEFAULT_PARAMS = FiveBarParameters()
+        return _DEFAULT_PARAMS
     if not isinstance(params, FiveBarParameters):
         raise ValueError(f"params must be a FiveBarParameters, got {type(params).__name__}")
     return params
@@ -642,6 +649,64 @@ def five_bar_robot(
     return control.nlsys(
         updfcn, outfcn, name=name, states=list(FIVE_BAR_STATES),
         inputs=list(FIVE_BAR_INPUTS), outputs=list(FIVE_BAR_OUTPUTS),
+    )
+
+
+def five_bar_dae(params: FiveBarParameters | None = None):
+    """The full five-bar DAE (index 3) as an ``analysis.dae.SemiExplicitDAE``.
+
+    Abareghi (2015), eqs. (4-1)-(4-4): differential variables ``q1..q4, dq1..dq4``, algebraic
+    variables the Lagrange multipliers ``lam1, lam2``, inputs ``tau1, tau2``, disturbances
+    ``d1..d4``, outputs ``q1, q2, dq1, dq2``::
+
+        q' = dq,   dq' = M(q)^-1 (tau + Phi_q(q)^T lam + d - C(q, dq) dq - G(q)),   0 = Phi(q),
+
+    with ``M^-1`` in closed form (``M`` is block diagonal over ``(q1, q3)`` and ``(q2, q4)``),
+    so the model is affine in ``(tau, lam, d)`` as the toolkit requires.  ``Theta`` enters with
+    the numeric values of ``params`` (it enters ``M^-1`` nonlinearly).
+
+    Examples
+    --------
+    >>> dae = five_bar_dae()
+    >>> len(dae.x), len(dae.z), len(dae.u), len(dae.w)
+    (8, 2, 2, 4)
+    """
+    import sympy as sp
+
+    from analysis.dae import SemiExplicitDAE
+
+    p = _params(params)
+    t = [float(v) for v in p.theta]
+    l1, l2, l3, l4 = p.l
+    q = sp.symbols("q1:5", real=True)
+    dq = sp.symbols("dq1:5", real=True)
+    lam = sp.symbols("lam1:3", real=True)
+    tau = sp.symbols("tau1:3", real=True)
+    dist = sp.symbols("d1:5", real=True)
+    phi = sp.Matrix([
+        l1 * sp.cos(q[0]) + l3 * sp.cos(q[0] + q[2]) - p.d - l2 * sp.cos(q[1])
+        - l4 * sp.cos(q[1] + q[3]),
+        l1 * sp.sin(q[0]) + l3 * sp.sin(q[0] + q[2]) - l2 * sp.sin(q[1]) - l4 * sp.sin(q[1] + q[3]),
+    ])
+    jac = phi.jacobian(sp.Matrix(q))
+    force = sp.Matrix([tau[0], tau[1], 0, 0]) + jac.T * sp.Matrix(lam) + sp.Matrix(dist)
+    acc = [sp.Integer(0)] * 4
+    for a, j, k in ((0, 2, 0), (1, 3, 1)):
+        c = sp.cos(q[j])
+        m11, m13, m33 = t[k] + t[k + 2] + 2 * t[k + 4] * c, t[k + 2] + t[k + 4] * c, t[k + 2]
+        h = t[k + 4] * sp.sin(q[j])
+        ct = sp.cos(q[a] + q[j])
+        # f = tau + Phi_q^T lam + d - C dq - G for the two joints of this arm
+        fa = force[a] + h * dq[j] * dq[a] + h * (dq[a] + dq[j]) * dq[j] \
+            - t[k + 6] * sp.cos(q[a]) - t[k + 8] * ct
+        fj = force[j] - h * dq[a] ** 2 - t[k + 8] * ct
+        det = m11 * m33 - m13**2
+        acc[a] = (m33 * fa - m13 * fj) / det
+        acc[j] = (m11 * fj - m13 * fa) / det
+    return SemiExplicitDAE(
+        list(q) + list(dq), list(lam), list(dq) + acc, list(phi), u=list(tau),
+        y=[q[0], q[1], dq[0], dq[1]], w=list(dist), name="five_bar_dae",
+        output_names=["q1", "q2", "dq1", "dq2"],
     )
 
 

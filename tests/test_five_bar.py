@@ -18,6 +18,7 @@ from plants.five_bar import (
     constraint_jacobian,
     constraint_jacobian_rate,
     coriolis_matrix,
+    five_bar_dae,
     five_bar_robot,
     full_regressor,
     full_state,
@@ -25,6 +26,7 @@ from plants.five_bar import (
     inertia_matrix,
     passive_angles,
     reduced_dynamics,
+    reduced_terms,
     regressor,
     velocity_map,
     velocity_map_rate,
@@ -143,7 +145,8 @@ def _pd_gravity_loop(robot):
 
     def torque(x):
         q = np.concatenate([x[:2], passive_angles(x[:2])])
-        return reduced_dynamics(q, x[2:4])[2] - kp * (x[:2] - qd) - kd * x[2:4]
+        return reduced_terms(q, x[2:4], x[2:4], x[2:4], THETA).Gr - kp * (x[:2] - qd) \
+            - kd * x[2:4]
 
     def upd(t, x, u, prm):
         return robot.updfcn(t, x, np.concatenate([torque(x), u]), prm)
@@ -247,3 +250,47 @@ def test_system_signals_and_model_interface():
     q_mirror = np.concatenate([[0.5, 0.9], passive_angles([0.5, 0.9], branch=-1)])
     assert np.abs(constraint(q_mirror)).max() < 1e-14
     assert not np.allclose(q_mirror, q)
+
+
+@pytest.mark.parametrize("horizon", [
+    1.5, pytest.param(5.0, marks=pytest.mark.slow, id="full-5s")])
+def test_dae_regularizes_with_index_three_and_matches_reduced_robot(horizon):
+    """Cross-check with the DAE toolkit: index 3, and the index-reduced DAE (multipliers solved
+    from the twice-differentiated constraint) reproduces the closed-form reduced robot."""
+    from analysis.dae import regularize
+
+    dae = five_bar_dae()
+    q0, dq0 = full_state([0.1, -0.1], [0.2, -0.3])
+    x0 = np.concatenate([q0, dq0])
+    reg = regularize(dae, point=x0)
+    assert reg.index == 3
+    assert len(reg.hidden_labels) == 4  # Phi = 0 and Phi_q q' = 0
+    np.testing.assert_allclose(reg.hidden_residual(x0), 0.0, atol=1e-12)
+    dae_sys = reg.to_iosystem()
+    robot = five_bar_robot()
+    kp, kd, qd = 20.0, 4.0, QD_THESIS[:2]
+
+    def torque(qa, dqa):
+        q = np.concatenate([qa, passive_angles(qa)])
+        return reduced_terms(q, dqa, dqa, dqa, THETA).Gr - kp * (qa - qd) - kd * dqa
+
+    def loop(sys, active):
+        def upd(t, x, u, prm):
+            qa, dqa = x[active[:2]], x[active[2:]]
+            return sys.updfcn(t, x, np.concatenate([torque(qa, dqa), u]), prm)
+
+        return control.nlsys(upd, lambda t, x, u, prm: x[active], states=sys.state_labels,
+                             inputs=["d1", "d2", "d3", "d4"],
+                             outputs=["q1", "q2", "dq1", "dq2"], name=f"{sys.name}_pd")
+
+    T = np.linspace(0.0, horizon, int(20 * horizon) + 1)
+    d = np.vstack([0.3 * np.sin(2 * T), 0.2 * np.cos(3 * T), 0.1 * np.sin(T), 0.05 * T])
+    kw = {"solve_ivp_method": "DOP853", "solve_ivp_kwargs": {"rtol": 1e-9, "atol": 1e-11}}
+    r_dae = control.input_output_response(loop(dae_sys, [0, 1, 4, 5]), T, d, x0,
+                                          return_x=True, **kw)
+    r_robot = control.input_output_response(loop(robot, [0, 1, 2, 3]), T, d,
+                                            np.concatenate([q0[:2], dq0[:2]]), **kw)
+    np.testing.assert_allclose(r_dae.outputs, r_robot.outputs, atol=1e-6)
+    # the passive angles of the DAE state stay on the closed-form branch
+    drift = max(np.abs(reg.hidden_residual(x)).max() for x in r_dae.states.T)
+    assert drift < 1e-6

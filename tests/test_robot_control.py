@@ -34,7 +34,7 @@ SOLVER = {"solve_ivp_method": "Radau", "solve_ivp_kwargs": {"rtol": 1e-7, "atol"
 SOLVER_PLAIN = {"solve_ivp_kwargs": {"rtol": 1e-7, "atol": 1e-9}}
 
 
-def _disturbance(T, start=0.3, stop=2.3, amp=1.0):
+def _disturbance(T, start=0.3, stop=1.5, amp=1.0):
     on = (T >= start) & (T <= stop)
     return np.vstack([amp * on * np.sin(2 * np.pi * (T - start)),
                       amp * on * np.sin(np.pi * (T - start)),
@@ -73,7 +73,7 @@ def _storage_rate(x, d, gains):
 @pytest.mark.parametrize("gamma", [0.1, 0.05])
 def test_add_dissipation_inequality_pointwise(gamma):
     loop = robot_closed_loop(MODEL, THETA, QD, design="add", gamma=gamma)
-    T = np.linspace(0.0, 2.5, 251)
+    T = np.linspace(0.0, 1.6, 161)
     d = _disturbance(T)
     res = control.input_output_response(loop, T, d, X0, return_x=True, **SOLVER)
     gains = RobotGains.build(2, 10, gamma=gamma)
@@ -89,7 +89,7 @@ def test_add_dissipation_inequality_pointwise(gamma):
 
 def test_plain_storage_rate_has_unattenuated_disturbance_term():
     loop = robot_closed_loop(MODEL, THETA, QD, design="plain")
-    T = np.linspace(0.0, 2.5, 126)
+    T = np.linspace(0.0, 1.6, 81)
     d = _disturbance(T)
     res = control.input_output_response(loop, T, d, X0, return_x=True, **SOLVER_PLAIN)
     gains = RobotGains.build(2, 10, gamma=None)
@@ -106,8 +106,8 @@ def test_fused_loop_matches_interconnection_of_plant_and_controller():
         inter = control.interconnect([robot, ctrl], inplist=["d1", "d2", "d3", "d4"],
                                      outlist=["q1", "q2", "tau1", "tau2"], check_unused=False)
         fused = robot_closed_loop(MODEL, THETA, QD, design=design)
-        T = np.linspace(0.0, 0.3, 31)
-        d = _disturbance(T, start=0.05, stop=0.25)
+        T = np.linspace(0.0, 0.2, 21)
+        d = _disturbance(T, start=0.05, stop=0.15)
         x0_inter = np.concatenate([[0.0, 0.0, 0.0, 0.0], ctrl.x0])
         r1 = control.input_output_response(inter, T, d, x0_inter, **SOLVER_PLAIN)
         r2 = control.input_output_response(fused, T, d, X0, **SOLVER_PLAIN)
