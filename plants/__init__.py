@@ -8,7 +8,9 @@ from plants.five_bar import (  # noqa: E402
     FiveBarModel,
     FiveBarParameters,
     SingularConfigurationError,
+    five_bar_dae,
     five_bar_robot,
 )
 
-__all__ += ["five_bar_robot", "FiveBarParameters", "FiveBarModel", "SingularConfigurationError"]
+__all__ += ["five_bar_robot", "five_bar_dae", "FiveBarParameters", "FiveBarModel",
+            "SingularConfigurationError"]
