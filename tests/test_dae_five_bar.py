@@ -1,8 +1,10 @@
 """The DAE toolkit on the five-bar parallel robot (Abareghi (2015), Chapter 4).
 
-The robot DAE (states ``q, q'``, algebraic variables the two Lagrange multipliers, inputs the
-motor torques, disturbances the four joint torques) is checked against the numeric robot
-functions of :mod:`plants.five_bar` (an independent implementation of the same model).
+The robot DAE of :func:`plants.five_bar.five_bar_dae` (states ``q, q'``, algebraic variables the
+two Lagrange multipliers, inputs the motor torques, disturbances the four joint torques) is
+compared with an independent transcription of the model equations, and the results of the
+algorithms are checked against the numeric robot functions of :mod:`plants.five_bar` (the
+reduced model in the active coordinates, an independent implementation).
 """
 
 import control
@@ -18,7 +20,7 @@ D_BASE, GRAV = 0.4240, 9.81
 
 
 def spec_five_bar_dae() -> SemiExplicitDAE:
-    """The five-bar DAE written from the model equations (nominal Table 4-1 parameters)."""
+    """The five-bar DAE transcribed from the model equations (nominal Table 4-1 parameters)."""
     T = fb.FiveBarParameters().theta
     length = fb.FiveBarParameters().l
     q = sp.symbols("q1:5", real=True)
@@ -54,15 +56,19 @@ def spec_five_bar_dae() -> SemiExplicitDAE:
                            output_names=["q1", "q2"])
 
 
+X0 = np.concatenate([fb.Q0_THESIS, np.zeros(4)])
+
+
 @pytest.fixture(scope="module")
 def robot_dae():
-    return spec_five_bar_dae()
+    return fb.five_bar_dae()
 
 
 @pytest.fixture(scope="module")
 def robot_std(robot_dae):
-    x0 = np.concatenate([fb.Q0_THESIS, np.zeros(4)])
-    return standardize(regularize(robot_dae, point=x0), point=x0)
+    # standardize with respect to the active joint angles (two outputs for two torques)
+    dae = robot_dae.with_outputs(list(robot_dae.h[:2]), ["q1", "q2"])
+    return standardize(regularize(dae, point=X0), point=X0)
 
 
 def consistent_state(qa, dqa):
@@ -71,7 +77,20 @@ def consistent_state(qa, dqa):
 
 
 def test_five_bar_index_three(robot_dae):
-    assert differential_index(robot_dae, point=np.concatenate([fb.Q0_THESIS, np.zeros(4)])) == 3
+    assert differential_index(robot_dae, point=X0) == 3
+
+
+def test_plant_dae_matches_independent_transcription(robot_dae):
+    ref = spec_five_bar_dae()
+    assert [str(s) for s in robot_dae.x] == [str(s) for s in ref.x]
+    args_p = robot_dae.x + robot_dae.z + robot_dae.u + robot_dae.w
+    args_r = ref.x + ref.z + ref.u + ref.w
+    fp = sp.lambdify(args_p, list(robot_dae.xdot) + list(robot_dae.constraint))
+    fr = sp.lambdify(args_r, list(ref.xdot) + list(ref.constraint))
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        vals = rng.uniform(-1.5, 1.5, len(args_p))
+        np.testing.assert_allclose(fp(*vals), fr(*vals), rtol=1e-12, atol=1e-12)
 
 
 def test_five_bar_regularization_matches_robot_functions(robot_std):
