@@ -261,7 +261,8 @@ def _run_sample(build: Callable, index: int, params: dict, seed: np.random.SeedS
         return failed(f"diverged: |x| exceeded {bound:g}", response)
     if response.time[-1] < T[-1] - 1e-12 * max(1.0, abs(T[-1])):
         reason = f"stopped at t={response.time[-1]:g} before t={T[-1]:g}"
-        if bound is not None:
+        if bound is not None and states.size and \
+                np.max(np.abs(states[:, -1])) >= bound * (1 - 1e-6):
             reason = f"diverged: |x| reached {bound:g} at t={response.time[-1]:g}"
         return failed(reason, response)
     try:
@@ -325,7 +326,9 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
         the metrics back.
     divergence_bound : float, optional
         A continuous-time run whose state leaves ``max|x_i| <= divergence_bound`` is stopped
-        there (a terminal solver event) and reported as diverged.
+        there (a terminal solver event) and reported as diverged (discrete-time runs are
+        checked after the run). Any run that fails in the solver, ends before the last time
+        point or has non-finite values is reported as failed too.
     solve_ivp_kwargs : dict, optional
         Solver keywords shared by all samples.
     simulator : callable, optional
