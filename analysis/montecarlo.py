@@ -220,10 +220,17 @@ def _problem(built, defaults: dict) -> dict:
 
 
 def _diverged_event(bound: float):
+    """Terminal event ``max|x_i| = bound``; ``event.hit[0]`` records that it was reached."""
+    hit = [False]
+
     def event(t, x):
-        return bound - np.max(np.abs(x))
+        value = bound - np.max(np.abs(x))
+        if value <= 0:
+            hit[0] = True
+        return value
     event.terminal = True
     event.direction = -1
+    event.hit = hit
     return event
 
 
@@ -241,10 +248,12 @@ def _run_sample(build: Callable, index: int, params: dict, seed: np.random.SeedS
         built = build(params, rng) if _takes_rng(build) else build(params)
         problem = _problem(built, defaults)
         options = dict(problem.get("solve_ivp_kwargs") or {})
+        guard = None
         if bound is not None and control.isctime(problem["sys"]):
             events = options.get("events")
             events = [] if events is None else list(np.atleast_1d(events))
-            options["events"] = [*events, _diverged_event(bound)]
+            guard = _diverged_event(bound)
+            options["events"] = [*events, guard]
         T = np.asarray(problem["timepts"], dtype=float)
         response = simulator(problem["sys"], T, problem.get("inputs", 0.0),
                              problem.get("X0", 0.0), params=problem.get("params"),
@@ -261,9 +270,8 @@ def _run_sample(build: Callable, index: int, params: dict, seed: np.random.SeedS
         return failed(f"diverged: |x| exceeded {bound:g}", response)
     if response.time[-1] < T[-1] - 1e-12 * max(1.0, abs(T[-1])):
         reason = f"stopped at t={response.time[-1]:g} before t={T[-1]:g}"
-        if bound is not None and states.size and \
-                np.max(np.abs(states[:, -1])) >= bound * (1 - 1e-6):
-            reason = f"diverged: |x| reached {bound:g} at t={response.time[-1]:g}"
+        if guard is not None and guard.hit[0]:
+            reason = f"diverged: |x| reached {bound:g} after t={response.time[-1]:g}"
         return failed(reason, response)
     try:
         metrics = metric(response) if metric is not None else None
