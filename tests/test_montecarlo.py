@@ -117,6 +117,15 @@ def test_failing_samples_are_reported_with_their_parameters():
     assert [s.index for s in res.failures] == [1, 2, 3]
 
 
+def test_a_user_event_stop_is_not_called_divergence():
+    def reaches(t, x):
+        return x[0] - 0.3
+    reaches.terminal = True
+    res = monte_carlo(first_order, [{"a": 1.0, "br": 0.0}], T, 1.0, executor=SerialExecutor(),
+                      divergence_bound=50.0, solve_ivp_kwargs={"events": reaches})
+    assert not res[0].success and res[0].error.startswith("stopped at")
+
+
 def test_unbounded_divergence_without_a_bound_is_still_a_failure():
     def blowup(params):
         return control.nlsys(lambda t, x, u, p: x ** 2, None, inputs=0, states=["x"],
