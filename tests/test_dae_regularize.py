@@ -154,3 +154,24 @@ def test_missing_parameter_value_is_reported():
     reg = regularize(cartesian_pendulum())
     with pytest.raises(ValueError, match="th"):
         reg.to_iosystem()
+
+
+def test_hidden_constraints_with_dependent_last_rows_are_refused():
+    # both position constraints reach the unknowns only through z1 + z2: z1 - z2 is never
+    # determined, the second chain is eliminated by the first appended row forever
+    z1, z2, x4 = sp.symbols("z1 z2 x4")
+    dae = SemiExplicitDAE([x1, x2, x3, x4], [z1, z2], [x3, x4, z1 + z2, z1 + z2 + x1],
+                          [x1, x2])
+    with pytest.raises(DAEAssumptionError, match=r"constraint\[1\].*not regularizable"):
+        regularize(dae)
+
+
+def test_index_undefined_with_given_input_but_regularizable_by_feedback():
+    # x1' = u, x2' = z, 0 = x1: with u(t) given, z is never determined (no index); Algorithm 2
+    # appends 0 = u, a full-row-rank equation in (u, z) that leaves z free (H = 0)
+    dae = SemiExplicitDAE([x1, x2], [z], [u, z], [x1], u=[u])
+    reg = regularize(dae)
+    assert reg.index is None
+    assert reg.regular.E == sp.Matrix([[1, 0]]) and list(reg.hidden_constraints) == [x1]
+    with pytest.raises(ValueError, match="singular"):
+        reg.algebraic_values([0.0, 0.0], [0.0])

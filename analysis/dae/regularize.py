@@ -34,7 +34,11 @@ import numpy as np
 import scipy.integrate
 import sympy as sp
 
-from analysis.dae.characteristic import CharacteristicNumber, characteristic_number
+from analysis.dae.characteristic import (
+    CharacteristicNumber,
+    InfiniteCharacteristicNumber,
+    characteristic_number,
+)
 from analysis.dae.errors import DAEAssumptionError, RankDropError
 from analysis.dae.index import differential_index
 from analysis.dae.linalg import Sampler, format_point, lambdify_matrix
@@ -134,8 +138,10 @@ class Regularization:
     regular : SemiExplicitDAE
         The equivalent DAE whose algebraic equation has full row rank in ``(u, z)``
         (eqs. (2-38)-(2-39)).
-    index : int
-        Differential index of the original DAE (:func:`differential_index`).
+    index : int or None
+        Differential index of the original DAE (:func:`differential_index`), ``None`` when it
+        is not defined with the inputs given as functions of time (the algebraic variables
+        are then determined only through a feedback, if at all).
     hidden_constraints : sympy.Matrix
         All hidden constraints ``lam(x) = 0`` (column), the consistent-initialisation manifold
         (eq. (2-40)).
@@ -444,7 +450,12 @@ def regularize(dae: SemiExplicitDAE, point: Mapping | None = None) -> Regulariza
     """
     pt = as_point(dae, point)
     sampler = Sampler(dae.x, point=pt)
-    index = differential_index(dae, point=pt)
+    try:
+        index = differential_index(dae, point=pt)
+    except RankDropError:
+        raise
+    except ValueError:
+        index = None  # not defined with u(t) given; feedback may still regularize the DAE
     E = dae.E
     ncol = E.shape[1]
     indep = sampler.independent_rows(E) if dae.m else []
@@ -484,8 +495,15 @@ def regularize(dae: SemiExplicitDAE, point: Mapping | None = None) -> Regulariza
     current = make(rows)
     chains: list[HiddenChain] = []
     for lam, label in pending:
-        cn = characteristic_number(current, lam, rows=list(range(current.m)), sampler=sampler,
-                                   label=f"hidden constraint {label}")
+        try:
+            cn = characteristic_number(current, lam, rows=list(range(current.m)),
+                                       sampler=sampler, label=f"hidden constraint {label}")
+        except InfiniteCharacteristicNumber as err:
+            raise DAEAssumptionError(
+                f"hidden constraint {label}: 0 = {lam} never brings in (u, z) beyond the "
+                f"algebraic equation built so far (its derivatives are eliminated by it), so "
+                f"it adds no equation for the unknowns; the DAE is not regularizable by "
+                f"Algorithm 2 ({err})") from err
         for k in range(cn.number - 1):
             what = f"d^{k + 1}/dt^{k + 1} of {label}"
             _check_free(sampler, cn.theta_coeffs[k], "theta", what, cn.functions[k + 1])
