@@ -45,6 +45,7 @@ systems whose virtual controls would depend on a state whose derivative contains
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -287,6 +288,19 @@ class BacksteppingDesign:
         Storage function in the states, ``theta_hat`` and the true ``theta``.
     controller : control.NonlinearIOSystem
         States ``theta_hat[k]``; inputs the plant states; outputs the control inputs.
+
+    Examples
+    --------
+    >>> x, th, w = sp.symbols("x theta w")
+    >>> d = design_add_backstepping(
+    ...     LowerTriangularSystem([[x]], [[[x**2]]], [[[1]]], [th], [w]), gamma=0.5)
+    >>> d.storage([1.0], [0.0], [1.0])          # x^2/2 + (theta - theta_hat)^2 / 2
+    1.0
+    >>> rate = d.storage_rate([1.0], [0.0], [1.0], [0.3])
+    >>> bool(abs(rate - d.dissipation_identity([1.0], [0.0], [1.0], [0.3])) < 1e-12)
+    True
+    >>> d.closed_loop([1.0]).state_labels
+    ['x', 'theta_hat[0]']
     """
 
     system: LowerTriangularSystem
@@ -455,6 +469,11 @@ def design_add_backstepping(
     for (i, j), v in gains.items():
         if not (np.isfinite(v) and v > 0):
             raise ValueError(f"c[{i}][{j}] must be finite and positive, got {v}")
+    low = [(i, v) for (i, j), v in gains.items() if j == 0 and v < 1.0]
+    if low:
+        cmin = min(v for _, v in low)
+        warnings.warn(f"first-step gains below 1 ({low}): the L2-gain bound from w to y is "
+                      f"gamma / sqrt({cmin}) instead of gamma", stacklevel=2)
     weights = np.ones(n_steps) if gamma_split is None else _positive(gamma_split,
                                                                      "gamma_split", n_steps)
     gammas = gamma * np.sqrt(weights / weights.sum())

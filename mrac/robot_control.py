@@ -60,6 +60,7 @@ regressor ``Y(q, q_a', a, b)``) and, when ``theta`` is given, ``Mr``, ``Cr``, ``
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -151,8 +152,12 @@ class RobotGains:
             gamma = float(gamma)
             if not (np.isfinite(gamma) and gamma > 0):
                 raise ValueError(f"gamma must be finite and positive, got {gamma}")
+        c1 = _positive_diag(c1, "c1", n_active)
+        if gamma is not None and c1.min() < 1.0:
+            warnings.warn(f"c1 = {c1.tolist()} has entries below 1: the L2-gain bound from d to "
+                          f"z_1 is gamma / sqrt({c1.min()}) instead of gamma", stacklevel=2)
         return cls(
-            _positive_diag(c1, "c1", n_active),
+            c1,
             _positive_diag(c2, "c2", n_active),
             _positive_diag(Gamma, "Gamma", n_params),
             gamma,

@@ -62,11 +62,14 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import control
 import numpy as np
 from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from analysis.dae import SemiExplicitDAE
 
 __all__ = [
     "FiveBarParameters",
@@ -652,7 +655,7 @@ def five_bar_robot(
     )
 
 
-def five_bar_dae(params: FiveBarParameters | None = None):
+def five_bar_dae(params: FiveBarParameters | None = None) -> SemiExplicitDAE:
     """The full five-bar DAE (index 3) as an ``analysis.dae.SemiExplicitDAE``.
 
     Abareghi (2015), eqs. (4-1)-(4-4): differential variables ``q1..q4, dq1..dq4``, algebraic
@@ -673,7 +676,7 @@ def five_bar_dae(params: FiveBarParameters | None = None):
     """
     import sympy as sp
 
-    from analysis.dae import SemiExplicitDAE
+    from analysis.dae import SemiExplicitDAE  # noqa: F811 - runtime import of the toolkit
 
     p = _params(params)
     t = [float(v) for v in p.theta]

@@ -159,6 +159,8 @@ def test_bad_input_is_rejected_with_clear_messages():
         design_add_backstepping(sys, gamma=-1.0)
     with pytest.raises(ValueError, match=r"c\[0\]\[1\] must be finite and positive, got -2.0"):
         design_add_backstepping(sys, gamma=0.5, c=[[1.0, -2.0]])
+    with pytest.warns(UserWarning, match=r"L2-gain bound from w to y is gamma / sqrt\(0.5\)"):
+        design_add_backstepping(sys, gamma=0.5, c=[[0.5, 1.0]])
     with pytest.raises(ValueError, match="c must be a scalar or per-subsystem lists"):
         design_add_backstepping(sys, gamma=0.5, c=[[1.0]])
     with pytest.raises(ValueError, match="Gamma must have length 2"):

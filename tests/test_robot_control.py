@@ -149,6 +149,8 @@ def test_bad_input():
         robot_closed_loop(MODEL, THETA, QD, gamma=-0.1)
     with pytest.raises(ValueError, match="c1 must be finite and positive"):
         robot_add_controller(MODEL, QD, c1=(5.0, -1.0))
+    with pytest.warns(UserWarning, match="L2-gain bound from d to z_1"):
+        robot_add_controller(MODEL, QD, c1=(0.5, 5.0))
     with pytest.raises(ValueError, match="c2 must be finite and positive"):
         robot_plain_controller(MODEL, QD, c2=0.0)
     with pytest.raises(ValueError, match="Gamma must have length 10"):

@@ -89,9 +89,9 @@ def test_cli_json_and_plots(tmp_path, capsys):
     payload = json.loads(capsys.readouterr().out)
     assert payload["gamma"] == 0.2 and payload["scenario"] == "robot-add"
     names = sorted(p.name for p in tmp_path.iterdir())
-    assert names == ["robot_add_disturbance.png", "robot_add_errors.png",
-                     "robot_add_errors_window.png", "robot_add_torques.png",
-                     "robot_add_velocities.png"]
+    assert names == sorted(["robot_add_disturbance.png"] + [
+        f"robot_add_{k}{s}.png" for k in ("torques", "errors", "velocities")
+        for s in ("", "_window")])
 
 
 def test_bad_input(capsys):

@@ -9,7 +9,11 @@ thesis and is driven to ``q_d = (90, 90) deg`` (active joints) by
 * ``plain``: the adaptive backstepping controller (4-38) (no attenuation term),
 
 both with the thesis's gains ``c1 = diag(5, 5)``, ``c2 = diag(15, 15)``,
-``Gamma = diag(30, ..., 30, 60, 150, 150)``.
+``Gamma = diag(30, ..., 30, 60, 150, 150)``.  The initial error is 90 degrees per joint, so
+``z_2(0) = c_1 z_1(0)`` is large and the first instant asks for a large torque (about
+``c_2 |z_2(0)| ~ 120`` N m for ``plain``, several times more for ``add`` whose extra term
+``W^T W z_2 / (4 gamma^2)`` is 25 ``W^T W z_2`` at ``gamma = 0.1``); ``max_abs_tau`` reports it
+as it is, and the ``*_window.png`` plots zoom on the disturbance window.
 
 Disturbance
 -----------
@@ -273,16 +277,18 @@ def _plot(mains: dict[str, control.TimeResponseData], outdir: Path, gamma: float
         paths.append(outdir / f"robot_add_{key}.png")
         fig.tight_layout()
         fig.savefig(paths[-1], dpi=100)
-        if key == "errors":  # the disturbance response is tiny next to the 90-degree transient
-            start = window[0] - 0.5
-            on = t >= start
-            for ax, row in zip(axes, rows, strict=True):
-                peak = max(np.abs(res.outputs[row][on]).max() for res in mains.values())
-                ax.set_xlim(start, t[-1])
-                ax.set_ylim(-1.1 * peak, 1.1 * peak)
-            axes[0].set_title(f"{title} (from t = {start:g} s)")
-            paths.append(outdir / "robot_add_errors_window.png")
-            fig.savefig(paths[-1], dpi=100)
+        # the disturbance response is tiny next to the 90-degree initial transient: zoom
+        start = window[0] - 0.5
+        on = t >= start
+        for ax, row in zip(axes, rows, strict=True):
+            lo = min(res.outputs[row][on].min() for res in mains.values())
+            hi = max(res.outputs[row][on].max() for res in mains.values())
+            pad = 0.1 * (hi - lo) + 1e-9
+            ax.set_xlim(start, t[-1])
+            ax.set_ylim(lo - pad, hi + pad)
+        axes[0].set_title(f"{title} (from t = {start:g} s)")
+        paths.append(outdir / f"robot_add_{key}_window.png")
+        fig.savefig(paths[-1], dpi=100)
         plt.close(fig)
     return paths
 
