@@ -29,6 +29,20 @@ def zero_dynamics_dae():
         [z - x2 + u], u=[u], y=[x1], theta=[th], w=[w], name="ex1")
 
 
+def pendulum_with_filter():
+    """Pendulum plus a first-order filter of the horizontal position (zero dynamics)."""
+    base = cartesian_pendulum()
+    f = sp.Symbol("f", real=True)
+    px = base.x[0]
+    return SemiExplicitDAE(base.x + (f,), base.z, list(base.xdot) + [-2 * f + px * base.x[1]],
+                           list(base.constraint), u=base.u, y=list(base.h), theta=base.theta,
+                           w=base.w, output_names=base.output_names)
+
+
+def hand_filter_rhs(t, s, std, v_fun, w_fun, theta):
+    return hand_pendulum_rhs(t, s, std, v_fun, w_fun, theta) + [-2 * s[4] + s[0] * s[1]]
+
+
 def hand_zero_dynamics_rhs(t, s, std, v_fun, w_fun, theta):
     a, b, c = s
     uu = std.feedback(s, [v_fun(t)])[0]
@@ -38,7 +52,8 @@ def hand_zero_dynamics_rhs(t, s, std, v_fun, w_fun, theta):
 
 
 def hand_pendulum_rhs(t, s, std, v_fun, w_fun, theta):
-    px, py, vx, vy = s
+    """Pendulum (first four entries of ``s``) under the regular feedback of ``std``."""
+    px, py, vx, vy = s[:4]
     uu = std.feedback(s, [v_fun(t)])[0]
     ww = w_fun(t)
     lam = (vx**2 + vy**2 - G * py - theta * (px * vx + py * vy) + ww * px) / (px**2 + py**2)
@@ -104,9 +119,20 @@ def test_transform_roundtrip():
     np.testing.assert_allclose(std.regularization.hidden_residual(x), 0.0, atol=1e-12)
 
 
-@pytest.mark.parametrize("example", ["zero_dynamics", "pendulum"])
+def test_zero_dynamics_next_to_hidden_constraints():
+    std = standardize(pendulum_with_filter(), point=[0.2, -1.0, 0.0, 0.0, 0.0])
+    assert [str(e) for e in std.eta] == ["f"]  # the only direction left by zeta and mu
+    assert std.check_triangular() == []
+
+
+@pytest.mark.parametrize("example", ["zero_dynamics", "pendulum",
+                                     pytest.param("pendulum_filter", marks=pytest.mark.slow)])
 def test_original_dae_and_standardized_ode_agree(example):
-    if example == "pendulum":
+    if example == "pendulum_filter":
+        std = standardize(pendulum_with_filter(), point=[0.2, -1.0, 0.0, 0.0, 0.0])
+        x0 = np.array([np.sin(0.3), -np.cos(0.3), 0.2 * np.cos(0.3), 0.2 * np.sin(0.3), 0.1])
+        rhs = hand_filter_rhs
+    elif example == "pendulum":
         std = standardize(cartesian_pendulum(), point=[0.2, -1.0, 0.0, 0.0])
         x0 = np.array([np.sin(0.3), -np.cos(0.3), 0.2 * np.cos(0.3), 0.2 * np.sin(0.3)])
         rhs = hand_pendulum_rhs
