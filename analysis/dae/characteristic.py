@@ -34,8 +34,9 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from analysis.dae.errors import DAEAssumptionError
-from analysis.dae.linalg import Sampler
+from analysis.dae.linalg import Sampler, lambdify_matrix
 from analysis.dae.model import SemiExplicitDAE
+from analysis.dae.points import as_point
 
 __all__ = ["CharacteristicNumber", "characteristic_number", "InfiniteCharacteristicNumber"]
 
@@ -95,8 +96,6 @@ class CharacteristicNumber:
         >>> characteristic_number(dae, x1**2).lambdify(dae)([3.0, 2.0]).tolist()
         [9.0, 12.0]
         """
-        from analysis.dae.linalg import lambdify_matrix
-
         fun = lambdify_matrix(sp.Matrix(self.functions), [list(dae.x)])
         return lambda x: fun(x).ravel()
 
@@ -176,8 +175,6 @@ def characteristic_number(
     >>> cn.number, cn.functions, cn.last_row
     (2, [x1, x2], Matrix([[1, 1]]))
     """
-    from analysis.dae.points import as_point
-
     label = label or f"lambda = {lam}"
     lam = sp.sympify(lam)
     bad = lam.free_symbols & set(dae.theta + dae.w)

@@ -23,6 +23,7 @@ import sympy as sp
 
 from analysis.dae.linalg import Sampler
 from analysis.dae.model import SemiExplicitDAE
+from analysis.dae.points import as_point
 
 __all__ = ["differential_index"]
 
@@ -80,8 +81,6 @@ def differential_index(dae: SemiExplicitDAE, point: Mapping | None = None) -> in
     >>> differential_index(dae)
     3
     """
-    from analysis.dae.points import as_point
-
     nz = len(dae.z)
     if dae.m == 0:
         if nz:

@@ -7,7 +7,7 @@ from collections.abc import Mapping
 import numpy as np
 import sympy as sp
 
-__all__ = ["as_point", "point_array"]
+__all__ = ["as_point"]
 
 
 def as_point(dae, point) -> dict | None:
@@ -32,8 +32,3 @@ def as_point(dae, point) -> dict | None:
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"point has non-finite entries: {arr}")
     return dict(zip(dae.x, arr.tolist(), strict=True))
-
-
-def point_array(dae, point) -> np.ndarray:
-    p = as_point(dae, point)
-    return np.array([p[s] for s in dae.x])
