@@ -54,15 +54,17 @@ Robot models
 The functions take a *model* object (this package does not import the plant library) with
 attributes ``n_active``, ``n_joints``, ``n_params`` and a method ``terms(qa, dqa, a, b,
 theta=None)`` returning an object with attributes ``q`` (full configuration), ``W``, ``Y`` (the
-regressor ``Y(q, q_a', a, b)``) and, when ``theta`` is given, ``Mr``, ``Cr``, ``Gr``;
-:class:`plants.five_bar.FiveBarModel` is one.
+regressor ``Y(q, q_a', a, b)``) and, when ``theta`` is given, ``Mr``, ``Cr``, ``Gr``; an
+optional attribute ``theta0`` supplies the default initial estimate.
+:class:`plants.five_bar.FiveBarModel` is one; :class:`SingleLinkModel` (one link in a vertical
+plane) is the smallest one and serves the examples.
 """
 
 from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import control
 import numpy as np
@@ -70,6 +72,8 @@ from numpy.typing import ArrayLike
 
 __all__ = [
     "THESIS_ROBOT_GAINS",
+    "ModelTerms",
+    "SingleLinkModel",
     "RobotGains",
     "robot_backstepping_law",
     "robot_add_controller",
@@ -145,9 +149,15 @@ class RobotGains:
         gamma: float | None = THESIS_ROBOT_GAINS["gamma"],
     ) -> RobotGains:
         """Validate and broadcast the gains (thesis values where ``None``)."""
-        c1 = THESIS_ROBOT_GAINS["c1"] if c1 is None else c1
-        c2 = THESIS_ROBOT_GAINS["c2"] if c2 is None else c2
-        Gamma = THESIS_ROBOT_GAINS["Gamma"] if Gamma is None else Gamma
+        # the thesis's c1 = diag(5, 5), c2 = diag(15, 15) broadcast to any number of joints;
+        # its Gamma belongs to the ten parameters of the five-bar robot
+        c1 = THESIS_ROBOT_GAINS["c1"][0] if c1 is None else c1
+        c2 = THESIS_ROBOT_GAINS["c2"][0] if c2 is None else c2
+        if Gamma is None:
+            if n_params != len(THESIS_ROBOT_GAINS["Gamma"]):
+                raise ValueError(f"Gamma is required for a model with {n_params} parameters "
+                                 "(the default is the thesis's 10-parameter gain)")
+            Gamma = THESIS_ROBOT_GAINS["Gamma"]
         if gamma is not None:
             gamma = float(gamma)
             if not (np.isfinite(gamma) and gamma > 0):
@@ -162,6 +172,58 @@ class RobotGains:
             _positive_diag(Gamma, "Gamma", n_params),
             gamma,
         )
+
+
+class ModelTerms(NamedTuple):
+    """Terms of a reduced robot model at one state (``Mr, Cr, Gr`` None without ``theta``)."""
+
+    q: np.ndarray
+    W: np.ndarray
+    Y: np.ndarray
+    Mr: np.ndarray | None
+    Cr: np.ndarray | None
+    Gr: np.ndarray | None
+
+
+class SingleLinkModel:
+    """One rigid link rotating in a vertical plane: the smallest robot model of this module.
+
+    ``J q'' + m g l_c cos q = tau + d`` with ``Theta = [J, m g l_c]`` unknown: ``M_r = J``,
+    ``C_r = 0``, ``G_r = Theta_2 cos q``, ``W = [1]`` and ``Y(q, q', a, b) = [a, cos q]``.
+
+    Parameters
+    ----------
+    inertia, gravity_torque : float
+        Nominal ``J`` (kg m^2) and ``m g l_c`` (N m), also the default initial estimate.
+
+    Examples
+    --------
+    >>> model = SingleLinkModel(inertia=0.5, gravity_torque=2.0)
+    >>> t = model.terms([0.0], [0.0], [1.0], [0.0], model.theta_nominal)
+    >>> t.Y.tolist(), t.Mr.tolist(), t.Gr.tolist()
+    ([[1.0, 1.0]], [[0.5]], [2.0])
+    """
+
+    n_active = 1
+    n_joints = 1
+    n_params = 2
+
+    def __init__(self, inertia: float = 0.2, gravity_torque: float = 1.5) -> None:
+        self.theta_nominal = _positive_diag([inertia, gravity_torque], "(inertia, gravity_torque)",
+                                            2)
+        self.theta0 = self.theta_nominal.copy()
+
+    def terms(self, qa: ArrayLike, dqa: ArrayLike, a: ArrayLike, b: ArrayLike,
+              theta: ArrayLike | None = None) -> ModelTerms:
+        """``q``, ``W``, ``Y`` and (with ``theta``) ``M_r, C_r, G_r`` at ``(qa, dqa)``."""
+        q = np.asarray(qa, dtype=float).reshape(1)
+        Y = np.array([[float(np.asarray(a, dtype=float).reshape(1)[0]), float(np.cos(q[0]))]])
+        W = np.ones((1, 1))
+        if theta is None:
+            return ModelTerms(q, W, Y, None, None, None)
+        th = _vector(theta, "theta", 2)
+        return ModelTerms(q, W, Y, np.array([[th[0]]]), np.zeros((1, 1)),
+                          np.array([th[1] * np.cos(q[0])]))
 
 
 def robot_backstepping_law(
@@ -196,11 +258,10 @@ def robot_backstepping_law(
 
     Examples
     --------
-    >>> from plants.five_bar import FiveBarModel, FiveBarParameters
-    >>> model = FiveBarModel()
-    >>> theta = FiveBarParameters().theta
+    >>> model = SingleLinkModel()
+    >>> theta = model.theta_nominal
     >>> tau, dth, z1, z2, terms = robot_backstepping_law(
-    ...     model, [0.1, 0.2], [0.0, 0.0], theta, [0.1, 0.2], RobotGains.build(2, 10), theta)
+    ...     model, [0.3], [0.0], theta, [0.3], RobotGains.build(1, 2, 5.0, 15.0, 1.0), theta)
     >>> bool(np.allclose(tau, terms.Gr)), bool(np.allclose(dth, 0.0))  # at rest at the set point
     (True, True)
     """
@@ -279,8 +340,8 @@ def robot_add_controller(
     Gamma : array_like, optional
         Positive diagonal adaptation gain (default the thesis's).
     theta0 : array_like, optional
-        Initial estimate, stored as ``sys.x0`` (default the thesis's ``Theta(0)`` for the
-        five-bar robot).
+        Initial estimate, stored as ``sys.x0`` (default ``model.theta0``; for the five-bar robot
+        the thesis's ``Theta(0)``).
     name : str
 
     Returns
@@ -292,12 +353,12 @@ def robot_add_controller(
 
     Examples
     --------
-    >>> from plants.five_bar import FiveBarModel, QD_THESIS
-    >>> ctrl = robot_add_controller(FiveBarModel(), QD_THESIS[:2])
-    >>> ctrl.input_labels
-    ['q1', 'q2', 'dq1', 'dq2']
-    >>> ctrl.output_labels, ctrl.nstates
-    (['tau1', 'tau2'], 10)
+    For the five-bar robot, ``robot_add_controller(plants.five_bar.FiveBarModel(), q_d)`` with
+    the thesis gains; on the single-link arm:
+
+    >>> ctrl = robot_add_controller(SingleLinkModel(), [0.5], c1=5.0, c2=15.0, Gamma=1.0)
+    >>> ctrl.input_labels, ctrl.output_labels, ctrl.nstates
+    (['q1', 'dq1'], ['tau1'], 2)
     """
     gains = RobotGains.build(model.n_active, model.n_params, c1, c2, Gamma, gamma)
     return _controller(model, q_d, gains, _theta0(model, theta0), name)
@@ -320,23 +381,20 @@ def robot_plain_controller(
 
     Examples
     --------
-    >>> from plants.five_bar import FiveBarModel, QD_THESIS
-    >>> robot_plain_controller(FiveBarModel(), QD_THESIS[:2]).output_labels
-    ['tau1', 'tau2']
+    >>> robot_plain_controller(SingleLinkModel(), [0.5], Gamma=1.0).output_labels
+    ['tau1']
     """
     gains = RobotGains.build(model.n_active, model.n_params, c1, c2, Gamma, None)
     return _controller(model, q_d, gains, _theta0(model, theta0), name)
 
 
 def _theta0(model: Any, theta0: ArrayLike | None) -> np.ndarray:
-    if theta0 is not None:
-        return _vector(theta0, "theta0", model.n_params)
-    default = getattr(model, "theta0", None)
-    if default is None:
-        if model.n_params != 10:
-            raise ValueError("theta0 is required for a model other than the five-bar robot")
-        default = (0.08, 0.08, 0.02, 0.02, 0.03, 0.03, 1.8, 1.8, 0.6, 0.6)
-    return _vector(default, "theta0", model.n_params)
+    if theta0 is None:
+        theta0 = getattr(model, "theta0", None)
+        if theta0 is None:
+            raise ValueError("theta0 is required: the model has no default initial estimate "
+                             "(attribute theta0)")
+    return _vector(theta0, "theta0", model.n_params)
 
 
 def robot_closed_loop(
@@ -378,10 +436,13 @@ def robot_closed_loop(
 
     Examples
     --------
-    >>> from plants.five_bar import FiveBarModel, FiveBarParameters, QD_THESIS
-    >>> loop = robot_closed_loop(FiveBarModel(), FiveBarParameters().theta, QD_THESIS[:2])
-    >>> loop.nstates, loop.input_labels
-    (14, ['d1', 'd2', 'd3', 'd4'])
+    >>> model = SingleLinkModel()
+    >>> loop = robot_closed_loop(model, model.theta_nominal, [0.5], Gamma=1.0)
+    >>> loop.state_labels, loop.input_labels
+    (['q1', 'dq1', 'theta_hat[0]', 'theta_hat[1]'], ['d1'])
+    >>> resp = control.input_output_response(loop, [0.0, 4.0], 0.0, [0.0, 0.0, 0.05, 0.4])
+    >>> bool(abs(resp.outputs[-1, -1]) < 1e-2)   # z_1 = q - q_d -> 0
+    True
     """
     if design not in ("add", "plain"):
         raise ValueError(f"design must be 'add' or 'plain', got {design!r}")
@@ -425,9 +486,8 @@ def robot_storage(
 
     Examples
     --------
-    >>> from plants.five_bar import FiveBarModel, FiveBarParameters
-    >>> model = FiveBarModel(); theta = FiveBarParameters().theta
-    >>> robot_storage(model, [0.1, 0.2], [0.0, 0.0], theta, theta, [0.1, 0.2])
+    >>> model = SingleLinkModel(); theta = model.theta_nominal
+    >>> robot_storage(model, [0.1], [0.0], theta, theta, [0.1], c1=5.0, Gamma=1.0)
     0.0
     """
     gains = RobotGains.build(model.n_active, model.n_params, c1, None, Gamma, None)
@@ -457,12 +517,12 @@ def robot_dissipation_identity(
 
     Examples
     --------
-    >>> from plants.five_bar import FiveBarModel
-    >>> model = FiveBarModel()
-    >>> robot_dissipation_identity(model, [0.1, 0.2], [0.0, 0.0], [0.0] * 4, [0.1, 0.2])
+    >>> robot_dissipation_identity(SingleLinkModel(), [0.1], [0.0], [0.0], [0.1], c1=5.0,
+    ...                            c2=15.0)
     0.0
     """
-    gains = RobotGains.build(model.n_active, model.n_params, c1, c2, None, gamma)
+    gains = RobotGains.build(model.n_active, model.n_params, c1, c2, np.ones(model.n_params),
+                             gamma)  # Gamma does not enter the identity
     qa = np.asarray(qa, dtype=float)
     dqa = np.asarray(dqa, dtype=float)
     d = _vector(d, "d", model.n_joints)

@@ -851,6 +851,8 @@ class FiveBarModel:
     n_active = 2
     n_joints = 4
     n_params = 10
+    #: default initial estimate of Theta (Abareghi (2015), Section 4.6)
+    theta0 = THETA0_THESIS
 
     def __init__(self, params: FiveBarParameters | None = None, branch: int = 1) -> None:
         self.params = _params(params)

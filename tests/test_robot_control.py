@@ -7,6 +7,7 @@ import pytest
 from mrac.robot_control import (
     THESIS_ROBOT_GAINS,
     RobotGains,
+    SingleLinkModel,
     robot_add_controller,
     robot_backstepping_law,
     robot_closed_loop,
@@ -161,3 +162,29 @@ def test_bad_input():
         robot_add_controller(MODEL, [0.0, 0.0, 0.0])
     with pytest.raises(ValueError, match="design must be 'add' or 'plain'"):
         robot_closed_loop(MODEL, THETA, QD, design="robust")
+
+
+def test_single_link_model_add_dissipation_and_l2_gain():
+    """The controllers are generic in the model: on one link, V' by the chain rule (V = z1^2/2
+    + J z2^2/2 + ...) obeys V' + z1^2 - gamma^2 d^2 <= 0 and the L2 gain is at most gamma."""
+    from analysis import l2_gain
+
+    model = SingleLinkModel(inertia=0.2, gravity_torque=1.5)
+    theta = np.array([0.25, 1.8])  # true values differ from the estimate's start
+    gamma = 0.2
+    gains = RobotGains.build(1, 2, 1.0, 2.0, [2.0, 2.0], gamma)
+    loop = robot_closed_loop(model, theta, [0.5], gamma=gamma, c1=1.0, c2=2.0, Gamma=[2.0, 2.0])
+    T = np.linspace(0.0, 6.0, 301)
+    d = np.sin(3 * T)[np.newaxis] * (T < 4)
+    res = control.input_output_response(loop, T, d, [0.0, 0.0, 0.2, 1.5], return_x=True,
+                                        **SOLVER)
+    for k in range(T.size):
+        q, dq, th_hat = res.states[0, k], res.states[1, k], res.states[2:, k]
+        tau, dth, z1, z2, _ = robot_backstepping_law(model, [q], [dq], th_hat, [0.5], gains)
+        acc = (tau[0] + d[0, k] - theta[1] * np.cos(q)) / theta[0]
+        vdot = z1[0] * dq + z2[0] * theta[0] * (acc + dq) - (theta - th_hat) @ (dth / 2.0)
+        assert vdot + z1[0] ** 2 - gamma**2 * d[0, k] ** 2 <= 1e-8
+    start = control.input_output_response(loop, T, d, [0.5, 0.0, *theta], **SOLVER)
+    assert l2_gain(T, d, start.outputs[-1]) <= gamma
+    with pytest.raises(ValueError, match="Gamma is required for a model with 2 parameters"):
+        robot_add_controller(model, [0.5])
