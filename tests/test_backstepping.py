@@ -28,6 +28,17 @@ def strict_feedback():
     return sys, {"gamma": 0.4, "c": [[1.0, 2.0]], "Gamma": [1.0, 0.5]}, np.array([0.5, -1.0])
 
 
+def three_step():
+    """Three integrators: the tuning-function corrections of steps 2 and 3 are all active."""
+    sys = LowerTriangularSystem(
+        [[x1, x2, x3]],
+        [[[x1**2, 0], [0, x1 * x2], [x3, sp.sin(x1)]]],
+        [[[sp.Rational(1, 2)], [x1], [1]]],
+        [th1, th2], [w],
+    )
+    return sys, {"gamma": 0.5, "c": 1.0, "Gamma": [1.0, 0.5]}, np.array([0.5, -0.4])
+
+
 def mimo():
     sys = LowerTriangularSystem(
         [[x1, x2], [x3, x4]],
@@ -40,7 +51,8 @@ def mimo():
     return sys, opts, np.array([-0.7, 1.2])
 
 
-SYSTEMS = {"scalar": scalar, "strict_feedback": strict_feedback, "mimo": mimo}
+SYSTEMS = {"scalar": scalar, "strict_feedback": strict_feedback, "three_step": three_step,
+           "mimo": mimo}
 
 
 def _disturbance(T, q, seed):
