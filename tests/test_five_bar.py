@@ -294,3 +294,23 @@ def test_dae_regularizes_with_index_three_and_matches_reduced_robot(horizon):
     # the passive angles of the DAE state stay on the closed-form branch
     drift = max(np.abs(reg.hidden_residual(x)).max() for x in r_dae.states.T)
     assert drift < 1e-6
+
+
+def test_fast_terms_match_reference_functions_for_other_geometry():
+    params = FiveBarParameters(l=(0.40, 0.50, 0.45, 0.55), d=0.30, m=(0.2, 0.3, 0.25, 0.35))
+    theta = params.theta
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        qa = rng.uniform(0.6, 1.4, 2)
+        q = np.concatenate([qa, passive_angles(qa, params)])
+        assert np.abs(constraint(q, params)).max() < 1e-13
+        dqa, a, b = rng.normal(size=(3, 2))
+        t = reduced_terms(q, dqa, a, b, theta, params)
+        Mr, Cr, Gr, W = reduced_dynamics(q, dqa, theta, params)
+        np.testing.assert_allclose(t.W, W, atol=1e-12)
+        np.testing.assert_allclose(t.Wdot, velocity_map_rate(q, W @ dqa, params), atol=1e-12)
+        np.testing.assert_allclose(t.Y, regressor(q, dqa, a, b, params), atol=1e-12)
+        np.testing.assert_allclose(t.Mr, Mr, atol=1e-12)
+        np.testing.assert_allclose(t.Cr, Cr, atol=1e-12)
+        np.testing.assert_allclose(t.Gr, Gr, atol=1e-12)
+        np.testing.assert_allclose(t.Y @ theta, Mr @ a + Cr @ b + Gr, atol=1e-12)
