@@ -132,6 +132,11 @@ class LowerTriangularSystem:
         self.inputs = [str(u) for u in self.inputs]
         if len(self.inputs) != m:
             raise ValueError(f"inputs must have length {m}, got {len(self.inputs)}")
+        taken = {str(v) for v in [*self._flat, *self.theta, *self.w]}
+        clash = sorted(set(self.inputs) & taken)
+        if clash or len(set(self.inputs)) != m:
+            raise ValueError(f"input names must be distinct from each other and from the state, "
+                             f"parameter and disturbance names, got {self.inputs}")
         self.phi = self._matrix_field(self.phi, "phi", len(self.theta))
         self.psi = self._matrix_field(self.psi, "psi", len(self.w))
         self._check_structure()

@@ -873,7 +873,9 @@ class FiveBarModel:
         """``Y(q, q_a', a, b)`` (2 x 10) with ``M_r a + C_r b + G_r = Y Theta``."""
         return regressor(q, dqa, a, b, self.params)
 
-    def reduced_dynamics(self, q: ArrayLike, dqa: ArrayLike, theta: ArrayLike):
+    def reduced_dynamics(
+        self, q: ArrayLike, dqa: ArrayLike, theta: ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(M_r, C_r, G_r, W)`` at the true parameters ``theta``."""
         return reduced_dynamics(q, dqa, theta, self.params)
 

@@ -195,6 +195,8 @@ def test_bad_input_is_rejected_with_clear_messages():
                                          r"parameters or disturbances"):
         LowerTriangularSystem([[x1, x2]], [[[0, 0], [0, 0]]], [[[0], [th1 * x1]]],
                               [th1, th2], [w])
+    with pytest.raises(ValueError, match="input names must be distinct"):
+        LowerTriangularSystem([[x1]], [[[x1]]], [[[0]]], [th1], [w], inputs=["x1"])
     with pytest.raises(ValueError, match="unknown symbols"):
         LowerTriangularSystem([[x1]], [[[sp.Symbol("k") * x1]]], [[[0]]], [th1], [w])
     # unequal chain lengths: step 1 of the long chain depends on the short chain's input state
