@@ -27,3 +27,18 @@ from mrac.robot_control import (  # noqa: E402
 
 __all__ += ["LowerTriangularSystem", "BacksteppingDesign", "design_add_backstepping",
             "robot_add_controller", "robot_plain_controller", "robot_closed_loop"]
+
+from mrac.basic import (  # noqa: E402
+    adaptive_state_feedback,
+    known_plant_inverse_controller,
+    nominal_controller,
+)
+from mrac.closed_loop import closed_loop, simulate_loop  # noqa: E402
+from mrac.integrators import FixedStepRK4, rk4_options  # noqa: E402
+from mrac.ldu_design import ldu_adaptive_controller, ldu_parameters  # noqa: E402
+from mrac.projection import ParameterBox, box_project, box_projection  # noqa: E402
+
+__all__ += ["nominal_controller", "adaptive_state_feedback", "known_plant_inverse_controller",
+            "closed_loop", "simulate_loop", "FixedStepRK4", "rk4_options",
+            "ldu_adaptive_controller", "ldu_parameters", "ParameterBox", "box_project",
+            "box_projection"]

@@ -1,0 +1,243 @@
+"""Closed-loop assembly of the MRAC designs with actuator nonlinearities and their inverses.
+
+:func:`closed_loop` interconnects (by signal names, with ``control.interconnect``)
+
+``r -> reference model -> y_m``;  ``controller(e, x, r, omegaN, aN) -> ud, thetaN``;
+``inverse(ud, thetaN) -> v, omegaN, aN``;  ``nonlinearity(v) -> u``;  ``plant(u + w) -> y, x``;
+``e = y - y_m`` (or ``ex = x - x_m`` for state tracking),
+
+into one ``InterconnectedSystem`` whose external inputs are ``r[i]`` and the input disturbance
+``w[i]``, and whose outputs are ``y``, ``y_m``, ``e`` (or ``ex``), ``v``, ``u``, ``ud``, the
+estimates ``thetaN`` and the estimation errors ``eps``.  Missing blocks are replaced by
+identities (``v = ud`` without an inverse, ``u = v`` without a nonlinearity), so the same helper
+builds every design of Tao & Burkholder (2011), Section III.  :func:`simulate_loop` runs it with
+``control.input_output_response`` and refuses diverged results.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+
+from mrac.integrators import rk4_options
+
+__all__ = ["closed_loop", "loop_initial_state", "simulate_loop", "labelled_plant", "check_finite"]
+
+
+def labelled_plant(plant: control.StateSpace, name: str = "plant",
+                   disturbance: bool = True) -> control.StateSpace:
+    """The plant with inputs ``u[i]`` (+ ``w[i]``), outputs ``y[i]`` then ``x[j]``.
+
+    Examples
+    --------
+    >>> from plants import aircraft_lateral
+    >>> P = labelled_plant(aircraft_lateral())
+    >>> P.input_labels, P.output_labels[:3]
+    (['u[0]', 'u[1]', 'w[0]', 'w[1]'], ['y[0]', 'y[1]', 'x[0]'])
+    """
+    A, B, C = (np.asarray(m, dtype=float) for m in (plant.A, plant.B, plant.C))
+    n, M = B.shape
+    if np.any(np.asarray(plant.D) != 0):
+        raise ValueError("the plant must be strictly proper (D = 0)")
+    Bx = np.hstack([B, B]) if disturbance else B
+    Cx = np.vstack([C, np.eye(n)])
+    inputs = [f"u[{i}]" for i in range(M)] + ([f"w[{i}]" for i in range(M)] if disturbance else [])
+    return control.ss(A, Bx, Cx, np.zeros((Cx.shape[0], Bx.shape[1])), dt=plant.dt, name=name,
+                      inputs=inputs,
+                      outputs=[f"y[{i}]" for i in range(C.shape[0])]
+                      + [f"x[{j}]" for j in range(n)],
+                      states=list(plant.state_labels))
+
+
+def _identity(M: int, inp: str, out: str, dt, name: str) -> control.StateSpace:
+    return control.ss([], [], [], np.eye(M), dt=dt, name=name,
+                      inputs=[f"{inp}[{i}]" for i in range(M)],
+                      outputs=[f"{out}[{i}]" for i in range(M)])
+
+
+def closed_loop(
+    plant: control.StateSpace,
+    controller: control.InputOutputSystem,
+    reference_model: control.StateSpace,
+    *,
+    nonlinearity: control.InputOutputSystem | None = None,
+    inverse: control.InputOutputSystem | None = None,
+    name: str = "mrac_loop",
+) -> control.InterconnectedSystem:
+    """Interconnect plant, actuator nonlinearity, (adaptive) inverse, controller and reference.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Square plant ``D[x] = A x + B u``, ``y = C x`` (continuous or discrete).
+    controller : control.InputOutputSystem
+        A design of :mod:`mrac` (inputs among ``e``/``ex``, ``x``, ``r``, ``omegaN``, ``aN``;
+        outputs ``ud`` (+ ``thetaN``, ``eps``)), or any system with those names.
+    reference_model : control.StateSpace
+        Inputs ``r[i]``; outputs ``y_m[i]`` (output tracking) or ``x_m[j]`` and ``y_m[i]``
+        (state tracking).
+    nonlinearity : control.InputOutputSystem, optional
+        Actuator ``v -> u`` (e.g. ``blocks.deadzone``); default ``u = v``.
+    inverse : control.InputOutputSystem, optional
+        ``ud -> v`` (fixed inverse) or ``ud, thetaN -> v, omegaN, aN`` (adaptive inverse,
+        e.g. ``blocks.adaptive_deadzone_inverse``); default ``v = ud``.
+    name : str
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        Inputs ``r[i]``, ``w[i]``; outputs ``y``, ``y_m``, the error signals, ``v``, ``u``,
+        ``ud`` and (when present) ``thetaN``, ``eps``.  ``sys.x0`` is the initial state
+        assembled from the subsystems' ``x0`` attributes (zero where absent).
+
+    Raises
+    ------
+    ValueError
+        Inconsistent dimensions or sampling times, or a controller input no block provides.
+
+    Examples
+    --------
+    >>> import control
+    >>> from plants import aircraft_lateral
+    >>> from analysis import interactor
+    >>> from mrac import output_tracking_gains, nominal_controller
+    >>> P = aircraft_lateral()
+    >>> K1, K2 = output_tracking_gains(P)
+    >>> loop = closed_loop(P, nominal_controller(K1, K2), interactor(P).reference_model())
+    >>> loop.input_labels
+    ['r[0]', 'r[1]', 'w[0]', 'w[1]']
+    """
+    M = plant.ninputs
+    if plant.noutputs != M:
+        raise ValueError(f"plant must be square, got {plant.noutputs} outputs, {M} inputs")
+    dt = plant.dt
+    for blk in (controller, reference_model, nonlinearity, inverse):
+        if blk is not None and not _same_dt(blk.dt, dt):
+            raise ValueError(f"block {blk.name!r} has dt={blk.dt}, the plant dt={dt}")
+    P = labelled_plant(plant)
+    blocks = [P, controller, reference_model]
+    nl = nonlinearity if nonlinearity is not None else _identity(M, "v", "u", dt, "actuator")
+    inv = inverse if inverse is not None else _identity(M, "ud", "v", dt, "no_inverse")
+    blocks += [nl, inv]
+    outputs = [f"y[{i}]" for i in range(M)] + [f"y_m[{i}]" for i in range(M)]
+    cin = set(controller.input_labels)
+    blocks.append(control.summing_junction(inputs=["y", "-y_m"], output="e", dimension=M,
+                                          name="tracking_error", dt=dt))
+    outputs += [f"e[{i}]" for i in range(M)]
+    if any(s.startswith("ex[") for s in cin):
+        n = plant.nstates
+        blocks.append(control.summing_junction(inputs=["x", "-x_m"], output="ex", dimension=n,
+                                               name="state_error", dt=dt))
+        outputs += [f"ex[{j}]" for j in range(n)]
+    provided = set()
+    for blk in blocks:
+        provided |= set(blk.output_labels)
+    missing = sorted(s for s in cin if s not in provided and not s.startswith("r["))
+    if missing:
+        raise ValueError(f"no block provides the controller inputs {missing}")
+    outputs += [f"v[{i}]" for i in range(M)] + [f"u[{i}]" for i in range(M)]
+    outputs += [f"ud[{i}]" for i in range(M)]
+    outputs += [s for s in controller.output_labels if s.startswith(("thetaN[", "eps["))]
+    loop = control.interconnect(
+        blocks, inplist=[f"r[{i}]" for i in range(M)] + [f"w[{i}]" for i in range(M)],
+        outlist=outputs, outputs=outputs,
+        inputs=[f"r[{i}]" for i in range(M)] + [f"w[{i}]" for i in range(M)],
+        name=name, dt=dt, check_unused=False,
+    )
+    loop.x0 = loop_initial_state(loop)
+    return loop
+
+
+def _same_dt(a, b) -> bool:
+    if not a and not b:
+        return True
+    if a is True or b is True:
+        return bool(a) and bool(b)
+    return bool(a) and bool(b) and np.isclose(a, b)
+
+
+def loop_initial_state(loop: control.InterconnectedSystem) -> np.ndarray:
+    """Initial state of an interconnection from its subsystems' ``x0`` attributes (else 0)."""
+    parts = []
+    for sys in loop.syslist:
+        x0 = getattr(sys, "x0", None)
+        parts.append(np.zeros(sys.nstates) if x0 is None else np.asarray(x0, float).ravel())
+    return np.concatenate(parts) if parts else np.zeros(0)
+
+
+def simulate_loop(
+    loop: control.InterconnectedSystem,
+    timepts: np.ndarray,
+    r: np.ndarray,
+    w: np.ndarray | None = None,
+    X0: np.ndarray | None = None,
+    *,
+    step: float | None = None,
+    rtol: float = 1e-6,
+    atol: float = 1e-8,
+) -> control.TimeResponseData:
+    """Simulate a closed loop of :func:`closed_loop` with ``control.input_output_response``.
+
+    Parameters
+    ----------
+    loop : control.InterconnectedSystem
+    timepts : ndarray
+        Output times (for discrete loops: multiples of ``dt``).
+    r : ndarray (M, N)
+        Reference input on ``timepts``.
+    w : ndarray (M, N), optional
+        Input disturbance (default zero).
+    X0 : ndarray, optional
+        Initial state (default ``loop.x0``).
+    step : float, optional
+        Continuous time: integrate with :class:`mrac.FixedStepRK4` of this step (recommended
+        with adaptive dead-zone inverses, see :mod:`mrac.integrators`); default ``RK45`` with
+        ``rtol``, ``atol``.
+
+    Returns
+    -------
+    control.TimeResponseData
+
+    Raises
+    ------
+    ValueError
+        If the solver fails or any state or output becomes NaN/inf (diverged).
+
+    Examples
+    --------
+    >>> import numpy as np, control
+    >>> sys = control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
+    >>> T = np.linspace(0, 1, 11)
+    >>> resp = simulate_loop(sys, T, np.ones((1, 11)), X0=[0.0], w=np.zeros((0, 11)))
+    >>> round(float(resp.outputs[-1]), 4)
+    0.6321
+    """
+    r = np.atleast_2d(np.asarray(r, dtype=float))
+    w = np.zeros_like(r) if w is None else np.atleast_2d(np.asarray(w, dtype=float))
+    X0 = getattr(loop, "x0", 0.0) if X0 is None else X0
+    kwargs = {}
+    if not loop.isdtime(strict=True):
+        opts = rk4_options(step) if step else dict(method="RK45", rtol=rtol, atol=atol)
+        kwargs = dict(solve_ivp_kwargs=opts)
+    inputs = np.vstack([r, w]) if w.size else r
+    with np.errstate(all="ignore"):
+        try:
+            resp = control.input_output_response(loop, timepts, inputs, X0, **kwargs)
+        except RuntimeError as exc:  # solver failure
+            raise ValueError(f"simulation of {loop.name!r} failed: {exc}") from exc
+    check_finite(resp, loop.name)
+    if resp.time.size != np.size(timepts):
+        raise ValueError(f"simulation of {loop.name!r} stopped early at t = {resp.time[-1]}")
+    return resp
+
+
+def check_finite(resp: control.TimeResponseData, name: str = "system") -> None:
+    """Raise ``ValueError`` if a simulated response contains NaN/inf (a diverged simulation)."""
+    outs = np.atleast_2d(resp.outputs)
+    states = np.atleast_2d(resp.states) if resp.states is not None else np.zeros((0, 0))
+    if not (np.all(np.isfinite(states)) and np.all(np.isfinite(outs))):
+        bad = np.argwhere(~np.isfinite(outs))
+        when = resp.time[bad[0, 1]] if bad.size else float("nan")
+        raise ValueError(f"simulation of {name!r} diverged (NaN/inf; first output at t = {when})")
+
+

@@ -1,0 +1,275 @@
+"""LDU-based adaptive actuator-nonlinearity compensation for MIMO output tracking.
+
+Tao & Burkholder (2011), Section III, eqs. (54)-(93): plant ``D[x] = A x + B u``, ``u = N(v)``,
+``y = C x`` with ``A, B, C`` **and** the parameters of ``N`` unknown; adaptive inverse
+``v = NI(u_d)``; reference model ``y_m = W_m(D)[r]``, ``W_m = xi_m^-1`` (modified left
+interactor); high-frequency gain ``K_p = L D* U`` (eq. (24)).  The controller is the structure
+(66) (see :mod:`mrac.structure`) with the gradient laws of the LDU estimator (see
+:mod:`mrac.output_tracking`), in continuous or discrete time.
+
+What the controller must know (the paper's assumptions): the interactor ``xi_m`` (hence the
+reference model), the signs of ``d*_i`` and, in discrete time, upper bounds ``d0_i >= |d*_i|``;
+the plant must be minimum phase (checked by :func:`ldu_parameters` and :func:`mrac.closed_loop`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import control
+import numpy as np
+
+from analysis import Interactor, interactor
+from mrac.decompositions import ldu
+from mrac.matching import output_tracking_gains
+from mrac.output_tracking import OutputTrackingLaw, make_controller
+from mrac.projection import ParameterBox
+from mrac.structure import RowStructure, structured_parameters
+
+__all__ = ["ldu_adaptive_controller", "ldu_parameters", "check_signs"]
+
+
+def check_signs(signs, M: int) -> np.ndarray:
+    """Validate the signs of ``d*_i`` (each +1 or -1).
+
+    Examples
+    --------
+    >>> check_signs([1, -1], 2)
+    array([ 1., -1.])
+    """
+    if signs is None:
+        raise ValueError(
+            "the signs of d*_i (the diagonal of D* in K_p = L D* U) must be given: "
+            "signs=[+1 or -1, ...]"
+        )
+    s = np.asarray(signs, dtype=float).reshape(-1)
+    if s.size != M or not np.all(np.isin(s, (-1.0, 1.0))):
+        raise ValueError(
+            f"signs must be {M} entries each +1 or -1, got {np.asarray(signs).tolist()}"
+        )
+    return s
+
+
+def ldu_parameters(
+    plant: control.StateSpace,
+    theta_n: np.ndarray | None = None,
+    interactor_matrix: Interactor | None = None,
+    triangular: bool = True,
+) -> dict:
+    """True controller parameters of the LDU design for a given plant and nonlinearity.
+
+    Used to derive the ideal parameters for verification and, applied to a *nominal* model, to
+    initialise the estimates.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Square, strictly proper, minimum-phase plant (continuous or discrete).
+    theta_n : array_like (M, p), optional
+        Per-channel actuator parameters ``theta*_Ni`` (e.g. ``blocks.DeadZone(...).theta``);
+        omit for the design without inverse.
+    interactor_matrix : Interactor, optional
+        Default ``analysis.interactor(plant)``.
+    triangular : bool, default True
+        Include the ``Theta_0`` terms.
+
+    Returns
+    -------
+    dict
+        ``Theta`` (list of ``Theta_i*``), ``d`` (diagonal of ``D*``), ``thetaL`` (list of the
+        rows of the strictly lower ``L^-1 - I``), ``K1``, ``K2``, ``L``, ``D``, ``U``, ``Kp``,
+        ``structure``.
+
+    Raises
+    ------
+    ValueError
+        Non-minimum-phase plant, zero leading minor of ``K_p``, bad shapes.
+
+    Examples
+    --------
+    >>> from plants import aircraft_lateral
+    >>> par = ldu_parameters(aircraft_lateral(), theta_n=[[1, .02, 1, -.02]] * 2)
+    >>> [t.size for t in par["Theta"]], bool(np.all(par["d"] > 0))
+    ([16, 11], True)
+    """
+    xi = interactor_matrix if interactor_matrix is not None else interactor(plant)
+    K1, K2 = output_tracking_gains(plant, xi)
+    L, D, U = ldu(xi.Kp)
+    M, n = xi.M, plant.nstates
+    p = 0 if theta_n is None else np.asarray(theta_n).shape[-1]
+    st = RowStructure(M=M, n=n, p=p, triangular=triangular)
+    Uuse = U if triangular else np.eye(M)
+    Theta = structured_parameters(st, Uuse, K1, K2, None if theta_n is None else
+                                  np.asarray(theta_n, dtype=float).reshape(M, p))
+    Linv = np.linalg.inv(L)
+    thetaL = [(Linv - np.eye(M))[i, :i].copy() for i in range(M)]
+    return dict(Theta=Theta, d=np.diag(D).copy(), thetaL=thetaL, K1=K1, K2=K2, L=L, D=D, U=U,
+                Kp=xi.Kp, structure=st)
+
+
+def _initial_state(law: OutputTrackingLaw, initial: dict | None, theta_n0, signs) -> np.ndarray:
+    s = law.s
+    x0 = np.zeros(law.nstates)
+    if initial is not None:
+        Theta = initial["Theta"]
+        if len(Theta) != s.M or any(np.size(t) != q for t, q in zip(Theta, s.sizes, strict=True)):
+            raise ValueError(f"initial['Theta'] must be {s.M} vectors of sizes {s.sizes}")
+        x0[:law.n_theta] = np.concatenate([np.asarray(t, float).ravel() for t in Theta])
+    if theta_n0 is not None and s.inverse:
+        tn = np.asarray(theta_n0, dtype=float)
+        tn = np.broadcast_to(tn, (s.M, s.p)) if tn.ndim == 1 else tn
+        if tn.shape != (s.M, s.p):
+            raise ValueError(f"theta_n0 must have shape ({s.M}, {s.p}) or ({s.p},)")
+        x0[s.theta_n_index()] = tn.ravel()
+    if law.estimator == "ldu":
+        d0 = signs.copy() if initial is None else np.asarray(initial["d"], float)
+        x0[law.n_theta:law.n_theta + s.M] = d0
+        if initial is not None and law.nL:
+            x0[law.n_theta + s.M:law.n_est] = np.concatenate(initial["thetaL"])
+    return x0
+
+
+def ldu_adaptive_controller(
+    interactor_matrix: Interactor,
+    n_states: int,
+    signs: Sequence[float],
+    *,
+    n_params: int = 4,
+    inverse: bool = True,
+    initial: dict | None = None,
+    theta_n0: Sequence[float] | np.ndarray | None = (1.0, 0.0, 1.0, 0.0),
+    gamma_theta: float | Sequence = 1.0,
+    gamma_L: float = 1.0,
+    gamma_d: float | Sequence[float] = 1.0,
+    theta_n_bounds: tuple | None = None,
+    d_bounds: tuple | None = None,
+    d0: Sequence[float] | None = None,
+    filters: Sequence[Sequence[float]] | None = None,
+    name: str = "ldu_controller",
+) -> control.NonlinearIOSystem:
+    """LDU-based adaptive state-feedback output-tracking controller (eqs. (66), (75)-(93)).
+
+    Parameters
+    ----------
+    interactor_matrix : analysis.Interactor
+        Modified left interactor ``xi_m`` of the plant (defines ``W_m``, ``h_i``, ``H xi_m``).
+        Its ``dt`` selects continuous or discrete time.
+    n_states : int
+        Dimension of the fed-back plant state ``x``.
+    signs : sequence of +1/-1
+        ``sign(d*_i)``; required (the paper's assumption).
+    n_params : int, default 4
+        Parameters per channel of the adaptive inverse (4 for a dead-zone).
+    inverse : bool, default True
+        With the adaptive inverse (inputs ``omegaN``, ``aN``; outputs ``thetaN``).  ``False``
+        gives the same adaptive controller for ``v = u_d`` (basic design (b) of Section III).
+    initial : dict, optional
+        Initial estimates ``{"Theta": [...], "d": [...], "thetaL": [...]}`` in the layout of
+        :func:`ldu_parameters` (apply it to a nominal model).  Default: all ``Theta_i = 0``,
+        ``d_i = sign(d*_i)``, ``theta_L = 0``.
+    theta_n0 : array_like, default (1, 0, 1, 0)
+        Initial inverse estimates (per channel, or ``(M, p)``); overrides ``initial``'s.  The
+        default is the dead-zone inverse of a dead-zone-free unit-slope actuator.
+    gamma_theta, gamma_L, gamma_d : float or per-row sequences, default 1
+        Adaptation gains ``Gamma_i`` (diagonal), ``Gamma_L``, ``gamma_i``; 0 freezes.
+    theta_n_bounds : (lower, upper), optional
+        Box for each channel's ``theta_Ni`` (length-``p`` arrays).  Default for ``p = 4``
+        (dead-zone): slopes ``>= 0.05``, ``m b_r >= 0``, ``m b_l <= 0``.
+    d_bounds : (lower, upper), optional
+        Box for the ``d_i``; default keeps each ``d_i`` on its known sign side (``|d_i| >= 1e-6``).
+    d0 : sequence of float, optional
+        Discrete time: known bounds ``|d*_i| <= d0_i``; required there to check
+        ``0 < gamma_theta < 2 / d0_i``.
+    filters : list of polynomials, optional
+        ``f_i`` (monic, stable, degree >= largest row degree of ``xi_m`` in rows ``1..i``);
+        default ``d_i (D + 1)^k`` (continuous), ``D^(n_i)`` (discrete).
+    name : str
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``e[i]``, ``x[j]``, ``r[i]`` (+ ``omegaN[k]``, ``aN[i]``); outputs ``ud[i]``
+        (+ ``thetaN[k]``), ``eps[i]``; states ``Theta[k]``, ``d[i]``, ``thetaL[k]`` and the
+        filter states.  ``sys.x0`` holds the initial state, ``sys.law`` the law object
+        (signals, Lyapunov function).
+
+    Raises
+    ------
+    ValueError
+        Missing/invalid signs, unstable or too-low-degree filters, negative gains, discrete gains
+        outside ``0 < gamma_L < 2``, ``0 < gamma_d < 2``, ``0 < gamma_theta < 2/d0_i``.
+
+    Examples
+    --------
+    >>> from plants import aircraft_lateral
+    >>> from analysis import interactor
+    >>> ctrl = ldu_adaptive_controller(interactor(aircraft_lateral()), 5, signs=[1, 1])
+    >>> ctrl.ninputs, ctrl.noutputs, ctrl.output_labels[:2]
+    (19, 12, ['ud[0]', 'ud[1]'])
+    """
+    xi = interactor_matrix
+    M = xi.M
+    sg = check_signs(signs, M)
+    if int(n_states) != n_states or n_states < 0:
+        raise ValueError(f"n_states must be a non-negative integer, got {n_states}")
+    p = int(n_params) if inverse else 0
+    st = RowStructure(M=M, n=int(n_states), p=p, triangular=True)
+    dt = xi.dt if xi.dt else None
+    tbox = _theta_box(st, theta_n_bounds)
+    if d_bounds is None:
+        lo = np.where(sg > 0, 1e-6, -np.inf)
+        hi = np.where(sg > 0, np.inf, -1e-6)
+        dbox = ParameterBox(lo, hi, M)
+    else:
+        dbox = ParameterBox(d_bounds[0], d_bounds[1], M)
+    law = OutputTrackingLaw(
+        st, np.asarray(xi.coeffs, float), list(xi.degrees),
+        [xi.diagonal_polynomial(i) for i in range(M)], estimator="ldu", signs=sg, dt=dt,
+        filters=filters, gamma_theta=gamma_theta, gamma_L=gamma_L, gamma_d=gamma_d,
+        gamma_P=0.0, theta_bounds=tbox, d_bounds=dbox, Ds=None,
+    )
+    if dt:
+        _check_discrete_gains(law, d0)
+    x0 = _initial_state(law, initial, theta_n0, sg)
+    tbox.check(x0[:law.n_theta], "initial Theta")
+    dbox.check(x0[law.n_theta:law.n_theta + M], "initial d")
+    return make_controller(law, x0, name)
+
+
+def _theta_box(st: RowStructure, theta_n_bounds) -> ParameterBox:
+    lower = np.full(st.total, -np.inf)
+    upper = np.full(st.total, np.inf)
+    if st.inverse:
+        if theta_n_bounds is None:
+            if st.p == 4:
+                lo = np.array([0.05, 0.0, 0.05, -np.inf])
+                hi = np.array([np.inf, np.inf, np.inf, 0.0])
+            else:
+                lo, hi = np.full(st.p, -np.inf), np.full(st.p, np.inf)
+        else:
+            lo = np.broadcast_to(np.asarray(theta_n_bounds[0], float), (st.p,))
+            hi = np.broadcast_to(np.asarray(theta_n_bounds[1], float), (st.p,))
+        idx = st.theta_n_index().reshape(st.M, st.p)
+        for i in range(st.M):
+            lower[idx[i]] = lo
+            upper[idx[i]] = hi
+    return ParameterBox(lower, upper, st.total)
+
+
+def _check_discrete_gains(law: OutputTrackingLaw, d0) -> None:
+    M = law.M
+    if d0 is None:
+        raise ValueError("discrete-time design needs d0 (known bounds |d*_i| <= d0_i)")
+    d0 = np.asarray(d0, dtype=float).reshape(-1)
+    if d0.size != M or np.any(d0 <= 0):
+        raise ValueError(f"d0 must be {M} positive bounds, got {d0.tolist()}")
+    if not 0 <= law.gL < 2:
+        raise ValueError(f"discrete gamma_L must satisfy 0 < gamma_L < 2, got {law.gL}")
+    if np.any(law.gd >= 2):
+        raise ValueError(f"discrete gamma_d must satisfy 0 < gamma_d < 2, got {law.gd.tolist()}")
+    for i in range(M):
+        if np.any(law.gT[i] * d0[i] >= 2):
+            raise ValueError(
+                f"discrete gamma_theta of row {i} must satisfy 0 < Gamma_i < 2/d0_i = "
+                f"{2 / d0[i]:.4g}, got max {law.gT[i].max():.4g}"
+            )

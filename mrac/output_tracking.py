@@ -1,0 +1,354 @@
+"""Gradient adaptive laws of the output-tracking designs (Tao & Burkholder (2011), eqs. (66)-(94)).
+
+The engine behind :func:`mrac.ldu_adaptive_controller`, :func:`mrac.sdu_adaptive_controller` and
+the simple-case designs.  With the row parametrisation of :mod:`mrac.structure` the tracking-error
+identity is ``xi_m(D)[e] = K_p rho``, ``rho_i = Theta~_i^T omega_i + (U d_N)_i``.
+
+LDU estimator (``K_p = L D* U``, eqs. (75)-(93))
+    Write ``L^-1 = I + Theta_L`` (strictly lower, row ``i`` = ``theta_L,i^T``).  Row ``i`` of
+    ``L^-1 xi_m[e] = D* rho`` filtered by ``h_i = 1/f_i`` gives
+    ``ebar_i + theta*_L,i^T etabar_i = d*_i h_i[rho_i]`` with ``ebar_i = h_i[(xi_m[e])_i]`` and
+    ``etabar_i = h_i[(xi_m[e])_(1..i-1)]``.  With ``zeta_i = h_i[omega_i]`` and the swapping signal
+    ``chi_i = Theta_i^T zeta_i - h_i[Theta_i^T omega_i]``, ``h_i[Theta~_i^T omega_i] =
+    Theta~_i^T zeta_i - chi_i``, so the estimation error
+    ``eps_i = ebar_i + theta_L,i^T etabar_i + d_i chi_i`` satisfies
+
+    ``eps_i = theta~_L,i^T etabar_i + d*_i Theta~_i^T zeta_i + d~_i chi_i + dbar_i``,
+
+    ``dbar_i = d*_i h_i[(U d_N)_i]``.  Laws (continuous; discrete: the same increments)
+    ``theta_L,i' = -Gamma_L eps_i etabar_i / m^2``, ``Theta_i' = -sign(d*_i) Gamma_i eps_i zeta_i /
+    m^2``, ``d_i' = -gamma_i eps_i chi_i / m^2``, ``m^2 = 1 + sum zeta^T zeta + chi^2 + etabar^T
+    etabar``.  With ``d_N = 0`` the function
+    ``V = 1/2 sum_i (theta~_L,i^T Gamma_L^-1 theta~_L,i + |d*_i| Theta~_i^T Gamma_i^-1 Theta~_i +
+    d~_i^2 / gamma_i)`` has ``V' = -sum eps_i^2 / m^2`` (discrete: ``V(t+1) - V(t) <= -(2 - g)
+    sum eps_i^2 / m^2`` when every gain times its bound is ``g < 2``).
+
+SDU estimator (``K_p = S D_s U_s``, eq. (94))
+    ``S`` mixes the rows, so one common filter ``h = 1/f`` (degree = the largest row degree of
+    ``xi_m``) is used.  ``S^-1 h[xi_m[e]] = D_s (Theta~^T zeta - chi)`` row-wise, and with an
+    estimate ``P`` of the symmetric ``S^-1`` the estimation error ``eps = P ebar + D_s chi``
+    satisfies ``eps = P~ ebar + D_s Theta~^T zeta + dbar``.  Laws
+    ``Theta_i' = -s_i Gamma_i eps_i zeta_i / m^2`` (``s_i = sign(d*_i) gamma_i`` known) and
+    ``P' = -Gamma_P sym(eps ebar^T) / m^2``; ``V = 1/2 (sum Theta~_i^T Gamma_i^-1 Theta~_i +
+    tr(P~ P~) / Gamma_P)`` gives ``V' = -eps^T eps / m^2`` (``P`` and ``S^-1`` symmetric).  The
+    symmetry of ``S`` is what the SDU form buys: ``D_s`` needs only the signs of ``d*_i``, and no
+    ``d_i`` is estimated.  Freezing ``P`` at a known ``K_p^-1`` with ``D_s = I`` gives the
+    known-plant
+    design (c).
+
+Everything is a pure function of ``(t, x, u, params)``: estimates and filter states are states of
+the returned ``control.NonlinearIOSystem``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import control
+import numpy as np
+
+from mrac.filters import default_filters, monic_stable, proper_filter_output
+from mrac.projection import ParameterBox, box_project, box_projection
+from mrac.structure import RowStructure
+
+__all__ = ["OutputTrackingLaw", "make_controller"]
+
+
+def _gains(value, sizes: list[int], name: str, allow_zero: bool = True) -> list[np.ndarray]:
+    """Per-row diagonal gains from a float, M floats or M arrays; >= 0 (0 freezes)."""
+    M = len(sizes)
+    if isinstance(value, int | float | np.floating | np.integer):
+        vals = [np.full(q, float(value)) for q in sizes]
+    else:
+        value = list(value)
+        if len(value) != M:
+            raise ValueError(f"{name} needs one entry per row ({M}), got {len(value)}")
+        vals = []
+        for q, v in zip(sizes, value, strict=True):
+            v = np.asarray(v, dtype=float)
+            vals.append(np.full(q, float(v)) if v.ndim == 0 else v.reshape(-1))
+            if vals[-1].size != q:
+                raise ValueError(f"{name}: row gain must have {q} entries, got {vals[-1].size}")
+    for g in vals:
+        if not np.all(np.isfinite(g)) or np.any(g < 0) or (not allow_zero and np.any(g == 0)):
+            raise ValueError(f"{name} must be finite and >= 0 (0 freezes), got {g.tolist()}")
+    return vals
+
+
+class OutputTrackingLaw:
+    """Pure update/output functions of an output-tracking adaptive controller.
+
+    Built by the design functions; see the module docstring for the mathematics.  All linear
+    signal flow (filters, regressors) is precomputed as matrices, so one evaluation costs a few
+    small matrix products.
+    """
+
+    def __init__(
+        self, structure: RowStructure, xi: np.ndarray, row_degrees: list[int],
+        diagonals: list[np.ndarray], *, estimator: str, signs: np.ndarray, dt,
+        filters: Sequence[Sequence[float]] | None, gamma_theta, gamma_L, gamma_d, gamma_P,
+        theta_bounds: ParameterBox, d_bounds: ParameterBox, Ds: np.ndarray | None,
+    ) -> None:
+        self.s = structure
+        M = self.M = structure.M
+        self.dt = dt
+        self.discrete = bool(dt)
+        self.estimator = estimator
+        self.signs = np.asarray(signs, dtype=float)
+        sizes = structure.sizes
+        if estimator == "ldu":
+            fl = filters if filters is not None else default_filters(row_degrees, diagonals, dt)
+            if len(fl) != M:
+                raise ValueError(f"filters needs one polynomial per row ({M}), got {len(fl)}")
+            self.f = [monic_stable(fi, dt, f"filters[{i}]") for i, fi in enumerate(fl)]
+            for i, f in enumerate(self.f):
+                need = max(row_degrees[: i + 1])
+                if f.size - 1 < need:
+                    raise ValueError(
+                        f"filters[{i}] has degree {f.size - 1}; it must be at least {need}, the "
+                        f"largest row degree of xi_m in rows 1..{i + 1}"
+                    )
+            e_rows = [i + 1 for i in range(M)]
+        elif estimator == "sdu":
+            need = max(row_degrees)
+            if filters is None:
+                f = default_filters([need], [diagonals[int(np.argmax(row_degrees))]], dt)[0]
+            else:
+                f = filters[0]
+            f = monic_stable(f, dt, "filter")
+            if f.size - 1 < need:
+                raise ValueError(f"filter degree {f.size - 1} < largest row degree {need}")
+            self.f = [f] * M
+            e_rows = [M] * M
+        else:
+            raise ValueError(f"estimator must be 'ldu' or 'sdu', got {estimator!r}")
+        self.nf = [f.size - 1 for f in self.f]
+        # ---- state layout
+        self.n_theta = structure.total
+        names: list[str] = [f"Theta[{k}]" for k in range(self.n_theta)]
+        if estimator == "ldu":
+            names += [f"d[{i}]" for i in range(M)]
+            self.nL = M * (M - 1) // 2
+            names += [f"thetaL[{k}]" for k in range(self.nL)]
+        else:
+            self.nL = 0
+            names += [f"P[{i},{j}]" for i in range(M) for j in range(M)]
+        self.n_est = len(names)
+        pos = self.n_est
+        chains = []  # (start, n_i, f, kind, row, signal index)
+        for i in range(M):
+            n_i = self.nf[i]
+            for m in range(e_rows[i]):
+                chains.append((pos, n_i, self.f[i], "e", i, m))
+                names += [f"fe{i}_{m}[{k}]" for k in range(n_i)]
+                pos += n_i
+            for k in range(sizes[i]):
+                chains.append((pos, n_i, self.f[i], "z", i, structure.offsets[i] + k))
+                names += [f"fz{i}_{k}[{j}]" for j in range(n_i)]
+                pos += n_i
+            chains.append((pos, n_i, self.f[i], "c", i, i))
+            names += [f"fc{i}[{k}]" for k in range(n_i)]
+            pos += n_i
+        self.state_names = names
+        self.nstates = pos
+        nfil = pos - self.n_est
+        self.fil = slice(self.n_est, pos)
+        # ---- filter dynamics D[W] = Af W + Be e + Bz omega + Bc (Theta^T omega)_rows
+        Af = np.zeros((nfil, nfil))
+        Be = np.zeros((nfil, M))
+        Bz = np.zeros((nfil, self.n_theta))
+        Bc = np.zeros((nfil, M))
+        self.zeta_idx = np.zeros(self.n_theta, dtype=int)
+        self.c0_idx = np.zeros(M, dtype=int)
+        e_chain_start = {}
+        for start, n_i, f, kind, i, k in chains:
+            a = start - self.n_est
+            for j in range(n_i - 1):
+                Af[a + j, a + j + 1] = 1.0
+            Af[a + n_i - 1, a:a + n_i] = -f[:0:-1]
+            target = {"e": Be, "z": Bz, "c": Bc}[kind]
+            target[a + n_i - 1, k] = 1.0
+            if kind == "z":
+                self.zeta_idx[k] = start
+            elif kind == "c":
+                self.c0_idx[i] = start
+            else:
+                e_chain_start[(i, k)] = a
+        self.Af, self.Be, self.Bz, self.Bc = Af, Be, Bz, Bc
+        # ---- error-filter outputs: vals = Ge W + Te e, listing (row i, xi row k)
+        pairs = [(i, k) for i in range(M) for k in (range(i + 1) if estimator == "ldu"
+                                                       else [i])]
+        Ge = np.zeros((len(pairs), nfil))
+        Te = np.zeros((len(pairs), M))
+        for q, (i, k) in enumerate(pairs):
+            n_i, f = self.nf[i], self.f[i]
+            for m in range(k + 1):
+                pcoef = np.trim_zeros(np.asarray(xi[k, m], dtype=float), "f")
+                if pcoef.size == 0:
+                    continue
+                a = e_chain_start[(i, m)]
+                eye = np.eye(n_i)
+                Ge[q, a:a + n_i] = [proper_filter_output(eye[j:j + 1], np.zeros(1), pcoef, f)[0]
+                                    for j in range(n_i)]
+                Te[q, m] = proper_filter_output(np.zeros((1, n_i)), np.ones(1), pcoef, f)[0]
+        self.Ge, self.Te = Ge, Te
+        self.ebar_rows = np.array([q for q, (i, k) in enumerate(pairs) if i == k])
+        self.etabar_rows = np.array([q for q, (i, k) in enumerate(pairs) if k < i], dtype=int)
+        self.etabar_row_of = np.array([i for (i, k) in pairs if k < i], dtype=int)
+        # ---- regressor maps and segment sums
+        self.Wo, self.Wa, self.Wx, self.Wr, self.Wu = structure.regressor_maps()
+        self.Seg = structure.segment_matrix()
+        self.SegU = structure.segment_matrix(skip_theta_n=True)
+        self.row_of = structure.row_of
+        self.tn_idx = structure.theta_n_index()
+        # ---- gains and projection
+        self.gT = _gains(gamma_theta, sizes, "gamma_theta")
+        self.gT_cat = np.concatenate(self.gT)
+        gd = _gains(gamma_d, [1] * M, "gamma_d")
+        self.gd = np.array([g[0] for g in gd])
+        self.gL = float(gamma_L)
+        self.gP = float(gamma_P)
+        if self.gL < 0 or self.gP < 0:
+            raise ValueError(f"gamma_L and gamma_P must be >= 0, got {self.gL}, {self.gP}")
+        self.tbox = theta_bounds
+        self.dbox = d_bounds
+        self.Ds = None if Ds is None else np.asarray(Ds, dtype=float)
+        row_gain = self.signs if estimator == "ldu" else self.Ds
+        self.law_gain = row_gain[self.row_of] * self.gT_cat
+        # ---- input layout
+        n, p = structure.n, structure.p
+        self.inputs = ([f"e[{i}]" for i in range(M)] + [f"x[{j}]" for j in range(n)]
+                       + [f"r[{i}]" for i in range(M)])
+        if structure.inverse:
+            self.inputs += [f"omegaN[{k}]" for k in range(M * p)] + [f"aN[{i}]" for i in range(M)]
+        self.outputs = [f"ud[{i}]" for i in range(M)]
+        if structure.inverse:
+            self.outputs += [f"thetaN[{k}]" for k in range(M * p)]
+        self.outputs += [f"eps[{i}]" for i in range(M)]
+        self._in_e = slice(0, M)
+        self._in_x = slice(M, M + n)
+        self._in_r = slice(M + n, 2 * M + n)
+        self._in_o = slice(2 * M + n, 2 * M + n + M * p)
+        self._in_a = slice(2 * M + n + M * p, 3 * M + n + M * p)
+
+    # -- signal computation ----------------------------------------------------------------
+    def regressor(self, theta: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Concatenated regressor ``[omega_1, ..., omega_M]`` and ``u_d`` (eq. (66))."""
+        base = self.Wx @ u[self._in_x] + self.Wr @ u[self._in_r]
+        if self.s.inverse:
+            w = base + self.Wo @ u[self._in_o] + self.Wa @ u[self._in_a]
+            return w, self.SegU @ (theta * w)
+        ud = np.zeros(self.M)
+        A = self.SegU * theta
+        b = A @ base
+        C = A @ self.Wu  # strictly upper triangular: ud = b + C ud
+        for i in range(self.M - 1, -1, -1):
+            ud[i] = b[i] + C[i, i + 1:] @ ud[i + 1:]
+        return base + self.Wu @ ud, ud
+
+    def signals(self, x: np.ndarray, u: np.ndarray) -> dict:
+        """Every internal signal of the estimator at state ``x`` and input ``u``."""
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        # the estimate is the box projection of the integrator state: integration error at a
+        # face (one solver step of overshoot) never lets a used estimate leave its bounds
+        theta = np.minimum(np.maximum(x[:self.n_theta], self.tbox.lower), self.tbox.upper)
+        w, ud = self.regressor(theta, u)
+        e = u[self._in_e]
+        vals = self.Ge @ x[self.fil] + self.Te @ e
+        ebar = vals[self.ebar_rows]
+        zeta = x[self.zeta_idx]
+        chi = self.Seg @ (theta * zeta) - x[self.c0_idx]
+        sig = dict(theta=theta, omega=w, ud=ud, e=e, ebar=ebar, zeta=zeta, chi=chi)
+        if self.estimator == "ldu":
+            d = x[self.n_theta:self.n_theta + self.M]
+            thL = x[self.n_theta + self.M:self.n_est]
+            etabar = vals[self.etabar_rows]
+            corr = np.bincount(self.etabar_row_of, thL * etabar, minlength=self.M) \
+                if self.nL else np.zeros(self.M)
+            eps = ebar + corr + d * chi
+            m2 = 1.0 + zeta @ zeta + chi @ chi + etabar @ etabar
+            sig.update(d=d, thetaL=thL, etabar=etabar)
+        else:
+            P = x[self.n_theta:self.n_est].reshape(self.M, self.M)
+            eps = P @ ebar + self.Ds * chi
+            m2 = 1.0 + zeta @ zeta + chi @ chi + ebar @ ebar
+            sig.update(P=P)
+        sig.update(eps=eps, m2=m2)
+        return sig
+
+    def updfcn(self, t, x, u, params=None):
+        """State derivative (continuous) or next state (discrete)."""
+        x = np.asarray(x, dtype=float)
+        sg = self.signals(x, u)
+        eps, m2, theta = sg["eps"], sg["m2"], sg["theta"]
+        dtheta = -self.law_gain * eps[self.row_of] * sg["zeta"] / m2
+        est = x[self.n_theta:self.n_est]
+        if self.estimator == "ldu":
+            dd = -self.gd * eps * sg["chi"] / m2
+            dL = -self.gL * eps[self.etabar_row_of] * sg["etabar"] / m2
+            dest = np.concatenate([dd, dL])
+        else:
+            E = np.outer(eps, sg["ebar"])
+            dest = (-self.gP * 0.5 * (E + E.T) / m2).ravel()
+        w = sg["omega"]
+        dfil = (self.Af @ x[self.fil] + self.Be @ sg["e"] + self.Bz @ w
+                + self.Bc @ (self.Seg @ (theta * w)))
+        M = self.M
+        if self.discrete:
+            new_theta = box_project(theta + dtheta, self.tbox.lower, self.tbox.upper)
+            new_est = est + dest
+            if self.estimator == "ldu":
+                new_est[:M] = box_project(new_est[:M], self.dbox.lower, self.dbox.upper)
+            return np.concatenate([new_theta, new_est, dfil])
+        dtheta = box_projection(theta, dtheta, self.tbox.lower, self.tbox.upper)
+        if self.estimator == "ldu":
+            dest[:M] = box_projection(est[:M], dest[:M], self.dbox.lower, self.dbox.upper)
+        return np.concatenate([dtheta, dest, dfil])
+
+    def outfcn(self, t, x, u, params=None):
+        """Outputs ``ud``, ``thetaN`` (with an inverse) and ``eps``."""
+        sg = self.signals(x, u)
+        if self.s.inverse:
+            return np.concatenate([sg["ud"], sg["theta"][self.tn_idx], sg["eps"]])
+        return np.concatenate([sg["ud"], sg["eps"]])
+
+    def lyapunov(self, xs: np.ndarray, true: dict) -> np.ndarray:
+        """The Lyapunov function of the module docstring along controller states ``xs``.
+
+        ``xs`` has shape ``(nstates, N)``; ``true`` holds ``Theta`` (list), ``d`` and ``thetaL``
+        (LDU) or ``P`` (SDU).  Parameters with zero gain (frozen) do not enter ``V``.
+        """
+        M = self.M
+        xs = np.asarray(xs, dtype=float)
+        if xs.ndim == 1:
+            xs = xs[:, None]
+        tt = xs[:self.n_theta] - np.concatenate(true["Theta"])[:, None]
+        inv = np.where(self.gT_cat > 0, 1.0 / np.where(self.gT_cat > 0, self.gT_cat, 1.0), 0.0)
+        if self.estimator == "ldu":
+            weight = np.abs(np.asarray(true["d"], dtype=float))[self.row_of] * inv
+        else:
+            weight = inv
+        V = 0.5 * np.sum(weight[:, None] * tt**2, axis=0)
+        if self.estimator == "ldu":
+            dd = xs[self.n_theta:self.n_theta + M] - np.asarray(true["d"], float)[:, None]
+            gi = np.where(self.gd > 0, 1.0 / np.where(self.gd > 0, self.gd, 1.0), 0.0)
+            V += 0.5 * np.sum(gi[:, None] * dd**2, axis=0)
+            if self.nL and self.gL > 0:
+                tl = xs[self.n_theta + M:self.n_est] - np.concatenate(true["thetaL"])[:, None]
+                V += 0.5 * np.sum(tl**2, axis=0) / self.gL
+        elif self.gP > 0:
+            Pt = xs[self.n_theta:self.n_est] - np.asarray(true["P"], float).ravel()[:, None]
+            V += 0.5 * np.sum(Pt**2, axis=0) / self.gP
+        return V
+
+
+def make_controller(law: OutputTrackingLaw, x0: np.ndarray, name: str) -> control.NonlinearIOSystem:
+    """Wrap a law as a ``NonlinearIOSystem`` with named signals; ``x0`` stored as ``sys.x0``."""
+    sys = control.nlsys(
+        law.updfcn, law.outfcn, inputs=law.inputs, outputs=law.outputs,
+        states=law.state_names, dt=law.dt if law.discrete else 0, name=name,
+    )
+    sys.law = law
+    sys.x0 = np.asarray(x0, dtype=float)
+    return sys
