@@ -5,7 +5,8 @@ The 747 lateral model with ``y = [psi, phi]`` is discretised by zero-order hold 
 ``K_p = C B_d`` (``d* = (-0.018, 0.025)``).  A faster sampling makes ``K_p`` tiny (1e-3 at
 0.1 s), the matching gains ``K_p^-1`` huge and pushes the sampling zeros towards -1, so the
 surface commands ring; 0.5 s keeps ``max_abs_v`` near 0.36-0.47 rad.  The discrete-time LDU
-design of Tao & Burkholder (2011), eqs. (63)-(93) with ``D`` the advance operator, uses the modified interactor
+design of Tao & Burkholder (2011), eqs. (63)-(93) with ``D`` the advance operator, uses the
+modified interactor
 ``xi_m = diag(z - p)``, ``p = exp(-0.5 dt)`` (so ``W_m = 1/(z - p)``, the sampled version of a
 0.5 rad/s first-order response), filters ``h_i = z^-1`` (``f_i = z^(n_i)``) and the normalised
 gradient increments with the admissible gains ``0 < Gamma_i < 2/d0_i``, ``0 < gamma_L,
