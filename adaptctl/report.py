@@ -434,8 +434,10 @@ table.matrix { border-left: 2px solid #444; border-right: 2px solid #444; margin
 .failed { color: #b00020; font-weight: bold; }
 pre { background: #f6f6f6; padding: .6em; overflow-x: auto; }
 pre.error { background: #fdecee; color: #b00020; }
-figure { display: inline-block; margin: .5em 1em .5em 0; }
-figure img { max-width: 100%; border: 1px solid #ddd; }
+.figures { display: flex; flex-wrap: wrap; gap: 1em; }
+figure { flex: 1 1 28em; max-width: calc(50% - .5em); margin: 0; }
+figure img { width: 100%; height: auto; border: 1px solid #ddd; }
+.scroll { overflow-x: auto; }
 figcaption { font-size: .85em; color: #555; }
 .papers { background: #f3f7ee; border-left: 4px solid #6a8f3a; padding: .4em .8em; }
 """
@@ -640,18 +642,20 @@ def _scenario_html(record: ScenarioRecord) -> str:
                      f"<ul>{items}</ul></details>")
     if record.metrics:
         parts.append("<h3>Metrics</h3>")
-        parts.append(_metrics_html(record.metrics))
+        parts.append(f'<div class="scroll">{_metrics_html(record.metrics)}</div>')
     if record.text and record.status == "ok":
         parts.append("<h3>Summary</h3>")
         parts.append(f"<pre>{_e(record.text)}</pre>")
     if record.plots:
         parts.append("<h3>Figures</h3>")
+        parts.append('<div class="figures">')
         for rel in record.plots:
             caption = Path(rel).stem.replace("_", " ")
             parts.append(
                 f'<figure><a href="{_e(rel)}"><img src="{_e(rel)}" alt="{_e(caption)}" '
                 f'loading="eager"></a><figcaption>{_e(caption)}</figcaption></figure>'
             )
+        parts.append("</div>")
     parts.append("</section>")
     return "\n".join(parts)
 
@@ -701,7 +705,7 @@ high-frequency gains, MIMO MRAC with adaptive actuator-nonlinearity compensation
 (Abareghi, 2015). Metrics of every scenario are also in <a href="{METRICS_FILE}">{METRICS_FILE}</a>.
 </p>
 {verdict}
-{_overview_html(report.records)}
+<div class="scroll">{_overview_html(report.records)}</div>
 {body}
 <hr>
 <p><small>Generated {_e(stamp)} with {_e(version_text)}.</small></p>
