@@ -240,9 +240,10 @@ class CompiledSystem:
     dt : float, True, 0 or None
         Time base of ``sys``.
     loops : list of list of str
-        Names of the nonlinear blocks forming structural algebraic loops, evaluated by
-        fixed-point sweeps as :func:`control.input_output_response` does (empty when the
-        diagram is acyclic, the usual case).
+        Names of the nonlinear blocks forming structural algebraic loops (a block output
+        feeding, through other blocks with feedthrough, its own input), evaluated by
+        fixed-point passes until every signal settles exactly (empty when the diagram is
+        acyclic).
     """
 
     def __init__(self, sys, params: Mapping | None = None):
@@ -383,7 +384,8 @@ class CompiledSystem:
                 if is_loop(comp):
                     ops = [(_three_argument(funcs[k]), nonlin[k].xs, _gather_callable(W[k]),
                             slots[k]) for k in comp]
-                    ns[f"_loop{g}"] = (ops, [nonlin[k].sys.name for k in comp])
+                    ns[f"_loop{g}"] = (ops, [nonlin[k].sys.name for k in comp],
+                                       sum(nonlin[k].sys.noutputs for k in comp) + 2)
                     out.append(f"    _settle(t, x, z, *_loop{g})")
                     continue
                 k = comp[0]
@@ -513,19 +515,28 @@ def _gather_callable(W: np.ndarray) -> Callable:
     return eval(f"lambda z: {expr}", {"_empty": np.empty, "_g0": value})
 
 
-def _settle(t, x, z, ops, names) -> None:
-    """Fixed-point evaluation of an algebraic-loop group (python-control's scheme)."""
+def _settle(t, x, z, ops, names, passes) -> None:
+    """Fixed point of a group of blocks whose outputs may feed their own inputs.
+
+    Gauss-Seidel passes from zero outputs; a block is evaluated again only when its input
+    changed. When the signals are acyclic (feedthrough that is structural only), each pass
+    settles at least one more output signal, so ``passes`` = number of outputs + 1 suffices;
+    the fixed point is then exact: every output equals its block's output function at its
+    current input, as python-control's sweeps require.
+    """
     for op in ops:
         z[op[3]] = 0.0
-    previous = None
-    for _ in range(len(ops) + 2):                   # n + 1 sweeps, then the final check
-        current = [np.array(op[2](z)) for op in ops]
-        if previous is not None and all(
-                np.array_equal(a, b) for a, b in zip(current, previous, strict=True)):
+    last = [None] * len(ops)
+    for _ in range(passes):
+        changed = False
+        for k, (out, xs, gather, slot) in enumerate(ops):
+            uk = np.array(gather(z))
+            if last[k] is None or not np.array_equal(uk, last[k]):
+                z[slot] = np.ravel(out(t, x[xs], uk))
+                last[k] = uk
+                changed = True
+        if not changed:
             return
-        for op, uk in zip(ops, current, strict=True):
-            z[op[3]] = np.ravel(op[0](t, x[op[1]], uk))
-        previous = current
     raise AlgebraicLoopError(
         f"algebraic loop detected among subsystems {names}: their outputs did not settle "
         f"at t={t:g}")
@@ -561,8 +572,10 @@ def compile_system(sys, params: Mapping | None = None) -> CompiledSystem:
     a well-posed loop of linear feedthrough is solved rather than iterated. A nonlinear block
     has feedthrough unless its output function provably never reads its input argument (for
     example ``outfcn=None`` or ``lambda t, x, u, params: x``). A loop through nonlinear blocks
-    with feedthrough is evaluated by fixed-point sweeps like python-control, and raises
-    :class:`AlgebraicLoopError` if the signals do not settle.
+    with feedthrough (for example a controller output that depends on a regressor computed
+    from another of its outputs) is evaluated by Gauss-Seidel fixed-point passes, re-evaluating
+    only blocks whose input changed, until every signal is exactly settled as in
+    python-control's sweeps; it raises :class:`AlgebraicLoopError` if they do not settle.
 
     Examples
     --------

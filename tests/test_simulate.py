@@ -5,6 +5,7 @@ import warnings
 import control
 import numpy as np
 import pytest
+import scipy.integrate
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -279,6 +280,49 @@ def test_structural_loop_is_settled_by_fixed_point_sweeps():
     ref = control.input_output_response(loop, T, np.sin(T), [0.2], solve_ivp_kwargs=TIGHT)
     res = simulate(fast, T, np.sin(T), [0.2], **TIGHT)
     assert relative_error(res.outputs, ref.outputs) < 1e-6
+
+
+def test_controller_and_adaptive_inverse_loop_settles():
+    """MRAC-like: the controller's eps output needs the regressor the inverse computes from ud.
+
+    Block-level loop ``controller -> inverse -> controller``; signal-level chain
+    ``theta (state) -> ud -> omega -> eps`` of depth three, which needs several passes.
+    """
+    def ctrl_out(t, x, u, p):
+        ud = -1.5 * u[0] + u[1]                 # from the plant output and the reference
+        eps = ud - x @ u[2:4]                   # estimation error with the regressor omega
+        return np.r_[ud, x, eps]
+    def ctrl_upd(t, x, u, p):                   # gradient law on eps
+        return -0.5 * u[2:4] * ctrl_out(t, x, u, p)[3]
+    ctrl = control.nlsys(ctrl_upd, ctrl_out, inputs=["y", "r", "om[0]", "om[1]"],
+                         outputs=["ud", "th[0]", "th[1]", "eps"], states=2, name="ctrl")
+    inv = control.nlsys(None, lambda t, x, u, p: np.r_[(u[0] + u[2]) / u[1],
+                                                       np.tanh(u[0]), -u[0] ** 2],
+                        inputs=["ud", "th[0]", "th[1]"], outputs=["v", "om[0]", "om[1]"],
+                        name="inv")
+    plant = control.ss([[-1.0]], [[1.0]], [[1.0]], 0, inputs="v", outputs="y", name="P")
+    loop = control.interconnect([plant, ctrl, inv], inplist=["r"], outlist=["y", "eps"],
+                                name="mrac_like")
+    fast = compile_system(loop)
+    assert fast.loops == [["ctrl", "inv"]]
+    T = np.linspace(0, 3, 31)
+    X0 = [0.1, 1.0, 0.2]
+
+    def fused(t, state):                        # the same loop written out by hand
+        xp, th = state[0], state[1:]
+        ud = -1.5 * xp + np.interp(t, T, np.sin(T))      # the inputs are interpolated
+        om = np.array([np.tanh(ud), -ud ** 2])
+        eps = ud - th @ om
+        return np.r_[-xp + (ud + th[1]) / th[0], -0.5 * om * eps]
+    ref = scipy.integrate.solve_ivp(fused, (0, 3), X0, t_eval=T, **TIGHT)
+    res = simulate(fast, T, np.sin(T), X0, **TIGHT)
+    assert relative_error(res.states, ref.y) < 1e-6
+    ud = -1.5 * ref.y[0] + np.sin(T)
+    eps = ud - ref.y[1] * np.tanh(ud) + ref.y[2] * ud ** 2
+    assert relative_error(res.outputs[1], eps) < 1e-6
+    # python-control's n + 1 Jacobi sweeps are too few for this chain
+    with pytest.raises(RuntimeError, match="algebraic loop"), np.errstate(invalid="ignore"):
+        control.input_output_response(loop, T, np.sin(T), X0)
 
 
 def test_true_algebraic_loop_raises_like_python_control():
