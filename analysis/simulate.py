@@ -527,13 +527,15 @@ def _settle(t, x, z, ops, names, passes) -> None:
     for op in ops:
         z[op[3]] = 0.0
     last = [None] * len(ops)
+    ravel = np.ravel
     for _ in range(passes):
         changed = False
         for k, (out, xs, gather, slot) in enumerate(ops):
-            uk = np.array(gather(z))
-            if last[k] is None or not np.array_equal(uk, last[k]):
-                z[slot] = np.ravel(out(t, x[xs], uk))
-                last[k] = uk
+            uk = gather(z)
+            key = uk.tobytes()                  # bitwise comparison of the inputs
+            if key != last[k]:
+                z[slot] = ravel(out(t, x[xs], uk))
+                last[k] = key
                 changed = True
         if not changed:
             return
