@@ -229,6 +229,19 @@ def run_scenario(scenario: Scenario, outdir: Path, options: Mapping[str, Any]) -
     -------
     ScenarioRecord
         The outcome.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from adaptctl.scenarios import Scenario, ScenarioResult
+    >>> def fails(t_final=1.0):
+    ...     raise ValueError(f"horizon {t_final} too short")
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     ok = run_scenario(Scenario("ok", "", lambda: ScenarioResult({"x": 1}, "x = 1")),
+    ...                       Path(tmp), {})
+    ...     bad = run_scenario(Scenario("bad", "", fails), Path(tmp), {"t_final": 0.5})
+    >>> ok.status, ok.metrics, bad.status, bad.error
+    ('ok', {'x': 1}, 'failed', 'ValueError: horizon 0.5 too short')
     """
     import matplotlib
 
@@ -400,7 +413,19 @@ def write_metrics(report: Report, t_final: float | None = None) -> Path:
     """Write ``metrics.json``: ``{"generated", "versions", "t_final", "scenarios": {name: ...}}``.
 
     Each scenario entry holds ``status``, ``summary``, ``papers``, ``options``, ``metrics`` (the
-    ``adaptctl run NAME --json`` payload), ``plots``, ``error`` and ``seconds``.
+    ``adaptctl run NAME --json`` payload), ``plots``, ``error``, ``warnings`` and ``seconds``.
+    Numpy scalars and arrays in the metrics are written as numbers and lists.
+
+    Examples
+    --------
+    >>> import json, tempfile
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     rec = ScenarioRecord("demo", "a demo", "eq. (1)", {"t_final": 2.0},
+    ...                          metrics={"scenario": "demo", "rms": 0.25})
+    ...     path = write_metrics(Report(Path(tmp), [rec]))
+    ...     data = json.loads(path.read_text())
+    >>> data["scenarios"]["demo"]["metrics"], data["scenarios"]["demo"]["status"]
+    ({'scenario': 'demo', 'rms': 0.25}, 'ok')
     """
     payload = {
         "generated": datetime.now(UTC).isoformat(timespec="seconds"),
@@ -678,7 +703,19 @@ def _overview_html(records: Iterable[ScenarioRecord]) -> str:
 
 
 def write_html(report: Report) -> Path:
-    """Write ``index.html``: an overview table, then one section per scenario."""
+    """Write ``index.html``: an overview table, then one section per scenario.
+
+    The page is self-contained: inline style, no script, figures linked by relative paths.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     rec = ScenarioRecord("demo", "a demo", "eq. (1)", {}, metrics={"K": [[1, 0], [0, 2]]})
+    ...     page = write_html(Report(Path(tmp), [rec])).read_text()
+    >>> 'id="demo"' in page, '<table class="matrix">' in page, "<script" in page
+    (True, True, False)
+    """
     versions = _versions()
     failed = report.failed
     verdict = (
