@@ -451,6 +451,7 @@ h3 { margin-bottom: .3em; }
 table { border-collapse: collapse; margin: .4em 0 1em 0; }
 th, td { border: 1px solid #ccc; padding: .2em .6em; text-align: left; vertical-align: top; }
 th { background: #eef2f6; }
+th a { white-space: nowrap; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; }
 table.matrix td { border: none; padding: 0 .5em; text-align: right; white-space: nowrap;
                   font-variant-numeric: tabular-nums; }
