@@ -64,8 +64,10 @@ outdir = Path(os.environ.get("ADAPTCTL_EXAMPLE_OUTDIR") or tempfile.mkdtemp())
 fig, axes = plt.subplots(2, 2, sharex=True, figsize=(8, 5))
 for i in range(2):
     for j in range(2):
-        axes[i, j].plot(response.time, response.outputs[i, j])
-        axes[i, j].set_title(f"step r[{j}] -> y_m[{i}]")
+        y = response.outputs[i, j]
+        zero = np.abs(y).max() < 1e-12  # above the diagonal: W_m is lower triangular
+        axes[i, j].plot(response.time, 0 * y if zero else y)
+        axes[i, j].set_title(f"step r[{j}] -> y_m[{i}]" + (" (zero)" if zero else ""))
 for ax in axes[1]:
     ax.set_xlabel("t [s]")
 fig.tight_layout()
