@@ -309,6 +309,7 @@ def render_report(
     t_final: float | None = None,
     options: Mapping[str, Mapping[str, Any]] | None = None,
     progress: bool | None = None,
+    scenarios: Mapping[str, Scenario] | None = None,
 ) -> Report:
     """Run the reference scenarios and write ``index.html`` and ``metrics.json``.
 
@@ -325,6 +326,9 @@ def render_report(
     progress : bool, optional
         Show a progress bar over the scenarios on standard error.  Default: only when standard
         output and standard error are terminals.
+    scenarios : mapping, optional
+        Scenarios by name, in report order (default: the registry,
+        :func:`adaptctl.scenarios.scenarios`); a report of scenarios of your own.
 
     Returns
     -------
@@ -341,14 +345,19 @@ def render_report(
     --------
     >>> import tempfile
     >>> from pathlib import Path
+    >>> from adaptctl.scenarios import Scenario, ScenarioResult
+    >>> mine = Scenario("mine", "a scenario of my own",
+    ...                 lambda t_final=1.0: ScenarioResult({"scenario": "mine", "T": t_final}, ""))
     >>> with tempfile.TemporaryDirectory() as tmp:
-    ...     report = render_report(tmp, names=[], progress=False)
+    ...     report = render_report(tmp, t_final=3.0, progress=False, scenarios={"mine": mine})
     ...     sorted(p.name for p in Path(tmp).iterdir())
     ['index.html', 'metrics.json']
+    >>> report.ok, report.records[0].metrics
+    (True, {'scenario': 'mine', 'T': 3.0})
     """
     from tqdm import tqdm
 
-    available = registry.scenarios()
+    available = dict(registry.scenarios() if scenarios is None else scenarios)
     selected = list(available) if names is None else list(dict.fromkeys(names))
     unknown = [n for n in selected if n not in available]
     if unknown:

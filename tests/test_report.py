@@ -301,6 +301,17 @@ def test_only_and_unknown_names(tiny, tmp_path):
                       progress=False)
 
 
+def test_explicit_scenarios_bypass_the_registry(monkeypatch, tmp_path):
+    def no_registry():
+        raise AssertionError("the registry must not be consulted")
+
+    monkeypatch.setattr(registry, "scenarios", no_registry)
+    report = render_report(tmp_path, scenarios={"lag": TINY["lag"]}, progress=False)
+    assert [r.name for r in report.records] == ["lag"] and report.ok
+    assert report.records[0].options == {"t_final": 4.0, "tau": 0.25}
+    check_self_contained(tmp_path)
+
+
 def test_run_scenario_records_plot_failure(tmp_path):
     def bad_plot(outdir):
         raise RuntimeError("no display")
