@@ -19,11 +19,7 @@ import control
 import numpy as np
 
 import analysis
-
-try:
-    hinf_bound = analysis.hinf_bound
-except AttributeError:                              # not yet exported from the package
-    from analysis.certificates import hinf_bound
+from analysis import hinf_bound
 
 
 def best_time(fn, repeats=3):
