@@ -1,7 +1,9 @@
-"""Monte Carlo throughput: 200 closed-loop samples serial vs on 2 local worker processes.
+"""Monte Carlo throughput: 200 aircraft-mrac samples serial vs on 2 local worker processes.
 
-Samples perturb the dead-zone parameters of the closed loop by up to +-20 % (uniform). Prints
-runs/s serial, runs/s with 2 workers, and their ratio (ideally close to the number of cores).
+Each sample is the ``aircraft-mrac`` closed loop (LDU adaptive controller with adaptive
+dead-zone inverse, ``adaptctl.scenarios.aircraft_mrac.simulation_problem``) over a short
+horizon, with a sampled dead-zone width and a sampled plant input-gain error. Prints runs/s
+serial, runs/s with 2 workers, and their ratio (ideally close to the number of cores).
 Both runs use single-threaded BLAS (``OPENBLAS_NUM_THREADS=1`` unless already set): the
 parallelism measured is the workers', and BLAS threads of tiny products would only compete with
 them for the cores. Run: ``python benchmarks/montecarlo.py [n_samples]``.
@@ -17,21 +19,18 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 from scipy import stats  # noqa: E402
 
+from adaptctl.scenarios import aircraft_mrac  # noqa: E402
 from analysis import SerialExecutor, monte_carlo  # noqa: E402
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import simulate as cases  # noqa: E402  (the closed loops of benchmarks/simulate.py)
-
-T_FINAL = 20.0
-NOMINAL = dict(cases.DZ)
-SPEC = {k: stats.uniform(min(0.8 * v, 1.2 * v), 0.4 * abs(v)) for k, v in NOMINAL.items()}
+T_FINAL = 5.0
+SPEC = {"deadzone": stats.uniform(0.02, 0.08),        # dead-zone half-width, rad
+        "model_error": stats.uniform(0.0, 0.2)}       # relative input-gain error of the plant
 
 
 def build(params):
-    """The closed-loop problem with the sampled dead-zone parameters."""
-    _, problem, _ = cases.aircraft_deadzone_problem(T_FINAL)
-    problem["params"] = dict(params)
-    return problem
+    """The aircraft-mrac closed-loop problem with the sampled parameters."""
+    return aircraft_mrac.simulation_problem(t_final=T_FINAL, deadzone=params["deadzone"],
+                                            model_error=params["model_error"])
 
 
 def busy(n):
@@ -63,7 +62,7 @@ def main(n=200):
     parallel = monte_carlo(build, SPEC, n_samples=n, seed=2024, max_workers=2,
                            keep_response=False)
     assert [s.params for s in serial] == [s.params for s in parallel]
-    print(f"closed loop: aircraft + dead-zone (representative), t_final={T_FINAL:g} s, "
+    print(f"closed loop: aircraft-mrac (adaptive inverse), t_final={T_FINAL:g} s, "
           f"{n} samples, {len(serial.failures)} failed")
     print(f"serial     {serial.throughput:8.2f} runs/s  ({serial.wall_time:.2f} s)")
     print(f"2 workers  {parallel.throughput:8.2f} runs/s  ({parallel.wall_time:.2f} s)")

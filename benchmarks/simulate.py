@@ -23,7 +23,7 @@ import scipy.integrate
 from analysis import compile_system, simulate
 from plants import aircraft_lateral
 
-REPEATS = 2
+REPEATS = 3
 
 
 def best_time(fn, repeats=REPEATS):
@@ -137,6 +137,69 @@ def aircraft_case():
 
 
 # ---------------------------------------------------------------------------------------------
+# aircraft-mrac: 747, LDU adaptive controller, adaptive dead-zone inverse, dead-zone
+# ---------------------------------------------------------------------------------------------
+
+def aircraft_mrac_problem(t_final=10.0):
+    """The scenario's closed loop and a hand-fused right-hand side of the same model.
+
+    The hand-fused function evaluates each block's own update/output functions once per
+    signal it needs, with the signal routing written out (plant, reference model, tracking
+    error, controller, adaptive inverse, dead-zone). The controller's ``ud`` depends on the
+    regressor ``omegaN, aN`` the inverse computes from ``ud`` itself, through a triangular
+    coupling of the two channels: two controller/inverse passes settle it (checked below).
+    """
+    from adaptctl.scenarios import aircraft_mrac
+
+    problem = aircraft_mrac.simulation_problem(t_final=t_final)
+    loop = problem["sys"]
+    blk = {s.name: s for s in loop.syslist}
+    plant, ctrl, ref = blk["plant"], blk["ldu_controller"], blk["reference_model"]
+    dz, inv = blk["deadzone"], blk["adaptive_deadzone_inverse"]
+    assert ctrl.input_labels[:9] == ["e[0]", "e[1]"] + [f"x[{j}]" for j in range(5)] + \
+        ["r[0]", "r[1]"] and ctrl.input_labels[9:17] == inv.output_labels[2:10]
+    assert inv.input_labels == ctrl.output_labels[:10]
+    assert [s.nstates for s in loop.syslist] == [5, 94, 4, 0, 0, 0]
+    A, B, C = (np.asarray(m) for m in (plant.A, plant.B, plant.C))
+    Am, Bm, Cm = (np.asarray(m) for m in (ref.A, ref.B, ref.C))
+    c_out, c_upd, c_par = ctrl.outfcn, ctrl.updfcn, ctrl.params
+    i_out, d_out = inv.outfcn, dz.outfcn
+    T, U = problem["timepts"], problem["inputs"]
+    empty = np.zeros(0)
+
+    def signals(t, x, rw):
+        xp, xc, xm = x[0:5], x[5:99], x[99:103]
+        y = C @ xp
+        e = y[0:2] - Cm @ xm
+        cin = np.concatenate([e, xp, rw[0:2], np.zeros(10)])
+        for _ in range(2):                      # ud <-> (omegaN, aN): two passes settle it
+            cy = c_out(t, xc, cin, c_par)
+            iy = i_out(t, empty, cy[0:10], {})
+            cin[9:19] = iy[2:12]
+        u = d_out(t, empty, iy[0:2], {})
+        return xp, xc, xm, y, e, cin, cy, iy, u
+
+    def hand_fused():
+        ufun = interpolator(T, U)
+
+        def rhs(t, x):
+            rw = ufun(t)
+            xp, xc, xm, _, _, cin, _, _, u = signals(t, x, rw)
+            return np.concatenate([A @ xp + B @ np.concatenate([u, rw[2:4]]),
+                                   c_upd(t, xc, cin, c_par), Am @ xm + Bm @ rw[0:2]])
+
+        def outputs(times, X):
+            cols = []
+            for k, t in enumerate(times):
+                _, xc, xm, y, e, cin, _, iy, u = signals(t, X[:, k], U[:, k])
+                cy = c_out(t, xc, cin, c_par)   # eps at the settled regressor
+                cols.append(np.concatenate([y[0:2], Cm @ xm, e, iy[0:2], u, cy]))
+            return np.stack(cols, axis=1)
+        return rhs, outputs
+    return "aircraft-mrac (adaptive inverse)", problem, hand_fused, None
+
+
+# ---------------------------------------------------------------------------------------------
 
 def run_case(name, problem, hand_fused, single=None):
     sys, T, U, X0 = problem["sys"], problem["timepts"], problem["inputs"], problem["X0"]
@@ -171,9 +234,13 @@ def run_case(name, problem, hand_fused, single=None):
     print(f"  ratio fast path / hand-fused     {t_fast / t_hand:6.2f}")
     d_fast = np.max(np.abs(fast.states - ref.states)) / scale
     d_hand = np.max(np.abs(hand.y - ref.states)) / scale
-    assert y_hand.shape == ref.outputs.shape
+    assert y_hand.shape[1] == ref.outputs.shape[1]
+    y_scale = max(np.max(np.abs(ref.outputs)), 1e-300)
+    d_out = np.max(np.abs(fast.outputs - ref.outputs)) / y_scale
+    same = y_hand.shape == ref.outputs.shape and single is None
+    d_hand_out = f"{np.max(np.abs(y_hand - ref.outputs)) / y_scale:.1e}" if same else "n/a"
     print(f"  max state difference to python-control (relative): fast path {d_fast:.1e}, "
-          f"hand-fused {d_hand:.1e}")
+          f"hand-fused {d_hand:.1e}; outputs: fast path {d_out:.1e}, hand-fused {d_hand_out}")
     if single is not None:                      # the scenario's own one-block system
         s_sys = single["sys"]
         t_pc1, _ = best_time(lambda: control.input_output_response(
@@ -185,7 +252,7 @@ def run_case(name, problem, hand_fused, single=None):
 
 
 def cases():
-    return [aircraft_case(), robot_add_problem()]
+    return [aircraft_mrac_problem(), robot_add_problem()]
 
 
 def main():
