@@ -434,3 +434,39 @@ def test_bad_arguments_raise_value_error(kwargs, match):
 def test_non_system_is_refused():
     with pytest.raises(ValueError, match="input/output system"):
         compile_system(np.eye(2))
+
+
+@pytest.mark.parametrize("scenario, t_final", [("aircraft_mrac", 2.0),
+                                               ("aircraft_mrac_discrete", 20.0)])
+def test_scenario_closed_loops_match_input_output_response(scenario, t_final):
+    """The library's MRAC loop (LDU controller, adaptive dead-zone inverse, dead-zone)."""
+    import importlib
+    module = importlib.import_module(f"adaptctl.scenarios.{scenario}")
+    prob = module.simulation_problem(t_final=t_final)
+    kwargs = {"solve_ivp_kwargs": prob.get("solve_ivp_kwargs")}
+    ref = control.input_output_response(prob["sys"], prob["timepts"], prob["inputs"],
+                                        prob["X0"], return_states=True, **kwargs)
+    fast = simulate(prob["sys"], prob["timepts"], prob["inputs"], prob["X0"], **kwargs)
+    assert compile_system(prob["sys"]).loops == [["ldu_controller",
+                                                  "adaptive_deadzone_inverse"]]
+    assert relative_error(fast.states, ref.states) < 1e-9
+    assert relative_error(fast.outputs, ref.outputs) < 1e-9
+
+
+def test_robot_plant_and_controller_blocks_match_the_fused_loop():
+    """Five-bar robot + ADD controller composed with interconnect vs the fused closed loop."""
+    from adaptctl.scenarios import robot_add
+    from mrac.robot_control import robot_add_controller
+    from plants.five_bar import QD_THESIS, FiveBarModel, five_bar_robot
+
+    prob = robot_add.simulation_problem(t_final=0.3)
+    plant = five_bar_robot()
+    loop = control.interconnect(
+        [plant, robot_add_controller(FiveBarModel(), QD_THESIS[:2])],
+        inplist=list(prob["sys"].input_labels), outlist=list(plant.output_labels),
+        name="robot")
+    args = (prob["timepts"], prob["inputs"], prob["X0"])
+    fast = simulate(loop, *args, solve_ivp_kwargs=prob["solve_ivp_kwargs"])
+    fused = control.input_output_response(prob["sys"], *args, return_states=True,
+                                          solve_ivp_kwargs=prob["solve_ivp_kwargs"])
+    assert relative_error(fast.states, fused.states) < 1e-9
