@@ -470,3 +470,25 @@ def test_robot_plant_and_controller_blocks_match_the_fused_loop():
     fused = control.input_output_response(prob["sys"], *args, return_states=True,
                                           solve_ivp_kwargs=prob["solve_ivp_kwargs"])
     assert relative_error(fast.states, fused.states) < 1e-9
+
+
+def test_library_backlash_blocks_keep_their_memory_exact():
+    """blocks.backlash (memory as a real state) and its inverse in the 747 loop."""
+    m, cr, cl = [1.0, 1.1], [0.02, 0.03], [-0.02, -0.01]
+    loop = control.interconnect(
+        [full_state_plant(), lqr_controller(), blocks.backlash_inverse(m, cr, cl),
+         blocks.backlash(m, cr, cl)],
+        inplist=["r[0]", "r[1]"], outlist=["phi", "psi", "u[0]", "u[1]"], name="bl_loop")
+    T = np.linspace(0, 1.5, 31)
+    R = reference(T)
+    X0 = [0.5, 0.0, 0.0, 0.02, 0.0]
+    ref = control.input_output_response(loop, T, R, X0, solve_ivp_kwargs=TIGHT,
+                                        return_states=True)
+    fast = simulate(loop, T, R, X0, **TIGHT)
+    assert relative_error(fast.states, ref.states) < 1e-6
+    # discrete backlash is the exact play operator
+    v = np.sin(np.linspace(0, 6, 121)) * np.linspace(0.2, 1.0, 121)
+    T_d = np.arange(121) * 0.05
+    out = simulate(blocks.backlash(1.5, 0.1, -0.05, dt=0.05), T_d, v, [0.2])
+    np.testing.assert_allclose(out.outputs, play_operator(v, 1.5, 0.1, -0.05, 0.2),
+                               rtol=1e-14, atol=1e-15)
