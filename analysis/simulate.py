@@ -675,8 +675,8 @@ def simulate(sys, timepts, inputs=0.0, X0=0.0, params: Mapping | None = None, *,
 
     Parameters
     ----------
-    sys : control.InterconnectedSystem, control.NonlinearIOSystem or control.StateSpace
-        System to simulate.
+    sys : InterconnectedSystem, NonlinearIOSystem, StateSpace or CompiledSystem
+        System to simulate (a :class:`CompiledSystem` is reused as compiled).
     timepts : array_like
         Increasing time points at which the inputs are given and the response is returned.
     inputs : array_like, list or float, optional
@@ -739,7 +739,14 @@ def simulate(sys, timepts, inputs=0.0, X0=0.0, params: Mapping | None = None, *,
     t_eval = options.pop("t_eval", T)
     options.pop("vectorized", None)
 
-    fast = sys if isinstance(sys, CompiledSystem) else compile_system(sys, params)
+    if isinstance(sys, CompiledSystem):
+        if params is not None:
+            raise ValueError(
+                "params of a CompiledSystem are bound by compile_system(sys, params); got "
+                f"params={params!r} as well")
+        fast = sys
+    else:
+        fast = compile_system(sys, params)
     model = fast.sys
     U = _input_array(inputs, T, fast.ninputs)
     x0 = _initial_state(X0, fast.nstates)

@@ -434,6 +434,8 @@ def test_bad_arguments_raise_value_error(kwargs, match):
 def test_non_system_is_refused():
     with pytest.raises(ValueError, match="input/output system"):
         compile_system(np.eye(2))
+    with pytest.raises(ValueError, match="bound by compile_system"):
+        simulate(compile_system(aircraft_loop()), np.linspace(0, 1, 3), 0.0, params={"a": 1})
 
 
 @pytest.mark.parametrize("scenario, t_final", [("aircraft_mrac", 2.0),
