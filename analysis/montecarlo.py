@@ -94,6 +94,15 @@ class MonteCarloResult:
         ``seed`` reproduces the campaign.
     wall_time : float
         Wall time of the whole campaign, in seconds.
+
+    Examples
+    --------
+    >>> import control
+    >>> res = monte_carlo(lambda p: control.ss([[p["a"]]], [[1.0]], [[1.0]], 0),
+    ...                   [{"a": -1.0}, {"a": 40.0}], [0.0, 1.0], 1.0,
+    ...                   executor=SerialExecutor(), divergence_bound=1e3)
+    >>> [s.success for s in res], res.failures[0].params
+    ([True, False], {'a': 40.0})
     """
 
     samples: list[SampleResult]

@@ -244,6 +244,18 @@ class CompiledSystem:
         feeding, through other blocks with feedthrough, its own input), evaluated by
         fixed-point passes until every signal settles exactly (empty when the diagram is
         acyclic).
+
+    Examples
+    --------
+    >>> import control, numpy as np, scipy.integrate
+    >>> plant = control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], inputs="u", outputs="y")
+    >>> sat = control.nlsys(None, lambda t, x, u, p: np.tanh(u), inputs="e", outputs="u")
+    >>> err = control.summing_junction(["r", "-y"], "e")
+    >>> fast = CompiledSystem(control.interconnect([plant, sat, err], inplist="r",
+    ...                                            outlist="y"))
+    >>> sol = scipy.integrate.solve_ivp(fast.rhs(lambda t: np.array([1.0])), (0, 10), [0.0])
+    >>> round(float(sol.y[0, -1]), 2)         # x = tanh(1 - x) at rest
+    0.48
     """
 
     def __init__(self, sys, params: Mapping | None = None):
