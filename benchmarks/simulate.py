@@ -8,8 +8,9 @@ python-control defaults, t_eval = timepts):
 * a hand-fused single right-hand-side function of the same model, written out here (plus
   its outputs at the time points, vectorised, so that both produce the same response).
 
-Prints the times and ratios per loop; the last line is ``speedup <X>``, the smaller
-python-control / fast-path ratio over the loops. Run: ``python benchmarks/simulate.py``.
+Prints the times and ratios per loop (first a 747 + dead-zone loop of cheap blocks for
+reference); the last line is ``speedup <X>``, the smaller python-control / fast-path ratio over
+the two scenario loops. Run: ``python benchmarks/simulate.py``.
 """
 
 from __future__ import annotations
@@ -256,6 +257,9 @@ def cases():
 
 
 def main():
+    print("reference loop with cheap blocks (not part of the speedup figure):")
+    run_case(*aircraft_case())
+    print()
     ratios = [run_case(*case) for case in cases()]
     print(f"speedup {min(ratios):.1f}")
 
