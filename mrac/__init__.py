@@ -37,8 +37,17 @@ from mrac.closed_loop import closed_loop, simulate_loop  # noqa: E402
 from mrac.integrators import FixedStepRK4, rk4_options  # noqa: E402
 from mrac.ldu_design import ldu_adaptive_controller, ldu_parameters  # noqa: E402
 from mrac.projection import ParameterBox, box_project, box_projection  # noqa: E402
+from mrac.state_tracking import (  # noqa: E402
+    state_reference_model,
+    state_tracking_adaptive_controller,
+    state_tracking_known_controller,
+    state_tracking_matching,
+    state_tracking_parameters,
+)
 
 __all__ += ["nominal_controller", "adaptive_state_feedback", "known_plant_inverse_controller",
             "closed_loop", "simulate_loop", "FixedStepRK4", "rk4_options",
             "ldu_adaptive_controller", "ldu_parameters", "ParameterBox", "box_project",
-            "box_projection"]
+            "box_projection", "state_reference_model", "state_tracking_adaptive_controller",
+            "state_tracking_known_controller", "state_tracking_matching",
+            "state_tracking_parameters"]

@@ -137,7 +137,7 @@ def closed_loop(
         raise ValueError(f"no block provides the controller inputs {missing}")
     outputs += [f"v[{i}]" for i in range(M)] + [f"u[{i}]" for i in range(M)]
     outputs += [f"ud[{i}]" for i in range(M)]
-    outputs += [s for s in controller.output_labels if s.startswith(("thetaN[", "eps["))]
+    outputs += [s for s in controller.output_labels if s.startswith(("thetaN[", "eps[", "ebar["))]
     loop = control.interconnect(
         blocks, inplist=[f"r[{i}]" for i in range(M)] + [f"w[{i}]" for i in range(M)],
         outlist=outputs, outputs=outputs,

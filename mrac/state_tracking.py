@@ -1,0 +1,328 @@
+"""State-tracking designs with adaptive actuator-nonlinearity compensation.
+
+Tao & Burkholder (2011), eqs. (95)-(118).  Plant ``x' = A x + B u``, ``u = N(v)``, reference
+model ``x_m' = A_m x_m + B_m r`` with the matching conditions ``A + B K_1*^T = A_m``,
+``B K_2* = B_m``; state error ``e_x = x - x_m``; ``P A_m + A_m^T P = -Q`` (eq. (102)).
+
+(a) ``(A, B)`` known (eqs. (95)-(104)).  ``u_d = K_1*^T x + K_2* r`` and
+``e_x' = A_m e_x + B (u - u_d)``, ``u_i - u_di = -theta~_Ni^T omega_Ni + d_Ni``.  With
+``ebar = B^T P e_x`` and ``V = e_x^T P e_x + sum theta~_Ni^T Gamma_i^-1 theta~_Ni``,
+``V' = -e_x^T Q e_x - 2 sum ebar_i theta~_Ni^T omega_Ni + 2 sum theta~_Ni^T Gamma_i^-1
+theta_Ni'``, so the law is ``theta_Ni' = Gamma_i ebar_i omega_Ni (+ projection)``.  (The paper
+writes ``-Gamma_i ebar_i omega_Ni`` with the opposite sign convention for ``theta~_N``.)
+
+(b) ``(A, B)`` unknown, ``K_p = K_2*^-1 = L_0 D* U`` with ``L_0`` known (eqs. (105)-(118)).
+``B = B_m K_2*^-1 = B_m L_0 D* U``, so ``e_x' = A_m e_x + B_m L_0 D* rho`` with the row errors
+``rho_i = Theta~_i^T omega_i + (U d_N)_i`` of controller (111) = the structure (66) of
+:mod:`mrac.structure`.  With ``ebar = (B_m L_0)^T P e_x`` and
+``V = e_x^T P e_x + sum |d*_i| Theta~_i^T Gamma_i^-1 Theta~_i``, the law
+``Theta_i' = -sign(d*_i) Gamma_i ebar_i omega_i`` gives ``V' = -e_x^T Q e_x`` when ``d_N = 0``.
+
+Both are realised by :class:`StateTrackingLaw` (``ebar = G e_x``,
+``Theta_i' = -s_i Gamma_i ebar_i omega_i``): design (a) is the structure without ``Theta_0`` terms,
+with the ``K_1*, K_2*`` entries frozen, ``G = B^T P`` and ``s_i = 1``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import control
+import numpy as np
+
+from mrac.decompositions import ldu
+from mrac.ldu_design import _theta_box, check_signs
+from mrac.projection import box_projection
+from mrac.structure import RowStructure, structured_parameters
+
+__all__ = ["StateTrackingLaw", "state_tracking_known_controller",
+           "state_tracking_adaptive_controller", "state_tracking_parameters",
+           "state_reference_model", "state_tracking_matching"]
+
+
+def _P_matrix(Am: np.ndarray, Q: np.ndarray | None) -> np.ndarray:
+    from analysis import lyapunov_certificate
+
+    return lyapunov_certificate(Am, Q).P
+
+
+def state_tracking_matching(A: np.ndarray, B: np.ndarray, Am: np.ndarray,
+                            Bm: np.ndarray, rtol: float = 1e-8) -> tuple[np.ndarray, np.ndarray]:
+    """Matching gains ``K_1*, K_2*`` with ``A + B K_1*^T = A_m``, ``B K_2* = B_m``.
+
+    Raises
+    ------
+    ValueError
+        If the matching equations have no exact solution (``A_m - A`` or ``B_m`` not in the
+        range of ``B``; relative residual above ``rtol``).
+
+    Examples
+    --------
+    >>> A = np.array([[0.0, 1.0], [0.0, 0.0]]); B = np.array([[0.0], [1.0]])
+    >>> K1, K2 = state_tracking_matching(A, B, np.array([[0, 1], [-1, -2.]]), 2 * B)
+    >>> K1.ravel().tolist(), K2.tolist()
+    ([-1.0, -2.0], [[2.0]])
+    """
+    A, B, Am, Bm = (np.asarray(m, dtype=float) for m in (A, B, Am, Bm))
+    K1T, *_ = np.linalg.lstsq(B, Am - A, rcond=None)
+    K2, *_ = np.linalg.lstsq(B, Bm, rcond=None)
+    for name, lhs, rhs in (("A + B K1^T = A_m", A + B @ K1T, Am), ("B K2 = B_m", B @ K2, Bm)):
+        res = np.linalg.norm(lhs - rhs) / max(1.0, np.linalg.norm(rhs))
+        if res > rtol:
+            raise ValueError(f"state-tracking matching {name} has no solution "
+                             f"(relative residual {res:.2e})")
+    return K1T.T, K2
+
+
+def state_reference_model(Am: np.ndarray, Bm: np.ndarray, C: np.ndarray | None = None,
+                          name: str = "state_reference_model") -> control.StateSpace:
+    """Reference model ``x_m' = A_m x_m + B_m r`` with outputs ``x_m[j]`` (and ``y_m = C x_m``).
+
+    Examples
+    --------
+    >>> Wm = state_reference_model(-np.eye(2), np.eye(2), C=np.eye(2))
+    >>> Wm.output_labels
+    ['x_m[0]', 'x_m[1]', 'y_m[0]', 'y_m[1]']
+    """
+    Am = np.asarray(Am, dtype=float)
+    Bm = np.asarray(Bm, dtype=float)
+    n, M = Bm.shape
+    Cs = np.eye(n) if C is None else np.vstack([np.eye(n), np.asarray(C, dtype=float)])
+    outs = [f"x_m[{j}]" for j in range(n)]
+    if C is not None:
+        outs += [f"y_m[{i}]" for i in range(np.asarray(C).shape[0])]
+    return control.ss(Am, Bm, Cs, np.zeros((Cs.shape[0], M)), name=name,
+                      inputs=[f"r[{i}]" for i in range(M)], outputs=outs,
+                      states=[f"x_m[{j}]" for j in range(n)])
+
+
+class StateTrackingLaw:
+    """Pure update/output functions of the state-tracking adaptive controllers."""
+
+    def __init__(self, structure: RowStructure, G: np.ndarray, signs: np.ndarray,
+                 gains: list[np.ndarray], box) -> None:
+        self.s = structure
+        self.M = structure.M
+        self.G = np.asarray(G, dtype=float)
+        self.signs = np.asarray(signs, dtype=float)
+        self.gT = gains
+        self.gT_cat = np.concatenate(gains)
+        self.box = box
+        self.n_theta = structure.total
+        self.nstates = self.n_theta
+        self.Wo, self.Wa, self.Wx, self.Wr, self.Wu = structure.regressor_maps()
+        self.SegU = structure.segment_matrix(skip_theta_n=True)
+        self.row_of = structure.row_of
+        self.law_gain = self.signs[self.row_of] * self.gT_cat
+        n, M, p = structure.n, structure.M, structure.p
+        self.inputs = ([f"ex[{j}]" for j in range(n)] + [f"x[{j}]" for j in range(n)]
+                       + [f"r[{i}]" for i in range(M)])
+        if structure.inverse:
+            self.inputs += [f"omegaN[{k}]" for k in range(M * p)] + [f"aN[{i}]" for i in range(M)]
+        self.outputs = [f"ud[{i}]" for i in range(M)]
+        if structure.inverse:
+            self.outputs += [f"thetaN[{k}]" for k in range(M * p)]
+        self.outputs += [f"ebar[{i}]" for i in range(M)]
+        self.state_names = [f"Theta[{k}]" for k in range(self.n_theta)]
+        self._ex = slice(0, n)
+        self._x = slice(n, 2 * n)
+        self._r = slice(2 * n, 2 * n + M)
+        self._o = slice(2 * n + M, 2 * n + M + M * p)
+        self._a = slice(2 * n + M + M * p, 3 * M + 2 * n + M * p)
+
+    def regressor(self, theta, u):
+        """Concatenated regressor and ``u_d`` (controller (111))."""
+        base = self.Wx @ u[self._x] + self.Wr @ u[self._r]
+        if self.s.inverse:
+            w = base + self.Wo @ u[self._o] + self.Wa @ u[self._a]
+            return w, self.SegU @ (theta * w)
+        A = self.SegU * theta
+        b = A @ base
+        C = A @ self.Wu
+        ud = np.zeros(self.M)
+        for i in range(self.M - 1, -1, -1):
+            ud[i] = b[i] + C[i, i + 1:] @ ud[i + 1:]
+        return base + self.Wu @ ud, ud
+
+    def _theta(self, x):
+        return np.minimum(np.maximum(np.asarray(x, float), self.box.lower), self.box.upper)
+
+    def updfcn(self, t, x, u, params=None):
+        """``Theta_i' = -s_i Gamma_i ebar_i omega_i`` with box projection."""
+        u = np.asarray(u, dtype=float)
+        theta = self._theta(x)
+        w, _ = self.regressor(theta, u)
+        ebar = self.G @ u[self._ex]
+        g = -self.law_gain * ebar[self.row_of] * w
+        return box_projection(theta, g, self.box.lower, self.box.upper)
+
+    def outfcn(self, t, x, u, params=None):
+        """Outputs ``ud``, ``thetaN`` (with an inverse), ``ebar``."""
+        u = np.asarray(u, dtype=float)
+        theta = self._theta(x)
+        _, ud = self.regressor(theta, u)
+        ebar = self.G @ u[self._ex]
+        if self.s.inverse:
+            return np.concatenate([ud, theta[self.s.theta_n_index()], ebar])
+        return np.concatenate([ud, ebar])
+
+    def lyapunov(self, ex: np.ndarray, xs: np.ndarray, P: np.ndarray, true: Sequence,
+                 weights: np.ndarray | None = None) -> np.ndarray:
+        """``V = e_x^T P e_x + sum w_i Theta~_i^T Gamma_i^-1 Theta~_i`` along a trajectory."""
+        ex = np.atleast_2d(ex)
+        xs = np.atleast_2d(xs)
+        tt = xs - np.concatenate(true)[:, None]
+        inv = np.where(self.gT_cat > 0, 1.0 / np.where(self.gT_cat > 0, self.gT_cat, 1.0), 0.0)
+        w = np.ones(self.M) if weights is None else np.asarray(weights, float)
+        V = np.einsum("it,ij,jt->t", ex, P, ex)
+        return V + np.sum((w[self.row_of] * inv)[:, None] * tt**2, axis=0)
+
+
+def _make(law: StateTrackingLaw, x0: np.ndarray, name: str) -> control.NonlinearIOSystem:
+    law.box.check(x0, "initial Theta")
+    sys = control.nlsys(law.updfcn, law.outfcn, inputs=law.inputs, outputs=law.outputs,
+                        states=law.state_names, name=name)
+    sys.law = law
+    sys.x0 = np.asarray(x0, dtype=float)
+    return sys
+
+
+def state_tracking_known_controller(
+    A: np.ndarray, B: np.ndarray, Am: np.ndarray, Bm: np.ndarray, *, Q: np.ndarray | None = None,
+    n_params: int = 4, theta_n0: Sequence[float] | np.ndarray = (1.0, 0.0, 1.0, 0.0),
+    gamma: float = 1.0, theta_n_bounds: tuple | None = None,
+    name: str = "state_tracking_known_controller",
+) -> control.NonlinearIOSystem:
+    """State tracking with ``(A, B)`` known and an adaptive inverse (eqs. (95)-(104)).
+
+    Parameters
+    ----------
+    A, B : ndarray
+        Known plant matrices.
+    Am, Bm : ndarray
+        Reference model (must be matchable: :func:`state_tracking_matching`).
+    Q : ndarray, optional
+        Right-hand side of ``P A_m + A_m^T P = -Q`` (identity); ``P`` from
+        :func:`analysis.lyapunov_certificate`.
+    n_params, theta_n0, gamma, theta_n_bounds
+        Inverse parameters per channel, their initial values, adaptation gain and box (the
+        dead-zone default keeps slopes >= 0.05 and the break points on their sides).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``ex[j]``, ``x[j]``, ``r[i]``, ``omegaN[k]``, ``aN[i]``; outputs ``ud[i]``,
+        ``thetaN[k]``, ``ebar[i]``; ``sys.P`` is the Lyapunov matrix.
+
+    Examples
+    --------
+    >>> A = np.array([[0.0, 1.0], [0.0, 0.0]]); B = np.array([[0.0], [1.0]])
+    >>> c = state_tracking_known_controller(A, B, np.array([[0, 1], [-1, -2.]]), B)
+    >>> c.output_labels
+    ['ud[0]', 'thetaN[0]', 'thetaN[1]', 'thetaN[2]', 'thetaN[3]', 'ebar[0]']
+    """
+    A, B, Am, Bm = (np.asarray(m, dtype=float) for m in (A, B, Am, Bm))
+    K1, K2 = state_tracking_matching(A, B, Am, Bm)
+    n, M = B.shape
+    P = _P_matrix(Am, Q)
+    st = RowStructure(M=M, n=n, p=int(n_params), triangular=False)
+    tn0 = np.broadcast_to(np.asarray(theta_n0, float), (M, st.p))
+    Theta0 = structured_parameters(st, np.eye(M), K1, K2, tn0)
+    gains = [np.concatenate([np.full(st.p, float(gamma)), np.zeros(q - st.p)]) for q in st.sizes]
+    if gamma < 0:
+        raise ValueError(f"gamma must be >= 0, got {gamma}")
+    law = StateTrackingLaw(st, B.T @ P, np.ones(M), gains, _theta_box(st, theta_n_bounds))
+    sys = _make(law, np.concatenate(Theta0), name)
+    sys.P = P
+    return sys
+
+
+def state_tracking_parameters(A: np.ndarray, B: np.ndarray, Am: np.ndarray, Bm: np.ndarray,
+                              theta_n: np.ndarray | None = None) -> dict:
+    """True parameters of design (b): ``K_1*, K_2*``, ``K_p = K_2*^-1 = L_0 D* U``, ``Theta_i*``.
+
+    Examples
+    --------
+    >>> A = -np.eye(2); B = np.array([[1.0, 0.5], [0.0, 1.0]])
+    >>> par = state_tracking_parameters(A, B, -2 * np.eye(2), B)
+    >>> par["L0"].tolist(), par["d"].tolist()
+    ([[1.0, 0.0], [0.0, 1.0]], [1.0, 1.0])
+    """
+    K1, K2 = state_tracking_matching(A, B, Am, Bm)
+    Kp = np.linalg.inv(K2)
+    L0, D, U = ldu(Kp)
+    M = K2.shape[0]
+    p = 0 if theta_n is None else np.asarray(theta_n).shape[-1]
+    st = RowStructure(M=M, n=np.asarray(A).shape[0], p=p, triangular=True)
+    Theta = structured_parameters(st, U, K1, K2, None if theta_n is None else
+                                  np.asarray(theta_n, float).reshape(M, p))
+    return dict(Theta=Theta, d=np.diag(D).copy(), L0=L0, U=U, K1=K1, K2=K2, Kp=Kp,
+                structure=st)
+
+
+def state_tracking_adaptive_controller(
+    Am: np.ndarray, Bm: np.ndarray, L0: np.ndarray, signs: Sequence[float], *,
+    Q: np.ndarray | None = None, n_params: int = 4, inverse: bool = True,
+    initial: dict | None = None,
+    theta_n0: Sequence[float] | np.ndarray | None = (1.0, 0.0, 1.0, 0.0),
+    gamma_theta: float | Sequence = 1.0, theta_n_bounds: tuple | None = None,
+    name: str = "state_tracking_controller",
+) -> control.NonlinearIOSystem:
+    """State tracking with ``(A, B)`` unknown, ``K_p = L_0 D* U``, ``L_0`` known (eqs. (105)-(118)).
+
+    Parameters
+    ----------
+    Am, Bm : ndarray
+        Reference model.
+    L0 : ndarray (M, M)
+        Known unit lower-triangular factor of ``K_p = K_2*^-1``.
+    signs : sequence of +1/-1
+        ``sign(d*_i)``.
+    Q : ndarray, optional
+        Lyapunov right-hand side (identity).
+    n_params, inverse, theta_n0, theta_n_bounds
+        As for :func:`mrac.ldu_adaptive_controller`.
+    initial : dict, optional
+        ``{"Theta": [...]}`` (e.g. :func:`state_tracking_parameters` of a nominal model);
+        default zero.
+    gamma_theta : float or per-row sequences
+        Adaptation gains (0 freezes).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``ex``, ``x``, ``r`` (+ ``omegaN``, ``aN``); outputs ``ud`` (+ ``thetaN``),
+        ``ebar``; ``sys.P`` is the Lyapunov matrix.
+
+    Raises
+    ------
+    ValueError
+        ``L0`` not unit lower triangular, missing/invalid signs, unstable ``A_m``.
+
+    Examples
+    --------
+    >>> c = state_tracking_adaptive_controller(-np.eye(2), np.eye(2), np.eye(2), [1, 1])
+    >>> c.input_labels[:3], c.nstates
+    (['ex[0]', 'ex[1]', 'x[0]'], 21)
+    """
+    from mrac.output_tracking import _gains
+
+    Am, Bm, L0 = (np.asarray(m, dtype=float) for m in (Am, Bm, L0))
+    n, M = Bm.shape
+    sg = check_signs(signs, M)
+    if L0.shape != (M, M) or not np.allclose(np.diag(L0), 1) or np.any(np.triu(L0, 1) != 0):
+        raise ValueError(f"L0 must be a {M}x{M} unit lower-triangular matrix, got {L0.tolist()}")
+    P = _P_matrix(Am, Q)
+    st = RowStructure(M=M, n=n, p=int(n_params) if inverse else 0, triangular=True)
+    gains = _gains(gamma_theta, st.sizes, "gamma_theta")
+    law = StateTrackingLaw(st, (Bm @ L0).T @ P, sg, gains, _theta_box(st, theta_n_bounds))
+    x0 = np.zeros(st.total)
+    if initial is not None:
+        x0 = np.concatenate([np.asarray(t, float).ravel() for t in initial["Theta"]])
+        if x0.size != st.total:
+            raise ValueError(f"initial['Theta'] must have {st.total} entries in all")
+    if inverse and theta_n0 is not None:
+        x0[st.theta_n_index()] = np.broadcast_to(np.asarray(theta_n0, float), (M, st.p)).ravel()
+    sys = _make(law, x0, name)
+    sys.P = P
+    return sys
