@@ -37,6 +37,8 @@ from mrac.closed_loop import closed_loop, simulate_loop  # noqa: E402
 from mrac.integrators import FixedStepRK4, rk4_options  # noqa: E402
 from mrac.ldu_design import ldu_adaptive_controller, ldu_parameters  # noqa: E402
 from mrac.projection import ParameterBox, box_project, box_projection  # noqa: E402
+from mrac.sdu_design import sdu_adaptive_controller, sdu_parameters  # noqa: E402
+from mrac.simple_case import simple_case_controller, simple_case_plant  # noqa: E402
 from mrac.state_tracking import (  # noqa: E402
     state_reference_model,
     state_tracking_adaptive_controller,
@@ -50,4 +52,5 @@ __all__ += ["nominal_controller", "adaptive_state_feedback", "known_plant_invers
             "ldu_adaptive_controller", "ldu_parameters", "ParameterBox", "box_project",
             "box_projection", "state_reference_model", "state_tracking_adaptive_controller",
             "state_tracking_known_controller", "state_tracking_matching",
-            "state_tracking_parameters"]
+            "state_tracking_parameters", "sdu_adaptive_controller", "sdu_parameters",
+            "simple_case_controller", "simple_case_plant"]

@@ -1,0 +1,124 @@
+"""SDU-based adaptive actuator-nonlinearity compensation (Tao & Burkholder (2011), eq. (94)).
+
+``K_p = S D_s U_s`` (eqs. (26)-(27)) with ``S = S^T > 0`` unknown, ``D_s = diag(sign(d*_i)
+gamma_i)`` known and ``U_s`` unit upper triangular.  The controller is the structure (66) with
+``Theta_0* = I - U_s`` (:mod:`mrac.structure`); the estimator (see :mod:`mrac.output_tracking`)
+uses one common filter ``h = 1/f``, an estimate ``P`` of the symmetric ``S^-1`` and
+``eps = P ebar + D_s chi``, with ``Theta_i' = -s_i Gamma_i eps_i zeta_i / m^2`` and
+``P' = -Gamma_P sym(eps ebar^T) / m^2``.  Continuous time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import control
+import numpy as np
+
+from analysis import Interactor, interactor
+from mrac.decompositions import sdu
+from mrac.ldu_design import _theta_box, check_signs
+from mrac.matching import output_tracking_gains
+from mrac.output_tracking import OutputTrackingLaw, make_controller
+from mrac.projection import ParameterBox
+from mrac.structure import RowStructure, structured_parameters
+
+__all__ = ["sdu_adaptive_controller", "sdu_parameters"]
+
+
+def sdu_parameters(plant: control.StateSpace, theta_n: np.ndarray | None = None,
+                   interactor_matrix: Interactor | None = None,
+                   gammas: float | Sequence[float] | None = None) -> dict:
+    """True parameters of the SDU design: ``Theta_i*`` (with ``U_s``), ``P* = S^-1``, ``D_s``.
+
+    Examples
+    --------
+    >>> from plants import aircraft_lateral
+    >>> par = sdu_parameters(aircraft_lateral(outputs=("psi", "phi")))
+    >>> bool(np.allclose(par["S"] @ par["Ds"] @ par["Us"], par["Kp"]))
+    True
+    """
+    xi = interactor_matrix if interactor_matrix is not None else interactor(plant)
+    K1, K2 = output_tracking_gains(plant, xi)
+    S, Ds, Us = sdu(xi.Kp, gammas)
+    M = xi.M
+    p = 0 if theta_n is None else np.asarray(theta_n).shape[-1]
+    st = RowStructure(M=M, n=plant.nstates, p=p, triangular=True)
+    Theta = structured_parameters(st, Us, K1, K2, None if theta_n is None else
+                                  np.asarray(theta_n, float).reshape(M, p))
+    return dict(Theta=Theta, P=np.linalg.inv(S), S=S, Ds=Ds, Us=Us, K1=K1, K2=K2, Kp=xi.Kp,
+                structure=st)
+
+
+def sdu_adaptive_controller(
+    interactor_matrix: Interactor, n_states: int, signs: Sequence[float], *,
+    gammas: float | Sequence[float] | None = None, n_params: int = 4, inverse: bool = True,
+    initial: dict | None = None,
+    theta_n0: Sequence[float] | np.ndarray | None = (1.0, 0.0, 1.0, 0.0),
+    gamma_theta: float | Sequence = 1.0, gamma_P: float = 1.0,
+    theta_n_bounds: tuple | None = None, filter: Sequence[float] | None = None,
+    name: str = "sdu_controller",
+) -> control.NonlinearIOSystem:
+    """SDU-based adaptive state-feedback output-tracking controller (eq. (94)).
+
+    Parameters
+    ----------
+    interactor_matrix : analysis.Interactor
+        Continuous-time modified interactor.
+    n_states : int
+    signs : sequence of +1/-1
+        ``sign(d*_i)`` (required).
+    gammas : float or sequence, optional
+        The ``gamma_i > 0`` of ``D_s`` (default 1).
+    n_params, inverse, theta_n0, theta_n_bounds
+        As for :func:`mrac.ldu_adaptive_controller`.
+    initial : dict, optional
+        ``{"Theta": [...], "P": ...}`` (e.g. :func:`sdu_parameters` of a nominal model);
+        default ``Theta = 0``, ``P = I``.
+    gamma_theta, gamma_P : adaptation gains (0 freezes).
+    filter : polynomial, optional
+        Common ``f`` (default ``d_k (D + 1)^j`` of the row of largest degree).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Same signals as :func:`mrac.ldu_adaptive_controller`; states ``Theta[k]``, ``P[i,j]``
+        and filter states.
+
+    Examples
+    --------
+    >>> from plants import aircraft_lateral
+    >>> c = sdu_adaptive_controller(interactor(aircraft_lateral()), 5, [1, 1])
+    >>> c.output_labels[-2:]
+    ['eps[0]', 'eps[1]']
+    """
+    xi = interactor_matrix
+    if xi.dt:
+        raise ValueError("the SDU design is implemented in continuous time; use "
+                         "ldu_adaptive_controller for a discrete-time plant")
+    M = xi.M
+    sg = check_signs(signs, M)
+    g = np.ones(M) if gammas is None else np.broadcast_to(np.asarray(gammas, float), (M,))
+    if np.any(~np.isfinite(g)) or np.any(g <= 0):
+        raise ValueError(f"gammas must be positive, got {np.asarray(gammas).tolist()}")
+    Ds = sg * g
+    st = RowStructure(M=M, n=int(n_states), p=int(n_params) if inverse else 0, triangular=True)
+    law = OutputTrackingLaw(
+        st, np.asarray(xi.coeffs, float), list(xi.degrees),
+        [xi.diagonal_polynomial(i) for i in range(M)], estimator="sdu", signs=sg, dt=None,
+        filters=None if filter is None else [filter], gamma_theta=gamma_theta, gamma_L=0.0,
+        gamma_d=0.0, gamma_P=gamma_P, theta_bounds=_theta_box(st, theta_n_bounds),
+        d_bounds=ParameterBox.unbounded(M), Ds=Ds,
+    )
+    x0 = np.zeros(law.nstates)
+    P0 = np.eye(M)
+    if initial is not None:
+        x0[:law.n_theta] = np.concatenate([np.asarray(t, float).ravel() for t in initial["Theta"]])
+        P0 = np.asarray(initial.get("P", P0), dtype=float)
+    if not np.allclose(P0, P0.T):
+        raise ValueError(f"initial P must be symmetric, got {P0.tolist()}")
+    x0[law.n_theta:law.n_est] = P0.ravel()
+    if inverse and theta_n0 is not None:
+        x0[st.theta_n_index()] = np.broadcast_to(np.asarray(theta_n0, float), (M, st.p)).ravel()
+    law.tbox.check(x0[:law.n_theta], "initial Theta")
+    return make_controller(law, x0, name)
