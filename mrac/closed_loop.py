@@ -124,7 +124,7 @@ def closed_loop(
     blocks.append(control.summing_junction(inputs=["y", "-y_m"], output="e", dimension=M,
                                           name="tracking_error", dt=dt))
     outputs += [f"e[{i}]" for i in range(M)]
-    if any(s.startswith("ex[") for s in cin):
+    if any(s.startswith("ex[") for s in cin) or "x_m[0]" in reference_model.output_labels:
         n = plant.nstates
         blocks.append(control.summing_junction(inputs=["x", "-x_m"], output="ex", dimension=n,
                                                name="state_error", dt=dt))
