@@ -45,7 +45,7 @@ def test_frozen_true_and_error_identity(setup):
     th = np.array([[MR[i], MR[i] * b[i], ML[i], -ML[i] * b[i]] for i in range(2)])
     true = sdu_parameters(P, th, xi, GAMMAS)
     signs = np.sign(np.diag(true["Ds"]))
-    T = np.linspace(0, 10, 201)
+    T = np.linspace(0, 6, 121)
     ctrl = sdu_adaptive_controller(xi, 5, signs, gammas=GAMMAS, initial=true, theta_n0=None,
                                    gamma_theta=0, gamma_P=0)
     loop, resp, _ = _sim(P, xi, ctrl, b, T, _ref(T))

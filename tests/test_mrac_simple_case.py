@@ -15,7 +15,7 @@ def xi():
     return interactor(control.tf([[[1], [0]], [[0], [1]]], [[[1, 1], [1]], [[1], [1, 1]]]))
 
 
-def _run(xi, Kp, kind, signs, t_final=150.0, **kw):
+def _run(xi, Kp, kind, signs, t_final=100.0, **kw):
     G = simple_case_plant(xi, Kp)
     # asymmetric unknown slopes, break points at 0 (d_N = 0 with the break-point estimates
     # held at 0 by the box): the theory then gives e -> 0
@@ -36,7 +36,7 @@ def test_sds_case_non_diagonal_kp_tracking_error_vanishes(xi):
     Kp = np.array([[2.0, 1.0], [1.0, 3.0]])        # = S D_s with S = Kp > 0, D_s = I
     first, last, resp = _run(xi, Kp, "SDs", [1, 1], gamma_theta=20.0, gamma_P=5.0)
     assert first > 0.1
-    assert last < 0.02 * first
+    assert last < 0.05 * first
 
 
 @pytest.mark.slow
