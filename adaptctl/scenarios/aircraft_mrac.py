@@ -267,10 +267,11 @@ def run_designs(name: str, t_final: float | None, deadzone: float, dt: float | N
     """Run the designs of an aircraft scenario and collect metrics, summary and plots."""
     responses = {d: simulate(t_final, d, deadzone, dt, **options) for d in designs}
     per = {d: metrics(r) for d, r in responses.items()}
-    payload = {"scenario": name, "deadzone": deadzone, "designs": per}
+    payload = {"scenario": name, "designs": per}
+    ratio = None
     if "adaptive_inverse" in per and "no_inverse" in per:
-        payload["improvement"] = (per["no_inverse"]["rms_error_final"]
-                                  / max(per["adaptive_inverse"]["rms_error_final"], 1e-300))
+        ratio = (per["no_inverse"]["rms_error_final"]
+                 / max(per["adaptive_inverse"]["rms_error_final"], 1e-300))
     tf = responses[designs[0]].time[-1]
     lines = [f"{name}: 747 lateral, y = [psi, phi], dead-zone half-width {deadzone} rad, "
              f"horizon {tf:g} s" + (f", dt = {dt} s" if dt else "")]
@@ -278,9 +279,8 @@ def run_designs(name: str, t_final: float | None, deadzone: float, dt: float | N
     for d, m in per.items():
         lines.append(f"{d:18s} {m['rms_error']:11.3e} {m['rms_error_final']:11.3e} "
                      f"{m['max_abs_v']:8.3f} {m['bounded']}")
-    if "improvement" in payload:
-        lines.append(f"final-window RMS: no_inverse / adaptive_inverse = "
-                     f"{payload['improvement']:.1f}")
+    if ratio is not None:
+        lines.append(f"final-window RMS: no_inverse / adaptive_inverse = {ratio:.1f}")
 
     def plot(outdir: Path) -> list[Path]:
         return _plot(responses, Path(outdir), name.replace("-", "_"))

@@ -184,11 +184,11 @@ def run(t_final: float | None = None, deadzone: float = 0.05, **options: Any) ->
     responses = {d: simulate(t_final, d, deadzone, **options) for d in DESIGNS}
     per = {d: _metrics(r) for d, r in responses.items()}
     cert = reference_model({**SETTINGS, **options})["certificate"]
-    payload = {"scenario": "aircraft-state-tracking", "deadzone": deadzone, "designs": per,
+    payload = {"scenario": "aircraft-state-tracking", "designs": per,
                "lyapunov": {"status": cert.status, "residual": float(cert.residual),
-                            "min_eig_P": float(cert.min_eig)},
-               "improvement": per["no_inverse"]["rms_error_final"]
-               / max(per["adaptive_inverse"]["rms_error_final"], 1e-300)}
+                            "min_eig_P": float(cert.min_eig)}}
+    ratio = (per["no_inverse"]["rms_error_final"]
+             / max(per["adaptive_inverse"]["rms_error_final"], 1e-300))
     lines = [f"aircraft-state-tracking: 747 lateral, dead-zone half-width {deadzone} rad, "
              f"horizon {responses['fixed_nominal'].time[-1]:g} s",
              f"Lyapunov certificate P A_m + A_m' P = -I: {cert.status}, residual "
@@ -197,7 +197,7 @@ def run(t_final: float | None = None, deadzone: float = 0.05, **options: Any) ->
     for d, m in per.items():
         lines.append(f"{d:18s} {m['rms_error']:11.3e} {m['rms_error_final']:11.3e} "
                      f"{m['max_abs_v']:8.3f} {m['bounded']}")
-    lines.append(f"final-window RMS: no_inverse / adaptive_inverse = {payload['improvement']:.1f}")
+    lines.append(f"final-window RMS: no_inverse / adaptive_inverse = {ratio:.1f}")
 
     def plot(outdir: Path) -> list[Path]:
         return _plot(responses, Path(outdir), "aircraft_state_tracking")
