@@ -62,6 +62,7 @@ def closed_loop(
     *,
     nonlinearity: control.InputOutputSystem | None = None,
     inverse: control.InputOutputSystem | None = None,
+    allow_nonminimum_phase: bool = False,
     name: str = "mrac_loop",
 ) -> control.InterconnectedSystem:
     """Interconnect plant, actuator nonlinearity, (adaptive) inverse, controller and reference.
@@ -81,6 +82,9 @@ def closed_loop(
     inverse : control.InputOutputSystem, optional
         ``ud -> v`` (fixed inverse) or ``ud, thetaN -> v, omegaN, aN`` (adaptive inverse,
         e.g. ``blocks.adaptive_deadzone_inverse``); default ``v = ud``.
+    allow_nonminimum_phase : bool, default False
+        Output-tracking controllers (inputs ``e[i]``) cancel the plant zeros; a plant with
+        unstable transmission zeros is refused unless this is True.
     name : str
 
     Returns
@@ -93,7 +97,8 @@ def closed_loop(
     Raises
     ------
     ValueError
-        Inconsistent dimensions or sampling times, or a controller input no block provides.
+        Inconsistent dimensions or sampling times, a controller input no block provides, or
+        a non-minimum-phase plant under an output-tracking controller.
 
     Examples
     --------
@@ -114,6 +119,16 @@ def closed_loop(
     for blk in (controller, reference_model, nonlinearity, inverse):
         if blk is not None and not _same_dt(blk.dt, dt):
             raise ValueError(f"block {blk.name!r} has dt={blk.dt}, the plant dt={dt}")
+    if any(lab.startswith("e[") for lab in controller.input_labels) and not allow_nonminimum_phase:
+        from mrac.matching import unstable_zeros
+
+        bad = unstable_zeros(plant)
+        if bad.size:
+            raise ValueError(
+                f"plant is not minimum phase (transmission zeros {bad.tolist()}): an "
+                "output-tracking MRAC loop would cancel them and be internally unstable "
+                "(pass allow_nonminimum_phase=True to build it anyway)"
+            )
     P = labelled_plant(plant)
     blocks = [P, controller, reference_model]
     nl = nonlinearity if nonlinearity is not None else _identity(M, "v", "u", dt, "actuator")

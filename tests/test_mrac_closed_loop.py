@@ -93,6 +93,19 @@ def test_closed_loop_bad_inputs(plant):
         closed_loop(P, bad, xi.reference_model())
 
 
+def test_non_minimum_phase_plant_refused(plant):
+    from mrac import ldu_adaptive_controller
+
+    P, xi, K1, K2 = plant
+    Pnmp = aircraft_lateral(outputs=("p", "r"))
+    xin = interactor(Pnmp)
+    ctrl = ldu_adaptive_controller(xin, 5, [1, 1], inverse=False)
+    with pytest.raises(ValueError, match="not minimum phase"):
+        closed_loop(Pnmp, ctrl, xin.reference_model())
+    loop = closed_loop(Pnmp, ctrl, xin.reference_model(), allow_nonminimum_phase=True)
+    assert loop.noutputs > 0
+
+
 def test_fixed_step_rk4_order():
     errs = []
     for h in (0.1, 0.05):
