@@ -13,7 +13,7 @@ gradient increments with the admissible gains ``0 < Gamma_i < 2/d0_i``, ``0 < ga
 gamma_d < 2``; the bounds ``d0_i >= |d*_i|`` given to the controller are about twice the
 nominal ``|d*_i|`` (``d0 = (0.037, 0.05)``, so ``Gamma = 30`` on the inverse parameters and 1
 elsewhere are admissible).  Designs, dead-zones, projection box, nominal model (10 % low control
-effectiveness), commands and metrics are those of ``aircraft-mrac`` (see
+effectiveness), commands and metrics are those of ``aircraft-mrac`` (default horizon 120 s) (see
 :mod:`adaptctl.scenarios.aircraft_mrac`); the reference is scaled by ``1 - p = 1/W_m(1)``.
 
 The ZOH plant has sampling zeros near ``-0.94`` and ``-0.87``: inside the unit circle (the
@@ -32,9 +32,11 @@ from adaptctl.scenarios import Scenario, ScenarioResult
 from adaptctl.scenarios.aircraft_mrac import add_arguments, run_designs
 from adaptctl.scenarios.aircraft_mrac import simulation_problem as _problem
 
-__all__ = ["SCENARIO", "DT", "DISCRETE", "simulation_problem", "run"]
+__all__ = ["SCENARIO", "DT", "T_FINAL", "DISCRETE", "simulation_problem", "run"]
 
 DT = 0.5
+#: Default horizon (s): the discrete estimator sees one sample per 0.5 s, so it runs longer.
+T_FINAL = 120.0
 
 #: Settings of the discrete-time scenario (``d0`` in units of K_p: 1/s^2 * s^2).
 DISCRETE = dict(pole=0.5, amplitude=0.08, gamma_inverse=30.0, gamma=1.0, model_error=0.1,
@@ -57,7 +59,7 @@ def simulation_problem(t_final: float | None = None, design: str = "adaptive_inv
     >>> prob["sys"].dt, prob["timepts"].size
     (0.5, 3)
     """
-    return _problem(t_final, design, deadzone, DT, **options)
+    return _problem(T_FINAL if t_final is None else t_final, design, deadzone, DT, **options)
 
 
 def run(t_final: float | None = None, deadzone: float = 0.05, **options: Any) -> ScenarioResult:
@@ -68,7 +70,8 @@ def run(t_final: float | None = None, deadzone: float = 0.05, **options: Any) ->
     >>> SCENARIO.name
     'aircraft-mrac-discrete'
     """
-    return run_designs("aircraft-mrac-discrete", t_final, deadzone, DT, **options)
+    return run_designs("aircraft-mrac-discrete", T_FINAL if t_final is None else t_final,
+                       deadzone, DT, **options)
 
 
 SCENARIO = Scenario(
@@ -76,7 +79,7 @@ SCENARIO = Scenario(
     summary="747 lateral MRAC in discrete time (ZOH): LDU design with adaptive dead-zone inverses",
     run=run,
     add_arguments=add_arguments,
-    report_options={"t_final": 80.0},
+    report_options={"t_final": T_FINAL},
     papers="Tao & Burkholder (2011): eqs. (54)-(93), discrete-time version",
     order=21,
 )
