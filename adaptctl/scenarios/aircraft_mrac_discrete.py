@@ -4,7 +4,7 @@ The 747 lateral model with ``y = [psi, phi]`` is discretised by zero-order hold 
 ``dt = 0.5`` s (:func:`plants.aircraft_lateral`); its relative degrees become 1 and
 ``K_p = C B_d`` (``d* = (-0.018, 0.025)``).  A faster sampling makes ``K_p`` tiny (1e-3 at
 0.1 s), the matching gains ``K_p^-1`` huge and pushes the sampling zeros towards -1, so the
-surface commands ring; 0.5 s keeps ``max_abs_v`` near 0.36-0.47 rad.  The discrete-time LDU
+surface commands ring; 0.5 s keeps ``max_abs_v`` near 0.33-0.45 rad.  The discrete-time LDU
 design of Tao & Burkholder (2011), eqs. (63)-(93) with ``D`` the advance operator, uses the
 modified interactor
 ``xi_m = diag(z - p)``, ``p = exp(-0.5 dt)`` (so ``W_m = 1/(z - p)``, the sampled version of a
@@ -13,13 +13,14 @@ gradient increments with the admissible gains ``0 < Gamma_i < 2/d0_i``, ``0 < ga
 gamma_d < 2``; the bounds ``d0_i >= |d*_i|`` given to the controller are about twice the
 nominal ``|d*_i|`` (``d0 = (0.037, 0.05)``, so ``Gamma = 30`` on the inverse parameters and 1
 elsewhere are admissible).  Designs, dead-zones, projection box, nominal model (10 % low control
-effectiveness), commands and metrics are those of ``aircraft-mrac`` (default horizon 120 s) (see
+effectiveness), command shape and metrics are those of ``aircraft-mrac`` (default horizon
+120 s, command amplitude 0.06 rad) (see
 :mod:`adaptctl.scenarios.aircraft_mrac`); the reference is scaled by ``1 - p = 1/W_m(1)``.
 
 The ZOH plant has sampling zeros near ``-0.94`` and ``-0.87``: inside the unit circle (the
 design is admissible) but lightly damped, so the surface commands carry a decaying alternating
 component after each dead-zone crossing.  With the larger dead-zones the inverse adds up to
-0.1 rad to the commands (``max_abs_v`` 0.47 rad at width 0.1).
+0.1 rad to the commands (``max_abs_v`` 0.43-0.45 rad at width 0.1).
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ DT = 0.5
 T_FINAL = 120.0
 
 #: Settings of the discrete-time scenario (``d0`` in units of K_p: 1/s^2 * s^2).
-DISCRETE = dict(pole=0.5, amplitude=0.08, gamma_inverse=30.0, gamma=1.0, model_error=0.1,
+DISCRETE = dict(pole=0.5, amplitude=0.06, gamma_inverse=30.0, gamma=1.0, model_error=0.1,
                 d0=(0.037, 0.05))
 
 
