@@ -23,8 +23,9 @@ Choices (and why)
   periods of 12-27 s, zero mean, switched on smoothly (``(1 - exp(-t/3))^2``), so each
   surface changes sign every few seconds and the estimator sees both branches of each
   dead-zone.  ``r = a^2 y_desired`` because ``W_m(0) =
-  1/a^2``.  SPEC's ``1/(s + 1)^2`` with 0.2-0.4 rad commands asks for about 1.8 rad of surface;
-  this choice keeps ``max_abs_v`` near 0.36-0.40 rad, i.e. inside the 747's roughly +-0.4 rad.
+  1/a^2``.  The faster ``1/(s + 1)^2`` with 0.2-0.4 rad commands asks for about 1.8 rad of surface;
+  this choice keeps ``max_abs_v`` at 0.29-0.42 rad (the inverse adds up to the dead-zone
+  width), about the 747's +-0.4 rad.
 * Dead-zones ``m_r = m_l = 1``, ``b_r = -b_l = WIDTH`` (``--deadzone``, default 0.05 rad) on both
   surfaces; the inverse starts as the identity (``theta_N = [1, 0, 1, 0]``) inside the box
   ``0.5 <= m <= 2``, ``0 <= m b_r <= 0.3``, ``-0.3 <= m b_l <= 0``.
