@@ -1,4 +1,4 @@
-"""Scenarios ``aircraft-mrac`` and ``aircraft-mrac-discrete`` (SPEC §8)."""
+"""Scenarios ``aircraft-mrac`` and ``aircraft-mrac-discrete``: the three designs compared."""
 
 import json
 import subprocess

@@ -1,4 +1,4 @@
-"""Scenario ``aircraft-state-tracking`` (SPEC §8)."""
+"""Scenario ``aircraft-state-tracking``: state tracking with unknown (A, B) and dead-zones."""
 
 import json
 
