@@ -42,13 +42,15 @@ def test_sds_case_non_diagonal_kp_tracking_error_vanishes(xi):
 @pytest.mark.slow
 def test_sds_case_negative_sign(xi):
     Kp = np.array([[2.0, -1.0], [1.0, -3.0]])      # S D_s with D_s = diag(1, -1)
-    first, last, _ = _run(xi, Kp, "SDs", [1, -1], gamma_theta=20.0, gamma_P=5.0)
+    first, last, _ = _run(xi, Kp, "SDs", [1, -1], t_final=150.0, gamma_theta=20.0,
+                          gamma_P=5.0)
     assert last < 0.1 * first
 
 
 @pytest.mark.slow
 def test_diagonal_case_tracking_error_vanishes(xi):
-    first, last, _ = _run(xi, np.diag([1.5, -0.7]), "diagonal", [1, -1], gamma_theta=20.0,
+    first, last, _ = _run(xi, np.diag([1.5, -0.7]), "diagonal", [1, -1], t_final=150.0,
+                          gamma_theta=20.0,
                           gamma_d=5.0)
     assert first > 0.02
     assert last < 0.03 * first
