@@ -58,6 +58,7 @@ import numpy as np
 
 from adaptctl.scenarios import Scenario, ScenarioResult
 from analysis import interactor
+from analysis import simulate as fast_simulate
 from blocks import adaptive_deadzone_inverse, deadzone
 from mrac import (
     closed_loop,
@@ -222,7 +223,11 @@ def simulation_problem(t_final: float | None = None, design: str = "adaptive_inv
 def simulate(t_final: float | None = None, design: str = "adaptive_inverse",
              deadzone: float = 0.05, dt: float | None = None,
              **options: Any) -> control.TimeResponseData:
-    """Simulate one design with ``control.input_output_response``.
+    """Simulate one design.
+
+    The loop of :func:`simulation_problem` is integrated by :func:`analysis.simulate` (the same
+    solver settings as ``control.input_output_response``, with the block diagram compiled once;
+    the tests check both give the same response).
 
     Raises
     ------
@@ -233,8 +238,8 @@ def simulate(t_final: float | None = None, design: str = "adaptive_inverse",
     kwargs = {"solve_ivp_kwargs": prob["solve_ivp_kwargs"]} if "solve_ivp_kwargs" in prob else {}
     with np.errstate(all="ignore"):
         try:
-            resp = control.input_output_response(prob["sys"], prob["timepts"], prob["inputs"],
-                                                 prob["X0"], return_x=True, **kwargs)
+            resp = fast_simulate(prob["sys"], prob["timepts"], prob["inputs"], prob["X0"],
+                                 **kwargs)
         except RuntimeError as exc:
             raise ValueError(f"aircraft {design} simulation failed: {exc}") from exc
     check_finite(resp, prob["sys"].name)

@@ -46,6 +46,7 @@ from adaptctl.scenarios.aircraft_mrac import (
     reference,
 )
 from analysis import lyapunov_certificate
+from analysis import simulate as fast_simulate
 from blocks import adaptive_deadzone_inverse, deadzone
 from mrac import (
     closed_loop,
@@ -147,13 +148,13 @@ def simulation_problem(t_final: float | None = None, design: str = "adaptive_inv
 
 def simulate(t_final: float | None = None, design: str = "adaptive_inverse",
              deadzone: float = 0.05, **options: Any) -> control.TimeResponseData:
-    """Simulate one design; a diverged simulation raises ``ValueError``."""
+    """Simulate one design with :func:`analysis.simulate` (the compiled equivalent of
+    ``control.input_output_response``); a diverged simulation raises ``ValueError``."""
     prob = simulation_problem(t_final, design, deadzone, **options)
     with np.errstate(all="ignore"):
         try:
-            resp = control.input_output_response(prob["sys"], prob["timepts"], prob["inputs"],
-                                                 prob["X0"], return_x=True,
-                                                 solve_ivp_kwargs=prob["solve_ivp_kwargs"])
+            resp = fast_simulate(prob["sys"], prob["timepts"], prob["inputs"], prob["X0"],
+                                 solve_ivp_kwargs=prob["solve_ivp_kwargs"])
         except RuntimeError as exc:
             raise ValueError(f"aircraft state-tracking {design} failed: {exc}") from exc
     check_finite(resp, prob["sys"].name)
