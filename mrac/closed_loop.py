@@ -190,8 +190,9 @@ def simulate_loop(
     step: float | None = None,
     rtol: float = 1e-6,
     atol: float = 1e-8,
+    engine: str = "compiled",
 ) -> control.TimeResponseData:
-    """Simulate a closed loop of :func:`closed_loop` with ``control.input_output_response``.
+    """Simulate a closed loop of :func:`closed_loop`.
 
     Parameters
     ----------
@@ -208,6 +209,9 @@ def simulate_loop(
         Continuous time: integrate with :class:`mrac.FixedStepRK4` of this step (recommended
         with adaptive dead-zone inverses, see :mod:`mrac.integrators`); default ``RK45`` with
         ``rtol``, ``atol``.
+    engine : {"compiled", "python-control"}, default "compiled"
+        :func:`analysis.simulate` (the interconnection compiled once, same solver settings) or
+        ``control.input_output_response``.
 
     Returns
     -------
@@ -235,9 +239,15 @@ def simulate_loop(
         opts = rk4_options(step) if step else dict(method="RK45", rtol=rtol, atol=atol)
         kwargs = dict(solve_ivp_kwargs=opts)
     inputs = np.vstack([r, w]) if w.size else r
+    if engine == "compiled":
+        from analysis import simulate as run
+    elif engine == "python-control":
+        run = control.input_output_response
+    else:
+        raise ValueError(f"engine must be 'compiled' or 'python-control', got {engine!r}")
     with np.errstate(all="ignore"):
         try:
-            resp = control.input_output_response(loop, timepts, inputs, X0, **kwargs)
+            resp = run(loop, timepts, inputs, X0, **kwargs)
         except RuntimeError as exc:  # solver failure
             raise ValueError(f"simulation of {loop.name!r} failed: {exc}") from exc
     check_finite(resp, loop.name)

@@ -80,6 +80,21 @@ def test_loop_signals_and_composition(plant):
     assert np.abs(resp.outputs).max() > 1e-6           # the gust moves the aircraft
 
 
+def test_engines_agree(plant):
+    P, xi, K1, K2 = plant
+    ctrl = known_plant_inverse_controller(xi, K1, K2, gamma=300.0, filter=[1, 10, 25])
+    loop = closed_loop(P, ctrl, xi.reference_model(),
+                       nonlinearity=deadzone([1.0] * 2, [1.0] * 2, [0.05] * 2, [-0.05] * 2),
+                       inverse=adaptive_deadzone_inverse(2))
+    T = np.arange(0, 5.0 + 1e-9, 0.05)
+    r = 0.02 * np.vstack([np.sin(0.4 * T), np.sin(0.3 * T + 1)])
+    a = simulate_loop(loop, T, r, step=0.02)
+    b = simulate_loop(loop, T, r, step=0.02, engine="python-control")
+    np.testing.assert_allclose(a.outputs, b.outputs, atol=1e-12)
+    with pytest.raises(ValueError, match="engine"):
+        simulate_loop(loop, T, r, engine="magic")
+
+
 def test_closed_loop_bad_inputs(plant):
     P, xi, K1, K2 = plant
     Pd = aircraft_lateral(outputs=("psi", "phi"), dt=0.5)
