@@ -118,7 +118,6 @@ def test_error_equation_and_lyapunov_derivative_pointwise(model, design):
     assert checked >= 10
 
 
-@pytest.mark.slow
 def test_lyapunov_function_non_increasing_along_trajectory(model):
     """Adaptation on, d_N = 0 (b* = 0, break-point estimates held at 0 by the box)."""
     P, A, B, C, Am, Bm = model
