@@ -20,8 +20,8 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	touch $@ $(DEMO_STAMP)
 
 demo: $(DEMO_STAMP)
-	$(BIN)/adaptctl report report
-	@echo "Report written to $(CURDIR)/report/index.html"
+	@$(BIN)/adaptctl report report; status=$$?; \
+	echo "Report written to $(CURDIR)/report/index.html"; exit $$status
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not slow and not browser"

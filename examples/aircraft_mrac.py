@@ -45,4 +45,5 @@ for ax, names in zip(axes, panels, strict=True):
 axes[-1].set_xlabel("t [s]")
 path = os.path.join(os.environ.get("ADAPTCTL_EXAMPLE_OUTDIR") or tempfile.mkdtemp(), "mrac.png")
 fig.savefig(path)
-print(f"tracking error RMS {np.sqrt(np.mean(res.outputs[4:6] ** 2)):.3g} rad; figure: {path}")
+e = res.outputs[[loop.output_labels.index(f"e[{i}]") for i in range(2)]]
+print(f"tracking error RMS {np.sqrt(np.mean(e**2)):.3g} rad; figure: {path}")
