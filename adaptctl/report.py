@@ -371,7 +371,8 @@ def render_report(
     per_scenario = {
         n: scenario_options(available[n], t_final, (options or {}).get(n)) for n in selected
     }
-    outdir = Path(outdir)
+    # absolute, so that plot functions may return paths built from the directory they are given
+    outdir = Path(outdir).resolve()
     outdir.mkdir(parents=True, exist_ok=True)
 
     records = []

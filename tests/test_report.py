@@ -244,6 +244,16 @@ def test_scenario_options_layering(tiny):
             scenario_options(tiny["lag"], t_final=bad)
 
 
+def test_relative_report_directory(tiny, tmp_path, monkeypatch):
+    # `make demo` passes a relative directory; plot functions return paths built from it
+    monkeypatch.chdir(tmp_path)
+    report = render_report("report", t_final=1.0, names=["lag"], progress=False)
+    assert report.ok, [r.error for r in report.records]
+    assert (tmp_path / "report" / "lag" / "step_response.png").is_file()
+    data = json.loads((tmp_path / "report" / "metrics.json").read_text())
+    assert data["scenarios"]["lag"]["plots"] == ["lag/step_response.png"]
+
+
 def test_tiny_report(tiny, tmp_path):
     report = render_report(tmp_path, t_final=2.0, options={"lag": {"gain": 3.0}},
                            progress=False)
