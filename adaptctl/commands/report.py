@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 import adaptctl.scenarios as registry
-from adaptctl.commands.run import positive_float
+from adaptctl.argtypes import positive_float
 from adaptctl.report import render_report
 
 _EPILOG = """\

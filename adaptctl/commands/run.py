@@ -6,18 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
+from adaptctl.argtypes import positive_float
 from adaptctl.scenarios import scenarios
-
-
-def positive_float(text: str) -> float:
-    """argparse type: a finite float > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
-    return value
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -56,6 +56,7 @@ from typing import Any
 import control
 import numpy as np
 
+from adaptctl.argtypes import positive_float_up_to
 from adaptctl.scenarios import Scenario, ScenarioResult
 from analysis import interactor
 from analysis import simulate as fast_simulate
@@ -365,14 +366,7 @@ def _plot(responses: dict[str, control.TimeResponseData], outdir: Path,
     return paths
 
 
-def _width(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (np.isfinite(value) and 0 < value <= 0.3):
-        raise argparse.ArgumentTypeError(f"dead-zone width must be in (0, 0.3] rad, got {text}")
-    return value
+_width = positive_float_up_to(0.3, "dead-zone width (rad)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

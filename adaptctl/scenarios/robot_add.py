@@ -49,6 +49,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.integrate import trapezoid
 
+from adaptctl.argtypes import positive_float
 from adaptctl.scenarios import Scenario, ScenarioResult
 from analysis import l2_gain
 from mrac.robot_control import THESIS_ROBOT_GAINS, robot_closed_loop
@@ -293,19 +294,9 @@ def _plot(mains: dict[str, control.TimeResponseData], outdir: Path, gamma: float
     return paths
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (np.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
-    return value
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """``--gamma G``: attenuation level of the ADD controller."""
-    parser.add_argument("--gamma", type=_positive_float, default=THESIS_ROBOT_GAINS["gamma"],
+    parser.add_argument("--gamma", type=positive_float, default=THESIS_ROBOT_GAINS["gamma"],
                         metavar="G", help="ADD attenuation level gamma > 0 (default 0.1)")
 
 
