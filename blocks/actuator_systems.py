@@ -137,24 +137,33 @@ def _static(outfcn, inputs, outputs, dt, name) -> control.NonlinearIOSystem:
     )
 
 
-def _adaptive_static(fun, channels, n_params, m_min, dt, name) -> control.NonlinearIOSystem:
-    """Memoryless adaptive inverse from ``fun(ud, theta(M, p), m_min) -> (v, omega, a)``."""
-    channels = _check_channels(channels)
-    m_min = check_m_min(m_min)
+def _inverse_signals(channels, n_params, theta=None):
+    """Signals of a fixed (``theta`` of shape ``(M, p)``) or adaptive (``theta=None``) inverse.
+
+    Returns ``(inputs, outputs, theta_of_u, out_of)``: the signal names, the parameters in use at
+    input vector ``u`` (``theta`` or the estimates ``thetaN``) and ``out_of(v, omega, a)``, the
+    output vector (``v``, or ``v``, ``omegaN``, ``aN`` stacked channel-major).
+    """
+    if theta is not None:
+        def theta_of_u(u):
+            return theta
+
+        def out_of(v, omega, a):
+            return v
+
+        return channel_names("ud", channels), channel_names("v", channels), theta_of_u, out_of
+
     names = adaptive_signal_names(channels, n_params)
     shape = (channels, n_params)
 
-    def outfcn(t, x, u, params):
-        v, omega, a = fun(u[:channels], u[channels:].reshape(shape), m_min)
+    def theta_of_u(u):
+        return u[channels:].reshape(shape)
+
+    def out_of(v, omega, a):
         return np.concatenate((v, omega.reshape(-1), a))
 
-    return _static(
-        outfcn,
-        names["ud"] + names["thetaN"],
-        names["v"] + names["omegaN"] + names["aN"],
-        dt,
-        name,
-    )
+    return (names["ud"] + names["thetaN"], names["v"] + names["omegaN"] + names["aN"],
+            theta_of_u, out_of)
 
 
 # --------------------------------------------------------------------------------- dead-zone
@@ -203,6 +212,16 @@ def deadzone(
     return _static(outfcn, channel_names("v", channels), channel_names("u", channels), dt, name)
 
 
+def _deadzone_inverse_system(channels, theta, m_min, dt, name) -> control.NonlinearIOSystem:
+    """Shared body of the fixed and adaptive dead-zone inverses (see :func:`_inverse_signals`)."""
+    inputs, outputs, theta_of_u, out_of = _inverse_signals(channels, DZ_PARAMS, theta)
+
+    def outfcn(t, x, u, params):
+        return out_of(*deadzone_inverse_regressor(u[:channels], theta_of_u(u), m_min))
+
+    return _static(outfcn, inputs, outputs, dt, name)
+
+
 def deadzone_inverse(
     mr: ArrayLike, ml: ArrayLike, br: ArrayLike, bl: ArrayLike, *, dt: float = 0,
     name: str = "deadzone_inverse",
@@ -233,13 +252,8 @@ def deadzone_inverse(
     1.0
     """
     mr, ml, br, bl = validate_deadzone(mr, ml, br, bl)
-    channels = mr.size
     theta = np.stack([mr, mr * br, ml, ml * bl], axis=-1)
-
-    def outfcn(t, x, u, params):
-        return deadzone_inverse_regressor(u, theta, _TINY)[0]
-
-    return _static(outfcn, channel_names("ud", channels), channel_names("v", channels), dt, name)
+    return _deadzone_inverse_system(mr.size, theta, _TINY, dt, name)
 
 
 def adaptive_deadzone_inverse(
@@ -276,7 +290,7 @@ def adaptive_deadzone_inverse(
     >>> inv.output(0, [], [1.0, 2.0, 1.0, 1.0, -0.5])  # v, omegaN[0..3], aN
     array([ 1.,  1., -1.,  0., -0.,  0.])
     """
-    return _adaptive_static(deadzone_inverse_regressor, channels, DZ_PARAMS, m_min, dt, name)
+    return _deadzone_inverse_system(_check_channels(channels), None, check_m_min(m_min), dt, name)
 
 
 def _nonlinear(updfcn, outfcn, inputs, outputs, states, dt, name, x0) -> control.NonlinearIOSystem:
@@ -356,12 +370,15 @@ def backlash(
     )
 
 
-def _backlash_inverse_system(theta_of_u, inputs, outputs, out_of, channels, m_min, dt, tau,
-                             name, u0):
-    """Shared body of the fixed and adaptive backlash inverses."""
+def _backlash_inverse_system(channels, theta, m_min, dt, tau, name, u0):
+    """Shared body of the fixed and adaptive backlash inverses (see :func:`_inverse_signals`)."""
+    inputs, outputs, theta_of_u, out_of = _inverse_signals(channels, BL_PARAMS, theta)
+    dt = check_dt(dt)
+    tau = check_tau(tau)
+    u0 = channel_array("u0", u0, channels)
     if dt == 0:
         def outfcn(t, x, u, params):
-            return out_of(u, *backlash_inverse_regressor(u[:channels], x, theta_of_u(u), m_min))
+            return out_of(*backlash_inverse_regressor(u[:channels], x, theta_of_u(u), m_min)[:3])
 
         def updfcn(t, x, u, params):
             return (u[:channels] - x) / tau
@@ -373,7 +390,7 @@ def _backlash_inverse_system(theta_of_u, inputs, outputs, out_of, channels, m_mi
             res = backlash_inverse_regressor(
                 u[:channels], x[:channels], theta_of_u(u), m_min, x[channels:]
             )
-            return out_of(u, *res)
+            return out_of(*res[:3])
 
         def updfcn(t, x, u, params):
             ud = u[:channels]
@@ -426,16 +443,8 @@ def backlash_inverse(
     array([ 0. ,  1. ,  0.8,  0.8, -0.3])
     """
     m, cr, cl = validate_backlash(m, cr, cl)
-    channels = m.size
     theta = np.stack([m, m * cr, m * cl], axis=-1)
-
-    def out_of(u, v, omega, a, sigma):
-        return v
-
-    return _backlash_inverse_system(
-        lambda u: theta, channel_names("ud", channels), channel_names("v", channels), out_of,
-        channels, _TINY, check_dt(dt), check_tau(tau), name, channel_array("u0", u0, channels),
-    )
+    return _backlash_inverse_system(m.size, theta, _TINY, dt, tau, name, u0)
 
 
 def adaptive_backlash_inverse(
@@ -474,21 +483,8 @@ def adaptive_backlash_inverse(
     >>> inv.output(0, [0.0, 0.0], [1.0, 2.0, 1.0, -1.0])  # v, omegaN[0..2], aN
     array([ 1.,  1., -1., -0.,  0.])
     """
-    channels = _check_channels(channels)
-    m_min = check_m_min(m_min)
-    names = adaptive_signal_names(channels, BL_PARAMS)
-    shape = (channels, BL_PARAMS)
-
-    def theta_of_u(u):
-        return u[channels:].reshape(shape)
-
-    def out_of(u, v, omega, a, sigma):
-        return np.concatenate((v, omega.reshape(-1), a))
-
     return _backlash_inverse_system(
-        theta_of_u, names["ud"] + names["thetaN"], names["v"] + names["omegaN"] + names["aN"],
-        out_of, channels, m_min, check_dt(dt), check_tau(tau), name,
-        channel_array("u0", u0, channels),
+        _check_channels(channels), None, check_m_min(m_min), dt, tau, name, u0
     )
 
 
@@ -550,21 +546,21 @@ def hysteresis(
     )
 
 
-def _hysteresis_inverse_system(theta_of_u, inputs, outputs, out_of, channels, m_min, dt, tau,
-                               name, q0):
-    def outfcn(t, x, u, params):
-        return out_of(u, *hysteresis_inverse_regressor(u[:channels], x, theta_of_u(u), m_min))
+def _hysteresis_inverse_system(channels, theta, m_min, dt, tau, name, q0):
+    """Shared body of the fixed and adaptive hysteresis inverses (see :func:`_inverse_signals`)."""
+    inputs, outputs, theta_of_u, out_of = _inverse_signals(channels, HY_PARAMS, theta)
+    dt = check_dt(dt)
+    tau = check_tau(tau)
 
-    if dt == 0:
-        def updfcn(t, x, u, params):
-            return (hysteresis_inverse_regressor(u[:channels], x, theta_of_u(u), m_min)[3]
-                    - x) / tau
-    else:
-        def updfcn(t, x, u, params):
-            return hysteresis_inverse_regressor(u[:channels], x, theta_of_u(u), m_min)[3]
+    def memory(x, u):
+        return hysteresis_inverse_regressor(u[:channels], x, theta_of_u(u), m_min)[3]
+
+    def outfcn(t, x, u, params):
+        return out_of(*hysteresis_inverse_regressor(u[:channels], x, theta_of_u(u), m_min)[:3])
 
     return _nonlinear(
-        updfcn, outfcn, inputs, outputs, channel_names("q_hat", channels), dt, name, q0
+        _memory_dynamics(memory, dt, tau), outfcn, inputs, outputs,
+        channel_names("q_hat", channels), dt, name, channel_array("q0", q0, channels),
     )
 
 
@@ -606,16 +602,8 @@ def hysteresis_inverse(
     array([0. , 1.5, 1. , 0.5])
     """
     m, mt, cr, cl = validate_hysteresis(m, mt, cr, cl)
-    channels = m.size
     theta = np.stack([m, m * cr, m * cl, mt], axis=-1)
-
-    def out_of(u, v, omega, a, q):
-        return v
-
-    return _hysteresis_inverse_system(
-        lambda u: theta, channel_names("ud", channels), channel_names("v", channels), out_of,
-        channels, _TINY, check_dt(dt), check_tau(tau), name, channel_array("q0", q0, channels),
-    )
+    return _hysteresis_inverse_system(m.size, theta, _TINY, dt, tau, name, q0)
 
 
 def adaptive_hysteresis_inverse(
@@ -656,19 +644,6 @@ def adaptive_hysteresis_inverse(
     >>> inv.output(0, [0.0], [0.25, 1.0, 0.5, -0.5, 0.5])  # inner segment: v = ud/mt
     array([ 0.5,  0. , -0. , -0. ,  0.5,  0. ])
     """
-    channels = _check_channels(channels)
-    m_min = check_m_min(m_min)
-    names = adaptive_signal_names(channels, HY_PARAMS)
-    shape = (channels, HY_PARAMS)
-
-    def theta_of_u(u):
-        return u[channels:].reshape(shape)
-
-    def out_of(u, v, omega, a, q):
-        return np.concatenate((v, omega.reshape(-1), a))
-
     return _hysteresis_inverse_system(
-        theta_of_u, names["ud"] + names["thetaN"], names["v"] + names["omegaN"] + names["aN"],
-        out_of, channels, m_min, check_dt(dt), check_tau(tau), name,
-        channel_array("q0", q0, channels),
+        _check_channels(channels), None, check_m_min(m_min), dt, tau, name, q0
     )
