@@ -8,7 +8,10 @@ __all__ = [
     "DEFAULT_M_MIN",
     "DEFAULT_TAU",
     "channel_array",
+    "channel_arrays",
     "resolve_channels",
+    "check_scalars",
+    "check_crossings",
     "check_positive",
     "check_m_min",
     "check_dt",
@@ -67,6 +70,32 @@ def resolve_channels(**params) -> int:
                 "lengths of the per-channel parameters"
             )
     return 1 if channels is None else channels
+
+
+def channel_arrays(channels: int | None = None, **params) -> tuple[np.ndarray, ...]:
+    """:func:`channel_array` of every keyword parameter, in order, with a common channel count.
+
+    The count is ``channels`` if given, else :func:`resolve_channels` of the parameters.
+    """
+    if channels is None:
+        channels = resolve_channels(**params)
+    return tuple(channel_array(key, value, channels) for key, value in params.items())
+
+
+def check_scalars(kind: str, **params) -> None:
+    """Raise ``ValueError`` naming the first parameter of a one-channel ``kind`` not a scalar."""
+    for name, value in params.items():
+        if np.ndim(value) != 0:
+            raise ValueError(f"parameter {name} of {kind} must be a scalar, got {value!r}")
+
+
+def check_crossings(cr: np.ndarray, cl: np.ndarray) -> None:
+    """Raise ``ValueError`` unless the right crossing ``cr`` exceeds the left one ``cl``."""
+    if np.any(cr <= cl):
+        raise ValueError(
+            f"parameter cr (right crossing) must exceed cl (left crossing), got cr={cr.tolist()}"
+            f", cl={cl.tolist()}"
+        )
 
 
 def check_positive(name: str, arr: np.ndarray, strict: bool = True) -> None:

@@ -54,10 +54,11 @@ from numpy.typing import ArrayLike
 
 from blocks._params import (
     DEFAULT_M_MIN,
-    channel_array,
+    channel_arrays,
+    check_crossings,
     check_m_min,
     check_positive,
-    resolve_channels,
+    check_scalars,
     stack_last,
 )
 
@@ -87,17 +88,9 @@ def validate_backlash(m, cr, cl, channels: int | None = None):
     >>> validate_backlash(1.0, [0.1, 0.2], -0.1)[1]
     array([0.1, 0.2])
     """
-    if channels is None:
-        channels = resolve_channels(m=m, cr=cr, cl=cl)
-    m_a = channel_array("m", m, channels)
-    cr_a = channel_array("cr", cr, channels)
-    cl_a = channel_array("cl", cl, channels)
+    m_a, cr_a, cl_a = channel_arrays(channels, m=m, cr=cr, cl=cl)
     check_positive("m", m_a)
-    if np.any(cr_a <= cl_a):
-        raise ValueError(
-            f"parameter cr (right crossing) must exceed cl (left crossing), got cr={cr_a.tolist()}"
-            f", cl={cl_a.tolist()}"
-        )
+    check_crossings(cr_a, cl_a)
     return m_a, cr_a, cl_a
 
 
@@ -223,9 +216,7 @@ class Backlash:
     n_params = N_PARAMS
 
     def __init__(self, m: float, cr: float, cl: float) -> None:
-        for name, value in (("m", m), ("cr", cr), ("cl", cl)):
-            if np.ndim(value) != 0:
-                raise ValueError(f"parameter {name} of Backlash must be a scalar, got {value!r}")
+        check_scalars("Backlash", m=m, cr=cr, cl=cl)
         m_a, cr_a, cl_a = validate_backlash(m, cr, cl, channels=1)
         self.m, self.cr, self.cl = float(m_a[0]), float(cr_a[0]), float(cl_a[0])
 

@@ -47,10 +47,10 @@ from numpy.typing import ArrayLike
 
 from blocks._params import (
     DEFAULT_M_MIN,
-    channel_array,
+    channel_arrays,
     check_m_min,
     check_positive,
-    resolve_channels,
+    check_scalars,
     stack_last,
 )
 
@@ -85,12 +85,7 @@ def validate_deadzone(mr, ml, br, bl, channels: int | None = None):
     ...
     ValueError: parameter br (right break point) must be >= 0, got [-0.1]
     """
-    if channels is None:
-        channels = resolve_channels(mr=mr, ml=ml, br=br, bl=bl)
-    mr_a = channel_array("mr", mr, channels)
-    ml_a = channel_array("ml", ml, channels)
-    br_a = channel_array("br", br, channels)
-    bl_a = channel_array("bl", bl, channels)
+    mr_a, ml_a, br_a, bl_a = channel_arrays(channels, mr=mr, ml=ml, br=br, bl=bl)
     check_positive("mr", mr_a)
     check_positive("ml", ml_a)
     if np.any(br_a < 0):
@@ -221,9 +216,7 @@ class DeadZone:
     n_params = N_PARAMS
 
     def __init__(self, mr: float, ml: float, br: float, bl: float) -> None:
-        for name, value in (("mr", mr), ("ml", ml), ("br", br), ("bl", bl)):
-            if np.ndim(value) != 0:
-                raise ValueError(f"parameter {name} of DeadZone must be a scalar, got {value!r}")
+        check_scalars("DeadZone", mr=mr, ml=ml, br=br, bl=bl)
         mr_a, ml_a, br_a, bl_a = validate_deadzone(mr, ml, br, bl, channels=1)
         self.mr, self.ml, self.br, self.bl = (float(mr_a[0]), float(ml_a[0]), float(br_a[0]),
                                               float(bl_a[0]))

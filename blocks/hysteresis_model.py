@@ -53,10 +53,11 @@ from numpy.typing import ArrayLike
 
 from blocks._params import (
     DEFAULT_M_MIN,
-    channel_array,
+    channel_arrays,
+    check_crossings,
     check_m_min,
     check_positive,
-    resolve_channels,
+    check_scalars,
     stack_last,
 )
 
@@ -88,23 +89,14 @@ def validate_hysteresis(m, mt, cr, cl, channels: int | None = None):
     >>> validate_hysteresis(1.0, 0.5, 0.1, -0.1)[1]
     array([0.5])
     """
-    if channels is None:
-        channels = resolve_channels(m=m, mt=mt, cr=cr, cl=cl)
-    m_a = channel_array("m", m, channels)
-    mt_a = channel_array("mt", mt, channels)
-    cr_a = channel_array("cr", cr, channels)
-    cl_a = channel_array("cl", cl, channels)
+    m_a, mt_a, cr_a, cl_a = channel_arrays(channels, m=m, mt=mt, cr=cr, cl=cl)
     check_positive("m", m_a)
     check_positive("mt", mt_a)
     if np.any(mt_a >= m_a):
         raise ValueError(
             f"parameter mt (inner slope) must be below m, got mt={mt_a.tolist()}, m={m_a.tolist()}"
         )
-    if np.any(cr_a <= cl_a):
-        raise ValueError(
-            f"parameter cr (right crossing) must exceed cl (left crossing), got cr={cr_a.tolist()}"
-            f", cl={cl_a.tolist()}"
-        )
+    check_crossings(cr_a, cl_a)
     return m_a, mt_a, cr_a, cl_a
 
 
@@ -250,11 +242,7 @@ class Hysteresis:
     n_params = N_PARAMS
 
     def __init__(self, m: float, mt: float, cr: float, cl: float) -> None:
-        for name, value in (("m", m), ("mt", mt), ("cr", cr), ("cl", cl)):
-            if np.ndim(value) != 0:
-                raise ValueError(
-                    f"parameter {name} of Hysteresis must be a scalar, got {value!r}"
-                )
+        check_scalars("Hysteresis", m=m, mt=mt, cr=cr, cl=cl)
         m_a, mt_a, cr_a, cl_a = validate_hysteresis(m, mt, cr, cl, channels=1)
         self.m, self.mt = float(m_a[0]), float(mt_a[0])
         self.cr, self.cl = float(cr_a[0]), float(cl_a[0])
