@@ -412,19 +412,12 @@ def brl_matrix(
     >>> bool(np.max(np.linalg.eigvalsh(M)) < 0)
     True
     """
-    m, p = B.shape[1], C.shape[0]
-    if discrete:
-        E = A - np.eye(A.shape[0])
-        top = [_stein(E, P), A.T @ P @ B, C.T]
-        mid = [B.T @ P @ A, B.T @ P @ B - gamma * np.eye(m), D.T]
-    else:
-        top = [A.T @ P + P @ A, P @ B, C.T]
-        mid = [B.T @ P, -gamma * np.eye(m), D.T]
-    M = np.block([top, mid, [C, D, -gamma * np.eye(p)]])
+    M = np.block(_brl_blocks(A, B, C, D, P, gamma, discrete))
     return (M + M.T) / 2
 
 
-def _brl_expr(A, B, C, D, P, gamma, discrete):
+def _brl_blocks(A, B, C, D, P, gamma, discrete) -> list[list]:
+    """Block rows of the bounded-real-lemma matrix, for numeric or cvxpy ``P`` and ``gamma``."""
     m, p = B.shape[1], C.shape[0]
     if discrete:
         E = A - np.eye(A.shape[0])
@@ -433,7 +426,11 @@ def _brl_expr(A, B, C, D, P, gamma, discrete):
     else:
         top = [A.T @ P + P @ A, P @ B, C.T]
         mid = [B.T @ P, -gamma * np.eye(m), D.T]
-    M = cp.bmat([top, mid, [C, D, -gamma * np.eye(p)]])
+    return [top, mid, [C, D, -gamma * np.eye(p)]]
+
+
+def _brl_expr(A, B, C, D, P, gamma, discrete):
+    M = cp.bmat(_brl_blocks(A, B, C, D, P, gamma, discrete))
     return (M + M.T) / 2
 
 

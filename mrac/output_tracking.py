@@ -217,14 +217,7 @@ class OutputTrackingLaw:
         self.law_gain = row_gain[self.row_of] * self.gT_cat
         # ---- input layout
         n, p = structure.n, structure.p
-        self.inputs = ([f"e[{i}]" for i in range(M)] + [f"x[{j}]" for j in range(n)]
-                       + [f"r[{i}]" for i in range(M)])
-        if structure.inverse:
-            self.inputs += [f"omegaN[{k}]" for k in range(M * p)] + [f"aN[{i}]" for i in range(M)]
-        self.outputs = [f"ud[{i}]" for i in range(M)]
-        if structure.inverse:
-            self.outputs += [f"thetaN[{k}]" for k in range(M * p)]
-        self.outputs += [f"eps[{i}]" for i in range(M)]
+        self.inputs, self.outputs = structure.controller_signals("e", M, "eps")
         self._in_e = slice(0, M)
         self._in_x = slice(M, M + n)
         self._in_r = slice(M + n, 2 * M + n)

@@ -115,14 +115,7 @@ class StateTrackingLaw:
         self.row_of = structure.row_of
         self.law_gain = self.signs[self.row_of] * self.gT_cat
         n, M, p = structure.n, structure.M, structure.p
-        self.inputs = ([f"ex[{j}]" for j in range(n)] + [f"x[{j}]" for j in range(n)]
-                       + [f"r[{i}]" for i in range(M)])
-        if structure.inverse:
-            self.inputs += [f"omegaN[{k}]" for k in range(M * p)] + [f"aN[{i}]" for i in range(M)]
-        self.outputs = [f"ud[{i}]" for i in range(M)]
-        if structure.inverse:
-            self.outputs += [f"thetaN[{k}]" for k in range(M * p)]
-        self.outputs += [f"ebar[{i}]" for i in range(M)]
+        self.inputs, self.outputs = structure.controller_signals("ex", n, "ebar")
         self.state_names = [f"Theta[{k}]" for k in range(self.n_theta)]
         self._ex = slice(0, n)
         self._x = slice(n, 2 * n)

@@ -162,6 +162,25 @@ class RowStructure:
         """Split the concatenated parameter vector into ``Theta_i``."""
         return [theta[o:o + q] for o, q in zip(self.offsets, self.sizes, strict=True)]
 
+    def controller_signals(
+        self, error: str, n_error: int, estimation_error: str
+    ) -> tuple[list[str], list[str]]:
+        """Input and output names of a controller of this structure.
+
+        Inputs: ``error[0..n_error-1]``, ``x[j]``, ``r[i]`` and, with an inverse,
+        ``omegaN[k]``, ``aN[i]``.  Outputs: ``ud[i]``, with an inverse ``thetaN[k]``, then
+        ``estimation_error[i]``.
+        """
+        n, M, p = self.n, self.M, self.p
+        inputs = ([f"{error}[{i}]" for i in range(n_error)] + [f"x[{j}]" for j in range(n)]
+                  + [f"r[{i}]" for i in range(M)])
+        outputs = [f"ud[{i}]" for i in range(M)]
+        if self.inverse:
+            inputs += [f"omegaN[{k}]" for k in range(M * p)] + [f"aN[{i}]" for i in range(M)]
+            outputs += [f"thetaN[{k}]" for k in range(M * p)]
+        outputs += [f"{estimation_error}[{i}]" for i in range(M)]
+        return inputs, outputs
+
     def labels(self) -> list[str]:
         """Human-readable labels of every parameter (``Theta1[thetaN0]`` ...)."""
         out = []
