@@ -283,7 +283,7 @@ def constraint_jacobian_rate(
 
 
 def _wrap(angle: float) -> float:
-    return float(np.arctan2(np.sin(angle), np.cos(angle)))
+    return math.atan2(math.sin(angle), math.cos(angle))
 
 
 def passive_angles(
@@ -322,36 +322,40 @@ def passive_angles(
         raise ValueError(f"qa must have length 2 (q1, q2), got shape {qa.shape}")
     if branch not in (1, -1):
         raise ValueError(f"branch must be 1 or -1, got {branch!r}")
-    q1, q2 = qa
+    return np.array(_passive(float(qa[0]), float(qa[1]), p, branch))
+
+
+def _passive(q1: float, q2: float, p: FiveBarParameters, branch: int) -> tuple[float, float]:
+    """:func:`passive_angles` on Python floats (no validation of ``branch``): the hot path."""
     l1, l2, l3, l4 = p.l
-    ax, ay = l1 * np.cos(q1), l1 * np.sin(q1)
-    bx, by = p.d + l2 * np.cos(q2), l2 * np.sin(q2)
+    ax, ay = l1 * math.cos(q1), l1 * math.sin(q1)
+    bx, by = p.d + l2 * math.cos(q2), l2 * math.sin(q2)
     ex, ey = bx - ax, by - ay
-    dist = float(np.hypot(ex, ey))
+    dist = math.hypot(ex, ey)
     if dist == 0.0:
         raise SingularConfigurationError(
-            f"elbows coincide at qa={qa.tolist()}: the passive angles are undetermined"
+            f"elbows coincide at qa={[q1, q2]}: the passive angles are undetermined"
         )
     a = (l3**2 - l4**2 + dist**2) / (2.0 * dist)
     h2 = l3**2 - a**2
     if h2 < 0:
         raise SingularConfigurationError(
-            f"the loop cannot close at qa={qa.tolist()}: elbow distance {dist:.6g} m outside "
+            f"the loop cannot close at qa={[q1, q2]}: elbow distance {dist:.6g} m outside "
             f"[{abs(l3 - l4):.6g}, {l3 + l4:.6g}]"
         )
-    h = np.sqrt(h2)
+    h = math.sqrt(h2)
     # sin of the angle between links 3 and 4 is h * dist / (l3 * l4)
     if h * dist / (l3 * l4) < SINGULAR_TOL:
         raise SingularConfigurationError(
-            f"links 3 and 4 are aligned at qa={qa.tolist()} "
+            f"links 3 and 4 are aligned at qa={[q1, q2]} "
             f"(|sin(q1+q3-q2-q4)| = {h * dist / (l3 * l4):.3g}): the reduced model is singular"
         )
     ux, uy = ex / dist, ey / dist
     px = ax + a * ux - branch * h * uy
     py = ay + a * uy + branch * h * ux
-    q13 = np.arctan2(py - ay, px - ax)
-    q24 = np.arctan2(py - by, px - bx)
-    return np.array([_wrap(q13 - q1), _wrap(q24 - q2)])
+    q13 = math.atan2(py - ay, px - ax)
+    q24 = math.atan2(py - by, px - bx)
+    return _wrap(q13 - q1), _wrap(q24 - q2)
 
 
 def _check_regular(q: np.ndarray, params: FiveBarParameters) -> float:
@@ -589,9 +593,6 @@ def regressor(
 # --------------------------------------------------------------------------- systems
 
 
-def _kinematics(q1: float, q2: float, params: FiveBarParameters, branch: int = 1):
-    q3, q4 = passive_angles(np.array([q1, q2]), params, branch)
-    return np.array([q1, q2, q3, q4])
 
 
 def five_bar_robot(
@@ -636,18 +637,27 @@ def five_bar_robot(
     p = _params(params)
     theta = p.theta
 
-    zero = np.zeros(2)
+    constants = (*theta.tolist(), *p.l)
+    terms, velocities = _terms_function(), _velocity_function()
 
     def updfcn(t, x, u, prm):
-        q = _kinematics(x[0], x[1], p, branch)
-        _, _, W, _, _, Mr, Cr, Gr = reduced_terms(q, x[2:4], zero, zero, theta, p)
-        rhs = u[0:2] + W.T @ u[2:6] - Cr @ x[2:4] - Gr
-        return np.concatenate([x[2:4], np.linalg.solve(Mr, rhs)])
+        q1, q2, w1, w2 = x.tolist()
+        d = u.tolist()
+        q = (q1, q2, *_passive(q1, q2, p, branch))
+        f = terms(*q, w1, w2, 0.0, 0.0, 0.0, 0.0, *constants)
+        # M_r acc = tau + W^T d - C_r q_a' - G_r, with W^T d = d_a + W_p^T d_p
+        r1 = d[0] + d[2] + f[0] * d[4] + f[2] * d[5] - f[32] * w1 - f[33] * w2 - f[36]
+        r2 = d[1] + d[3] + f[1] * d[4] + f[3] * d[5] - f[34] * w1 - f[35] * w2 - f[37]
+        m11, m12, m21, m22 = f[28:32]
+        det = m11 * m22 - m12 * m21
+        return np.array([w1, w2, (m22 * r1 - m12 * r2) / det, (m11 * r2 - m21 * r1) / det])
 
     def outfcn(t, x, u, prm):
-        q = _kinematics(x[0], x[1], p, branch)
-        dq = velocity_map(q, p) @ x[2:4]
-        return np.concatenate([q, dq])
+        q1, q2, w1, w2 = x.tolist()
+        q3, q4 = _passive(q1, q2, p, branch)
+        wp = velocities(q1, q2, q3, q4, *p.l)
+        return np.array([q1, q2, q3, q4, w1, w2, wp[0] * w1 + wp[1] * w2,
+                         wp[2] * w1 + wp[3] * w2])
 
     return control.nlsys(
         updfcn, outfcn, name=name, states=list(FIVE_BAR_STATES),
@@ -757,27 +767,51 @@ def reduced_terms(
     if abs(math.sin(q[0] + q[2] - q[1] - q[3])) < SINGULAR_TOL:
         _check_regular(q, p)
     dqa = np.asarray(dqa, dtype=float)
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    t = np.zeros(10) if theta is None else _theta(theta, p)
-    flat = _terms_function()(*q, *dqa, *a, *b, *t, *p.l)
-    W = np.array([[1.0, 0.0], [0.0, 1.0], flat[0:2], flat[2:4]])
-    Wd = np.array([[0.0, 0.0], [0.0, 0.0], flat[4:6], flat[6:8]])
-    Y = np.array(flat[8:28]).reshape(2, 10)
+    t = (0.0,) * 10 if theta is None else _theta(theta, p).tolist()
+    flat = np.array(_terms_function()(*q.tolist(), *dqa.tolist(), *np.asarray(a, float).tolist(),
+                                      *np.asarray(b, float).tolist(), *t, *p.l))
+    W = np.empty((4, 2))
+    W[:2] = ((1.0, 0.0), (0.0, 1.0))
+    W[2:] = flat[0:4].reshape(2, 2)
+    Wd = np.zeros((4, 2))
+    Wd[2:] = flat[4:8].reshape(2, 2)
+    Y = flat[8:28].reshape(2, 10)
     dq = W @ dqa
     if theta is None:
         return RobotTerms(q, dq, W, Wd, Y, None, None, None)
-    return RobotTerms(q, dq, W, Wd, Y, np.array(flat[28:32]).reshape(2, 2),
-                      np.array(flat[32:36]).reshape(2, 2), np.array(flat[36:38]))
+    return RobotTerms(q, dq, W, Wd, Y, flat[28:32].reshape(2, 2), flat[32:36].reshape(2, 2),
+                      flat[36:38])
 
 
 @functools.lru_cache(maxsize=1)
 def _terms_function():
     """Lambdify (once per process) closed-form ``W``, ``Wdot``, ``Y``, ``M_r``, ``C_r``, ``G_r``.
 
-    Built with sympy from the same formulas as the reference functions above
-    (``Phi_p^-1`` by its adjugate, ``Wdot`` by the chain rule) and compiled to straight-line
-    ``math`` code with common-subexpression elimination.
+    Straight-line ``math`` code with common-subexpression elimination, from
+    :func:`_symbolic_terms`; arguments ``(q1..q4, w1, w2, a1, a2, b1, b2, th1..th10, l1..l4)``
+    (Python floats), result the list ``W_p, Wdot_p, Y, M_r, C_r, G_r`` (row-major, 38 values).
+    """
+    import sympy as sp
+
+    args, out = _symbolic_terms()
+    return sp.lambdify(args, out, modules="math", cse=True)
+
+
+@functools.lru_cache(maxsize=1)
+def _velocity_function():
+    """Lambdified ``W_p`` (4 values, row-major) from ``(q1..q4, l1..l4)``."""
+    import sympy as sp
+
+    args, out = _symbolic_terms()
+    return sp.lambdify((*args[:4], *args[-4:]), out[:4], modules="math", cse=True)
+
+
+@functools.lru_cache(maxsize=1)
+def _symbolic_terms():
+    """Closed-form ``W_p``, ``Wdot_p``, ``Y``, ``M_r``, ``C_r``, ``G_r`` as sympy expressions.
+
+    Built from the same formulas as the reference functions above (``Phi_p^-1`` by its
+    adjugate, ``Wdot`` by the chain rule).
     """
     import sympy as sp
 
@@ -822,8 +856,7 @@ def _terms_function():
     Cr = W.T * (M * Wd + C * W)
     Gr = W.T * G
     out = list(wp) + list(wpd) + list(Y) + list(Mr) + list(Cr) + list(Gr)
-    args = (*q, *w, *a, *b, *th, *ls)
-    return sp.lambdify(args, out, modules="math", cse=True)
+    return (*q, *w, *a, *b, *th, *ls), out
 
 
 class FiveBarModel:
@@ -863,7 +896,10 @@ class FiveBarModel:
     def full_configuration(self, qa: ArrayLike) -> np.ndarray:
         """``q`` (4,) from the active angles (closed form)."""
         qa = np.asarray(qa, dtype=float)
-        return np.concatenate([qa, passive_angles(qa, self.params, self.branch)])
+        if qa.shape != (2,):
+            raise ValueError(f"qa must have length 2 (q1, q2), got shape {qa.shape}")
+        q1, q2 = qa.tolist()
+        return np.array([q1, q2, *_passive(q1, q2, self.params, self.branch)])
 
     def velocity_map(self, q: ArrayLike) -> np.ndarray:
         """``W(q)`` (4 x 2)."""
