@@ -53,6 +53,10 @@ from analysis import dae  # noqa: E402
 
 __all__ += ["dae"]
 
+from analysis.joint import JointIOSystem, joint_nlsys  # noqa: E402
+
+__all__ += ["joint_nlsys", "JointIOSystem"]
+
 from analysis.simulate import (  # noqa: E402
     AlgebraicLoopError,
     CompiledSystem,

@@ -25,6 +25,8 @@ import numpy as np
 import scipy.integrate
 from control.nlsys import InterconnectedSystem, NonlinearIOSystem
 
+from analysis.joint import JointIOSystem
+
 __all__ = ["AlgebraicLoopError", "CompiledSystem", "compile_system", "simulate"]
 
 
@@ -93,7 +95,9 @@ class _Leaf:
         if sys.outfcn is None:
             ny = sys.nstates if sys.noutputs is None else sys.noutputs
             return _Functions(None, sys.updfcn, params, False, ny)
-        return _Functions(sys.outfcn, sys.updfcn, params, _reads_argument(sys.outfcn, 2), None)
+        joint = sys.law if isinstance(sys, JointIOSystem) and sys.nstates else None
+        return _Functions(sys.outfcn, sys.updfcn, params, _reads_argument(sys.outfcn, 2), None,
+                          joint)
 
 
 def _is_leaf(sys) -> bool:
@@ -388,7 +392,9 @@ class CompiledSystem:
                                 grow = True
             return want
 
-        def body(want: set[int]) -> list[str]:
+        def body(want: set[int], joint: set[int] | None = None) -> list[str]:
+            """Output evaluations of the blocks ``want``; blocks in ``joint`` are evaluated
+            through their joint law, keeping the derivative in ``_jk`` for ``finish``."""
             out = []
             for g, comp in enumerate(order):
                 if not want & set(comp):
@@ -407,8 +413,23 @@ class CompiledSystem:
                     ns[f"_zero{k}"] = np.zeros(nonlin[k].sys.ninputs)
                     u_expr = f"_zero{k}"
                 sl = slots[k]
+                if joint is not None and funcs[k].joint is not None:
+                    ns[f"_jl{k}"], ns[f"_p{k}"] = funcs[k].joint, funcs[k].params
+                    out.append(f"    _j{k} = _jl{k}(t, {xs(nonlin[k])}, {u_expr}, _p{k})")
+                    out += assign(f"z[{sl.start}:{sl.stop}]", f"_j{k}[1]")
+                    joint.add(k)
+                    continue
                 out += assign(f"z[{sl.start}:{sl.stop}]", call(k, "output", u_expr))
             return out
+
+        def finish(joint: set[int]) -> list[str]:
+            lines = ["    xdot = _X @ z" if nx else "    xdot = _empty(0)"]
+            for k in stateful:
+                f = nonlin[k]
+                update = f"_j{k}[0]" if k in joint else call(k, "update", inp(k))
+                lines += assign(f"xdot[{f.x0}:{f.x0 + f.sys.nstates}]", update)
+            lines.append("    return xdot")
+            return lines
 
         stateful = [k for k, f in enumerate(nonlin) if f.sys.nstates]
         rhs_mask = (self._X != 0).any(axis=0)
@@ -423,18 +444,16 @@ class CompiledSystem:
             lines.append(f"    z[{nx}:{nx + nu}] = u")
             head.append(f"    z[{nx}:{nx + nu}] = _ufun(t)")
         ns["_zeros"] = np.zeros
-        finish = ["    xdot = _X @ z" if nx else "    xdot = _empty(0)"]
-        for k in stateful:
-            f = nonlin[k]
-            finish += assign(f"xdot[{f.x0}:{f.x0 + f.sys.nstates}]", call(k, "update", inp(k)))
-        finish.append("    return xdot")
-        rhs_body = body(for_rhs)
+        # the solver's right-hand side evaluates joint blocks once (their input is final when
+        # their output is due: feedthrough blocks outside loops, in topological order)
+        joint: set[int] = set()
+        rhs_joint = body(for_rhs, joint) if control.isctime(self.sys) else body(for_rhs)
         source = "\n".join(
-            ["def _signals_rhs(t, x, u):"] + lines + rhs_body + ["    return z"]
+            ["def _signals_rhs(t, x, u):"] + lines + body(for_rhs) + ["    return z"]
             + ["def _signals_out(t, x, u):"] + lines + body(for_out) + ["    return z"]
             + ["def _signals(t, x, u):"] + lines + body(for_rhs | for_out) + ["    return z"]
-            + ["def _finish(t, x, z):"] + finish
-            + ["def _rhs(t, x):"] + head + rhs_body + finish)
+            + ["def _finish(t, x, z):"] + finish(set())
+            + ["def _rhs(t, x):"] + head + rhs_joint + finish(joint))
         self._source, self._namespace = source, ns
         self._code = compile(source, f"<compiled {self.sys.name}>", "exec")
         local = dict(ns, _ufun=None)
@@ -497,6 +516,7 @@ class _Functions:
     params: dict | None           # None: the callables take (t, x, u)
     feedthrough: bool
     passthrough: int | None       # output = x[:passthrough] (outfcn=None)
+    joint: Callable | None = None  # law(t, x, u, params) -> (dxdt, y) of a JointIOSystem
 
 
 def _three_argument(fn: _Functions) -> Callable:

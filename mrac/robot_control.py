@@ -70,6 +70,8 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.joint import joint_nlsys
+
 __all__ = [
     "THESIS_ROBOT_GAINS",
     "ModelTerms",
@@ -296,17 +298,12 @@ def _controller(model, q_d, gains, theta0, name):
     theta0 = _vector(theta0, "theta0", npar)
     q_names, dq_names, tau_names = _signal_names(model)
 
-    def law(x, u):
-        return robot_backstepping_law(model, u[:na], u[na:], x, q_d, gains)
+    def law(t, x, u, prm):
+        tau, theta_hat_dot = robot_backstepping_law(model, u[:na], u[na:], x, q_d, gains)[:2]
+        return theta_hat_dot, tau
 
-    def updfcn(t, x, u, prm):
-        return law(x, u)[1]
-
-    def outfcn(t, x, u, prm):
-        return law(x, u)[0]
-
-    sys = control.nlsys(
-        updfcn, outfcn, name=name, states=[f"theta_hat[{k}]" for k in range(npar)],
+    sys = joint_nlsys(
+        law, name=name, states=[f"theta_hat[{k}]" for k in range(npar)],
         inputs=q_names[:na] + dq_names, outputs=tau_names,
     )
     sys.x0 = theta0
