@@ -202,6 +202,28 @@ def aircraft_mrac_problem(t_final=10.0):
 
 # ---------------------------------------------------------------------------------------------
 
+def solver_own_time(sys, T, U, x0, params, solver):
+    """Wall time of the fast path's solve_ivp run minus the time spent in its right-hand side."""
+    from analysis.simulate import _interpolator
+
+    rhs = compile_system(sys, params).rhs(_interpolator(T, U))
+    spent = [0.0]
+    clock = time.perf_counter
+
+    def timed(t, x):
+        start = clock()
+        out = rhs(t, x)
+        spent[0] += clock() - start
+        return out
+
+    def run():
+        spent[0] = 0.0
+        scipy.integrate.solve_ivp(timed, (T[0], T[-1]), x0, t_eval=T, **solver)
+        return spent[0]
+    total, inside = best_time(run)
+    return total - inside
+
+
 def run_case(name, problem, hand_fused, single=None):
     sys, T, U, X0 = problem["sys"], problem["timepts"], problem["inputs"], problem["X0"]
     params = problem.get("params")
@@ -225,6 +247,7 @@ def run_case(name, problem, hand_fused, single=None):
         soln = scipy.integrate.solve_ivp(rhs, (T[0], T[-1]), x0, t_eval=T, **solver)
         return soln, outputs(soln.t, soln.y)
     t_hand, (hand, y_hand) = best_time(fused)
+    t_solver = solver_own_time(sys, T, U, x0, params, solver)
     scale = max(np.max(np.abs(ref.states)), 1e-300)
     print(f"{name}: {sys.nstates} states, {len(getattr(sys, 'syslist', [sys]))} blocks, "
           f"{T.size} time points")
@@ -233,6 +256,10 @@ def run_case(name, problem, hand_fused, single=None):
     print(f"  hand-fused rhs        {t_hand:8.3f} s")
     print(f"  ratio python-control / fast path {t_pc / t_fast:6.1f}")
     print(f"  ratio fast path / hand-fused     {t_fast / t_hand:6.2f}")
+    print(f"  ratio python-control / hand-fused {t_pc / t_hand:5.1f}   (the speedup of a fast path "
+          "exactly as fast as the hand-fused model)")
+    print(f"  solve_ivp's own work {t_solver:8.3f} s   (ceiling of any speedup, a right-hand side "
+          f"of zero cost: {t_pc / t_solver:.1f})")
     d_fast = np.max(np.abs(fast.states - ref.states)) / scale
     d_hand = np.max(np.abs(hand.y - ref.states)) / scale
     assert y_hand.shape[1] == ref.outputs.shape[1]
