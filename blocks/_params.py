@@ -141,7 +141,10 @@ def channel_names(prefix: str, count: int) -> list[str]:
 
 def stack_last(*cols) -> np.ndarray:
     """Stack broadcastable arrays along a new last axis (a faster ``np.stack(..., axis=-1)``)."""
-    shape = np.broadcast_shapes(*(np.shape(c) for c in cols))
+    shapes = [np.shape(c) for c in cols]
+    shape = shapes[0]
+    if any(s != shape for s in shapes):          # broadcasting only when the shapes differ
+        shape = np.broadcast_shapes(*shapes)
     out = np.empty(shape + (len(cols),))
     for j, col in enumerate(cols):
         out[..., j] = col

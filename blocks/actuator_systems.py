@@ -16,8 +16,10 @@ adaptive inverse realises Tao & Burkholder (2011), eqs. (7)-(9): its outputs sat
 ``u - ud = -(thetaN - theta*)^T omegaN + d_N``.  Slope estimates at or below the projection floor
 ``m_min`` are replaced by ``m_min`` (see the model modules); nothing raises during simulation.
 
-The update and output functions are pure closures over validated parameter arrays; all
-per-channel work is vectorised numpy.
+The update and output functions are pure closures over validated parameter arrays.  The
+memoryless dead-zone blocks evaluate their few channels on plain floats (the arithmetic of the
+vectorised model functions, term by term, without per-call array overhead); the memory
+nonlinearities use vectorised numpy.
 """
 
 from __future__ import annotations
@@ -40,11 +42,7 @@ from blocks._params import (
 from blocks.backlash_model import N_PARAMS as BL_PARAMS
 from blocks.backlash_model import backlash_inverse_regressor, play, validate_backlash
 from blocks.deadzone_model import N_PARAMS as DZ_PARAMS
-from blocks.deadzone_model import (
-    deadzone_characteristic,
-    deadzone_inverse_regressor,
-    validate_deadzone,
-)
+from blocks.deadzone_model import _characteristic_values, _inverse_values, validate_deadzone
 from blocks.hysteresis_model import N_PARAMS as HY_PARAMS
 from blocks.hysteresis_model import (
     hysteresis_inverse_regressor,
@@ -205,19 +203,27 @@ def deadzone(
     """
     mr, ml, br, bl = validate_deadzone(mr, ml, br, bl)
     channels = mr.size
+    pars = list(zip(mr.tolist(), ml.tolist(), br.tolist(), bl.tolist(), strict=True))
 
     def outfcn(t, x, u, params):
-        return deadzone_characteristic(u, mr, ml, br, bl)
+        return np.array(_characteristic_values(np.asarray(u, dtype=float).tolist(), pars))
 
     return _static(outfcn, channel_names("v", channels), channel_names("u", channels), dt, name)
 
 
 def _deadzone_inverse_system(channels, theta, m_min, dt, name) -> control.NonlinearIOSystem:
     """Shared body of the fixed and adaptive dead-zone inverses (see :func:`_inverse_signals`)."""
-    inputs, outputs, theta_of_u, out_of = _inverse_signals(channels, DZ_PARAMS, theta)
+    inputs, outputs, _, _ = _inverse_signals(channels, DZ_PARAMS, theta)
+    if theta is None:
+        def outfcn(t, x, u, params):
+            vals = np.asarray(u, dtype=float).tolist()
+            return np.array(_inverse_values(vals[:channels], vals[channels:], m_min, True))
+    else:
+        fixed = np.asarray(theta, dtype=float).reshape(-1).tolist()
 
-    def outfcn(t, x, u, params):
-        return out_of(*deadzone_inverse_regressor(u[:channels], theta_of_u(u), m_min))
+        def outfcn(t, x, u, params):
+            return np.array(_inverse_values(np.asarray(u, dtype=float).tolist(), fixed, m_min,
+                                            False))
 
     return _static(outfcn, inputs, outputs, dt, name)
 

@@ -154,6 +154,40 @@ def deadzone_inverse_regressor(
     return v, omega, a
 
 
+def _characteristic_values(v: list[float], channel_params: list[tuple]) -> list[float]:
+    """:func:`deadzone_characteristic` of one input vector, channel by channel on floats.
+
+    ``channel_params`` holds one ``(mr, ml, br, bl)`` tuple of floats per channel; the
+    arithmetic is the vectorised one term by term (same values), without per-call array
+    overhead.
+    """
+    return [m_r * (x - b_r) if x >= b_r else (m_l * (x - b_l) if x <= b_l else 0.0)
+            for x, (m_r, m_l, b_r, b_l) in zip(v, channel_params, strict=True)]
+
+
+def _inverse_values(ud: list[float], theta: list[float], m_min: float, full: bool) -> list[float]:
+    """:func:`deadzone_inverse_regressor` of one input vector, channel by channel on floats.
+
+    ``theta`` is the channel-major flat estimate (4 per channel).  Returns ``v`` (``full``
+    False) or ``v`` followed by ``omega`` (channel-major) and ``a``, the outputs of the adaptive
+    inverse system, with the same arithmetic as the vectorised function.
+    """
+    vs, omega, a = [], [], []
+    for i, u in enumerate(ud):
+        th0, th1, th2, th3 = theta[4 * i:4 * i + 4]
+        t1 = m_min if th0 < m_min else th0          # np.maximum: a NaN estimate stays NaN
+        t3 = m_min if th2 < m_min else th2
+        chi_r = 1.0 if u > 0 else 0.0
+        chi_l = 1.0 if u < 0 else 0.0
+        v = chi_r * (u + th1) / t1 + chi_l * (u + th3) / t3
+        vs.append(v)
+        if full:
+            w0, w2 = chi_r * v, chi_l * v
+            omega += (w0, -chi_r, w2, -chi_l)
+            a.append((t1 - th0) * w0 + (t3 - th2) * w2)
+    return vs + omega + a if full else vs
+
+
 def deadzone_disturbance_bound(
     theta: ArrayLike, mr, ml, br, bl, m_min: float = DEFAULT_M_MIN
 ) -> np.ndarray:
