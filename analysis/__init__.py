@@ -57,7 +57,7 @@ from analysis.joint import JointIOSystem, joint_nlsys  # noqa: E402
 
 __all__ += ["joint_nlsys", "JointIOSystem"]
 
-from analysis.simulate import (  # noqa: E402
+from analysis.simulation import (  # noqa: E402
     AlgebraicLoopError,
     CompiledSystem,
     compile_system,

@@ -204,7 +204,7 @@ def aircraft_mrac_problem(t_final=10.0):
 
 def solver_own_time(sys, T, U, x0, params, solver):
     """Wall time of the fast path's solve_ivp run minus the time spent in its right-hand side."""
-    from analysis.simulate import _interpolator
+    from analysis.simulation import _interpolator
 
     rhs = compile_system(sys, params).rhs(_interpolator(T, U))
     spent = [0.0]
