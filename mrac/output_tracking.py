@@ -48,7 +48,7 @@ import control
 import numpy as np
 
 from mrac.filters import default_filters, monic_stable, proper_filter_output
-from mrac.projection import ParameterBox, box_project, box_projection
+from mrac.projection import ParameterBox
 from mrac.structure import RowStructure
 
 __all__ = ["OutputTrackingLaw", "make_controller"]
@@ -223,6 +223,84 @@ class OutputTrackingLaw:
         self._in_r = slice(M + n, 2 * M + n)
         self._in_o = slice(2 * M + n, 2 * M + n + M * p)
         self._in_a = slice(2 * M + n + M * p, 3 * M + n + M * p)
+        self._setup_evaluation()
+
+    def _setup_evaluation(self) -> None:
+        """Index arrays and stacked matrices of the per-call evaluation (:meth:`_core`).
+
+        With ``xu = [x, u]``, one gather gives the filtered regressor ``zeta`` and the
+        regressor ``omega`` (with an inverse every entry of ``omega`` is one input times +-1) as
+        the rows of an ``(2, n_theta)`` array; one product with a block-diagonal segment matrix
+        gives the row sums ``Seg (Theta * zeta)`` and ``Seg (Theta * omega)`` (``u_d`` with the
+        ``theta_N`` entries skipped); one product gives the filter outputs ``ebar``, ``etabar``
+        and ``-x_c0`` (so ``chi`` is a sum); one product of ``[Bz, 0, Bc, Af, Be]`` with the end
+        of the work vector ``[zeta, omega, Seg (Theta zeta), Seg (Theta omega), W, e]`` gives
+        the filter dynamics.  The few per-row quantities (``eps``, ``chi``, ``m^2``, the ``d``,
+        ``theta_L`` and ``P`` laws, the projection at the faces of the box) are evaluated on
+        floats.
+        """
+        M, nt, nx = self.M, self.n_theta, self.nstates
+        nin = len(self.inputs)
+        ldu = self.estimator == "ldu"
+        nfil = nx - self.n_est
+        # the estimate in use: Theta clipped to its box, the other estimates as they are
+        free = np.full(self.n_est - nt, np.inf)
+        self._est_lo = np.concatenate([self.tbox.lower, -free])
+        self._est_hi = np.concatenate([self.tbox.upper, free])
+        # projected estimates: Theta and (LDU) d, which come first
+        self._nproj = nt + (M if ldu else 0)
+        self._proj_lo = np.concatenate([self.tbox.lower] + ([self.dbox.lower] if ldu else []))
+        self._proj_hi = np.concatenate([self.tbox.upper] + ([self.dbox.upper] if ldu else []))
+        # projection: only entries with a finite bound can be at a face
+        bounded = np.flatnonzero(np.isfinite(self._proj_lo) | np.isfinite(self._proj_hi))
+        self._bounded = bounded
+        self._faces = list(zip(bounded.tolist(), self._proj_lo[bounded].tolist(),
+                               self._proj_hi[bounded].tolist(), strict=True))
+        # gather of [zeta; omega] from xu
+        self._gidx = np.zeros((2, nt), dtype=np.intp)
+        self._gsign = np.ones((2, nt))
+        self._gidx[0] = self.zeta_idx
+        self._out_signed = False
+        if self.s.inverse:
+            W = np.zeros((nt, nin))
+            for sl, Wk in ((self._in_x, self.Wx), (self._in_r, self.Wr), (self._in_o, self.Wo),
+                           (self._in_a, self.Wa)):
+                W[:, sl] = Wk
+            col = np.argmax(W != 0, axis=1)
+            sign = W[np.arange(nt), col]
+            if np.any(np.count_nonzero(W, axis=1) != 1) or np.any(np.abs(sign) != 1):
+                raise RuntimeError("regressor maps must select one input per entry")
+            self._gidx[1] = nx + col
+            self._gsign[1] = sign
+            # u_d skips the theta_N entries, the only negated ones: no sign needed for it
+            self._out_signed = bool(np.any(sign[self.SegU.any(axis=0)] != 1))
+        Z = np.zeros((2 * M, 2 * nt))
+        Z[:M, :nt] = self.Seg
+        self._Z_out = Z.copy()
+        self._Z_out[M:, nt:] = self.SegU
+        self._Z_upd = Z
+        self._Z_upd[M:, nt:] = self.Seg
+        # filter outputs [ebar, etabar, -x_c0] from xu
+        rows = np.concatenate([self.ebar_rows, self.etabar_rows]).astype(np.intp)
+        self._n_eta = self.etabar_rows.size
+        Gv = np.zeros((rows.size + M, nx + nin))
+        Gv[:rows.size, self.fil] = self.Ge[rows]
+        Gv[:rows.size, nx + self._in_e.start:nx + self._in_e.stop] = self.Te[rows]
+        Gv[rows.size + np.arange(M), self.c0_idx] = -1.0
+        self._Gv = Gv
+        # filter dynamics on the work vector
+        self._nwork = 2 * nt + 2 * M + nfil + M
+        self._B = np.hstack([self.Bz, np.zeros((nfil, M)), self.Bc, self.Af, self.Be])
+        # per-row float data: the entries of [d, theta_L] and [ebar, etabar] of row i's eps
+        self._eta_terms = [(i, tuple((M + np.flatnonzero(self.etabar_row_of == i)).tolist()))
+                           for i in range(M)]
+        self._neg_law_gain = -self.law_gain
+        self._neg_gd = (-self.gd).tolist()
+        self._neg_gL = -self.gL
+        self._neg_half_gP = -self.gP * 0.5
+        self._eta_row = self.etabar_row_of.tolist()
+        self._Ds = None if self.Ds is None else self.Ds.tolist()
+        self._nout = len(self.outputs)
 
     # -- signal computation ----------------------------------------------------------------
     def regressor(self, theta: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -239,72 +317,144 @@ class OutputTrackingLaw:
             ud[i] = b[i] + C[i, i + 1:] @ ud[i + 1:]
         return base + self.Wu @ ud, ud
 
+    def _estimation_error(self, vals: list, sz: list, est: list) -> tuple[list, list]:
+        """``(chi, eps)`` from ``[ebar, etabar, -x_c0]``, ``Seg (Theta zeta)`` and the estimates.
+
+        ``est`` lists ``[d, theta_L]`` (LDU) or ``P`` row-major (SDU).
+        """
+        M = self.M
+        chi = [s + c for s, c in zip(sz, vals[M + self._n_eta:], strict=True)]
+        eps = []
+        if self.estimator == "ldu":
+            for i, terms in self._eta_terms:
+                corr = 0.0
+                for k in terms:
+                    corr += est[k] * vals[k]
+                eps.append(vals[i] + corr + est[i] * chi[i])
+        else:
+            for i in range(M):
+                acc = 0.0
+                for j in range(M):
+                    acc += est[i * M + j] * vals[j]
+                eps.append(acc + self._Ds[i] * chi[i])
+        return chi, eps
+
+    def _core(self, x: np.ndarray, u: np.ndarray, work: np.ndarray):
+        """Shared evaluation of :meth:`updfcn` and :meth:`signals`.
+
+        Fills ``work`` with ``[zeta, omega, Seg (Theta zeta), Seg (Theta omega), W, e]`` and
+        returns ``(est, ud, vals, chi, eps, m2)``: the estimates in use (``Theta`` clipped to its
+        box), ``u_d`` without an inverse (else None), the filter outputs
+        ``[ebar, etabar, -x_c0]`` and the per-row signals as floats.
+        """
+        M, nt = self.M, self.n_theta
+        # the estimate is the box projection of the integrator state: integration error at a
+        # face (one solver step of overshoot) never lets a used estimate leave its bounds
+        est = np.minimum(np.maximum(x[:self.n_est], self._est_lo), self._est_hi)
+        theta = est[:nt]
+        xu = np.concatenate((x, u))
+        a = 2 * (nt + M)
+        work[a:] = xu[self.n_est:self.nstates + M]
+        wz = work[:2 * nt].reshape(2, nt)
+        ud = None
+        if self.s.inverse:
+            np.multiply(xu[self._gidx], self._gsign, out=wz)
+        else:
+            wz[1], ud = self.regressor(theta, u)
+            wz[0] = xu[self.zeta_idx]
+        sums = work[2 * nt:a]
+        np.dot(self._Z_upd, (theta * wz).ravel(), out=sums)
+        vals = np.dot(self._Gv, xu).tolist()
+        chi, eps = self._estimation_error(vals, sums[:M].tolist(), est[nt:].tolist())
+        zeta = work[:nt]
+        cc = 0.0
+        for c in chi:
+            cc += c * c
+        ee = 0.0
+        for v in (vals[M:M + self._n_eta] if self.estimator == "ldu" else vals[:M]):
+            ee += v * v
+        m2 = 1.0 + float(np.dot(zeta, zeta)) + cc + ee
+        return est, ud, vals, chi, eps, m2
+
     def signals(self, x: np.ndarray, u: np.ndarray) -> dict:
         """Every internal signal of the estimator at state ``x`` and input ``u``."""
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
-        # the estimate is the box projection of the integrator state: integration error at a
-        # face (one solver step of overshoot) never lets a used estimate leave its bounds
-        theta = np.minimum(np.maximum(x[:self.n_theta], self.tbox.lower), self.tbox.upper)
-        w, ud = self.regressor(theta, u)
-        e = u[self._in_e]
-        vals = self.Ge @ x[self.fil] + self.Te @ e
-        ebar = vals[self.ebar_rows]
-        zeta = x[self.zeta_idx]
-        chi = self.Seg @ (theta * zeta) - x[self.c0_idx]
-        sig = dict(theta=theta, omega=w, ud=ud, e=e, ebar=ebar, zeta=zeta, chi=chi)
+        M, nt = self.M, self.n_theta
+        work = np.empty(self._nwork)
+        est, ud, vals, chi, eps, m2 = self._core(x, u, work)
+        theta = est[:nt]
+        zeta, w = work[:nt], work[nt:2 * nt]
+        if ud is None:
+            ud = self.SegU @ (theta * w)
+        sig = dict(theta=theta, omega=w, ud=ud, e=u[self._in_e], ebar=np.array(vals[:M]),
+                   zeta=zeta, chi=np.array(chi))
         if self.estimator == "ldu":
-            d = x[self.n_theta:self.n_theta + self.M]
-            thL = x[self.n_theta + self.M:self.n_est]
-            etabar = vals[self.etabar_rows]
-            corr = np.bincount(self.etabar_row_of, thL * etabar, minlength=self.M) \
-                if self.nL else np.zeros(self.M)
-            eps = ebar + corr + d * chi
-            m2 = 1.0 + zeta @ zeta + chi @ chi + etabar @ etabar
-            sig.update(d=d, thetaL=thL, etabar=etabar)
+            sig.update(d=est[nt:nt + M], thetaL=est[nt + M:],
+                       etabar=np.array(vals[M:M + self._n_eta]))
         else:
-            P = x[self.n_theta:self.n_est].reshape(self.M, self.M)
-            eps = P @ ebar + self.Ds * chi
-            m2 = 1.0 + zeta @ zeta + chi @ chi + ebar @ ebar
-            sig.update(P=P)
-        sig.update(eps=eps, m2=m2)
+            sig.update(P=est[nt:].reshape(M, M))
+        sig.update(eps=np.array(eps), m2=m2)
         return sig
 
     def updfcn(self, t, x, u, params=None):
         """State derivative (continuous) or next state (discrete)."""
         x = np.asarray(x, dtype=float)
-        sg = self.signals(x, u)
-        eps, m2, theta = sg["eps"], sg["m2"], sg["theta"]
-        dtheta = -self.law_gain * eps[self.row_of] * sg["zeta"] / m2
-        est = x[self.n_theta:self.n_est]
+        u = np.asarray(u, dtype=float)
+        M, nt, ne = self.M, self.n_theta, self.n_est
+        work = np.empty(self._nwork)
+        est, _, vals, chi, eps, m2 = self._core(x, u, work)
+        zeta = work[:nt]
+        out = np.empty(self.nstates)
+        dtheta = self._neg_law_gain * np.array(eps)[self.row_of]
+        dtheta *= zeta
+        np.divide(dtheta, m2, out=out[:nt])
         if self.estimator == "ldu":
-            dd = -self.gd * eps * sg["chi"] / m2
-            dL = -self.gL * eps[self.etabar_row_of] * sg["etabar"] / m2
-            dest = np.concatenate([dd, dL])
+            dest = [g * e * c / m2 for g, e, c in zip(self._neg_gd, eps, chi, strict=True)]
+            eta = vals[M:M + self._n_eta]
+            dest += [self._neg_gL * eps[i] * v / m2 for i, v in zip(self._eta_row, eta,
+                                                                  strict=True)]
         else:
-            E = np.outer(eps, sg["ebar"])
-            dest = (-self.gP * 0.5 * (E + E.T) / m2).ravel()
-        w = sg["omega"]
-        dfil = (self.Af @ x[self.fil] + self.Be @ sg["e"] + self.Bz @ w
-                + self.Bc @ (self.Seg @ (theta * w)))
-        M = self.M
+            ebar, g = vals[:M], self._neg_half_gP
+            dest = [g * (eps[i] * ebar[j] + eps[j] * ebar[i]) / m2
+                    for i in range(M) for j in range(M)]
+        out[nt:ne] = dest
+        np.dot(self._B, work[nt:], out=out[ne:])
+        k = self._nproj
         if self.discrete:
-            new_theta = box_project(theta + dtheta, self.tbox.lower, self.tbox.upper)
-            new_est = est + dest
-            if self.estimator == "ldu":
-                new_est[:M] = box_project(new_est[:M], self.dbox.lower, self.dbox.upper)
-            return np.concatenate([new_theta, new_est, dfil])
-        dtheta = box_projection(theta, dtheta, self.tbox.lower, self.tbox.upper)
-        if self.estimator == "ldu":
-            dest[:M] = box_projection(est[:M], dest[:M], self.dbox.lower, self.dbox.upper)
-        return np.concatenate([dtheta, dest, dfil])
+            out[:ne] += est
+            out[:k] = np.minimum(np.maximum(out[:k], self._proj_lo), self._proj_hi)
+            return out
+        # box projection (mrac.projection.box_projection) of the Theta and d laws
+        bnd = self._bounded
+        for (j, lo, hi), p, g in zip(self._faces, est[bnd].tolist(), out[bnd].tolist(),
+                                     strict=True):
+            if (p <= lo and g < 0.0) or (p >= hi and g > 0.0):
+                out[j] = 0.0
+        return out
 
     def outfcn(self, t, x, u, params=None):
         """Outputs ``ud``, ``thetaN`` (with an inverse) and ``eps``."""
-        sg = self.signals(x, u)
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        M, nt = self.M, self.n_theta
+        est = np.minimum(np.maximum(x[:self.n_est], self._est_lo), self._est_hi)
+        theta = est[:nt]
+        xu = np.concatenate((x, u))
         if self.s.inverse:
-            return np.concatenate([sg["ud"], sg["theta"][self.tn_idx], sg["eps"]])
-        return np.concatenate([sg["ud"], sg["eps"]])
+            wz = xu[self._gidx]
+            if self._out_signed:
+                wz *= self._gsign
+            sums = np.dot(self._Z_out, (theta * wz).ravel()).tolist()
+            sz, ud = sums[:M], sums[M:]
+        else:
+            ud = self.regressor(theta, u)[1].tolist()
+            sz = (self.Seg @ (theta * xu[self.zeta_idx])).tolist()
+        vals = np.dot(self._Gv, xu).tolist()
+        eps = self._estimation_error(vals, sz, est[nt:].tolist())[1]
+        if self.s.inverse:
+            return np.array(ud + est[self.tn_idx].tolist() + eps)
+        return np.array(ud + eps)
 
     def lyapunov(self, xs: np.ndarray, true: dict) -> np.ndarray:
         """The Lyapunov function of the module docstring along controller states ``xs``.
