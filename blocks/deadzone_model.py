@@ -162,7 +162,7 @@ def _characteristic_values(v: list[float], channel_params: list[tuple]) -> list[
     overhead.
     """
     return [m_r * (x - b_r) if x >= b_r else (m_l * (x - b_l) if x <= b_l else 0.0)
-            for x, (m_r, m_l, b_r, b_l) in zip(v, channel_params, strict=True)]
+            for x, (m_r, m_l, b_r, b_l) in zip(v, channel_params, strict=False)]
 
 
 def _inverse_values(ud: list[float], theta: list[float], m_min: float, full: bool) -> list[float]:

@@ -323,7 +323,7 @@ class OutputTrackingLaw:
         ``est`` lists ``[d, theta_L]`` (LDU) or ``P`` row-major (SDU).
         """
         M = self.M
-        chi = [s + c for s, c in zip(sz, vals[M + self._n_eta:], strict=True)]
+        chi = [s + c for s, c in zip(sz, vals[M + self._n_eta:], strict=False)]
         eps = []
         if self.estimator == "ldu":
             for i, terms in self._eta_terms:
@@ -410,10 +410,10 @@ class OutputTrackingLaw:
         dtheta *= zeta
         np.divide(dtheta, m2, out=out[:nt])
         if self.estimator == "ldu":
-            dest = [g * e * c / m2 for g, e, c in zip(self._neg_gd, eps, chi, strict=True)]
-            eta = vals[M:M + self._n_eta]
-            dest += [self._neg_gL * eps[i] * v / m2 for i, v in zip(self._eta_row, eta,
-                                                                  strict=True)]
+            dest = [g * e * c / m2 for g, e, c in zip(self._neg_gd, eps, chi, strict=False)]
+            g = self._neg_gL
+            for k, i in enumerate(self._eta_row, M):
+                dest.append(g * eps[i] * vals[k] / m2)
         else:
             ebar, g = vals[:M], self._neg_half_gP
             dest = [g * (eps[i] * ebar[j] + eps[j] * ebar[i]) / m2
@@ -428,7 +428,7 @@ class OutputTrackingLaw:
         # box projection (mrac.projection.box_projection) of the Theta and d laws
         bnd = self._bounded
         for (j, lo, hi), p, g in zip(self._faces, est[bnd].tolist(), out[bnd].tolist(),
-                                     strict=True):
+                                     strict=False):
             if (p <= lo and g < 0.0) or (p >= hi and g > 0.0):
                 out[j] = 0.0
         return out
