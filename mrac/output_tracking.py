@@ -232,12 +232,12 @@ class OutputTrackingLaw:
         regressor ``omega`` (with an inverse every entry of ``omega`` is one input times +-1) as
         the rows of an ``(2, n_theta)`` array; one product with a block-diagonal segment matrix
         gives the row sums ``Seg (Theta * zeta)`` and ``Seg (Theta * omega)`` (``u_d`` with the
-        ``theta_N`` entries skipped); one product gives the filter outputs ``ebar``, ``etabar``
-        and ``-x_c0`` (so ``chi`` is a sum); one product of ``[Bz, 0, Bc, Af, Be]`` with the end
-        of the work vector ``[zeta, omega, Seg (Theta zeta), Seg (Theta omega), W, e]`` gives
-        the filter dynamics.  The few per-row quantities (``eps``, ``chi``, ``m^2``, the ``d``,
-        ``theta_L`` and ``P`` laws, the projection at the faces of the box) are evaluated on
-        floats.
+        ``theta_N`` entries skipped); one product with the end of the work vector
+        ``[zeta, omega, Seg (Theta zeta), Seg (Theta omega), W, e]`` gives the filter dynamics
+        (``[Bz, 0, Bc, Af, Be]``) and the filter outputs ``ebar``, ``etabar`` and ``-x_c0`` (so
+        ``chi`` is a sum; :meth:`outfcn` takes them from ``xu``).  The few per-row quantities
+        (``eps``, ``chi``, ``m^2``, the ``d``, ``theta_L`` and ``P`` laws, the projection at the
+        faces of the box) are evaluated on floats.
         """
         M, nt, nx = self.M, self.n_theta, self.nstates
         nin = len(self.inputs)
@@ -283,14 +283,30 @@ class OutputTrackingLaw:
         # filter outputs [ebar, etabar, -x_c0] from xu
         rows = np.concatenate([self.ebar_rows, self.etabar_rows]).astype(np.intp)
         self._n_eta = self.etabar_rows.size
+        self._n_vals = rows.size + M
         Gv = np.zeros((rows.size + M, nx + nin))
         Gv[:rows.size, self.fil] = self.Ge[rows]
         Gv[:rows.size, nx + self._in_e.start:nx + self._in_e.stop] = self.Te[rows]
         Gv[rows.size + np.arange(M), self.c0_idx] = -1.0
         self._Gv = Gv
-        # filter dynamics on the work vector
-        self._nwork = 2 * nt + 2 * M + nfil + M
-        self._B = np.hstack([self.Bz, np.zeros((nfil, M)), self.Bc, self.Af, self.Be])
+        # the work vector: one gather (zeta, omega with an inverse, W, e) from xu
+        a = 2 * (nt + M)
+        self._nwork = a + nfil + M
+        self._widx = np.zeros(self._nwork, dtype=np.intp)
+        self._wsign = np.zeros(self._nwork)
+        if self.s.inverse:
+            self._widx[:2 * nt] = self._gidx.ravel()
+            self._wsign[:2 * nt] = self._gsign.ravel()
+        else:
+            self._widx[:nt] = self.zeta_idx
+            self._wsign[:nt] = 1.0
+        self._widx[a:] = np.arange(self.n_est, nx + M)      # W, then e = u[:M]
+        self._wsign[a:] = 1.0
+        # filter dynamics and outputs [dW; ebar, etabar, -x_c0] from work[nt:]
+        Gw = np.zeros((Gv.shape[0], self._nwork - nt))
+        Gw[:, a - nt:] = Gv[:, self.n_est:nx + M]
+        self._BG = np.vstack([np.hstack([self.Bz, np.zeros((nfil, M)), self.Bc, self.Af,
+                                         self.Be]), Gw])
         # per-row float data: the entries of [d, theta_L] and [ebar, etabar] of row i's eps
         self._eta_terms = [(i, tuple((M + np.flatnonzero(self.etabar_row_of == i)).tolist()))
                            for i in range(M)]
@@ -339,13 +355,14 @@ class OutputTrackingLaw:
                 eps.append(acc + self._Ds[i] * chi[i])
         return chi, eps
 
-    def _core(self, x: np.ndarray, u: np.ndarray, work: np.ndarray):
+    def _core(self, x: np.ndarray, u: np.ndarray, work: np.ndarray, out: np.ndarray):
         """Shared evaluation of :meth:`updfcn` and :meth:`signals`.
 
         Fills ``work`` with ``[zeta, omega, Seg (Theta zeta), Seg (Theta omega), W, e]`` and
-        returns ``(est, ud, vals, chi, eps, m2)``: the estimates in use (``Theta`` clipped to its
-        box), ``u_d`` without an inverse (else None), the filter outputs
-        ``[ebar, etabar, -x_c0]`` and the per-row signals as floats.
+        ``out[n_est:]`` with the filter dynamics followed by the filter outputs ``vals =
+        [ebar, etabar, -x_c0]``; returns ``(est, ud, vals, chi, eps, m2)``: the estimates in use
+        (``Theta`` clipped to its box), ``u_d`` without an inverse (else None), ``vals`` and the
+        per-row signals as floats.
         """
         M, nt = self.M, self.n_theta
         # the estimate is the box projection of the integrator state: integration error at a
@@ -353,18 +370,15 @@ class OutputTrackingLaw:
         est = np.minimum(np.maximum(x[:self.n_est], self._est_lo), self._est_hi)
         theta = est[:nt]
         xu = np.concatenate((x, u))
-        a = 2 * (nt + M)
-        work[a:] = xu[self.n_est:self.nstates + M]
+        np.multiply(xu[self._widx], self._wsign, out=work)
         wz = work[:2 * nt].reshape(2, nt)
         ud = None
-        if self.s.inverse:
-            np.multiply(xu[self._gidx], self._gsign, out=wz)
-        else:
+        if not self.s.inverse:
             wz[1], ud = self.regressor(theta, u)
-            wz[0] = xu[self.zeta_idx]
-        sums = work[2 * nt:a]
+        sums = work[2 * nt:2 * (nt + M)]
         np.dot(self._Z_upd, (theta * wz).ravel(), out=sums)
-        vals = np.dot(self._Gv, xu).tolist()
+        np.dot(self._BG, work[nt:], out=out[self.n_est:])
+        vals = out[self.nstates:].tolist()
         chi, eps = self._estimation_error(vals, sums[:M].tolist(), est[nt:].tolist())
         zeta = work[:nt]
         cc = 0.0
@@ -382,7 +396,8 @@ class OutputTrackingLaw:
         u = np.asarray(u, dtype=float)
         M, nt = self.M, self.n_theta
         work = np.empty(self._nwork)
-        est, ud, vals, chi, eps, m2 = self._core(x, u, work)
+        est, ud, vals, chi, eps, m2 = self._core(x, u, work,
+                                                 np.empty(self.nstates + self._n_vals))
         theta = est[:nt]
         zeta, w = work[:nt], work[nt:2 * nt]
         if ud is None:
@@ -403,9 +418,11 @@ class OutputTrackingLaw:
         u = np.asarray(u, dtype=float)
         M, nt, ne = self.M, self.n_theta, self.n_est
         work = np.empty(self._nwork)
-        est, _, vals, chi, eps, m2 = self._core(x, u, work)
+        # the filter outputs land after the state derivative: ``out`` is returned without them
+        buf = np.empty(self.nstates + self._n_vals)
+        est, _, vals, chi, eps, m2 = self._core(x, u, work, buf)
         zeta = work[:nt]
-        out = np.empty(self.nstates)
+        out = buf[:self.nstates]
         dtheta = self._neg_law_gain * np.array(eps)[self.row_of]
         dtheta *= zeta
         np.divide(dtheta, m2, out=out[:nt])
@@ -419,7 +436,6 @@ class OutputTrackingLaw:
             dest = [g * (eps[i] * ebar[j] + eps[j] * ebar[i]) / m2
                     for i in range(M) for j in range(M)]
         out[nt:ne] = dest
-        np.dot(self._B, work[nt:], out=out[ne:])
         k = self._nproj
         if self.discrete:
             out[:ne] += est
