@@ -228,11 +228,12 @@ class OutputTrackingLaw:
     def _setup_evaluation(self) -> None:
         """Index arrays and stacked matrices of the per-call evaluation (:meth:`_core`).
 
-        With ``xu = [x, u]``, one gather gives the filtered regressor ``zeta`` and the
-        regressor ``omega`` (with an inverse every entry of ``omega`` is one input times +-1) as
-        the rows of an ``(2, n_theta)`` array; one product with a block-diagonal segment matrix
-        gives the row sums ``Seg (Theta * zeta)`` and ``Seg (Theta * omega)`` (``u_d`` with the
-        ``theta_N`` entries skipped); one product with the end of the work vector
+        With ``xu = [x, u]``, one gather gives the filtered regressor ``zeta`` followed by the
+        regressor ``omega`` (with an inverse every entry of ``omega`` is one input times +-1; the
+        signs are carried by the matrices that use ``omega``); their product with
+        ``[Theta, Theta]`` and one product with a block-diagonal segment matrix give the row
+        sums ``Seg (Theta * zeta)`` and ``Seg (Theta * omega)`` (``u_d`` with the ``theta_N``
+        entries skipped); one product with the end of the work vector
         ``[zeta, omega, Seg (Theta zeta), Seg (Theta omega), W, e]`` gives the filter dynamics
         (``[Bz, 0, Bc, Af, Be]``) and the filter outputs ``ebar``, ``etabar`` and ``-x_c0`` (so
         ``chi`` is a sum; :meth:`outfcn` takes them from ``xu``).  The few per-row quantities
@@ -243,24 +244,24 @@ class OutputTrackingLaw:
         nin = len(self.inputs)
         ldu = self.estimator == "ldu"
         nfil = nx - self.n_est
-        # the estimate in use: Theta clipped to its box, the other estimates as they are
+        # the estimates in use, [Theta, Theta, d, theta_L] or [Theta, Theta, P]: Theta clipped to
+        # its box (twice, for the products with [zeta, omega]), the others as they are
         free = np.full(self.n_est - nt, np.inf)
-        self._est_lo = np.concatenate([self.tbox.lower, -free])
-        self._est_hi = np.concatenate([self.tbox.upper, free])
+        self._est_idx = np.concatenate([np.arange(nt), np.arange(self.n_est)])
+        self._est_lo = np.concatenate([self.tbox.lower, self.tbox.lower, -free])
+        self._est_hi = np.concatenate([self.tbox.upper, self.tbox.upper, free])
         # projected estimates: Theta and (LDU) d, which come first
         self._nproj = nt + (M if ldu else 0)
         self._proj_lo = np.concatenate([self.tbox.lower] + ([self.dbox.lower] if ldu else []))
         self._proj_hi = np.concatenate([self.tbox.upper] + ([self.dbox.upper] if ldu else []))
         # projection: only entries with a finite bound can be at a face
         bounded = np.flatnonzero(np.isfinite(self._proj_lo) | np.isfinite(self._proj_hi))
-        self._bounded = bounded
         self._faces = list(zip(bounded.tolist(), self._proj_lo[bounded].tolist(),
                                self._proj_hi[bounded].tolist(), strict=True))
-        # gather of [zeta; omega] from xu
-        self._gidx = np.zeros((2, nt), dtype=np.intp)
-        self._gsign = np.ones((2, nt))
-        self._gidx[0] = self.zeta_idx
-        self._out_signed = False
+        # gather of [zeta, omega] from xu
+        self._gidx = np.zeros(2 * nt, dtype=np.intp)
+        self._gidx[:nt] = self.zeta_idx
+        self._wsign = np.ones(nt)                  # omega = sign * gathered inputs
         if self.s.inverse:
             W = np.zeros((nt, nin))
             for sl, Wk in ((self._in_x, self.Wx), (self._in_r, self.Wr), (self._in_o, self.Wo),
@@ -270,16 +271,14 @@ class OutputTrackingLaw:
             sign = W[np.arange(nt), col]
             if np.any(np.count_nonzero(W, axis=1) != 1) or np.any(np.abs(sign) != 1):
                 raise RuntimeError("regressor maps must select one input per entry")
-            self._gidx[1] = nx + col
-            self._gsign[1] = sign
-            # u_d skips the theta_N entries, the only negated ones: no sign needed for it
-            self._out_signed = bool(np.any(sign[self.SegU.any(axis=0)] != 1))
+            self._gidx[nt:] = nx + col
+            self._wsign = sign
         Z = np.zeros((2 * M, 2 * nt))
         Z[:M, :nt] = self.Seg
         self._Z_out = Z.copy()
-        self._Z_out[M:, nt:] = self.SegU
+        self._Z_out[M:, nt:] = self.SegU * self._wsign
         self._Z_upd = Z
-        self._Z_upd[M:, nt:] = self.Seg
+        self._Z_upd[M:, nt:] = self.Seg * self._wsign
         # filter outputs [ebar, etabar, -x_c0] from xu
         rows = np.concatenate([self.ebar_rows, self.etabar_rows]).astype(np.intp)
         self._n_eta = self.etabar_rows.size
@@ -292,23 +291,17 @@ class OutputTrackingLaw:
         # the work vector: one gather (zeta, omega with an inverse, W, e) from xu
         a = 2 * (nt + M)
         self._nwork = a + nfil + M
-        self._widx = np.zeros(self._nwork, dtype=np.intp)
-        self._wsign = np.zeros(self._nwork)
-        if self.s.inverse:
-            self._widx[:2 * nt] = self._gidx.ravel()
-            self._wsign[:2 * nt] = self._gsign.ravel()
-        else:
-            self._widx[:nt] = self.zeta_idx
-            self._wsign[:nt] = 1.0
+        self._widx = np.zeros(self._nwork, dtype=np.intp)  # the sums: overwritten
+        self._widx[:2 * nt] = self._gidx           # without an inverse omega is overwritten
         self._widx[a:] = np.arange(self.n_est, nx + M)      # W, then e = u[:M]
-        self._wsign[a:] = 1.0
         # filter dynamics and outputs [dW; ebar, etabar, -x_c0] from work[nt:]
         Gw = np.zeros((Gv.shape[0], self._nwork - nt))
         Gw[:, a - nt:] = Gv[:, self.n_est:nx + M]
-        self._BG = np.vstack([np.hstack([self.Bz, np.zeros((nfil, M)), self.Bc, self.Af,
-                                         self.Be]), Gw])
-        # per-row float data: the entries of [d, theta_L] and [ebar, etabar] of row i's eps
-        self._eta_terms = [(i, tuple((M + np.flatnonzero(self.etabar_row_of == i)).tolist()))
+        self._BG = np.vstack([np.hstack([self.Bz * self._wsign, np.zeros((nfil, M)), self.Bc,
+                                         self.Af, self.Be]), Gw])
+        # per-row float data: the entries of [ebar, etabar] and of the estimates in row i's eps
+        self._eta_terms = [(i, nt + i, tuple((M + k, nt + M + k) for k in
+                                             np.flatnonzero(self.etabar_row_of == i).tolist()))
                            for i in range(M)]
         self._neg_law_gain = -self.law_gain
         self._neg_gd = (-self.gd).tolist()
@@ -316,7 +309,6 @@ class OutputTrackingLaw:
         self._neg_half_gP = -self.gP * 0.5
         self._eta_row = self.etabar_row_of.tolist()
         self._Ds = None if self.Ds is None else self.Ds.tolist()
-        self._nout = len(self.outputs)
 
     # -- signal computation ----------------------------------------------------------------
     def regressor(self, theta: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -336,50 +328,53 @@ class OutputTrackingLaw:
     def _estimation_error(self, vals: list, sz: list, est: list) -> tuple[list, list]:
         """``(chi, eps)`` from ``[ebar, etabar, -x_c0]``, ``Seg (Theta zeta)`` and the estimates.
 
-        ``est`` lists ``[d, theta_L]`` (LDU) or ``P`` row-major (SDU).
+        ``est`` lists all estimates: ``[Theta, d, theta_L]`` (LDU) or ``[Theta, P]`` with ``P``
+        row-major (SDU).
         """
         M = self.M
         chi = [s + c for s, c in zip(sz, vals[M + self._n_eta:], strict=False)]
         eps = []
         if self.estimator == "ldu":
-            for i, terms in self._eta_terms:
+            for i, di, terms in self._eta_terms:
                 corr = 0.0
-                for k in terms:
-                    corr += est[k] * vals[k]
-                eps.append(vals[i] + corr + est[i] * chi[i])
+                for k, kl in terms:
+                    corr += est[kl] * vals[k]
+                eps.append(vals[i] + corr + est[di] * chi[i])
         else:
+            nt = self.n_theta
             for i in range(M):
                 acc = 0.0
                 for j in range(M):
-                    acc += est[i * M + j] * vals[j]
+                    acc += est[nt + i * M + j] * vals[j]
                 eps.append(acc + self._Ds[i] * chi[i])
         return chi, eps
 
-    def _core(self, x: np.ndarray, u: np.ndarray, work: np.ndarray, out: np.ndarray):
+    def _core(self, x: np.ndarray, u: np.ndarray, out: np.ndarray):
         """Shared evaluation of :meth:`updfcn` and :meth:`signals`.
 
-        Fills ``work`` with ``[zeta, omega, Seg (Theta zeta), Seg (Theta omega), W, e]`` and
-        ``out[n_est:]`` with the filter dynamics followed by the filter outputs ``vals =
-        [ebar, etabar, -x_c0]``; returns ``(est, ud, vals, chi, eps, m2)``: the estimates in use
+        Returns the work vector ``[zeta, omega, Seg (Theta zeta), Seg (Theta omega), W, e]``
+        (``omega`` up to the signs ``_wsign`` with an inverse) and
+        fills ``out[n_est:]`` with the filter dynamics followed by the filter outputs ``vals =
+        [ebar, etabar, -x_c0]``; returns ``(work, est, estl, ud, vals, chi, eps, m2)``: the
+        estimates in use
         (``Theta`` clipped to its box), ``u_d`` without an inverse (else None), ``vals`` and the
-        per-row signals as floats.
+        per-row signals as floats (``est`` also as a list).
         """
         M, nt = self.M, self.n_theta
         # the estimate is the box projection of the integrator state: integration error at a
         # face (one solver step of overshoot) never lets a used estimate leave its bounds
-        est = np.minimum(np.maximum(x[:self.n_est], self._est_lo), self._est_hi)
-        theta = est[:nt]
-        xu = np.concatenate((x, u))
-        np.multiply(xu[self._widx], self._wsign, out=work)
-        wz = work[:2 * nt].reshape(2, nt)
+        ext = np.minimum(np.maximum(x[self._est_idx], self._est_lo), self._est_hi)
+        est = ext[nt:]
+        work = np.concatenate((x, u))[self._widx]
         ud = None
         if not self.s.inverse:
-            wz[1], ud = self.regressor(theta, u)
+            work[nt:2 * nt], ud = self.regressor(est[:nt], u)
         sums = work[2 * nt:2 * (nt + M)]
-        np.dot(self._Z_upd, (theta * wz).ravel(), out=sums)
+        np.dot(self._Z_upd, ext[:2 * nt] * work[:2 * nt], out=sums)
         np.dot(self._BG, work[nt:], out=out[self.n_est:])
         vals = out[self.nstates:].tolist()
-        chi, eps = self._estimation_error(vals, sums[:M].tolist(), est[nt:].tolist())
+        estl = est.tolist()
+        chi, eps = self._estimation_error(vals, sums[:M].tolist(), estl)
         zeta = work[:nt]
         cc = 0.0
         for c in chi:
@@ -388,18 +383,19 @@ class OutputTrackingLaw:
         for v in (vals[M:M + self._n_eta] if self.estimator == "ldu" else vals[:M]):
             ee += v * v
         m2 = 1.0 + float(np.dot(zeta, zeta)) + cc + ee
-        return est, ud, vals, chi, eps, m2
+        return work, est, estl, ud, vals, chi, eps, m2
 
     def signals(self, x: np.ndarray, u: np.ndarray) -> dict:
         """Every internal signal of the estimator at state ``x`` and input ``u``."""
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
         M, nt = self.M, self.n_theta
-        work = np.empty(self._nwork)
-        est, ud, vals, chi, eps, m2 = self._core(x, u, work,
-                                                 np.empty(self.nstates + self._n_vals))
+        work, est, _, ud, vals, chi, eps, m2 = self._core(
+            x, u, np.empty(self.nstates + self._n_vals))
         theta = est[:nt]
         zeta, w = work[:nt], work[nt:2 * nt]
+        if self.s.inverse:
+            w = self._wsign * w
         if ud is None:
             ud = self.SegU @ (theta * w)
         sig = dict(theta=theta, omega=w, ud=ud, e=u[self._in_e], ebar=np.array(vals[:M]),
@@ -417,34 +413,38 @@ class OutputTrackingLaw:
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
         M, nt, ne = self.M, self.n_theta, self.n_est
-        work = np.empty(self._nwork)
         # the filter outputs land after the state derivative: ``out`` is returned without them
         buf = np.empty(self.nstates + self._n_vals)
-        est, _, vals, chi, eps, m2 = self._core(x, u, work, buf)
+        work, est, estl, _, vals, chi, eps, m2 = self._core(x, u, buf)
         zeta = work[:nt]
         out = buf[:self.nstates]
         dtheta = self._neg_law_gain * np.array(eps)[self.row_of]
         dtheta *= zeta
         np.divide(dtheta, m2, out=out[:nt])
+        j = nt
         if self.estimator == "ldu":
-            dest = [g * e * c / m2 for g, e, c in zip(self._neg_gd, eps, chi, strict=False)]
+            for g, e, c in zip(self._neg_gd, eps, chi, strict=False):
+                out[j] = g * e * c / m2
+                j += 1
             g = self._neg_gL
             for k, i in enumerate(self._eta_row, M):
-                dest.append(g * eps[i] * vals[k] / m2)
+                out[j] = g * eps[i] * vals[k] / m2
+                j += 1
         else:
-            ebar, g = vals[:M], self._neg_half_gP
-            dest = [g * (eps[i] * ebar[j] + eps[j] * ebar[i]) / m2
-                    for i in range(M) for j in range(M)]
-        out[nt:ne] = dest
+            g = self._neg_half_gP
+            for i in range(M):
+                for k in range(M):
+                    out[j] = g * (eps[i] * vals[k] + eps[k] * vals[i]) / m2
+                    j += 1
         k = self._nproj
         if self.discrete:
             out[:ne] += est
             out[:k] = np.minimum(np.maximum(out[:k], self._proj_lo), self._proj_hi)
             return out
         # box projection (mrac.projection.box_projection) of the Theta and d laws
-        bnd = self._bounded
-        for (j, lo, hi), p, g in zip(self._faces, est[bnd].tolist(), out[bnd].tolist(),
-                                     strict=False):
+        outl = out[:k].tolist()
+        for j, lo, hi in self._faces:
+            p, g = estl[j], outl[j]
             if (p <= lo and g < 0.0) or (p >= hi and g > 0.0):
                 out[j] = 0.0
         return out
@@ -454,20 +454,17 @@ class OutputTrackingLaw:
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
         M, nt = self.M, self.n_theta
-        est = np.minimum(np.maximum(x[:self.n_est], self._est_lo), self._est_hi)
-        theta = est[:nt]
+        ext = np.minimum(np.maximum(x[self._est_idx], self._est_lo), self._est_hi)
+        est = ext[nt:]
         xu = np.concatenate((x, u))
         if self.s.inverse:
-            wz = xu[self._gidx]
-            if self._out_signed:
-                wz *= self._gsign
-            sums = np.dot(self._Z_out, (theta * wz).ravel()).tolist()
+            sums = np.dot(self._Z_out, ext[:2 * nt] * xu[self._gidx]).tolist()
             sz, ud = sums[:M], sums[M:]
         else:
-            ud = self.regressor(theta, u)[1].tolist()
-            sz = (self.Seg @ (theta * xu[self.zeta_idx])).tolist()
+            ud = self.regressor(est[:nt], u)[1].tolist()
+            sz = (self.Seg @ (est[:nt] * xu[self.zeta_idx])).tolist()
         vals = np.dot(self._Gv, xu).tolist()
-        eps = self._estimation_error(vals, sz, est[nt:].tolist())[1]
+        eps = self._estimation_error(vals, sz, est.tolist())[1]
         if self.s.inverse:
             return np.array(ud + est[self.tn_idx].tolist() + eps)
         return np.array(ud + eps)
