@@ -224,6 +224,47 @@ def solver_own_time(sys, T, U, x0, params, solver):
     return total - inside
 
 
+def _block_functions(sys):
+    """Code objects of the nonlinear leaf blocks' functions: {code: (block, role)}."""
+    from analysis import JointIOSystem
+
+    codes = {}
+    for block in getattr(sys, "syslist", [sys]):
+        if isinstance(block, control.StateSpace):
+            continue
+        roles = [("law", getattr(block, "law", None))] if isinstance(block, JointIOSystem) \
+            else [("output", block.outfcn), ("update", block.updfcn)]
+        for role, fn in roles:
+            code = getattr(getattr(fn, "__func__", fn), "__code__", None)
+            if code is not None:
+                codes[code] = (block.name, role)
+    return codes
+
+
+def evaluations_per_rhs(sys, x, u, params):
+    """Calls of each block function in one right-hand side: python-control vs the fast path."""
+    import sys as _sys
+
+    codes = _block_functions(sys)
+
+    def count(fn):
+        calls = dict.fromkeys(codes.values(), 0)
+
+        def profiler(frame, event, arg):
+            if event == "call" and frame.f_code in codes:
+                calls[codes[frame.f_code]] += 1
+        _sys.setprofile(profiler)
+        try:
+            fn()
+        finally:
+            _sys.setprofile(None)
+        return calls
+    pc = count(lambda: sys.dynamics(0.0, x, u, params))
+    rhs = compile_system(sys, params).rhs(lambda t: u)
+    fast = count(lambda: rhs(0.0, x))
+    return ", ".join(f"{name} {role} {pc[k]}/{fast[k]}" for k in pc for name, role in [k])
+
+
 def run_case(name, problem, hand_fused, single=None):
     sys, T, U, X0 = problem["sys"], problem["timepts"], problem["inputs"], problem["X0"]
     params = problem.get("params")
@@ -258,6 +299,8 @@ def run_case(name, problem, hand_fused, single=None):
     print(f"  ratio fast path / hand-fused     {t_fast / t_hand:6.2f}")
     print(f"  ratio python-control / hand-fused {t_pc / t_hand:5.1f}   (the speedup of a fast path "
           "exactly as fast as the hand-fused model)")
+    print("  block-function calls per right-hand side (python-control/fast path): "
+          + evaluations_per_rhs(sys, x0 + 0.01, U[:, T.size // 2], params))
     print(f"  solve_ivp's own work {t_solver:8.3f} s   (ceiling of any speedup, a right-hand side "
           f"of zero cost: {t_pc / t_solver:.1f})")
     d_fast = np.max(np.abs(fast.states - ref.states)) / scale
