@@ -235,8 +235,10 @@ class OutputTrackingLaw:
         sums ``Seg (Theta * zeta)`` and ``Seg (Theta * omega)`` (``u_d`` with the ``theta_N``
         entries skipped); one product with the end of the work vector
         ``[zeta, omega, Seg (Theta zeta), Seg (Theta omega), W, e]`` gives the filter dynamics
-        (``[Bz, 0, Bc, Af, Be]``) and the filter outputs ``ebar``, ``etabar`` and ``-x_c0`` (so
-        ``chi`` is a sum; :meth:`outfcn` takes them from ``xu``).  The few per-row quantities
+        (``[Bz, 0, Bc, Af, Be]``), the filter outputs ``ebar``, ``etabar`` and the swapping
+        signal ``chi = Seg (Theta zeta) - x_c0``.  :meth:`outfcn` appends the products to ``xu``
+        and takes ``u_d``, ``ebar``, ``etabar`` and ``chi`` from one product.  The few per-row
+        quantities
         (``eps``, ``chi``, ``m^2``, the ``d``, ``theta_L`` and ``P`` laws, the projection at the
         faces of the box) are evaluated on floats.
         """
@@ -275,11 +277,9 @@ class OutputTrackingLaw:
             self._wsign = sign
         Z = np.zeros((2 * M, 2 * nt))
         Z[:M, :nt] = self.Seg
-        self._Z_out = Z.copy()
-        self._Z_out[M:, nt:] = self.SegU * self._wsign
+        Z[M:, nt:] = self.Seg * self._wsign
         self._Z_upd = Z
-        self._Z_upd[M:, nt:] = self.Seg * self._wsign
-        # filter outputs [ebar, etabar, -x_c0] from xu
+        # filter outputs [ebar, etabar, -x_c0] from xu (-x_c0 + Seg (Theta zeta) = chi)
         rows = np.concatenate([self.ebar_rows, self.etabar_rows]).astype(np.intp)
         self._n_eta = self.etabar_rows.size
         self._n_vals = rows.size + M
@@ -287,6 +287,12 @@ class OutputTrackingLaw:
         Gv[:rows.size, self.fil] = self.Ge[rows]
         Gv[:rows.size, nx + self._in_e.start:nx + self._in_e.stop] = self.Te[rows]
         Gv[rows.size + np.arange(M), self.c0_idx] = -1.0
+        # outputs: [u_d, ebar, etabar, chi] from [xu, [Theta, Theta] * [zeta, omega]]
+        self._ZG_out = np.zeros((M + Gv.shape[0], nx + nin + 2 * nt))
+        self._ZG_out[:M, nx + nin + nt:] = self.SegU * self._wsign
+        self._ZG_out[M:, :nx + nin] = Gv
+        self._ZG_out[M + rows.size:, nx + nin:nx + nin + nt] = self.Seg
+        self._products = np.zeros(2 * nt)       # placeholder appended to xu (copied, not used)
         self._Gv = Gv
         # the work vector: one gather (zeta, omega with an inverse, W, e) from xu
         a = 2 * (nt + M)
@@ -294,9 +300,10 @@ class OutputTrackingLaw:
         self._widx = np.zeros(self._nwork, dtype=np.intp)  # the sums: overwritten
         self._widx[:2 * nt] = self._gidx           # without an inverse omega is overwritten
         self._widx[a:] = np.arange(self.n_est, nx + M)      # W, then e = u[:M]
-        # filter dynamics and outputs [dW; ebar, etabar, -x_c0] from work[nt:]
+        # filter dynamics and outputs [dW; ebar, etabar, chi] from work[nt:]
         Gw = np.zeros((Gv.shape[0], self._nwork - nt))
         Gw[:, a - nt:] = Gv[:, self.n_est:nx + M]
+        Gw[rows.size + np.arange(M), nt + np.arange(M)] = 1.0     # + Seg (Theta zeta)
         self._BG = np.vstack([np.hstack([self.Bz * self._wsign, np.zeros((nfil, M)), self.Bc,
                                          self.Af, self.Be]), Gw])
         # per-row float data: the entries of [ebar, etabar] and of the estimates in row i's eps
@@ -325,14 +332,14 @@ class OutputTrackingLaw:
             ud[i] = b[i] + C[i, i + 1:] @ ud[i + 1:]
         return base + self.Wu @ ud, ud
 
-    def _estimation_error(self, vals: list, sz: list, est: list) -> tuple[list, list]:
-        """``(chi, eps)`` from ``[ebar, etabar, -x_c0]``, ``Seg (Theta zeta)`` and the estimates.
+    def _estimation_error(self, vals: list, est: list) -> list:
+        """``eps`` from the filter outputs ``vals = [ebar, etabar, chi]`` and the estimates.
 
         ``est`` lists all estimates: ``[Theta, d, theta_L]`` (LDU) or ``[Theta, P]`` with ``P``
         row-major (SDU).
         """
         M = self.M
-        chi = [s + c for s, c in zip(sz, vals[M + self._n_eta:], strict=False)]
+        chi = vals[M + self._n_eta:]
         eps = []
         if self.estimator == "ldu":
             for i, di, terms in self._eta_terms:
@@ -347,7 +354,7 @@ class OutputTrackingLaw:
                 for j in range(M):
                     acc += est[nt + i * M + j] * vals[j]
                 eps.append(acc + self._Ds[i] * chi[i])
-        return chi, eps
+        return eps
 
     def _core(self, x: np.ndarray, u: np.ndarray, out: np.ndarray):
         """Shared evaluation of :meth:`updfcn` and :meth:`signals`.
@@ -374,7 +381,8 @@ class OutputTrackingLaw:
         np.dot(self._BG, work[nt:], out=out[self.n_est:])
         vals = out[self.nstates:].tolist()
         estl = est.tolist()
-        chi, eps = self._estimation_error(vals, sums[:M].tolist(), estl)
+        eps = self._estimation_error(vals, estl)
+        chi = vals[M + self._n_eta:]
         zeta = work[:nt]
         cc = 0.0
         for c in chi:
@@ -456,15 +464,20 @@ class OutputTrackingLaw:
         M, nt = self.M, self.n_theta
         ext = np.minimum(np.maximum(x[self._est_idx], self._est_lo), self._est_hi)
         est = ext[nt:]
-        xu = np.concatenate((x, u))
         if self.s.inverse:
-            sums = np.dot(self._Z_out, ext[:2 * nt] * xu[self._gidx]).tolist()
-            sz, ud = sums[:M], sums[M:]
+            buf = np.concatenate((x, u, self._products))
+            nxu = buf.size - 2 * nt
+            np.multiply(ext[:2 * nt], buf[self._gidx], out=buf[nxu:])
+            res = np.dot(self._ZG_out, buf).tolist()
+            ud, vals = res[:M], res[M:]
         else:
+            xu = np.concatenate((x, u))
             ud = self.regressor(est[:nt], u)[1].tolist()
+            vals = np.dot(self._Gv, xu).tolist()
             sz = (self.Seg @ (est[:nt] * xu[self.zeta_idx])).tolist()
-        vals = np.dot(self._Gv, xu).tolist()
-        eps = self._estimation_error(vals, sz, est.tolist())[1]
+            k = M + self._n_eta
+            vals[k:] = [c + s for c, s in zip(vals[k:], sz, strict=True)]
+        eps = self._estimation_error(vals, est.tolist())
         if self.s.inverse:
             return np.array(ud + est[self.tn_idx].tolist() + eps)
         return np.array(ud + eps)
