@@ -252,6 +252,10 @@ class OutputTrackingLaw:
         self._est_idx = np.concatenate([np.arange(nt), np.arange(self.n_est)])
         self._est_lo = np.concatenate([self.tbox.lower, self.tbox.lower, -free])
         self._est_hi = np.concatenate([self.tbox.upper, self.tbox.upper, free])
+        # the update's left factors [zeta, Theta, Theta] (zeta unclipped) then d, theta_L / P
+        self._upd_idx = np.concatenate([self.zeta_idx, self._est_idx])
+        self._upd_lo = np.concatenate([np.full(nt, -np.inf), self._est_lo])
+        self._upd_hi = np.concatenate([np.full(nt, np.inf), self._est_hi])
         # projected estimates: Theta and (LDU) d, which come first
         self._nproj = nt + (M if ldu else 0)
         self._proj_lo = np.concatenate([self.tbox.lower] + ([self.dbox.lower] if ldu else []))
@@ -275,9 +279,11 @@ class OutputTrackingLaw:
                 raise RuntimeError("regressor maps must select one input per entry")
             self._gidx[nt:] = nx + col
             self._wsign = sign
-        Z = np.zeros((2 * M, 2 * nt))
-        Z[:M, :nt] = self.Seg
-        Z[M:, nt:] = self.Seg * self._wsign
+        # [zeta zeta, Seg (Theta zeta), Seg (Theta omega)] from [zeta^2, Theta zeta, Theta omega]
+        Z = np.zeros((1 + 2 * M, 3 * nt))
+        Z[0, :nt] = 1.0
+        Z[1:M + 1, nt:2 * nt] = self.Seg
+        Z[M + 1:, 2 * nt:] = self.Seg * self._wsign
         self._Z_upd = Z
         # filter outputs [ebar, etabar, -x_c0] from xu (-x_c0 + Seg (Theta zeta) = chi)
         rows = np.concatenate([self.ebar_rows, self.etabar_rows]).astype(np.intp)
@@ -294,18 +300,22 @@ class OutputTrackingLaw:
         self._ZG_out[M + rows.size:, nx + nin:nx + nin + nt] = self.Seg
         self._products = np.zeros(2 * nt)       # placeholder appended to xu (copied, not used)
         self._Gv = Gv
-        # the work vector: one gather (zeta, omega with an inverse, W, e) from xu
-        a = 2 * (nt + M)
+        # the work vector [zeta, zeta, omega, zeta zeta, Seg (Theta zeta), Seg (Theta omega), W,
+        # e]: one gather (zeta, omega with an inverse, W, e) from xu
+        a = 3 * nt + 1 + 2 * M
+        self._sums = slice(3 * nt, a)
         self._nwork = a + nfil + M
         self._widx = np.zeros(self._nwork, dtype=np.intp)  # the sums: overwritten
-        self._widx[:2 * nt] = self._gidx           # without an inverse omega is overwritten
+        self._widx[:nt] = self.zeta_idx
+        self._widx[nt:3 * nt] = self._gidx         # without an inverse omega is overwritten
         self._widx[a:] = np.arange(self.n_est, nx + M)      # W, then e = u[:M]
-        # filter dynamics and outputs [dW; ebar, etabar, chi] from work[nt:]
-        Gw = np.zeros((Gv.shape[0], self._nwork - nt))
-        Gw[:, a - nt:] = Gv[:, self.n_est:nx + M]
-        Gw[rows.size + np.arange(M), nt + np.arange(M)] = 1.0     # + Seg (Theta zeta)
-        self._BG = np.vstack([np.hstack([self.Bz * self._wsign, np.zeros((nfil, M)), self.Bc,
-                                         self.Af, self.Be]), Gw])
+        # from work[2 nt:]: filter dynamics, filter outputs [ebar, etabar, chi], zeta zeta
+        Gw = np.zeros((Gv.shape[0] + 1, self._nwork - 2 * nt))
+        Gw[:-1, a - 2 * nt:] = Gv[:, self.n_est:nx + M]
+        Gw[rows.size + np.arange(M), nt + 1 + np.arange(M)] = 1.0     # + Seg (Theta zeta)
+        Gw[-1, nt] = 1.0
+        self._BG = np.vstack([np.hstack([self.Bz * self._wsign, np.zeros((nfil, 1 + M)),
+                                         self.Bc, self.Af, self.Be]), Gw])
         # per-row float data: the entries of [ebar, etabar] and of the estimates in row i's eps
         self._eta_terms = [(i, nt + i, tuple((M + k, nt + M + k) for k in
                                              np.flatnonzero(self.etabar_row_of == i).tolist()))
@@ -339,7 +349,7 @@ class OutputTrackingLaw:
         row-major (SDU).
         """
         M = self.M
-        chi = vals[M + self._n_eta:]
+        chi = vals[M + self._n_eta:2 * M + self._n_eta]
         eps = []
         if self.estimator == "ldu":
             for i, di, terms in self._eta_terms:
@@ -359,38 +369,35 @@ class OutputTrackingLaw:
     def _core(self, x: np.ndarray, u: np.ndarray, out: np.ndarray):
         """Shared evaluation of :meth:`updfcn` and :meth:`signals`.
 
-        Returns the work vector ``[zeta, omega, Seg (Theta zeta), Seg (Theta omega), W, e]``
-        (``omega`` up to the signs ``_wsign`` with an inverse) and
-        fills ``out[n_est:]`` with the filter dynamics followed by the filter outputs ``vals =
-        [ebar, etabar, -x_c0]``; returns ``(work, est, estl, ud, vals, chi, eps, m2)``: the
-        estimates in use
-        (``Theta`` clipped to its box), ``u_d`` without an inverse (else None), ``vals`` and the
-        per-row signals as floats (``est`` also as a list).
+        Fills ``out[n_est:]`` with the filter dynamics followed by ``vals = [ebar, etabar, chi,
+        zeta^T zeta]`` and returns ``(work, est, estl, ud, vals, chi, eps, m2)``: the work vector
+        (see :meth:`_setup_evaluation`; ``omega`` up to the signs ``_wsign`` with an inverse),
+        the estimates in use (``Theta`` clipped to its box; also as a list), ``u_d`` without an
+        inverse (else None) and the per-row signals as floats.
         """
         M, nt = self.M, self.n_theta
         # the estimate is the box projection of the integrator state: integration error at a
         # face (one solver step of overshoot) never lets a used estimate leave its bounds
-        ext = np.minimum(np.maximum(x[self._est_idx], self._est_lo), self._est_hi)
-        est = ext[nt:]
+        ext = np.minimum(np.maximum(x[self._upd_idx], self._upd_lo), self._upd_hi)
+        est = ext[2 * nt:]
         work = np.concatenate((x, u))[self._widx]
         ud = None
         if not self.s.inverse:
-            work[nt:2 * nt], ud = self.regressor(est[:nt], u)
-        sums = work[2 * nt:2 * (nt + M)]
-        np.dot(self._Z_upd, ext[:2 * nt] * work[:2 * nt], out=sums)
-        np.dot(self._BG, work[nt:], out=out[self.n_est:])
+            work[2 * nt:3 * nt], ud = self.regressor(est[:nt], u)
+        np.dot(self._Z_upd, ext[:3 * nt] * work[:3 * nt], out=work[self._sums])
+        np.dot(self._BG, work[2 * nt:], out=out[self.n_est:])
         vals = out[self.nstates:].tolist()
         estl = est.tolist()
         eps = self._estimation_error(vals, estl)
-        chi = vals[M + self._n_eta:]
-        zeta = work[:nt]
+        k = M + self._n_eta
+        chi = vals[k:k + M]
         cc = 0.0
         for c in chi:
             cc += c * c
         ee = 0.0
-        for v in (vals[M:M + self._n_eta] if self.estimator == "ldu" else vals[:M]):
+        for v in (vals[M:k] if self.estimator == "ldu" else vals[:M]):
             ee += v * v
-        m2 = 1.0 + float(np.dot(zeta, zeta)) + cc + ee
+        m2 = 1.0 + vals[-1] + cc + ee
         return work, est, estl, ud, vals, chi, eps, m2
 
     def signals(self, x: np.ndarray, u: np.ndarray) -> dict:
@@ -399,9 +406,9 @@ class OutputTrackingLaw:
         u = np.asarray(u, dtype=float)
         M, nt = self.M, self.n_theta
         work, est, _, ud, vals, chi, eps, m2 = self._core(
-            x, u, np.empty(self.nstates + self._n_vals))
+            x, u, np.empty(self.nstates + self._n_vals + 1))
         theta = est[:nt]
-        zeta, w = work[:nt], work[nt:2 * nt]
+        zeta, w = work[:nt], work[2 * nt:3 * nt]
         if self.s.inverse:
             w = self._wsign * w
         if ud is None:
@@ -422,7 +429,7 @@ class OutputTrackingLaw:
         u = np.asarray(u, dtype=float)
         M, nt, ne = self.M, self.n_theta, self.n_est
         # the filter outputs land after the state derivative: ``out`` is returned without them
-        buf = np.empty(self.nstates + self._n_vals)
+        buf = np.empty(self.nstates + self._n_vals + 1)
         work, est, estl, _, vals, chi, eps, m2 = self._core(x, u, buf)
         zeta = work[:nt]
         out = buf[:self.nstates]
