@@ -226,21 +226,25 @@ class OutputTrackingLaw:
         self._setup_evaluation()
 
     def _setup_evaluation(self) -> None:
-        """Index arrays and stacked matrices of the per-call evaluation (:meth:`_core`).
+        """Index arrays and stacked matrices of the per-call evaluation.
 
-        With ``xu = [x, u]``, one gather gives the filtered regressor ``zeta`` followed by the
-        regressor ``omega`` (with an inverse every entry of ``omega`` is one input times +-1; the
-        signs are carried by the matrices that use ``omega``); their product with
-        ``[Theta, Theta]`` and one product with a block-diagonal segment matrix give the row
-        sums ``Seg (Theta * zeta)`` and ``Seg (Theta * omega)`` (``u_d`` with the ``theta_N``
-        entries skipped); one product with the end of the work vector
-        ``[zeta, omega, Seg (Theta zeta), Seg (Theta omega), W, e]`` gives the filter dynamics
-        (``[Bz, 0, Bc, Af, Be]``), the filter outputs ``ebar``, ``etabar`` and the swapping
-        signal ``chi = Seg (Theta zeta) - x_c0``.  :meth:`outfcn` appends the products to ``xu``
-        and takes ``u_d``, ``ebar``, ``etabar`` and ``chi`` from one product.  The few per-row
-        quantities
-        (``eps``, ``chi``, ``m^2``, the ``d``, ``theta_L`` and ``P`` laws, the projection at the
-        faces of the box) are evaluated on floats.
+        Everything linear in ``(x, u)`` costs one gather or one product per call:
+
+        * the regressor ``omega`` (with an inverse every entry is one input times +-1: a gather,
+          the signs carried by the matrices that use ``omega``), the filtered regressor ``zeta``,
+          the filter states ``W`` and ``e`` are gathered from ``xu = [x, u]`` into the work
+          vector ``[zeta, zeta, omega, zeta^T zeta, Seg (Theta zeta), Seg (Theta omega), W, e]``;
+        * one product with ``[zeta, Theta, Theta] * [zeta, zeta, omega]`` gives ``zeta^T zeta``
+          and the row sums;
+        * one product with the work vector gives the filter dynamics ``Af W + Be e + Bz omega +
+          Bc Seg (Theta omega)``, the filter outputs ``ebar``, ``etabar`` and the swapping signal
+          ``chi = Seg (Theta zeta) - x_c0``;
+        * :meth:`outfcn` appends ``[Theta, Theta] * [zeta, omega]`` to ``xu`` and takes
+          ``u_d``, ``ebar``, ``etabar`` and ``chi`` from one product.
+
+        The few per-row quantities (``eps``, ``m^2``, the ``d``, ``theta_L`` and ``P`` laws, the
+        projection at the faces of the box) are evaluated on floats, with the arithmetic of the
+        vectorised laws.
         """
         M, nt, nx = self.M, self.n_theta, self.nstates
         nin = len(self.inputs)
@@ -260,7 +264,7 @@ class OutputTrackingLaw:
         self._nproj = nt + (M if ldu else 0)
         self._proj_lo = np.concatenate([self.tbox.lower] + ([self.dbox.lower] if ldu else []))
         self._proj_hi = np.concatenate([self.tbox.upper] + ([self.dbox.upper] if ldu else []))
-        # projection: only entries with a finite bound can be at a face
+        # projection: only entries with a finite bound can be at a face (of finite estimates)
         bounded = np.flatnonzero(np.isfinite(self._proj_lo) | np.isfinite(self._proj_hi))
         self._faces = list(zip(bounded.tolist(), self._proj_lo[bounded].tolist(),
                                self._proj_hi[bounded].tolist(), strict=True))
