@@ -32,7 +32,6 @@ import numpy as np
 
 from mrac.decompositions import ldu
 from mrac.ldu_design import _theta_box, check_signs
-from mrac.projection import box_projection
 from mrac.structure import RowStructure, structured_parameters
 
 __all__ = ["StateTrackingLaw", "state_tracking_known_controller",
@@ -122,6 +121,28 @@ class StateTrackingLaw:
         self._r = slice(2 * n, 2 * n + M)
         self._o = slice(2 * n + M, 2 * n + M + M * p)
         self._a = slice(2 * n + M + M * p, 3 * M + 2 * n + M * p)
+        self._tn_idx = structure.theta_n_index()
+        # with an inverse every regressor entry is one input times +-1: a gather, the signs in
+        # the matrices (u_d) and gains (the law) that use it
+        self._gidx = None
+        if structure.inverse:
+            W = np.zeros((self.n_theta, len(self.inputs)))
+            for sl, Wk in ((self._x, self.Wx), (self._r, self.Wr), (self._o, self.Wo),
+                           (self._a, self.Wa)):
+                W[:, sl] = Wk
+            col = np.argmax(W != 0, axis=1)
+            sign = W[np.arange(self.n_theta), col]
+            if np.any(np.count_nonzero(W, axis=1) != 1) or np.any(np.abs(sign) != 1):
+                raise RuntimeError("regressor maps must select one input per entry")
+            self._gidx = col
+            self._wsign = sign
+            self._SegU_signed = self.SegU * sign
+        # projection (mrac.projection.box_projection): only entries with a finite bound can be
+        # at a face (of finite estimates)
+        bounded = np.flatnonzero(np.isfinite(box.lower) | np.isfinite(box.upper))
+        self._faces = list(zip(bounded.tolist(), box.lower[bounded].tolist(),
+                               box.upper[bounded].tolist(), strict=True))
+        self._neg_law_gain = -self.law_gain
 
     def regressor(self, theta, u):
         """Concatenated regressor and ``u_d`` (controller (111))."""
@@ -144,20 +165,31 @@ class StateTrackingLaw:
         """``Theta_i' = -s_i Gamma_i ebar_i omega_i`` with box projection."""
         u = np.asarray(u, dtype=float)
         theta = self._theta(x)
-        w, _ = self.regressor(theta, u)
-        ebar = self.G @ u[self._ex]
-        g = -self.law_gain * ebar[self.row_of] * w
-        return box_projection(theta, g, self.box.lower, self.box.upper)
+        if self.s.inverse:
+            w = u[self._gidx] * self._wsign
+        else:
+            w, _ = self.regressor(theta, u)
+        ebar = np.dot(self.G, u[self._ex])
+        g = self._neg_law_gain * ebar[self.row_of]
+        g *= w
+        # box projection at the faces, on floats
+        thl, gl = theta.tolist(), g.tolist()
+        for j, lo, hi in self._faces:
+            p, gj = thl[j], gl[j]
+            if (p <= lo and gj < 0.0) or (p >= hi and gj > 0.0):
+                g[j] = 0.0
+        return g
 
     def outfcn(self, t, x, u, params=None):
         """Outputs ``ud``, ``thetaN`` (with an inverse), ``ebar``."""
         u = np.asarray(u, dtype=float)
         theta = self._theta(x)
-        _, ud = self.regressor(theta, u)
-        ebar = self.G @ u[self._ex]
+        ebar = np.dot(self.G, u[self._ex])
         if self.s.inverse:
-            return np.concatenate([ud, theta[self.s.theta_n_index()], ebar])
-        return np.concatenate([ud, ebar])
+            ud = np.dot(self._SegU_signed, theta * u[self._gidx])
+            return np.concatenate((ud, theta[self._tn_idx], ebar))
+        _, ud = self.regressor(theta, u)
+        return np.concatenate((ud, ebar))
 
     def lyapunov(self, ex: np.ndarray, xs: np.ndarray, P: np.ndarray, true: Sequence,
                  weights: np.ndarray | None = None) -> np.ndarray:
