@@ -10,6 +10,15 @@ resulting right-hand side calls only the blocks' own update and output functions
 :func:`simulate` integrates it with the same :func:`scipy.integrate.solve_ivp` settings that
 :func:`control.input_output_response` uses (or steps a discrete-time loop exactly), and returns
 a :class:`control.TimeResponseData`.
+
+What the speedup over :func:`control.input_output_response` is made of: python-control
+evaluates every block's output function once per sweep, several sweeps per right-hand side
+(until the signals repeat), and evaluates the update functions after that; the compiled path
+evaluates each needed output once (a block in an algebraic-looking loop as often as the loop
+needs to settle) and each update once, and a :func:`analysis.joint_nlsys` block's shared law
+once for both. The ratio is therefore large for diagrams of many cheap blocks, and approaches
+the ratio of block-function calls (``benchmarks/simulate.py`` prints both) when the blocks' own
+functions dominate; the solver's own work is common to both paths.
 """
 
 from __future__ import annotations
