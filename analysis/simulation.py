@@ -356,8 +356,7 @@ class CompiledSystem:
         """Write the flat evaluation as Python source, compiled once."""
         nx, nu, nz = self._nx, self._nu, self._nz
         ns: dict[str, Any] = {"_empty": np.empty, "_ravel": np.ravel, "_X": self._X,
-                              "_Wout": self._Wout,
-                              "_settle": _settle}
+                              "_Wout": self._Wout}
 
         def xs(f):
             return f"x[{f.x0}:{f.x0 + f.sys.nstates}]"
@@ -409,11 +408,7 @@ class CompiledSystem:
                 if not want & set(comp):
                     continue
                 if is_loop(comp):
-                    ops = [(_three_argument(funcs[k]), nonlin[k].xs, _gather_callable(W[k]),
-                            slots[k]) for k in comp]
-                    ns[f"_loop{g}"] = (ops, [nonlin[k].sys.name for k in comp],
-                                       sum(nonlin[k].sys.noutputs for k in comp) + 2)
-                    out.append(f"    _settle(t, x, z, *_loop{g})")
+                    out += settle(g, comp)
                     continue
                 k = comp[0]
                 if funcs[k].feedthrough:
@@ -430,6 +425,32 @@ class CompiledSystem:
                     continue
                 out += assign(f"z[{sl.start}:{sl.stop}]", call(k, "output", u_expr))
             return out
+
+        def settle(g: int, comp: list[int]) -> list[str]:
+            """Fixed point of a group of blocks whose outputs may feed their own inputs.
+
+            Gauss-Seidel passes from zero outputs; a block is evaluated again only when its
+            input changed (bitwise). When the signals are acyclic (feedthrough that is
+            structural only), each pass settles at least one more output signal, so the number
+            of outputs + 1 passes suffices; the fixed point is then exact: every output equals
+            its block's output function at its current input, as python-control's sweeps
+            require. Otherwise the group is a true algebraic loop and raises.
+            """
+            passes = sum(nonlin[k].sys.noutputs for k in comp) + 2
+            ns[f"_loop_error{g}"] = _loop_error([nonlin[k].sys.name for k in comp])
+            lines = [f"    z[{slots[k].start}:{slots[k].stop}] = 0.0" for k in comp]
+            lines.append("    " + " = ".join(f"_last{k}" for k in comp) + " = None")
+            lines += [f"    for _pass in range({passes}):", "        _changed = False"]
+            for k in comp:
+                sl = slots[k]
+                lines += [f"        _v = {inp(k)}", "        _key = _v.tobytes()",
+                          f"        if _key != _last{k}:", f"            _last{k} = _key",
+                          "            _changed = True"]
+                lines += ["        " + line for line in
+                          assign(f"z[{sl.start}:{sl.stop}]", call(k, "output", "_v"))]
+            lines += ["        if not _changed:", "            break", "    else:",
+                      f"        _loop_error{g}(t)"]
+            return lines
 
         def finish(joint: set[int]) -> list[str]:
             lines = ["    xdot = _X @ z" if nx else "    xdot = _empty(0)"]
@@ -528,16 +549,6 @@ class _Functions:
     joint: Callable | None = None  # law(t, x, u, params) -> (dxdt, y) of a JointIOSystem
 
 
-def _three_argument(fn: _Functions) -> Callable:
-    if fn.passthrough is not None:
-        n = fn.passthrough
-        return lambda t, x, u: x[:n]
-    if fn.params is None:
-        return fn.output
-    f, p = fn.output, fn.params
-    return lambda t, x, u: f(t, x, u, p)
-
-
 def _gather_source(W: np.ndarray, k: int) -> tuple[str, Any]:
     """Source text evaluating ``W @ z``, and the constant it needs (or None)."""
     if W.shape[0] == 0:
@@ -551,38 +562,12 @@ def _gather_source(W: np.ndarray, k: int) -> tuple[str, Any]:
     return f"_g{k} @ z", np.ascontiguousarray(W)
 
 
-def _gather_callable(W: np.ndarray) -> Callable:
-    expr, value = _gather_source(W, 0)
-    return eval(f"lambda z: {expr}", {"_empty": np.empty, "_g0": value})
-
-
-def _settle(t, x, z, ops, names, passes) -> None:
-    """Fixed point of a group of blocks whose outputs may feed their own inputs.
-
-    Gauss-Seidel passes from zero outputs; a block is evaluated again only when its input
-    changed. When the signals are acyclic (feedthrough that is structural only), each pass
-    settles at least one more output signal, so ``passes`` = number of outputs + 1 suffices;
-    the fixed point is then exact: every output equals its block's output function at its
-    current input, as python-control's sweeps require.
-    """
-    for op in ops:
-        z[op[3]] = 0.0
-    last = [None] * len(ops)
-    ravel = np.ravel
-    for _ in range(passes):
-        changed = False
-        for k, (out, xs, gather, slot) in enumerate(ops):
-            uk = gather(z)
-            key = uk.tobytes()                  # bitwise comparison of the inputs
-            if key != last[k]:
-                z[slot] = ravel(out(t, x[xs], uk))
-                last[k] = key
-                changed = True
-        if not changed:
-            return
-    raise AlgebraicLoopError(
-        f"algebraic loop detected among subsystems {names}: their outputs did not settle "
-        f"at t={t:g}")
+def _loop_error(names: list[str]) -> Callable[[float], None]:
+    def fail(t: float) -> None:
+        raise AlgebraicLoopError(
+            f"algebraic loop detected among subsystems {names}: their outputs did not settle "
+            f"at t={t:g}")
+    return fail
 
 
 def compile_system(sys, params: Mapping | None = None) -> CompiledSystem:
