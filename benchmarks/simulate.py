@@ -233,7 +233,7 @@ def _block_functions(sys):
         if isinstance(block, control.StateSpace):
             continue
         roles = [("law", getattr(block, "law", None))] if isinstance(block, JointIOSystem) \
-            else [("output", block.outfcn), ("update", block.updfcn)]
+            else [("output", block.outfcn)] + ([("update", block.updfcn)] if block.nstates else [])
         for role, fn in roles:
             code = getattr(getattr(fn, "__func__", fn), "__code__", None)
             if code is not None:

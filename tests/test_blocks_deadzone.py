@@ -189,3 +189,28 @@ def test_channel_parameters_build_multichannel_blocks_from_models():
         blocks.channel_parameters([dzs[0], blocks.Backlash(1.0, 0.1, -0.1)])
     with pytest.raises(ValueError, match="at least one"):
         blocks.stacked_theta([])
+
+
+channel_signal = st.one_of(st.floats(-10.0, 10.0), st.just(0.0), st.just(-0.0))
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.tuples(deadzones(), channel_signal, st.floats(-3.0, 5.0),
+                          st.floats(-1.0, 1.0), st.floats(-3.0, 5.0), st.floats(-1.0, 1.0)),
+                min_size=1, max_size=4))
+def test_systems_evaluate_exactly_the_vectorised_model_functions(channels):
+    """The blocks' per-channel evaluation equals the array functions, bit for bit."""
+    dzs = [c[0] for c in channels]
+    v = np.array([c[1] for c in channels])
+    theta = np.array([c[2:] for c in channels])          # slopes may sit below the floor
+    params = blocks.channel_parameters(dzs)
+    mr, ml, br, bl = (np.array(params[k]) for k in ("mr", "ml", "br", "bl"))
+    n = len(channels)
+    u = blocks.deadzone(**params).output(0.0, [], v)
+    np.testing.assert_array_equal(u, deadzone_characteristic(v, mr, ml, br, bl))
+    v_fixed = blocks.deadzone_inverse(**params).output(0.0, [], v)
+    theta_true = np.stack([mr, mr * br, ml, ml * bl], axis=-1)
+    np.testing.assert_array_equal(v_fixed, deadzone_inverse_regressor(v, theta_true)[0])
+    out = blocks.adaptive_deadzone_inverse(n).output(0.0, [], np.concatenate([v, theta.ravel()]))
+    v_a, omega, a = deadzone_inverse_regressor(v, theta)
+    np.testing.assert_array_equal(out, np.concatenate([v_a, omega.ravel(), a]))
