@@ -768,19 +768,17 @@ def reduced_terms(
         _check_regular(q, p)
     dqa = np.asarray(dqa, dtype=float)
     t = (0.0,) * 10 if theta is None else _theta(theta, p).tolist()
-    flat = np.array(_terms_function()(*q.tolist(), *dqa.tolist(), *np.asarray(a, float).tolist(),
-                                      *np.asarray(b, float).tolist(), *t, *p.l))
-    W = np.empty((4, 2))
-    W[:2] = ((1.0, 0.0), (0.0, 1.0))
-    W[2:] = flat[0:4].reshape(2, 2)
-    Wd = np.zeros((4, 2))
-    Wd[2:] = flat[4:8].reshape(2, 2)
-    Y = flat[8:28].reshape(2, 10)
+    f = _terms_function()(*q.tolist(), *dqa.tolist(), *np.asarray(a, float).tolist(),
+                          *np.asarray(b, float).tolist(), *t, *p.l)
+    # one buffer: W = [I; W_p], Wdot = [0; Wdot_p], then Y, M_r, C_r, G_r
+    flat = np.array([1.0, 0.0, 0.0, 1.0, *f[0:4], 0.0, 0.0, 0.0, 0.0, *f[4:]])
+    W, Wd = flat[0:8].reshape(4, 2), flat[8:16].reshape(4, 2)
+    Y = flat[16:36].reshape(2, 10)
     dq = W @ dqa
     if theta is None:
         return RobotTerms(q, dq, W, Wd, Y, None, None, None)
-    return RobotTerms(q, dq, W, Wd, Y, flat[28:32].reshape(2, 2), flat[32:36].reshape(2, 2),
-                      flat[36:38])
+    return RobotTerms(q, dq, W, Wd, Y, flat[36:40].reshape(2, 2), flat[40:44].reshape(2, 2),
+                      flat[44:46])
 
 
 @functools.lru_cache(maxsize=1)
