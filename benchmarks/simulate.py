@@ -11,6 +11,15 @@ python-control defaults, t_eval = timepts):
 Prints the times and ratios per loop (first a 747 + dead-zone loop of cheap blocks for
 reference); the last line is ``speedup <X>``, the smaller python-control / fast-path ratio over
 the two scenario loops. Run: ``python benchmarks/simulate.py``.
+
+Two further lines per loop say what bounds that ratio. The calls of each block function per
+right-hand side, python-control / fast path: python-control evaluates every output once per
+sweep, and sweeps until the signals repeat; the fast path evaluates each needed output once
+(the controller-inverse group of aircraft-mrac as often as its triangular coupling needs to
+settle) and a joint block's law once. When the blocks' own functions dominate, the speedup
+tends to the ratio of those calls, whatever the fast path's overhead. And ``solve_ivp``'s own
+work (the fast path's solver time outside the right-hand side): python-control's time divided
+by it is the speedup a right-hand side of zero cost would reach.
 """
 
 from __future__ import annotations
