@@ -593,8 +593,6 @@ def regressor(
 # --------------------------------------------------------------------------- systems
 
 
-
-
 def five_bar_robot(
     params: FiveBarParameters | None = None,
     name: str = "five_bar",
@@ -622,6 +620,8 @@ def five_bar_robot(
 
     Raises
     ------
+    ValueError
+        If ``branch`` is not 1 or -1.
     SingularConfigurationError
         During simulation, if the motion reaches a pose with links 3 and 4 aligned.
 
@@ -635,25 +635,30 @@ def five_bar_robot(
     array([ 62.557, 117.443])
     """
     p = _params(params)
+    if branch not in (1, -1):
+        raise ValueError(f"branch must be 1 or -1, got {branch!r}")
     theta = p.theta
 
     constants = (*theta.tolist(), *p.l)
     terms, velocities = _terms_function(), _velocity_function()
 
     def updfcn(t, x, u, prm):
-        q1, q2, w1, w2 = x.tolist()
-        d = u.tolist()
+        q1, q2, w1, w2 = np.asarray(x, dtype=float).tolist()
+        d = np.asarray(u, dtype=float).tolist()
         q = (q1, q2, *_passive(q1, q2, p, branch))
         f = terms(*q, w1, w2, 0.0, 0.0, 0.0, 0.0, *constants)
-        # M_r acc = tau + W^T d - C_r q_a' - G_r, with W^T d = d_a + W_p^T d_p
-        r1 = d[0] + d[2] + f[0] * d[4] + f[2] * d[5] - f[32] * w1 - f[33] * w2 - f[36]
-        r2 = d[1] + d[3] + f[1] * d[4] + f[3] * d[5] - f[34] * w1 - f[35] * w2 - f[37]
-        m11, m12, m21, m22 = f[28:32]
+        wp = f[_TERMS["W_p"]]
+        m11, m12, m21, m22 = f[_TERMS["M_r"]]
+        c11, c12, c21, c22 = f[_TERMS["C_r"]]
+        g1, g2 = f[_TERMS["G_r"]]
+        # M_r q_a'' = tau + W^T d - C_r q_a' - G_r, with W^T d = d_a + W_p^T d_p
+        r1 = d[0] + d[2] + wp[0] * d[4] + wp[2] * d[5] - c11 * w1 - c12 * w2 - g1
+        r2 = d[1] + d[3] + wp[1] * d[4] + wp[3] * d[5] - c21 * w1 - c22 * w2 - g2
         det = m11 * m22 - m12 * m21
         return np.array([w1, w2, (m22 * r1 - m12 * r2) / det, (m11 * r2 - m21 * r1) / det])
 
     def outfcn(t, x, u, prm):
-        q1, q2, w1, w2 = x.tolist()
+        q1, q2, w1, w2 = np.asarray(x, dtype=float).tolist()
         q3, q4 = _passive(q1, q2, p, branch)
         wp = velocities(q1, q2, q3, q4, *p.l)
         return np.array([q1, q2, q3, q4, w1, w2, wp[0] * w1 + wp[1] * w2,
@@ -781,6 +786,14 @@ def reduced_terms(
                       flat[44:46])
 
 
+#: Layout of the list :func:`_terms_function` returns (row-major blocks).
+_TERMS = {"W_p": slice(0, 4), "Wdot_p": slice(4, 8), "Y": slice(8, 28), "M_r": slice(28, 32),
+          "C_r": slice(32, 36), "G_r": slice(36, 38)}
+#: Argument positions of :func:`_terms_function`: q1..q4, w1, w2, a1, a2, b1, b2, th1..th10,
+#: l1..l4 (the velocity map needs only the configuration and the link lengths).
+_Q_ARGS, _L_ARGS = slice(0, 4), slice(20, 24)
+
+
 @functools.lru_cache(maxsize=1)
 def _terms_function():
     """Lambdify (once per process) closed-form ``W``, ``Wdot``, ``Y``, ``M_r``, ``C_r``, ``G_r``.
@@ -801,7 +814,8 @@ def _velocity_function():
     import sympy as sp
 
     args, out = _symbolic_terms()
-    return sp.lambdify((*args[:4], *args[-4:]), out[:4], modules="math", cse=True)
+    return sp.lambdify((*args[_Q_ARGS], *args[_L_ARGS]), out[_TERMS["W_p"]], modules="math",
+                       cse=True)
 
 
 @functools.lru_cache(maxsize=1)

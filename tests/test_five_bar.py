@@ -314,3 +314,32 @@ def test_fast_terms_match_reference_functions_for_other_geometry():
         np.testing.assert_allclose(t.Cr, Cr, atol=1e-12)
         np.testing.assert_allclose(t.Gr, Gr, atol=1e-12)
         np.testing.assert_allclose(t.Y @ theta, Mr @ a + Cr @ b + Gr, atol=1e-12)
+
+
+def test_robot_system_checks_branch_and_reports_singular_poses():
+    with pytest.raises(ValueError, match="branch must be 1 or -1, got 2"):
+        five_bar_robot(branch=2)
+    # the mirror working mode: the loop closes and the dynamics match the reduced model
+    mirror = five_bar_robot(branch=-1)
+    x, u = [0.5, 0.9, 0.3, -0.2], np.array([0.1, -0.2, 0.0, 0.0, 0.05, 0.0])
+    q = mirror.output(0.0, x, u)[:4]
+    np.testing.assert_allclose(constraint(q), 0.0, atol=1e-12)
+    Mr, Cr, Gr, W = reduced_dynamics(q, x[2:4])
+    acc = np.linalg.solve(Mr, u[:2] + W.T @ u[2:] - Cr @ x[2:4] - Gr)
+    np.testing.assert_allclose(mirror.dynamics(0.0, x, u), np.concatenate([x[2:4], acc]),
+                               rtol=1e-10)
+    # plain lists are accepted, as by the model functions
+    np.testing.assert_allclose(mirror.updfcn(0.0, x, list(u), {}), mirror.dynamics(0.0, x, u))
+    # poses where the loop is singular or cannot close, reached through the system's functions
+    from scipy.optimize import brentq
+
+    def gap(q2):
+        ax, ay = 0.46 * np.cos(np.pi), 0.46 * np.sin(np.pi)
+        return np.hypot(0.424 + 0.46 * np.cos(q2) - ax, 0.46 * np.sin(q2) - ay) - 0.92
+
+    stretched = brentq(gap, 1.0, 2.5, xtol=1e-15)     # elbows exactly l3 + l4 apart
+    robot = five_bar_robot()
+    for q2 in (stretched, 0.0):
+        for fn in (robot.dynamics, robot.output):
+            with pytest.raises(SingularConfigurationError, match="aligned|cannot close"):
+                fn(0.0, [np.pi, q2, 0.0, 0.0], np.zeros(6))
