@@ -400,10 +400,14 @@ class CompiledSystem:
                                 grow = True
             return want
 
-        def body(want: set[int], joint: set[int] | None = None) -> list[str]:
-            """Output evaluations of the blocks ``want``; blocks in ``joint`` are evaluated
-            through their joint law, keeping the derivative in ``_jk`` for ``finish``."""
-            out = []
+        def body(want: set[int], use_joint: bool = False) -> tuple[list[str], set[int]]:
+            """Output evaluations of the blocks ``want``, and the joint blocks among them.
+
+            With ``use_joint``, a joint block with feedthrough outside a loop is evaluated
+            through its law, its derivative kept in ``_j<k>`` for ``finish``: its input is final
+            there, since every block it reads comes earlier in the topological order.
+            """
+            out, joint = [], set()
             for g, comp in enumerate(order):
                 if not want & set(comp):
                     continue
@@ -417,14 +421,14 @@ class CompiledSystem:
                     ns[f"_zero{k}"] = np.zeros(nonlin[k].sys.ninputs)
                     u_expr = f"_zero{k}"
                 sl = slots[k]
-                if joint is not None and funcs[k].joint is not None:
+                if use_joint and funcs[k].joint is not None and funcs[k].feedthrough:
                     ns[f"_jl{k}"], ns[f"_p{k}"] = funcs[k].joint, funcs[k].params
                     out.append(f"    _j{k} = _jl{k}(t, {xs(nonlin[k])}, {u_expr}, _p{k})")
                     out += assign(f"z[{sl.start}:{sl.stop}]", f"_j{k}[1]")
                     joint.add(k)
                     continue
                 out += assign(f"z[{sl.start}:{sl.stop}]", call(k, "output", u_expr))
-            return out
+            return out, joint
 
         def settle(g: int, comp: list[int]) -> list[str]:
             """Fixed point of a group of blocks whose outputs may feed their own inputs.
@@ -432,9 +436,10 @@ class CompiledSystem:
             Gauss-Seidel passes from zero outputs; a block is evaluated again only when its
             input changed (bitwise). When the signals are acyclic (feedthrough that is
             structural only), each pass settles at least one more output signal, so the number
-            of outputs + 1 passes suffices; the fixed point is then exact: every output equals
-            its block's output function at its current input, as python-control's sweeps
-            require. Otherwise the group is a true algebraic loop and raises.
+            of outputs + 1 passes settles them and one more pass sees nothing change; the fixed
+            point is then exact: every output equals its block's output function at its
+            current input, as python-control's sweeps require. Otherwise the group is a true
+            algebraic loop and raises.
             """
             passes = sum(nonlin[k].sys.noutputs for k in comp) + 2
             ns[f"_loop_error{g}"] = _loop_error([nonlin[k].sys.name for k in comp])
@@ -474,16 +479,16 @@ class CompiledSystem:
             lines.append(f"    z[{nx}:{nx + nu}] = u")
             head.append(f"    z[{nx}:{nx + nu}] = _ufun(t)")
         ns["_zeros"] = np.zeros
-        # the solver's right-hand side evaluates joint blocks once (their input is final when
-        # their output is due: feedthrough blocks outside loops, in topological order)
-        joint: set[int] = set()
-        rhs_joint = body(for_rhs, joint) if control.isctime(self.sys) else body(for_rhs)
+        # Only the solver's right-hand side ``_rhs`` evaluates joint blocks through their law:
+        # ``_signals*`` and ``_finish`` (dynamics, output, the discrete-time steps) keep outputs
+        # and updates apart, and a discrete-time system never uses ``_rhs``.
+        rhs_body, joint = body(for_rhs, use_joint=control.isctime(self.sys))
         source = "\n".join(
-            ["def _signals_rhs(t, x, u):"] + lines + body(for_rhs) + ["    return z"]
-            + ["def _signals_out(t, x, u):"] + lines + body(for_out) + ["    return z"]
-            + ["def _signals(t, x, u):"] + lines + body(for_rhs | for_out) + ["    return z"]
+            ["def _signals_rhs(t, x, u):"] + lines + body(for_rhs)[0] + ["    return z"]
+            + ["def _signals_out(t, x, u):"] + lines + body(for_out)[0] + ["    return z"]
+            + ["def _signals(t, x, u):"] + lines + body(for_rhs | for_out)[0] + ["    return z"]
             + ["def _finish(t, x, z):"] + finish(set())
-            + ["def _rhs(t, x):"] + head + rhs_joint + finish(joint))
+            + ["def _rhs(t, x):"] + head + rhs_body + finish(joint))
         self._source, self._namespace = source, ns
         self._code = compile(source, f"<compiled {self.sys.name}>", "exec")
         local = dict(ns, _ufun=None)
@@ -603,7 +608,11 @@ def compile_system(sys, params: Mapping | None = None) -> CompiledSystem:
     with feedthrough (for example a controller output that depends on a regressor computed
     from another of its outputs) is evaluated by Gauss-Seidel fixed-point passes, re-evaluating
     only blocks whose input changed, until every signal is exactly settled as in
-    python-control's sweeps; it raises :class:`AlgebraicLoopError` if they do not settle.
+    python-control's sweeps; it raises :class:`AlgebraicLoopError` if they do not settle. A
+    block built by :func:`analysis.joint_nlsys` (one law for its state derivative and its
+    outputs) is evaluated once per solver right-hand side when it is outside such a loop; in
+    a loop, and in ``dynamics``/``output``/discrete-time steps, its two parts are evaluated
+    apart, like any other block.
 
     Examples
     --------

@@ -9,7 +9,7 @@ from mrac.robot_control import robot_add_controller
 from plants.five_bar import QD_THESIS, FiveBarModel
 
 
-def adaptive_gain(calls=None, dt=0):
+def adaptive_gain(calls=None, dt=0, name="gain"):
     """y = k u, k' = -g u (y - y_m) (Euler step in discrete time), counting law evaluations."""
     def law(t, x, u, params):
         if calls is not None:
@@ -18,7 +18,7 @@ def adaptive_gain(calls=None, dt=0):
         rate = -params["g"] * u[0] * (y - u[1])
         return (x + dt * rate if dt else np.array([rate])), np.array([y])
     return joint_nlsys(law, inputs=["u", "ym"], outputs=["y"], states=["k"], params={"g": 2.0},
-                       name="gain", dt=dt)
+                       name=name, dt=dt)
 
 
 def loop(calls=None):
@@ -107,3 +107,42 @@ def test_robot_controller_is_a_joint_block_with_the_law_of_4_36():
 def test_law_must_be_callable():
     with pytest.raises(ValueError, match="law must be callable"):
         joint_nlsys(3.0, inputs=1, outputs=1, states=1)
+
+
+def test_joint_blocks_in_every_position_of_a_diagram_match_python_control():
+    """Output not needed by the RHS, downstream of a loop group, nested, and stateless."""
+    # (a) a joint block whose output is only a system output: its update runs through updfcn
+    watcher = adaptive_gain(name="watcher")
+    # (b) a structural loop group feeding a joint block downstream
+    looped = adaptive_gain()
+    half = control.ss([], [], [], [[0.5]], inputs="y", outputs="ym", name="half")
+    group = control.interconnect([looped, half], inplist="u", outlist="y", outputs="yg",
+                                 name="group")
+    downstream = joint_nlsys(lambda t, x, u, p: (-x + u, np.tanh(x + u)), inputs="yg",
+                             outputs="w", states="s", name="down")
+    # (c) nested: the two inside an interconnection used as a subsystem
+    inner = control.interconnect([group, downstream], inplist="u", outlist="w", outputs="w",
+                                 name="inner")
+    # (d) a stateless joint block
+    square = joint_nlsys(lambda t, x, u, p: (np.zeros(0), u**2), inputs="w", outputs="w2",
+                         states=0, name="square")
+    route = control.ss([], [], [], [[1.0], [0.0]], inputs="w2", outputs=["u", "ym"],
+                       name="route")
+    sys = control.interconnect([inner, square, route, watcher], inplist="u",
+                               outlist=["w", "w2", "y"], name="diagram")
+    fast = compile_system(sys)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        x, u = rng.normal(size=sys.nstates), rng.normal(size=1)
+        np.testing.assert_allclose(fast.dynamics(0.2, x, u), sys.dynamics(0.2, x, u),
+                                   rtol=1e-13, atol=1e-14)
+        np.testing.assert_allclose(fast.output(0.2, x, u), sys.output(0.2, x, u),
+                                   rtol=1e-13, atol=1e-14)
+        rhs = fast.rhs(lambda t, u=u: u)
+        np.testing.assert_allclose(rhs(0.2, x), sys.dynamics(0.2, x, u), rtol=1e-13,
+                                   atol=1e-14)
+    T = np.linspace(0.0, 2.0, 41)
+    opts = dict(rtol=1e-10, atol=1e-12)
+    ref = control.input_output_response(sys, T, np.sin(3 * T), 0.3, solve_ivp_kwargs=opts)
+    res = simulate(sys, T, np.sin(3 * T), 0.3, **opts)
+    np.testing.assert_allclose(res.outputs, ref.outputs, rtol=1e-6, atol=1e-9)
