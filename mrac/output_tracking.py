@@ -273,16 +273,8 @@ class OutputTrackingLaw:
         self._gidx[:nt] = self.zeta_idx
         self._wsign = np.ones(nt)                  # omega = sign * gathered inputs
         if self.s.inverse:
-            W = np.zeros((nt, nin))
-            for sl, Wk in ((self._in_x, self.Wx), (self._in_r, self.Wr), (self._in_o, self.Wo),
-                           (self._in_a, self.Wa)):
-                W[:, sl] = Wk
-            col = np.argmax(W != 0, axis=1)
-            sign = W[np.arange(nt), col]
-            if np.any(np.count_nonzero(W, axis=1) != 1) or np.any(np.abs(sign) != 1):
-                raise RuntimeError("regressor maps must select one input per entry")
+            col, self._wsign = self.s.regressor_gather(n_error=M)
             self._gidx[nt:] = nx + col
-            self._wsign = sign
         # [zeta zeta, Seg (Theta zeta), Seg (Theta omega)] from [zeta^2, Theta zeta, Theta omega]
         Z = np.zeros((1 + 2 * M, 3 * nt))
         Z[0, :nt] = 1.0

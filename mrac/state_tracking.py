@@ -126,17 +126,8 @@ class StateTrackingLaw:
         # the matrices (u_d) and gains (the law) that use it
         self._gidx = None
         if structure.inverse:
-            W = np.zeros((self.n_theta, len(self.inputs)))
-            for sl, Wk in ((self._x, self.Wx), (self._r, self.Wr), (self._o, self.Wo),
-                           (self._a, self.Wa)):
-                W[:, sl] = Wk
-            col = np.argmax(W != 0, axis=1)
-            sign = W[np.arange(self.n_theta), col]
-            if np.any(np.count_nonzero(W, axis=1) != 1) or np.any(np.abs(sign) != 1):
-                raise RuntimeError("regressor maps must select one input per entry")
-            self._gidx = col
-            self._wsign = sign
-            self._SegU_signed = self.SegU * sign
+            self._gidx, self._wsign = structure.regressor_gather(n_error=n)
+            self._SegU_signed = self.SegU * self._wsign
         # projection (mrac.projection.box_projection): only entries with a finite bound can be
         # at a face (of finite estimates)
         bounded = np.flatnonzero(np.isfinite(box.lower) | np.isfinite(box.upper))

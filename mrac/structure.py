@@ -148,6 +148,42 @@ class RowStructure:
                 k += 1
         return Wo, Wa, Wx, Wr, Wu
 
+    def regressor_gather(self, n_error: int) -> tuple[np.ndarray, np.ndarray]:
+        """Columns and signs of the regressor in a controller's input vector (with an inverse).
+
+        With an adaptive inverse every entry of the concatenated regressor ``omega`` of
+        :meth:`regressor_maps` is one controller input times ``+1`` or ``-1``, so
+        ``omega = signs * u[columns]`` for the input vector ``u`` of
+        :meth:`controller_signals` with ``n_error`` error inputs (``e`` or ``e_x``) first.
+
+        Raises
+        ------
+        ValueError
+            Without an inverse: ``omega`` then holds the controller's own later ``u_d`` rows and
+            is no gather of the inputs.
+
+        Examples
+        --------
+        >>> columns, signs = RowStructure(M=1, n=1, p=2).regressor_gather(n_error=1)
+        >>> columns.tolist(), signs.tolist()  # inputs [e, x, r, omegaN[0], omegaN[1], aN]
+        ([3, 4, 1, 2], [-1.0, -1.0, 1.0, 1.0])
+        """
+        if not self.inverse:
+            raise ValueError("the regressor is a gather of the controller inputs only with an "
+                             f"adaptive inverse (p > 0), got p={self.p}")
+        n, M, p = self.n, self.M, self.p
+        Wo, Wa, Wx, Wr, _ = self.regressor_maps()
+        W = np.zeros((self.total, n_error + n + M + M * p + M))
+        start = n_error
+        for Wk in (Wx, Wr, Wo, Wa):                # the order of controller_signals
+            W[:, start:start + Wk.shape[1]] = Wk
+            start += Wk.shape[1]
+        columns = np.argmax(W != 0, axis=1)
+        signs = W[np.arange(self.total), columns]
+        if np.any(np.count_nonzero(W, axis=1) != 1) or np.any(np.abs(signs) != 1):
+            raise RuntimeError("regressor maps must select one input per entry")
+        return columns, signs
+
     @property
     def total(self) -> int:
         """Total number of controller parameters."""
