@@ -212,41 +212,71 @@ def aircraft_mrac_problem(t_final=10.0):
 # ---------------------------------------------------------------------------------------------
 
 def solver_own_time(sys, T, U, x0, params, solver):
-    """Wall time of the fast path's solve_ivp run minus the time spent in its right-hand side."""
+    """Wall time of the fast path's solve_ivp run outside its right-hand side (best of runs).
+
+    The right-hand side is timed from inside a wrapper; the wrapper's own cost per call
+    (calibrated on a no-op) is taken off, so that it does not count as the solver's work.
+    """
     from analysis.simulation import _interpolator
 
     rhs = compile_system(sys, params).rhs(_interpolator(T, U))
-    spent = [0.0]
     clock = time.perf_counter
+    spent, calls = [0.0], [0]
 
-    def timed(t, x):
-        start = clock()
-        out = rhs(t, x)
-        spent[0] += clock() - start
-        return out
+    def wrap(fun):
+        def timed(t, x):
+            start = clock()
+            out = fun(t, x)
+            spent[0] += clock() - start
+            calls[0] += 1
+            return out
+        return timed
+
+    def noop(t, x):
+        return x
+    n = 20000
+    start = clock()
+    for _ in range(n):
+        noop(0.0, x0)
+    direct = clock() - start
+    spent[0], timed_noop = 0.0, wrap(noop)
+    start = clock()
+    for _ in range(n):
+        timed_noop(0.0, x0)
+    extra = max((clock() - start - spent[0] - direct) / n, 0.0)   # wrapper's cost per call
+
+    timed = wrap(rhs)
 
     def run():
-        spent[0] = 0.0
+        spent[0], calls[0] = 0.0, 0
+        start = clock()
         scipy.integrate.solve_ivp(timed, (T[0], T[-1]), x0, t_eval=T, **solver)
-        return spent[0]
-    total, inside = best_time(run)
-    return total - inside
+        return clock() - start - spent[0] - calls[0] * extra
+    return min(run() for _ in range(REPEATS))
 
 
-def _block_functions(sys):
-    """Code objects of the nonlinear leaf blocks' functions: {code: (block, role)}."""
+def _block_functions(sys, codes=None):
+    """Code objects of the nonlinear leaf blocks' functions: {code: (blocks, role)}.
+
+    Nested interconnections are walked down to their leaves. Blocks whose functions share one
+    code object (built by the same factory) are counted together, under all their names.
+    """
     from analysis import JointIOSystem
 
-    codes = {}
+    codes = {} if codes is None else codes
     for block in getattr(sys, "syslist", [sys]):
         if isinstance(block, control.StateSpace):
+            continue
+        if hasattr(block, "syslist"):
+            _block_functions(block, codes)
             continue
         roles = [("law", getattr(block, "law", None))] if isinstance(block, JointIOSystem) \
             else [("output", block.outfcn)] + ([("update", block.updfcn)] if block.nstates else [])
         for role, fn in roles:
             code = getattr(getattr(fn, "__func__", fn), "__code__", None)
             if code is not None:
-                codes[code] = (block.name, role)
+                names = codes.get(code, ("", role))[0]
+                codes[code] = ("+".join(filter(None, [names, block.name])), role)
     return codes
 
 
