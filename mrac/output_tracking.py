@@ -75,6 +75,26 @@ def _gains(value, sizes: list[int], name: str, allow_zero: bool = True) -> list[
     return vals
 
 
+def _consecutive(**sizes: int) -> dict[str, slice]:
+    """Consecutive slices of the given sizes in keyword order (``a=2, b=3``: ``0:2``, ``2:5``)."""
+    out, start = {}, 0
+    for key, size in sizes.items():
+        out[key] = slice(start, start + size)
+        start += size
+    return out
+
+
+def _checked_point(x, u, nstates: int, ninputs: int) -> tuple[np.ndarray, np.ndarray]:
+    """``x``, ``u`` as float arrays; ValueError unless of shapes ``(nstates,)``, ``(ninputs,)``."""
+    x = np.asarray(x, dtype=float)
+    u = np.asarray(u, dtype=float)
+    if x.shape != (nstates,):
+        raise ValueError(f"controller state x must have shape ({nstates},), got {x.shape}")
+    if u.shape != (ninputs,):
+        raise ValueError(f"controller input u must have shape ({ninputs},), got {u.shape}")
+    return x, u
+
+
 class OutputTrackingLaw:
     """Pure update/output functions of an output-tracking adaptive controller.
 
@@ -223,24 +243,45 @@ class OutputTrackingLaw:
         self._in_r = slice(M + n, 2 * M + n)
         self._in_o = slice(2 * M + n, 2 * M + n + M * p)
         self._in_a = slice(2 * M + n + M * p, 3 * M + n + M * p)
+        self._nin = len(self.inputs)
         self._setup_evaluation()
 
     def _setup_evaluation(self) -> None:
-        """Index arrays and stacked matrices of the per-call evaluation.
+        """Named layouts, index arrays and stacked matrices of the per-call evaluation.
 
-        Everything linear in ``(x, u)`` costs one gather or one product per call:
+        Layouts (each a dict of consecutive slices; the per-call functions use the slices)
 
-        * the regressor ``omega`` (with an inverse every entry is one input times +-1: a gather,
-          the signs carried by the matrices that use ``omega``), the filtered regressor ``zeta``,
-          the filter states ``W`` and ``e`` are gathered from ``xu = [x, u]`` into the work
-          vector ``[zeta, zeta, omega, zeta^T zeta, Seg (Theta zeta), Seg (Theta omega), W, e]``;
-        * one product with ``[zeta, Theta, Theta] * [zeta, zeta, omega]`` gives ``zeta^T zeta``
-          and the row sums;
-        * one product with the work vector gives the filter dynamics ``Af W + Be e + Bz omega +
-          Bc Seg (Theta omega)``, the filter outputs ``ebar``, ``etabar`` and the swapping signal
-          ``chi = Seg (Theta zeta) - x_c0``;
-        * :meth:`outfcn` appends ``[Theta, Theta] * [zeta, omega]`` to ``xu`` and takes
-          ``u_d``, ``ebar``, ``etabar`` and ``chi`` from one product.
+        ``_est``, the estimates in use
+            ``[Theta, d, theta_L]`` (LDU) or ``[Theta, P]`` (SDU, ``P`` row-major): the
+            estimator states (``x[:n_est]``) with ``Theta`` clipped to its box.
+        ``_w``, the work vector of :meth:`_core`
+            ``[zeta, zeta2, omega, zz, seg_tz, seg_tw, W, e]``: the filtered regressor ``zeta``
+            twice (``zeta2`` is the copy multiplied by ``Theta``), the regressor ``omega`` (with
+            an inverse up to the signs ``_wsign``, which the matrices using it carry), the sums
+            ``zz = zeta^T zeta``, ``seg_tz = Seg (Theta zeta)``, ``seg_tw = Seg (Theta omega)``
+            (the row sums), the filter states ``W = x[n_est:]`` and the tracking error ``e``.
+        ``_v``, the filter outputs
+            ``[ebar, etabar, chi, zz]`` (``etabar`` empty for SDU; :meth:`outfcn` stops at
+            ``chi``).
+        ``_o``, the buffer of :meth:`outfcn` with an inverse
+            ``[xu, th_zeta, th_omega]``: ``xu = [x, u]`` then the products ``Theta * zeta`` and
+            ``Theta * omega`` (``omega`` up to its signs), written into room appended to ``xu``.
+
+        Per call, everything linear in ``(x, u)`` costs one gather or one product:
+
+        * :meth:`updfcn` and :meth:`signals` (:meth:`_core`): one gather ``work = xu[_widx]``
+          (``zeta``, ``zeta2``, ``omega`` with an inverse, ``W``, ``e``; without an inverse
+          :meth:`regressor` then writes ``omega``), one product ``_Z_upd @ ([zeta, Theta,
+          Theta] * [zeta, zeta2, omega])`` writes the sums into the work vector, and one product
+          ``_BG @ work[omega:]`` gives the filter dynamics ``Af W + Be e + Bz omega + Bc
+          seg_tw`` followed by ``vals = [ebar, etabar, chi, zz]`` with the swapping signal
+          ``chi = seg_tz - x_c0``;
+        * :meth:`outfcn` with an inverse: ``u_d``, ``ebar``, ``etabar`` and ``chi`` from the
+          one product ``_ZG_out @ [xu, Theta * zeta, Theta * omega]``;
+        * :meth:`outfcn` without an inverse: ``u_d`` from :meth:`regressor` (solved from the
+          last row up, as ``eta_i`` holds the later rows of ``u_d``), ``[ebar, etabar, -x_c0]``
+          from the product ``_Gv @ xu`` and ``chi`` by adding ``Seg (Theta zeta)`` from a
+          separate product.
 
         The few per-row quantities (``eps``, ``m^2``, the ``d``, ``theta_L`` and ``P`` laws, the
         projection at the faces of the box) are evaluated on floats, with the arithmetic of the
@@ -250,8 +291,34 @@ class OutputTrackingLaw:
         nin = len(self.inputs)
         ldu = self.estimator == "ldu"
         nfil = nx - self.n_est
-        # the estimates in use, [Theta, Theta, d, theta_L] or [Theta, Theta, P]: Theta clipped to
-        # its box (twice, for the products with [zeta, omega]), the others as they are
+        n_eta = self.etabar_rows.size
+        e_cols = slice(nx + self._in_e.start, nx + self._in_e.stop)     # e in xu = [x, u]
+        # ---- layouts (see the docstring)
+        self._est = (_consecutive(theta=nt, d=M, thetaL=self.nL) if ldu
+                     else _consecutive(theta=nt, P=M * M))
+        w = self._w = _consecutive(zeta=nt, zeta2=nt, omega=nt, zz=1, seg_tz=M, seg_tw=M,
+                                   W=nfil, e=M)
+        v = self._v = _consecutive(ebar=M, etabar=n_eta, chi=M, zz=1)
+        o = self._o = _consecutive(xu=nx + nin, th_zeta=nt, th_omega=nt)
+        self._nwork = w["e"].stop
+        self._n_vals = v["chi"].stop                                   # vals without zz
+        self._w_omega = w["omega"]
+        self._w_factors = slice(w["zeta"].start, w["omega"].stop)      # [zeta, zeta2, omega]
+        self._sums = slice(w["zz"].start, w["seg_tw"].stop)            # [zz, seg_tz, seg_tw]
+        self._w_tail = slice(w["omega"].start, None)                   # operand of _BG
+        self._v_chi = v["chi"]
+        self._v_zz = v["zz"].start
+        self._v_m2 = v["etabar"] if ldu else v["ebar"]                 # enters m^2 with chi
+        self._o_products = slice(o["th_zeta"].start, None)
+
+        def in_sums(s: slice) -> slice:
+            return slice(s.start - self._sums.start, s.stop - self._sums.start)
+
+        def in_tail(s: slice) -> slice:
+            return slice(s.start - self._w_tail.start, s.stop - self._w_tail.start)
+
+        # ---- estimates in use, [Theta, Theta, d, theta_L] or [Theta, Theta, P]: Theta clipped
+        # to its box (twice, for the products with [zeta, omega]), the others as they are
         free = np.full(self.n_est - nt, np.inf)
         self._est_idx = np.concatenate([np.arange(nt), np.arange(self.n_est)])
         self._est_lo = np.concatenate([self.tbox.lower, self.tbox.lower, -free])
@@ -268,59 +335,72 @@ class OutputTrackingLaw:
         bounded = np.flatnonzero(np.isfinite(self._proj_lo) | np.isfinite(self._proj_hi))
         self._faces = list(zip(bounded.tolist(), self._proj_lo[bounded].tolist(),
                                self._proj_hi[bounded].tolist(), strict=True))
-        # gather of [zeta, omega] from xu
+        # ---- gather of [zeta, omega / _wsign] from xu (omega: with an inverse only)
         self._gidx = np.zeros(2 * nt, dtype=np.intp)
         self._gidx[:nt] = self.zeta_idx
-        self._wsign = np.ones(nt)                  # omega = sign * gathered inputs
+        self._wsign = np.ones(nt)
         if self.s.inverse:
             col, self._wsign = self.s.regressor_gather(n_error=M)
             self._gidx[nt:] = nx + col
-        # [zeta zeta, Seg (Theta zeta), Seg (Theta omega)] from [zeta^2, Theta zeta, Theta omega]
-        Z = np.zeros((1 + 2 * M, 3 * nt))
-        Z[0, :nt] = 1.0
-        Z[1:M + 1, nt:2 * nt] = self.Seg
-        Z[M + 1:, 2 * nt:] = self.Seg * self._wsign
+        # ---- [zz, seg_tz, seg_tw] from the products [zeta, Theta, Theta] * [zeta, zeta2, omega]
+        Z = np.zeros((self._sums.stop - self._sums.start, 3 * nt))
+        Z[in_sums(w["zz"]), w["zeta"]] = 1.0
+        Z[in_sums(w["seg_tz"]), w["zeta2"]] = self.Seg
+        Z[in_sums(w["seg_tw"]), w["omega"]] = self.Seg * self._wsign
         self._Z_upd = Z
-        # filter outputs [ebar, etabar, -x_c0] from xu (-x_c0 + Seg (Theta zeta) = chi)
+        # ---- filter outputs [ebar, etabar, -x_c0] from xu (-x_c0 + seg_tz = chi)
         rows = np.concatenate([self.ebar_rows, self.etabar_rows]).astype(np.intp)
-        self._n_eta = self.etabar_rows.size
-        self._n_vals = rows.size + M
-        Gv = np.zeros((rows.size + M, nx + nin))
-        Gv[:rows.size, self.fil] = self.Ge[rows]
-        Gv[:rows.size, nx + self._in_e.start:nx + self._in_e.stop] = self.Te[rows]
-        Gv[rows.size + np.arange(M), self.c0_idx] = -1.0
-        # outputs: [u_d, ebar, etabar, chi] from [xu, [Theta, Theta] * [zeta, omega]]
-        self._ZG_out = np.zeros((M + Gv.shape[0], nx + nin + 2 * nt))
-        self._ZG_out[:M, nx + nin + nt:] = self.SegU * self._wsign
-        self._ZG_out[M:, :nx + nin] = Gv
-        self._ZG_out[M + rows.size:, nx + nin:nx + nin + nt] = self.Seg
-        self._products = np.zeros(2 * nt)       # placeholder appended to xu (copied, not used)
+        ee = slice(v["ebar"].start, v["etabar"].stop)                  # the rows of Ge, Te
+        Gv = np.zeros((self._n_vals, nx + nin))
+        Gv[ee, self.fil] = self.Ge[rows]
+        Gv[ee, e_cols] = self.Te[rows]
+        Gv[v["chi"].start + np.arange(M), self.c0_idx] = -1.0
         self._Gv = Gv
-        # the work vector [zeta, zeta, omega, zeta zeta, Seg (Theta zeta), Seg (Theta omega), W,
-        # e]: one gather (zeta, omega with an inverse, W, e) from xu
-        a = 3 * nt + 1 + 2 * M
-        self._sums = slice(3 * nt, a)
-        self._nwork = a + nfil + M
-        self._widx = np.zeros(self._nwork, dtype=np.intp)  # the sums: overwritten
-        self._widx[:nt] = self.zeta_idx
-        self._widx[nt:3 * nt] = self._gidx         # without an inverse omega is overwritten
-        self._widx[a:] = np.arange(self.n_est, nx + M)      # W, then e = u[:M]
-        # from work[2 nt:]: filter dynamics, filter outputs [ebar, etabar, chi], zeta zeta
-        Gw = np.zeros((Gv.shape[0] + 1, self._nwork - 2 * nt))
-        Gw[:-1, a - 2 * nt:] = Gv[:, self.n_est:nx + M]
-        Gw[rows.size + np.arange(M), nt + 1 + np.arange(M)] = 1.0     # + Seg (Theta zeta)
-        Gw[-1, nt] = 1.0
-        self._BG = np.vstack([np.hstack([self.Bz * self._wsign, np.zeros((nfil, 1 + M)),
-                                         self.Bc, self.Af, self.Be]), Gw])
-        # per-row float data: the entries of [ebar, etabar] and of the estimates in row i's eps
-        self._eta_terms = [(i, nt + i, tuple((M + k, nt + M + k) for k in
-                                             np.flatnonzero(self.etabar_row_of == i).tolist()))
+        # ---- outfcn with an inverse: [u_d, ebar, etabar, chi] from [xu, th_zeta, th_omega]
+        ZG = np.zeros((M + self._n_vals, o["th_omega"].stop))
+        ZG[:M, o["th_omega"]] = self.SegU * self._wsign
+        ZG[M:, o["xu"]] = Gv
+        ZG[M + v["chi"].start:M + v["chi"].stop, o["th_zeta"]] = self.Seg
+        self._ZG_out = ZG
+        self._product_room = np.zeros(2 * nt)   # appended to xu; outfcn writes the products
+        # ---- the gather of the work vector from xu; the sums are written by _Z_upd (gathered
+        # as x[0] first), and without an inverse omega by regressor() (gathered as x[0] first)
+        self._widx = np.zeros(self._nwork, dtype=np.intp)
+        self._widx[w["zeta"]] = self.zeta_idx
+        self._widx[w["zeta2"]] = self.zeta_idx
+        self._widx[w["omega"]] = self._gidx[nt:]
+        self._widx[w["W"]] = np.arange(self.n_est, nx)
+        self._widx[w["e"]] = np.arange(e_cols.start, e_cols.stop)
+        # ---- one product with work[omega:]: filter dynamics (rows of W), then vals
+        BG = np.zeros((nfil + v["zz"].stop, self._nwork - self._w_tail.start))
+        dyn, out_rows = slice(0, nfil), slice(nfil, None)
+        BG[dyn, in_tail(w["omega"])] = self.Bz * self._wsign
+        BG[dyn, in_tail(w["seg_tw"])] = self.Bc
+        BG[dyn, in_tail(w["W"])] = self.Af
+        BG[dyn, in_tail(w["e"])] = self.Be
+        Gw = BG[out_rows]                                   # a view: the rows of vals
+        Gw[:v["chi"].stop, in_tail(w["W"])] = Gv[:, self.fil]
+        Gw[:v["chi"].stop, in_tail(w["e"])] = Gv[:, e_cols]
+        Gw[v["chi"], in_tail(w["seg_tz"])] = np.eye(M)                 # chi = -x_c0 + seg_tz
+        Gw[v["zz"], in_tail(w["zz"])] = 1.0
+        self._BG = BG
+        # ---- per-row float data
+        # eps_i (LDU): (vals index of ebar_i, est index of d_i, ((vals index of etabar_k, est
+        # index of theta_L,k) for the entries k of row i))
+        d0, e0 = self._est["d"].start if ldu else 0, v["etabar"].start
+        L0 = self._est["thetaL"].start if ldu else 0
+        self._eta_terms = [(v["ebar"].start + i, d0 + i,
+                            tuple((e0 + k, L0 + k) for k in
+                                  np.flatnonzero(self.etabar_row_of == i).tolist()))
                            for i in range(M)]
+        # eps_i (SDU): est index of P[i, 0]
+        self._P_rows = ([self._est["P"].start + i * M for i in range(M)] if not ldu else [])
+        # theta_L,k law (LDU): (row i of the entry k, vals index of etabar_k)
+        self._thetaL_terms = [(i, e0 + k) for k, i in enumerate(self.etabar_row_of.tolist())]
         self._neg_law_gain = -self.law_gain
         self._neg_gd = (-self.gd).tolist()
         self._neg_gL = -self.gL
         self._neg_half_gP = -self.gP * 0.5
-        self._eta_row = self.etabar_row_of.tolist()
         self._Ds = None if self.Ds is None else self.Ds.tolist()
 
     # -- signal computation ----------------------------------------------------------------
@@ -339,13 +419,12 @@ class OutputTrackingLaw:
         return base + self.Wu @ ud, ud
 
     def _estimation_error(self, vals: list, est: list) -> list:
-        """``eps`` from the filter outputs ``vals = [ebar, etabar, chi]`` and the estimates.
+        """``eps`` from the filter outputs ``vals`` (layout ``_v``) and the estimates ``est``.
 
-        ``est`` lists all estimates: ``[Theta, d, theta_L]`` (LDU) or ``[Theta, P]`` with ``P``
-        row-major (SDU).
+        ``est`` lists all estimates in the layout ``_est``: ``[Theta, d, theta_L]`` (LDU) or
+        ``[Theta, P]`` with ``P`` row-major (SDU).
         """
-        M = self.M
-        chi = vals[M + self._n_eta:2 * M + self._n_eta]
+        chi = vals[self._v_chi]
         eps = []
         if self.estimator == "ldu":
             for i, di, terms in self._eta_terms:
@@ -354,11 +433,11 @@ class OutputTrackingLaw:
                     corr += est[kl] * vals[k]
                 eps.append(vals[i] + corr + est[di] * chi[i])
         else:
-            nt = self.n_theta
-            for i in range(M):
+            M = self.M
+            for i, p0 in enumerate(self._P_rows):
                 acc = 0.0
                 for j in range(M):
-                    acc += est[nt + i * M + j] * vals[j]
+                    acc += est[p0 + j] * vals[j]        # P[i, j] ebar_j
                 eps.append(acc + self._Ds[i] * chi[i])
         return eps
 
@@ -366,65 +445,62 @@ class OutputTrackingLaw:
         """Shared evaluation of :meth:`updfcn` and :meth:`signals`.
 
         Fills ``out[n_est:]`` with the filter dynamics followed by ``vals = [ebar, etabar, chi,
-        zeta^T zeta]`` and returns ``(work, est, estl, ud, vals, chi, eps, m2)``: the work vector
-        (see :meth:`_setup_evaluation`; ``omega`` up to the signs ``_wsign`` with an inverse),
-        the estimates in use (``Theta`` clipped to its box; also as a list), ``u_d`` without an
-        inverse (else None) and the per-row signals as floats.
+        zz]`` and returns ``(work, est, estl, ud, vals, chi, eps, m2)``: the work vector
+        (layout ``_w`` of :meth:`_setup_evaluation`; ``omega`` up to the signs ``_wsign`` with
+        an inverse), the estimates in use (``Theta`` clipped to its box; also as a list),
+        ``u_d`` without an inverse (else None) and the per-row signals as floats.
         """
-        M, nt = self.M, self.n_theta
+        nt = self.n_theta
         # the estimate is the box projection of the integrator state: integration error at a
         # face (one solver step of overshoot) never lets a used estimate leave its bounds
         ext = np.minimum(np.maximum(x[self._upd_idx], self._upd_lo), self._upd_hi)
-        est = ext[2 * nt:]
+        est = ext[2 * nt:]                          # ext = [zeta, Theta, Theta] + est[nt:]
         work = np.concatenate((x, u))[self._widx]
         ud = None
         if not self.s.inverse:
-            work[2 * nt:3 * nt], ud = self.regressor(est[:nt], u)
-        np.dot(self._Z_upd, ext[:3 * nt] * work[:3 * nt], out=work[self._sums])
-        np.dot(self._BG, work[2 * nt:], out=out[self.n_est:])
+            work[self._w_omega], ud = self.regressor(est[:nt], u)
+        np.dot(self._Z_upd, ext[:3 * nt] * work[self._w_factors], out=work[self._sums])
+        np.dot(self._BG, work[self._w_tail], out=out[self.n_est:])
         vals = out[self.nstates:].tolist()
         estl = est.tolist()
         eps = self._estimation_error(vals, estl)
-        k = M + self._n_eta
-        chi = vals[k:k + M]
+        chi = vals[self._v_chi]
         cc = 0.0
         for c in chi:
             cc += c * c
         ee = 0.0
-        for v in (vals[M:k] if self.estimator == "ldu" else vals[:M]):
-            ee += v * v
-        m2 = 1.0 + vals[-1] + cc + ee
+        for e in vals[self._v_m2]:
+            ee += e * e
+        m2 = 1.0 + vals[self._v_zz] + cc + ee
         return work, est, estl, ud, vals, chi, eps, m2
 
     def signals(self, x: np.ndarray, u: np.ndarray) -> dict:
         """Every internal signal of the estimator at state ``x`` and input ``u``."""
-        x = np.asarray(x, dtype=float)
-        u = np.asarray(u, dtype=float)
-        M, nt = self.M, self.n_theta
+        x, u = _checked_point(x, u, self.nstates, self._nin)
+        nt = self.n_theta
         work, est, _, ud, vals, chi, eps, m2 = self._core(
             x, u, np.empty(self.nstates + self._n_vals + 1))
         theta = est[:nt]
-        zeta, w = work[:nt], work[2 * nt:3 * nt]
+        zeta, w = work[self._w["zeta"]], work[self._w_omega]
         if self.s.inverse:
             w = self._wsign * w
         if ud is None:
             ud = self.SegU @ (theta * w)
-        sig = dict(theta=theta, omega=w, ud=ud, e=u[self._in_e], ebar=np.array(vals[:M]),
-                   zeta=zeta, chi=np.array(chi))
+        sig = dict(theta=theta, omega=w, ud=ud, e=u[self._in_e],
+                   ebar=np.array(vals[self._v["ebar"]]), zeta=zeta, chi=np.array(chi))
         if self.estimator == "ldu":
-            sig.update(d=est[nt:nt + M], thetaL=est[nt + M:],
-                       etabar=np.array(vals[M:M + self._n_eta]))
+            sig.update(d=est[self._est["d"]], thetaL=est[self._est["thetaL"]],
+                       etabar=np.array(vals[self._v["etabar"]]))
         else:
-            sig.update(P=est[nt:].reshape(M, M))
+            sig.update(P=est[self._est["P"]].reshape(self.M, self.M))
         sig.update(eps=np.array(eps), m2=m2)
         return sig
 
     def updfcn(self, t, x, u, params=None):
         """State derivative (continuous) or next state (discrete)."""
-        x = np.asarray(x, dtype=float)
-        u = np.asarray(u, dtype=float)
-        M, nt, ne = self.M, self.n_theta, self.n_est
-        # the filter outputs land after the state derivative: ``out`` is returned without them
+        x, u = _checked_point(x, u, self.nstates, self._nin)
+        nt, ne = self.n_theta, self.n_est
+        # the filter outputs vals land after the state derivative: ``out`` is returned without
         buf = np.empty(self.nstates + self._n_vals + 1)
         work, est, estl, _, vals, chi, eps, m2 = self._core(x, u, buf)
         zeta = work[:nt]
@@ -432,17 +508,18 @@ class OutputTrackingLaw:
         dtheta = self._neg_law_gain * np.array(eps)[self.row_of]
         dtheta *= zeta
         np.divide(dtheta, m2, out=out[:nt])
-        j = nt
+        j = nt                                  # the d, theta_L (LDU) or P (SDU) laws follow
         if self.estimator == "ldu":
-            for g, e, c in zip(self._neg_gd, eps, chi, strict=False):
+            for g, e, c in zip(self._neg_gd, eps, chi, strict=True):
                 out[j] = g * e * c / m2
                 j += 1
             g = self._neg_gL
-            for k, i in enumerate(self._eta_row, M):
+            for i, k in self._thetaL_terms:
                 out[j] = g * eps[i] * vals[k] / m2
                 j += 1
         else:
             g = self._neg_half_gP
+            M = self.M
             for i in range(M):
                 for k in range(M):
                     out[j] = g * (eps[i] * vals[k] + eps[k] * vals[i]) / m2
@@ -462,24 +539,21 @@ class OutputTrackingLaw:
 
     def outfcn(self, t, x, u, params=None):
         """Outputs ``ud``, ``thetaN`` (with an inverse) and ``eps``."""
-        x = np.asarray(x, dtype=float)
-        u = np.asarray(u, dtype=float)
+        x, u = _checked_point(x, u, self.nstates, self._nin)
         M, nt = self.M, self.n_theta
         ext = np.minimum(np.maximum(x[self._est_idx], self._est_lo), self._est_hi)
-        est = ext[nt:]
+        est = ext[nt:]                              # ext = [Theta, Theta] + est[nt:]
         if self.s.inverse:
-            buf = np.concatenate((x, u, self._products))
-            nxu = buf.size - 2 * nt
-            np.multiply(ext[:2 * nt], buf[self._gidx], out=buf[nxu:])
+            buf = np.concatenate((x, u, self._product_room))
+            np.multiply(ext[:2 * nt], buf[self._gidx], out=buf[self._o_products])
             res = np.dot(self._ZG_out, buf).tolist()
             ud, vals = res[:M], res[M:]
         else:
             xu = np.concatenate((x, u))
             ud = self.regressor(est[:nt], u)[1].tolist()
-            vals = np.dot(self._Gv, xu).tolist()
+            vals = np.dot(self._Gv, xu).tolist()    # [ebar, etabar, -x_c0]
             sz = (self.Seg @ (est[:nt] * xu[self.zeta_idx])).tolist()
-            k = M + self._n_eta
-            vals[k:] = [c + s for c, s in zip(vals[k:], sz, strict=True)]
+            vals[self._v_chi] = [c + s for c, s in zip(vals[self._v_chi], sz, strict=True)]
         eps = self._estimation_error(vals, est.tolist())
         if self.s.inverse:
             return np.array(ud + est[self.tn_idx].tolist() + eps)

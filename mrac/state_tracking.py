@@ -32,6 +32,7 @@ import numpy as np
 
 from mrac.decompositions import ldu
 from mrac.ldu_design import _theta_box, check_signs
+from mrac.output_tracking import _checked_point
 from mrac.structure import RowStructure, structured_parameters
 
 __all__ = ["StateTrackingLaw", "state_tracking_known_controller",
@@ -116,6 +117,7 @@ class StateTrackingLaw:
         n, M, p = structure.n, structure.M, structure.p
         self.inputs, self.outputs = structure.controller_signals("ex", n, "ebar")
         self.state_names = [f"Theta[{k}]" for k in range(self.n_theta)]
+        self._nin = len(self.inputs)
         self._ex = slice(0, n)
         self._x = slice(n, 2 * n)
         self._r = slice(2 * n, 2 * n + M)
@@ -154,7 +156,7 @@ class StateTrackingLaw:
 
     def updfcn(self, t, x, u, params=None):
         """``Theta_i' = -s_i Gamma_i ebar_i omega_i`` with box projection."""
-        u = np.asarray(u, dtype=float)
+        x, u = _checked_point(x, u, self.nstates, self._nin)
         theta = self._theta(x)
         if self.s.inverse:
             w = u[self._gidx] * self._wsign
@@ -173,7 +175,7 @@ class StateTrackingLaw:
 
     def outfcn(self, t, x, u, params=None):
         """Outputs ``ud``, ``thetaN`` (with an inverse), ``ebar``."""
-        u = np.asarray(u, dtype=float)
+        x, u = _checked_point(x, u, self.nstates, self._nin)
         theta = self._theta(x)
         ebar = np.dot(self.G, u[self._ex])
         if self.s.inverse:

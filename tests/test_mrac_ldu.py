@@ -196,3 +196,31 @@ def test_bad_inputs(setup):
         ldu_adaptive_controller(xid, 5, [-1, 1], d0=[1, 1], gamma_d=2.0)
     with pytest.raises(ValueError, match=r"2/d0_i"):
         ldu_adaptive_controller(xid, 5, [-1, 1], d0=[1, 4], gamma_theta=1.0)
+
+
+def test_law_functions_refuse_wrong_lengths(setup):
+    """updfcn/outfcn/signals of the laws raise on a state or input of the wrong length."""
+    from mrac import sdu_adaptive_controller, state_tracking_adaptive_controller
+
+    _, xi = setup
+    ctrls = [ldu_adaptive_controller(xi, 5, [-1, 1]),
+             ldu_adaptive_controller(xi, 5, [-1, 1], inverse=False),
+             sdu_adaptive_controller(xi, 5, [-1, 1]),
+             state_tracking_adaptive_controller(-np.eye(2), np.eye(2), np.eye(2), [1, 1])]
+    rng = np.random.default_rng(1)
+    for ctrl in ctrls:
+        law, nx, nu = ctrl.law, ctrl.nstates, ctrl.ninputs
+        x, u = ctrl.x0 + 0.1 * rng.standard_normal(nx), rng.standard_normal(nu)
+        funcs = [law.updfcn, law.outfcn]
+        assert law.updfcn(0.0, x, u).shape == (nx,)
+        assert law.outfcn(0.0, x, u).shape == (ctrl.noutputs,)
+        if hasattr(law, "signals"):
+            funcs.append(lambda t, x, u, law=law: law.signals(x, u))
+        for f in funcs:
+            for k in (-1, 1):
+                with pytest.raises(ValueError, match=rf"state x must have shape \({nx},\), got "
+                                                     rf"\({nx + k},\)"):
+                    f(0.0, np.zeros(nx + k), u)
+                with pytest.raises(ValueError, match=rf"input u must have shape \({nu},\), got "
+                                                     rf"\({nu + k},\)"):
+                    f(0.0, x, np.zeros(nu + k))
