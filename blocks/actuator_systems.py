@@ -129,6 +129,11 @@ def stacked_theta(models: Sequence) -> np.ndarray:
     return np.concatenate([mdl.theta for mdl in models])
 
 
+def _input_shape_error(name: str, ninputs: int, u: np.ndarray) -> ValueError:
+    """The error of a memoryless block called with an input vector of the wrong length."""
+    return ValueError(f"{name}: input u must have shape ({ninputs},), got {u.shape}")
+
+
 def _static(outfcn, inputs, outputs, dt, name) -> control.NonlinearIOSystem:
     return control.NonlinearIOSystem(
         None, outfcn, inputs=inputs, outputs=outputs, dt=check_dt(dt), name=name
@@ -206,7 +211,10 @@ def deadzone(
     pars = list(zip(mr.tolist(), ml.tolist(), br.tolist(), bl.tolist(), strict=True))
 
     def outfcn(t, x, u, params):
-        return np.array(_characteristic_values(np.asarray(u, dtype=float).tolist(), pars))
+        u = np.asarray(u, dtype=float)
+        if u.shape != (channels,):
+            raise _input_shape_error(name, channels, u)
+        return np.array(_characteristic_values(u.tolist(), pars))
 
     return _static(outfcn, channel_names("v", channels), channel_names("u", channels), dt, name)
 
@@ -214,16 +222,22 @@ def deadzone(
 def _deadzone_inverse_system(channels, theta, m_min, dt, name) -> control.NonlinearIOSystem:
     """Shared body of the fixed and adaptive dead-zone inverses (see :func:`_inverse_signals`)."""
     inputs, outputs, _, _ = _inverse_signals(channels, DZ_PARAMS, theta)
+    shape = (len(inputs),)
     if theta is None:
         def outfcn(t, x, u, params):
-            vals = np.asarray(u, dtype=float).tolist()
+            u = np.asarray(u, dtype=float)
+            if u.shape != shape:
+                raise _input_shape_error(name, shape[0], u)
+            vals = u.tolist()
             return np.array(_inverse_values(vals[:channels], vals[channels:], m_min, True))
     else:
         fixed = np.asarray(theta, dtype=float).reshape(-1).tolist()
 
         def outfcn(t, x, u, params):
-            return np.array(_inverse_values(np.asarray(u, dtype=float).tolist(), fixed, m_min,
-                                            False))
+            u = np.asarray(u, dtype=float)
+            if u.shape != shape:
+                raise _input_shape_error(name, shape[0], u)
+            return np.array(_inverse_values(u.tolist(), fixed, m_min, False))
 
     return _static(outfcn, inputs, outputs, dt, name)
 

@@ -157,12 +157,12 @@ def deadzone_inverse_regressor(
 def _characteristic_values(v: list[float], channel_params: list[tuple]) -> list[float]:
     """:func:`deadzone_characteristic` of one input vector, channel by channel on floats.
 
-    ``channel_params`` holds one ``(mr, ml, br, bl)`` tuple of floats per channel; the
-    arithmetic is the vectorised one term by term (same values), without per-call array
-    overhead.
+    ``channel_params`` holds one ``(mr, ml, br, bl)`` tuple of floats per channel (ValueError
+    from ``zip`` unless ``v`` has one entry per channel); the arithmetic is the vectorised one
+    term by term (same values), without per-call array overhead.
     """
     return [m_r * (x - b_r) if x >= b_r else (m_l * (x - b_l) if x <= b_l else 0.0)
-            for x, (m_r, m_l, b_r, b_l) in zip(v, channel_params, strict=False)]
+            for x, (m_r, m_l, b_r, b_l) in zip(v, channel_params, strict=True)]
 
 
 def _inverse_values(ud: list[float], theta: list[float], m_min: float, full: bool) -> list[float]:
@@ -172,6 +172,9 @@ def _inverse_values(ud: list[float], theta: list[float], m_min: float, full: boo
     False) or ``v`` followed by ``omega`` (channel-major) and ``a``, the outputs of the adaptive
     inverse system, with the same arithmetic as the vectorised function.
     """
+    if len(theta) != 4 * len(ud):
+        raise ValueError(f"theta must have 4 entries per channel ({4 * len(ud)}), "
+                         f"got {len(theta)}")
     vs, omega, a = [], [], []
     for i, u in enumerate(ud):
         th0, th1, th2, th3 = theta[4 * i:4 * i + 4]

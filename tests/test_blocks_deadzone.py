@@ -214,3 +214,20 @@ def test_systems_evaluate_exactly_the_vectorised_model_functions(channels):
     out = blocks.adaptive_deadzone_inverse(n).output(0.0, [], np.concatenate([v, theta.ravel()]))
     v_a, omega, a = deadzone_inverse_regressor(v, theta)
     np.testing.assert_array_equal(out, np.concatenate([v_a, omega.ravel(), a]))
+
+
+def test_systems_refuse_inputs_of_the_wrong_length():
+    """Every dead-zone block raises on an input vector without one entry per input signal."""
+    params = dict(mr=[0.8, 1.1], ml=[1.2, 0.9], br=[0.1, 0.05], bl=[-0.1, -0.05])
+    systems = [blocks.deadzone(**params), blocks.deadzone_inverse(**params),
+               blocks.adaptive_deadzone_inverse(2)]
+    for sys in systems:
+        n = sys.ninputs
+        u = np.linspace(-0.5, 0.5, n)
+        assert sys.output(0.0, [], u).shape == (sys.noutputs,)
+        for bad in (0, n - 1, n + 1):
+            with pytest.raises(ValueError, match=rf"{sys.name}: input u must have shape "
+                                                 rf"\({n},\), got \({bad},\)"):
+                sys.output(0.0, [], np.full(bad, 0.5))
+            with pytest.raises(ValueError, match=rf"shape \({n},\)"):
+                sys.outfcn(0.0, [], np.full(bad, 0.5), {})
