@@ -168,13 +168,11 @@ def _characteristic_values(v: list[float], channel_params: list[tuple]) -> list[
 def _inverse_values(ud: list[float], theta: list[float], m_min: float, full: bool) -> list[float]:
     """:func:`deadzone_inverse_regressor` of one input vector, channel by channel on floats.
 
-    ``theta`` is the channel-major flat estimate (4 per channel).  Returns ``v`` (``full``
+    ``theta`` is the channel-major flat estimate (4 per channel; the systems of
+    :mod:`blocks.actuator_systems` check the lengths before the call).  Returns ``v`` (``full``
     False) or ``v`` followed by ``omega`` (channel-major) and ``a``, the outputs of the adaptive
     inverse system, with the same arithmetic as the vectorised function.
     """
-    if len(theta) != 4 * len(ud):
-        raise ValueError(f"theta must have 4 entries per channel ({4 * len(ud)}), "
-                         f"got {len(theta)}")
     vs, omega, a = [], [], []
     for i, u in enumerate(ud):
         th0, th1, th2, th3 = theta[4 * i:4 * i + 4]
