@@ -302,7 +302,8 @@ class OutputTrackingLaw:
         o = self._o = _consecutive(xu=nx + nin, th_zeta=nt, th_omega=nt)
         self._nwork = w["e"].stop
         self._n_vals = v["chi"].stop                                   # vals without zz
-        self._w_omega = w["omega"]
+        self._nbuf = nx + v["zz"].stop           # the buffer of _core: [state derivative, vals]
+        self._w_zeta, self._w_omega = w["zeta"], w["omega"]
         self._w_factors = slice(w["zeta"].start, w["omega"].stop)      # [zeta, zeta2, omega]
         self._sums = slice(w["zz"].start, w["seg_tw"].stop)            # [zz, seg_tz, seg_tw]
         self._w_tail = slice(w["omega"].start, None)                   # operand of _BG
@@ -357,10 +358,12 @@ class OutputTrackingLaw:
         Gv[v["chi"].start + np.arange(M), self.c0_idx] = -1.0
         self._Gv = Gv
         # ---- outfcn with an inverse: [u_d, ebar, etabar, chi] from [xu, th_zeta, th_omega]
+        ud_rows, vals_rows = slice(0, M), slice(M, M + self._n_vals)
+        chi_rows = slice(M + v["chi"].start, M + v["chi"].stop)
         ZG = np.zeros((M + self._n_vals, o["th_omega"].stop))
-        ZG[:M, o["th_omega"]] = self.SegU * self._wsign
-        ZG[M:, o["xu"]] = Gv
-        ZG[M + v["chi"].start:M + v["chi"].stop, o["th_zeta"]] = self.Seg
+        ZG[ud_rows, o["th_omega"]] = self.SegU * self._wsign
+        ZG[vals_rows, o["xu"]] = Gv
+        ZG[chi_rows, o["th_zeta"]] = self.Seg
         self._ZG_out = ZG
         self._product_room = np.zeros(2 * nt)   # appended to xu; outfcn writes the products
         # ---- the gather of the work vector from xu; the sums are written by _Z_upd (gathered
@@ -387,7 +390,8 @@ class OutputTrackingLaw:
         # ---- per-row float data
         # eps_i (LDU): (vals index of ebar_i, est index of d_i, ((vals index of etabar_k, est
         # index of theta_L,k) for the entries k of row i))
-        d0, e0 = self._est["d"].start if ldu else 0, v["etabar"].start
+        e0 = v["etabar"].start
+        d0 = self._est["d"].start if ldu else 0
         L0 = self._est["thetaL"].start if ldu else 0
         self._eta_terms = [(v["ebar"].start + i, d0 + i,
                             tuple((e0 + k, L0 + k) for k in
@@ -479,9 +483,9 @@ class OutputTrackingLaw:
         x, u = _checked_point(x, u, self.nstates, self._nin)
         nt = self.n_theta
         work, est, _, ud, vals, chi, eps, m2 = self._core(
-            x, u, np.empty(self.nstates + self._n_vals + 1))
+            x, u, np.empty(self._nbuf))
         theta = est[:nt]
-        zeta, w = work[self._w["zeta"]], work[self._w_omega]
+        zeta, w = work[self._w_zeta], work[self._w_omega]
         if self.s.inverse:
             w = self._wsign * w
         if ud is None:
@@ -500,10 +504,10 @@ class OutputTrackingLaw:
         """State derivative (continuous) or next state (discrete)."""
         x, u = _checked_point(x, u, self.nstates, self._nin)
         nt, ne = self.n_theta, self.n_est
-        # the filter outputs vals land after the state derivative: ``out`` is returned without
-        buf = np.empty(self.nstates + self._n_vals + 1)
+        # the filter outputs vals land after the state derivative; ``out`` is the derivative
+        buf = np.empty(self._nbuf)
         work, est, estl, _, vals, chi, eps, m2 = self._core(x, u, buf)
-        zeta = work[:nt]
+        zeta = work[self._w_zeta]
         out = buf[:self.nstates]
         dtheta = self._neg_law_gain * np.array(eps)[self.row_of]
         dtheta *= zeta
