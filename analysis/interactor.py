@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 
 import control
 import numpy as np
+import scipy.linalg
 
 __all__ = [
     "Interactor",
@@ -330,10 +331,17 @@ class Interactor:
     def reference_model(self, name: str = "reference_model") -> control.StateSpace:
         """Reference model ``W_m(D) = xi_m(D)^-1`` as a minimal ``StateSpace``.
 
-        Inputs ``r[i]``, outputs ``y_m[i]``, states ``x_m[k]``, with the plant's ``dt``.
-        The inverse of the lower-triangular ``xi_m`` is computed exactly by forward
-        substitution on polynomials, ``W_ii = 1/d_i`` and
-        ``W_ij = -(1/d_i) sum_(k=j)^(i-1) h_ik W_kj``, then realised (minimal) with slycot.
+        Inputs ``r[i]``, outputs ``y_m[i]``, states ``x_m[k]`` (``sum(l_i)`` of them, the
+        degree of ``det xi_m``), with the plant's ``dt``. Realised exactly from the rows of
+        ``xi_m(D) y_m = r``: row ``i`` has degree ``l_i`` and the leading-coefficient matrix
+        ``Gamma`` (the ``D^l_i`` coefficients of row ``i``) is unit lower triangular, so with
+        ``v = Gamma y_m`` each row is in observer form,
+
+            ``D x_i1 = x_i2 - w_i,l_i-1, ..., D x_il_i = r_i - w_i0``,  ``v_i = x_i1``,
+
+        where ``w_ip = sum_k h_ik,p y_mk`` collects the ``D^p`` coefficients of row ``i``
+        and ``y_m = Gamma^-1 v``. No pole-zero cancellation is involved (a transfer-function
+        route cancels the repeated roots of the ``d_i`` numerically and loses accuracy).
 
         Examples
         --------
@@ -342,37 +350,49 @@ class Interactor:
         >>> Wm.nstates, complex(Wm(0.0)).real
         (2, 0.25)
         """
-        M = self.M
-        rows = [[_poly(self.coeffs[i, j]) for j in range(M)] for i in range(M)]
-        d = [rows[i][i] for i in range(M)]
-        num: list[list[np.poly1d]] = [[np.poly1d([0.0]) for _ in range(M)] for _ in range(M)]
-        den: list[list[np.poly1d]] = [[np.poly1d([1.0]) for _ in range(M)] for _ in range(M)]
-        for j in range(M):
-            num[j][j] = np.poly1d([1.0])
-            den[j][j] = d[j]
-            for i in range(j + 1, M):
-                # common denominator prod_{m=j}^{i} d_m
-                acc = np.poly1d([0.0])
-                for k in range(j, i):
-                    if not np.any(rows[i][k].coeffs):
-                        continue
-                    term = rows[i][k] * num[k][j]
-                    for m in range(k + 1, i):
-                        term = term * d[m]
-                    acc = acc - term
-                num[i][j] = acc
-                den[i][j] = den[i - 1][j] * d[i] if i - 1 >= j else d[i]
-        numl = [[list(np.atleast_1d(num[i][j].coeffs)) for j in range(M)] for i in range(M)]
-        denl = [[list(np.atleast_1d(den[i][j].coeffs)) for j in range(M)] for i in range(M)]
-        dt = self.dt if self.dt else 0
-        W = control.tf(numl, denl, dt=dt)
-        Wss = control.ss(W)
+        A, B, C = _row_observer_form(self.coeffs, self.degrees)
+        M, dt = self.M, (self.dt if self.dt else 0)
         return control.ss(
-            Wss.A, Wss.B, Wss.C, Wss.D, dt=dt, name=name,
+            A, B, C, np.zeros((M, M)), dt=dt, name=name,
             inputs=[f"r[{i}]" for i in range(M)],
             outputs=[f"y_m[{i}]" for i in range(M)],
-            states=[f"x_m[{k}]" for k in range(Wss.nstates)],
+            states=[f"x_m[{k}]" for k in range(A.shape[0])],
         )
+
+
+def _row_observer_form(coeffs: np.ndarray, degrees: list[int]):
+    """``(A, B, C)`` of ``xi(D)^-1`` for a lower-triangular ``xi`` with row degrees ``l_i``.
+
+    ``coeffs`` as in :class:`Interactor` (highest power first); the diagonal entries are monic
+    of degree ``l_i``. Raises ``ValueError`` if an entry of row ``i`` has degree above
+    ``l_i`` (beyond round-off), where this realisation does not apply.
+    """
+    M = len(degrees)
+    asc = coeffs[:, :, ::-1]                       # ascending powers
+    offsets = np.concatenate([[0], np.cumsum(degrees)]).astype(int)
+    N = int(offsets[-1])
+    Gamma = np.zeros((M, M))
+    for i, l_i in enumerate(degrees):
+        scale = np.abs(asc[i]).max()
+        if np.any(np.abs(asc[i, :, l_i + 1:]) > 1e-9 * scale):
+            raise ValueError(
+                f"row {i} of the interactor has an entry of degree above l_{i} = {l_i}: "
+                "not row reduced")
+        Gamma[i] = asc[i, :, l_i]
+    Ginv = scipy.linalg.solve_triangular(Gamma, np.eye(M), lower=True, unit_diagonal=True)
+    V = np.zeros((M, N))
+    V[np.arange(M), offsets[:-1]] = 1.0
+    C = Ginv @ V                                     # y = Gamma^-1 v, v_i = x_i1
+    A = np.zeros((N, N))
+    B = np.zeros((N, M))
+    for i, l_i in enumerate(degrees):
+        o = offsets[i]
+        for m in range(l_i):                         # row o + m: D x_i,m+1
+            if m + 1 < l_i:
+                A[o + m, o + m + 1] = 1.0
+            A[o + m] -= asc[i, :, l_i - 1 - m] @ C   # - w_i,l_i-1-m
+        B[o + l_i - 1, i] = 1.0
+    return A, B, C
 
 
 def _format_polynomial(coeffs: np.ndarray, var: str, precision: int) -> str:

@@ -69,6 +69,21 @@ def test_nondiagonal_example_reference_model_is_inverse():
     assert W.output_labels == ["y_m[0]", "y_m[1]"]
 
 
+def test_reference_model_is_exact_where_entries_share_repeated_roots():
+    # xi_m = [[s+1, 0], [-c (s+1)^2, (s+1)^2]]: W_21 = c/(s+1) after cancelling (s+1)^2, which
+    # a transfer-function realisation does only to about eps^(1/3)
+    c = 1.15480448
+    G = control.ss(control.tf([[[1], [0]], [[c, 2 * c, c], [1]]],
+                              [[[1, 1], [1]], [[1, 3, 3, 1], [1, 2, 1]]]))
+    xi = interactor(G)
+    assert xi.degrees == [1, 2] and not xi.is_diagonal
+    W = xi.reference_model()
+    assert W.nstates == 3
+    np.testing.assert_allclose(W.dcgain(), [[1.0, 0.0], [c, 1.0]], rtol=1e-13, atol=1e-14)
+    for s in (0.0, 1j, 2 + 3j):
+        np.testing.assert_allclose(transfer_value(W, s) @ xi(s), np.eye(2), atol=1e-13)
+
+
 def test_aircraft_interactor_is_diagonal_with_kp_cab():
     P = aircraft_lateral()
     xi = interactor(P)
@@ -190,6 +205,16 @@ def _check_properties(P: control.StateSpace, a_values, discrete: bool) -> None:
     np.testing.assert_allclose(det_est, np.linalg.det(xi.Kp), rtol=2e-3,
                                atol=1e-9 * abs(np.linalg.det(xi.Kp)))
     assert xi.is_discrete == discrete
+    # W_m = xi_m^-1 exactly, minimal (sum l_i states), poles at the roots of the d_i
+    for res, a in zip(results, a_values, strict=True):
+        W = res.reference_model()
+        assert W.nstates == sum(res.degrees) and W.dt == P.dt
+        charpoly = np.poly(np.full(W.nstates, -a))            # prod_i d_i
+        np.testing.assert_allclose(np.poly(W.A), charpoly, rtol=1e-8,
+                                   atol=1e-8 * np.abs(charpoly).max())
+        for s in (0.3 + 1.1j, 2.0, -0.5j if not discrete else 1.5j):
+            err = np.abs(transfer_value(W, s) @ res(s) - np.eye(M)).max()
+            assert err < 1e-10 * (1 + np.abs(res(s)).max())
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])

@@ -14,7 +14,6 @@ from __future__ import annotations
 import control
 import numpy as np
 import pytest
-import scipy.signal
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.linalg import solve_continuous_lyapunov
@@ -363,52 +362,6 @@ def _controller_states(loop, ctrl, resp):
     return resp.states[off:off + ctrl.nstates]
 
 
-def exact_reference_model(xi) -> control.StateSpace:
-    """``W_m = xi_m^-1`` realised entry by entry in controllable canonical form, no cancellation.
-
-    ``W_ii = 1/d_i``, ``W_ij = -(1/d_i) sum_(k=j)^(i-1) h_ik W_kj`` over the common denominator
-    ``prod_(m=j)^i d_m``.  Non-minimal (the extra modes are the stable roots of the ``d_i``) but
-    exact: no numerical pole-zero cancellation at the repeated roots of the ``d_i``.
-    """
-    M, dt = xi.M, (xi.dt if xi.dt else 0)
-    h = [[np.poly1d(np.trim_zeros(np.asarray(xi.coeffs[i, j], float), "f") if
-                    np.any(xi.coeffs[i, j]) else [0.0]) for j in range(M)] for i in range(M)]
-    num = [[np.poly1d([0.0])] * M for _ in range(M)]
-    den = [[np.poly1d([1.0])] * M for _ in range(M)]
-    for j in range(M):
-        num[j][j], den[j][j] = np.poly1d([1.0]), h[j][j]
-        for i in range(j + 1, M):
-            acc = np.poly1d([0.0])
-            for k in range(j, i):
-                term = h[i][k] * num[k][j]
-                for m in range(k + 1, i):
-                    term = term * h[m][m]
-                acc = acc - term
-            num[i][j], den[i][j] = acc, den[i - 1][j] * h[i][i]
-    blocks = []
-    for i in range(M):
-        for j in range(i + 1):
-            nc = num[i][j].coeffs
-            if np.abs(nc).max() <= 1e-12:            # W_ij = 0 up to round-off: no states
-                continue
-            nc = nc[np.argmax(np.abs(nc) > 1e-12 * np.abs(nc).max()):]   # round-off zeros
-            A, B, C, D = scipy.signal.tf2ss(nc, den[i][j].coeffs)
-            blocks.append((i, j, A, B, C, D))
-    n = sum(b[2].shape[0] for b in blocks)
-    A, B, C, D = np.zeros((n, n)), np.zeros((n, M)), np.zeros((M, n)), np.zeros((M, M))
-    k = 0
-    for i, j, Ab, Bb, Cb, Db in blocks:
-        q = Ab.shape[0]
-        A[k:k + q, k:k + q], B[k:k + q, j], C[i, k:k + q] = Ab, Bb[:, 0], Cb[0]
-        D[i, j] += Db[0, 0]
-        k += q
-    Wm = control.ss(A, B, C, D, dt=dt, name="reference_model",
-                    inputs=[f"r[{i}]" for i in range(M)], outputs=[f"y_m[{i}]" for i in range(M)])
-    for s in (0.3 + 0.7j, 2.0 + 0.1j):                 # xi_m(s) W_m(s) = I
-        np.testing.assert_allclose(xi(s) @ _transfer(Wm, s), np.eye(M), atol=1e-10)
-    return Wm
-
-
 def _design(P, xi, estimator, th, gammas, initial, theta_n0, discrete):
     M = P.ninputs
     frozen = dict(gamma_theta=0.0)
@@ -443,7 +396,7 @@ def test_error_model_identities_along_trajectories(M, seed, estimator, inverse, 
     SDU ``eps = P~ ebar + D_s Theta~^T zeta`` (chi = 0 for frozen estimates), while e != 0."""
     P = random_square_plant(seed, M, discrete)
     xi = interactor(P)
-    Wm = exact_reference_model(xi)
+    Wm = xi.reference_model()
     dt = P.dt if discrete else 0
     rng = np.random.default_rng(seed)
     T = np.arange(100) * dt if discrete else np.linspace(0.0, 5.0, 101)
