@@ -191,6 +191,13 @@ def test_channel_parameters_build_multichannel_blocks_from_models():
         blocks.stacked_theta([])
 
 
+def assert_bitwise_equal(actual, expected):
+    """Equal as IEEE bit patterns (tells -0.0 from 0.0)."""
+    actual, expected = np.asarray(actual, float), np.asarray(expected, float)
+    assert actual.shape == expected.shape
+    np.testing.assert_array_equal(actual.view(np.int64), expected.view(np.int64))
+
+
 channel_signal = st.one_of(st.floats(-10.0, 10.0), st.just(0.0), st.just(-0.0))
 
 
@@ -207,13 +214,13 @@ def test_systems_evaluate_exactly_the_vectorised_model_functions(channels):
     mr, ml, br, bl = (np.array(params[k]) for k in ("mr", "ml", "br", "bl"))
     n = len(channels)
     u = blocks.deadzone(**params).output(0.0, [], v)
-    np.testing.assert_array_equal(u, deadzone_characteristic(v, mr, ml, br, bl))
+    assert_bitwise_equal(u, deadzone_characteristic(v, mr, ml, br, bl))
     v_fixed = blocks.deadzone_inverse(**params).output(0.0, [], v)
     theta_true = np.stack([mr, mr * br, ml, ml * bl], axis=-1)
-    np.testing.assert_array_equal(v_fixed, deadzone_inverse_regressor(v, theta_true)[0])
+    assert_bitwise_equal(v_fixed, deadzone_inverse_regressor(v, theta_true)[0])
     out = blocks.adaptive_deadzone_inverse(n).output(0.0, [], np.concatenate([v, theta.ravel()]))
     v_a, omega, a = deadzone_inverse_regressor(v, theta)
-    np.testing.assert_array_equal(out, np.concatenate([v_a, omega.ravel(), a]))
+    assert_bitwise_equal(out, np.concatenate([v_a, omega.ravel(), a]))
 
 
 def test_systems_refuse_inputs_of_the_wrong_length():
