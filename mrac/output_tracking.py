@@ -29,7 +29,8 @@ SDU estimator (``K_p = S D_s U_s``, eq. (94))
     estimate ``P`` of the symmetric ``S^-1`` the estimation error ``eps = P ebar + D_s chi``
     satisfies ``eps = P~ ebar + D_s Theta~^T zeta + dbar``.  Laws
     ``Theta_i' = -s_i Gamma_i eps_i zeta_i / m^2`` (``s_i = sign(d*_i) gamma_i`` known) and
-    ``P' = -Gamma_P sym(eps ebar^T) / m^2``; ``V = 1/2 (sum Theta~_i^T Gamma_i^-1 Theta~_i +
+    ``P' = -Gamma_P sym(eps ebar^T) / m^2`` with ``m^2 = 1 + zeta^T zeta + chi^T chi + ebar^T
+    ebar``; ``V = 1/2 (sum Theta~_i^T Gamma_i^-1 Theta~_i +
     tr(P~ P~) / Gamma_P)`` gives ``V' = -eps^T eps / m^2`` (``P`` and ``S^-1`` symmetric).  The
     symmetry of ``S`` is what the SDU form buys: ``D_s`` needs only the signs of ``d*_i``, and no
     ``d_i`` is estimated.  Freezing ``P`` at a known ``K_p^-1`` with ``D_s = I`` gives the
