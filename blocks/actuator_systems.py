@@ -129,9 +129,12 @@ def stacked_theta(models: Sequence) -> np.ndarray:
     return np.concatenate([mdl.theta for mdl in models])
 
 
-def _input_shape_error(name: str, ninputs: int, u: np.ndarray) -> ValueError:
-    """The error of a memoryless block called with an input vector of the wrong length."""
-    return ValueError(f"{name}: input u must have shape ({ninputs},), got {u.shape}")
+def _input_values(u, ninputs: int, name: str) -> list[float]:
+    """The input vector of a memoryless block as floats; ``ValueError`` for a wrong length."""
+    u = np.asarray(u, dtype=float)
+    if u.shape != (ninputs,):
+        raise ValueError(f"{name}: input u must have shape ({ninputs},), got {u.shape}")
+    return u.tolist()
 
 
 def _static(outfcn, inputs, outputs, dt, name) -> control.NonlinearIOSystem:
@@ -211,10 +214,7 @@ def deadzone(
     pars = list(zip(mr.tolist(), ml.tolist(), br.tolist(), bl.tolist(), strict=True))
 
     def outfcn(t, x, u, params):
-        u = np.asarray(u, dtype=float)
-        if u.shape != (channels,):
-            raise _input_shape_error(name, channels, u)
-        return np.array(_characteristic_values(u.tolist(), pars))
+        return np.array(_characteristic_values(_input_values(u, channels, name), pars))
 
     return _static(outfcn, channel_names("v", channels), channel_names("u", channels), dt, name)
 
@@ -222,22 +222,17 @@ def deadzone(
 def _deadzone_inverse_system(channels, theta, m_min, dt, name) -> control.NonlinearIOSystem:
     """Shared body of the fixed and adaptive dead-zone inverses (see :func:`_inverse_signals`)."""
     inputs, outputs, _, _ = _inverse_signals(channels, DZ_PARAMS, theta)
-    shape = (len(inputs),)
+    ninputs = len(inputs)
     if theta is None:
         def outfcn(t, x, u, params):
-            u = np.asarray(u, dtype=float)
-            if u.shape != shape:
-                raise _input_shape_error(name, shape[0], u)
-            vals = u.tolist()
+            vals = _input_values(u, ninputs, name)
             return np.array(_inverse_values(vals[:channels], vals[channels:], m_min, True))
     else:
         fixed = np.asarray(theta, dtype=float).reshape(-1).tolist()
 
         def outfcn(t, x, u, params):
-            u = np.asarray(u, dtype=float)
-            if u.shape != shape:
-                raise _input_shape_error(name, shape[0], u)
-            return np.array(_inverse_values(u.tolist(), fixed, m_min, False))
+            return np.array(_inverse_values(_input_values(u, ninputs, name), fixed, m_min,
+                                            False))
 
     return _static(outfcn, inputs, outputs, dt, name)
 
