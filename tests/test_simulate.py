@@ -22,6 +22,16 @@ def relative_error(a, b):
     return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
 
 
+def compare_with_python_control(sys, T, U, X0, tol=1e-6, params=None):
+    """Fast path and input_output_response at TIGHT tolerances: states and outputs agree."""
+    ref = control.input_output_response(sys, T, U, X0, params=params, solve_ivp_kwargs=TIGHT,
+                                        return_states=True)
+    fast = simulate(sys, T, U, X0, params=params, **TIGHT)
+    assert relative_error(fast.states, ref.states) < tol
+    assert relative_error(fast.outputs, ref.outputs) < tol
+    return fast, ref
+
+
 def full_state_plant(name="plant", dt=None):
     P = aircraft_lateral()
     sys = control.ss(P.A, P.B, np.eye(5), 0, inputs=["u[0]", "u[1]"], outputs=STATES,
@@ -84,12 +94,8 @@ def test_nonlinear_loop_with_memory_matches_input_output_response():
     loop = aircraft_loop()
     T = np.linspace(0, 6, 121)
     R = reference(T)
-    ref = control.input_output_response(loop, T, R, X0_LOOP, solve_ivp_kwargs=TIGHT,
-                                        return_states=True)
-    fast = simulate(loop, T, R, X0_LOOP, **TIGHT)
+    fast, ref = compare_with_python_control(loop, T, R, X0_LOOP)
     assert fast.success and isinstance(fast, control.TimeResponseData)
-    assert relative_error(fast.states, ref.states) < 1e-6
-    assert relative_error(fast.outputs, ref.outputs) < 1e-6
     np.testing.assert_array_equal(fast.time, ref.time)
     np.testing.assert_allclose(fast.inputs, ref.inputs, rtol=1e-12, atol=1e-15)
     # the backlash state really moved through its memory (both sides of the play)
@@ -158,12 +164,7 @@ def test_library_blocks_in_a_nested_interconnection():
         inplist=["r[0]", "r[1]"], outlist=["phi", "psi", "u[0]"], name="nested")
     T = np.linspace(0, 5, 101)
     R = reference(T)
-    X0 = [0.5, 0.0, 0.0, 0.02, 0.0]
-    ref = control.input_output_response(loop, T, R, X0, solve_ivp_kwargs=TIGHT,
-                                        return_states=True)
-    fast = simulate(loop, T, R, X0, **TIGHT)
-    assert relative_error(fast.states, ref.states) < 1e-6
-    assert relative_error(fast.outputs, ref.outputs) < 1e-6
+    compare_with_python_control(loop, T, R, [0.5, 0.0, 0.0, 0.02, 0.0])
 
 
 def test_library_adaptive_inverse_with_estimates_as_states():
@@ -362,11 +363,8 @@ def test_parameters_resolve_like_python_control():
     T = np.linspace(0, 3, 31)
     R = reference(T)
     params = dict(gain=2.0, tau=0.1, mr=1.3)
-    ref = control.input_output_response(loop, T, R, X0_LOOP, params=params,
-                                        solve_ivp_kwargs=TIGHT, return_states=True)
-    fast = simulate(loop, T, R, X0_LOOP, params=params, **TIGHT)
+    fast, ref = compare_with_python_control(loop, T, R, X0_LOOP, params=params)
     base = simulate(loop, T, R, X0_LOOP, **TIGHT)
-    assert relative_error(fast.states, ref.states) < 1e-6
     assert relative_error(base.states, ref.states) > 1e-3        # the parameters mattered
     assert fast.params == params
 
@@ -483,11 +481,7 @@ def test_library_backlash_blocks_keep_their_memory_exact():
         inplist=["r[0]", "r[1]"], outlist=["phi", "psi", "u[0]", "u[1]"], name="bl_loop")
     T = np.linspace(0, 1.5, 31)
     R = reference(T)
-    X0 = [0.5, 0.0, 0.0, 0.02, 0.0]
-    ref = control.input_output_response(loop, T, R, X0, solve_ivp_kwargs=TIGHT,
-                                        return_states=True)
-    fast = simulate(loop, T, R, X0, **TIGHT)
-    assert relative_error(fast.states, ref.states) < 1e-6
+    compare_with_python_control(loop, T, R, [0.5, 0.0, 0.0, 0.02, 0.0])
     # discrete backlash is the exact play operator
     v = np.sin(np.linspace(0, 6, 121)) * np.linspace(0.2, 1.0, 121)
     T_d = np.arange(121) * 0.05
