@@ -443,8 +443,8 @@ class CompiledSystem:
             """
             passes = sum(nonlin[k].sys.noutputs for k in comp) + 2
             ns[f"_loop_error{g}"] = _loop_error([nonlin[k].sys.name for k in comp])
-            lines = [f"    z[{slots[k].start}:{slots[k].stop}] = 0.0" for k in comp]
-            lines.append("    " + " = ".join(f"_last{k}" for k in comp) + " = None")
+            # the passes start from zero outputs: z is a fresh zero vector in every function
+            lines = ["    " + " = ".join(f"_last{k}" for k in comp) + " = None"]
             lines += [f"    for _pass in range({passes}):", "        _changed = False"]
             for k in comp:
                 sl = slots[k]
