@@ -1,4 +1,4 @@
-"""Reference scenarios of the library (SPEC §8).
+"""Reference scenarios of the library: the papers' examples as runnable, checked programs.
 
 Each module in this package that defines ``SCENARIO`` (a :class:`Scenario`) is one scenario;
 :func:`scenarios` collects them, so adding a scenario never touches this file.

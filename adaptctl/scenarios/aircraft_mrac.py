@@ -85,6 +85,9 @@ Y_BOUND = 10.0   # rad
 #: Tunable settings of the continuous-time scenario (see the module docstring).
 CONTINUOUS = dict(a=0.5, amplitude=0.08, gamma_inverse=1000.0, gamma=1.0, filter_pole=5.0,
                   model_error=0.1)
+#: Tunable settings of the discrete-time scenario (``d0`` in units of K_p: 1/s^2 * s^2).
+DISCRETE = dict(pole=0.5, amplitude=0.06, gamma_inverse=30.0, gamma=1.0, model_error=0.1,
+                d0=(0.037, 0.05))
 THETA_N_BOUNDS = ([0.5, 0.0, 0.5, -0.3], [2.0, 0.3, 2.0, 0.0])
 OUTPUTS = ("psi", "phi")
 
@@ -116,8 +119,6 @@ def reference(timepts: np.ndarray, amplitude: float, gain: float) -> np.ndarray:
 
 def design_settings(dt: float | None = None, **overrides: Any) -> dict[str, Any]:
     """Settings of the scenario (continuous, or discrete for ``dt``), with overrides checked."""
-    from adaptctl.scenarios.aircraft_mrac_discrete import DISCRETE
-
     base = dict(DISCRETE if dt else CONTINUOUS)
     unknown = set(overrides) - set(base)
     if unknown:

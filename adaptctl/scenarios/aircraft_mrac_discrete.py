@@ -27,27 +27,15 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from adaptctl.scenarios import Scenario, ScenarioResult
 from adaptctl.scenarios.aircraft_mrac import add_arguments, run_designs
 from adaptctl.scenarios.aircraft_mrac import simulation_problem as _problem
 
-__all__ = ["SCENARIO", "DT", "T_FINAL", "DISCRETE", "simulation_problem", "run"]
+__all__ = ["SCENARIO", "DT", "T_FINAL", "simulation_problem", "run"]
 
 DT = 0.5
 #: Default horizon (s): the discrete estimator sees one sample per 0.5 s, so it runs longer.
 T_FINAL = 120.0
-
-#: Settings of the discrete-time scenario (``d0`` in units of K_p: 1/s^2 * s^2).
-DISCRETE = dict(pole=0.5, amplitude=0.06, gamma_inverse=30.0, gamma=1.0, model_error=0.1,
-                d0=(0.037, 0.05))
-
-
-def _gains_ok(settings: dict[str, Any]) -> None:
-    d0 = np.asarray(settings["d0"], dtype=float)
-    if np.any(d0 <= 0):
-        raise ValueError(f"d0 must be positive, got {d0.tolist()}")
 
 
 def simulation_problem(t_final: float | None = None, design: str = "adaptive_inverse",

@@ -1,0 +1,106 @@
+"""The package layering holds and no module imports itself through others.
+
+Floors, from the ground up: ``analysis`` and ``blocks``; ``plants`` and ``mrac``; the
+``adaptctl`` application. A module may import from its own floor or below, never above; and the
+graph of imports between the library's modules (every import statement, at module level or in a
+function) has no cycle. ``from package import name`` counts as an import of the submodule
+``package.name`` when that is a module, else of the package itself; a package's submodules do
+not count as importing their own package's ``__init__``.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+FLOORS = {"analysis": 0, "blocks": 0, "plants": 1, "mrac": 1, "adaptctl": 2}
+
+
+def module_files() -> dict[str, Path]:
+    """Every module of the library packages, by dotted name."""
+    found = {}
+    for top in FLOORS:
+        for path in sorted((ROOT / top).rglob("*.py")):
+            parts = list(path.relative_to(ROOT).with_suffix("").parts)
+            if parts[-1] == "__init__":
+                parts.pop()
+            found[".".join(parts)] = path
+    return found
+
+
+MODULES = module_files()
+
+
+def imports_of(name: str, path: Path) -> set[str]:
+    """Library modules imported by module ``name`` (absolute and relative imports)."""
+    is_package = path.name == "__init__.py"
+    package = name if is_package else name.rpartition(".")[0]
+    out: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            targets = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join([*anchor, base] if base else anchor)
+            targets = [f"{base}.{alias.name}" if f"{base}.{alias.name}" in MODULES else base
+                       for alias in node.names]
+        else:
+            continue
+        for target in targets:
+            while target and target not in MODULES:        # `import a.b.c` of a name inside
+                target = target.rpartition(".")[0]
+            if target and target != name and not name.startswith(target + "."):
+                out.add(target)
+    return out
+
+
+GRAPH = {name: imports_of(name, path) for name, path in MODULES.items()}
+
+
+def floor(name: str) -> int:
+    return FLOORS[name.split(".")[0]]
+
+
+@pytest.mark.parametrize("name", sorted(MODULES))
+def test_no_import_from_a_higher_floor(name):
+    upward = sorted(t for t in GRAPH[name] if floor(t) > floor(name))
+    assert upward == [], f"{name} (floor {floor(name)}) imports {upward}"
+
+
+def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One import cycle of ``graph`` as a closed path, or ``None``."""
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(v: str) -> list[str] | None:
+        state[v] = 1
+        stack.append(v)
+        for w in sorted(graph.get(v, ())):
+            if state.get(w) == 1:
+                return stack[stack.index(w):] + [w]
+            if w not in state and (cycle := visit(w)):
+                return cycle
+        stack.pop()
+        state[v] = 2
+        return None
+
+    for v in sorted(graph):
+        if v not in state and (cycle := visit(v)):
+            return cycle
+    return None
+
+
+def test_no_import_cycle():
+    assert find_cycle(GRAPH) is None, " -> ".join(find_cycle(GRAPH))
+
+
+def test_checks_can_fail():
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": {"b"}, "b": set()}) is None
+    assert "analysis.interactor" in GRAPH["mrac.matching"]
+    assert floor("adaptctl.cli") > floor("mrac.matching") > floor("analysis.interactor")
