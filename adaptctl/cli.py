@@ -1,8 +1,13 @@
 """The ``adaptctl`` command line.
 
 Every module in :mod:`adaptctl.commands` that defines ``register(subparsers)`` contributes one
-subcommand, so adding a command never touches this file.  Errors a user can fix (a bad plant
-file, a negative horizon) raise :class:`CLIError` and exit with status 2 and a one-line message.
+subcommand, so adding a command never touches this file.
+
+Exit status: 0 on success; 2 with one line on stderr for bad input (any
+:class:`analysis.errors.AdaptctlError` or other :class:`ValueError`, :class:`CLIError`, an
+unreadable file); 1 with one line for a computation that fails on good input (a diverged
+simulation, :class:`analysis.errors.SimulationDivergedError`, or any other error); 130 on
+Ctrl-C. ``--debug`` shows the traceback instead.
 """
 
 from __future__ import annotations
@@ -14,10 +19,11 @@ import sys
 from collections.abc import Sequence
 
 import adaptctl.commands
+from analysis.errors import AdaptctlError
 
 
-class CLIError(Exception):
-    """A user error: printed as one line, exit status 2."""
+class CLIError(AdaptctlError):
+    """A command-line usage error: printed as one line, exit status 2."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -28,6 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
         "adaptive actuator-nonlinearity compensation, adaptive disturbance decoupling.",
         epilog="example: adaptctl interactor aircraft --json",
     )
+    parser.add_argument("--debug", action="store_true",
+                        help="show the full traceback of an error")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(adaptctl.commands.__path__), key=lambda m: m.name):
         module = importlib.import_module(f"adaptctl.commands.{info.name}")
@@ -46,9 +54,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args) or 0)
-    except (CLIError, ValueError, OSError) as exc:
-        print(f"adaptctl {args.command}: error: {exc}", file=sys.stderr)
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print(f"adaptctl {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except (ValueError, OSError) as exc:          # bad input, AdaptctlError included
+        if args.debug:
+            raise
+        print(f"adaptctl {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except Exception as exc:                      # a computation that failed on good input
+        if args.debug:
+            raise
+        print(f"adaptctl {args.command}: failed: {type(exc).__name__}: {_one_line(exc)}",
+              file=sys.stderr)
+        return 1
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -12,11 +12,8 @@ from pathlib import Path
 import control
 import numpy as np
 
+from analysis.errors import PlantFileError
 from plants import aircraft_lateral
-
-
-class PlantFileError(ValueError):
-    """A plant file that cannot be read or does not describe a state-space plant."""
 
 
 def load_plant(spec: str, dt: float | None = None) -> control.StateSpace:

@@ -25,14 +25,13 @@ from analysis.gains import dissipation_margin, dissipation_rate, l2_gain, signal
 __all__ += ["l2_gain", "signal_energy", "dissipation_rate", "dissipation_margin"]
 
 from analysis.certificates import (  # noqa: E402
-    CertificateError,
     HinfBound,
     LyapunovCertificate,
     hinf_bound,
     lyapunov_certificate,
 )
 
-__all__ += ["CertificateError", "LyapunovCertificate", "lyapunov_certificate"]
+__all__ += ["LyapunovCertificate", "lyapunov_certificate"]
 __all__ += ["HinfBound", "hinf_bound"]
 
 from analysis.frequency import (  # noqa: E402
@@ -49,22 +48,21 @@ from analysis.frequency import (  # noqa: E402
 __all__ += ["singular_values", "SingularValues", "plot_singular_values", "loop_transfer",
             "state_feedback_loop", "loop_margins", "LoopMargins", "linearize_loop"]
 
-from analysis import dae  # noqa: E402
+from analysis import dae, errors  # noqa: E402
 
-__all__ += ["dae"]
+__all__ += ["dae", "errors"]
 
 from analysis.joint import JointIOSystem, joint_nlsys  # noqa: E402
 
 __all__ += ["joint_nlsys", "JointIOSystem"]
 
 from analysis.simulation import (  # noqa: E402
-    AlgebraicLoopError,
     CompiledSystem,
     compile_system,
     simulate,
 )
 
-__all__ += ["simulate", "compile_system", "CompiledSystem", "AlgebraicLoopError"]
+__all__ += ["simulate", "compile_system", "CompiledSystem"]
 
 from analysis.montecarlo import (  # noqa: E402
     MonteCarloResult,

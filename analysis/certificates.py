@@ -24,8 +24,9 @@ import numpy as np
 import scipy.linalg as sl
 from numpy.typing import ArrayLike
 
+from analysis.errors import CertificateError
+
 __all__ = [
-    "CertificateError",
     "LyapunovCertificate",
     "lyapunov_certificate",
     "lyapunov_residual",
@@ -40,10 +41,6 @@ DEFAULT_SOLVER = "CLARABEL"
 
 #: Largest accepted relative residual of a Lyapunov certificate returned by the solver.
 LYAPUNOV_RTOL = 1e-6
-
-
-class CertificateError(ValueError):
-    """A certificate could not be established (unstable matrix, solver failure or inaccuracy)."""
 
 
 def _solver_name(solver: str | None) -> str:

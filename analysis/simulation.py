@@ -34,13 +34,10 @@ import numpy as np
 import scipy.integrate
 from control.nlsys import InterconnectedSystem, NonlinearIOSystem
 
+from analysis.errors import AlgebraicLoopError, SimulationDivergedError
 from analysis.joint import JointIOSystem
 
-__all__ = ["AlgebraicLoopError", "CompiledSystem", "compile_system", "simulate"]
-
-
-class AlgebraicLoopError(ValueError):
-    """The interconnection has an algebraic loop the compiled evaluation cannot resolve."""
+__all__ = ["CompiledSystem", "compile_system", "simulate"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -798,7 +795,7 @@ def simulate(sys, timepts, inputs=0.0, X0=0.0, params: Mapping | None = None, *,
             message = "solve_ivp failed: " + soln.message
             success = False
             if not ignore_errors:
-                raise RuntimeError(message)
+                raise SimulationDivergedError(message)
         times, states = soln.t, soln.y
     else:
         times = T if t_eval is None else np.asarray(t_eval, dtype=float)

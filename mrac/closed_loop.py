@@ -19,6 +19,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
+from analysis.errors import NonMinimumPhaseError, SimulationDivergedError
 from mrac.integrators import rk4_options
 
 __all__ = ["closed_loop", "loop_initial_state", "simulate_loop", "labelled_plant", "check_finite"]
@@ -124,7 +125,7 @@ def closed_loop(
 
         bad = unstable_zeros(plant)
         if bad.size:
-            raise ValueError(
+            raise NonMinimumPhaseError(
                 f"plant is not minimum phase (transmission zeros {bad.tolist()}): an "
                 "output-tracking MRAC loop would cancel them and be internally unstable "
                 "(pass allow_nonminimum_phase=True to build it anyway)"
@@ -219,7 +220,7 @@ def simulate_loop(
 
     Raises
     ------
-    ValueError
+    analysis.errors.SimulationDivergedError
         If the solver fails or any state or output becomes NaN/inf (diverged).
 
     Examples
@@ -249,20 +250,22 @@ def simulate_loop(
         try:
             resp = run(loop, timepts, inputs, X0, **kwargs)
         except RuntimeError as exc:  # solver failure
-            raise ValueError(f"simulation of {loop.name!r} failed: {exc}") from exc
+            raise SimulationDivergedError(f"simulation of {loop.name!r} failed: {exc}") from exc
     check_finite(resp, loop.name)
     if resp.time.size != np.size(timepts):
-        raise ValueError(f"simulation of {loop.name!r} stopped early at t = {resp.time[-1]}")
+        raise SimulationDivergedError(
+            f"simulation of {loop.name!r} stopped early at t = {resp.time[-1]}")
     return resp
 
 
 def check_finite(resp: control.TimeResponseData, name: str = "system") -> None:
-    """Raise ``ValueError`` if a simulated response contains NaN/inf (a diverged simulation)."""
+    """Raise :class:`~analysis.errors.SimulationDivergedError` if a response holds NaN/inf."""
     outs = np.atleast_2d(resp.outputs)
     states = np.atleast_2d(resp.states) if resp.states is not None else np.zeros((0, 0))
     if not (np.all(np.isfinite(states)) and np.all(np.isfinite(outs))):
         bad = np.argwhere(~np.isfinite(outs))
         when = resp.time[bad[0, 1]] if bad.size else float("nan")
-        raise ValueError(f"simulation of {name!r} diverged (NaN/inf; first output at t = {when})")
+        raise SimulationDivergedError(
+            f"simulation of {name!r} diverged (NaN/inf; first output at t = {when})")
 
 

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from analysis.errors import ZeroMinorError
+
 __all__ = ["leading_minors", "ldu", "sdu", "KpConditioning", "kp_conditioning"]
 
 #: A leading minor with ``|Delta_k| <= MINOR_RTOL * ||K||_2^k`` is treated as zero (it is at
@@ -56,7 +58,7 @@ def _check_minors(K: np.ndarray) -> np.ndarray:
     for k, delta in enumerate(minors, start=1):
         scale = norm**k
         if abs(delta) <= MINOR_RTOL * scale:
-            raise ValueError(
+            raise ZeroMinorError(
                 f"leading principal minor Delta_{k} of K is zero (Delta_{k} = {delta:.3e}); "
                 "the LDU/SDU decomposition needs every leading minor nonzero"
             )

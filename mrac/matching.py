@@ -19,6 +19,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
+from analysis.errors import NonMinimumPhaseError
 from analysis.interactor import Interactor, as_square_strictly_proper, interactor
 
 __all__ = ["output_tracking_gains", "unstable_zeros", "matching_closed_loop"]
@@ -110,7 +111,7 @@ def output_tracking_gains(
                 "outside the open unit disk" if xi.is_discrete
                 else "in the closed right half plane"
             )
-            raise ValueError(
+            raise NonMinimumPhaseError(
                 f"plant is not minimum phase: transmission zeros {bad.tolist()} lie {region}; "
                 "output-tracking MRAC would cancel them (pass allow_nonminimum_phase=True to "
                 "get the gains anyway)"

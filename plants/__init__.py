@@ -7,10 +7,8 @@ __all__ = ["aircraft_lateral", "AIRCRAFT_STATES", "AIRCRAFT_INPUTS"]
 from plants.five_bar import (  # noqa: E402
     FiveBarModel,
     FiveBarParameters,
-    SingularConfigurationError,
     five_bar_dae,
     five_bar_robot,
 )
 
-__all__ += ["five_bar_robot", "five_bar_dae", "FiveBarParameters", "FiveBarModel",
-            "SingularConfigurationError"]
+__all__ += ["five_bar_robot", "five_bar_dae", "FiveBarParameters", "FiveBarModel"]

@@ -68,6 +68,8 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.errors import SingularConfigurationError
+
 if TYPE_CHECKING:
     from analysis.dae import SemiExplicitDAE
 
@@ -80,7 +82,6 @@ __all__ = [
     "FIVE_BAR_STATES",
     "FIVE_BAR_INPUTS",
     "FIVE_BAR_OUTPUTS",
-    "SingularConfigurationError",
     "five_bar_robot",
     "five_bar_dae",
     "constraint",
@@ -113,10 +114,6 @@ FIVE_BAR_OUTPUTS = ("q1", "q2", "q3", "q4", "dq1", "dq2", "dq3", "dq4")
 
 #: |sin(q1 + q3 - q2 - q4)| below this is treated as links 3 and 4 aligned.
 SINGULAR_TOL = 1e-6
-
-
-class SingularConfigurationError(ValueError):
-    """Links 3 and 4 are aligned (or the loop cannot close): the reduced model is singular."""
 
 
 def _positive_vector(value: ArrayLike, name: str, length: int) -> np.ndarray:

@@ -20,13 +20,13 @@ import numpy as np
 
 from adaptctl.plantfile import load_plant
 from analysis import (
-    CertificateError,
     hinf_bound,
     loop_margins,
     plot_singular_values,
     singular_values,
     state_feedback_loop,
 )
+from analysis.errors import CertificateError
 from mrac import output_tracking_gains
 
 BREAK_POINT = ("plant input u, loop-at-a-time (one channel broken, the others closed), "

@@ -41,7 +41,7 @@ def _run(args: argparse.Namespace) -> int:
     scenario = args.scenario_obj
     options = {
         k: v for k, v in vars(args).items()
-        if k not in {"func", "scenario_obj", "scenario", "command", "json", "plot"}
+        if k not in {"func", "scenario_obj", "scenario", "command", "json", "plot", "debug"}
     }
     if options.get("t_final") is None:
         options.pop("t_final", None)

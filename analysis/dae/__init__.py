@@ -14,10 +14,8 @@
 
 from analysis.dae.characteristic import (
     CharacteristicNumber,
-    InfiniteCharacteristicNumber,
     characteristic_number,
 )
-from analysis.dae.errors import DAEAssumptionError, RankDropError, SingularDecouplingError
 from analysis.dae.examples import cartesian_pendulum
 from analysis.dae.index import differential_index
 from analysis.dae.model import ALLOWED_FUNCTIONS, SemiExplicitDAE, parse_expression
@@ -32,7 +30,6 @@ __all__ = [
     "differential_index",
     "characteristic_number",
     "CharacteristicNumber",
-    "InfiniteCharacteristicNumber",
     "regularize",
     "Regularization",
     "HiddenChain",
@@ -42,7 +39,4 @@ __all__ = [
     "TriangularViolation",
     "NumericDAE",
     "cartesian_pendulum",
-    "DAEAssumptionError",
-    "RankDropError",
-    "SingularDecouplingError",
 ]

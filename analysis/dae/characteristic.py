@@ -33,16 +33,12 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from analysis.dae.errors import DAEAssumptionError
 from analysis.dae.linalg import Sampler, lambdify_matrix
 from analysis.dae.model import SemiExplicitDAE
 from analysis.dae.points import as_point
+from analysis.errors import DAEAssumptionError, InfiniteCharacteristicNumber
 
-__all__ = ["CharacteristicNumber", "characteristic_number", "InfiniteCharacteristicNumber"]
-
-
-class InfiniteCharacteristicNumber(ValueError):
-    """The derivatives of the function never involve the unknowns ``(u, z)``."""
+__all__ = ["CharacteristicNumber", "characteristic_number"]
 
 
 @dataclass

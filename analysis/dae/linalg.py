@@ -15,7 +15,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import sympy as sp
 
-from analysis.dae.errors import RankDropError
+from analysis.errors import RankDropError
 
 __all__ = ["Sampler", "lambdify_matrix", "numeric_rank", "format_point"]
 

@@ -31,6 +31,8 @@ from io import StringIO
 import sympy as sp
 from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
 
+from analysis.errors import UnsafeExpressionError
+
 __all__ = ["SemiExplicitDAE", "parse_expression", "ALLOWED_FUNCTIONS"]
 
 #: Functions a string model may use (mapped to their sympy counterparts).
@@ -348,7 +350,7 @@ class SemiExplicitDAE:
         >>> SemiExplicitDAE.from_strings(["x"], [], ["__import__('os').system('ls')"], [])
         Traceback (most recent call last):
         ...
-        ValueError: xdot[0]: name '__import__' is not allowed ...
+        analysis.errors.UnsafeExpressionError: xdot[0]: name '__import__' is not allowed ...
         """
         groups = {"x": x, "z": z, "u": u, "theta": theta, "w": w}
         syms: dict[str, sp.Symbol] = {}
@@ -398,20 +400,22 @@ def _check_tokens(text: str, allowed_names: set[str], label: str) -> None:
             continue
         if tok.type == tokenize.NAME:
             if tok.string not in allowed_names:
-                raise ValueError(
+                raise UnsafeExpressionError(
                     f"{label}: name {tok.string!r} is not allowed (declared variables, "
                     f"constants and {sorted(ALLOWED_FUNCTIONS)} only)")
         elif tok.type == tokenize.NUMBER:
             digits = tok.string.rstrip("jJ")
             if tok.string != digits:
-                raise ValueError(f"{label}: complex literal {tok.string!r} is not allowed")
+                raise UnsafeExpressionError(
+                    f"{label}: complex literal {tok.string!r} is not allowed")
             if len(digits) > _MAX_INTEGER_DIGITS:
-                raise ValueError(f"{label}: numeric literal {tok.string[:20]}... is too long")
+                raise UnsafeExpressionError(
+                    f"{label}: numeric literal {tok.string[:20]}... is too long")
         elif tok.type == tokenize.OP:
             if tok.string not in _ALLOWED_OPS:
-                raise ValueError(f"{label}: operator {tok.string!r} is not allowed")
+                raise UnsafeExpressionError(f"{label}: operator {tok.string!r} is not allowed")
         else:
-            raise ValueError(f"{label}: token {tok.string!r} is not allowed")
+            raise UnsafeExpressionError(f"{label}: token {tok.string!r} is not allowed")
 
 
 def _rebuild(expr: sp.Basic, label: str) -> sp.Basic:
@@ -456,7 +460,7 @@ def parse_expression(text: str, namespace: Mapping[str, sp.Basic], label: str = 
     >>> parse_expression("a.__class__", {"a": a})
     Traceback (most recent call last):
     ...
-    ValueError: expression: operator '.' is not allowed
+    analysis.errors.UnsafeExpressionError: expression: operator '.' is not allowed
     """
     if not isinstance(text, str):
         raise ValueError(f"{label}: expected a string, got {type(text).__name__}")

@@ -39,12 +39,12 @@ from analysis.dae.characteristic import (
     InfiniteCharacteristicNumber,
     characteristic_number,
 )
-from analysis.dae.errors import DAEAssumptionError, RankDropError
 from analysis.dae.index import differential_index
 from analysis.dae.linalg import Sampler, format_point, lambdify_matrix
 from analysis.dae.model import SemiExplicitDAE
 from analysis.dae.numeric import NumericDAE, gauss_newton_project, parameter_vector
 from analysis.dae.points import as_point
+from analysis.errors import DAEAssumptionError, RankDropError, SimulationDivergedError
 
 __all__ = ["Regularization", "HiddenChain", "ReducedSimulation", "regularize"]
 
@@ -397,7 +397,8 @@ class Regularization:
             sol = scipy.integrate.solve_ivp(rhs, (t0, t1), x, rtol=rtol, atol=atol,
                                             method="DOP853")
             if not sol.success:
-                raise RuntimeError(f"integration failed at t = {sol.t[-1]}: {sol.message}")
+                raise SimulationDivergedError(
+                    f"integration failed at t = {sol.t[-1]}: {sol.message}")
             x = sol.y[:, -1]
             if projection:
                 x = self.consistent_state(x)

@@ -48,12 +48,12 @@ import scipy.linalg
 import sympy as sp
 
 from analysis.dae.characteristic import CharacteristicNumber, characteristic_number
-from analysis.dae.errors import RankDropError, SingularDecouplingError
 from analysis.dae.linalg import Sampler, format_point, lambdify_matrix, numeric_rank
 from analysis.dae.model import SemiExplicitDAE
 from analysis.dae.numeric import gauss_newton_project, parameter_vector
 from analysis.dae.points import as_point
 from analysis.dae.regularize import Regularization, regularize
+from analysis.errors import RankDropError, SingularDecouplingError
 
 __all__ = ["Standardization", "TriangularViolation", "standardize"]
 

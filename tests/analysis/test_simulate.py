@@ -10,7 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import blocks
-from analysis.simulation import AlgebraicLoopError, compile_system, simulate
+from analysis.errors import AlgebraicLoopError
+from analysis.simulation import compile_system, simulate
 from plants import aircraft_lateral
 
 TIGHT = dict(rtol=1e-9, atol=1e-12)

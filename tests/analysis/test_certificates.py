@@ -10,12 +10,8 @@ import scipy.linalg as sl
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.certificates import (
-    CertificateError,
-    hinf_bound,
-    lyapunov_certificate,
-    lyapunov_residual,
-)
+from analysis.certificates import hinf_bound, lyapunov_certificate, lyapunov_residual
+from analysis.errors import CertificateError
 from analysis.gains import dissipation_margin, l2_gain
 
 

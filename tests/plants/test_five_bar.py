@@ -6,6 +6,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from analysis.errors import SingularConfigurationError
 from plants.five_bar import (
     FIVE_BAR_INPUTS,
     FIVE_BAR_OUTPUTS,
@@ -13,7 +14,6 @@ from plants.five_bar import (
     QD_THESIS,
     FiveBarModel,
     FiveBarParameters,
-    SingularConfigurationError,
     constraint,
     constraint_jacobian,
     constraint_jacobian_rate,

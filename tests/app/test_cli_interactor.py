@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from adaptctl.cli import main
-from adaptctl.plantfile import PlantFileError, load_plant
+from adaptctl.plantfile import load_plant
 from adaptctl.scenarios import scenarios
+from analysis.errors import PlantFileError
 from mrac import ldu, sdu
 from plants import aircraft_lateral
 

@@ -14,7 +14,7 @@ import pytest
 from adaptctl.cli import build_parser, main
 from adaptctl.scenarios import scenarios
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _subparsers(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:

@@ -89,13 +89,14 @@ def test_bad_options():
 
 def test_diverging_simulation_raises():
     """A loop that blows up (unstable plant, no feedback) raises instead of returning NaN."""
+    from analysis.errors import SimulationDivergedError
     from mrac import closed_loop, nominal_controller, simulate_loop
 
     P = control.ss([[30.0]], [[1.0]], [[1.0]], [[0.0]])
     loop = closed_loop(P, nominal_controller(np.zeros((1, 1)), np.eye(1)),
                        control.ss([], [], [], [[1.0]], inputs="r[0]", outputs="y_m[0]"))
     T = np.linspace(0, 40, 81)
-    with pytest.raises(ValueError, match="diverged|failed"):
+    with pytest.raises(SimulationDivergedError, match="diverged|failed"):
         simulate_loop(loop, T, np.ones((1, T.size)), step=0.05)
 
 
@@ -103,7 +104,7 @@ def test_cli_json_and_plots(tmp_path):
     out = subprocess.run(
         [sys.executable, "-m", "adaptctl.cli", "run", "aircraft-mrac-discrete", "--json",
          "--deadzone", "0.02", "--t-final", "20", "--plot", str(tmp_path)],
-        capture_output=True, text=True, check=True, cwd=str(Path(__file__).parents[1]))
+        capture_output=True, text=True, check=True, cwd=str(Path(__file__).parents[2]))
     payload = json.loads(out.stdout)
     assert payload["scenario"] == "aircraft-mrac-discrete"
     assert set(payload["designs"]["adaptive_inverse"]) >= KEYS

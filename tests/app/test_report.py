@@ -27,7 +27,7 @@ from adaptctl.cli import main
 from adaptctl.report import render_report, run_scenario, scenario_options
 from adaptctl.scenarios import Scenario, ScenarioResult
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SHORT_T_FINAL = 1.0
 #: Scenarios whose events need a longer short horizon (the robot's disturbance starts at 2 s).
 SHORT_T_FINAL_FOR = {"robot-add": 2.5}

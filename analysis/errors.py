@@ -1,0 +1,85 @@
+"""The library's exceptions: one base for bad input, one for runs that leave their bounds.
+
+Every error a caller can fix by changing what they pass in is an :class:`AdaptctlError`, a
+subclass of :class:`ValueError`, so ``except ValueError`` keeps working; each specific condition
+has its own subclass, and its message names the condition and the offending value. A simulation
+whose state or output leaves the finite numbers, or whose solver gives up, raises
+:class:`SimulationDivergedError`, a :class:`RuntimeError`: the input was well formed, the
+computation failed.
+
+Examples
+--------
+>>> from analysis.errors import AdaptctlError, ZeroMinorError
+>>> issubclass(ZeroMinorError, AdaptctlError) and issubclass(AdaptctlError, ValueError)
+True
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "AdaptctlError",
+    "AlgebraicLoopError",
+    "CertificateError",
+    "DAEAssumptionError",
+    "InfiniteCharacteristicNumber",
+    "NonMinimumPhaseError",
+    "PlantFileError",
+    "RankDropError",
+    "SimulationDivergedError",
+    "SingularConfigurationError",
+    "SingularDecouplingError",
+    "UnsafeExpressionError",
+    "ZeroMinorError",
+]
+
+
+class AdaptctlError(ValueError):
+    """Bad input: a model, signal or option the library cannot work with."""
+
+
+class NonMinimumPhaseError(AdaptctlError):
+    """A plant has transmission zeros that output-tracking MRAC would cancel."""
+
+
+class ZeroMinorError(AdaptctlError):
+    """A leading principal minor of ``K_p`` is zero, so its LDU/SDU decomposition does not exist."""
+
+
+class SingularConfigurationError(AdaptctlError):
+    """A robot pose where the loop-closure constraint or the mass matrix is singular."""
+
+
+class CertificateError(AdaptctlError):
+    """A certificate (Lyapunov, bounded-real lemma) cannot be computed or fails its check."""
+
+
+class AlgebraicLoopError(AdaptctlError):
+    """An interconnection has an algebraic loop the compiled evaluation cannot resolve."""
+
+
+class UnsafeExpressionError(AdaptctlError):
+    """A text expression contains a name, literal or operator outside the allowed grammar."""
+
+
+class PlantFileError(AdaptctlError):
+    """A plant file that cannot be read or does not describe a state-space plant."""
+
+
+class DAEAssumptionError(AdaptctlError):
+    """A structural assumption of a DAE fails (e.g. a hidden constraint depends on ``theta``)."""
+
+
+class RankDropError(AdaptctlError):
+    """A matrix that must have constant rank loses rank (generically or at a given point)."""
+
+
+class SingularDecouplingError(RankDropError):
+    """The decoupling matrix of the standardization (Algorithm 3, Assumption 1) is singular."""
+
+
+class InfiniteCharacteristicNumber(AdaptctlError):
+    """The derivatives of a function never involve the unknowns ``(u, z)`` (Algorithm 1)."""
+
+
+class SimulationDivergedError(RuntimeError):
+    """A simulation left the finite numbers (NaN/inf) or its solver failed."""
