@@ -52,23 +52,22 @@ from analysis import dae, errors  # noqa: E402
 
 __all__ += ["dae", "errors"]
 
-from analysis.joint import JointIOSystem, joint_nlsys  # noqa: E402
-
-__all__ += ["joint_nlsys", "JointIOSystem"]
-
 from analysis.simulation import (  # noqa: E402
+    AdaptiveIOSystem,
     CompiledSystem,
-    compile_system,
-    simulate,
-)
-
-__all__ += ["simulate", "compile_system", "CompiledSystem"]
-
-from analysis.montecarlo import (  # noqa: E402
+    FixedStepRK4,
+    JointIOSystem,
     MonteCarloResult,
     SampleResult,
     SerialExecutor,
+    compile_system,
+    initial_state,
+    joint_nlsys,
     monte_carlo,
+    rk4_options,
+    simulate,
 )
 
-__all__ += ["monte_carlo", "MonteCarloResult", "SampleResult", "SerialExecutor"]
+__all__ += ["simulate", "compile_system", "CompiledSystem", "AdaptiveIOSystem", "initial_state",
+            "joint_nlsys", "JointIOSystem", "FixedStepRK4", "rk4_options", "monte_carlo",
+            "MonteCarloResult", "SampleResult", "SerialExecutor"]

@@ -217,7 +217,7 @@ def solver_own_time(sys, T, U, x0, params, solver):
     The right-hand side is timed from inside a wrapper; the wrapper's own cost per call
     (calibrated on a no-op) is taken off, so that it does not count as the solver's work.
     """
-    from analysis.simulation import _interpolator
+    from analysis.simulation.response import _interpolator
 
     rhs = compile_system(sys, params).rhs(_interpolator(T, U))
     clock = time.perf_counter

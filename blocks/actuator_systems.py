@@ -30,6 +30,7 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.simulation import AdaptiveIOSystem
 from blocks._params import (
     DEFAULT_M_MIN,
     DEFAULT_TAU,
@@ -308,12 +309,9 @@ def adaptive_deadzone_inverse(
     return _deadzone_inverse_system(_check_channels(channels), None, check_m_min(m_min), dt, name)
 
 
-def _nonlinear(updfcn, outfcn, inputs, outputs, states, dt, name, x0) -> control.NonlinearIOSystem:
-    sys = control.NonlinearIOSystem(
-        updfcn, outfcn, inputs=inputs, outputs=outputs, states=states, dt=dt, name=name
-    )
-    sys.x0 = np.asarray(x0, dtype=float)  # documented initial state (correct initialisation)
-    return sys
+def _nonlinear(updfcn, outfcn, inputs, outputs, states, dt, name, x0) -> AdaptiveIOSystem:
+    return AdaptiveIOSystem(updfcn, outfcn, x0=x0, inputs=inputs, outputs=outputs,
+                            states=states, dt=dt, name=name)
 
 
 def _memory_dynamics(memory_fun, dt, tau):

@@ -22,6 +22,8 @@ import numpy as np
 from filterpy.kalman import predict, update
 from numpy.typing import ArrayLike
 
+from analysis.simulation import AdaptiveIOSystem
+
 __all__ = ["kalman_filter"]
 
 
@@ -132,9 +134,10 @@ def kalman_filter(
         xh, P = predict(xh, P, A, Q, u[:m], B)
         return np.concatenate((xh, (0.5 * (P + P.T)).reshape(nn, order="F")))
 
-    kf = control.NonlinearIOSystem(
+    return AdaptiveIOSystem(
         updfcn,
         outfcn,
+        x0=np.concatenate((x0, P0.reshape(nn, order="F"))),
         inputs=list(sys_d.input_labels) + list(sys_d.output_labels),
         outputs=[f"xhat[{i}]" for i in range(n)],
         states=[f"xhat_prior[{i}]" for i in range(n)]
@@ -142,5 +145,3 @@ def kalman_filter(
         dt=sys_d.dt,
         name=name,
     )
-    kf.x0 = np.concatenate((x0, P0.reshape(nn, order="F")))
-    return kf

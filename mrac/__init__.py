@@ -34,7 +34,6 @@ from mrac.basic import (  # noqa: E402
     nominal_controller,
 )
 from mrac.closed_loop import closed_loop, simulate_loop  # noqa: E402
-from mrac.integrators import FixedStepRK4, rk4_options  # noqa: E402
 from mrac.ldu_design import ldu_adaptive_controller, ldu_parameters  # noqa: E402
 from mrac.projection import ParameterBox, box_project, box_projection  # noqa: E402
 from mrac.sdu_design import sdu_adaptive_controller, sdu_parameters  # noqa: E402
@@ -48,7 +47,7 @@ from mrac.state_tracking import (  # noqa: E402
 )
 
 __all__ += ["nominal_controller", "adaptive_state_feedback", "known_plant_inverse_controller",
-            "closed_loop", "simulate_loop", "FixedStepRK4", "rk4_options",
+            "closed_loop", "simulate_loop",
             "ldu_adaptive_controller", "ldu_parameters", "ParameterBox", "box_project",
             "box_projection", "state_reference_model", "state_tracking_adaptive_controller",
             "state_tracking_known_controller", "state_tracking_matching",

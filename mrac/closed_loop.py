@@ -20,9 +20,9 @@ import control
 import numpy as np
 
 from analysis.errors import NonMinimumPhaseError, SimulationDivergedError
-from mrac.integrators import rk4_options
+from analysis.simulation import initial_state, rk4_options
 
-__all__ = ["closed_loop", "loop_initial_state", "simulate_loop", "labelled_plant", "check_finite"]
+__all__ = ["closed_loop", "simulate_loop", "labelled_plant", "check_finite"]
 
 
 def labelled_plant(plant: control.StateSpace, name: str = "plant",
@@ -92,8 +92,8 @@ def closed_loop(
     -------
     control.InterconnectedSystem
         Inputs ``r[i]``, ``w[i]``; outputs ``y``, ``y_m``, the error signals, ``v``, ``u``,
-        ``ud`` and (when present) ``thetaN``, ``eps``.  ``sys.x0`` is the initial state
-        assembled from the subsystems' ``x0`` attributes (zero where absent).
+        ``ud`` and (when present) ``thetaN``, ``eps``.  Its initial state is
+        :func:`analysis.initial_state` of the loop: the parts' ``x0`` (zero where they have none).
 
     Raises
     ------
@@ -160,7 +160,6 @@ def closed_loop(
         inputs=[f"r[{i}]" for i in range(M)] + [f"w[{i}]" for i in range(M)],
         name=name, dt=dt, check_unused=False,
     )
-    loop.x0 = loop_initial_state(loop)
     return loop
 
 
@@ -170,15 +169,6 @@ def _same_dt(a, b) -> bool:
     if a is True or b is True:
         return bool(a) and bool(b)
     return bool(a) and bool(b) and np.isclose(a, b)
-
-
-def loop_initial_state(loop: control.InterconnectedSystem) -> np.ndarray:
-    """Initial state of an interconnection from its subsystems' ``x0`` attributes (else 0)."""
-    parts = []
-    for sys in loop.syslist:
-        x0 = getattr(sys, "x0", None)
-        parts.append(np.zeros(sys.nstates) if x0 is None else np.asarray(x0, float).ravel())
-    return np.concatenate(parts) if parts else np.zeros(0)
 
 
 def simulate_loop(
@@ -205,11 +195,11 @@ def simulate_loop(
     w : ndarray (M, N), optional
         Input disturbance (default zero).
     X0 : ndarray, optional
-        Initial state (default ``loop.x0``).
+        Initial state (default :func:`analysis.initial_state` of the loop).
     step : float, optional
-        Continuous time: integrate with :class:`mrac.FixedStepRK4` of this step (recommended
-        with adaptive dead-zone inverses, see :mod:`mrac.integrators`); default ``RK45`` with
-        ``rtol``, ``atol``.
+        Continuous time: integrate with :class:`analysis.FixedStepRK4` of this step
+        (recommended with adaptive dead-zone inverses, see
+        :mod:`analysis.simulation.fixed_step`); default ``RK45`` with ``rtol``, ``atol``.
     engine : {"compiled", "python-control"}, default "compiled"
         :func:`analysis.simulate` (the interconnection compiled once, same solver settings) or
         ``control.input_output_response``.
@@ -234,7 +224,7 @@ def simulate_loop(
     """
     r = np.atleast_2d(np.asarray(r, dtype=float))
     w = np.zeros_like(r) if w is None else np.atleast_2d(np.asarray(w, dtype=float))
-    X0 = getattr(loop, "x0", 0.0) if X0 is None else X0
+    X0 = initial_state(loop) if X0 is None else X0
     kwargs = {}
     if not loop.isdtime(strict=True):
         opts = rk4_options(step) if step else dict(method="RK45", rtol=rtol, atol=atol)

@@ -45,9 +45,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import control
 import numpy as np
 
+from analysis.simulation import AdaptiveIOSystem
 from mrac.filters import default_filters, monic_stable, proper_filter_output
 from mrac.projection import ParameterBox
 from mrac.structure import RowStructure
@@ -594,12 +594,9 @@ class OutputTrackingLaw:
         return V
 
 
-def make_controller(law: OutputTrackingLaw, x0: np.ndarray, name: str) -> control.NonlinearIOSystem:
-    """Wrap a law as a ``NonlinearIOSystem`` with named signals; ``x0`` stored as ``sys.x0``."""
-    sys = control.nlsys(
-        law.updfcn, law.outfcn, inputs=law.inputs, outputs=law.outputs,
+def make_controller(law: OutputTrackingLaw, x0: np.ndarray, name: str) -> AdaptiveIOSystem:
+    """Wrap a law as an :class:`~analysis.simulation.AdaptiveIOSystem` with named signals."""
+    return AdaptiveIOSystem(
+        law.updfcn, law.outfcn, x0=x0, law=law, inputs=law.inputs, outputs=law.outputs,
         states=law.state_names, dt=law.dt if law.discrete else 0, name=name,
     )
-    sys.law = law
-    sys.x0 = np.asarray(x0, dtype=float)
-    return sys

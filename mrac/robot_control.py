@@ -70,7 +70,7 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.joint import joint_nlsys
+from analysis.simulation import joint_nlsys
 
 __all__ = [
     "THESIS_ROBOT_GAINS",
@@ -302,12 +302,10 @@ def _controller(model, q_d, gains, theta0, name):
         tau, theta_hat_dot = robot_backstepping_law(model, u[:na], u[na:], x, q_d, gains)[:2]
         return theta_hat_dot, tau
 
-    sys = joint_nlsys(
+    return joint_nlsys(
         law, name=name, states=[f"theta_hat[{k}]" for k in range(npar)],
-        inputs=q_names[:na] + dq_names, outputs=tau_names,
+        inputs=q_names[:na] + dq_names, outputs=tau_names, x0=theta0,
     )
-    sys.x0 = theta0
-    return sys
 
 
 def robot_add_controller(

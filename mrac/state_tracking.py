@@ -30,6 +30,7 @@ from collections.abc import Sequence
 import control
 import numpy as np
 
+from analysis.simulation import AdaptiveIOSystem
 from mrac.decompositions import ldu
 from mrac.ldu_design import _theta_box, check_signs
 from mrac.output_tracking import _checked_point
@@ -196,13 +197,10 @@ class StateTrackingLaw:
         return V + np.sum((w[self.row_of] * inv)[:, None] * tt**2, axis=0)
 
 
-def _make(law: StateTrackingLaw, x0: np.ndarray, name: str) -> control.NonlinearIOSystem:
+def _make(law: StateTrackingLaw, x0: np.ndarray, name: str) -> AdaptiveIOSystem:
     law.box.check(x0, "initial Theta")
-    sys = control.nlsys(law.updfcn, law.outfcn, inputs=law.inputs, outputs=law.outputs,
-                        states=law.state_names, name=name)
-    sys.law = law
-    sys.x0 = np.asarray(x0, dtype=float)
-    return sys
+    return AdaptiveIOSystem(law.updfcn, law.outfcn, x0=x0, law=law, inputs=law.inputs,
+                            outputs=law.outputs, states=law.state_names, name=name)
 
 
 def state_tracking_known_controller(

@@ -37,9 +37,9 @@ Choices (and why)
   row degrees of ``xi_m``).  With the default ``h_i = 1/d_i`` the filtered regressor of a
   dead-zone branch lingers for seconds after a sign change of ``u_d`` and the estimates of the
   two break points leak into each other.
-* Integration: fixed-step RK4 (``h = 0.02`` s, :class:`mrac.FixedStepRK4`).  When the break-point
-  estimates exceed the true ones the inverse acts like a relay and the loop can slide along
-  ``u_d = 0``; an adaptive step-size solver then stalls.
+* Integration: fixed-step RK4 (``h = 0.02`` s, :class:`analysis.FixedStepRK4`).  When the
+  break-point estimates exceed the true ones the inverse acts like a relay and the loop can slide
+  along ``u_d = 0``; an adaptive step-size solver then stalls.
 
 Metrics (per design): ``rms_error = sqrt(mean_t |e(t)|^2)`` over the run (rad),
 ``rms_error_final`` over the last 20 % of it, ``max_abs_v`` (largest surface command, rad),
@@ -58,7 +58,7 @@ import numpy as np
 
 from adaptctl.argtypes import positive_float_up_to
 from adaptctl.scenarios import Scenario, ScenarioResult
-from analysis import interactor
+from analysis import initial_state, interactor, rk4_options
 from analysis import simulate as fast_simulate
 from blocks import adaptive_deadzone_inverse, deadzone
 from mrac import (
@@ -66,7 +66,6 @@ from mrac import (
     ldu_adaptive_controller,
     ldu_parameters,
     nominal_controller,
-    rk4_options,
 )
 from mrac.closed_loop import check_finite
 from plants import aircraft_lateral
@@ -216,7 +215,7 @@ def simulation_problem(t_final: float | None = None, design: str = "adaptive_inv
     timepts = np.arange(0.0, t_final + step / 2, step)
     r = reference(timepts, settings["amplitude"], gain)
     prob = {"sys": loop, "timepts": timepts, "inputs": np.vstack([r, np.zeros_like(r)]),
-            "X0": loop.x0}
+            "X0": initial_state(loop)}
     if not dt:
         prob["solve_ivp_kwargs"] = rk4_options(STEP)
     return prob

@@ -45,13 +45,12 @@ from adaptctl.scenarios.aircraft_mrac import (
     add_arguments,
     reference,
 )
-from analysis import lyapunov_certificate
+from analysis import initial_state, lyapunov_certificate, rk4_options
 from analysis import simulate as fast_simulate
 from blocks import adaptive_deadzone_inverse, deadzone
 from mrac import (
     closed_loop,
     nominal_controller,
-    rk4_options,
     state_reference_model,
     state_tracking_adaptive_controller,
     state_tracking_parameters,
@@ -143,7 +142,7 @@ def simulation_problem(t_final: float | None = None, design: str = "adaptive_inv
     timepts = np.arange(0.0, t_final + OUTPUT_DT / 2, OUTPUT_DT)
     r = reference(timepts, settings["amplitude"], 1.0)
     return {"sys": loop, "timepts": timepts, "inputs": np.vstack([r, np.zeros_like(r)]),
-            "X0": loop.x0, "solve_ivp_kwargs": rk4_options(STEP)}
+            "X0": initial_state(loop), "solve_ivp_kwargs": rk4_options(STEP)}
 
 
 def simulate(t_final: float | None = None, design: str = "adaptive_inverse",

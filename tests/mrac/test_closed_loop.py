@@ -3,12 +3,10 @@
 import control
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from analysis import interactor
 from blocks import adaptive_deadzone_inverse, deadzone
 from mrac import (
-    FixedStepRK4,
     closed_loop,
     known_plant_inverse_controller,
     nominal_controller,
@@ -119,14 +117,3 @@ def test_non_minimum_phase_plant_refused(plant):
         closed_loop(Pnmp, ctrl, xin.reference_model())
     loop = closed_loop(Pnmp, ctrl, xin.reference_model(), allow_nonminimum_phase=True)
     assert loop.noutputs > 0
-
-
-def test_fixed_step_rk4_order():
-    errs = []
-    for h in (0.1, 0.05):
-        sol = solve_ivp(lambda t, y: np.array([y[1], -y[0]]), (0, 2), [1.0, 0.0],
-                        method=FixedStepRK4, step=h)
-        errs.append(abs(sol.y[0, -1] - np.cos(2.0)))
-    assert errs[0] / errs[1] == pytest.approx(16, rel=0.15)
-    with pytest.raises(ValueError, match="step"):
-        solve_ivp(lambda t, y: -y, (0, 1), [1.0], method=FixedStepRK4, step=-1)

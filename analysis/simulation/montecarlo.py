@@ -25,7 +25,7 @@ from typing import Any
 import control
 import numpy as np
 
-from analysis.simulation import simulate
+from analysis.simulation.response import simulate
 
 __all__ = ["MonteCarloResult", "SampleResult", "SerialExecutor", "monte_carlo"]
 

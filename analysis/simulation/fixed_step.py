@@ -7,8 +7,8 @@ simulation of a minute can take hours.  A fixed-step method integrates through t
 with a chattering of the order of the step, like a sampled-data implementation would.
 
 :class:`FixedStepRK4` is a :class:`scipy.integrate.OdeSolver`, so it is passed to
-``control.input_output_response`` as ``solve_ivp_kwargs={"method": FixedStepRK4, "step": h}``
-(:func:`rk4_options`).
+``control.input_output_response`` or :func:`analysis.simulate` as
+``solve_ivp_kwargs={"method": FixedStepRK4, "step": h}`` (:func:`rk4_options`).
 """
 
 from __future__ import annotations

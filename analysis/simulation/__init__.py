@@ -1,0 +1,38 @@
+"""Everything that integrates a system: one entry point, :func:`simulate`, and its parts.
+
+* :func:`simulate` — a drop-in replacement for :func:`control.input_output_response` that
+  compiles the interconnection once (:func:`compile_system`, :class:`CompiledSystem`).
+* :class:`AdaptiveIOSystem` — the block type for systems with memory and laws; its ``x0`` is
+  gathered by :func:`initial_state`. :func:`joint_nlsys` / :class:`JointIOSystem` build blocks
+  whose update and output come from one evaluation.
+* :class:`FixedStepRK4` / :func:`rk4_options` — a fixed-step solver for loops with
+  discontinuous adaptive inverses.
+* :func:`monte_carlo` — seeded campaigns on any executor.
+"""
+
+from analysis.simulation.compiled import CompiledSystem, compile_system
+from analysis.simulation.fixed_step import FixedStepRK4, rk4_options
+from analysis.simulation.montecarlo import (
+    MonteCarloResult,
+    SampleResult,
+    SerialExecutor,
+    monte_carlo,
+)
+from analysis.simulation.response import simulate
+from analysis.simulation.systems import AdaptiveIOSystem, JointIOSystem, initial_state, joint_nlsys
+
+__all__ = [
+    "AdaptiveIOSystem",
+    "CompiledSystem",
+    "FixedStepRK4",
+    "JointIOSystem",
+    "MonteCarloResult",
+    "SampleResult",
+    "SerialExecutor",
+    "compile_system",
+    "initial_state",
+    "joint_nlsys",
+    "monte_carlo",
+    "rk4_options",
+    "simulate",
+]
