@@ -48,9 +48,9 @@ from analysis.frequency import (  # noqa: E402
 __all__ += ["singular_values", "SingularValues", "plot_singular_values", "loop_transfer",
             "state_feedback_loop", "loop_margins", "LoopMargins", "linearize_loop"]
 
-from analysis import dae, errors  # noqa: E402
+from analysis import dae, errors, signals  # noqa: E402
 
-__all__ += ["dae", "errors"]
+__all__ += ["dae", "errors", "signals"]
 
 from analysis.simulation import (  # noqa: E402
     AdaptiveIOSystem,
