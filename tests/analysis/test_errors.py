@@ -36,7 +36,7 @@ def test_every_bad_input_error_is_an_adaptctl_error():
 
 
 def exception_classes_outside_errors() -> list[str]:
-    """Classes deriving from a ``*Error``/``Exception`` base defined anywhere but analysis/errors."""
+    """Exception classes (a ``*Error`` or ``*Exception`` base) defined outside analysis/errors."""
     found = []
     for top in ("analysis", "blocks", "plants", "mrac", "adaptctl"):
         for path in sorted((ROOT / top).rglob("*.py")):
