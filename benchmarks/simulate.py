@@ -106,12 +106,12 @@ def robot_add_problem(t_final=3.0):
     """The scenario's problem, its loop composed from the plant and controller blocks.
 
     ``simulation_problem()`` returns the loop already fused by hand into one
-    ``NonlinearIOSystem`` (``mrac.robot_control.robot_closed_loop``); it is the hand-fused
+    ``NonlinearIOSystem`` (``mrac.disturbance_decoupling.robot_closed_loop``); it is the hand-fused
     baseline here. The python-control composition of the same model is
     ``interconnect(five_bar_robot(), robot_add_controller(...))``, with the same states.
     """
     from adaptctl.scenarios import robot_add
-    from mrac.robot_control import robot_add_controller
+    from mrac.disturbance_decoupling import robot_add_controller
     from plants.five_bar import QD_THESIS, FiveBarModel, five_bar_robot
 
     problem = robot_add.simulation_problem(t_final=t_final)

@@ -26,7 +26,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from analysis import l2_gain  # noqa: E402
-from mrac.robot_control import robot_add_controller, robot_plain_controller  # noqa: E402
+from mrac.disturbance_decoupling import robot_add_controller, robot_plain_controller  # noqa: E402
 from plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters, five_bar_robot  # noqa: E402
 
 GAMMA = 0.1

@@ -14,12 +14,10 @@ __all__: list[str] = [
     "unstable_zeros",
 ]
 
-from mrac.backstepping import (  # noqa: E402
+from mrac.disturbance_decoupling import (  # noqa: E402
     BacksteppingDesign,
     LowerTriangularSystem,
     design_add_backstepping,
-)
-from mrac.robot_control import (  # noqa: E402
     robot_add_controller,
     robot_closed_loop,
     robot_plain_controller,

@@ -32,7 +32,7 @@ same over the disturbance window; ``max_abs_tau``: the largest motor torque (N m
 at rest, with ``Theta^(0) = Theta`` (zero storage, as Definition 3.1 requires), under the same
 disturbance.  For ``add`` the theory guarantees ``l2_gain <= gamma``.
 
-Simulation: the closed loop is one ``NonlinearIOSystem`` (:func:`mrac.robot_control.
+Simulation: the closed loop is one ``NonlinearIOSystem`` (:func:`mrac.disturbance_decoupling.
 robot_closed_loop`) whose right-hand side is the robot's lambdified closed-form terms; the ADD
 term makes it stiff for small ``gamma``, so the implicit ``Radau`` method is used for ``add``
 (``RK45`` for ``plain``).
@@ -52,7 +52,7 @@ from scipy.integrate import trapezoid
 from adaptctl.argtypes import positive_float
 from adaptctl.scenarios import Scenario, ScenarioResult
 from analysis import l2_gain
-from mrac.robot_control import THESIS_ROBOT_GAINS, robot_closed_loop
+from mrac.disturbance_decoupling import THESIS_ROBOT_GAINS, robot_closed_loop
 from plants.five_bar import Q0_THESIS, QD_THESIS, THETA0_THESIS, FiveBarModel, FiveBarParameters
 
 __all__ = ["SCENARIO", "disturbance_torque", "simulate", "simulation_problem", "run"]

@@ -16,7 +16,7 @@ from adaptctl.scenarios.robot_add import (
     simulation_problem,
 )
 from analysis import dissipation_margin, l2_gain
-from mrac.robot_control import robot_dissipation_identity, robot_storage
+from mrac.disturbance_decoupling import robot_dissipation_identity, robot_storage
 from plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters
 
 SHORT = {"t_final": 3.5, "window": (1.0, 2.5)}

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from analysis import JointIOSystem, compile_system, joint_nlsys, simulate
-from mrac.robot_control import robot_add_controller
+from mrac.disturbance_decoupling import robot_add_controller
 from plants.five_bar import QD_THESIS, FiveBarModel
 
 

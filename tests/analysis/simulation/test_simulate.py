@@ -457,7 +457,7 @@ def test_scenario_closed_loops_match_input_output_response(scenario, t_final):
 def test_robot_plant_and_controller_blocks_match_the_fused_loop():
     """Five-bar robot + ADD controller composed with interconnect vs the fused closed loop."""
     from adaptctl.scenarios import robot_add
-    from mrac.robot_control import robot_add_controller
+    from mrac.disturbance_decoupling import robot_add_controller
     from plants.five_bar import QD_THESIS, FiveBarModel, five_bar_robot
 
     prob = robot_add.simulation_problem(t_final=0.3)

@@ -4,7 +4,7 @@ import control
 import numpy as np
 import pytest
 
-from mrac.robot_control import (
+from mrac.disturbance_decoupling import (
     THESIS_ROBOT_GAINS,
     RobotGains,
     SingleLinkModel,

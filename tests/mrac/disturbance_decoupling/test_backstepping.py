@@ -6,7 +6,7 @@ import pytest
 import sympy as sp
 
 from analysis import l2_gain
-from mrac.backstepping import LowerTriangularSystem, design_add_backstepping
+from mrac.disturbance_decoupling import LowerTriangularSystem, design_add_backstepping
 
 x, x1, x2, x3, x4 = sp.symbols("x x1 x2 x3 x4")
 th, th1, th2 = sp.symbols("theta theta1 theta2")

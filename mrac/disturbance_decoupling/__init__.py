@@ -1,0 +1,43 @@
+"""Adaptive almost disturbance decoupling (ADD) by backstepping, Abareghi (2015), Chs. 3-4.
+
+* :mod:`~mrac.disturbance_decoupling.backstepping` — the symbolic designer for MIMO
+  lower-triangular systems with unknown parameters (eq. (3-15) and its recursion):
+  :class:`LowerTriangularSystem`, :func:`design_add_backstepping`, :class:`BacksteppingDesign`.
+* :mod:`~mrac.disturbance_decoupling.robot` — the robot controllers (4-36) (ADD) and (4-38)
+  (plain adaptive backstepping), the fused closed loop, the storage function (4-32) and the
+  dissipation identity (4-37).
+"""
+
+from mrac.disturbance_decoupling.backstepping import (
+    BacksteppingDesign,
+    LowerTriangularSystem,
+    design_add_backstepping,
+)
+from mrac.disturbance_decoupling.robot import (
+    THESIS_ROBOT_GAINS,
+    ModelTerms,
+    RobotGains,
+    SingleLinkModel,
+    robot_add_controller,
+    robot_backstepping_law,
+    robot_closed_loop,
+    robot_dissipation_identity,
+    robot_plain_controller,
+    robot_storage,
+)
+
+__all__ = [
+    "BacksteppingDesign",
+    "LowerTriangularSystem",
+    "design_add_backstepping",
+    "THESIS_ROBOT_GAINS",
+    "ModelTerms",
+    "RobotGains",
+    "SingleLinkModel",
+    "robot_add_controller",
+    "robot_backstepping_law",
+    "robot_closed_loop",
+    "robot_dissipation_identity",
+    "robot_plain_controller",
+    "robot_storage",
+]
