@@ -55,6 +55,9 @@ import numpy as np
 import sympy as sp
 from numpy.typing import ArrayLike
 
+from analysis.signals import vector_names
+from analysis.simulation import AdaptiveIOSystem, JointIOSystem, joint_nlsys
+
 __all__ = ["LowerTriangularSystem", "BacksteppingDesign", "design_add_backstepping"]
 
 
@@ -69,7 +72,7 @@ def _as_symbols(values: Sequence[Any], what: str) -> list[sp.Symbol]:
     return out
 
 
-@dataclass
+@dataclass(frozen=True)
 class LowerTriangularSystem:
     """A MIMO lower-triangular system with unknown parameters, Abareghi (2015), eq. (3-15).
 
@@ -88,6 +91,17 @@ class LowerTriangularSystem:
         The disturbances.
     inputs : sequence of str, optional
         Control-input names (default ``u1, ..., um``).
+
+    Attributes
+    ----------
+    states : list of list of sympy.Symbol
+        The chains, validated.
+    phi, psi : list of list of sympy.Matrix
+        Regressors (``p x 1``) and disturbance gains (``q x 1``) per subsystem and step.
+    theta, w : list of sympy.Symbol
+        Parameter and disturbance symbols.
+    inputs : list of str
+        Control-input names.
 
     Raises
     ------
@@ -118,18 +132,21 @@ class LowerTriangularSystem:
     def __post_init__(self) -> None:
         if not self.states or any(len(chain) == 0 for chain in self.states):
             raise ValueError(f"states must be non-empty chains, got {self.states!r}")
-        self.states = [_as_symbols(chain, "states") for chain in self.states]
-        self._flat = [x for chain in self.states for x in chain]
+        # frozen: the validated, converted fields are set once, here
+        def set_field(name: str, value: Any) -> None:
+            object.__setattr__(self, name, value)
+
+        set_field("states", [_as_symbols(chain, "states") for chain in self.states])
+        set_field("_flat", [x for chain in self.states for x in chain])
         if len(set(self._flat)) != len(self._flat):
             raise ValueError(f"states must be distinct, got {self._flat}")
-        self.theta = _as_symbols(self.theta, "theta")
-        self.w = _as_symbols(self.w, "w")
+        set_field("theta", _as_symbols(self.theta, "theta"))
+        set_field("w", _as_symbols(self.w, "w"))
         if not self.theta:
             raise ValueError("theta must hold at least one unknown parameter")
         m = len(self.states)
-        if self.inputs is None:
-            self.inputs = [f"u{i + 1}" for i in range(m)]
-        self.inputs = [str(u) for u in self.inputs]
+        inputs = [f"u{i + 1}" for i in range(m)] if self.inputs is None else self.inputs
+        set_field("inputs", [str(u) for u in inputs])
         if len(self.inputs) != m:
             raise ValueError(f"inputs must have length {m}, got {len(self.inputs)}")
         taken = {str(v) for v in [*self._flat, *self.theta, *self.w]}
@@ -137,8 +154,8 @@ class LowerTriangularSystem:
         if clash or len(set(self.inputs)) != m:
             raise ValueError(f"input names must be distinct from each other and from the state, "
                              f"parameter and disturbance names, got {self.inputs}")
-        self.phi = self._matrix_field(self.phi, "phi", len(self.theta))
-        self.psi = self._matrix_field(self.psi, "psi", len(self.w))
+        set_field("phi", self._matrix_field(self.phi, "phi", len(self.theta)))
+        set_field("psi", self._matrix_field(self.psi, "psi", len(self.w)))
         self._check_structure()
 
     def _matrix_field(self, value, name, length):
@@ -264,34 +281,37 @@ def _positive(value: ArrayLike, name: str, n: int) -> np.ndarray:
     return arr
 
 
-@dataclass
+@dataclass(frozen=True)
 class BacksteppingDesign:
     """Result of :func:`design_add_backstepping`.
 
     Attributes
     ----------
     system : LowerTriangularSystem
+        The designed-for system.
     gamma : float
         Attenuation level.
     steps : list of (int, int)
         Design order: (subsystem, step) pairs, 0-based.
     gammas : ndarray
         Young split ``gamma_s`` per step (``sum gamma_s^2 = gamma^2``).
-    c, Gamma : ndarray
-        Step gains (design order) and adaptation gains.
+    c : ndarray
+        Step gains ``c_s`` (design order).
+    adaptation_gain : ndarray
+        Diagonal of the adaptation gain ``Gamma``, shape (p,).
     theta_hat : list of sympy.Symbol
         Estimate symbols ``theta_hat[k]``.
     z : list of sympy.Expr
         Error coordinates (design order), in states and ``theta_hat``.
     psi_bar : list of sympy.Matrix
         Disturbance gains of ``z_s'`` (design order).
-    control : list of sympy.Expr
-        ``u_i(x, theta_hat)``.
+    control_laws : list of sympy.Expr
+        ``u_i(x, theta_hat)``, one per subsystem.
     tuning : sympy.Matrix
         Final tuning function ``tau_N``; the update law is ``theta_hat' = Gamma tau_N``.
     V : sympy.Expr
         Storage function in the states, ``theta_hat`` and the true ``theta``.
-    controller : control.NonlinearIOSystem
+    controller : JointIOSystem
         States ``theta_hat[k]``; inputs the plant states; outputs the control inputs.
 
     Examples
@@ -304,8 +324,9 @@ class BacksteppingDesign:
     >>> rate = d.storage_rate([1.0], [0.0], [1.0], [0.3])
     >>> bool(abs(rate - d.dissipation_identity([1.0], [0.0], [1.0], [0.3])) < 1e-12)
     True
-    >>> d.closed_loop([1.0]).state_labels
-    ['x', 'theta_hat[0]']
+    >>> loop = d.closed_loop([1.0])
+    >>> loop.state_labels, loop.law is d
+    (['x', 'theta_hat[0]'], True)
     """
 
     system: LowerTriangularSystem
@@ -313,15 +334,16 @@ class BacksteppingDesign:
     steps: list[tuple[int, int]]
     gammas: np.ndarray
     c: np.ndarray
-    Gamma: np.ndarray
+    adaptation_gain: np.ndarray
     theta_hat: list[sp.Symbol]
     z: list[sp.Expr]
     psi_bar: list[sp.Matrix]
-    control: list[sp.Expr]
+    control_laws: list[sp.Expr]
     tuning: sp.Matrix
     V: sp.Expr
-    controller: control.NonlinearIOSystem
-    _num: dict = field(default_factory=dict, repr=False)
+    controller: JointIOSystem
+    # lambdified functions, built on first use (the dict is filled in, never reassigned)
+    _num: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def _args(self):
         s = self.system
@@ -331,8 +353,8 @@ class BacksteppingDesign:
         if key not in self._num:
             s = self.system
             th_hat = sp.Matrix(self.theta_hat)
-            update = sp.Matrix(self.Gamma.tolist()).multiply_elementwise(self.tuning)
-            f_x = s.rhs(self.control)
+            update = sp.Matrix(self.adaptation_gain.tolist()).multiply_elementwise(self.tuning)
+            f_x = s.rhs(self.control_laws)
             if key == "rhs":
                 expr = list(f_x) + list(update)
             elif key == "V":
@@ -376,18 +398,20 @@ class BacksteppingDesign:
         """Right side of the identity for ``V'`` (module docstring), from ``z`` and ``psi_bar``."""
         return float(self._call("identity", x, theta_hat, theta, w))
 
-    def closed_loop(self, theta: ArrayLike, name: str = "add_loop") -> control.NonlinearIOSystem:
-        """Plant with parameters ``theta`` and the controller, as one ``NonlinearIOSystem``.
+    def closed_loop(self, theta: ArrayLike, name: str = "add_loop") -> AdaptiveIOSystem:
+        """Plant with parameters ``theta`` and the controller, as one system.
 
         States: plant states then ``theta_hat[k]``; inputs: the disturbances; outputs: the
         plant states, then the control inputs.  Same dynamics as ``control.interconnect`` of
-        :meth:`LowerTriangularSystem.plant` and :attr:`controller`, in one lambdified function.
+        :meth:`LowerTriangularSystem.plant` and :attr:`controller`, in one lambdified function;
+        the system's ``law`` is this design (storage function, dissipation identity).
         """
         s = self.system
         theta = _vector(theta, "theta", s.n_params)
         rhs = self._lambdified("rhs")
         if "u" not in self._num:
-            self._num["u"] = sp.lambdify(self._args(), self.control, modules="numpy", cse=True)
+            self._num["u"] = sp.lambdify(self._args(), self.control_laws, modules="numpy",
+                                         cse=True)
         ufun = self._num["u"]
         n = len(s.state_symbols)
 
@@ -399,16 +423,16 @@ class BacksteppingDesign:
             return np.concatenate([x[:n], u])
 
         names = [str(x) for x in s.state_symbols]
-        return control.nlsys(updfcn, outfcn, name=name,
-                             states=names + [str(t) for t in self.theta_hat],
-                             inputs=[str(v) for v in s.w], outputs=names + list(s.inputs))
+        return AdaptiveIOSystem(updfcn, outfcn, law=self, name=name,
+                                states=names + [str(t) for t in self.theta_hat],
+                                inputs=[str(v) for v in s.w], outputs=names + list(s.inputs))
 
 
 def design_add_backstepping(
     system: LowerTriangularSystem,
     gamma: float,
     c: ArrayLike | Sequence[Sequence[float]] = 1.0,
-    Gamma: ArrayLike = 1.0,
+    adaptation_gain: ArrayLike = 1.0,
     gamma_split: ArrayLike | None = None,
     name: str = "add_backstepping",
 ) -> BacksteppingDesign:
@@ -422,8 +446,8 @@ def design_add_backstepping(
         is at most ``gamma``.
     c : float, or per-subsystem lists of per-step gains
         Positive step gains ``c_i^j`` (default 1).
-    Gamma : float or array_like, shape (p,)
-        Positive diagonal adaptation gain.
+    adaptation_gain : float or array_like, shape (p,)
+        Positive diagonal adaptation gain ``Gamma``.
     gamma_split : array_like, optional
         Positive weights ``omega_s`` (one per step, design order) of the Young split
         ``gamma_s^2 = gamma^2 omega_s / sum omega`` (default equal).
@@ -433,7 +457,7 @@ def design_add_backstepping(
     Returns
     -------
     BacksteppingDesign
-        Symbolic laws, storage function ``V`` and the controller ``NonlinearIOSystem``.
+        Symbolic laws, storage function ``V`` and the controller block.
 
     Raises
     ------
@@ -447,8 +471,8 @@ def design_add_backstepping(
 
     >>> x, th, w = sp.symbols("x theta w")
     >>> sys = LowerTriangularSystem([[x]], [[[x**2]]], [[[1]]], [th], [w])
-    >>> d = design_add_backstepping(sys, gamma=0.5, c=1.0, Gamma=2.0)
-    >>> sp.expand(d.control[0])
+    >>> d = design_add_backstepping(sys, gamma=0.5, c=1.0, adaptation_gain=2.0)
+    >>> sp.expand(d.control_laws[0])
     -theta_hat[0]*x**2 - 2.0*x
     >>> d.tuning
     Matrix([[x**3]])
@@ -460,7 +484,7 @@ def design_add_backstepping(
         raise ValueError(f"gamma must be finite and positive, got {gamma}")
     rho = system.relative_degrees
     p = system.n_params
-    Gamma = _positive(Gamma, "Gamma", p)
+    adaptation_gain = _positive(adaptation_gain, "adaptation_gain", p)
     steps = sorted(((i, j) for i, r in enumerate(rho) for j in range(r)),
                    key=lambda s: (s[1] == rho[s[0]] - 1, s[1], s[0]))
     n_steps = len(steps)
@@ -486,9 +510,9 @@ def design_add_backstepping(
     states = system.states
     flat = system.state_symbols
     final = {chain[-1] for chain in states}
-    theta_hat = [sp.Symbol(f"theta_hat[{k}]") for k in range(p)]
+    theta_hat = [sp.Symbol(label) for label in vector_names("theta_hat", p)]
     th_hat = sp.Matrix(theta_hat)
-    G = sp.diag(*[sp.Float(g) for g in Gamma])
+    G = sp.diag(*[sp.Float(g) for g in adaptation_gain])
     phi = {x: system.phi[i][j] for i, chain in enumerate(states) for j, x in enumerate(chain)}
     psi = {x: system.psi[i][j] for i, chain in enumerate(states) for j, x in enumerate(chain)}
     nxt = {chain[j]: chain[j + 1] for chain in states for j in range(len(chain) - 1)}
@@ -536,22 +560,21 @@ def design_add_backstepping(
     th = sp.Matrix(system.theta)
     err = th - th_hat
     V = sum((zz**2 for zz in zs), sp.Integer(0)) / 2
-    V += sum(err[k] ** 2 / (2 * sp.Float(Gamma[k])) for k in range(p))
-    update = [sp.Float(Gamma[k]) * tau[k] for k in range(p)]
+    V += sum(err[k] ** 2 / (2 * sp.Float(adaptation_gain[k])) for k in range(p))
+    update = [sp.Float(adaptation_gain[k]) * tau[k] for k in range(p)]
     u_fun = sp.lambdify((flat, theta_hat), controls, modules="numpy", cse=True)
     upd_fun = sp.lambdify((flat, theta_hat), update, modules="numpy", cse=True)
     n = len(flat)
 
-    def updfcn(t, xhat, u, prm):
-        return np.asarray(upd_fun(u[:n], xhat), dtype=float).reshape(p)
+    def law(t, xhat, u, prm):
+        return (np.asarray(upd_fun(u[:n], xhat), dtype=float).reshape(p),
+                np.asarray(u_fun(u[:n], xhat), dtype=float).reshape(len(rho)))
 
-    def outfcn(t, xhat, u, prm):
-        return np.asarray(u_fun(u[:n], xhat), dtype=float).reshape(len(rho))
-
-    ctrl = control.nlsys(updfcn, outfcn, name=name, states=[str(t) for t in theta_hat],
-                         inputs=[str(v) for v in flat], outputs=list(system.inputs))
+    ctrl = joint_nlsys(law, name=name, states=[str(t) for t in theta_hat],
+                       inputs=[str(v) for v in flat], outputs=list(system.inputs))
     return BacksteppingDesign(
         system=system, gamma=gamma, steps=steps, gammas=gammas,
-        c=np.array([gains[s] for s in steps]), Gamma=Gamma, theta_hat=theta_hat, z=zs,
-        psi_bar=psibs, control=controls, tuning=tau, V=V, controller=ctrl,
+        c=np.array([gains[s] for s in steps]), adaptation_gain=adaptation_gain,
+        theta_hat=theta_hat, z=zs, psi_bar=psibs, control_laws=controls, tuning=tau, V=V,
+        controller=ctrl,
     )

@@ -46,8 +46,8 @@ lemma gives ``z_1, z_2 -> 0``.  The plain controller (4-38) drops the term
 ``W^T W z_2 / (4 gamma^2)``: ``V' = -z_1^T c_1 z_1 - z_2^T c_2 z_2 + z_2^T W^T d`` has no
 disturbance-attenuation guarantee.
 
-Defaults are the thesis's gains (Section 4.6): ``c_1 = diag(5, 5)``, ``c_2 = diag(15, 15)``,
-``Gamma = diag(30, 30, 30, 30, 30, 30, 30, 60, 150, 150)``, ``gamma = 0.1``.
+The default gains are the thesis's, :data:`THESIS_ROBOT_GAINS` (Section 4.6); in code the
+adaptation gain ``Gamma`` is ``adaptation_gain``.
 
 Robot models
 ------------
@@ -56,27 +56,29 @@ attributes ``n_active``, ``n_joints``, ``n_params`` and a method ``terms(qa, dqa
 theta=None)`` returning an object with attributes ``q`` (full configuration), ``W``, ``Y`` (the
 regressor ``Y(q, q_a', a, b)``) and, when ``theta`` is given, ``Mr``, ``Cr``, ``Gr``; an
 optional attribute ``theta0`` supplies the default initial estimate.
-:class:`plants.five_bar.FiveBarModel` is one; :class:`SingleLinkModel` (one link in a vertical
-plane) is the smallest one and serves the examples.
+:class:`plants.five_bar.FiveBarModel` is one (its terms are a
+:class:`plants.five_bar.RobotTerms`); :class:`SingleLinkModel` (one link in a vertical plane,
+terms :class:`ModelTerms`) is the smallest one and serves the examples.
 """
 
 from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.simulation import joint_nlsys
+from analysis.signals import vector_names
+from analysis.simulation import AdaptiveIOSystem, JointIOSystem, joint_nlsys
 
 __all__ = [
     "THESIS_ROBOT_GAINS",
     "ModelTerms",
     "SingleLinkModel",
     "RobotGains",
+    "RobotLawValues",
     "robot_backstepping_law",
     "robot_add_controller",
     "robot_plain_controller",
@@ -85,11 +87,12 @@ __all__ = [
     "robot_dissipation_identity",
 ]
 
-#: Thesis gains, Abareghi (2015), Section 4.6.
+#: Thesis gains, Abareghi (2015), Section 4.6: diagonals of ``c_1``, ``c_2`` and of the
+#: adaptation gain ``Gamma`` (the ten parameters of the five-bar robot), attenuation ``gamma``.
 THESIS_ROBOT_GAINS: dict[str, Any] = {
     "c1": (5.0, 5.0),
     "c2": (15.0, 15.0),
-    "Gamma": (30.0, 30.0, 30.0, 30.0, 30.0, 30.0, 30.0, 60.0, 150.0, 150.0),
+    "adaptation_gain": (30.0, 30.0, 30.0, 30.0, 30.0, 30.0, 30.0, 60.0, 150.0, 150.0),
     "gamma": 0.1,
 }
 
@@ -120,15 +123,22 @@ def _vector(value: ArrayLike, name: str, n: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class RobotGains:
-    """Validated gains of (4-36)/(4-38): diagonals ``c1``, ``c2``, ``Gamma`` and ``gamma``.
+    """Validated gains of (4-36)/(4-38); build them with :meth:`build`.
 
-    ``gamma=None`` selects the plain controller (4-38).
+    Attributes
+    ----------
+    c1, c2 : ndarray, shape (n_active,)
+        Diagonals of the step gains ``c_1`` and ``c_2``.
+    adaptation_gain : ndarray, shape (n_params,)
+        Diagonal of the adaptation gain ``Gamma``.
+    gamma : float or None
+        Attenuation level of (4-36); None selects the plain controller (4-38).
 
     Examples
     --------
     >>> g = RobotGains.build(2, 10)
-    >>> g.c1.tolist(), g.gamma
-    ([5.0, 5.0], 0.1)
+    >>> g.c1.tolist() == list(THESIS_ROBOT_GAINS["c1"]), g.gamma == THESIS_ROBOT_GAINS["gamma"]
+    (True, True)
     >>> RobotGains.build(2, 10, gamma=-1.0)
     Traceback (most recent call last):
     ...
@@ -137,7 +147,7 @@ class RobotGains:
 
     c1: np.ndarray
     c2: np.ndarray
-    Gamma: np.ndarray
+    adaptation_gain: np.ndarray
     gamma: float | None
 
     @classmethod
@@ -147,19 +157,38 @@ class RobotGains:
         n_params: int,
         c1: ArrayLike | None = None,
         c2: ArrayLike | None = None,
-        Gamma: ArrayLike | None = None,
+        adaptation_gain: ArrayLike | None = None,
         gamma: float | None = THESIS_ROBOT_GAINS["gamma"],
     ) -> RobotGains:
-        """Validate and broadcast the gains (thesis values where ``None``)."""
-        # the thesis's c1 = diag(5, 5), c2 = diag(15, 15) broadcast to any number of joints;
-        # its Gamma belongs to the ten parameters of the five-bar robot
+        """Validate and broadcast the gains (thesis values where ``None``).
+
+        Parameters
+        ----------
+        n_active, n_params : int
+            Number of active joints and of unknown parameters of the robot model.
+        c1, c2 : float or array_like, optional
+            Positive diagonal step gains (scalars are broadcast).
+        adaptation_gain : float or array_like, optional
+            Positive diagonal adaptation gain ``Gamma``; required unless the model has the
+            thesis's ten parameters.
+        gamma : float or None
+            Attenuation level (None: plain controller).
+
+        Returns
+        -------
+        RobotGains
+        """
+        # the thesis's c1 and c2 (equal diagonal entries) broadcast to any number of joints;
+        # its adaptation gain belongs to the ten parameters of the five-bar robot
         c1 = THESIS_ROBOT_GAINS["c1"][0] if c1 is None else c1
         c2 = THESIS_ROBOT_GAINS["c2"][0] if c2 is None else c2
-        if Gamma is None:
-            if n_params != len(THESIS_ROBOT_GAINS["Gamma"]):
-                raise ValueError(f"Gamma is required for a model with {n_params} parameters "
-                                 "(the default is the thesis's 10-parameter gain)")
-            Gamma = THESIS_ROBOT_GAINS["Gamma"]
+        if adaptation_gain is None:
+            thesis = THESIS_ROBOT_GAINS["adaptation_gain"]
+            if n_params != len(thesis):
+                raise ValueError(f"adaptation_gain is required for a model with {n_params} "
+                                 f"parameters (the default is the thesis's {len(thesis)}-"
+                                 "parameter gain)")
+            adaptation_gain = thesis
         if gamma is not None:
             gamma = float(gamma)
             if not (np.isfinite(gamma) and gamma > 0):
@@ -171,13 +200,26 @@ class RobotGains:
         return cls(
             c1,
             _positive_diag(c2, "c2", n_active),
-            _positive_diag(Gamma, "Gamma", n_params),
+            _positive_diag(adaptation_gain, "adaptation_gain", n_params),
             gamma,
         )
 
 
-class ModelTerms(NamedTuple):
-    """Terms of a reduced robot model at one state (``Mr, Cr, Gr`` None without ``theta``)."""
+@dataclass(frozen=True)
+class ModelTerms:
+    """Terms of a reduced robot model at one state, as :meth:`SingleLinkModel.terms` returns.
+
+    Attributes
+    ----------
+    q : ndarray, shape (n_joints,)
+        Full configuration.
+    W : ndarray, shape (n_joints, n_active)
+        Velocity map ``dq/dq_a``.
+    Y : ndarray, shape (n_active, n_params)
+        Regressor ``Y(q, q_a', a, b)``.
+    Mr, Cr, Gr : ndarray or None
+        Reduced inertia, Coriolis matrix and gravity vector (None when no ``theta`` is given).
+    """
 
     q: np.ndarray
     W: np.ndarray
@@ -228,6 +270,30 @@ class SingleLinkModel:
                           np.array([th[1] * np.cos(q[0])]))
 
 
+@dataclass(frozen=True)
+class RobotLawValues:
+    """Values of the control and update laws (4-36)/(4-38) at one state.
+
+    Attributes
+    ----------
+    tau : ndarray, shape (n_active,)
+        Motor torques ``tau_a``.
+    theta_hat_rate : ndarray, shape (n_params,)
+        Update ``Theta^' = -Gamma Y_alpha^T z_2``.
+    z1, z2 : ndarray, shape (n_active,)
+        Error coordinates ``z_1 = q_a - q_d`` and ``z_2 = q_a' + c_1 z_1``.
+    terms : object
+        The model's terms at this state (``q``, ``W``, ``Y = Y_alpha``, and ``Mr, Cr, Gr``
+        when the true parameters were given).
+    """
+
+    tau: np.ndarray
+    theta_hat_rate: np.ndarray
+    z1: np.ndarray
+    z2: np.ndarray
+    terms: Any
+
+
 def robot_backstepping_law(
     model: Any,
     qa: ArrayLike,
@@ -236,7 +302,7 @@ def robot_backstepping_law(
     q_d: ArrayLike,
     gains: RobotGains,
     theta: ArrayLike | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Any]:
+) -> RobotLawValues:
     """Evaluate control (4-36) (or (4-38) when ``gains.gamma`` is None) and the update law.
 
     Parameters
@@ -255,17 +321,19 @@ def robot_backstepping_law(
 
     Returns
     -------
-    tau, theta_hat_dot, z1, z2 : ndarray
-    terms : the model's terms at this state (``q``, ``W``, ``Y = Y_alpha``, ...)
+    RobotLawValues
+        Torques, estimate rate, error coordinates and the model's terms.
 
     Examples
     --------
     >>> model = SingleLinkModel()
     >>> theta = model.theta_nominal
-    >>> tau, dth, z1, z2, terms = robot_backstepping_law(
+    >>> law = robot_backstepping_law(
     ...     model, [0.3], [0.0], theta, [0.3], RobotGains.build(1, 2, 5.0, 15.0, 1.0), theta)
-    >>> bool(np.allclose(tau, terms.Gr)), bool(np.allclose(dth, 0.0))  # at rest at the set point
-    (True, True)
+    >>> bool(np.allclose(law.tau, law.terms.Gr))  # at rest at the set point: gravity
+    True
+    >>> bool(np.allclose(law.theta_hat_rate, 0.0))
+    True
     """
     qa = np.asarray(qa, dtype=float)
     dqa = np.asarray(dqa, dtype=float)
@@ -280,8 +348,8 @@ def robot_backstepping_law(
     if gains.gamma is not None:
         W = terms.W
         tau = tau - (W.T @ (W @ z2)) / (4.0 * gains.gamma**2)
-    theta_hat_dot = -gains.Gamma * (Y.T @ z2)
-    return tau, theta_hat_dot, z1, z2, terms
+    theta_hat_rate = -gains.adaptation_gain * (Y.T @ z2)
+    return RobotLawValues(tau, theta_hat_rate, z1, z2, terms)
 
 
 def _signal_names(model: Any) -> tuple[list[str], list[str], list[str]]:
@@ -299,11 +367,11 @@ def _controller(model, q_d, gains, theta0, name):
     q_names, dq_names, tau_names = _signal_names(model)
 
     def law(t, x, u, prm):
-        tau, theta_hat_dot = robot_backstepping_law(model, u[:na], u[na:], x, q_d, gains)[:2]
-        return theta_hat_dot, tau
+        values = robot_backstepping_law(model, u[:na], u[na:], x, q_d, gains)
+        return values.theta_hat_rate, values.tau
 
     return joint_nlsys(
-        law, name=name, states=[f"theta_hat[{k}]" for k in range(npar)],
+        law, name=name, states=vector_names("theta_hat", npar),
         inputs=q_names[:na] + dq_names, outputs=tau_names, x0=theta0,
     )
 
@@ -314,10 +382,10 @@ def robot_add_controller(
     gamma: float = THESIS_ROBOT_GAINS["gamma"],
     c1: ArrayLike | None = None,
     c2: ArrayLike | None = None,
-    Gamma: ArrayLike | None = None,
+    adaptation_gain: ArrayLike | None = None,
     theta0: ArrayLike | None = None,
     name: str = "add_controller",
-) -> control.NonlinearIOSystem:
+) -> JointIOSystem:
     """Adaptive almost-disturbance-decoupling controller, Abareghi (2015), eq. (4-36).
 
     ``tau_a = Y_alpha Theta^ - z_1 - c_2 z_2 - W^T W z_2 / (4 gamma^2)``,
@@ -328,12 +396,13 @@ def robot_add_controller(
     model : robot model (module docstring), e.g. ``plants.five_bar.FiveBarModel()``
     q_d : array_like, shape (n_active,)
         Set point of the active joints (rad).
-    gamma : float, default 0.1
-        Attenuation level: L2 gain from ``d`` to ``z_1 = q_a - q_d`` at most ``gamma`` (c1 >= 1).
+    gamma : float, optional
+        Attenuation level: L2 gain from ``d`` to ``z_1 = q_a - q_d`` at most ``gamma`` (c1 >= 1);
+        default the thesis's (:data:`THESIS_ROBOT_GAINS`).
     c1, c2 : array_like, optional
-        Positive diagonal gains (default ``diag(5, 5)``, ``diag(15, 15)``).
-    Gamma : array_like, optional
-        Positive diagonal adaptation gain (default the thesis's).
+        Positive diagonal gains (default the thesis's).
+    adaptation_gain : array_like, optional
+        Positive diagonal adaptation gain ``Gamma`` (default the thesis's).
     theta0 : array_like, optional
         Initial estimate, stored as ``sys.x0`` (default ``model.theta0``; for the five-bar robot
         the thesis's ``Theta(0)``).
@@ -341,21 +410,22 @@ def robot_add_controller(
 
     Returns
     -------
-    control.NonlinearIOSystem
-        States ``theta_hat[0..p-1]``; inputs ``q1..q{n_active}, dq1..dq{n_active}`` (the passive
-        angles follow from the known kinematics inside ``model.terms``); outputs
-        ``tau1..tau{n_active}``.
+    JointIOSystem
+        States ``theta_hat[0..p-1]``, starting at ``theta0``; inputs ``q1..q{n_active},
+        dq1..dq{n_active}`` (the passive angles follow from the known kinematics inside
+        ``model.terms``); outputs ``tau1..tau{n_active}``.
 
     Examples
     --------
     For the five-bar robot, ``robot_add_controller(plants.five_bar.FiveBarModel(), q_d)`` with
     the thesis gains; on the single-link arm:
 
-    >>> ctrl = robot_add_controller(SingleLinkModel(), [0.5], c1=5.0, c2=15.0, Gamma=1.0)
+    >>> ctrl = robot_add_controller(SingleLinkModel(), [0.5], c1=5.0, c2=15.0,
+    ...                             adaptation_gain=1.0)
     >>> ctrl.input_labels, ctrl.output_labels, ctrl.nstates
     (['q1', 'dq1'], ['tau1'], 2)
     """
-    gains = RobotGains.build(model.n_active, model.n_params, c1, c2, Gamma, gamma)
+    gains = RobotGains.build(model.n_active, model.n_params, c1, c2, adaptation_gain, gamma)
     return _controller(model, q_d, gains, _theta0(model, theta0), name)
 
 
@@ -364,22 +434,22 @@ def robot_plain_controller(
     q_d: ArrayLike,
     c1: ArrayLike | None = None,
     c2: ArrayLike | None = None,
-    Gamma: ArrayLike | None = None,
+    adaptation_gain: ArrayLike | None = None,
     theta0: ArrayLike | None = None,
     name: str = "plain_controller",
-) -> control.NonlinearIOSystem:
+) -> JointIOSystem:
     """Plain adaptive backstepping controller, Abareghi (2015), eq. (4-38).
 
     (4-36) without the disturbance-attenuation term:
     ``tau_a = Y_alpha Theta^ - z_1 - c_2 z_2``, ``Theta^' = -Gamma Y_alpha^T z_2``.
-    Same signals as :func:`robot_add_controller`.
+    Same parameters (without ``gamma``) and signals as :func:`robot_add_controller`.
 
     Examples
     --------
-    >>> robot_plain_controller(SingleLinkModel(), [0.5], Gamma=1.0).output_labels
+    >>> robot_plain_controller(SingleLinkModel(), [0.5], adaptation_gain=1.0).output_labels
     ['tau1']
     """
-    gains = RobotGains.build(model.n_active, model.n_params, c1, c2, Gamma, None)
+    gains = RobotGains.build(model.n_active, model.n_params, c1, c2, adaptation_gain, None)
     return _controller(model, q_d, gains, _theta0(model, theta0), name)
 
 
@@ -400,13 +470,15 @@ def robot_closed_loop(
     gamma: float = THESIS_ROBOT_GAINS["gamma"],
     c1: ArrayLike | None = None,
     c2: ArrayLike | None = None,
-    Gamma: ArrayLike | None = None,
+    adaptation_gain: ArrayLike | None = None,
+    theta0: ArrayLike | None = None,
     name: str | None = None,
-) -> control.NonlinearIOSystem:
+) -> AdaptiveIOSystem:
     """Robot (reduced model, true ``theta``) in closed loop with (4-36) or (4-38), one system.
 
-    The same dynamics as ``control.interconnect`` of the plant and the controller, evaluated in
-    one right-hand side (no signal routing), for fast simulation.
+    The same dynamics and initial state as ``control.interconnect`` of the plant (at rest at
+    ``q_a = 0``) and the controller, evaluated in one right-hand side (no signal routing), for
+    fast simulation.
 
     Parameters
     ----------
@@ -417,51 +489,58 @@ def robot_closed_loop(
         Set point.
     design : {"add", "plain"}
         Controller (4-36) or (4-38).
-    gamma, c1, c2, Gamma :
+    gamma, c1, c2, adaptation_gain :
         Gains (thesis values by default); ``gamma`` is ignored by ``"plain"``.
+    theta0 : array_like, optional
+        Initial estimate (default ``model.theta0``).
     name : str, optional
         Default ``"robot_<design>"``.
 
     Returns
     -------
-    control.NonlinearIOSystem
-        States ``q1..q{na}, dq1..dq{na}, theta_hat[0..p-1]``; inputs ``d1..d{n_joints}``;
+    AdaptiveIOSystem
+        States ``q1..q{na}, dq1..dq{na}, theta_hat[0..p-1]``, starting at
+        ``x0 = (0, 0, theta0)``; inputs ``d1..d{n_joints}``;
         outputs ``q1..q{n_joints}, dq1..dq{na}, tau1..tau{na}, z1_1..z1_{na}`` (joint errors
         ``z_1 = q_a - q_d``).
 
     Examples
     --------
     >>> model = SingleLinkModel()
-    >>> loop = robot_closed_loop(model, model.theta_nominal, [0.5], Gamma=1.0)
-    >>> loop.state_labels, loop.input_labels
-    (['q1', 'dq1', 'theta_hat[0]', 'theta_hat[1]'], ['d1'])
-    >>> resp = control.input_output_response(loop, [0.0, 4.0], 0.0, [0.0, 0.0, 0.05, 0.4])
+    >>> loop = robot_closed_loop(model, model.theta_nominal, [0.5], adaptation_gain=1.0,
+    ...                          theta0=[0.05, 0.4])
+    >>> loop.state_labels, loop.input_labels, loop.x0.tolist()
+    (['q1', 'dq1', 'theta_hat[0]', 'theta_hat[1]'], ['d1'], [0.0, 0.0, 0.05, 0.4])
+    >>> from analysis.simulation import simulate
+    >>> resp = simulate(loop, [0.0, 4.0], 0.0, loop.x0)
     >>> bool(abs(resp.outputs[-1, -1]) < 1e-2)   # z_1 = q - q_d -> 0
     True
     """
     if design not in ("add", "plain"):
         raise ValueError(f"design must be 'add' or 'plain', got {design!r}")
     na, nj, npar = model.n_active, model.n_joints, model.n_params
-    gains = RobotGains.build(na, npar, c1, c2, Gamma, gamma if design == "add" else None)
+    gains = RobotGains.build(na, npar, c1, c2, adaptation_gain,
+                             gamma if design == "add" else None)
     theta = _vector(theta, "theta", npar)
     q_d = _vector(q_d, "q_d", na)
+    x0 = np.concatenate([np.zeros(2 * na), _theta0(model, theta0)])
     q_names, dq_names, tau_names = _signal_names(model)
 
     def updfcn(t, x, u, prm):
         dqa = x[na:2 * na]
-        tau, dth, _, _, tm = robot_backstepping_law(model, x[:na], dqa, x[2 * na:], q_d, gains,
-                                                    theta)
-        acc = np.linalg.solve(tm.Mr, tau + tm.W.T @ u - tm.Cr @ dqa - tm.Gr)
-        return np.concatenate([dqa, acc, dth])
+        law = robot_backstepping_law(model, x[:na], dqa, x[2 * na:], q_d, gains, theta)
+        tm = law.terms
+        acc = np.linalg.solve(tm.Mr, law.tau + tm.W.T @ u - tm.Cr @ dqa - tm.Gr)
+        return np.concatenate([dqa, acc, law.theta_hat_rate])
 
     def outfcn(t, x, u, prm):
         dqa = x[na:2 * na]
-        tau, _, z1, _, tm = robot_backstepping_law(model, x[:na], dqa, x[2 * na:], q_d, gains)
-        return np.concatenate([tm.q, dqa, tau, z1])
+        law = robot_backstepping_law(model, x[:na], dqa, x[2 * na:], q_d, gains)
+        return np.concatenate([law.terms.q, dqa, law.tau, law.z1])
 
-    return control.nlsys(
-        updfcn, outfcn, name=name or f"robot_{design}",
-        states=q_names[:na] + dq_names + [f"theta_hat[{k}]" for k in range(npar)],
+    return AdaptiveIOSystem(
+        updfcn, outfcn, x0=x0, name=name or f"robot_{design}",
+        states=q_names[:na] + dq_names + vector_names("theta_hat", npar),
         inputs=[f"d{k + 1}" for k in range(nj)],
         outputs=q_names + dq_names + tau_names + [f"z1_{k + 1}" for k in range(na)],
     )
@@ -475,17 +554,19 @@ def robot_storage(
     theta: ArrayLike,
     q_d: ArrayLike,
     c1: ArrayLike | None = None,
-    Gamma: ArrayLike | None = None,
+    adaptation_gain: ArrayLike | None = None,
 ) -> float:
     """Storage function (4-32): ``V = |z_1|^2/2 + z_2^T M_r z_2 / 2 + Theta~^T Gamma^-1 Theta~/2``.
+
+    ``Gamma`` is ``adaptation_gain`` (default the thesis's, as ``c1``).
 
     Examples
     --------
     >>> model = SingleLinkModel(); theta = model.theta_nominal
-    >>> robot_storage(model, [0.1], [0.0], theta, theta, [0.1], c1=5.0, Gamma=1.0)
+    >>> robot_storage(model, [0.1], [0.0], theta, theta, [0.1], c1=5.0, adaptation_gain=1.0)
     0.0
     """
-    gains = RobotGains.build(model.n_active, model.n_params, c1, None, Gamma, None)
+    gains = RobotGains.build(model.n_active, model.n_params, c1, None, adaptation_gain, None)
     qa = np.asarray(qa, dtype=float)
     dqa = np.asarray(dqa, dtype=float)
     theta = _vector(theta, "theta", model.n_params)
@@ -493,7 +574,7 @@ def robot_storage(
     z2 = dqa + gains.c1 * z1
     Mr = model.terms(qa, dqa, z2, z2, theta).Mr
     err = theta - np.asarray(theta_hat, dtype=float)
-    return float(0.5 * z1 @ z1 + 0.5 * z2 @ Mr @ z2 + 0.5 * err @ (err / gains.Gamma))
+    return float(0.5 * z1 @ z1 + 0.5 * z2 @ Mr @ z2 + 0.5 * err @ (err / gains.adaptation_gain))
 
 
 def robot_dissipation_identity(
@@ -517,7 +598,7 @@ def robot_dissipation_identity(
     0.0
     """
     gains = RobotGains.build(model.n_active, model.n_params, c1, c2, np.ones(model.n_params),
-                             gamma)  # Gamma does not enter the identity
+                             gamma)  # the adaptation gain does not enter the identity
     qa = np.asarray(qa, dtype=float)
     dqa = np.asarray(dqa, dtype=float)
     d = _vector(d, "d", model.n_joints)

@@ -1,11 +1,14 @@
 """Symbolic ADD backstepping designer (Abareghi (2015), Ch. 3): dissipation, L2 gain, errors."""
 
+import dataclasses
+
 import control
 import numpy as np
 import pytest
 import sympy as sp
 
 from analysis import l2_gain
+from analysis.simulation import AdaptiveIOSystem, JointIOSystem
 from mrac.disturbance_decoupling import LowerTriangularSystem, design_add_backstepping
 
 x, x1, x2, x3, x4 = sp.symbols("x x1 x2 x3 x4")
@@ -15,7 +18,7 @@ w, w1, w2 = sp.symbols("w w1 w2")
 
 def scalar():
     sys = LowerTriangularSystem([[x]], [[[x**2]]], [[[1 + sp.sin(x) / 2]]], [th], [w])
-    return sys, {"gamma": 0.3, "c": 1.0, "Gamma": 2.0}, np.array([0.8])
+    return sys, {"gamma": 0.3, "c": 1.0, "adaptation_gain": 2.0}, np.array([0.8])
 
 
 def strict_feedback():
@@ -25,7 +28,8 @@ def strict_feedback():
         [[[sp.Rational(1, 2)], [x1]]],
         [th1, th2], [w],
     )
-    return sys, {"gamma": 0.4, "c": [[1.0, 2.0]], "Gamma": [1.0, 0.5]}, np.array([0.5, -1.0])
+    opts = {"gamma": 0.4, "c": [[1.0, 2.0]], "adaptation_gain": [1.0, 0.5]}
+    return sys, opts, np.array([0.5, -1.0])
 
 
 def three_step():
@@ -36,7 +40,7 @@ def three_step():
         [[[sp.Rational(1, 2)], [x1], [1]]],
         [th1, th2], [w],
     )
-    return sys, {"gamma": 0.5, "c": 1.0, "Gamma": [1.0, 0.5]}, np.array([0.5, -0.4])
+    return sys, {"gamma": 0.5, "c": 1.0, "adaptation_gain": [1.0, 0.5]}, np.array([0.5, -0.4])
 
 
 def mimo():
@@ -46,7 +50,7 @@ def mimo():
         [[[sp.Rational(1, 2), 0], [0, x2]], [[0, sp.Rational(3, 10)], [x4 / 5, 0]]],
         [th1, th2], [w1, w2],
     )
-    opts = {"gamma": 0.5, "c": [[1.0, 1.5], [1.0, 1.5]], "Gamma": 1.0,
+    opts = {"gamma": 0.5, "c": [[1.0, 1.5], [1.0, 1.5]], "adaptation_gain": 1.0,
             "gamma_split": [1.0, 1.0, 2.0, 2.0]}
     return sys, opts, np.array([-0.7, 1.2])
 
@@ -127,11 +131,11 @@ def test_state_converges_without_disturbance(name):
 def test_scalar_law_matches_closed_form():
     sys, opts, _ = scalar()
     d = design_add_backstepping(sys, **opts)
-    k, g, G = opts["c"], opts["gamma"], opts["Gamma"]
+    k, g, G = opts["c"], opts["gamma"], opts["adaptation_gain"]
     psi = 1 + sp.sin(x) / 2
     th_hat = d.theta_hat[0]
     expected_u = -k * x - th_hat * x**2 - psi**2 * x / (4 * g**2)
-    assert sp.simplify(d.control[0] - expected_u) == 0
+    assert sp.simplify(d.control_laws[0] - expected_u) == 0
     assert sp.simplify(d.tuning[0] - x * x**2) == 0
     assert sp.simplify(d.V - (x**2 / 2 + (th - th_hat) ** 2 / (2 * G))) == 0
 
@@ -175,10 +179,10 @@ def test_bad_input_is_rejected_with_clear_messages():
         design_add_backstepping(sys, gamma=0.5, c=[[0.5, 1.0]])
     with pytest.raises(ValueError, match="c must be a scalar or per-subsystem lists"):
         design_add_backstepping(sys, gamma=0.5, c=[[1.0]])
-    with pytest.raises(ValueError, match="Gamma must have length 2"):
-        design_add_backstepping(sys, gamma=0.5, Gamma=[1.0, 1.0, 1.0])
-    with pytest.raises(ValueError, match="Gamma must be positive"):
-        design_add_backstepping(sys, gamma=0.5, Gamma=[1.0, 0.0])
+    with pytest.raises(ValueError, match="adaptation_gain must have length 2"):
+        design_add_backstepping(sys, gamma=0.5, adaptation_gain=[1.0, 1.0, 1.0])
+    with pytest.raises(ValueError, match="adaptation_gain must be positive"):
+        design_add_backstepping(sys, gamma=0.5, adaptation_gain=[1.0, 0.0])
     with pytest.raises(ValueError, match="gamma_split must have length 2"):
         design_add_backstepping(sys, gamma=0.5, gamma_split=[1.0])
     with pytest.raises(ValueError, match=r"phi\[0\]\[1\] must have length 2, got 1"):
@@ -204,3 +208,25 @@ def test_bad_input_is_rejected_with_clear_messages():
                                     [[[0], [0]], [[0]]], [th1], [w])
     with pytest.raises(ValueError, match="depends on x3, whose derivative contains a control"):
         design_add_backstepping(coupled, gamma=0.5)
+
+
+def test_design_is_a_frozen_record_and_its_loop_carries_it_as_law():
+    sys, opts, theta = strict_feedback()
+    design = design_add_backstepping(sys, **opts)
+    np.testing.assert_array_equal(design.adaptation_gain, opts["adaptation_gain"])
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        design.gamma = 1.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        sys.inputs = ["v"]
+    assert isinstance(design.controller, JointIOSystem)
+    loop = design.closed_loop(theta)
+    assert isinstance(loop, AdaptiveIOSystem) and loop.law is design
+    np.testing.assert_array_equal(loop.x0, np.zeros(4))
+    # the controller's joint law gives the same update and control as the design's expressions
+    xs, th_hat = np.array([0.3, -0.2]), np.array([0.1, 0.4])
+    subs = dict(zip([*sys.state_symbols, *design.theta_hat], [*xs, *th_hat], strict=True))
+    rate, u = design.controller.law(0.0, th_hat, xs, {})
+    expected_rate = design.adaptation_gain * np.array(
+        [float(e.subs(subs)) for e in design.tuning], dtype=float)
+    np.testing.assert_allclose(rate, expected_rate, rtol=1e-12)
+    np.testing.assert_allclose(u, [float(design.control_laws[0].subs(subs))], rtol=1e-12)

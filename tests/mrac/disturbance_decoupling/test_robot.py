@@ -1,12 +1,16 @@
 """Robot controllers (4-36)/(4-38): dissipation along simulations, convergence, bad input."""
 
+import dataclasses
+
 import control
 import numpy as np
 import pytest
 
+from analysis.simulation import initial_state
 from mrac.disturbance_decoupling import (
     THESIS_ROBOT_GAINS,
     RobotGains,
+    RobotLawValues,
     SingleLinkModel,
     robot_add_controller,
     robot_backstepping_law,
@@ -58,8 +62,9 @@ def _storage_rate(x, d, gains):
     q = MODEL.full_configuration(x[:2])
     dqa, theta_hat = x[2:4], x[4:]
     Mr, Cr, Gr, W = MODEL.reduced_dynamics(q, dqa, THETA)
-    tau, dth, z1, z2, _ = robot_backstepping_law(MODEL, x[:2], dqa, theta_hat, QD, gains)
-    acc = np.linalg.solve(Mr, tau + W.T @ d - Cr @ dqa - Gr)
+    law = robot_backstepping_law(MODEL, x[:2], dqa, theta_hat, QD, gains)
+    z1, z2 = law.z1, law.z2
+    acc = np.linalg.solve(Mr, law.tau + W.T @ d - Cr @ dqa - Gr)
     dq = W @ dqa
     Wd = velocity_map_rate(q, dq)
     M = inertia_matrix(q, THETA)
@@ -68,7 +73,7 @@ def _storage_rate(x, d, gains):
     z2_dot = acc + gains.c1 * dqa
     err = THETA - theta_hat
     return (z1 @ z1_dot + z2 @ Mr @ z2_dot + 0.5 * z2 @ Mr_dot @ z2
-            - err @ (dth / gains.Gamma)), z1, z2, W
+            - err @ (law.theta_hat_rate / gains.adaptation_gain)), z1, z2, W
 
 
 @pytest.mark.parametrize("gamma", [0.1, 0.05])
@@ -107,11 +112,13 @@ def test_fused_loop_matches_interconnection_of_plant_and_controller():
         inter = control.interconnect([robot, ctrl], inplist=["d1", "d2", "d3", "d4"],
                                      outlist=["q1", "q2", "tau1", "tau2"], check_unused=False)
         fused = robot_closed_loop(MODEL, THETA, QD, design=design)
+        # the fused loop starts where the interconnection of its blocks starts: the thesis pose
+        np.testing.assert_array_equal(fused.x0, initial_state(inter))
+        np.testing.assert_array_equal(fused.x0, X0)
         T = np.linspace(0.0, 0.2, 21)
         d = _disturbance(T, start=0.05, stop=0.15)
-        x0_inter = np.concatenate([[0.0, 0.0, 0.0, 0.0], ctrl.x0])
-        r1 = control.input_output_response(inter, T, d, x0_inter, **SOLVER_PLAIN)
-        r2 = control.input_output_response(fused, T, d, X0, **SOLVER_PLAIN)
+        r1 = control.input_output_response(inter, T, d, initial_state(inter), **SOLVER_PLAIN)
+        r2 = control.input_output_response(fused, T, d, fused.x0, **SOLVER_PLAIN)
         np.testing.assert_allclose(r1.outputs[:2], r2.outputs[:2], atol=1e-6)
         np.testing.assert_allclose(r1.outputs[2:], r2.outputs[6:8], atol=1e-4)
 
@@ -154,8 +161,8 @@ def test_bad_input():
         robot_add_controller(MODEL, QD, c1=(0.5, 5.0))
     with pytest.raises(ValueError, match="c2 must be finite and positive"):
         robot_plain_controller(MODEL, QD, c2=0.0)
-    with pytest.raises(ValueError, match="Gamma must have length 10"):
-        robot_add_controller(MODEL, QD, Gamma=np.ones(9))
+    with pytest.raises(ValueError, match="adaptation_gain must have length 10"):
+        robot_add_controller(MODEL, QD, adaptation_gain=np.ones(9))
     with pytest.raises(ValueError, match="theta0 must have length 10"):
         robot_add_controller(MODEL, QD, theta0=np.ones(11))
     with pytest.raises(ValueError, match="q_d must have length 2"):
@@ -173,18 +180,40 @@ def test_single_link_model_add_dissipation_and_l2_gain():
     theta = np.array([0.25, 1.8])  # true values differ from the estimate's start
     gamma = 0.2
     gains = RobotGains.build(1, 2, 1.0, 2.0, [2.0, 2.0], gamma)
-    loop = robot_closed_loop(model, theta, [0.5], gamma=gamma, c1=1.0, c2=2.0, Gamma=[2.0, 2.0])
+    loop = robot_closed_loop(model, theta, [0.5], gamma=gamma, c1=1.0, c2=2.0,
+                             adaptation_gain=[2.0, 2.0])
     T = np.linspace(0.0, 6.0, 301)
     d = np.sin(3 * T)[np.newaxis] * (T < 4)
     res = control.input_output_response(loop, T, d, [0.0, 0.0, 0.2, 1.5], return_x=True,
                                         **SOLVER)
     for k in range(T.size):
         q, dq, th_hat = res.states[0, k], res.states[1, k], res.states[2:, k]
-        tau, dth, z1, z2, _ = robot_backstepping_law(model, [q], [dq], th_hat, [0.5], gains)
-        acc = (tau[0] + d[0, k] - theta[1] * np.cos(q)) / theta[0]
-        vdot = z1[0] * dq + z2[0] * theta[0] * (acc + dq) - (theta - th_hat) @ (dth / 2.0)
+        law = robot_backstepping_law(model, [q], [dq], th_hat, [0.5], gains)
+        z1, z2 = law.z1, law.z2
+        acc = (law.tau[0] + d[0, k] - theta[1] * np.cos(q)) / theta[0]
+        vdot = (z1[0] * dq + z2[0] * theta[0] * (acc + dq)
+                - (theta - th_hat) @ (law.theta_hat_rate / 2.0))
         assert vdot + z1[0] ** 2 - gamma**2 * d[0, k] ** 2 <= 1e-8
     start = control.input_output_response(loop, T, d, [0.5, 0.0, *theta], **SOLVER)
     assert l2_gain(T, d, start.outputs[-1]) <= gamma
-    with pytest.raises(ValueError, match="Gamma is required for a model with 2 parameters"):
+    with pytest.raises(ValueError,
+                       match="adaptation_gain is required for a model with 2 parameters"):
         robot_add_controller(model, [0.5])
+
+
+def test_gains_and_law_values_are_frozen_named_records():
+    gains = RobotGains.build(2, 10)
+    np.testing.assert_array_equal(gains.adaptation_gain, THESIS_ROBOT_GAINS["adaptation_gain"])
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        gains.gamma = 1.0
+    x = X0 + 0.01
+    law = robot_backstepping_law(MODEL, x[:2], x[2:4], x[4:], QD, gains)
+    assert isinstance(law, RobotLawValues)
+    np.testing.assert_allclose(law.z1, x[:2] - QD)
+    np.testing.assert_allclose(law.z2, x[2:4] + gains.c1 * law.z1)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        law.tau = np.zeros(2)
+    ctrl = robot_add_controller(MODEL, QD, theta0=THETA)
+    np.testing.assert_array_equal(ctrl.law(0.0, THETA, np.concatenate([x[:2], x[2:4]]), {})[1],
+                                  robot_backstepping_law(MODEL, x[:2], x[2:4], THETA, QD,
+                                                         gains).tau)
