@@ -1,13 +1,13 @@
 """Five-bar parallel robot: adaptive almost disturbance decoupling vs plain adaptive backstepping.
 
-The robot (``plants.five_bar_robot``, Abareghi (2015), Ch. 4) and each controller (the ADD
+The robot (``plants.five_bar.five_bar_robot``, Abareghi (2015), Ch. 4) and each controller (the ADD
 controller (4-36) with attenuation ``gamma`` and the plain adaptive backstepping controller
 (4-38)) are separate python-control systems; ``control.interconnect`` wires them by signal name
 (``q1, q2, dq1, dq2`` to the controller, ``tau1, tau2`` back to the robot).  Both loops start at
 rest at the set point with the exact parameter estimate (zero storage, as the L2-gain definition
 requires) and receive the same joint disturbance torque; the empirical L2 gain from the
 disturbance to the joint error ``z_1 = q_a - q_d`` must stay below ``gamma`` for ADD
-(Abareghi (2015), eq. (4-37)).
+(Abareghi (2015), eq. (4-37)).  ``analysis.simulate`` integrates each interconnection.
 
 Run:  python examples/robot_add.py
 Set ADAPTCTL_EXAMPLE_SHORT=1 for a short simulation horizon; the figure goes to a temporary
@@ -19,15 +19,12 @@ import tempfile
 from pathlib import Path
 
 import control
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from analysis import l2_gain  # noqa: E402
-from mrac.disturbance_decoupling import robot_add_controller, robot_plain_controller  # noqa: E402
-from plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters, five_bar_robot  # noqa: E402
+from analysis import l2_gain, simulate
+from mrac.disturbance_decoupling import robot_add_controller, robot_plain_controller
+from plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters, five_bar_robot
 
 GAMMA = 0.1
 short = bool(os.environ.get("ADAPTCTL_EXAMPLE_SHORT"))
@@ -50,9 +47,7 @@ for label, controller in controllers.items():
         name="robot_loop",
     )
     X0 = np.concatenate([qd, [0.0, 0.0], theta])  # robot at rest at q_d, then Theta^ = Theta
-    response = control.input_output_response(loop, t, d, X0,
-                                             solve_ivp_method="Radau",
-                                             solve_ivp_kwargs={"rtol": 1e-6, "atol": 1e-8})
+    response = simulate(loop, t, d, X0, method="Radau", rtol=1e-6, atol=1e-8)
     z1 = response.outputs[:2] - qd[:, None]
     results[label] = (z1, response.outputs[2:4])
     gain = l2_gain(t, d, z1)
@@ -62,7 +57,8 @@ for label, controller in controllers.items():
           f"max |tau| = {np.abs(response.outputs[2:4]).max():.3g} N m")
 
 outdir = Path(os.environ.get("ADAPTCTL_EXAMPLE_OUTDIR") or tempfile.mkdtemp())
-fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+fig = Figure(figsize=(8, 6))
+ax1, ax2 = fig.subplots(2, 1, sharex=True)
 for label, (z1, tau) in results.items():
     ax1.plot(t, np.rad2deg(np.linalg.norm(z1, axis=0)), label=label)
     ax2.plot(t, tau[0], label=f"tau1, {label}")

@@ -1,28 +1,27 @@
 """``robot-add``: five-bar robot, ADD controller (4-36) vs plain adaptive backstepping (4-38).
 
 Reproduces the comparison of Abareghi (2015), Section 4.6: the five-bar parallel robot of
-Table 4-1 starts at ``q(0) = (0, 0, 62.56, 117.44) deg`` with the estimate ``Theta(0)`` of the
-thesis and is driven to ``q_d = (90, 90) deg`` (active joints) by
+Table 4-1 starts at the thesis's pose ``Q0_THESIS`` with its estimate ``THETA0_THESIS`` and is
+driven to the set point ``QD_THESIS`` (active joints, a quarter turn from the start) by
 
-* ``add``: the adaptive almost-disturbance-decoupling controller (4-36), attenuation ``gamma``
-  (default 0.1), and
+* ``add``: the adaptive almost-disturbance-decoupling controller (4-36), attenuation ``gamma``,
+  and
 * ``plain``: the adaptive backstepping controller (4-38) (no attenuation term),
 
-both with the thesis's gains ``c1 = diag(5, 5)``, ``c2 = diag(15, 15)``,
-``Gamma = diag(30, ..., 30, 60, 150, 150)``.  The initial error is 90 degrees per joint, so
-``z_2(0) = c_1 z_1(0)`` is large and the first instant asks for a large torque (about
-``c_2 |z_2(0)| ~ 120`` N m for ``plain``, several times more for ``add`` whose extra term
-``W^T W z_2 / (4 gamma^2)`` is 25 ``W^T W z_2`` at ``gamma = 0.1``); ``max_abs_tau`` reports it
-as it is, and the ``*_window.png`` plots zoom on the disturbance window.
+both with the thesis's gains (:data:`mrac.disturbance_decoupling.THESIS_ROBOT_GAINS`).  The
+initial error is large, so is ``z_2(0) = c_1 z_1(0)``, and the first instant asks for a large
+torque (about ``c_2 |z_2(0)|`` for ``plain``, several times more for ``add`` whose extra term
+``W^T W z_2 / (4 gamma^2)`` grows as ``gamma`` shrinks); ``max_abs_tau`` reports it as it is,
+and the ``*_window.png`` plots zoom on the disturbance window.
 
 Disturbance
 -----------
 The disturbance of the thesis's Figs. 4-2/4-3 is not recoverable from its text.  This scenario
-uses a bounded joint torque switched on for ``2 <= t <= 6`` s,
-``d_k(t) = A_k sin(omega_k (t - 2))`` with ``A = (1.0, 0.8, 0.3, 0.3)`` N m and
-``omega = (2 pi, pi, 2 pi, pi)`` rad/s (so the torque is continuous at both ends of the window),
-acting on all four joints (on the passive joints it enters the reduced model through ``W^T``).
-All of it is a parameter of :func:`disturbance_torque`.
+uses a bounded joint torque switched on for ``t`` in ``WINDOW = (t_on, t_off)``,
+``d_k(t) = A_k sin(omega_k (t - t_on))`` with amplitudes ``A = AMPLITUDE`` (N m) and
+frequencies ``omega = OMEGA`` (rad/s, whole half-periods over the window, so the torque is
+continuous at both ends), acting on all four joints (on the passive joints it enters the
+reduced model through ``W^T``).  All of it is a parameter of :func:`disturbance_torque`.
 
 Metrics (per design)
 --------------------
@@ -32,10 +31,10 @@ same over the disturbance window; ``max_abs_tau``: the largest motor torque (N m
 at rest, with ``Theta^(0) = Theta`` (zero storage, as Definition 3.1 requires), under the same
 disturbance.  For ``add`` the theory guarantees ``l2_gain <= gamma``.
 
-Simulation: the closed loop is one ``NonlinearIOSystem`` (:func:`mrac.disturbance_decoupling.
-robot_closed_loop`) whose right-hand side is the robot's lambdified closed-form terms; the ADD
-term makes it stiff for small ``gamma``, so the implicit ``Radau`` method is used for ``add``
-(``RK45`` for ``plain``).
+Simulation: the closed loop is one system (:func:`mrac.disturbance_decoupling.
+robot_closed_loop`) whose right-hand side is the robot's lambdified closed-form terms,
+integrated by :func:`analysis.simulation.simulate`; the ADD term makes it stiff for small
+``gamma``, so the implicit ``Radau`` method is used for ``add`` (``RK45`` for ``plain``).
 """
 
 from __future__ import annotations
@@ -52,6 +51,7 @@ from scipy.integrate import trapezoid
 from adaptctl.argtypes import positive_float
 from adaptctl.scenarios import Scenario, ScenarioResult
 from analysis import l2_gain
+from analysis.simulation import simulate as simulate_system
 from mrac.disturbance_decoupling import THESIS_ROBOT_GAINS, robot_closed_loop
 from plants.five_bar import Q0_THESIS, QD_THESIS, THETA0_THESIS, FiveBarModel, FiveBarParameters
 
@@ -113,12 +113,12 @@ def simulation_problem(
     at_set_point: bool = False,
     **options: Any,
 ) -> dict[str, Any]:
-    """Arguments of ``control.input_output_response`` for one closed loop of the scenario.
+    """Arguments of :func:`analysis.simulation.simulate` for one closed loop of the scenario.
 
     Parameters
     ----------
     t_final : float, optional
-        Horizon in seconds (default 10).
+        Horizon in seconds (default ``T_FINAL``).
     design : {"add", "plain"}
     gamma : float
         Attenuation level of the ADD controller.
@@ -126,7 +126,8 @@ def simulation_problem(
         Start at rest at the set point with ``Theta^(0) = Theta`` (the L2-gain run) instead of
         the thesis's initial pose and estimate.
     **options
-        ``amplitude``, ``omega``, ``window`` of :func:`disturbance_torque`; ``dt`` (grid step).
+        ``amplitude``, ``omega``, ``window`` of :func:`disturbance_torque`; ``dt`` (grid step,
+        default ``DT``).
 
     Returns
     -------
@@ -176,9 +177,8 @@ def simulate(t_final: float | None = None, design: str = "add",
     (10, 21)
     """
     prob = simulation_problem(t_final, design, gamma, at_set_point, **options)
-    return control.input_output_response(prob["sys"], prob["timepts"], prob["inputs"],
-                                         prob["X0"], return_x=True,
-                                         solve_ivp_kwargs=prob["solve_ivp_kwargs"])
+    return simulate_system(prob["sys"], prob["timepts"], prob["inputs"], prob["X0"],
+                           return_states=True, solve_ivp_kwargs=prob["solve_ivp_kwargs"])
 
 
 def _rms(t: np.ndarray, z: np.ndarray) -> float:
@@ -296,8 +296,9 @@ def _plot(mains: dict[str, control.TimeResponseData], outdir: Path, gamma: float
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """``--gamma G``: attenuation level of the ADD controller."""
-    parser.add_argument("--gamma", type=positive_float, default=THESIS_ROBOT_GAINS["gamma"],
-                        metavar="G", help="ADD attenuation level gamma > 0 (default 0.1)")
+    default = THESIS_ROBOT_GAINS["gamma"]
+    parser.add_argument("--gamma", type=positive_float, default=default, metavar="G",
+                        help=f"ADD attenuation level gamma > 0 (default {default:g})")
 
 
 SCENARIO = Scenario(
