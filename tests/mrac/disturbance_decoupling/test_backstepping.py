@@ -8,7 +8,7 @@ import pytest
 import sympy as sp
 
 from analysis import l2_gain
-from analysis.simulation import AdaptiveIOSystem, JointIOSystem
+from analysis.simulation import AdaptiveIOSystem, JointIOSystem, simulate
 from mrac.disturbance_decoupling import LowerTriangularSystem, design_add_backstepping
 
 x, x1, x2, x3, x4 = sp.symbols("x x1 x2 x3 x4")
@@ -70,9 +70,8 @@ def _disturbance(T, q, seed):
 
 def _simulate(design, theta, x0, theta_hat0, T, wsig):
     loop = design.closed_loop(theta)
-    return control.input_output_response(
-        loop, T, wsig, np.concatenate([x0, theta_hat0]), return_x=True,
-        solve_ivp_kwargs={"method": "Radau", "rtol": 1e-8, "atol": 1e-10})
+    return simulate(loop, T, wsig, np.concatenate([x0, theta_hat0]), return_x=True,
+                    method="Radau", rtol=1e-8, atol=1e-10)
 
 
 def _outputs(design, states):

@@ -6,7 +6,7 @@ import control
 import numpy as np
 import pytest
 
-from analysis.simulation import initial_state
+from analysis.simulation import initial_state, simulate
 from mrac.disturbance_decoupling import (
     THESIS_ROBOT_GAINS,
     RobotGains,
@@ -81,7 +81,7 @@ def test_add_dissipation_inequality_pointwise(gamma):
     loop = robot_closed_loop(MODEL, THETA, QD, design="add", gamma=gamma)
     T = np.linspace(0.0, 1.6, 161)
     d = _disturbance(T)
-    res = control.input_output_response(loop, T, d, X0, return_x=True, **SOLVER)
+    res = simulate(loop, T, d, X0, return_x=True, **SOLVER)
     gains = RobotGains.build(2, 10, gamma=gamma)
     worst = -np.inf
     for k in range(T.size):
@@ -97,7 +97,7 @@ def test_plain_storage_rate_has_unattenuated_disturbance_term():
     loop = robot_closed_loop(MODEL, THETA, QD, design="plain")
     T = np.linspace(0.0, 1.6, 81)
     d = _disturbance(T)
-    res = control.input_output_response(loop, T, d, X0, return_x=True, **SOLVER_PLAIN)
+    res = simulate(loop, T, d, X0, return_x=True, **SOLVER_PLAIN)
     gains = RobotGains.build(2, 10, gamma=None)
     for k in range(T.size):
         vdot, z1, z2, W = _storage_rate(res.states[:, k], d[:, k], gains)
@@ -127,7 +127,7 @@ def test_fused_loop_matches_interconnection_of_plant_and_controller():
 def test_reaches_set_point_without_disturbance(design):
     loop = robot_closed_loop(MODEL, THETA, QD, design=design)
     T = np.linspace(0.0, 4.0, 81)
-    res = control.input_output_response(loop, T, np.zeros((4, T.size)), X0, return_x=True,
+    res = simulate(loop, T, np.zeros((4, T.size)), X0, return_x=True,
                                         **(SOLVER if design == "add" else SOLVER_PLAIN))
     z1 = res.outputs[-2:]
     assert np.abs(z1[:, 0]).max() > 1.5       # starts 90 degrees away
@@ -184,7 +184,7 @@ def test_single_link_model_add_dissipation_and_l2_gain():
                              adaptation_gain=[2.0, 2.0])
     T = np.linspace(0.0, 6.0, 301)
     d = np.sin(3 * T)[np.newaxis] * (T < 4)
-    res = control.input_output_response(loop, T, d, [0.0, 0.0, 0.2, 1.5], return_x=True,
+    res = simulate(loop, T, d, [0.0, 0.0, 0.2, 1.5], return_x=True,
                                         **SOLVER)
     for k in range(T.size):
         q, dq, th_hat = res.states[0, k], res.states[1, k], res.states[2:, k]
@@ -194,7 +194,7 @@ def test_single_link_model_add_dissipation_and_l2_gain():
         vdot = (z1[0] * dq + z2[0] * theta[0] * (acc + dq)
                 - (theta - th_hat) @ (law.theta_hat_rate / 2.0))
         assert vdot + z1[0] ** 2 - gamma**2 * d[0, k] ** 2 <= 1e-8
-    start = control.input_output_response(loop, T, d, [0.5, 0.0, *theta], **SOLVER)
+    start = simulate(loop, T, d, [0.5, 0.0, *theta], **SOLVER)
     assert l2_gain(T, d, start.outputs[-1]) <= gamma
     with pytest.raises(ValueError,
                        match="adaptation_gain is required for a model with 2 parameters"):
