@@ -1,14 +1,14 @@
 """Plant models: LTI aircraft lateral dynamics and the five-bar parallel robot."""
 
 from plants.aircraft import AIRCRAFT_INPUTS, AIRCRAFT_STATES, aircraft_lateral
+from plants.five_bar import FiveBarModel, FiveBarParameters, five_bar_dae, five_bar_robot
 
-__all__ = ["aircraft_lateral", "AIRCRAFT_STATES", "AIRCRAFT_INPUTS"]
-
-from plants.five_bar import (  # noqa: E402
-    FiveBarModel,
-    FiveBarParameters,
-    five_bar_dae,
-    five_bar_robot,
-)
-
-__all__ += ["five_bar_robot", "five_bar_dae", "FiveBarParameters", "FiveBarModel"]
+__all__ = [
+    "aircraft_lateral",
+    "AIRCRAFT_STATES",
+    "AIRCRAFT_INPUTS",
+    "five_bar_robot",
+    "five_bar_dae",
+    "FiveBarParameters",
+    "FiveBarModel",
+]

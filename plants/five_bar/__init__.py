@@ -1,31 +1,47 @@
-"""Five-bar (2-DOF planar parallel) robot of Abareghi (2015), Chapter 4."""
+"""Five-bar (2-DOF planar parallel) robot of Abareghi (2015), Chapter 4.
 
-from plants.five_bar.kinematics import (
-    FIVE_BAR_INPUTS,
-    FIVE_BAR_OUTPUTS,
-    FIVE_BAR_STATES,
-    Q0_THESIS,
-    QD_THESIS,
-    THETA0_THESIS,
-    FiveBarModel,
-    FiveBarParameters,
+Two motors on a horizontal base drive the active joints ``q1``, ``q2``; the passive joints
+``q3``, ``q4`` close the loop at the end effector.  The package is split by concern:
+
+- :mod:`~plants.five_bar.parameters`: the link parameters (Table 4-1), the ten base parameters
+  ``Theta`` and the thesis's poses and initial estimate;
+- :mod:`~plants.five_bar.kinematics`: the loop-closure constraint, the passive angles in closed
+  form, the velocity map ``W`` and its rate (numeric fast path);
+- :mod:`~plants.five_bar.dynamics`: the four-joint model ``M, C, G``, the reduced model in the
+  active coordinates and its regressor (linear in ``Theta``);
+- :mod:`~plants.five_bar.symbolic`: the one symbolic statement of the constraint and the
+  dynamics, the DAE :func:`five_bar_dae` and the lambdified closed forms;
+- :mod:`~plants.five_bar.system`: the python-control system :func:`five_bar_robot`;
+- :mod:`~plants.five_bar.model`: :class:`FiveBarModel`, the interface of the robot controllers.
+"""
+
+from plants.five_bar.dynamics import (
     RobotTerms,
-    constraint,
-    constraint_jacobian,
-    constraint_jacobian_rate,
     coriolis_matrix,
-    five_bar_dae,
-    five_bar_robot,
     full_regressor,
-    full_state,
     gravity_vector,
     inertia_matrix,
-    passive_angles,
     reduced_dynamics,
     reduced_terms,
     regressor,
+)
+from plants.five_bar.kinematics import (
+    constraint,
+    constraint_jacobian,
+    constraint_jacobian_rate,
+    full_state,
+    passive_angles,
     velocity_map,
     velocity_map_rate,
+)
+from plants.five_bar.model import FiveBarModel
+from plants.five_bar.parameters import Q0_THESIS, QD_THESIS, THETA0_THESIS, FiveBarParameters
+from plants.five_bar.symbolic import five_bar_dae
+from plants.five_bar.system import (
+    FIVE_BAR_INPUTS,
+    FIVE_BAR_OUTPUTS,
+    FIVE_BAR_STATES,
+    five_bar_robot,
 )
 
 __all__ = [
