@@ -1,16 +1,13 @@
-"""Five-bar robot model (Abareghi (2015), Ch. 4): regressor, skew-symmetry, loop closure."""
+"""The five-bar robot system and DAE (Abareghi (2015), Ch. 4): simulation, signals, index."""
 
 import control
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
-from hypothesis import strategies as st
 
 from analysis.errors import SingularConfigurationError
 from plants.five_bar import (
     FIVE_BAR_INPUTS,
     FIVE_BAR_OUTPUTS,
-    Q0_THESIS,
     QD_THESIS,
     FiveBarModel,
     FiveBarParameters,
@@ -20,7 +17,6 @@ from plants.five_bar import (
     coriolis_matrix,
     five_bar_dae,
     five_bar_robot,
-    full_regressor,
     full_state,
     gravity_vector,
     inertia_matrix,
@@ -34,108 +30,6 @@ from plants.five_bar import (
 
 PARAMS = FiveBarParameters()
 THETA = PARAMS.theta
-
-angle = st.floats(-0.6, 0.6)
-rate = st.floats(-2.0, 2.0)
-vec2 = st.tuples(rate, rate)
-
-
-def _pose(d1, d2):
-    """A loop-closing pose near the thesis's motion (between the initial and desired poses)."""
-    qa = np.array([0.8 + d1, 0.8 + d2])
-    try:
-        return np.concatenate([qa, passive_angles(qa)])
-    except SingularConfigurationError:
-        assume(False)
-
-
-def _full_dae_acceleration(q, dq, tau4, d):
-    """Solve the index-1 form [M -Phi_q^T; Phi_q 0] [q''; lam] = [...] of the full DAE."""
-    M = inertia_matrix(q, THETA)
-    J = constraint_jacobian(q)
-    Jd = constraint_jacobian_rate(q, dq)
-    K = np.block([[M, -J.T], [J, np.zeros((2, 2))]])
-    rhs = np.concatenate([tau4 + d - coriolis_matrix(q, dq, THETA) @ dq - gravity_vector(q, THETA),
-                          -Jd @ dq])
-    sol = np.linalg.solve(K, rhs)
-    return sol[:4], sol[4:]
-
-
-def test_theta_matches_thesis_values():
-    expected = [0.0804, 0.0804, 0.0232, 0.0232, 0.0280, 0.0280, 1.7894, 1.7894, 0.5975, 0.5975]
-    np.testing.assert_allclose(THETA, expected, atol=6e-5)
-
-
-@settings(max_examples=40, deadline=None)
-@given(angle, angle, vec2, vec2, vec2, st.integers(0, 2**31 - 1))
-def test_reduced_regressor_reproduces_dynamics(d1, d2, dqa, a, b, seed):
-    q = _pose(d1, d2)
-    theta = np.random.default_rng(seed).uniform(0.01, 2.0, 10)  # linear in any Theta
-    Mr, Cr, Gr, W = reduced_dynamics(q, dqa, theta)
-    Y = regressor(q, dqa, a, b)
-    np.testing.assert_allclose(Mr @ a + Cr @ b + Gr, Y @ theta, atol=1e-10)
-    np.testing.assert_allclose(constraint_jacobian(q) @ W, 0.0, atol=1e-12)
-
-
-@settings(max_examples=40, deadline=None)
-@given(st.lists(st.floats(-3, 3), min_size=16, max_size=16))
-def test_full_regressor_at_random_states(values):
-    q, dq, acc, vel = np.reshape(values, (4, 4))
-    lhs = inertia_matrix(q, THETA) @ acc + coriolis_matrix(q, dq, THETA) @ vel
-    lhs = lhs + gravity_vector(q, THETA)
-    np.testing.assert_allclose(full_regressor(q, dq, acc, vel) @ THETA, lhs, atol=1e-10)
-
-
-@settings(max_examples=30, deadline=None)
-@given(angle, angle, vec2)
-def test_reduced_inertia_rate_minus_twice_coriolis_is_skew(d1, d2, dqa):
-    q = _pose(d1, d2)
-    dqa = np.asarray(dqa)
-    h = 1e-6
-
-    def mr(s):
-        qa = q[:2] + s * dqa
-        return reduced_dynamics(np.concatenate([qa, passive_angles(qa)]), dqa)[0]
-
-    mr_dot = (mr(h) - mr(-h)) / (2 * h)
-    Cr = reduced_dynamics(q, dqa)[1]
-    S = mr_dot - 2 * Cr
-    np.testing.assert_allclose(S, -S.T, atol=1e-6)
-    # and the full four-joint model, with the exact derivative of M
-    dq = velocity_map(q) @ dqa
-    m_dot = (inertia_matrix(q + h * dq) - inertia_matrix(q - h * dq)) / (2 * h)
-    S4 = m_dot - 2 * coriolis_matrix(q, dq)
-    np.testing.assert_allclose(S4, -S4.T, atol=1e-6)
-
-
-@settings(max_examples=30, deadline=None)
-@given(angle, angle, vec2)
-def test_velocity_map_rate_is_derivative_of_velocity_map(d1, d2, dqa):
-    q = _pose(d1, d2)
-    dqa = np.asarray(dqa)
-    h = 1e-6
-
-    def w(s):
-        qa = q[:2] + s * dqa
-        return velocity_map(np.concatenate([qa, passive_angles(qa)]))
-
-    dq = velocity_map(q) @ dqa
-    np.testing.assert_allclose(velocity_map_rate(q, dq), (w(h) - w(-h)) / (2 * h), atol=1e-6)
-
-
-@settings(max_examples=30, deadline=None)
-@given(angle, angle, vec2, st.tuples(rate, rate, rate, rate, rate, rate))
-def test_reduced_model_agrees_with_full_dae(d1, d2, dqa, torques):
-    """The plant's q_a'' equals the one of the full DAE solved for (q'', lambda)."""
-    q = _pose(d1, d2)
-    dqa = np.asarray(dqa)
-    u = np.asarray(torques)
-    robot = five_bar_robot()
-    x = np.concatenate([q[:2], dqa])
-    acc_reduced = robot._rhs(0.0, x, u)[2:]
-    dq = velocity_map(q) @ dqa
-    acc_full, _ = _full_dae_acceleration(q, dq, np.array([u[0], u[1], 0, 0]), u[2:])
-    np.testing.assert_allclose(acc_reduced, acc_full[:2], rtol=1e-8, atol=1e-8)
 
 
 def _pd_gravity_loop(robot):
@@ -189,52 +83,6 @@ def test_loop_closure_along_ten_second_simulation():
         assert np.abs(J.T @ lam - lhs).max() < 1e-9
     # it reached the commanded set point up to the PD offset of the persistent disturbance
     np.testing.assert_allclose(q[:2, -1], QD_THESIS[:2], atol=0.03)
-
-
-def test_thesis_poses_close_the_loop():
-    assert np.abs(constraint(Q0_THESIS)).max() < 1e-6
-    np.testing.assert_allclose(np.rad2deg(passive_angles(Q0_THESIS[:2])), [62.55, 117.44],
-                               atol=0.01)
-    np.testing.assert_allclose(passive_angles(QD_THESIS[:2]), QD_THESIS[2:], atol=1e-4)
-    assert np.abs(constraint(QD_THESIS)).max() < 1e-4
-    q, dq = full_state(QD_THESIS[:2], [0.0, 0.0])
-    assert np.abs(constraint(q)).max() < 1e-14
-
-
-def test_aligned_links_raise():
-    # links 3 and 4 aligned: q1 + q3 = q2 + q4
-    q = np.array([0.3, 0.5, 0.7, 0.5])
-    with pytest.raises(SingularConfigurationError, match="aligned"):
-        velocity_map(q)
-    with pytest.raises(ValueError, match="aligned"):
-        reduced_dynamics(q, [0.0, 0.0])
-    # an active pose at which the elbows are exactly l3 + l4 apart (links 3, 4 stretched)
-    from scipy.optimize import brentq
-
-    def gap(q2):
-        ax, ay = 0.46 * np.cos(np.pi), 0.46 * np.sin(np.pi)
-        return np.hypot(0.424 + 0.46 * np.cos(q2) - ax, 0.46 * np.sin(q2) - ay) - 0.92
-
-    q2 = brentq(gap, 1.0, 2.5, xtol=1e-15)
-    with pytest.raises(SingularConfigurationError, match="aligned|cannot close"):
-        passive_angles([np.pi, q2])
-    with pytest.raises(SingularConfigurationError, match="cannot close"):
-        passive_angles([np.pi, 0.0])
-
-
-def test_bad_input_raises():
-    with pytest.raises(ValueError, match="m must have length 4"):
-        FiveBarParameters(m=(1.0, 1.0, 1.0))
-    with pytest.raises(ValueError, match="lc must be finite and positive"):
-        FiveBarParameters(lc=(0.3, -0.3, 0.2, 0.2))
-    with pytest.raises(ValueError, match="d must be finite and positive"):
-        FiveBarParameters(d=0.0)
-    with pytest.raises(ValueError, match="theta must have length 10"):
-        inertia_matrix(Q0_THESIS, np.ones(9))
-    with pytest.raises(ValueError, match="q must have length 4"):
-        constraint([0.0, 0.0])
-    with pytest.raises(ValueError, match="branch"):
-        passive_angles([0.0, 0.0], branch=0)
 
 
 def test_system_signals_and_model_interface():
@@ -294,26 +142,6 @@ def test_dae_regularizes_with_index_three_and_matches_reduced_robot(horizon):
     # the passive angles of the DAE state stay on the closed-form branch
     drift = max(np.abs(reg.hidden_residual(x)).max() for x in r_dae.states.T)
     assert drift < 1e-6
-
-
-def test_fast_terms_match_reference_functions_for_other_geometry():
-    params = FiveBarParameters(l=(0.40, 0.50, 0.45, 0.55), d=0.30, m=(0.2, 0.3, 0.25, 0.35))
-    theta = params.theta
-    rng = np.random.default_rng(3)
-    for _ in range(5):
-        qa = rng.uniform(0.6, 1.4, 2)
-        q = np.concatenate([qa, passive_angles(qa, params)])
-        assert np.abs(constraint(q, params)).max() < 1e-13
-        dqa, a, b = rng.normal(size=(3, 2))
-        t = reduced_terms(q, dqa, a, b, theta, params)
-        Mr, Cr, Gr, W = reduced_dynamics(q, dqa, theta, params)
-        np.testing.assert_allclose(t.W, W, atol=1e-12)
-        np.testing.assert_allclose(t.Wdot, velocity_map_rate(q, W @ dqa, params), atol=1e-12)
-        np.testing.assert_allclose(t.Y, regressor(q, dqa, a, b, params), atol=1e-12)
-        np.testing.assert_allclose(t.Mr, Mr, atol=1e-12)
-        np.testing.assert_allclose(t.Cr, Cr, atol=1e-12)
-        np.testing.assert_allclose(t.Gr, Gr, atol=1e-12)
-        np.testing.assert_allclose(t.Y @ theta, Mr @ a + Cr @ b + Gr, atol=1e-12)
 
 
 def test_robot_system_checks_branch_and_reports_singular_poses():
