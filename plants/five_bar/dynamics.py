@@ -32,14 +32,12 @@ same quantities from the closed form of :mod:`plants.five_bar.symbolic` (the fas
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from plants.five_bar.kinematics import (
-    SINGULAR_TOL,
     _check_regular,
     velocity_map,
     velocity_map_rate,
@@ -263,8 +261,7 @@ def reduced_terms(
     """
     p = _params(params)
     q = _q4(q)
-    if abs(math.sin(q[0] + q[2] - q[1] - q[3])) < SINGULAR_TOL:
-        _check_regular(q, p)
+    _check_regular(q)
     dqa = np.asarray(dqa, dtype=float)
     t = (0.0,) * 10 if theta is None else _theta(theta, p).tolist()
     f = _terms_function()(*q.tolist(), *dqa.tolist(), *np.asarray(a, float).tolist(),

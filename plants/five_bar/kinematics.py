@@ -182,15 +182,14 @@ def _passive(q1: float, q2: float, p: FiveBarParameters, branch: int) -> tuple[f
     return _wrap(q13 - q1), _wrap(q24 - q2)
 
 
-def _check_regular(q: np.ndarray, params: FiveBarParameters) -> float:
-    l3, l4 = params.l[2], params.l[3]
-    s = float(np.sin(q[0] + q[2] - q[1] - q[3]))
+def _check_regular(q: np.ndarray) -> None:
+    """Raise unless ``det Phi_p = l3 l4 sin(q1 + q3 - q2 - q4)`` is safely nonzero."""
+    s = math.sin(q[0] + q[2] - q[1] - q[3])
     if abs(s) < SINGULAR_TOL:
         raise SingularConfigurationError(
             f"links 3 and 4 are aligned at q={q.tolist()} (sin(q1+q3-q2-q4) = {s:.3g}): "
             "Phi_p is singular and the reduced model is undefined"
         )
-    return l3 * l4 * s
 
 
 def velocity_map(q: ArrayLike, params: FiveBarParameters | None = None) -> np.ndarray:
@@ -210,7 +209,7 @@ def velocity_map(q: ArrayLike, params: FiveBarParameters | None = None) -> np.nd
     """
     p = _params(params)
     q = _q4(q)
-    _check_regular(q, p)
+    _check_regular(q)
     jac = constraint_jacobian(q, p)
     wp = -np.linalg.solve(jac[:, 2:], jac[:, :2])
     return np.vstack([np.eye(2), wp])
@@ -229,7 +228,7 @@ def velocity_map_rate(
     """
     p = _params(params)
     q = _q4(q)
-    _check_regular(q, p)
+    _check_regular(q)
     jac = constraint_jacobian(q, p)
     rate = constraint_jacobian_rate(q, dq, p)
     wp = -np.linalg.solve(jac[:, 2:], jac[:, :2])
