@@ -1,10 +1,9 @@
 """The hand-written numeric five-bar functions against the one symbolic model.
 
-:func:`plants.five_bar.symbolic.symbolic_constraint` is the single statement of the loop-closure
-constraint (Abareghi (2015), eqs. (4-2)-(4-4)) and :func:`~plants.five_bar.symbolic.
-symbolic_dynamics` the one of ``M, C, G`` (eq. (4-1)); the fast numeric kinematics and dynamics,
-the closed-form passive angles and the DAE are checked against them over random poses and
-random geometries.
+``symbolic_constraint`` of :mod:`plants.five_bar.symbolic` is the single statement of the
+loop-closure constraint (Abareghi (2015), eqs. (4-2)-(4-4)) and ``symbolic_dynamics`` the one of
+``M, C, G`` (eq. (4-1)); the fast numeric kinematics and dynamics, the closed-form passive angles
+and the DAE are checked against them over random poses and random geometries.
 """
 
 import numpy as np
