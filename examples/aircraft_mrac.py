@@ -26,10 +26,10 @@ from plants import aircraft_lateral
 plant = aircraft_lateral(outputs=("psi", "phi"))              # rudder -> yaw, aileron -> roll
 xi = interactor(plant, a=0.5)                                 # W_m = diag(1/(s + 0.5)^2)
 nominal = control.ss(plant.A, 0.9 * plant.B, plant.C, 0)      # the designer's model: 10 % off
-start = ldu_parameters(nominal, [[1, 0, 1, 0]] * 2, xi)       # the inverse starts as identity
-gains = [np.r_[np.full(4, 1e3), np.ones(q - 4)] for q in start["structure"].sizes]
+start = ldu_parameters(nominal, xi, theta_n=[[1, 0, 1, 0]] * 2)  # the inverse starts as identity
+gains = [np.r_[np.full(4, 1e3), np.ones(q - 4)] for q in start.structure.sizes]
 controller = ldu_adaptive_controller(
-    xi, plant.nstates, signs=np.sign(start["d"]), initial=start, gamma_theta=gains,
+    xi, plant.nstates, signs=np.sign(start.d), initial=start, gamma_theta=gains,
     theta_n_bounds=([0.5, 0, 0.5, -0.3], [2, 0.3, 2, 0]), filters=[[1, 10, 25]] * 2)
 loop = closed_loop(plant, controller, xi.reference_model(),
                    nonlinearity=deadzone([1, 1], [1, 1], [0.05, 0.05], [-0.05, -0.05]),

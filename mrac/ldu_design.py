@@ -23,6 +23,7 @@ from analysis import Interactor, interactor
 from mrac.decompositions import ldu
 from mrac.matching import output_tracking_gains
 from mrac.output_tracking import OutputTrackingLaw, make_controller
+from mrac.parameters import LDUParameters
 from mrac.projection import ParameterBox
 from mrac.structure import RowStructure, structured_parameters
 
@@ -52,10 +53,11 @@ def check_signs(signs, M: int) -> np.ndarray:
 
 def ldu_parameters(
     plant: control.StateSpace,
-    theta_n: np.ndarray | None = None,
     interactor_matrix: Interactor | None = None,
+    *,
+    theta_n: np.ndarray | None = None,
     triangular: bool = True,
-) -> dict:
+) -> LDUParameters:
     """True controller parameters of the LDU design for a given plant and nonlinearity.
 
     Used to derive the ideal parameters for verification and, applied to a *nominal* model, to
@@ -65,20 +67,17 @@ def ldu_parameters(
     ----------
     plant : control.StateSpace
         Square, strictly proper, minimum-phase plant (continuous or discrete).
+    interactor_matrix : Interactor, optional
+        Default ``analysis.interactor(plant)``.
     theta_n : array_like (M, p), optional
         Per-channel actuator parameters ``theta*_Ni`` (e.g. ``blocks.DeadZone(...).theta``);
         omit for the design without inverse.
-    interactor_matrix : Interactor, optional
-        Default ``analysis.interactor(plant)``.
     triangular : bool, default True
         Include the ``Theta_0`` terms.
 
     Returns
     -------
-    dict
-        ``Theta`` (list of ``Theta_i*``), ``d`` (diagonal of ``D*``), ``thetaL`` (list of the
-        rows of the strictly lower ``L^-1 - I``), ``K1``, ``K2``, ``L``, ``D``, ``U``, ``Kp``,
-        ``structure``.
+    LDUParameters
 
     Raises
     ------
@@ -89,7 +88,7 @@ def ldu_parameters(
     --------
     >>> from plants import aircraft_lateral
     >>> par = ldu_parameters(aircraft_lateral(), theta_n=[[1, .02, 1, -.02]] * 2)
-    >>> [t.size for t in par["Theta"]], bool(np.all(par["d"] > 0))
+    >>> [t.size for t in par.Theta], bool(np.all(par.d > 0))
     ([16, 11], True)
     """
     xi = interactor_matrix if interactor_matrix is not None else interactor(plant)
@@ -103,17 +102,19 @@ def ldu_parameters(
                                   np.asarray(theta_n, dtype=float).reshape(M, p))
     Linv = np.linalg.inv(L)
     thetaL = [(Linv - np.eye(M))[i, :i].copy() for i in range(M)]
-    return dict(Theta=Theta, d=np.diag(D).copy(), thetaL=thetaL, K1=K1, K2=K2, L=L, D=D, U=U,
-                Kp=xi.Kp, structure=st)
+    return LDUParameters(Theta=Theta, d=np.diag(D).copy(), thetaL=thetaL, K1=K1, K2=K2, L=L,
+                         D=D, U=U, Kp=xi.Kp, structure=st)
 
 
-def _initial_state(law: OutputTrackingLaw, initial: dict | None, theta_n0, signs) -> np.ndarray:
+def _initial_state(law: OutputTrackingLaw, initial: LDUParameters | None, theta_n0,
+                   signs) -> np.ndarray:
     s = law.s
     x0 = np.zeros(law.nstates)
     if initial is not None:
-        Theta = initial["Theta"]
+        Theta = initial.Theta
         if len(Theta) != s.M or any(np.size(t) != q for t, q in zip(Theta, s.sizes, strict=True)):
-            raise ValueError(f"initial['Theta'] must be {s.M} vectors of sizes {s.sizes}")
+            raise ValueError(f"initial.Theta must be {s.M} vectors of sizes {s.sizes}, got "
+                             f"sizes {[int(np.size(t)) for t in Theta]}")
         x0[:law.n_theta] = np.concatenate([np.asarray(t, float).ravel() for t in Theta])
     if theta_n0 is not None and s.inverse:
         tn = np.asarray(theta_n0, dtype=float)
@@ -122,10 +123,10 @@ def _initial_state(law: OutputTrackingLaw, initial: dict | None, theta_n0, signs
             raise ValueError(f"theta_n0 must have shape ({s.M}, {s.p}) or ({s.p},)")
         x0[s.theta_n_index()] = tn.ravel()
     if law.estimator == "ldu":
-        d0 = signs.copy() if initial is None else np.asarray(initial["d"], float)
+        d0 = signs.copy() if initial is None else np.asarray(initial.d, float)
         x0[law.n_theta:law.n_theta + s.M] = d0
         if initial is not None and law.nL:
-            x0[law.n_theta + s.M:law.n_est] = np.concatenate(initial["thetaL"])
+            x0[law.n_theta + s.M:law.n_est] = np.concatenate(initial.thetaL)
     return x0
 
 
@@ -136,7 +137,7 @@ def ldu_adaptive_controller(
     *,
     n_params: int = 4,
     inverse: bool = True,
-    initial: dict | None = None,
+    initial: LDUParameters | None = None,
     theta_n0: Sequence[float] | np.ndarray | None = (1.0, 0.0, 1.0, 0.0),
     gamma_theta: float | Sequence = 1.0,
     gamma_L: float = 1.0,
@@ -163,9 +164,9 @@ def ldu_adaptive_controller(
     inverse : bool, default True
         With the adaptive inverse (inputs ``omegaN``, ``aN``; outputs ``thetaN``).  ``False``
         gives the same adaptive controller for ``v = u_d`` (basic design (b) of Section III).
-    initial : dict, optional
-        Initial estimates ``{"Theta": [...], "d": [...], "thetaL": [...]}`` in the layout of
-        :func:`ldu_parameters` (apply it to a nominal model).  Default: all ``Theta_i = 0``,
+    initial : LDUParameters, optional
+        Initial estimates ``Theta``, ``d``, ``thetaL``, e.g. :func:`ldu_parameters` of a nominal
+        model.  Default: all ``Theta_i = 0``,
         ``d_i = sign(d*_i)``, ``theta_L = 0``.
     theta_n0 : array_like, default (1, 0, 1, 0)
         Initial inverse estimates (per channel, or ``(M, p)``); overrides ``initial``'s.  The

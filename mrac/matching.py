@@ -57,6 +57,7 @@ def unstable_zeros(plant: control.LTI) -> np.ndarray:
 def output_tracking_gains(
     plant: control.LTI,
     interactor_matrix: Interactor | None = None,
+    *,
     allow_nonminimum_phase: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Nominal gains ``(K_1*, K_2*)`` with ``u = K_1*^T x + K_2* r`` giving ``y = W_m r``.

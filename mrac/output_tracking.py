@@ -49,6 +49,7 @@ import numpy as np
 
 from analysis.simulation import AdaptiveIOSystem
 from mrac.filters import default_filters, monic_stable, proper_filter_output
+from mrac.parameters import LDUParameters, SDUParameters
 from mrac.projection import ParameterBox
 from mrac.structure import RowStructure
 
@@ -564,32 +565,33 @@ class OutputTrackingLaw:
             return np.array(ud + est[self.tn_idx].tolist() + eps)
         return np.array(ud + eps)
 
-    def lyapunov(self, xs: np.ndarray, true: dict) -> np.ndarray:
+    def lyapunov(self, xs: np.ndarray, true: LDUParameters | SDUParameters) -> np.ndarray:
         """The Lyapunov function of the module docstring along controller states ``xs``.
 
-        ``xs`` has shape ``(nstates, N)``; ``true`` holds ``Theta`` (list), ``d`` and ``thetaL``
-        (LDU) or ``P`` (SDU).  Parameters with zero gain (frozen) do not enter ``V``.
+        ``xs`` has shape ``(nstates, N)``; ``true`` holds the true parameters: ``Theta``, ``d``
+        and ``thetaL`` (LDU) or ``P`` (SDU).  Parameters with zero gain (frozen) do not enter
+        ``V``.
         """
         M = self.M
         xs = np.asarray(xs, dtype=float)
         if xs.ndim == 1:
             xs = xs[:, None]
-        tt = xs[:self.n_theta] - np.concatenate(true["Theta"])[:, None]
+        tt = xs[:self.n_theta] - np.concatenate(true.Theta)[:, None]
         inv = np.where(self.gT_cat > 0, 1.0 / np.where(self.gT_cat > 0, self.gT_cat, 1.0), 0.0)
         if self.estimator == "ldu":
-            weight = np.abs(np.asarray(true["d"], dtype=float))[self.row_of] * inv
+            weight = np.abs(np.asarray(true.d, dtype=float))[self.row_of] * inv
         else:
             weight = inv
         V = 0.5 * np.sum(weight[:, None] * tt**2, axis=0)
         if self.estimator == "ldu":
-            dd = xs[self.n_theta:self.n_theta + M] - np.asarray(true["d"], float)[:, None]
+            dd = xs[self.n_theta:self.n_theta + M] - np.asarray(true.d, float)[:, None]
             gi = np.where(self.gd > 0, 1.0 / np.where(self.gd > 0, self.gd, 1.0), 0.0)
             V += 0.5 * np.sum(gi[:, None] * dd**2, axis=0)
             if self.nL and self.gL > 0:
-                tl = xs[self.n_theta + M:self.n_est] - np.concatenate(true["thetaL"])[:, None]
+                tl = xs[self.n_theta + M:self.n_est] - np.concatenate(true.thetaL)[:, None]
                 V += 0.5 * np.sum(tl**2, axis=0) / self.gL
         elif self.gP > 0:
-            Pt = xs[self.n_theta:self.n_est] - np.asarray(true["P"], float).ravel()[:, None]
+            Pt = xs[self.n_theta:self.n_est] - np.asarray(true.P, float).ravel()[:, None]
             V += 0.5 * np.sum(Pt**2, axis=0) / self.gP
         return V
 

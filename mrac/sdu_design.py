@@ -20,22 +20,38 @@ from mrac.decompositions import sdu
 from mrac.ldu_design import _theta_box, check_signs
 from mrac.matching import output_tracking_gains
 from mrac.output_tracking import OutputTrackingLaw, make_controller
+from mrac.parameters import SDUParameters
 from mrac.projection import ParameterBox
 from mrac.structure import RowStructure, structured_parameters
 
 __all__ = ["sdu_adaptive_controller", "sdu_parameters"]
 
 
-def sdu_parameters(plant: control.StateSpace, theta_n: np.ndarray | None = None,
-                   interactor_matrix: Interactor | None = None,
-                   gammas: float | Sequence[float] | None = None) -> dict:
+def sdu_parameters(plant: control.StateSpace, interactor_matrix: Interactor | None = None, *,
+                   theta_n: np.ndarray | None = None,
+                   gammas: float | Sequence[float] | None = None) -> SDUParameters:
     """True parameters of the SDU design: ``Theta_i*`` (with ``U_s``), ``P* = S^-1``, ``D_s``.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Square, strictly proper, minimum-phase continuous-time plant.
+    interactor_matrix : Interactor, optional
+        Default ``analysis.interactor(plant)``.
+    theta_n : array_like (M, p), optional
+        Per-channel actuator parameters ``theta*_Ni``; omit for the design without inverse.
+    gammas : float or sequence, optional
+        The ``gamma_i > 0`` of ``D_s`` (default 1).
+
+    Returns
+    -------
+    SDUParameters
 
     Examples
     --------
     >>> from plants import aircraft_lateral
     >>> par = sdu_parameters(aircraft_lateral(outputs=("psi", "phi")))
-    >>> bool(np.allclose(par["S"] @ par["Ds"] @ par["Us"], par["Kp"]))
+    >>> bool(np.allclose(par.S @ par.Ds @ par.Us, par.Kp))
     True
     """
     xi = interactor_matrix if interactor_matrix is not None else interactor(plant)
@@ -46,14 +62,14 @@ def sdu_parameters(plant: control.StateSpace, theta_n: np.ndarray | None = None,
     st = RowStructure(M=M, n=plant.nstates, p=p, triangular=True)
     Theta = structured_parameters(st, Us, K1, K2, None if theta_n is None else
                                   np.asarray(theta_n, float).reshape(M, p))
-    return dict(Theta=Theta, P=np.linalg.inv(S), S=S, Ds=Ds, Us=Us, K1=K1, K2=K2, Kp=xi.Kp,
-                structure=st)
+    return SDUParameters(Theta=Theta, P=np.linalg.inv(S), S=S, Ds=Ds, Us=Us, K1=K1, K2=K2,
+                         Kp=xi.Kp, structure=st)
 
 
 def sdu_adaptive_controller(
     interactor_matrix: Interactor, n_states: int, signs: Sequence[float], *,
     gammas: float | Sequence[float] | None = None, n_params: int = 4, inverse: bool = True,
-    initial: dict | None = None,
+    initial: SDUParameters | None = None,
     theta_n0: Sequence[float] | np.ndarray | None = (1.0, 0.0, 1.0, 0.0),
     gamma_theta: float | Sequence = 1.0, gamma_P: float = 1.0,
     theta_n_bounds: tuple | None = None, filter: Sequence[float] | None = None,
@@ -72,8 +88,8 @@ def sdu_adaptive_controller(
         The ``gamma_i > 0`` of ``D_s`` (default 1).
     n_params, inverse, theta_n0, theta_n_bounds
         As for :func:`mrac.ldu_adaptive_controller`.
-    initial : dict, optional
-        ``{"Theta": [...], "P": ...}`` (e.g. :func:`sdu_parameters` of a nominal model);
+    initial : SDUParameters, optional
+        Initial estimates ``Theta`` and ``P`` (e.g. :func:`sdu_parameters` of a nominal model);
         default ``Theta = 0``, ``P = I``.
     gamma_theta, gamma_P : adaptation gains (0 freezes).
     filter : polynomial, optional
@@ -113,8 +129,8 @@ def sdu_adaptive_controller(
     x0 = np.zeros(law.nstates)
     P0 = np.eye(M)
     if initial is not None:
-        x0[:law.n_theta] = np.concatenate([np.asarray(t, float).ravel() for t in initial["Theta"]])
-        P0 = np.asarray(initial.get("P", P0), dtype=float)
+        x0[:law.n_theta] = np.concatenate([np.asarray(t, float).ravel() for t in initial.Theta])
+        P0 = np.asarray(initial.P, dtype=float)
     if not np.allclose(P0, P0.T):
         raise ValueError(f"initial P must be symmetric, got {P0.tolist()}")
     x0[law.n_theta:law.n_est] = P0.ravel()

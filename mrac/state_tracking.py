@@ -34,6 +34,7 @@ from analysis.simulation import AdaptiveIOSystem
 from mrac.decompositions import ldu
 from mrac.ldu_design import _theta_box, check_signs
 from mrac.output_tracking import _checked_point
+from mrac.parameters import StateTrackingParameters
 from mrac.structure import RowStructure, structured_parameters
 
 __all__ = ["StateTrackingLaw", "state_tracking_known_controller",
@@ -253,15 +254,28 @@ def state_tracking_known_controller(
     return sys
 
 
-def state_tracking_parameters(A: np.ndarray, B: np.ndarray, Am: np.ndarray, Bm: np.ndarray,
-                              theta_n: np.ndarray | None = None) -> dict:
+def state_tracking_parameters(A: np.ndarray, B: np.ndarray, Am: np.ndarray, Bm: np.ndarray, *,
+                              theta_n: np.ndarray | None = None) -> StateTrackingParameters:
     """True parameters of design (b): ``K_1*, K_2*``, ``K_p = K_2*^-1 = L_0 D* U``, ``Theta_i*``.
+
+    Parameters
+    ----------
+    A, B : ndarray
+        Plant matrices (or those of a nominal model).
+    Am, Bm : ndarray
+        Reference model (must be matchable: :func:`state_tracking_matching`).
+    theta_n : array_like (M, p), optional
+        Per-channel actuator parameters ``theta*_Ni``; omit for the design without inverse.
+
+    Returns
+    -------
+    StateTrackingParameters
 
     Examples
     --------
     >>> A = -np.eye(2); B = np.array([[1.0, 0.5], [0.0, 1.0]])
     >>> par = state_tracking_parameters(A, B, -2 * np.eye(2), B)
-    >>> par["L0"].tolist(), par["d"].tolist()
+    >>> par.L0.tolist(), par.d.tolist()
     ([[1.0, 0.0], [0.0, 1.0]], [1.0, 1.0])
     """
     K1, K2 = state_tracking_matching(A, B, Am, Bm)
@@ -272,14 +286,14 @@ def state_tracking_parameters(A: np.ndarray, B: np.ndarray, Am: np.ndarray, Bm: 
     st = RowStructure(M=M, n=np.asarray(A).shape[0], p=p, triangular=True)
     Theta = structured_parameters(st, U, K1, K2, None if theta_n is None else
                                   np.asarray(theta_n, float).reshape(M, p))
-    return dict(Theta=Theta, d=np.diag(D).copy(), L0=L0, U=U, K1=K1, K2=K2, Kp=Kp,
-                structure=st)
+    return StateTrackingParameters(Theta=Theta, d=np.diag(D).copy(), L0=L0, U=U, K1=K1, K2=K2,
+                                   Kp=Kp, structure=st)
 
 
 def state_tracking_adaptive_controller(
     Am: np.ndarray, Bm: np.ndarray, L0: np.ndarray, signs: Sequence[float], *,
     Q: np.ndarray | None = None, n_params: int = 4, inverse: bool = True,
-    initial: dict | None = None,
+    initial: StateTrackingParameters | None = None,
     theta_n0: Sequence[float] | np.ndarray | None = (1.0, 0.0, 1.0, 0.0),
     gamma_theta: float | Sequence = 1.0, theta_n_bounds: tuple | None = None,
     name: str = "state_tracking_controller",
@@ -298,9 +312,9 @@ def state_tracking_adaptive_controller(
         Lyapunov right-hand side (identity).
     n_params, inverse, theta_n0, theta_n_bounds
         As for :func:`mrac.ldu_adaptive_controller`.
-    initial : dict, optional
-        ``{"Theta": [...]}`` (e.g. :func:`state_tracking_parameters` of a nominal model);
-        default zero.
+    initial : StateTrackingParameters, optional
+        Initial estimates ``Theta`` (e.g. :func:`state_tracking_parameters` of a nominal
+        model); default zero.
     gamma_theta : float or per-row sequences
         Adaptation gains (0 freezes).
 
@@ -334,9 +348,9 @@ def state_tracking_adaptive_controller(
     law = StateTrackingLaw(st, (Bm @ L0).T @ P, sg, gains, _theta_box(st, theta_n_bounds))
     x0 = np.zeros(st.total)
     if initial is not None:
-        x0 = np.concatenate([np.asarray(t, float).ravel() for t in initial["Theta"]])
+        x0 = np.concatenate([np.asarray(t, float).ravel() for t in initial.Theta])
         if x0.size != st.total:
-            raise ValueError(f"initial['Theta'] must have {st.total} entries in all")
+            raise ValueError(f"initial.Theta must have {st.total} entries in all, got {x0.size}")
     if inverse and theta_n0 is not None:
         x0[st.theta_n_index()] = np.broadcast_to(np.asarray(theta_n0, float), (M, st.p)).ravel()
     sys = _make(law, x0, name)

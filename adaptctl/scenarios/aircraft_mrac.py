@@ -144,7 +144,7 @@ def _loop(design: str, width: float, dt: float | None, settings: dict[str, Any])
         raise ValueError(f"model_error must be in [0, 1), got {model_error}")
     nominal = control.ss(P.A, (1 - model_error) * np.asarray(P.B), P.C, P.D, dt=P.dt)
     # the signs of d*_i are the designer's knowledge: taken from the nominal model
-    signs = np.sign(ldu_parameters(nominal, None, xi)["d"])
+    signs = np.sign(ldu_parameters(nominal, xi).d)
     kw = {}
     if dt:
         kw = dict(d0=settings["d0"])
@@ -155,19 +155,19 @@ def _loop(design: str, width: float, dt: float | None, settings: dict[str, Any])
     nl = deadzone([1.0, 1.0], [1.0, 1.0], [width] * 2, [-width] * 2, dt=dt or 0)
     g, gi = settings["gamma"], settings["gamma_inverse"]
     if design == "fixed_nominal":
-        par = ldu_parameters(nominal, None, xi)
-        ctrl = nominal_controller(par["K1"], par["K2"], dt=dt)
+        par = ldu_parameters(nominal, xi)
+        ctrl = nominal_controller(par.K1, par.K2, dt=dt)
         inv = None
     elif design == "no_inverse":
-        par = ldu_parameters(nominal, None, xi)
+        par = ldu_parameters(nominal, xi)
         ctrl = ldu_adaptive_controller(xi, P.nstates, signs, inverse=False, initial=par,
                                        gamma_theta=g, gamma_L=g, gamma_d=g, filters=filters,
                                        name="no_inverse_controller", **kw)
         inv = None
     else:
-        par = ldu_parameters(nominal, np.array([[1.0, 0.0, 1.0, 0.0]] * 2), xi)
+        par = ldu_parameters(nominal, xi, theta_n=np.array([[1.0, 0.0, 1.0, 0.0]] * 2))
         gains = [np.concatenate([np.full(4, gi), np.full(q - 4, g)])
-                 for q in par["structure"].sizes]
+                 for q in par.structure.sizes]
         ctrl = ldu_adaptive_controller(xi, P.nstates, signs, initial=par, gamma_theta=gains,
                                        gamma_L=g, gamma_d=g, theta_n_bounds=THETA_N_BOUNDS,
                                        filters=filters, name="ldu_controller", **kw)

@@ -89,8 +89,8 @@ def reference_model(settings: dict[str, Any] | None = None) -> dict[str, Any]:
     Bm = Bn @ K2n
     cert = lyapunov_certificate(Am, np.eye(5))
     return dict(plant=P, A=A, B=B, C=C, Am=Am, Bm=Bm, certificate=cert,
-                nominal=state_tracking_parameters(A, Bn, Am, Bm,
-                                                  np.array([[1.0, 0.0, 1.0, 0.0]] * 2)),
+                nominal=state_tracking_parameters(
+                    A, Bn, Am, Bm, theta_n=np.array([[1.0, 0.0, 1.0, 0.0]] * 2)),
                 nominal0=state_tracking_parameters(A, Bn, Am, Bm))
 
 
@@ -101,20 +101,20 @@ def _loop(design: str, width: float, settings: dict[str, Any]):
     rm = reference_model(settings)
     P, Am, Bm, C = rm["plant"], rm["Am"], rm["Bm"], rm["C"]
     nom, nom0 = rm["nominal"], rm["nominal0"]
-    signs = np.sign(nom["d"])
+    signs = np.sign(nom.d)
     nl = deadzone([1.0, 1.0], [1.0, 1.0], [width] * 2, [-width] * 2)
     g, gi = settings["gamma"], settings["gamma_inverse"]
     if design == "fixed_nominal":
-        ctrl, inv = nominal_controller(nom["K1"], nom["K2"]), None
+        ctrl, inv = nominal_controller(nom.K1, nom.K2), None
     elif design == "no_inverse":
-        ctrl = state_tracking_adaptive_controller(Am, Bm, nom0["L0"], signs, inverse=False,
+        ctrl = state_tracking_adaptive_controller(Am, Bm, nom0.L0, signs, inverse=False,
                                                   initial=nom0, gamma_theta=g,
                                                   name="no_inverse_controller")
         inv = None
     else:
         gains = [np.concatenate([np.full(4, gi), np.full(q - 4, g)])
-                 for q in nom["structure"].sizes]
-        ctrl = state_tracking_adaptive_controller(Am, Bm, nom["L0"], signs, initial=nom,
+                 for q in nom.structure.sizes]
+        ctrl = state_tracking_adaptive_controller(Am, Bm, nom.L0, signs, initial=nom,
                                                   gamma_theta=gains,
                                                   theta_n_bounds=THETA_N_BOUNDS)
         inv = adaptive_deadzone_inverse(2)

@@ -11,6 +11,8 @@ simulations on random square minimum-phase plants pin the error-model identities
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import control
 import numpy as np
 import pytest
@@ -366,17 +368,17 @@ def _design(P, xi, estimator, th, gammas, initial, theta_n0, discrete):
     M = P.ninputs
     frozen = dict(gamma_theta=0.0)
     if estimator == "ldu":
-        true = ldu_parameters(P, th, xi)
-        extra = dict(d0=2 * np.abs(true["d"])) if discrete else {}
-        signs = np.sign(true["d"])
+        true = ldu_parameters(P, xi, theta_n=th)
+        extra = dict(d0=2 * np.abs(true.d)) if discrete else {}
+        signs = np.sign(true.d)
 
         def ctrl(init):
             return ldu_adaptive_controller(
                 xi, P.nstates, signs, inverse=th is not None, initial=init, theta_n0=theta_n0,
                 gamma_L=0.0, gamma_d=0.0, **frozen, **extra)
     else:
-        true = sdu_parameters(P, th, xi, gammas)
-        signs = np.sign(np.diag(true["Ds"]))
+        true = sdu_parameters(P, xi, theta_n=th, gammas=gammas)
+        signs = np.sign(np.diag(true.Ds))
 
         def ctrl(init):
             return sdu_adaptive_controller(
@@ -426,16 +428,14 @@ def test_error_model_identities_along_trajectories(M, seed, estimator, inverse, 
 
     # (b) wrong frozen estimates, d_N = 0 (dead-zone without break points)
     def perturbed(tr):
-        est = dict(Theta=[t + 0.05 * rng.standard_normal(t.size) for t in tr["Theta"]])
+        Theta = [t + 0.05 * rng.standard_normal(t.size) for t in tr.Theta]
         if inverse:
-            for t in est["Theta"]:
+            for t in Theta:
                 t[:P_INV] = [1.0, 0.03, 1.0, -0.04]
         if estimator == "ldu":
-            est.update(d=tr["d"] * 1.2, thetaL=[t + 0.3 for t in tr["thetaL"]])
-        else:
-            S = 0.1 * rng.standard_normal((M, M))
-            est.update(P=tr["P"] + S + S.T)
-        return est
+            return replace(tr, Theta=Theta, d=tr.d * 1.2, thetaL=[t + 0.3 for t in tr.thetaL])
+        S = 0.1 * rng.standard_normal((M, M))
+        return replace(tr, Theta=Theta, P=tr.P + S + S.T)
 
     if inverse:
         th0 = np.column_stack([mr, 0 * mr, ml, 0 * ml])
@@ -449,8 +449,8 @@ def test_error_model_identities_along_trajectories(M, seed, estimator, inverse, 
     e = _loop_signal(loop, resp, "e")
     eps = _loop_signal(loop, resp, "eps")
     law = ctrl.law
-    rows = np.repeat(np.arange(M), [t.size for t in true["Theta"]])
-    thstar = np.concatenate(true["Theta"])
+    rows = np.repeat(np.arange(M), [t.size for t in true.Theta])
+    thstar = np.concatenate(true.Theta)
     pred = np.zeros_like(eps)
     u = np.zeros(ctrl.ninputs)
     ie = _named(list(ctrl.input_labels), "e")
@@ -460,14 +460,14 @@ def test_error_model_identities_along_trajectories(M, seed, estimator, inverse, 
         tz = np.bincount(rows, (sig["theta"] - thstar) * sig["zeta"], minlength=M)
         np.testing.assert_allclose(sig["chi"], 0.0, atol=1e-9 * (1 + np.abs(sig["zeta"]).max()))
         if estimator == "ldu":
-            pred[:, k] = true["d"] * tz
+            pred[:, k] = true.d * tz
             j = 0
             for i in range(1, M):
-                tl = sig["thetaL"][j:j + i] - true["thetaL"][i]
+                tl = sig["thetaL"][j:j + i] - true.thetaL[i]
                 pred[i, k] += tl @ sig["etabar"][j:j + i]
                 j += i
         else:
-            pred[:, k] = (sig["P"] - true["P"]) @ sig["ebar"] + np.diag(true["Ds"]) * tz
+            pred[:, k] = (sig["P"] - true.P) @ sig["ebar"] + np.diag(true.Ds) * tz
     assert np.abs(e).max() > 1e-3 * scale              # a non-trivial tracking error ...
     assert np.abs(eps).max() > 1e-4 * scale
     np.testing.assert_allclose(eps, pred, rtol=1e-7,   # ... predicted by the error model

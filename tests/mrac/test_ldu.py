@@ -3,6 +3,8 @@
 Tao & Burkholder (2011), eqs. (63)-(93), on the 747 lateral model with y = [psi, phi].
 """
 
+from dataclasses import replace
+
 import control
 import numpy as np
 import pytest
@@ -40,16 +42,16 @@ def _reference(T, scale=0.025):
 def test_true_parameters_match_the_plant(setup):
     P, xi = setup
     th = np.array([[MR[i], MR[i] * 0.03, ML[i], -ML[i] * 0.02] for i in range(2)])
-    par = ldu_parameters(P, th, xi)
-    L, D, U = par["L"], par["D"], par["U"]
+    par = ldu_parameters(P, xi, theta_n=th)
+    L, D, U = par.L, par.D, par.U
     np.testing.assert_allclose(L @ D @ U, xi.Kp, atol=1e-14)
     # Theta_1* = [theta_N1, -U12 theta_N2, -U12, (U K1^T)_1, (U K2)_1]
-    np.testing.assert_allclose(par["Theta"][0][:4], th[0])
-    np.testing.assert_allclose(par["Theta"][0][4:8], -U[0, 1] * th[1])
-    assert par["Theta"][0][8] == pytest.approx(-U[0, 1])
-    np.testing.assert_allclose(par["Theta"][1][4:9], (U @ par["K1"].T)[1])
-    np.testing.assert_allclose(par["Theta"][1][9:], (U @ par["K2"])[1])
-    np.testing.assert_allclose(par["thetaL"][1], (np.linalg.inv(L) - np.eye(2))[1, :1])
+    np.testing.assert_allclose(par.Theta[0][:4], th[0])
+    np.testing.assert_allclose(par.Theta[0][4:8], -U[0, 1] * th[1])
+    assert par.Theta[0][8] == pytest.approx(-U[0, 1])
+    np.testing.assert_allclose(par.Theta[1][4:9], (U @ par.K1.T)[1])
+    np.testing.assert_allclose(par.Theta[1][9:], (U @ par.K2)[1])
+    np.testing.assert_allclose(par.thetaL[1], (np.linalg.inv(L) - np.eye(2))[1, :1])
 
 
 def test_frozen_true_parameters_give_zero_estimation_error(setup):
@@ -57,8 +59,8 @@ def test_frozen_true_parameters_give_zero_estimation_error(setup):
     P, xi = setup
     br, bl = np.array([0.03, 0.05]), np.array([-0.02, -0.04])
     th = np.array([[MR[i], MR[i] * br[i], ML[i], ML[i] * bl[i]] for i in range(2)])
-    true = ldu_parameters(P, th, xi)
-    ctrl = ldu_adaptive_controller(xi, 5, np.sign(true["d"]), initial=true, theta_n0=th,
+    true = ldu_parameters(P, xi, theta_n=th)
+    ctrl = ldu_adaptive_controller(xi, 5, np.sign(true.d), initial=true, theta_n0=th,
                                    gamma_theta=0, gamma_L=0, gamma_d=0)
     loop = closed_loop(P, ctrl, xi.reference_model(), nonlinearity=deadzone(MR, ML, br, bl),
                        inverse=adaptive_deadzone_inverse(2))
@@ -74,13 +76,13 @@ def test_error_model_identity_with_wrong_frozen_estimates(setup):
     """eps_i = theta~_L,i^T etabar_i + d*_i Theta~_i^T zeta_i (chi = 0 when frozen, d_N = 0)."""
     P, xi = setup
     th = np.array([[MR[i], 0.0, ML[i], 0.0] for i in range(2)])   # d_N = 0 for b* = 0
-    true = ldu_parameters(P, th, xi)
+    true = ldu_parameters(P, xi, theta_n=th)
     rng = np.random.default_rng(1)
-    est = dict(Theta=[t + 0.1 * rng.standard_normal(t.size) for t in true["Theta"]],
-               d=true["d"] * 1.2, thetaL=[t + 0.3 for t in true["thetaL"]])
-    for t in est["Theta"]:
+    est = replace(true, Theta=[t + 0.1 * rng.standard_normal(t.size) for t in true.Theta],
+                  d=true.d * 1.2, thetaL=[t + 0.3 for t in true.thetaL])
+    for t in est.Theta:
         t[:4] = [1.0, 0.03, 1.0, -0.04]
-    ctrl = ldu_adaptive_controller(xi, 5, np.sign(true["d"]), initial=est, theta_n0=None,
+    ctrl = ldu_adaptive_controller(xi, 5, np.sign(true.d), initial=est, theta_n0=None,
                                    gamma_theta=0, gamma_L=0, gamma_d=0)
     loop = closed_loop(P, ctrl, xi.reference_model(), nonlinearity=deadzone(MR, ML, 0, 0),
                        inverse=adaptive_deadzone_inverse(2))
@@ -90,14 +92,14 @@ def test_error_model_identity_with_wrong_frozen_estimates(setup):
     e = _signal(loop, resp, "e")
     eps = _signal(loop, resp, "eps")
     law = ctrl.law
-    thstar = np.concatenate(true["Theta"])
+    thstar = np.concatenate(true.Theta)
     pred = np.zeros_like(eps)
     for k in range(T.size):
         x = xc[:, k]
         zeta = x[law.zeta_idx]
         etabar = (law.Ge @ x[law.fil] + law.Te @ e[:, k])[law.etabar_rows]
-        pred[:, k] = true["d"] * (law.Seg @ ((x[:law.n_theta] - thstar) * zeta))
-        pred[1, k] += (x[law.n_theta + 2] - true["thetaL"][1][0]) * etabar[0]
+        pred[:, k] = true.d * (law.Seg @ ((x[:law.n_theta] - thstar) * zeta))
+        pred[1, k] += (x[law.n_theta + 2] - true.thetaL[1][0]) * etabar[0]
     assert np.abs(eps).max() > 1e-2                    # a non-trivial error ...
     np.testing.assert_allclose(eps, pred, atol=1e-9)   # ... predicted exactly by the model
 
@@ -106,14 +108,13 @@ def test_lyapunov_function_non_increasing(setup):
     """Adaptation on, d_N = 0 (b* = 0; the default box keeps b^ on its side): V' <= 0."""
     P, xi = setup
     th = np.array([[MR[i], 0.0, ML[i], 0.0] for i in range(2)])
-    true = ldu_parameters(P, th, xi)
-    init = ldu_parameters(P, np.array([[1.0, 0.02, 1.0, -0.02]] * 2), xi)
+    true = ldu_parameters(P, xi, theta_n=th)
+    init = ldu_parameters(P, xi, theta_n=np.array([[1.0, 0.02, 1.0, -0.02]] * 2))
     rng = np.random.default_rng(0)
-    init["Theta"] = [t * (1 + 0.2 * rng.standard_normal(t.size)) for t in init["Theta"]]
-    init["Theta"][0][:4] = init["Theta"][1][:4] = [1.0, 0.02, 1.0, -0.02]
-    init["d"] = true["d"] * 1.3
-    init["thetaL"] = [t * 0.7 for t in true["thetaL"]]
-    ctrl = ldu_adaptive_controller(xi, 5, np.sign(true["d"]), initial=init, theta_n0=None,
+    init = replace(init, Theta=[t * (1 + 0.2 * rng.standard_normal(t.size)) for t in init.Theta],
+                   d=true.d * 1.3, thetaL=[t * 0.7 for t in true.thetaL])
+    init.Theta[0][:4] = init.Theta[1][:4] = [1.0, 0.02, 1.0, -0.02]
+    ctrl = ldu_adaptive_controller(xi, 5, np.sign(true.d), initial=init, theta_n0=None,
                                    gamma_theta=20.0, gamma_L=20.0, gamma_d=20.0)
     loop = closed_loop(P, ctrl, xi.reference_model(), nonlinearity=deadzone(MR, ML, 0, 0),
                        inverse=adaptive_deadzone_inverse(2))
@@ -131,20 +132,20 @@ def test_discrete_error_model_and_lyapunov(setup):
     Pd = aircraft_lateral(outputs=("psi", "phi"), dt=dt)
     xid = interactor(Pd)
     th = np.array([[MR[i], 0.0, ML[i], 0.0] for i in range(2)])
-    true = ldu_parameters(Pd, th, xid)
-    d0 = 2 * np.abs(true["d"])
+    true = ldu_parameters(Pd, xid, theta_n=th)
+    d0 = 2 * np.abs(true.d)
     T = np.arange(0, 300) * dt
     r = 0.1 * _reference(T)
     nl = deadzone(MR, ML, 0, 0, dt=dt)
-    frozen = ldu_adaptive_controller(xid, 5, np.sign(true["d"]), initial=true, theta_n0=None,
+    frozen = ldu_adaptive_controller(xid, 5, np.sign(true.d), initial=true, theta_n0=None,
                                      gamma_theta=0, gamma_L=0, gamma_d=0, d0=d0)
     loop = closed_loop(Pd, frozen, xid.reference_model(), nonlinearity=nl,
                        inverse=adaptive_deadzone_inverse(2, dt=dt))
     resp = simulate_loop(loop, T, r)
     assert np.abs(_signal(loop, resp, "eps")).max() < 1e-12
-    init = ldu_parameters(Pd, np.array([[1.0, 0.01, 1.0, -0.01]] * 2), xid)
-    init["d"] = true["d"] * 1.5
-    ctrl = ldu_adaptive_controller(xid, 5, np.sign(true["d"]), initial=init, theta_n0=None,
+    init = ldu_parameters(Pd, xid, theta_n=np.array([[1.0, 0.01, 1.0, -0.01]] * 2))
+    init = replace(init, d=true.d * 1.5)
+    ctrl = ldu_adaptive_controller(xid, 5, np.sign(true.d), initial=init, theta_n0=None,
                                    gamma_theta=[1.0 / d0[0], 1.0 / d0[1]], gamma_L=1.0,
                                    gamma_d=1.0, d0=d0)
     loop = closed_loop(Pd, ctrl, xid.reference_model(), nonlinearity=nl,
@@ -157,15 +158,15 @@ def test_discrete_error_model_and_lyapunov(setup):
 
 def test_no_inverse_controller_is_basic_design_b(setup):
     P, xi = setup
-    nom = ldu_parameters(P, None, xi)
-    ctrl = ldu_adaptive_controller(xi, 5, np.sign(nom["d"]), inverse=False, initial=nom)
+    nom = ldu_parameters(P, xi)
+    ctrl = ldu_adaptive_controller(xi, 5, np.sign(nom.d), inverse=False, initial=nom)
     assert "omegaN[0]" not in ctrl.input_labels and "thetaN[0]" not in ctrl.output_labels
     # at the true (nominal) parameters u_d = K1^T x + K2 r
     x = np.arange(5.0) / 10
     r = np.array([0.3, -0.2])
     u = np.concatenate([np.zeros(2), x, r])
     ud = ctrl.output(0, ctrl.x0, u)[:2]
-    np.testing.assert_allclose(ud, nom["K1"].T @ x + nom["K2"] @ r, atol=1e-12)
+    np.testing.assert_allclose(ud, nom.K1.T @ x + nom.K2 @ r, atol=1e-12)
 
 
 def test_bad_inputs(setup):

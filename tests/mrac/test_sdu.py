@@ -1,5 +1,7 @@
 """SDU-based design (Tao & Burkholder (2011), eq. (94)): error model and Lyapunov function."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -33,18 +35,18 @@ def _ref(T, scale=0.025):
 
 def test_sdu_parameters(setup):
     P, xi = setup
-    par = sdu_parameters(P, None, xi, GAMMAS)
-    np.testing.assert_allclose(par["S"], par["S"].T, atol=1e-14)
-    assert np.all(np.linalg.eigvalsh(par["S"]) > 0)
-    np.testing.assert_allclose(par["S"] @ par["Ds"] @ par["Us"], xi.Kp, atol=1e-14)
+    par = sdu_parameters(P, xi, gammas=GAMMAS)
+    np.testing.assert_allclose(par.S, par.S.T, atol=1e-14)
+    assert np.all(np.linalg.eigvalsh(par.S) > 0)
+    np.testing.assert_allclose(par.S @ par.Ds @ par.Us, xi.Kp, atol=1e-14)
 
 
 def test_frozen_true_and_error_identity(setup):
     P, xi = setup
     b = (0.03, 0.05)
     th = np.array([[MR[i], MR[i] * b[i], ML[i], -ML[i] * b[i]] for i in range(2)])
-    true = sdu_parameters(P, th, xi, GAMMAS)
-    signs = np.sign(np.diag(true["Ds"]))
+    true = sdu_parameters(P, xi, theta_n=th, gammas=GAMMAS)
+    signs = np.sign(np.diag(true.Ds))
     T = np.linspace(0, 6, 121)
     ctrl = sdu_adaptive_controller(xi, 5, signs, gammas=GAMMAS, initial=true, theta_n0=None,
                                    gamma_theta=0, gamma_P=0)
@@ -53,11 +55,11 @@ def test_frozen_true_and_error_identity(setup):
     assert np.abs(eps).max() < 1e-9
     # wrong frozen estimates, d_N = 0 (b* = 0): eps = P~ ebar + D_s Theta~^T zeta
     th0 = np.array([[MR[i], 0.0, ML[i], 0.0] for i in range(2)])
-    true0 = sdu_parameters(P, th0, xi, GAMMAS)
+    true0 = sdu_parameters(P, xi, theta_n=th0, gammas=GAMMAS)
     rng = np.random.default_rng(3)
-    est = dict(Theta=[t + 0.1 * rng.standard_normal(t.size) for t in true0["Theta"]],
-               P=true0["P"] + np.array([[0.5, 0.2], [0.2, -0.3]]))
-    for t in est["Theta"]:
+    est = replace(true0, Theta=[t + 0.1 * rng.standard_normal(t.size) for t in true0.Theta],
+                  P=true0.P + np.array([[0.5, 0.2], [0.2, -0.3]]))
+    for t in est.Theta:
         t[:4] = [1.0, 0.03, 1.0, -0.04]
     ctrl = sdu_adaptive_controller(xi, 5, signs, gammas=GAMMAS, initial=est, theta_n0=None,
                                    gamma_theta=0, gamma_P=0)
@@ -69,8 +71,8 @@ def test_frozen_true_and_error_identity(setup):
     for k in range(T.size):
         x = xc[:, k]
         ebar = (law.Ge @ x[law.fil] + law.Te @ e[:, k])[law.ebar_rows]
-        tt = x[:law.n_theta] - np.concatenate(true0["Theta"])
-        pred[:, k] = (est["P"] - true0["P"]) @ ebar + law.Ds * (law.Seg @ (tt * x[law.zeta_idx]))
+        tt = x[:law.n_theta] - np.concatenate(true0.Theta)
+        pred[:, k] = (est.P - true0.P) @ ebar + law.Ds * (law.Seg @ (tt * x[law.zeta_idx]))
     assert np.abs(eps).max() > 1e-3
     np.testing.assert_allclose(eps, pred, atol=1e-9)
 
@@ -78,14 +80,15 @@ def test_frozen_true_and_error_identity(setup):
 def test_lyapunov_non_increasing(setup):
     P, xi = setup
     th = np.array([[MR[i], 0.0, ML[i], 0.0] for i in range(2)])
-    true = sdu_parameters(P, th, xi, GAMMAS)
-    init = sdu_parameters(P, np.array([[1.0, 0.02, 1.0, -0.02]] * 2), xi, GAMMAS)
+    true = sdu_parameters(P, xi, theta_n=th, gammas=GAMMAS)
+    init = sdu_parameters(P, xi, theta_n=np.array([[1.0, 0.02, 1.0, -0.02]] * 2),
+                          gammas=GAMMAS)
     rng = np.random.default_rng(0)
-    init["Theta"] = [t * (1 + 0.2 * rng.standard_normal(t.size)) for t in init["Theta"]]
-    for t in init["Theta"]:
+    init = replace(init, Theta=[t * (1 + 0.2 * rng.standard_normal(t.size)) for t in init.Theta],
+                   P=0.7 * true.P)
+    for t in init.Theta:
         t[:4] = [1.0, 0.02, 1.0, -0.02]
-    init["P"] = 0.7 * true["P"]
-    ctrl = sdu_adaptive_controller(xi, 5, np.sign(np.diag(true["Ds"])), gammas=GAMMAS,
+    ctrl = sdu_adaptive_controller(xi, 5, np.sign(np.diag(true.Ds)), gammas=GAMMAS,
                                    initial=init, theta_n0=None, gamma_theta=20.0, gamma_P=20.0)
     T = np.linspace(0, 10, 401)
     loop, resp, xc = _sim(P, xi, ctrl, (0.0, 0.0), T, _ref(T, 0.05))
@@ -103,6 +106,6 @@ def test_bad_inputs(setup):
     with pytest.raises(ValueError, match="continuous time"):
         sdu_adaptive_controller(interactor(aircraft_lateral(dt=0.5)), 5, [1, 1])
     with pytest.raises(ValueError, match="symmetric"):
-        sdu_adaptive_controller(xi, 5, [-1, 1], initial=dict(
-            Theta=sdu_parameters(P, np.ones((2, 4)), xi)["Theta"], P=[[1, 2], [0, 1]]),
+        sdu_adaptive_controller(xi, 5, [-1, 1], initial=replace(
+            sdu_parameters(P, xi, theta_n=np.ones((2, 4))), P=np.array([[1, 2], [0, 1]])),
             theta_n0=None, theta_n_bounds=(-10, 10))

@@ -1,5 +1,7 @@
 """State-tracking designs (Tao & Burkholder (2011), eqs. (95)-(118)) on the 747."""
 
+from dataclasses import replace
+
 import control
 import numpy as np
 import pytest
@@ -54,8 +56,8 @@ def test_frozen_true_parameters_track_exactly(model):
     P, A, B, C, Am, Bm = model
     b = (0.03, 0.05)
     th = np.array([[MR[i], MR[i] * b[i], ML[i], -ML[i] * b[i]] for i in range(2)])
-    par = state_tracking_parameters(A, B, Am, Bm, th)
-    ctrl = state_tracking_adaptive_controller(Am, Bm, par["L0"], np.sign(par["d"]),
+    par = state_tracking_parameters(A, B, Am, Bm, theta_n=th)
+    ctrl = state_tracking_adaptive_controller(Am, Bm, par.L0, np.sign(par.d),
                                               initial=par, theta_n0=None, gamma_theta=0)
     loop = _loop(model, ctrl, b)
     T = np.linspace(0, 10, 201)
@@ -74,15 +76,16 @@ def test_error_equation_and_lyapunov_derivative_pointwise(model, design):
     th = np.array([[MR[i], 0.0, ML[i], 0.0] for i in range(2)])
     rng = np.random.default_rng(2)
     if design == "unknown":
-        par = state_tracking_parameters(A, B, Am, Bm, th)
-        init = dict(Theta=[t * (1 + 0.2 * rng.standard_normal(t.size)) for t in par["Theta"]])
-        for t in init["Theta"]:
+        par = state_tracking_parameters(A, B, Am, Bm, theta_n=th)
+        init = replace(par, Theta=[t * (1 + 0.2 * rng.standard_normal(t.size))
+                                   for t in par.Theta])
+        for t in init.Theta:
             t[:4] = [1.0, 0.0, 1.0, 0.0]
         ctrl = state_tracking_adaptive_controller(
-            Am, Bm, par["L0"], np.sign(par["d"]), initial=init, theta_n0=None, gamma_theta=3.0,
+            Am, Bm, par.L0, np.sign(par.d), initial=init, theta_n0=None, gamma_theta=3.0,
             theta_n_bounds=([0.05, 0.0, 0.05, 0.0], [10.0, 0.0, 10.0, 0.0]))
-        true, weights = par["Theta"], np.abs(par["d"])
-        G = Bm @ par["L0"] @ np.diag(par["d"])
+        true, weights = par.Theta, np.abs(par.d)
+        G = Bm @ par.L0 @ np.diag(par.d)
     else:
         ctrl = state_tracking_known_controller(A, B, Am, Bm, gamma=3.0,
                                                theta_n0=[1.0, 0.02, 1.0, -0.02])
@@ -122,20 +125,20 @@ def test_lyapunov_function_non_increasing_along_trajectory(model):
     """Adaptation on, d_N = 0 (b* = 0, break-point estimates held at 0 by the box)."""
     P, A, B, C, Am, Bm = model
     th = np.array([[MR[i], 0.0, ML[i], 0.0] for i in range(2)])
-    par = state_tracking_parameters(A, B, Am, Bm, th)
+    par = state_tracking_parameters(A, B, Am, Bm, theta_n=th)
     rng = np.random.default_rng(0)
-    init = dict(Theta=[t * (1 + 0.2 * rng.standard_normal(t.size)) for t in par["Theta"]])
-    for t in init["Theta"]:
+    init = replace(par, Theta=[t * (1 + 0.2 * rng.standard_normal(t.size)) for t in par.Theta])
+    for t in init.Theta:
         t[:4] = [1.0, 0.0, 1.0, 0.0]
     ctrl = state_tracking_adaptive_controller(
-        Am, Bm, par["L0"], np.sign(par["d"]), initial=init, theta_n0=None, gamma_theta=3.0,
+        Am, Bm, par.L0, np.sign(par.d), initial=init, theta_n0=None, gamma_theta=3.0,
         theta_n_bounds=([0.05, 0.0, 0.05, 0.0], [10.0, 0.0, 10.0, 0.0]))
     loop = _loop(model, ctrl)
     T = np.linspace(0, 3, 61)
     resp = simulate_loop(loop, T, _reference(T), rtol=1e-9, atol=1e-11)
     ex = resp.outputs[[loop.output_labels.index(f"ex[{j}]") for j in range(5)]]
-    V = ctrl.law.lyapunov(ex, _ctrl_states(loop, ctrl, resp.states), ctrl.P, par["Theta"],
-                          np.abs(par["d"]))
+    V = ctrl.law.lyapunov(ex, _ctrl_states(loop, ctrl, resp.states), ctrl.P, par.Theta,
+                          np.abs(par.d))
     assert V[0] - V[-1] > 1e-4 * V[0]
     assert np.diff(V).max() <= 1e-8 * V[0]     # tolerance: integration error
 
