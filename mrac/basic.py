@@ -85,7 +85,7 @@ def adaptive_state_feedback(interactor_matrix: Interactor, n_states: int, signs:
 def known_plant_inverse_controller(
     interactor_matrix: Interactor, K1: np.ndarray, K2: np.ndarray, *, n_params: int = 4,
     theta_n0: Sequence[float] | np.ndarray = (1.0, 0.0, 1.0, 0.0), gamma: float = 1.0,
-    theta_n_bounds: tuple | None = None, filter: Sequence[float] | None = None,
+    theta_n_bounds: tuple | None = None, common_filter: Sequence[float] | None = None,
     name: str = "known_plant_inverse_controller",
 ) -> control.NonlinearIOSystem:
     """Basic design (c): known ``(A, B, C)``, fixed ``K_1*, K_2*``, adaptive inverse (eq. (60)).
@@ -103,7 +103,7 @@ def known_plant_inverse_controller(
         Adaptation gain of the ``theta_Ni``.
     theta_n_bounds : (lower, upper), optional
         Projection box of each ``theta_Ni`` (dead-zone default as in the LDU design).
-    filter : polynomial, optional
+    common_filter : polynomial, optional
         Common filter ``f`` (degree >= the largest row degree of ``xi_m``).
 
     Returns
@@ -135,9 +135,8 @@ def known_plant_inverse_controller(
     gains = [np.concatenate([np.full(st.p, float(gamma)), np.zeros(q - st.p)])
              for q in st.sizes]
     law = OutputTrackingLaw(
-        st, np.asarray(xi.coeffs, float), list(xi.degrees),
-        [xi.diagonal_polynomial(i) for i in range(M)], estimator="sdu", signs=np.ones(M),
-        dt=xi.dt if xi.dt else None, filters=None if filter is None else [filter],
+        xi, st, estimator="sdu", signs=np.ones(M),
+        filters=None if common_filter is None else [common_filter],
         gamma_theta=gains, gamma_L=0.0, gamma_d=0.0, gamma_P=0.0,
         theta_bounds=_theta_box(st, theta_n_bounds), d_bounds=ParameterBox.unbounded(M),
         Ds=np.ones(M),

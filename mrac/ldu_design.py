@@ -215,7 +215,6 @@ def ldu_adaptive_controller(
         raise ValueError(f"n_states must be a non-negative integer, got {n_states}")
     p = int(n_params) if inverse else 0
     st = RowStructure(M=M, n=int(n_states), p=p, triangular=True)
-    dt = xi.dt if xi.dt else None
     tbox = _theta_box(st, theta_n_bounds)
     if d_bounds is None:
         lo = np.where(sg > 0, 1e-6, -np.inf)
@@ -224,12 +223,10 @@ def ldu_adaptive_controller(
     else:
         dbox = ParameterBox(d_bounds[0], d_bounds[1], M)
     law = OutputTrackingLaw(
-        st, np.asarray(xi.coeffs, float), list(xi.degrees),
-        [xi.diagonal_polynomial(i) for i in range(M)], estimator="ldu", signs=sg, dt=dt,
-        filters=filters, gamma_theta=gamma_theta, gamma_L=gamma_L, gamma_d=gamma_d,
-        gamma_P=0.0, theta_bounds=tbox, d_bounds=dbox, Ds=None,
+        xi, st, estimator="ldu", signs=sg, filters=filters, gamma_theta=gamma_theta,
+        gamma_L=gamma_L, gamma_d=gamma_d, gamma_P=0.0, theta_bounds=tbox, d_bounds=dbox, Ds=None,
     )
-    if dt:
+    if law.discrete:
         _check_discrete_gains(law, d0)
     x0 = _initial_state(law, initial, theta_n0, sg)
     tbox.check(x0[:law.n_theta], "initial Theta")

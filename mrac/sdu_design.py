@@ -72,7 +72,7 @@ def sdu_adaptive_controller(
     initial: SDUParameters | None = None,
     theta_n0: Sequence[float] | np.ndarray | None = (1.0, 0.0, 1.0, 0.0),
     gamma_theta: float | Sequence = 1.0, gamma_P: float = 1.0,
-    theta_n_bounds: tuple | None = None, filter: Sequence[float] | None = None,
+    theta_n_bounds: tuple | None = None, common_filter: Sequence[float] | None = None,
     name: str = "sdu_controller",
 ) -> control.NonlinearIOSystem:
     """SDU-based adaptive state-feedback output-tracking controller (eq. (94)).
@@ -92,7 +92,7 @@ def sdu_adaptive_controller(
         Initial estimates ``Theta`` and ``P`` (e.g. :func:`sdu_parameters` of a nominal model);
         default ``Theta = 0``, ``P = I``.
     gamma_theta, gamma_P : adaptation gains (0 freezes).
-    filter : polynomial, optional
+    common_filter : polynomial, optional
         Common ``f`` (default ``d_k (D + 1)^j`` of the row of largest degree).
 
     Returns
@@ -120,10 +120,9 @@ def sdu_adaptive_controller(
     Ds = sg * g
     st = RowStructure(M=M, n=int(n_states), p=int(n_params) if inverse else 0, triangular=True)
     law = OutputTrackingLaw(
-        st, np.asarray(xi.coeffs, float), list(xi.degrees),
-        [xi.diagonal_polynomial(i) for i in range(M)], estimator="sdu", signs=sg, dt=None,
-        filters=None if filter is None else [filter], gamma_theta=gamma_theta, gamma_L=0.0,
-        gamma_d=0.0, gamma_P=gamma_P, theta_bounds=_theta_box(st, theta_n_bounds),
+        xi, st, estimator="sdu", signs=sg,
+        filters=None if common_filter is None else [common_filter], gamma_theta=gamma_theta,
+        gamma_L=0.0, gamma_d=0.0, gamma_P=gamma_P, theta_bounds=_theta_box(st, theta_n_bounds),
         d_bounds=ParameterBox.unbounded(M), Ds=Ds,
     )
     x0 = np.zeros(law.nstates)

@@ -56,7 +56,7 @@ def simple_case_controller(
     theta3_0: np.ndarray | None = None,
     theta_n0: Sequence[float] | np.ndarray = (1.0, 0.0, 1.0, 0.0),
     gamma_theta: float | Sequence = 1.0, gamma_P: float = 1.0, gamma_d: float = 1.0,
-    theta_n_bounds: tuple | None = None, filter: Sequence[float] | None = None,
+    theta_n_bounds: tuple | None = None, common_filter: Sequence[float] | None = None,
     name: str = "simple_case_controller",
 ) -> control.NonlinearIOSystem:
     """Adaptive ``u_d = Theta_3 r`` with adaptive inverse for ``G = W_m K_p``.
@@ -75,7 +75,7 @@ def simple_case_controller(
     theta_n0, theta_n_bounds, n_params
         Adaptive inverse (as in :func:`mrac.ldu_adaptive_controller`).
     gamma_theta, gamma_P, gamma_d : adaptation gains.
-    filter : polynomial, optional
+    common_filter : polynomial, optional
         Filter ``f`` (common; default as in the SDU/LDU designs).
 
     Returns
@@ -101,18 +101,16 @@ def simple_case_controller(
         if np.any(g <= 0):
             raise ValueError(f"gammas must be positive, got {g.tolist()}")
         est, Ds, gP, gd = "sdu", sg * g, gamma_P, 0.0
-        filters = None if filter is None else [filter]
+        filters = None if common_filter is None else [common_filter]
     elif kind == "diagonal":
         est, Ds, gP, gd = "ldu", None, 0.0, gamma_d
-        filters = None if filter is None else [filter] * M
+        filters = None if common_filter is None else [common_filter] * M
     else:
         raise ValueError(f"kind must be 'SDs' or 'diagonal', got {kind!r}")
     dbox = ParameterBox(np.where(sg > 0, 1e-6, -np.inf), np.where(sg > 0, np.inf, -1e-6), M)
     law = OutputTrackingLaw(
-        st, np.asarray(xi.coeffs, float), list(xi.degrees),
-        [xi.diagonal_polynomial(i) for i in range(M)], estimator=est, signs=sg, dt=None,
-        filters=filters, gamma_theta=gamma_theta, gamma_L=0.0, gamma_d=gd, gamma_P=gP,
-        theta_bounds=_theta_box(st, theta_n_bounds), d_bounds=dbox, Ds=Ds,
+        xi, st, estimator=est, signs=sg, filters=filters, gamma_theta=gamma_theta, gamma_L=0.0,
+        gamma_d=gd, gamma_P=gP, theta_bounds=_theta_box(st, theta_n_bounds), d_bounds=dbox, Ds=Ds,
     )
     T3 = np.eye(M) if theta3_0 is None else np.asarray(theta3_0, dtype=float)
     if T3.shape != (M, M):

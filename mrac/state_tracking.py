@@ -31,9 +31,9 @@ import control
 import numpy as np
 
 from analysis.simulation import AdaptiveIOSystem
+from mrac._output_tracking_plan import checked_point, row_gains
 from mrac.decompositions import ldu
 from mrac.ldu_design import _theta_box, check_signs
-from mrac.output_tracking import _checked_point
 from mrac.parameters import StateTrackingParameters
 from mrac.structure import RowStructure, structured_parameters
 
@@ -158,7 +158,7 @@ class StateTrackingLaw:
 
     def updfcn(self, t, x, u, params=None):
         """``Theta_i' = -s_i Gamma_i ebar_i omega_i`` with box projection."""
-        x, u = _checked_point(x, u, self.nstates, self._nin)
+        x, u = checked_point(x, u, self.nstates, self._nin)
         theta = self._theta(x)
         if self.s.inverse:
             w = u[self._gidx] * self._wsign
@@ -177,7 +177,7 @@ class StateTrackingLaw:
 
     def outfcn(self, t, x, u, params=None):
         """Outputs ``ud``, ``thetaN`` (with an inverse), ``ebar``."""
-        x, u = _checked_point(x, u, self.nstates, self._nin)
+        x, u = checked_point(x, u, self.nstates, self._nin)
         theta = self._theta(x)
         ebar = np.dot(self.G, u[self._ex])
         if self.s.inverse:
@@ -335,8 +335,6 @@ def state_tracking_adaptive_controller(
     >>> c.input_labels[:3], c.nstates
     (['ex[0]', 'ex[1]', 'x[0]'], 21)
     """
-    from mrac.output_tracking import _gains
-
     Am, Bm, L0 = (np.asarray(m, dtype=float) for m in (Am, Bm, L0))
     n, M = Bm.shape
     sg = check_signs(signs, M)
@@ -344,7 +342,7 @@ def state_tracking_adaptive_controller(
         raise ValueError(f"L0 must be a {M}x{M} unit lower-triangular matrix, got {L0.tolist()}")
     P = _P_matrix(Am, Q)
     st = RowStructure(M=M, n=n, p=int(n_params) if inverse else 0, triangular=True)
-    gains = _gains(gamma_theta, st.sizes, "gamma_theta")
+    gains = row_gains(gamma_theta, st.sizes, "gamma_theta")
     law = StateTrackingLaw(st, (Bm @ L0).T @ P, sg, gains, _theta_box(st, theta_n_bounds))
     x0 = np.zeros(st.total)
     if initial is not None:

@@ -47,7 +47,7 @@ def test_basic_design_c_error_model_and_learning(plant):
     out = {}
     for name, gamma, th0 in (("frozen", 0.0, th), ("adapt", 300.0, [1.0, 0.0, 1.0, 0.0])):
         ctrl = known_plant_inverse_controller(xi, K1, K2, gamma=gamma, theta_n0=th0,
-                                              filter=[1, 10, 25])
+                                              common_filter=[1, 10, 25])
         loop = closed_loop(P, ctrl, xi.reference_model(), nonlinearity=deadzone(**dz),
                            inverse=adaptive_deadzone_inverse(2))
         resp = simulate_loop(loop, T, r, step=0.02)
@@ -80,7 +80,7 @@ def test_loop_signals_and_composition(plant):
 
 def test_engines_agree(plant):
     P, xi, K1, K2 = plant
-    ctrl = known_plant_inverse_controller(xi, K1, K2, gamma=300.0, filter=[1, 10, 25])
+    ctrl = known_plant_inverse_controller(xi, K1, K2, gamma=300.0, common_filter=[1, 10, 25])
     loop = closed_loop(P, ctrl, xi.reference_model(),
                        nonlinearity=deadzone([1.0] * 2, [1.0] * 2, [0.05] * 2, [-0.05] * 2),
                        inverse=adaptive_deadzone_inverse(2))

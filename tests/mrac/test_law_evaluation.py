@@ -208,7 +208,7 @@ def make_case(rng, xi, M, n, *, estimator, inverse, discrete=False, d_box=None) 
     gammas = rng.uniform(0.3, 2.0, M)
     gP = float(rng.uniform(0.2, 1.8))
     ctrl = sdu_adaptive_controller(xi, n, signs, gammas=gammas, n_params=P_INV, inverse=inverse,
-                                   gamma_theta=gT, gamma_P=gP, filter=f, **box)
+                                   gamma_theta=gT, gamma_P=gP, common_filter=f, **box)
     return Case(ctrl, estimator="sdu", xi=xi, filters=[f] * M, M=M, n=n, p=p, signs=signs,
                 gT=gT, gP=gP, Ds=signs * gammas, tlo=_theta_lo(sizes, p), thi=_theta_hi(sizes, p))
 

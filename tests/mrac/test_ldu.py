@@ -96,9 +96,9 @@ def test_error_model_identity_with_wrong_frozen_estimates(setup):
     pred = np.zeros_like(eps)
     for k in range(T.size):
         x = xc[:, k]
-        zeta = x[law.zeta_idx]
-        etabar = (law.Ge @ x[law.fil] + law.Te @ e[:, k])[law.etabar_rows]
-        pred[:, k] = true.d * (law.Seg @ ((x[:law.n_theta] - thstar) * zeta))
+        zeta = x[law.plan.zeta_idx]
+        etabar = (law.plan.Ge @ x[law.plan.fil] + law.plan.Te @ e[:, k])[law.plan.etabar_rows]
+        pred[:, k] = true.d * (law.plan.Seg @ ((x[:law.n_theta] - thstar) * zeta))
         pred[1, k] += (x[law.n_theta + 2] - true.thetaL[1][0]) * etabar[0]
     assert np.abs(eps).max() > 1e-2                    # a non-trivial error ...
     np.testing.assert_allclose(eps, pred, atol=1e-9)   # ... predicted exactly by the model

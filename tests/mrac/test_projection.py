@@ -70,7 +70,7 @@ def test_estimate_held_inside_bounds_under_disturbance():
     peak = {}
     for name, upper in (("free", np.inf), ("projected", 0.06)):
         ctrl = known_plant_inverse_controller(
-            xi, K1, K2, gamma=1000.0, filter=[1, 10, 25],
+            xi, K1, K2, gamma=1000.0, common_filter=[1, 10, 25],
             theta_n_bounds=([0.5, 0.0, 0.5, -0.3], [2.0, upper, 2.0, 0.0]))
         loop = closed_loop(P, ctrl, xi.reference_model(),
                            nonlinearity=deadzone([1.0] * 2, [1.0] * 2, [0.05] * 2, [-0.05] * 2),

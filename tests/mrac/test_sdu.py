@@ -66,13 +66,13 @@ def test_frozen_true_and_error_identity(setup):
     loop, resp, xc = _sim(P, xi, ctrl, (0.0, 0.0), T, _ref(T))
     eps = resp.outputs[[loop.output_labels.index(f"eps[{i}]") for i in range(2)]]
     e = resp.outputs[[loop.output_labels.index(f"e[{i}]") for i in range(2)]]
-    law = ctrl.law
+    plan = ctrl.law.plan
     pred = np.zeros_like(eps)
     for k in range(T.size):
         x = xc[:, k]
-        ebar = (law.Ge @ x[law.fil] + law.Te @ e[:, k])[law.ebar_rows]
-        tt = x[:law.n_theta] - np.concatenate(true0.Theta)
-        pred[:, k] = (est.P - true0.P) @ ebar + law.Ds * (law.Seg @ (tt * x[law.zeta_idx]))
+        ebar = (plan.Ge @ x[plan.fil] + plan.Te @ e[:, k])[plan.ebar_rows]
+        tt = x[:plan.n_theta] - np.concatenate(true0.Theta)
+        pred[:, k] = (est.P - true0.P) @ ebar + ctrl.law.Ds * (plan.Seg @ (tt * x[plan.zeta_idx]))
     assert np.abs(eps).max() > 1e-3
     np.testing.assert_allclose(eps, pred, atol=1e-9)
 

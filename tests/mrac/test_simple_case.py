@@ -19,7 +19,7 @@ def _run(xi, Kp, kind, signs, t_final=100.0, **kw):
     G = simple_case_plant(xi, Kp)
     # asymmetric unknown slopes, break points at 0 (d_N = 0 with the break-point estimates
     # held at 0 by the box): the theory then gives e -> 0
-    ctrl = simple_case_controller(xi, signs, kind=kind, filter=[1, 5],
+    ctrl = simple_case_controller(xi, signs, kind=kind, common_filter=[1, 5],
                                   theta_n_bounds=([0.1, 0.0, 0.1, 0.0], [5.0, 0.0, 5.0, 0.0]), **kw)
     loop = closed_loop(G, ctrl, xi.reference_model(),
                        nonlinearity=deadzone([1.2, 0.8], [0.9, 1.1], 0.0, 0.0),
