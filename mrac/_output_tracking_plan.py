@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from analysis import Interactor
+from analysis.signals import vector_names
 from mrac.filters import proper_filter_output
 from mrac.projection import ParameterBox
 from mrac.structure import RowStructure
@@ -92,11 +93,11 @@ class EvaluationPlan:
         self.nf = [f.size - 1 for f in self.f]
         # ---- state layout
         self.n_theta = structure.total
-        names: list[str] = [f"Theta[{k}]" for k in range(self.n_theta)]
+        names: list[str] = vector_names("Theta", self.n_theta)
         if estimator == "ldu":
-            names += [f"d[{i}]" for i in range(M)]
+            names += vector_names("d", M)
             self.nL = M * (M - 1) // 2
-            names += [f"thetaL[{k}]" for k in range(self.nL)]
+            names += vector_names("thetaL", self.nL)
         else:
             self.nL = 0
             names += [f"P[{i},{j}]" for i in range(M) for j in range(M)]

@@ -24,6 +24,7 @@ import control
 import numpy as np
 
 from analysis import Interactor
+from analysis.signals import vector_names
 
 __all__ = ["nominal_controller", "adaptive_state_feedback", "known_plant_inverse_controller"]
 
@@ -57,8 +58,8 @@ def nominal_controller(K1: np.ndarray, K2: np.ndarray, *, dt: float | None = Non
     n, M = K1.shape
     D = np.hstack([K1.T, K2])
     return control.ss([], [], [], D, dt=dt if dt else 0, name=name,
-                      inputs=[f"x[{j}]" for j in range(n)] + [f"r[{i}]" for i in range(M)],
-                      outputs=[f"ud[{i}]" for i in range(M)])
+                      inputs=vector_names("x", n) + vector_names("r", M),
+                      outputs=vector_names("ud", M))
 
 
 def adaptive_state_feedback(interactor_matrix: Interactor, n_states: int, signs: Sequence[float],

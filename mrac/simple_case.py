@@ -22,6 +22,7 @@ import control
 import numpy as np
 
 from analysis import Interactor
+from analysis.signals import vector_names
 from mrac.ldu_design import _theta_box, check_signs
 from mrac.output_tracking import OutputTrackingLaw, make_controller
 from mrac.projection import ParameterBox
@@ -47,7 +48,7 @@ def simple_case_plant(interactor_matrix: Interactor, Kp: np.ndarray,
     G = Wm * control.ss([], [], [], Kp, dt=Wm.dt)
     M = Kp.shape[0]
     return control.ss(G.A, G.B, G.C, G.D, dt=G.dt, name=name,
-                      inputs=[f"u[{i}]" for i in range(M)], outputs=[f"y[{i}]" for i in range(M)])
+                      inputs=vector_names("u", M), outputs=vector_names("y", M))
 
 
 def simple_case_controller(

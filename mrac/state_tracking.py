@@ -30,6 +30,7 @@ from collections.abc import Sequence
 import control
 import numpy as np
 
+from analysis.signals import vector_names
 from analysis.simulation import AdaptiveIOSystem
 from mrac._output_tracking_plan import checked_point, row_gains
 from mrac.decompositions import ldu
@@ -90,12 +91,12 @@ def state_reference_model(Am: np.ndarray, Bm: np.ndarray, C: np.ndarray | None =
     Bm = np.asarray(Bm, dtype=float)
     n, M = Bm.shape
     Cs = np.eye(n) if C is None else np.vstack([np.eye(n), np.asarray(C, dtype=float)])
-    outs = [f"x_m[{j}]" for j in range(n)]
+    outs = vector_names("x_m", n)
     if C is not None:
-        outs += [f"y_m[{i}]" for i in range(np.asarray(C).shape[0])]
+        outs += vector_names("y_m", np.asarray(C).shape[0])
     return control.ss(Am, Bm, Cs, np.zeros((Cs.shape[0], M)), name=name,
-                      inputs=[f"r[{i}]" for i in range(M)], outputs=outs,
-                      states=[f"x_m[{j}]" for j in range(n)])
+                      inputs=vector_names("r", M), outputs=outs,
+                      states=vector_names("x_m", n))
 
 
 class StateTrackingLaw:
@@ -118,7 +119,7 @@ class StateTrackingLaw:
         self.law_gain = self.signs[self.row_of] * self.gT_cat
         n, M, p = structure.n, structure.M, structure.p
         self.inputs, self.outputs = structure.controller_signals("ex", n, "ebar")
-        self.state_names = [f"Theta[{k}]" for k in range(self.n_theta)]
+        self.state_names = vector_names("Theta", self.n_theta)
         self._nin = len(self.inputs)
         self._ex = slice(0, n)
         self._x = slice(n, 2 * n)

@@ -35,6 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from analysis.signals import vector_names
+
 __all__ = ["RowStructure", "structured_parameters"]
 
 
@@ -208,12 +210,11 @@ class RowStructure:
         ``estimation_error[i]``.
         """
         n, M, p = self.n, self.M, self.p
-        inputs = ([f"{error}[{i}]" for i in range(n_error)] + [f"x[{j}]" for j in range(n)]
-                  + [f"r[{i}]" for i in range(M)])
-        outputs = [f"ud[{i}]" for i in range(M)]
+        inputs = vector_names(error, n_error) + vector_names("x", n) + vector_names("r", M)
+        outputs = vector_names("ud", M)
         if self.inverse:
-            inputs += [f"omegaN[{k}]" for k in range(M * p)] + [f"aN[{i}]" for i in range(M)]
-            outputs += [f"thetaN[{k}]" for k in range(M * p)]
+            inputs += vector_names("omegaN", M * p) + vector_names("aN", M)
+            outputs += vector_names("thetaN", M * p)
         outputs += [f"{estimation_error}[{i}]" for i in range(M)]
         return inputs, outputs
 
