@@ -30,10 +30,12 @@ from collections.abc import Sequence
 import control
 import numpy as np
 
+from analysis.signals import vector_names
 from analysis.simulation import AdaptiveIOSystem
+from mrac._output_tracking_plan import checked_point, row_gains
 from mrac.decompositions import ldu
 from mrac.ldu_design import _theta_box, check_signs
-from mrac.output_tracking import _checked_point
+from mrac.parameters import StateTrackingParameters
 from mrac.structure import RowStructure, structured_parameters
 
 __all__ = ["StateTrackingLaw", "state_tracking_known_controller",
@@ -89,12 +91,12 @@ def state_reference_model(Am: np.ndarray, Bm: np.ndarray, C: np.ndarray | None =
     Bm = np.asarray(Bm, dtype=float)
     n, M = Bm.shape
     Cs = np.eye(n) if C is None else np.vstack([np.eye(n), np.asarray(C, dtype=float)])
-    outs = [f"x_m[{j}]" for j in range(n)]
+    outs = vector_names("x_m", n)
     if C is not None:
-        outs += [f"y_m[{i}]" for i in range(np.asarray(C).shape[0])]
+        outs += vector_names("y_m", np.asarray(C).shape[0])
     return control.ss(Am, Bm, Cs, np.zeros((Cs.shape[0], M)), name=name,
-                      inputs=[f"r[{i}]" for i in range(M)], outputs=outs,
-                      states=[f"x_m[{j}]" for j in range(n)])
+                      inputs=vector_names("r", M), outputs=outs,
+                      states=vector_names("x_m", n))
 
 
 class StateTrackingLaw:
@@ -117,7 +119,7 @@ class StateTrackingLaw:
         self.law_gain = self.signs[self.row_of] * self.gT_cat
         n, M, p = structure.n, structure.M, structure.p
         self.inputs, self.outputs = structure.controller_signals("ex", n, "ebar")
-        self.state_names = [f"Theta[{k}]" for k in range(self.n_theta)]
+        self.state_names = vector_names("Theta", self.n_theta)
         self._nin = len(self.inputs)
         self._ex = slice(0, n)
         self._x = slice(n, 2 * n)
@@ -157,7 +159,7 @@ class StateTrackingLaw:
 
     def updfcn(self, t, x, u, params=None):
         """``Theta_i' = -s_i Gamma_i ebar_i omega_i`` with box projection."""
-        x, u = _checked_point(x, u, self.nstates, self._nin)
+        x, u = checked_point(x, u, self.nstates, self._nin)
         theta = self._theta(x)
         if self.s.inverse:
             w = u[self._gidx] * self._wsign
@@ -176,7 +178,7 @@ class StateTrackingLaw:
 
     def outfcn(self, t, x, u, params=None):
         """Outputs ``ud``, ``thetaN`` (with an inverse), ``ebar``."""
-        x, u = _checked_point(x, u, self.nstates, self._nin)
+        x, u = checked_point(x, u, self.nstates, self._nin)
         theta = self._theta(x)
         ebar = np.dot(self.G, u[self._ex])
         if self.s.inverse:
@@ -253,15 +255,28 @@ def state_tracking_known_controller(
     return sys
 
 
-def state_tracking_parameters(A: np.ndarray, B: np.ndarray, Am: np.ndarray, Bm: np.ndarray,
-                              theta_n: np.ndarray | None = None) -> dict:
+def state_tracking_parameters(A: np.ndarray, B: np.ndarray, Am: np.ndarray, Bm: np.ndarray, *,
+                              theta_n: np.ndarray | None = None) -> StateTrackingParameters:
     """True parameters of design (b): ``K_1*, K_2*``, ``K_p = K_2*^-1 = L_0 D* U``, ``Theta_i*``.
+
+    Parameters
+    ----------
+    A, B : ndarray
+        Plant matrices (or those of a nominal model).
+    Am, Bm : ndarray
+        Reference model (must be matchable: :func:`state_tracking_matching`).
+    theta_n : array_like (M, p), optional
+        Per-channel actuator parameters ``theta*_Ni``; omit for the design without inverse.
+
+    Returns
+    -------
+    StateTrackingParameters
 
     Examples
     --------
     >>> A = -np.eye(2); B = np.array([[1.0, 0.5], [0.0, 1.0]])
     >>> par = state_tracking_parameters(A, B, -2 * np.eye(2), B)
-    >>> par["L0"].tolist(), par["d"].tolist()
+    >>> par.L0.tolist(), par.d.tolist()
     ([[1.0, 0.0], [0.0, 1.0]], [1.0, 1.0])
     """
     K1, K2 = state_tracking_matching(A, B, Am, Bm)
@@ -272,14 +287,14 @@ def state_tracking_parameters(A: np.ndarray, B: np.ndarray, Am: np.ndarray, Bm: 
     st = RowStructure(M=M, n=np.asarray(A).shape[0], p=p, triangular=True)
     Theta = structured_parameters(st, U, K1, K2, None if theta_n is None else
                                   np.asarray(theta_n, float).reshape(M, p))
-    return dict(Theta=Theta, d=np.diag(D).copy(), L0=L0, U=U, K1=K1, K2=K2, Kp=Kp,
-                structure=st)
+    return StateTrackingParameters(Theta=Theta, d=np.diag(D).copy(), L0=L0, U=U, K1=K1, K2=K2,
+                                   Kp=Kp, structure=st)
 
 
 def state_tracking_adaptive_controller(
     Am: np.ndarray, Bm: np.ndarray, L0: np.ndarray, signs: Sequence[float], *,
     Q: np.ndarray | None = None, n_params: int = 4, inverse: bool = True,
-    initial: dict | None = None,
+    initial: StateTrackingParameters | None = None,
     theta_n0: Sequence[float] | np.ndarray | None = (1.0, 0.0, 1.0, 0.0),
     gamma_theta: float | Sequence = 1.0, theta_n_bounds: tuple | None = None,
     name: str = "state_tracking_controller",
@@ -298,9 +313,9 @@ def state_tracking_adaptive_controller(
         Lyapunov right-hand side (identity).
     n_params, inverse, theta_n0, theta_n_bounds
         As for :func:`mrac.ldu_adaptive_controller`.
-    initial : dict, optional
-        ``{"Theta": [...]}`` (e.g. :func:`state_tracking_parameters` of a nominal model);
-        default zero.
+    initial : StateTrackingParameters, optional
+        Initial estimates ``Theta`` (e.g. :func:`state_tracking_parameters` of a nominal
+        model); default zero.
     gamma_theta : float or per-row sequences
         Adaptation gains (0 freezes).
 
@@ -321,8 +336,6 @@ def state_tracking_adaptive_controller(
     >>> c.input_labels[:3], c.nstates
     (['ex[0]', 'ex[1]', 'x[0]'], 21)
     """
-    from mrac.output_tracking import _gains
-
     Am, Bm, L0 = (np.asarray(m, dtype=float) for m in (Am, Bm, L0))
     n, M = Bm.shape
     sg = check_signs(signs, M)
@@ -330,13 +343,13 @@ def state_tracking_adaptive_controller(
         raise ValueError(f"L0 must be a {M}x{M} unit lower-triangular matrix, got {L0.tolist()}")
     P = _P_matrix(Am, Q)
     st = RowStructure(M=M, n=n, p=int(n_params) if inverse else 0, triangular=True)
-    gains = _gains(gamma_theta, st.sizes, "gamma_theta")
+    gains = row_gains(gamma_theta, st.sizes, "gamma_theta")
     law = StateTrackingLaw(st, (Bm @ L0).T @ P, sg, gains, _theta_box(st, theta_n_bounds))
     x0 = np.zeros(st.total)
     if initial is not None:
-        x0 = np.concatenate([np.asarray(t, float).ravel() for t in initial["Theta"]])
+        x0 = np.concatenate([np.asarray(t, float).ravel() for t in initial.Theta])
         if x0.size != st.total:
-            raise ValueError(f"initial['Theta'] must have {st.total} entries in all")
+            raise ValueError(f"initial.Theta must have {st.total} entries in all, got {x0.size}")
     if inverse and theta_n0 is not None:
         x0[st.theta_n_index()] = np.broadcast_to(np.asarray(theta_n0, float), (M, st.p)).ravel()
     sys = _make(law, x0, name)
