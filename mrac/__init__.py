@@ -11,6 +11,7 @@ from mrac.basic import (
     nominal_controller,
 )
 from mrac.closed_loop import closed_loop, simulate_loop
+from mrac.decompositions import KpConditioning, kp_conditioning, ldu, leading_minors, sdu
 from mrac.disturbance_decoupling import (
     BacksteppingDesign,
     LowerTriangularSystem,
@@ -19,7 +20,6 @@ from mrac.disturbance_decoupling import (
     robot_closed_loop,
     robot_plain_controller,
 )
-from mrac.decompositions import KpConditioning, kp_conditioning, ldu, leading_minors, sdu
 from mrac.ldu_design import ldu_adaptive_controller, ldu_parameters
 from mrac.matching import matching_closed_loop, output_tracking_gains, unstable_zeros
 from mrac.parameters import LDUParameters, SDUParameters, StateTrackingParameters

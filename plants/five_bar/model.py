@@ -15,8 +15,9 @@ __all__ = ["FiveBarModel"]
 class FiveBarModel:
     """The five-bar robot as a reduced constrained-robot model (known kinematics, unknown Theta).
 
-    The interface the robot controllers of :mod:`mrac.disturbance_decoupling.robot` use: the kinematics are
-    known exactly, the dynamics only through the regressor ``Y`` (linear in ``Theta``).
+    The interface the robot controllers of :mod:`mrac.disturbance_decoupling.robot` use: the
+    kinematics are known exactly, the dynamics only through the regressor ``Y`` (linear in
+    ``Theta``).
 
     Parameters
     ----------
