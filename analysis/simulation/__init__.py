@@ -1,7 +1,9 @@
 """Everything that integrates a system: one entry point, :func:`simulate`, and its parts.
 
 * :func:`simulate` — a drop-in replacement for :func:`control.input_output_response` that
-  compiles the interconnection once (:func:`compile_system`, :class:`CompiledSystem`).
+  compiles the interconnection once (:func:`compile_system`, :class:`CompiledSystem`), selects
+  the fixed-step solver with ``step=``, starts from :func:`initial_state` and refuses diverged
+  responses (:func:`check_response`).
 * :class:`AdaptiveIOSystem` — the block type for systems with memory and laws; its ``x0`` is
   gathered by :func:`initial_state`. :func:`joint_nlsys` / :class:`JointIOSystem` build blocks
   whose update and output come from one evaluation.
@@ -18,7 +20,7 @@ from analysis.simulation.montecarlo import (
     SerialExecutor,
     monte_carlo,
 )
-from analysis.simulation.response import simulate
+from analysis.simulation.response import check_response, simulate
 from analysis.simulation.systems import AdaptiveIOSystem, JointIOSystem, initial_state, joint_nlsys
 
 __all__ = [
@@ -29,6 +31,7 @@ __all__ = [
     "MonteCarloResult",
     "SampleResult",
     "SerialExecutor",
+    "check_response",
     "compile_system",
     "initial_state",
     "joint_nlsys",

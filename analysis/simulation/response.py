@@ -2,7 +2,10 @@
 
 A drop-in replacement for :func:`control.input_output_response`: the system is compiled once by
 :func:`analysis.simulation.compile_system` and integrated with :func:`scipy.integrate.solve_ivp`
-(or stepped exactly in discrete time).
+(or stepped exactly in discrete time). The same call selects the fixed-step solver
+(``step=``), starts from the parts' initial states (:func:`initial_state`), runs
+python-control's own engine for comparison (``engine="python-control"``) and refuses a
+diverged response (:func:`check_response`).
 """
 
 from __future__ import annotations
@@ -15,9 +18,14 @@ import numpy as np
 import scipy.integrate
 
 from analysis.errors import SimulationDivergedError
+from analysis.signals import is_discrete
 from analysis.simulation.compiled import CompiledSystem, compile_system
+from analysis.simulation.fixed_step import rk4_options
+from analysis.simulation.systems import initial_state
 
-__all__ = ["simulate"]
+__all__ = ["check_response", "simulate"]
+
+_ENGINES = ("compiled", "python-control")
 
 
 def _input_array(inputs, T: np.ndarray, ninputs: int) -> np.ndarray:
@@ -84,7 +92,56 @@ def _interpolator(T: np.ndarray, U: np.ndarray) -> Callable[[float], np.ndarray]
     return ufun
 
 
-def simulate(sys, timepts, inputs=0.0, X0=0.0, params: Mapping | None = None, *,
+def check_response(resp: control.TimeResponseData, name: str | None = None,
+                   t_final: float | None = None) -> None:
+    """Refuse a diverged response: a solver failure, NaN/inf, or an early end.
+
+    Parameters
+    ----------
+    resp : control.TimeResponseData
+        A response of :func:`simulate` or :func:`control.input_output_response` (run with
+        ``ignore_errors=True``).
+    name : str, optional
+        System name for the message (default ``resp.sysname``).
+    t_final : float, optional
+        Last time the response should reach; an earlier end is a divergence.
+
+    Raises
+    ------
+    analysis.errors.SimulationDivergedError
+        Naming the system and the first time at which the response failed, became NaN/inf
+        (in a state or an output) or stopped.
+
+    Examples
+    --------
+    >>> import control, numpy as np
+    >>> resp = control.TimeResponseData([0.0, 1.0, 2.0], [0.0, 1.0, np.inf], issiso=True,
+    ...                                 sysname="loop")
+    >>> check_response(resp)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    analysis.errors.SimulationDivergedError: simulation of 'loop' diverged: ... from t = 2
+    """
+    name = resp.sysname if name is None else name
+    time = np.asarray(resp.time, dtype=float).reshape(-1)
+    if not resp.success:
+        when = f" at t = {time[-1]:g}" if time.size else ""
+        raise SimulationDivergedError(f"simulation of {name!r} failed{when}: {resp.message}")
+    outputs = np.asarray(resp.y, dtype=float).reshape(-1, time.size)
+    states = (np.zeros((0, time.size)) if resp.x is None
+              else np.asarray(resp.x, dtype=float).reshape(-1, time.size))
+    bad = ~(np.all(np.isfinite(states), axis=0) & np.all(np.isfinite(outputs), axis=0))
+    if bad.any():
+        raise SimulationDivergedError(
+            f"simulation of {name!r} diverged: NaN/inf in the states or outputs from "
+            f"t = {time[np.argmax(bad)]:g}")
+    if t_final is not None and time.size and time[-1] < t_final - 1e-12 * max(1.0, abs(t_final)):
+        raise SimulationDivergedError(
+            f"simulation of {name!r} stopped early at t = {time[-1]:g}, before t = {t_final:g}")
+
+
+def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *,
+             step: float | None = None, engine: str = "compiled",
              solve_ivp_kwargs: Mapping | None = None, ignore_errors: bool = False,
              return_states: bool = False, squeeze: bool | None = None,
              **kwargs) -> control.TimeResponseData:
@@ -107,14 +164,22 @@ def simulate(sys, timepts, inputs=0.0, X0=0.0, params: Mapping | None = None, *,
     inputs : array_like, list or float, optional
         Inputs, broadcast like :func:`control.input_output_response` (default 0).
     X0 : array_like, list or float, optional
-        Initial state; a list is flattened and zero-padded (default 0).
+        Initial state; a list is flattened and zero-padded. Default :func:`initial_state`
+        of ``sys``: the ``x0`` of its :class:`AdaptiveIOSystem` parts, zero elsewhere.
     params : dict, optional
         Parameter values for the blocks.
+    step : float, optional
+        Continuous time only: integrate with :class:`FixedStepRK4` of this step (for loops
+        with discontinuous adaptive inverses) instead of ``method``; tolerances are ignored.
+    engine : {"compiled", "python-control"}, default "compiled"
+        ``"python-control"`` runs :func:`control.input_output_response` with the same
+        arguments (for comparison); a :class:`CompiledSystem` needs ``"compiled"``.
     solve_ivp_kwargs : dict, optional
         Keywords for :func:`scipy.integrate.solve_ivp` (as in python-control).
     ignore_errors : bool, optional
-        If True, a solver failure is reported through ``response.success`` and
-        ``response.message`` instead of raising.
+        If True, return the response whatever happened: a solver failure is reported
+        through ``response.success`` and ``response.message``, and NaN/inf or an early end
+        are left for the caller to inspect.
     return_states, squeeze : optional
         As in :func:`control.input_output_response` (``return_x`` is accepted too).
     **kwargs
@@ -129,10 +194,12 @@ def simulate(sys, timepts, inputs=0.0, X0=0.0, params: Mapping | None = None, *,
     Raises
     ------
     ValueError
-        On malformed time points, inputs or initial state, or a discrete-time system whose
-        sampling time differs from the spacing of ``timepts``.
-    RuntimeError
-        If the solver fails and ``ignore_errors`` is False.
+        On malformed time points, inputs, initial state, ``step`` or ``engine``, or a
+        discrete-time system whose sampling time differs from the spacing of ``timepts``.
+    analysis.errors.SimulationDivergedError
+        Unless ``ignore_errors``: if the solver fails, a state or output becomes NaN/inf, or
+        the response ends before the last time point without a terminal event
+        (:func:`check_response`).
 
     Examples
     --------
@@ -145,14 +212,21 @@ def simulate(sys, timepts, inputs=0.0, X0=0.0, params: Mapping | None = None, *,
     >>> loop = control.interconnect([plant, sat, err], inplist="r", outlist="y")
     >>> T = np.linspace(0, 5, 51)
     >>> fast = simulate(loop, T, 2.0, rtol=1e-9, atol=1e-12)
-    >>> ref = control.input_output_response(loop, T, 2.0,
-    ...                                     solve_ivp_kwargs=dict(rtol=1e-9, atol=1e-12))
+    >>> ref = simulate(loop, T, 2.0, rtol=1e-9, atol=1e-12, engine="python-control")
     >>> bool(np.allclose(fast.outputs, ref.outputs, rtol=1e-6, atol=1e-9))
+    True
+    >>> rk4 = simulate(loop, T, 2.0, step=0.01)
+    >>> bool(np.allclose(rk4.outputs, ref.outputs, atol=1e-6))
     True
     """
     T = np.asarray(timepts, dtype=float).reshape(-1)
     if T.size < 2 or not np.all(np.isfinite(T)) or np.any(np.diff(T) <= 0):
         raise ValueError(f"timepts must be at least two increasing finite values, got {T}")
+    if engine not in _ENGINES:
+        raise ValueError(f"engine must be one of {_ENGINES}, got {engine!r}")
+    if isinstance(sys, control.TransferFunction):
+        sys = control.ss(sys)
+    model = sys.sys if isinstance(sys, CompiledSystem) else sys
     options = dict(solve_ivp_kwargs or {})
     if "solve_ivp_method" in kwargs:
         options["method"] = kwargs.pop("solve_ivp_method")
@@ -160,10 +234,45 @@ def simulate(sys, timepts, inputs=0.0, X0=0.0, params: Mapping | None = None, *,
         options["t_eval"] = kwargs.pop("evaluation_times")
     return_states = bool(kwargs.pop("return_x", return_states))
     options.update(kwargs)
+    if step is not None:
+        if is_discrete(model):
+            raise ValueError(
+                f"step={step!r} selects a fixed-step solver for continuous time, but "
+                f"{model.name!r} is discrete (dt={model.dt!r})")
+        if "method" in options:
+            raise ValueError(
+                f"step={step!r} selects FixedStepRK4, got method={options['method']!r} as well")
+        options.update(rk4_options(step))
     options.setdefault("method", "RK45")
     t_eval = options.pop("t_eval", T)
     options.pop("vectorized", None)
+    terminal = options.get("events") is not None
+    X0 = initial_state(model) if X0 is None else X0
 
+    with np.errstate(all="ignore"):
+        if engine == "python-control":
+            if isinstance(sys, CompiledSystem):
+                raise ValueError(
+                    "engine='python-control' simulates the system itself, got the "
+                    f"CompiledSystem of {model.name!r}; pass its .sys")
+            resp = control.input_output_response(
+                model, T, _input_array(inputs, T, model.ninputs),
+                _initial_state(X0, model.nstates), params=params, ignore_errors=True,
+                return_states=return_states, squeeze=squeeze, solve_ivp_kwargs=options,
+                evaluation_times=t_eval)
+        else:
+            resp = _compiled_response(sys, T, inputs, X0, params, options, t_eval,
+                                      return_states, squeeze)
+    if not ignore_errors:
+        t_final = None if terminal or t_eval is None else float(np.max(t_eval))
+        check_response(resp, model.name, t_final)
+    return resp
+
+
+def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, options: dict,
+                       t_eval, return_states: bool,
+                       squeeze: bool | None) -> control.TimeResponseData:
+    """The response of the compiled engine, solver failures reported through ``success``."""
     if isinstance(sys, CompiledSystem):
         if params is not None:
             raise ValueError(
@@ -187,8 +296,6 @@ def simulate(sys, timepts, inputs=0.0, X0=0.0, params: Mapping | None = None, *,
         if not soln.success:
             message = "solve_ivp failed: " + soln.message
             success = False
-            if not ignore_errors:
-                raise SimulationDivergedError(message)
         times, states = soln.t, soln.y
     else:
         times = T if t_eval is None else np.asarray(t_eval, dtype=float)

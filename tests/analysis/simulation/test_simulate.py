@@ -10,8 +10,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import blocks
-from analysis.errors import AlgebraicLoopError
-from analysis.simulation import compile_system, simulate
+from analysis import interactor
+from analysis.errors import AlgebraicLoopError, SimulationDivergedError
+from analysis.simulation import (
+    AdaptiveIOSystem,
+    check_response,
+    compile_system,
+    initial_state,
+    rk4_options,
+    simulate,
+)
 from plants import aircraft_lateral
 
 TIGHT = dict(rtol=1e-9, atol=1e-12)
@@ -489,3 +497,127 @@ def test_library_backlash_blocks_keep_their_memory_exact():
     out = simulate(blocks.backlash(1.5, 0.1, -0.05, dt=0.05), T_d, v, [0.2])
     np.testing.assert_allclose(out.outputs, play_operator(v, 1.5, 0.1, -0.05, 0.2),
                                rtol=1e-14, atol=1e-15)
+
+
+# --------------------------------------------------------------------------------------------
+# The keywords of the one entry point: step, engine, the default X0, the divergence check
+# --------------------------------------------------------------------------------------------
+
+def square_root(x0=1.05):
+    """``x' = -1`` from ``x0``, output ``sqrt(x)``: NaN once ``x < 0``, the solver unaware."""
+    return AdaptiveIOSystem(lambda t, x, u, p: -np.ones(1), lambda t, x, u, p: np.sqrt(x),
+                            x0=[x0], inputs=0, states=["x"], outputs=["y"], name="sqrt")
+
+
+def blowup():
+    return control.nlsys(lambda t, x, u, p: x ** 2, None, inputs=0, states=["x"],
+                         outputs=["x"], name="blowup")
+
+
+def test_step_selects_the_fixed_step_solver():
+    loop = aircraft_loop()
+    T = np.linspace(0, 2, 21)
+    R = reference(T)
+    a = simulate(loop, T, R, X0_LOOP, step=0.01)
+    b = simulate(loop, T, R, X0_LOOP, solve_ivp_kwargs=rk4_options(0.01))
+    np.testing.assert_array_equal(a.states, b.states)
+    ref = control.input_output_response(loop, T, R, X0_LOOP, solve_ivp_kwargs=rk4_options(0.01))
+    assert relative_error(a.states, ref.states) < 1e-12
+    coarse = simulate(loop, T, R, X0_LOOP, step=0.1)
+    assert relative_error(coarse.states, a.states) > 1e-9          # the step mattered
+
+
+def test_step_is_refused_in_discrete_time_and_next_to_a_method():
+    sys = control.ss(0.5, 1, 1, 0, dt=0.1, name="disc")
+    T = np.arange(5) * 0.1
+    with pytest.raises(ValueError, match=r"step=0.01.*'disc' is discrete \(dt=0.1\)"):
+        simulate(sys, T, 1.0, step=0.01)
+    with pytest.raises(ValueError, match="step must be a positive"):
+        simulate(aircraft_loop(), T, reference(T), X0_LOOP, step=-1.0)
+    with pytest.raises(ValueError, match="method='LSODA' as well"):
+        simulate(aircraft_loop(), T, reference(T), X0_LOOP, step=0.01, method="LSODA")
+
+
+@pytest.mark.parametrize("discrete", [False, True])
+def test_python_control_engine_is_input_output_response(discrete):
+    T = np.arange(41) * 0.05
+    R = reference(T)
+    loop, X0 = aircraft_loop(), X0_LOOP
+    if discrete:
+        loop = control.nlsys(lambda t, x, u, p: 0.9 * x + np.tanh(u[0] - u[1]),
+                             lambda t, x, u, p: x ** 2, inputs=2, states=1, outputs=1,
+                             dt=0.05, name="disc")
+        X0 = [0.5]
+    got = simulate(loop, T, R, X0, engine="python-control", **TIGHT)
+    ref = control.input_output_response(loop, T, R, X0, solve_ivp_kwargs=TIGHT)
+    np.testing.assert_array_equal(got.states, ref.states)
+    np.testing.assert_array_equal(got.outputs, ref.outputs)
+    fast = simulate(loop, T, R, X0, **TIGHT)
+    assert relative_error(fast.states, got.states) < 1e-6
+
+
+def test_engine_is_validated():
+    T = np.linspace(0, 1, 11)
+    with pytest.raises(ValueError, match="engine must be one of.*'magic'"):
+        simulate(aircraft_loop(), T, reference(T), X0_LOOP, engine="magic")
+    with pytest.raises(ValueError, match="CompiledSystem"):
+        simulate(compile_system(aircraft_loop()), T, reference(T), X0_LOOP,
+                 engine="python-control")
+
+
+def test_default_initial_state_is_that_of_the_parts():
+    """A library closed loop starts at the parts' x0 (LDU estimates, adaptive inverse)."""
+    from mrac import closed_loop, ldu_adaptive_controller
+
+    P = aircraft_lateral(outputs=("psi", "phi"))
+    xi = interactor(P, a=0.5)
+    ctrl = ldu_adaptive_controller(xi, 5, [1.0, 1.0])
+    loop = closed_loop(P, ctrl, xi.reference_model(),
+                       nonlinearity=blocks.deadzone([1.0] * 2, [1.0] * 2, [0.05] * 2,
+                                                    [-0.05] * 2),
+                       inverse=blocks.adaptive_deadzone_inverse(2))
+    x0 = initial_state(loop)
+    assert np.any(x0 != 0)
+    T = np.linspace(0, 0.5, 6)
+    U = np.vstack([0.02 * np.ones((2, T.size)), np.zeros((2, T.size))])
+    default = simulate(loop, T, U, step=0.01)
+    np.testing.assert_array_equal(default.states[:, 0], x0)
+    np.testing.assert_array_equal(default.states, simulate(loop, T, U, x0, step=0.01).states)
+    zero = simulate(loop, T, U, 0.0, step=0.01)
+    assert not np.array_equal(zero.states[:, 0], x0)
+
+
+@pytest.mark.parametrize("engine", ["compiled", "python-control"])
+def test_nan_in_the_response_raises_with_the_system_and_the_time(engine):
+    T = np.linspace(0, 2, 21)
+    with pytest.raises(SimulationDivergedError,
+                       match=r"simulation of 'sqrt' diverged: NaN/inf .* from t = 1.1$"):
+        simulate(square_root(), T, engine=engine)
+    resp = simulate(square_root(), T, engine=engine, ignore_errors=True)
+    assert resp.success and np.isnan(resp.y[0, -1]) and resp.time.size == T.size
+    with pytest.raises(SimulationDivergedError, match="from t = 1.1"):
+        check_response(resp)
+
+
+@pytest.mark.parametrize("engine", ["compiled", "python-control"])
+def test_solver_failure_raises_with_the_system_and_the_time(engine):
+    T = np.linspace(0, 2, 21)
+    with pytest.raises(SimulationDivergedError,
+                       match=r"simulation of 'blowup' failed at t = 0\.9\d*: "):
+        simulate(blowup(), T, [], [1.0], engine=engine)
+    with pytest.raises(SimulationDivergedError,
+                       match=r"'blowup' failed at t = .*state became NaN/inf"):
+        simulate(blowup(), T, [], [1.0], engine=engine, step=0.01)
+    resp = simulate(blowup(), T, [], [1.0], engine=engine, ignore_errors=True)
+    assert not resp.success and resp.time[-1] < 1.0
+
+
+def test_an_early_end_is_a_divergence():
+    resp = control.TimeResponseData([0.0, 0.5, 1.0], [0.0, 0.1, 0.2], issiso=True,
+                                    sysname="short")
+    check_response(resp, t_final=1.0)
+    with pytest.raises(SimulationDivergedError,
+                       match=r"'short' stopped early at t = 1, before t = 2"):
+        check_response(resp, t_final=2.0)
+    with pytest.raises(SimulationDivergedError, match="'renamed'"):
+        check_response(resp, "renamed", t_final=2.0)
