@@ -11,7 +11,7 @@ into one ``InterconnectedSystem`` whose external inputs are ``r[i]`` and the inp
 estimates ``thetaN`` and the estimation errors ``eps``.  Missing blocks are replaced by
 identities (``v = ud`` without an inverse, ``u = v`` without a nonlinearity), so the same helper
 builds every design of Tao & Burkholder (2011), Section III.  :func:`simulate_loop` runs it with
-``control.input_output_response`` and refuses diverged results.
+:func:`analysis.simulate`, which refuses diverged results.
 """
 
 from __future__ import annotations
@@ -19,10 +19,11 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from analysis.errors import NonMinimumPhaseError, SimulationDivergedError
-from analysis.simulation import initial_state, rk4_options
+from analysis.errors import NonMinimumPhaseError
+from analysis.signals import common_timebase, vector_names
+from analysis.simulation import simulate
 
-__all__ = ["closed_loop", "simulate_loop", "labelled_plant", "check_finite"]
+__all__ = ["closed_loop", "simulate_loop", "labelled_plant"]
 
 
 def labelled_plant(plant: control.StateSpace, name: str = "plant",
@@ -42,18 +43,16 @@ def labelled_plant(plant: control.StateSpace, name: str = "plant",
         raise ValueError("the plant must be strictly proper (D = 0)")
     Bx = np.hstack([B, B]) if disturbance else B
     Cx = np.vstack([C, np.eye(n)])
-    inputs = [f"u[{i}]" for i in range(M)] + ([f"w[{i}]" for i in range(M)] if disturbance else [])
+    inputs = vector_names("u", M) + (vector_names("w", M) if disturbance else [])
     return control.ss(A, Bx, Cx, np.zeros((Cx.shape[0], Bx.shape[1])), dt=plant.dt, name=name,
                       inputs=inputs,
-                      outputs=[f"y[{i}]" for i in range(C.shape[0])]
-                      + [f"x[{j}]" for j in range(n)],
+                      outputs=vector_names("y", C.shape[0]) + vector_names("x", n),
                       states=list(plant.state_labels))
 
 
 def _identity(M: int, inp: str, out: str, dt, name: str) -> control.StateSpace:
     return control.ss([], [], [], np.eye(M), dt=dt, name=name,
-                      inputs=[f"{inp}[{i}]" for i in range(M)],
-                      outputs=[f"{out}[{i}]" for i in range(M)])
+                      inputs=vector_names(inp, M), outputs=vector_names(out, M))
 
 
 def closed_loop(
@@ -118,8 +117,7 @@ def closed_loop(
         raise ValueError(f"plant must be square, got {plant.noutputs} outputs, {M} inputs")
     dt = plant.dt
     for blk in (controller, reference_model, nonlinearity, inverse):
-        if blk is not None and not _same_dt(blk.dt, dt):
-            raise ValueError(f"block {blk.name!r} has dt={blk.dt}, the plant dt={dt}")
+        common_timebase(plant, blk)
     if any(lab.startswith("e[") for lab in controller.input_labels) and not allow_nonminimum_phase:
         from mrac.matching import unstable_zeros
 
@@ -135,40 +133,32 @@ def closed_loop(
     nl = nonlinearity if nonlinearity is not None else _identity(M, "v", "u", dt, "actuator")
     inv = inverse if inverse is not None else _identity(M, "ud", "v", dt, "no_inverse")
     blocks += [nl, inv]
-    outputs = [f"y[{i}]" for i in range(M)] + [f"y_m[{i}]" for i in range(M)]
+    outputs = vector_names("y", M) + vector_names("y_m", M)
     cin = set(controller.input_labels)
     blocks.append(control.summing_junction(inputs=["y", "-y_m"], output="e", dimension=M,
                                           name="tracking_error", dt=dt))
-    outputs += [f"e[{i}]" for i in range(M)]
+    outputs += vector_names("e", M)
     if any(s.startswith("ex[") for s in cin) or "x_m[0]" in reference_model.output_labels:
         n = plant.nstates
         blocks.append(control.summing_junction(inputs=["x", "-x_m"], output="ex", dimension=n,
                                                name="state_error", dt=dt))
-        outputs += [f"ex[{j}]" for j in range(n)]
+        outputs += vector_names("ex", n)
     provided = set()
     for blk in blocks:
         provided |= set(blk.output_labels)
     missing = sorted(s for s in cin if s not in provided and not s.startswith("r["))
     if missing:
         raise ValueError(f"no block provides the controller inputs {missing}")
-    outputs += [f"v[{i}]" for i in range(M)] + [f"u[{i}]" for i in range(M)]
-    outputs += [f"ud[{i}]" for i in range(M)]
+    outputs += vector_names("v", M) + vector_names("u", M)
+    outputs += vector_names("ud", M)
     outputs += [s for s in controller.output_labels if s.startswith(("thetaN[", "eps[", "ebar["))]
     loop = control.interconnect(
-        blocks, inplist=[f"r[{i}]" for i in range(M)] + [f"w[{i}]" for i in range(M)],
+        blocks, inplist=vector_names("r", M) + vector_names("w", M),
         outlist=outputs, outputs=outputs,
-        inputs=[f"r[{i}]" for i in range(M)] + [f"w[{i}]" for i in range(M)],
+        inputs=vector_names("r", M) + vector_names("w", M),
         name=name, dt=dt, check_unused=False,
     )
     return loop
-
-
-def _same_dt(a, b) -> bool:
-    if not a and not b:
-        return True
-    if a is True or b is True:
-        return bool(a) and bool(b)
-    return bool(a) and bool(b) and np.isclose(a, b)
 
 
 def simulate_loop(
@@ -181,9 +171,11 @@ def simulate_loop(
     step: float | None = None,
     rtol: float = 1e-6,
     atol: float = 1e-8,
-    engine: str = "compiled",
 ) -> control.TimeResponseData:
-    """Simulate a closed loop of :func:`closed_loop`.
+    """Simulate a closed loop of :func:`closed_loop` with :func:`analysis.simulate`.
+
+    The reference ``r`` and the disturbance ``w`` are stacked into the loop's inputs; everything
+    else is :func:`analysis.simulate`'s.
 
     Parameters
     ----------
@@ -198,11 +190,10 @@ def simulate_loop(
         Initial state (default :func:`analysis.initial_state` of the loop).
     step : float, optional
         Continuous time: integrate with :class:`analysis.FixedStepRK4` of this step
-        (recommended with adaptive dead-zone inverses, see
-        :mod:`analysis.simulation.fixed_step`); default ``RK45`` with ``rtol``, ``atol``.
-    engine : {"compiled", "python-control"}, default "compiled"
-        :func:`analysis.simulate` (the interconnection compiled once, same solver settings) or
-        ``control.input_output_response``.
+        (recommended with adaptive dead-zone inverses); default ``RK45`` with ``rtol``,
+        ``atol``.
+    rtol, atol : float
+        Tolerances of the variable-step solver.
 
     Returns
     -------
@@ -211,7 +202,7 @@ def simulate_loop(
     Raises
     ------
     analysis.errors.SimulationDivergedError
-        If the solver fails or any state or output becomes NaN/inf (diverged).
+        If the solver fails, the response stops early or any state or output becomes NaN/inf.
 
     Examples
     --------
@@ -224,38 +215,4 @@ def simulate_loop(
     """
     r = np.atleast_2d(np.asarray(r, dtype=float))
     w = np.zeros_like(r) if w is None else np.atleast_2d(np.asarray(w, dtype=float))
-    X0 = initial_state(loop) if X0 is None else X0
-    kwargs = {}
-    if not loop.isdtime(strict=True):
-        opts = rk4_options(step) if step else dict(method="RK45", rtol=rtol, atol=atol)
-        kwargs = dict(solve_ivp_kwargs=opts)
-    inputs = np.vstack([r, w]) if w.size else r
-    if engine == "compiled":
-        from analysis import simulate as run
-    elif engine == "python-control":
-        run = control.input_output_response
-    else:
-        raise ValueError(f"engine must be 'compiled' or 'python-control', got {engine!r}")
-    with np.errstate(all="ignore"):
-        try:
-            resp = run(loop, timepts, inputs, X0, **kwargs)
-        except RuntimeError as exc:  # solver failure
-            raise SimulationDivergedError(f"simulation of {loop.name!r} failed: {exc}") from exc
-    check_finite(resp, loop.name)
-    if resp.time.size != np.size(timepts):
-        raise SimulationDivergedError(
-            f"simulation of {loop.name!r} stopped early at t = {resp.time[-1]}")
-    return resp
-
-
-def check_finite(resp: control.TimeResponseData, name: str = "system") -> None:
-    """Raise :class:`~analysis.errors.SimulationDivergedError` if a response holds NaN/inf."""
-    outs = np.atleast_2d(resp.outputs)
-    states = np.atleast_2d(resp.states) if resp.states is not None else np.zeros((0, 0))
-    if not (np.all(np.isfinite(states)) and np.all(np.isfinite(outs))):
-        bad = np.argwhere(~np.isfinite(outs))
-        when = resp.time[bad[0, 1]] if bad.size else float("nan")
-        raise SimulationDivergedError(
-            f"simulation of {name!r} diverged (NaN/inf; first output at t = {when})")
-
-
+    return simulate(loop, timepts, np.vstack([r, w]), X0, step=step, rtol=rtol, atol=atol)

@@ -67,7 +67,6 @@ from mrac import (
     ldu_parameters,
     nominal_controller,
 )
-from mrac.closed_loop import check_finite
 from plants import aircraft_lateral
 
 __all__ = ["SCENARIO", "DESIGNS", "simulation_problem", "simulate", "run", "metrics",
@@ -243,7 +242,6 @@ def simulate(t_final: float | None = None, design: str = "adaptive_inverse",
                                  **kwargs)
         except RuntimeError as exc:
             raise ValueError(f"aircraft {design} simulation failed: {exc}") from exc
-    check_finite(resp, prob["sys"].name)
     return resp
 
 

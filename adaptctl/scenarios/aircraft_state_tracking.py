@@ -55,7 +55,6 @@ from mrac import (
     state_tracking_adaptive_controller,
     state_tracking_parameters,
 )
-from mrac.closed_loop import check_finite
 from plants import aircraft_lateral
 
 __all__ = ["SCENARIO", "DESIGNS", "SETTINGS", "reference_model", "simulation_problem",
@@ -156,7 +155,6 @@ def simulate(t_final: float | None = None, design: str = "adaptive_inverse",
                                  solve_ivp_kwargs=prob["solve_ivp_kwargs"])
         except RuntimeError as exc:
             raise ValueError(f"aircraft state-tracking {design} failed: {exc}") from exc
-    check_finite(resp, prob["sys"].name)
     return resp
 
 

@@ -4,7 +4,7 @@ import control
 import numpy as np
 import pytest
 
-from analysis import interactor
+from analysis import interactor, simulate
 from blocks import adaptive_deadzone_inverse, deadzone
 from mrac import (
     closed_loop,
@@ -86,11 +86,12 @@ def test_engines_agree(plant):
                        inverse=adaptive_deadzone_inverse(2))
     T = np.arange(0, 5.0 + 1e-9, 0.05)
     r = 0.02 * np.vstack([np.sin(0.4 * T), np.sin(0.3 * T + 1)])
+    u = np.vstack([r, np.zeros_like(r)])
     a = simulate_loop(loop, T, r, step=0.02)
-    b = simulate_loop(loop, T, r, step=0.02, engine="python-control")
+    b = simulate(loop, T, u, step=0.02, engine="python-control")
     np.testing.assert_allclose(a.outputs, b.outputs, atol=1e-12)
     with pytest.raises(ValueError, match="engine"):
-        simulate_loop(loop, T, r, engine="magic")
+        simulate(loop, T, u, engine="magic")
 
 
 def test_closed_loop_bad_inputs(plant):
