@@ -94,11 +94,29 @@ def test_engines_agree(plant):
         simulate(loop, T, u, engine="magic")
 
 
+def test_simulate_loop_stacks_r_and_w_for_analysis_simulate(plant):
+    P, xi, K1, K2 = plant
+    ctrl = known_plant_inverse_controller(xi, K1, K2, gamma=300.0, filter=[1, 10, 25])
+    loop = closed_loop(P, ctrl, xi.reference_model(),
+                       nonlinearity=deadzone([1.0] * 2, [1.0] * 2, [0.05] * 2, [-0.05] * 2),
+                       inverse=adaptive_deadzone_inverse(2))
+    T = np.arange(0, 2.0 + 1e-9, 0.05)
+    r = 0.02 * np.vstack([np.sin(0.4 * T), np.sin(0.3 * T + 1)])
+    w = 0.01 * np.vstack([np.ones_like(T), -np.ones_like(T)])
+    got = simulate_loop(loop, T, r, w, step=0.02)
+    np.testing.assert_array_equal(got.states, simulate(loop, T, np.vstack([r, w]),
+                                                       step=0.02).states)
+    got = simulate_loop(loop, T, r, rtol=1e-9, atol=1e-11)
+    ref = simulate(loop, T, np.vstack([r, 0 * r]), rtol=1e-9, atol=1e-11)
+    np.testing.assert_array_equal(got.states, ref.states)
+
+
 def test_closed_loop_bad_inputs(plant):
     P, xi, K1, K2 = plant
     Pd = aircraft_lateral(outputs=("psi", "phi"), dt=0.5)
-    with pytest.raises(ValueError, match="dt"):
-        closed_loop(Pd, nominal_controller(K1, K2), xi.reference_model())
+    ctrl = nominal_controller(K1, K2)
+    with pytest.raises(ValueError, match=rf"{Pd.name} has dt=0.5, {ctrl.name} has dt=0"):
+        closed_loop(Pd, ctrl, xi.reference_model())
     with pytest.raises(ValueError, match="square"):
         closed_loop(aircraft_lateral(outputs=("psi",)), nominal_controller(K1, K2),
                     xi.reference_model())
