@@ -25,6 +25,7 @@ import scipy.linalg as sl
 from numpy.typing import ArrayLike
 
 from analysis.errors import CertificateError
+from analysis.signals import is_discrete
 
 __all__ = [
     "LyapunovCertificate",
@@ -54,17 +55,6 @@ def _solver_name(solver: str | None) -> str:
     return name
 
 
-def _is_discrete(dt: object) -> bool:
-    if dt is None or dt is False:
-        return False
-    if dt is True:
-        return True
-    value = float(dt)
-    if value < 0 or not np.isfinite(value):
-        raise ValueError(f"dt must be None, 0, True or a positive sampling period, got {dt!r}")
-    return value > 0
-
-
 def _square(A: ArrayLike, name: str = "A") -> np.ndarray:
     a = np.atleast_2d(np.asarray(A, dtype=float))
     if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] == 0:
@@ -90,7 +80,7 @@ def check_stable(A: ArrayLike, discrete: bool) -> None:
     >>> check_stable([[0.0, 1.0], [0.0, 0.0]], discrete=False)
     Traceback (most recent call last):
     ...
-    analysis.certificates.CertificateError: A is not Hurwitz: ... real part is 0 >= 0 ...
+    analysis.errors.CertificateError: A is not Hurwitz: ... real part is 0 >= 0 ...
     """
     a = _square(A)
     eig = np.linalg.eigvals(a)
@@ -139,7 +129,7 @@ def lyapunov_residual(A: ArrayLike, P: ArrayLike, Q: ArrayLike, dt: object = Non
     a = _square(A)
     p = np.asarray(P, dtype=float)
     q = np.asarray(Q, dtype=float)
-    lhs = _stein(a - np.eye(a.shape[0]), p) if _is_discrete(dt) else a.T @ p + p @ a
+    lhs = _stein(a - np.eye(a.shape[0]), p) if is_discrete(dt) else a.T @ p + p @ a
     qnorm = max(float(np.linalg.norm(q, "fro")), np.finfo(float).tiny)
     return float(np.linalg.norm(lhs + q, "fro") / qnorm)
 
@@ -183,7 +173,7 @@ class LyapunovCertificate:
     @property
     def isdiscrete(self) -> bool:
         """True for the discrete-time (Stein) equation."""
-        return _is_discrete(self.dt)
+        return is_discrete(self.dt)
 
     def value(self, x: ArrayLike) -> np.ndarray:
         """Lyapunov function ``V = x'Px`` for a state (n,) or a trajectory (n, N)."""
@@ -259,7 +249,7 @@ def lyapunov_certificate(
             f"Q must be positive semidefinite and nonzero, got smallest eigenvalue {qmin:.6g} "
             f"and norm {qscale:.6g}"
         )
-    discrete = _is_discrete(dt)
+    discrete = is_discrete(dt)
     check_stable(a, discrete)
     name = _solver_name(solver)
 
@@ -389,7 +379,7 @@ class HinfBound:
     @property
     def isdiscrete(self) -> bool:
         """True for a discrete-time system."""
-        return _is_discrete(self.dt)
+        return is_discrete(self.dt)
 
 
 def brl_matrix(
@@ -606,7 +596,7 @@ def hinf_bound(sys: control.StateSpace, solver: str | None = None) -> HinfBound:
     for name, x in zip("ABCD", (A, B, C, D), strict=True):
         if not np.all(np.isfinite(x)):
             raise ValueError(f"sys.{name} must be finite, got a non-finite entry")
-    discrete = _is_discrete(sys.dt)
+    discrete = is_discrete(sys.dt)
     check_stable(A, discrete)
     name = _solver_name(solver)
 

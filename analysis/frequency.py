@@ -25,6 +25,8 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.signals import vector_names
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -357,7 +359,7 @@ def loop_margins(L: control.LTI, channels: Sequence[int] | None = None) -> list[
         raise ValueError(f"L must be square, got {L.noutputs} outputs and {L.ninputs} inputs")
     M = L.ninputs
     chosen = range(M) if channels is None else list(channels)
-    labels = list(getattr(L, "input_labels", [f"u[{i}]" for i in range(M)]))
+    labels = list(getattr(L, "input_labels", vector_names("u", M)))
     out = []
     for i in chosen:
         if not 0 <= int(i) < M:

@@ -52,6 +52,8 @@ import control
 import numpy as np
 import scipy.linalg
 
+from analysis.signals import is_discrete, vector_names
+
 __all__ = [
     "Interactor",
     "interactor",
@@ -100,10 +102,6 @@ def as_square_strictly_proper(sys: control.LTI) -> control.StateSpace:
     if np.any(D != 0):
         raise ValueError(f"plant must be strictly proper (D = 0), got D = {D.tolist()}")
     return sys
-
-
-def _is_discrete(sys: control.LTI) -> bool:
-    return bool(control.isdtime(sys, strict=True))
 
 
 def _poly(coeffs: np.ndarray) -> np.poly1d:
@@ -354,9 +352,9 @@ class Interactor:
         M, dt = self.M, (self.dt if self.dt else 0)
         return control.ss(
             A, B, C, np.zeros((M, M)), dt=dt, name=name,
-            inputs=[f"r[{i}]" for i in range(M)],
-            outputs=[f"y_m[{i}]" for i in range(M)],
-            states=[f"x_m[{k}]" for k in range(A.shape[0])],
+            inputs=vector_names("r", M),
+            outputs=vector_names("y_m", M),
+            states=vector_names("x_m", A.shape[0]),
         )
 
 
@@ -516,7 +514,7 @@ def interactor(
     True
     """
     sys = as_square_strictly_proper(sys)
-    discrete = _is_discrete(sys)
+    discrete = is_discrete(sys)
     M = sys.noutputs
     n = sys.nstates
     a_arr = _check_shift(a, M, discrete)

@@ -14,8 +14,6 @@ __all__ = [
     "check_crossings",
     "check_positive",
     "check_m_min",
-    "check_dt",
-    "channel_names",
     "check_tau",
     "stack_last",
 ]
@@ -114,17 +112,6 @@ def check_m_min(m_min: float) -> float:
     return m_min
 
 
-def check_dt(dt) -> float | bool:
-    """Validate a python-control sampling time: 0 (continuous), ``True`` or a positive number."""
-    if dt is None:
-        return 0
-    if dt is True:
-        return True
-    dt_f = float(dt)
-    if not np.isfinite(dt_f) or dt_f < 0:
-        raise ValueError(f"sampling time dt must be 0 (continuous) or positive, got {dt}")
-    return dt_f
-
 
 def check_tau(tau: float) -> float:
     """Validate a relaxation time constant ``tau > 0``."""
@@ -133,10 +120,6 @@ def check_tau(tau: float) -> float:
         raise ValueError(f"relaxation time constant tau must be positive, got {tau}")
     return tau
 
-
-def channel_names(prefix: str, count: int) -> list[str]:
-    """Indexed signal names ``prefix[0] ... prefix[count-1]``."""
-    return [f"{prefix}[{i}]" for i in range(count)]
 
 
 def stack_last(*cols) -> np.ndarray:

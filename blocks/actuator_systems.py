@@ -30,13 +30,12 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.signals import sampling_time, vector_names
 from analysis.simulation import AdaptiveIOSystem
 from blocks._params import (
     DEFAULT_M_MIN,
     DEFAULT_TAU,
     channel_array,
-    channel_names,
-    check_dt,
     check_m_min,
     check_tau,
 )
@@ -88,11 +87,11 @@ def adaptive_signal_names(channels: int, n_params: int) -> dict[str, list[str]]:
     channels = _check_channels(channels)
     k = channels * n_params
     return {
-        "ud": channel_names("ud", channels),
-        "thetaN": channel_names("thetaN", k),
-        "v": channel_names("v", channels),
-        "omegaN": channel_names("omegaN", k),
-        "aN": channel_names("aN", channels),
+        "ud": vector_names("ud", channels),
+        "thetaN": vector_names("thetaN", k),
+        "v": vector_names("v", channels),
+        "omegaN": vector_names("omegaN", k),
+        "aN": vector_names("aN", channels),
     }
 
 
@@ -140,7 +139,7 @@ def _input_values(u, ninputs: int, name: str) -> list[float]:
 
 def _static(outfcn, inputs, outputs, dt, name) -> control.NonlinearIOSystem:
     return control.NonlinearIOSystem(
-        None, outfcn, inputs=inputs, outputs=outputs, dt=check_dt(dt), name=name
+        None, outfcn, inputs=inputs, outputs=outputs, dt=sampling_time(dt), name=name
     )
 
 
@@ -158,7 +157,7 @@ def _inverse_signals(channels, n_params, theta=None):
         def out_of(v, omega, a):
             return v
 
-        return channel_names("ud", channels), channel_names("v", channels), theta_of_u, out_of
+        return vector_names("ud", channels), vector_names("v", channels), theta_of_u, out_of
 
     names = adaptive_signal_names(channels, n_params)
     shape = (channels, n_params)
@@ -217,7 +216,7 @@ def deadzone(
     def outfcn(t, x, u, params):
         return np.array(_characteristic_values(_input_values(u, channels, name), pars))
 
-    return _static(outfcn, channel_names("v", channels), channel_names("u", channels), dt, name)
+    return _static(outfcn, vector_names("v", channels), vector_names("u", channels), dt, name)
 
 
 def _deadzone_inverse_system(channels, theta, m_min, dt, name) -> control.NonlinearIOSystem:
@@ -367,7 +366,7 @@ def backlash(
     """
     m, cr, cl = validate_backlash(m, cr, cl)
     channels = m.size
-    dt = check_dt(dt)
+    dt = sampling_time(dt)
     tau = check_tau(tau)
 
     def memory(x, u):
@@ -377,8 +376,8 @@ def backlash(
         return play(u, x, m, cr, cl)
 
     return _nonlinear(
-        _memory_dynamics(memory, dt, tau), outfcn, channel_names("v", channels),
-        channel_names("u", channels), channel_names("u_mem", channels), dt, name,
+        _memory_dynamics(memory, dt, tau), outfcn, vector_names("v", channels),
+        vector_names("u", channels), vector_names("u_mem", channels), dt, name,
         channel_array("u0", u0, channels),
     )
 
@@ -386,7 +385,7 @@ def backlash(
 def _backlash_inverse_system(channels, theta, m_min, dt, tau, name, u0):
     """Shared body of the fixed and adaptive backlash inverses (see :func:`_inverse_signals`)."""
     inputs, outputs, theta_of_u, out_of = _inverse_signals(channels, BL_PARAMS, theta)
-    dt = check_dt(dt)
+    dt = sampling_time(dt)
     tau = check_tau(tau)
     u0 = channel_array("u0", u0, channels)
     if dt == 0:
@@ -396,7 +395,7 @@ def _backlash_inverse_system(channels, theta, m_min, dt, tau, name, u0):
         def updfcn(t, x, u, params):
             return (u[:channels] - x) / tau
 
-        states = channel_names("ud_mem", channels)
+        states = vector_names("ud_mem", channels)
         x0 = u0
     else:
         def outfcn(t, x, u, params):
@@ -410,7 +409,7 @@ def _backlash_inverse_system(channels, theta, m_min, dt, tau, name, u0):
             sigma = np.sign(ud - x[:channels])
             return np.concatenate((ud, np.where(sigma == 0.0, x[channels:], sigma)))
 
-        states = channel_names("ud_mem", channels) + channel_names("side", channels)
+        states = vector_names("ud_mem", channels) + vector_names("side", channels)
         x0 = np.concatenate((u0, np.zeros(channels)))
     return _nonlinear(updfcn, outfcn, inputs, outputs, states, dt, name, x0)
 
@@ -543,7 +542,7 @@ def hysteresis(
     """
     m, mt, cr, cl = validate_hysteresis(m, mt, cr, cl)
     channels = m.size
-    dt = check_dt(dt)
+    dt = sampling_time(dt)
     tau = check_tau(tau)
 
     def memory(x, u):
@@ -553,8 +552,8 @@ def hysteresis(
         return mt * u + hysteresis_memory(u, x, m, mt, cr, cl)
 
     return _nonlinear(
-        _memory_dynamics(memory, dt, tau), outfcn, channel_names("v", channels),
-        channel_names("u", channels), channel_names("q", channels), dt, name,
+        _memory_dynamics(memory, dt, tau), outfcn, vector_names("v", channels),
+        vector_names("u", channels), vector_names("q", channels), dt, name,
         channel_array("q0", q0, channels),
     )
 
@@ -562,7 +561,7 @@ def hysteresis(
 def _hysteresis_inverse_system(channels, theta, m_min, dt, tau, name, q0):
     """Shared body of the fixed and adaptive hysteresis inverses (see :func:`_inverse_signals`)."""
     inputs, outputs, theta_of_u, out_of = _inverse_signals(channels, HY_PARAMS, theta)
-    dt = check_dt(dt)
+    dt = sampling_time(dt)
     tau = check_tau(tau)
 
     def memory(x, u):
@@ -573,7 +572,7 @@ def _hysteresis_inverse_system(channels, theta, m_min, dt, tau, name, q0):
 
     return _nonlinear(
         _memory_dynamics(memory, dt, tau), outfcn, inputs, outputs,
-        channel_names("q_hat", channels), dt, name, channel_array("q0", q0, channels),
+        vector_names("q_hat", channels), dt, name, channel_array("q0", q0, channels),
     )
 
 

@@ -22,6 +22,7 @@ import numpy as np
 from filterpy.kalman import predict, update
 from numpy.typing import ArrayLike
 
+from analysis.signals import vector_names
 from analysis.simulation import AdaptiveIOSystem
 
 __all__ = ["kalman_filter"]
@@ -139,8 +140,8 @@ def kalman_filter(
         outfcn,
         x0=np.concatenate((x0, P0.reshape(nn, order="F"))),
         inputs=list(sys_d.input_labels) + list(sys_d.output_labels),
-        outputs=[f"xhat[{i}]" for i in range(n)],
-        states=[f"xhat_prior[{i}]" for i in range(n)]
+        outputs=vector_names("xhat", n),
+        states=vector_names("xhat_prior", n)
         + [f"P[{i},{j}]" for j in range(n) for i in range(n)],
         dt=sys_d.dt,
         name=name,

@@ -29,7 +29,7 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
-from blocks._params import check_dt
+from analysis.signals import sampling_time
 
 __all__ = ["step", "sine", "pulse", "source"]
 
@@ -208,5 +208,5 @@ def source(
         return np.asarray(fn(t), dtype=float).reshape(-1)
 
     return control.NonlinearIOSystem(
-        None, outfcn, inputs=0, outputs=outputs, dt=check_dt(dt), name=name
+        None, outfcn, inputs=0, outputs=outputs, dt=sampling_time(dt), name=name
     )

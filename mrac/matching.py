@@ -21,6 +21,7 @@ import numpy as np
 
 from analysis.errors import NonMinimumPhaseError
 from analysis.interactor import Interactor, as_square_strictly_proper, interactor
+from analysis.signals import vector_names
 
 __all__ = ["output_tracking_gains", "unstable_zeros", "matching_closed_loop"]
 
@@ -143,5 +144,5 @@ def matching_closed_loop(
     return control.ss(
         A, B, plant.C, np.zeros((plant.noutputs, K2.shape[1])), dt=plant.dt, name=name,
         states=plant.state_labels, outputs=plant.output_labels,
-        inputs=[f"r[{i}]" for i in range(K2.shape[1])],
+        inputs=vector_names("r", K2.shape[1]),
     )

@@ -27,6 +27,7 @@ from analysis import (
     state_feedback_loop,
 )
 from analysis.errors import CertificateError
+from analysis.signals import vector_names
 from mrac import output_tracking_gains
 
 BREAK_POINT = ("plant input u, loop-at-a-time (one channel broken, the others closed), "
@@ -51,7 +52,7 @@ def nominal_closed_loop(
     K1, K2 = output_tracking_gains(plant)
     closed = control.ss(
         plant.A + plant.B @ K1.T, plant.B @ K2, plant.C, np.zeros((plant.noutputs, plant.ninputs)),
-        plant.dt, inputs=[f"r[{i}]" for i in range(plant.ninputs)],
+        plant.dt, inputs=vector_names("r", plant.ninputs),
         outputs=list(plant.output_labels), states=list(plant.state_labels),
         name=f"{plant.name}_nominal",
     )
