@@ -1,40 +1,18 @@
 """Analysis of MIMO plants and loops.
 
 Interactor matrices and high-frequency gains, frequency and gain analysis, cvxpy certificates,
-empirical L2 gains and DAE structure algorithms.
+empirical L2 gains and DAE structure algorithms, and the simulation entry point
+:func:`simulate`.
 """
 
-from analysis.interactor import (
-    Interactor,
-    as_square_strictly_proper,
-    high_frequency_gain,
-    interactor,
-    relative_degrees,
-)
-
-__all__: list[str] = [
-    "Interactor",
-    "as_square_strictly_proper",
-    "high_frequency_gain",
-    "interactor",
-    "relative_degrees",
-]
-
-from analysis.gains import dissipation_margin, dissipation_rate, l2_gain, signal_energy  # noqa: E402
-
-__all__ += ["l2_gain", "signal_energy", "dissipation_rate", "dissipation_margin"]
-
-from analysis.certificates import (  # noqa: E402
+from analysis import dae, errors, signals
+from analysis.certificates import (
     HinfBound,
     LyapunovCertificate,
     hinf_bound,
     lyapunov_certificate,
 )
-
-__all__ += ["LyapunovCertificate", "lyapunov_certificate"]
-__all__ += ["HinfBound", "hinf_bound"]
-
-from analysis.frequency import (  # noqa: E402
+from analysis.frequency import (
     LoopMargins,
     SingularValues,
     linearize_loop,
@@ -44,15 +22,15 @@ from analysis.frequency import (  # noqa: E402
     singular_values,
     state_feedback_loop,
 )
-
-__all__ += ["singular_values", "SingularValues", "plot_singular_values", "loop_transfer",
-            "state_feedback_loop", "loop_margins", "LoopMargins", "linearize_loop"]
-
-from analysis import dae, errors, signals  # noqa: E402
-
-__all__ += ["dae", "errors", "signals"]
-
-from analysis.simulation import (  # noqa: E402
+from analysis.gains import dissipation_margin, dissipation_rate, l2_gain, signal_energy
+from analysis.interactor import (
+    Interactor,
+    as_square_strictly_proper,
+    high_frequency_gain,
+    interactor,
+    relative_degrees,
+)
+from analysis.simulation import (
     AdaptiveIOSystem,
     CompiledSystem,
     FixedStepRK4,
@@ -60,6 +38,7 @@ from analysis.simulation import (  # noqa: E402
     MonteCarloResult,
     SampleResult,
     SerialExecutor,
+    check_response,
     compile_system,
     initial_state,
     joint_nlsys,
@@ -68,6 +47,43 @@ from analysis.simulation import (  # noqa: E402
     simulate,
 )
 
-__all__ += ["simulate", "compile_system", "CompiledSystem", "AdaptiveIOSystem", "initial_state",
-            "joint_nlsys", "JointIOSystem", "FixedStepRK4", "rk4_options", "monte_carlo",
-            "MonteCarloResult", "SampleResult", "SerialExecutor"]
+__all__ = [
+    "AdaptiveIOSystem",
+    "CompiledSystem",
+    "FixedStepRK4",
+    "HinfBound",
+    "Interactor",
+    "JointIOSystem",
+    "LoopMargins",
+    "LyapunovCertificate",
+    "MonteCarloResult",
+    "SampleResult",
+    "SerialExecutor",
+    "SingularValues",
+    "as_square_strictly_proper",
+    "check_response",
+    "compile_system",
+    "dae",
+    "dissipation_margin",
+    "dissipation_rate",
+    "errors",
+    "high_frequency_gain",
+    "hinf_bound",
+    "initial_state",
+    "interactor",
+    "joint_nlsys",
+    "l2_gain",
+    "linearize_loop",
+    "loop_margins",
+    "loop_transfer",
+    "lyapunov_certificate",
+    "monte_carlo",
+    "plot_singular_values",
+    "relative_degrees",
+    "rk4_options",
+    "signal_energy",
+    "signals",
+    "simulate",
+    "singular_values",
+    "state_feedback_loop",
+]

@@ -3,41 +3,45 @@
 Actuator nonlinearities and their (adaptive) inverses, estimators and signal sources.
 """
 
-__all__: list[str] = []
-
-from blocks.actuator_systems import (  # noqa: E402
-    adaptive_deadzone_inverse,
-    adaptive_signal_names,
-    deadzone,
-    deadzone_inverse,
-)
-from blocks.deadzone_model import DeadZone  # noqa: E402
-
-__all__ += ["DeadZone", "deadzone", "deadzone_inverse", "adaptive_deadzone_inverse",
-            "adaptive_signal_names"]
-
-from blocks.actuator_systems import (  # noqa: E402
+from blocks.actuator_systems import (
     adaptive_backlash_inverse,
+    adaptive_deadzone_inverse,
     adaptive_hysteresis_inverse,
+    adaptive_signal_names,
     backlash,
     backlash_inverse,
+    channel_parameters,
+    deadzone,
+    deadzone_inverse,
     hysteresis,
     hysteresis_inverse,
+    stacked_theta,
 )
-from blocks.backlash_model import Backlash  # noqa: E402
-from blocks.hysteresis_model import Hysteresis  # noqa: E402
+from blocks.backlash_model import Backlash
+from blocks.deadzone_model import DeadZone
+from blocks.hysteresis_model import Hysteresis
+from blocks.kalman import kalman_filter
+from blocks.sources import pulse, sine, source, step
 
-__all__ += ["Backlash", "backlash", "backlash_inverse", "adaptive_backlash_inverse",
-            "Hysteresis", "hysteresis", "hysteresis_inverse", "adaptive_hysteresis_inverse"]
-
-from blocks.kalman import kalman_filter  # noqa: E402
-
-__all__ += ["kalman_filter"]
-
-from blocks.sources import pulse, sine, source, step  # noqa: E402
-
-__all__ += ["step", "sine", "pulse", "source"]
-
-from blocks.actuator_systems import channel_parameters, stacked_theta  # noqa: E402
-
-__all__ += ["channel_parameters", "stacked_theta"]
+__all__ = [
+    "Backlash",
+    "DeadZone",
+    "Hysteresis",
+    "adaptive_backlash_inverse",
+    "adaptive_deadzone_inverse",
+    "adaptive_hysteresis_inverse",
+    "adaptive_signal_names",
+    "backlash",
+    "backlash_inverse",
+    "channel_parameters",
+    "deadzone",
+    "deadzone_inverse",
+    "hysteresis",
+    "hysteresis_inverse",
+    "kalman_filter",
+    "pulse",
+    "sine",
+    "source",
+    "stacked_theta",
+    "step",
+]
