@@ -299,12 +299,12 @@ def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, o
         times, states = soln.t, soln.y
     else:
         times = T if t_eval is None else np.asarray(t_eval, dtype=float)
-        step = times[1] - times[0]
-        if not np.allclose(np.diff(times), step):
+        spacing = times[1] - times[0]
+        if not np.allclose(np.diff(times), spacing):
             raise ValueError("time points must be equally spaced for a discrete-time system")
-        if model.dt is not True and not np.isclose(step, model.dt):
+        if model.dt is not True and not np.isclose(spacing, model.dt):
             raise ValueError(
-                f"time step {step:g} of timepts differs from the sampling time {model.dt:g}")
+                f"time step {spacing:g} of timepts differs from the sampling time {model.dt:g}")
         states = np.empty((fast.nstates, times.size))
         outputs = np.empty((fast.noutputs, times.size))
         x = x0
