@@ -6,8 +6,8 @@ inverse acts like a relay).  Adaptive step-size solvers then shrink the step tow
 simulation of a minute can take hours.  A fixed-step method integrates through the switching
 with a chattering of the order of the step, like a sampled-data implementation would.
 
-:class:`FixedStepRK4` is a :class:`scipy.integrate.OdeSolver`, so it is passed to
-``control.input_output_response`` or :func:`analysis.simulate` as
+:class:`FixedStepRK4` is a :class:`scipy.integrate.OdeSolver`: :func:`analysis.simulate`
+selects it with ``step=h``, and ``control.input_output_response`` takes it as
 ``solve_ivp_kwargs={"method": FixedStepRK4, "step": h}`` (:func:`rk4_options`).
 """
 
