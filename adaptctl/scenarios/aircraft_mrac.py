@@ -231,18 +231,12 @@ def simulate(t_final: float | None = None, design: str = "adaptive_inverse",
 
     Raises
     ------
-    ValueError
-        If the simulation diverges (NaN/inf).
+    analysis.errors.SimulationDivergedError
+        If the simulation fails or diverges (NaN/inf), naming the loop and the time.
     """
     prob = simulation_problem(t_final, design, deadzone, dt, **options)
     kwargs = {"solve_ivp_kwargs": prob["solve_ivp_kwargs"]} if "solve_ivp_kwargs" in prob else {}
-    with np.errstate(all="ignore"):
-        try:
-            resp = fast_simulate(prob["sys"], prob["timepts"], prob["inputs"], prob["X0"],
-                                 **kwargs)
-        except RuntimeError as exc:
-            raise ValueError(f"aircraft {design} simulation failed: {exc}") from exc
-    return resp
+    return fast_simulate(prob["sys"], prob["timepts"], prob["inputs"], prob["X0"], **kwargs)
 
 
 def _signal(resp: control.TimeResponseData, name: str) -> np.ndarray:

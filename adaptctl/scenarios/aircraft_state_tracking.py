@@ -147,15 +147,11 @@ def simulation_problem(t_final: float | None = None, design: str = "adaptive_inv
 def simulate(t_final: float | None = None, design: str = "adaptive_inverse",
              deadzone: float = 0.05, **options: Any) -> control.TimeResponseData:
     """Simulate one design with :func:`analysis.simulate` (the compiled equivalent of
-    ``control.input_output_response``); a diverged simulation raises ``ValueError``."""
+    ``control.input_output_response``); a diverged simulation raises
+    :class:`analysis.errors.SimulationDivergedError`."""
     prob = simulation_problem(t_final, design, deadzone, **options)
-    with np.errstate(all="ignore"):
-        try:
-            resp = fast_simulate(prob["sys"], prob["timepts"], prob["inputs"], prob["X0"],
-                                 solve_ivp_kwargs=prob["solve_ivp_kwargs"])
-        except RuntimeError as exc:
-            raise ValueError(f"aircraft state-tracking {design} failed: {exc}") from exc
-    return resp
+    return fast_simulate(prob["sys"], prob["timepts"], prob["inputs"], prob["X0"],
+                         solve_ivp_kwargs=prob["solve_ivp_kwargs"])
 
 
 def _metrics(resp: control.TimeResponseData) -> dict[str, Any]:
