@@ -228,35 +228,6 @@ class RowStructure:
             out += [f"Theta{i + 1}[Phi2_{k}]" for k in range(self.M)]
         return out
 
-    def regressors_and_control(
-        self, thetas: list[np.ndarray], x: np.ndarray, r: np.ndarray,
-        omega_n: np.ndarray | None = None, a_n: np.ndarray | None = None,
-    ) -> tuple[list[np.ndarray], np.ndarray]:
-        """Regressors ``omega_i`` and the control ``u_d`` of eq. (66).
-
-        ``omega_n`` has shape ``(M, p)`` and ``a_n`` shape ``(M,)`` when the inverse is present.
-        Without an inverse ``u_d`` is computed from the last row up, since ``eta_i`` holds the
-        later entries of ``u_d``.
-        """
-        M, p = self.M, self.p
-        ud = np.zeros(M)
-        omegas: list[np.ndarray] = [np.zeros(0)] * M
-        for i in range(M - 1, -1, -1):
-            if not self.triangular:
-                eta = np.zeros(0)
-            elif self.inverse:
-                eta = np.concatenate(
-                    [np.append(omega_n[j], a_n[j]) for j in range(i + 1, M)]
-                ) if i < M - 1 else np.zeros(0)
-            else:
-                eta = ud[i + 1:].copy()
-            head = -omega_n[i] if self.inverse else np.zeros(0)
-            w = np.concatenate([head, eta, x, r])
-            omegas[i] = w
-            th = thetas[i]
-            ud[i] = th[p:] @ w[p:]
-        return omegas, ud
-
 
 def structured_parameters(
     structure: RowStructure,
