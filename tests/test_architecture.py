@@ -104,3 +104,29 @@ def test_checks_can_fail():
     assert find_cycle({"a": {"b"}, "b": set()}) is None
     assert "analysis.interactor" in GRAPH["mrac.matching"]
     assert floor("adaptctl.cli") > floor("mrac.matching") > floor("analysis.interactor")
+
+
+INITS = sorted(name for name, path in MODULES.items() if path.name == "__init__.py")
+
+
+@pytest.mark.parametrize("name", INITS)
+def test_package_init_has_one_import_block_and_one_all(name):
+    body = ast.parse(MODULES[name].read_text()).body
+    kinds = ["doc" if isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant) and i == 0
+             else "import" if isinstance(n, ast.Import | ast.ImportFrom) else "other"
+             for i, n in enumerate(body)]
+    imports = [i for i, k in enumerate(kinds) if k == "import"]
+    if imports:
+        assert imports == list(range(imports[0], imports[-1] + 1)), f"{name}: imports split"
+    assigns = [n for n in body if isinstance(n, ast.Assign | ast.AnnAssign | ast.AugAssign)
+               and any(ast.unparse(t) == "__all__"
+                       for t in (n.targets if isinstance(n, ast.Assign) else [n.target]))]
+    assert len(assigns) == (1 if imports else len(assigns)) and len(assigns) <= 1, (
+        f"{name}: {len(assigns)} __all__ statements")
+
+
+def test_no_reference_to_documents_outside_the_repository():
+    outside = ("SPEC §", "SPEC.md", "DEVELOPERS.md")
+    offenders = [name for name, path in MODULES.items()
+                 if any(word in path.read_text() for word in outside)]
+    assert offenders == []

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+__all__ = ["Scenario", "ScenarioResult", "scenarios"]
+
 
 @dataclass
 class ScenarioResult:
