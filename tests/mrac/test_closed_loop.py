@@ -96,7 +96,7 @@ def test_engines_agree(plant):
 
 def test_simulate_loop_stacks_r_and_w_for_analysis_simulate(plant):
     P, xi, K1, K2 = plant
-    ctrl = known_plant_inverse_controller(xi, K1, K2, gamma=300.0, filter=[1, 10, 25])
+    ctrl = known_plant_inverse_controller(xi, K1, K2, gamma=300.0, common_filter=[1, 10, 25])
     loop = closed_loop(P, ctrl, xi.reference_model(),
                        nonlinearity=deadzone([1.0] * 2, [1.0] * 2, [0.05] * 2, [-0.05] * 2),
                        inverse=adaptive_deadzone_inverse(2))
