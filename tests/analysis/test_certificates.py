@@ -239,7 +239,7 @@ def test_hinf_bound_on_lightly_damped_mimo_systems(zeta, dt, repeated):
 
 def test_cayley_form_witness_certifies_the_discrete_lmi(monkeypatch):
     """When the discrete LMI yields no witness, the bilinear image's P is verified on it."""
-    import analysis.certificates as certificates
+    import analysis.certificates.hinf as certificates
 
     original = certificates._certify
 
