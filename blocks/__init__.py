@@ -3,23 +3,13 @@
 Actuator nonlinearities and their (adaptive) inverses, estimators and signal sources.
 """
 
-from blocks.actuator_systems import (
-    adaptive_backlash_inverse,
-    adaptive_deadzone_inverse,
-    adaptive_hysteresis_inverse,
-    adaptive_signal_names,
-    backlash,
-    backlash_inverse,
-    channel_parameters,
-    deadzone,
-    deadzone_inverse,
-    hysteresis,
-    hysteresis_inverse,
-    stacked_theta,
-)
+from blocks.adaptive_signals import adaptive_signal_names, channel_parameters, stacked_theta
 from blocks.backlash_model import Backlash
+from blocks.backlash_systems import adaptive_backlash_inverse, backlash, backlash_inverse
 from blocks.deadzone_model import DeadZone
+from blocks.deadzone_systems import adaptive_deadzone_inverse, deadzone, deadzone_inverse
 from blocks.hysteresis_model import Hysteresis
+from blocks.hysteresis_systems import adaptive_hysteresis_inverse, hysteresis, hysteresis_inverse
 from blocks.kalman import kalman_filter
 from blocks.sources import pulse, sine, source, step
 

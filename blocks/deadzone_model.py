@@ -169,7 +169,7 @@ def _inverse_values(ud: list[float], theta: list[float], m_min: float, full: boo
     """:func:`deadzone_inverse_regressor` of one input vector, channel by channel on floats.
 
     ``theta`` is the channel-major flat estimate (4 per channel; the systems of
-    :mod:`blocks.actuator_systems` check the lengths before the call).  Returns ``v`` (``full``
+    :mod:`blocks.deadzone_systems` check the lengths before the call).  Returns ``v`` (``full``
     False) or ``v`` followed by ``omega`` (channel-major) and ``a``, the outputs of the adaptive
     inverse system, with the same arithmetic as the vectorised function.
     """

@@ -1,0 +1,77 @@
+"""Construction helpers shared by the actuator systems and their inverses.
+
+The update and output functions are pure closures over validated parameter arrays.  The
+memoryless dead-zone blocks evaluate their few channels on plain floats (the arithmetic of the
+vectorised model functions, term by term, without per-call array overhead); the memory
+nonlinearities use vectorised numpy.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+
+from analysis.signals import sampling_time, vector_names
+from analysis.simulation import AdaptiveIOSystem
+from blocks.adaptive_signals import adaptive_signal_names
+
+_TINY = float(np.finfo(float).tiny)
+
+
+def _input_values(u, ninputs: int, name: str) -> list[float]:
+    """The input vector of a memoryless block as floats; ``ValueError`` for a wrong length."""
+    u = np.asarray(u, dtype=float)
+    if u.shape != (ninputs,):
+        raise ValueError(f"{name}: input u must have shape ({ninputs},), got {u.shape}")
+    return u.tolist()
+
+
+def _static(outfcn, inputs, outputs, dt, name) -> control.NonlinearIOSystem:
+    return control.NonlinearIOSystem(
+        None, outfcn, inputs=inputs, outputs=outputs, dt=sampling_time(dt), name=name
+    )
+
+
+def _inverse_signals(channels, n_params, theta=None):
+    """Signals of a fixed (``theta`` of shape ``(M, p)``) or adaptive (``theta=None``) inverse.
+
+    Returns ``(inputs, outputs, theta_of_u, out_of)``: the signal names, the parameters in use at
+    input vector ``u`` (``theta`` or the estimates ``thetaN``) and ``out_of(v, omega, a)``, the
+    output vector (``v``, or ``v``, ``omegaN``, ``aN`` stacked channel-major).
+    """
+    if theta is not None:
+        def theta_of_u(u):
+            return theta
+
+        def out_of(v, omega, a):
+            return v
+
+        return vector_names("ud", channels), vector_names("v", channels), theta_of_u, out_of
+
+    names = adaptive_signal_names(channels, n_params)
+    shape = (channels, n_params)
+
+    def theta_of_u(u):
+        return u[channels:].reshape(shape)
+
+    def out_of(v, omega, a):
+        return np.concatenate((v, omega.reshape(-1), a))
+
+    return (names["ud"] + names["thetaN"], names["v"] + names["omegaN"] + names["aN"],
+            theta_of_u, out_of)
+
+
+def _nonlinear(updfcn, outfcn, inputs, outputs, states, dt, name, x0) -> AdaptiveIOSystem:
+    return AdaptiveIOSystem(updfcn, outfcn, x0=x0, inputs=inputs, outputs=outputs,
+                            states=states, dt=dt, name=name)
+
+
+def _memory_dynamics(memory_fun, dt, tau):
+    """Update function from ``memory_fun(x, u) -> new memory`` (exact or relaxation)."""
+    if dt == 0:
+        def updfcn(t, x, u, params):
+            return (memory_fun(x, u) - x) / tau
+    else:
+        def updfcn(t, x, u, params):
+            return memory_fun(x, u)
+    return updfcn
