@@ -1,17 +1,5 @@
-"""The reference report: every scenario run, tabulated and plotted in one HTML page.
-
-:func:`render_report` runs each :class:`~adaptctl.scenarios.Scenario` of the registry with its
-``report_options`` (optionally overridden, e.g. a shorter ``t_final``), lets each result write its
-PNG figures into ``OUTDIR/<scenario>/``, and writes
-
-* ``OUTDIR/index.html`` -- a self-contained page (inline style, no script, no network resource)
-  with, per scenario, the paper equations it exercises, its options, its metrics as tables and
-  its figures, linked relatively;
-* ``OUTDIR/metrics.json`` -- every scenario's metrics exactly as ``adaptctl run NAME --json``
-  prints them, with the options used, the figures, the run time and the status.
-
-A scenario that raises is recorded as failed, with its message, and the others still run.
-"""
+"""The report's ``index.html``: an overview, then per scenario its metrics as tables and its
+figures."""
 
 from __future__ import annotations
 
