@@ -13,15 +13,10 @@ PNG figures into ``OUTDIR/<scenario>/``, and writes
 A scenario that raises is recorded as failed, with its message, and the others still run.
 """
 
-from adaptctl.report.html import (
-    Report,
-    ScenarioRecord,
-    render_report,
-    run_scenario,
-    scenario_options,
-    write_html,
-    write_metrics,
-)
+from adaptctl.report.html import write_html
+from adaptctl.report.metrics import write_metrics
+from adaptctl.report.records import Report, ScenarioRecord
+from adaptctl.report.run import render_report, run_scenario, scenario_options
 
 __all__ = [
     "Report",
