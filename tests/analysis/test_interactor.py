@@ -194,9 +194,12 @@ def _check_properties(P: control.StateSpace, a_values, discrete: bool) -> None:
             lambda s, res=res: res(s) @ transfer_value(P, s), radius, direction
         )
         np.testing.assert_allclose(kp_est, res.Kp, atol=1e-3 * (1 + np.abs(res.Kp).max()))
-        err_near = np.abs(res(radius) @ transfer_value(P, radius) - res.Kp).max()
-        err_far = np.abs(res(20 * radius) @ transfer_value(P, 20 * radius) - res.Kp).max()
-        assert err_far <= 0.2 * err_near + 1e-9 * (1 + np.abs(res.Kp).max())
+        # xi_m(D) G(D) - K_p = O(1/D): the error at 400 radius is below a fifth of the larger
+        # error at radius or 20 radius (the larger one, since the 1/D and 1/D^2 terms may
+        # nearly cancel at one radius)
+        err = [np.abs(res(k * radius) @ transfer_value(P, k * radius) - res.Kp).max()
+               for k in (1, 20, 400)]
+        assert err[2] <= 0.2 * max(err[:2]) + 1e-9 * (1 + np.abs(res.Kp).max())
     # det K_p = lim D^(sum l_i) det G(D)
     total = sum(xi.degrees)
     det_est = richardson_limit(
