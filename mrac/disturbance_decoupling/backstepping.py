@@ -57,6 +57,7 @@ from numpy.typing import ArrayLike
 
 from analysis.signals import vector_names
 from analysis.simulation import AdaptiveIOSystem, JointIOSystem, joint_nlsys
+from analysis.validation import checked_vector
 
 __all__ = ["LowerTriangularSystem", "BacksteppingDesign", "design_add_backstepping"]
 
@@ -245,7 +246,7 @@ class LowerTriangularSystem:
         >>> float(p.dynamics(0.0, [1.0], [0.5, 0.25])[0])  # 2*1 + 0.5 + 0.25
         2.75
         """
-        theta = _vector(theta, "theta", self.n_params)
+        theta = checked_vector(np.atleast_1d(theta), "theta", self.n_params)
         usyms = [sp.Symbol(nm) for nm in self.inputs]
         rhs = self.rhs(usyms, list(map(sp.Float, theta)))
         f = sp.lambdify((self._flat, usyms + list(self.w)), list(rhs), modules="numpy", cse=True)
@@ -258,27 +259,6 @@ class LowerTriangularSystem:
                              states=[str(s) for s in self._flat],
                              inputs=list(self.inputs) + [str(s) for s in self.w],
                              outputs=[str(s) for s in self._flat])
-
-
-def _vector(value: ArrayLike, name: str, n: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == 0:
-        arr = arr.reshape(1)
-    if arr.shape != (n,):
-        raise ValueError(f"{name} must have length {n}, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
-    return arr
-
-
-def _positive(value: ArrayLike, name: str, n: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == 0:
-        arr = np.full(n, float(arr))
-    arr = _vector(arr, name, n)
-    if np.any(arr <= 0):
-        raise ValueError(f"{name} must be positive, got {arr.tolist()}")
-    return arr
 
 
 @dataclass(frozen=True)
@@ -378,10 +358,10 @@ class BacksteppingDesign:
 
     def _call(self, key, x, theta_hat, theta, w):
         s = self.system
-        x = _vector(x, "x", len(s.state_symbols))
-        theta_hat = _vector(theta_hat, "theta_hat", s.n_params)
-        theta = _vector(theta, "theta", s.n_params)
-        w = _vector(w, "w", s.n_disturbances)
+        x = checked_vector(np.atleast_1d(x), "x", len(s.state_symbols))
+        theta_hat = checked_vector(np.atleast_1d(theta_hat), "theta_hat", s.n_params)
+        theta = checked_vector(np.atleast_1d(theta), "theta", s.n_params)
+        w = checked_vector(np.atleast_1d(w), "w", s.n_disturbances)
         return self._lambdified(key)(x, theta_hat, theta, w)
 
     def storage(self, x: ArrayLike, theta_hat: ArrayLike, theta: ArrayLike) -> float:
@@ -407,7 +387,7 @@ class BacksteppingDesign:
         the system's ``law`` is this design (storage function, dissipation identity).
         """
         s = self.system
-        theta = _vector(theta, "theta", s.n_params)
+        theta = checked_vector(np.atleast_1d(theta), "theta", s.n_params)
         rhs = self._lambdified("rhs")
         if "u" not in self._num:
             self._num["u"] = sp.lambdify(self._args(), self.control_laws, modules="numpy",
@@ -484,7 +464,8 @@ def design_add_backstepping(
         raise ValueError(f"gamma must be finite and positive, got {gamma}")
     rho = system.relative_degrees
     p = system.n_params
-    adaptation_gain = _positive(adaptation_gain, "adaptation_gain", p)
+    adaptation_gain = checked_vector(adaptation_gain, "adaptation_gain", p, positive=True,
+                                     broadcast=True)
     steps = sorted(((i, j) for i, r in enumerate(rho) for j in range(r)),
                    key=lambda s: (s[1] == rho[s[0]] - 1, s[1], s[0]))
     n_steps = len(steps)
@@ -503,8 +484,9 @@ def design_add_backstepping(
         cmin = min(v for _, v in low)
         warnings.warn(f"first-step gains below 1 ({low}): the L2-gain bound from w to y is "
                       f"gamma / sqrt({cmin}) instead of gamma", stacklevel=2)
-    weights = np.ones(n_steps) if gamma_split is None else _positive(gamma_split,
-                                                                     "gamma_split", n_steps)
+    weights = (np.ones(n_steps) if gamma_split is None
+               else checked_vector(gamma_split, "gamma_split", n_steps, positive=True,
+                                   broadcast=True))
     gammas = gamma * np.sqrt(weights / weights.sum())
 
     states = system.states

@@ -72,6 +72,7 @@ from numpy.typing import ArrayLike
 
 from analysis.signals import vector_names
 from analysis.simulation import AdaptiveIOSystem, JointIOSystem, joint_nlsys
+from analysis.validation import checked_vector
 
 __all__ = [
     "THESIS_ROBOT_GAINS",
@@ -105,20 +106,7 @@ def _positive_diag(value: ArrayLike, name: str, n: int) -> np.ndarray:
         if arr.shape != (n, n) or not np.allclose(arr, np.diag(np.diag(arr))):
             raise ValueError(f"{name} must be a diagonal {n}x{n} matrix, got {arr.tolist()}")
         arr = np.diag(arr).copy()
-    if arr.shape != (n,):
-        raise ValueError(f"{name} must have length {n}, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise ValueError(f"{name} must be finite and positive, got {arr.tolist()}")
-    return arr
-
-
-def _vector(value: ArrayLike, name: str, n: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (n,):
-        raise ValueError(f"{name} must have length {n}, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
-    return arr
+    return checked_vector(arr, name, n, positive=True)
 
 
 @dataclass(frozen=True)
@@ -265,7 +253,7 @@ class SingleLinkModel:
         W = np.ones((1, 1))
         if theta is None:
             return ModelTerms(q, W, Y, None, None, None)
-        th = _vector(theta, "theta", 2)
+        th = checked_vector(theta, "theta", 2)
         return ModelTerms(q, W, Y, np.array([[th[0]]]), np.zeros((1, 1)),
                           np.array([th[1] * np.cos(q[0])]))
 
@@ -362,8 +350,8 @@ def _signal_names(model: Any) -> tuple[list[str], list[str], list[str]]:
 
 def _controller(model, q_d, gains, theta0, name):
     na, npar = model.n_active, model.n_params
-    q_d = _vector(q_d, "q_d", na)
-    theta0 = _vector(theta0, "theta0", npar)
+    q_d = checked_vector(q_d, "q_d", na)
+    theta0 = checked_vector(theta0, "theta0", npar)
     q_names, dq_names, tau_names = _signal_names(model)
 
     def law(t, x, u, prm):
@@ -459,7 +447,7 @@ def _theta0(model: Any, theta0: ArrayLike | None) -> np.ndarray:
         if theta0 is None:
             raise ValueError("theta0 is required: the model has no default initial estimate "
                              "(attribute theta0)")
-    return _vector(theta0, "theta0", model.n_params)
+    return checked_vector(theta0, "theta0", model.n_params)
 
 
 def robot_closed_loop(
@@ -521,8 +509,8 @@ def robot_closed_loop(
     na, nj, npar = model.n_active, model.n_joints, model.n_params
     gains = RobotGains.build(na, npar, c1, c2, adaptation_gain,
                              gamma if design == "add" else None)
-    theta = _vector(theta, "theta", npar)
-    q_d = _vector(q_d, "q_d", na)
+    theta = checked_vector(theta, "theta", npar)
+    q_d = checked_vector(q_d, "q_d", na)
     x0 = np.concatenate([np.zeros(2 * na), _theta0(model, theta0)])
     q_names, dq_names, tau_names = _signal_names(model)
 
@@ -569,7 +557,7 @@ def robot_storage(
     gains = RobotGains.build(model.n_active, model.n_params, c1, None, adaptation_gain, None)
     qa = np.asarray(qa, dtype=float)
     dqa = np.asarray(dqa, dtype=float)
-    theta = _vector(theta, "theta", model.n_params)
+    theta = checked_vector(theta, "theta", model.n_params)
     z1 = qa - np.asarray(q_d, dtype=float)
     z2 = dqa + gains.c1 * z1
     Mr = model.terms(qa, dqa, z2, z2, theta).Mr
@@ -601,7 +589,7 @@ def robot_dissipation_identity(
                              gamma)  # the adaptation gain does not enter the identity
     qa = np.asarray(qa, dtype=float)
     dqa = np.asarray(dqa, dtype=float)
-    d = _vector(d, "d", model.n_joints)
+    d = checked_vector(d, "d", model.n_joints)
     z1 = qa - np.asarray(q_d, dtype=float)
     z2 = dqa + gains.c1 * z1
     W = model.terms(qa, dqa, z2, z2).W

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.validation import checked_vector
+
 __all__ = ["FiveBarParameters", "THETA0_THESIS", "Q0_THESIS", "QD_THESIS"]
 
 #: Thesis initial estimate of Theta, Abareghi (2015), Section 4.6.
@@ -20,15 +22,6 @@ THETA0_THESIS = np.array([0.08, 0.08, 0.02, 0.02, 0.03, 0.03, 1.8, 1.8, 0.6, 0.6
 Q0_THESIS = np.deg2rad([0.0, 0.0, 62.5568, 117.4432])
 #: Thesis desired pose (only q1, q2 are commanded).
 QD_THESIS = np.deg2rad([90.0, 90.0, -27.44, 27.44])
-
-
-def _positive_vector(value: ArrayLike, name: str, length: int) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (length,):
-        raise ValueError(f"{name} must have length {length}, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise ValueError(f"{name} must be finite and positive, got {arr.tolist()}")
-    return arr
 
 
 @dataclass(frozen=True)
@@ -62,7 +55,7 @@ class FiveBarParameters:
 
     def __post_init__(self) -> None:
         for name in ("m", "l", "lc", "inertia"):
-            arr = _positive_vector(getattr(self, name), name, 4)
+            arr = checked_vector(getattr(self, name), name, 4, positive=True)
             object.__setattr__(self, name, tuple(float(v) for v in arr))
         for name in ("d", "g"):
             value = getattr(self, name)

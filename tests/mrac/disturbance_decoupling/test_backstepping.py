@@ -180,7 +180,7 @@ def test_bad_input_is_rejected_with_clear_messages():
         design_add_backstepping(sys, gamma=0.5, c=[[1.0]])
     with pytest.raises(ValueError, match="adaptation_gain must have length 2"):
         design_add_backstepping(sys, gamma=0.5, adaptation_gain=[1.0, 1.0, 1.0])
-    with pytest.raises(ValueError, match="adaptation_gain must be positive"):
+    with pytest.raises(ValueError, match="adaptation_gain must be finite and positive"):
         design_add_backstepping(sys, gamma=0.5, adaptation_gain=[1.0, 0.0])
     with pytest.raises(ValueError, match="gamma_split must have length 2"):
         design_add_backstepping(sys, gamma=0.5, gamma_split=[1.0])
