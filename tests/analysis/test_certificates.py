@@ -162,7 +162,10 @@ def _check_against_linfnorm(sys, res, rtol=1e-5):
     assert res.solver == "CLARABEL"
     # the certified value brackets the norm from above, within rtol
     assert norm <= res.gamma <= norm * (1 + rtol)
-    assert res.gamma_lower <= norm * (1 + 1e-9)
+    # the attained lower bound is a singular value at one frequency, so it cannot exceed the
+    # norm beyond the accuracy of the two evaluations (linfnorm's bisection stops near 1e-9
+    # relative on stiff discrete systems such as A with entries ~100 at dt = 0.1)
+    assert res.gamma_lower <= norm * (1 + 1e-8)
     if res.gamma_sdp is not None:
         assert res.gamma_sdp == pytest.approx(norm, rel=1e-5)
     assert res.sdp_status in {"optimal", "optimal_inaccurate", "solver_error"}
@@ -177,7 +180,7 @@ def _check_against_linfnorm(sys, res, rtol=1e-5):
         z = np.exp(1j * res.omega_peak * sys.dt) if sys.isdtime() else 1j * res.omega_peak
         value = np.atleast_2d(sys(z))
     sigma = np.linalg.svd(value, compute_uv=False)[0]
-    assert sigma == pytest.approx(res.gamma_lower, rel=1e-9)
+    assert sigma == pytest.approx(res.gamma_lower, rel=1e-8)   # round-off of two evaluations
     return norm, fpeak
 
 
