@@ -1,10 +1,9 @@
 """Five-bar robot dynamics (Abareghi (2015), Ch. 4): regressor, skew-symmetry, reduction."""
 
 import numpy as np
-from hypothesis import assume, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.errors import SingularConfigurationError
 from plants.five_bar import (
     FiveBarParameters,
     constraint,
@@ -31,15 +30,6 @@ rate = st.floats(-2.0, 2.0)
 vec2 = st.tuples(rate, rate)
 
 
-def _pose(d1, d2):
-    """A loop-closing pose near the thesis's motion (between the initial and desired poses)."""
-    qa = np.array([0.8 + d1, 0.8 + d2])
-    try:
-        return np.concatenate([qa, passive_angles(qa)])
-    except SingularConfigurationError:
-        assume(False)
-
-
 def _full_dae_acceleration(q, dq, tau4, d):
     """Solve the index-1 form [M -Phi_q^T; Phi_q 0] [q''; lam] = [...] of the full DAE."""
     M = inertia_matrix(q, THETA)
@@ -54,8 +44,8 @@ def _full_dae_acceleration(q, dq, tau4, d):
 
 @settings(max_examples=40, deadline=None)
 @given(angle, angle, vec2, vec2, vec2, st.integers(0, 2**31 - 1))
-def test_reduced_regressor_reproduces_dynamics(d1, d2, dqa, a, b, seed):
-    q = _pose(d1, d2)
+def test_reduced_regressor_reproduces_dynamics(pose, d1, d2, dqa, a, b, seed):
+    q = pose(d1, d2)
     theta = np.random.default_rng(seed).uniform(0.01, 2.0, 10)  # linear in any Theta
     Mr, Cr, Gr, W = reduced_dynamics(q, dqa, theta)
     Y = regressor(q, dqa, a, b)
@@ -74,8 +64,8 @@ def test_full_regressor_at_random_states(values):
 
 @settings(max_examples=30, deadline=None)
 @given(angle, angle, vec2)
-def test_reduced_inertia_rate_minus_twice_coriolis_is_skew(d1, d2, dqa):
-    q = _pose(d1, d2)
+def test_reduced_inertia_rate_minus_twice_coriolis_is_skew(pose, d1, d2, dqa):
+    q = pose(d1, d2)
     dqa = np.asarray(dqa)
     h = 1e-6
 
@@ -96,9 +86,9 @@ def test_reduced_inertia_rate_minus_twice_coriolis_is_skew(d1, d2, dqa):
 
 @settings(max_examples=30, deadline=None)
 @given(angle, angle, vec2, st.tuples(rate, rate, rate, rate, rate, rate))
-def test_reduced_model_agrees_with_full_dae(d1, d2, dqa, torques):
+def test_reduced_model_agrees_with_full_dae(pose, d1, d2, dqa, torques):
     """The plant's q_a'' equals the one of the full DAE solved for (q'', lambda)."""
-    q = _pose(d1, d2)
+    q = pose(d1, d2)
     dqa = np.asarray(dqa)
     u = np.asarray(torques)
     robot = five_bar_robot()

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from analysis.errors import SingularConfigurationError
@@ -22,19 +22,10 @@ rate = st.floats(-2.0, 2.0)
 vec2 = st.tuples(rate, rate)
 
 
-def _pose(d1, d2):
-    """A loop-closing pose near the thesis's motion (between the initial and desired poses)."""
-    qa = np.array([0.8 + d1, 0.8 + d2])
-    try:
-        return np.concatenate([qa, passive_angles(qa)])
-    except SingularConfigurationError:
-        assume(False)
-
-
 @settings(max_examples=30, deadline=None)
 @given(angle, angle, vec2)
-def test_velocity_map_rate_is_derivative_of_velocity_map(d1, d2, dqa):
-    q = _pose(d1, d2)
+def test_velocity_map_rate_is_derivative_of_velocity_map(pose, d1, d2, dqa):
+    q = pose(d1, d2)
     dqa = np.asarray(dqa)
     h = 1e-6
 
