@@ -2,6 +2,7 @@
 
 from plants.aircraft import AIRCRAFT_INPUTS, AIRCRAFT_STATES, aircraft_lateral
 from plants.five_bar import FiveBarModel, FiveBarParameters, five_bar_dae, five_bar_robot
+from plants.uncertainty import perturbed_plant
 
 __all__ = [
     "aircraft_lateral",
@@ -11,4 +12,5 @@ __all__ = [
     "five_bar_dae",
     "FiveBarParameters",
     "FiveBarModel",
+    "perturbed_plant",
 ]
