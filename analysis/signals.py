@@ -18,7 +18,7 @@ __all__ = ["common_timebase", "is_discrete", "sampling_time", "vector_names"]
 
 
 def vector_names(prefix: str, count: int) -> list[str]:
-    """Indexed signal names ``prefix[0] ... prefix[count-1]``.
+    """Indexed signal names ``prefix[0]``, ..., ``prefix[count-1]``.
 
     Examples
     --------

@@ -1,4 +1,5 @@
 """747 lateral MRAC: dead-zone actuators, adaptive dead-zone inverse, LDU-based adaptive control.
+==============================================================================================
 
 A block diagram of python-control systems wired by signal name (Tao & Burkholder (2011),
 Section III): reference model ``W_m = xi_m^-1`` -> LDU adaptive controller (eqs. (66), (75)-(93))

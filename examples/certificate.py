@@ -1,4 +1,5 @@
 """Certify the disturbance gain of a design (bounded-real lemma), then check it by simulation.
+===========================================================================================
 
 Design: the 747 lateral dynamics (``y = [phi, psi]``) under the nominal output-tracking state
 feedback ``u = K1^T x + K2 r`` that makes ``y = W_m r`` (Tao & Burkholder (2011), eqs. (56)-(57)).

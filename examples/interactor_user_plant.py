@@ -1,4 +1,5 @@
 """Interactor matrix, high-frequency gain K_p and its LDU/SDU for a plant of your own.
+===================================================================================
 
 The plant is the non-diagonal 2x2 example G(s) = [[1/(s+1), 1/(s+2)], [1/(s+3), 1/(s+4)]]:
 its rows have relative degree 1, but the first Markov parameter [[1, 1], [1, 1]] is singular,

@@ -1,4 +1,5 @@
 """Five-bar parallel robot: adaptive almost disturbance decoupling vs plain adaptive backstepping.
+===============================================================================================
 
 The robot (``plants.five_bar.five_bar_robot``, Abareghi (2015), Ch. 4) and each controller (the ADD
 controller (4-36) with attenuation ``gamma`` and the plain adaptive backstepping controller
