@@ -33,6 +33,11 @@ from mrac.state_tracking import (
     state_tracking_matching,
     state_tracking_parameters,
 )
+from mrac.state_tracking_design import (
+    StateTrackingAssumptionError,
+    StateTrackingDesign,
+    design_state_tracking,
+)
 
 __all__: list[str] = [
     "LowerTriangularSystem",
@@ -69,6 +74,9 @@ __all__: list[str] = [
     "state_tracking_known_controller",
     "state_tracking_matching",
     "state_tracking_parameters",
+    "StateTrackingDesign",
+    "StateTrackingAssumptionError",
+    "design_state_tracking",
     "simple_case_controller",
     "simple_case_plant",
 ]

@@ -36,6 +36,7 @@ from mrac._output_tracking_plan import checked_point, row_gains
 from mrac.decompositions import ldu
 from mrac.ldu_design import _theta_box, check_signs
 from mrac.parameters import StateTrackingParameters
+from mrac.projection import ParameterBox
 from mrac.structure import RowStructure, structured_parameters
 
 __all__ = ["StateTrackingLaw", "state_tracking_known_controller",
@@ -47,6 +48,20 @@ def _P_matrix(Am: np.ndarray, Q: np.ndarray | None) -> np.ndarray:
     from analysis import lyapunov_certificate
 
     return lyapunov_certificate(Am, Q).P
+
+
+def _checked_P(P: np.ndarray, Am: np.ndarray) -> np.ndarray:
+    """A given Lyapunov matrix: symmetric, positive definite, ``P A_m + A_m^T P < 0``."""
+    P = np.asarray(P, dtype=float)
+    n = Am.shape[0]
+    if P.shape != (n, n) or not np.allclose(P, P.T, rtol=0, atol=1e-12 * np.abs(P).max()):
+        raise ValueError(f"P must be a symmetric {n}x{n} matrix, got shape {P.shape}")
+    lam_P = np.linalg.eigvalsh(P).min()
+    lam_Q = np.linalg.eigvalsh(-(P @ Am + Am.T @ P)).min()
+    if lam_P <= 0 or lam_Q <= 0:
+        raise ValueError(f"P must satisfy P > 0 and P A_m + A_m^T P < 0; smallest eigenvalues "
+                         f"{lam_P:.3g} and {lam_Q:.3g} of P and -(P A_m + A_m^T P)")
+    return P
 
 
 def state_tracking_matching(A: np.ndarray, B: np.ndarray, Am: np.ndarray,
@@ -297,6 +312,7 @@ def state_tracking_adaptive_controller(
     initial: StateTrackingParameters | None = None,
     theta_n0: Sequence[float] | np.ndarray | None = (1.0, 0.0, 1.0, 0.0),
     gamma_theta: float | Sequence = 1.0, theta_n_bounds: tuple | None = None,
+    theta_bounds: ParameterBox | None = None, P: np.ndarray | None = None,
     name: str = "state_tracking_controller",
 ) -> control.NonlinearIOSystem:
     """State tracking with ``(A, B)`` unknown, ``K_p = L_0 D* U``, ``L_0`` known (eqs. (105)-(118)).
@@ -318,6 +334,12 @@ def state_tracking_adaptive_controller(
         model); default zero.
     gamma_theta : float or per-row sequences
         Adaptation gains (0 freezes).
+    theta_bounds : ParameterBox, optional
+        Projection box of all the estimates ``Theta`` (eqs. (85)-(91) applied to (117)); it
+        replaces ``theta_n_bounds``.  Default: only the ``theta_N`` entries are bounded.
+    P : ndarray (n, n), optional
+        A given Lyapunov matrix ``P = P^T > 0`` with ``P A_m + A_m^T P < 0`` (checked) instead of
+        the solution for ``Q``; the law only needs ``Q = -(P A_m + A_m^T P) > 0``.
 
     Returns
     -------
@@ -341,10 +363,17 @@ def state_tracking_adaptive_controller(
     sg = check_signs(signs, M)
     if L0.shape != (M, M) or not np.allclose(np.diag(L0), 1) or np.any(np.triu(L0, 1) != 0):
         raise ValueError(f"L0 must be a {M}x{M} unit lower-triangular matrix, got {L0.tolist()}")
-    P = _P_matrix(Am, Q)
+    P = _P_matrix(Am, Q) if P is None else _checked_P(P, Am)
     st = RowStructure(M=M, n=n, p=int(n_params) if inverse else 0, triangular=True)
     gains = row_gains(gamma_theta, st.sizes, "gamma_theta")
-    law = StateTrackingLaw(st, (Bm @ L0).T @ P, sg, gains, _theta_box(st, theta_n_bounds))
+    if theta_bounds is None:
+        box = _theta_box(st, theta_n_bounds)
+    elif not isinstance(theta_bounds, ParameterBox) or theta_bounds.size != st.total:
+        raise ValueError(f"theta_bounds must be a ParameterBox of size {st.total}, got "
+                         f"{theta_bounds!r}")
+    else:
+        box = theta_bounds
+    law = StateTrackingLaw(st, (Bm @ L0).T @ P, sg, gains, box)
     x0 = np.zeros(st.total)
     if initial is not None:
         x0 = np.concatenate([np.asarray(t, float).ravel() for t in initial.Theta])

@@ -1,33 +1,50 @@
-"""``aircraft-state-tracking``: 747 state tracking with unknown ``(A, B)`` and dead-zones.
+"""``aircraft-state-tracking``: 747 state tracking designed from a nominal model, run on another.
 
-Tao & Burkholder (2011), eqs. (105)-(118): reference model ``x_m' = A_m x_m + B_m r``, controller
-(111) (the structure (66) with ``Theta_0 = I - U``) and the laws
-``Theta_i' = -sign(d*_i) Gamma_i ebar_i omega_i``, ``ebar = (B_m L_0)^T P e_x``,
-``P A_m + A_m^T P = -Q`` (certified with :func:`analysis.lyapunov_certificate`), for
-``K_p = K_2*^-1 = L_0 D* U`` with ``L_0`` known.  Designs: ``adaptive_inverse``
-(:func:`mrac.state_tracking_adaptive_controller` with :func:`blocks.adaptive_deadzone_inverse`),
-``no_inverse`` (the same adaptive controller, ``v = u_d``) and ``fixed_nominal`` (the nominal
-matching gains, no adaptation, no inverse).
+Tao & Burkholder (2011), eqs. (105)-(118): every design is built by
+:func:`mrac.design_state_tracking` from the nominal 747 lateral model
+(:func:`plants.aircraft_lateral`, ``y = [psi, phi]``) and simulated on a *different* true plant,
+``plants.perturbed_plant(nominal, model_error, seed=seed, fixed_states=("phi", "psi"))`` (a
+seeded relative error of the dynamic rows of ``A`` and of the actuator columns of ``B``; the
+kinematic rows are exact).  The design never sees the true plant nor the true actuator.
 
-Choices: ``y = [psi, phi]``; the nominal model has 10 % less control effectiveness
-(``B_nom = 0.9 B``); ``A_m = A + B_nom K_lqr^T`` from an LQR design on the nominal model
-(``Q = diag(0.1, 1, 1, 4, 4)``, ``R = diag(100, 100)``, slow enough for realistic deflections)
-and ``B_m = B_nom K_2`` with unit DC gain from ``r`` to ``y``.  Both are matchable by the real
-aircraft (``A_m - A`` and ``B_m`` lie in the range of ``B``), and ``L_0`` of
-``K_p = K_2*^-1`` is the same for the nominal and the real ``B`` (a scalar factor does not change
-it).  The command shape, dead-zones, inverse initialisation and box are those of ``aircraft-mrac``;
-the command amplitude is 0.02 rad because this reference model asks for about 0.28 rad of
-surface already at that level (heading is tracked through the slow spiral/heading modes).
-``P`` (``Q = I``) is badly scaled (eigenvalues 0.3 ... 7e3, from the slow modes of ``A_m``), so
-the unnormalised gradient laws are stiff: gains ``Gamma = 2`` on the inverse parameters and
-0.003 on the others keep the fixed-step RK4 (20 ms) integration stable.
+Designs (``--nonlinearity deadzone|backlash|hysteresis``, default ``deadzone``)
 
-Metrics as in ``aircraft-mrac`` but with ``e = e_x = x - x_m`` (``rms_error`` is the RMS of
-``|e_x|``), plus the Lyapunov certificate (solver status, residual, smallest eigenvalue of P).
+* ``adaptive_inverse``: the design with the adaptive inverse of that nonlinearity;
+* ``no_inverse``: the adaptive design without inverse (``v = u_d``) on the same actuator;
+* ``fixed_nominal``: the nominal matching gains ``K_1, K_2`` (no adaptation, no inverse).
+
+With ``--nonlinearity none`` the actuator is ideal and the designs are ``adaptive`` and
+``fixed_nominal``.
+
+True actuators (asymmetric, slopes != 1; override with ``actuator={...}`` in :func:`run`),
+channel order (rudder, aileron), in rad:
+
+* dead-zone: ``m_r = (0.85, 1.2)``, ``m_l = (1.15, 0.9)``, ``b_r = (0.04, 0.05)``,
+  ``b_l = (-0.06, -0.03)``;
+* backlash: ``m = (0.85, 1.2)``, ``c_r = (0.04, 0.03)``, ``c_l = (-0.03, -0.05)``;
+* hysteresis: ``m = (0.85, 1.2)``, ``m_t = (0.4, 0.5)``, ``c_r = (0.04, 0.03)``,
+  ``c_l = (-0.03, -0.05)``.
+
+Command: two sinusoids per axis (periods 12-27 s, smooth onset) of amplitude 0.02 rad in
+heading and roll (``signal_scale`` of the design); fixed-step RK4, 20 ms, output every 50 ms.
+The matching condition of the state-tracking design holds for the nominal model but not for
+the perturbed one (two surfaces cannot match three perturbed dynamic rows): the JSON reports
+the relative unmatched part ``unmatched`` and the least-squares "true" matching parameters are
+the reference of ``controller_parameter_error``.
+
+Metrics per design: ``rms_state_error`` and ``rms_state_error_final`` (last 20 %) *per state*,
+with units (``v`` in m/s, ``p``, ``r`` in rad/s, ``phi``, ``psi`` in rad; they are not summed),
+``rms_output_error_final`` (``|y - y_m|`` over the last 20 %, rad: the figure of merit of the
+ratios), ``max_abs_v`` (rad), ``reversals`` (sign changes of the surface command's slope, per
+surface), ``bounded``; with an inverse ``truth`` and ``estimates_final`` of the inverse
+parameters; for adaptive designs ``controller_parameter_error`` (Euclidean distance of the
+controller estimates other than the inverse parameters to the true plant's matching
+parameters, at ``start`` and ``end``).
 """
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 from typing import Any
 
@@ -35,95 +52,107 @@ import control
 import numpy as np
 
 from adaptctl.scenarios import Scenario, ScenarioResult
-from adaptctl.scenarios.aircraft_mrac import (
-    OUTPUT_DT,
-    STEP,
-    THETA_N_BOUNDS,
-    _plot,
-    _positive,
-    _signal,
-    add_arguments,
-    reference,
-)
-from analysis import initial_state, lyapunov_certificate, rk4_options
+from analysis import initial_state, rk4_options
 from analysis import simulate as fast_simulate
-from blocks import adaptive_deadzone_inverse, deadzone
-from mrac import (
-    closed_loop,
-    nominal_controller,
-    state_reference_model,
-    state_tracking_adaptive_controller,
-    state_tracking_parameters,
-)
-from plants import aircraft_lateral
+from blocks import backlash, deadzone, hysteresis
+from mrac import closed_loop, design_state_tracking, nominal_controller
+from plants import aircraft_lateral, perturbed_plant
 
-__all__ = ["SCENARIO", "DESIGNS", "SETTINGS", "reference_model", "simulation_problem",
-           "simulate", "run"]
+__all__ = ["SCENARIO", "SETTINGS", "ACTUATORS", "designs", "simulation_problem", "simulate",
+           "run", "add_arguments", "reference"]
 
-DESIGNS = ("adaptive_inverse", "no_inverse", "fixed_nominal")
 T_FINAL = 80.0
-SETTINGS = dict(amplitude=0.02, gamma_inverse=2.0, gamma=0.003, model_error=0.1,
-                lqr_q=(0.1, 1.0, 1.0, 4.0, 4.0), lqr_r=100.0)
+OUTPUT_DT = 0.05
+STEP = 0.02
+ONSET = 3.0
+OUTPUTS = ("psi", "phi")
+STATE_UNITS = {"v": "m/s", "p": "rad/s", "r": "rad/s", "phi": "rad", "psi": "rad"}
+NONLINEARITIES = ("deadzone", "backlash", "hysteresis", "none")
+SETTINGS = dict(amplitude=0.02, model_error=0.2, seed=0, nonlinearity="deadzone",
+                actuator=None, unmatched_tolerance=0.1)
+#: True actuator parameters (rudder, aileron) per nonlinearity.
+ACTUATORS = {
+    "deadzone": dict(mr=(0.85, 1.2), ml=(1.15, 0.9), br=(0.04, 0.05), bl=(-0.06, -0.03)),
+    "backlash": dict(m=(0.85, 1.2), cr=(0.04, 0.03), cl=(-0.03, -0.05)),
+    "hysteresis": dict(m=(0.85, 1.2), mt=(0.4, 0.5), cr=(0.04, 0.03), cl=(-0.03, -0.05)),
+}
+V_BOUND = Y_BOUND = 10.0
 
 
-def reference_model(settings: dict[str, Any] | None = None) -> dict[str, Any]:
-    """``A_m, B_m`` from the nominal model, the true and nominal parameters, ``P``.
+def reference(timepts: np.ndarray, amplitude: float) -> np.ndarray:
+    """Heading and roll command of peak about ``amplitude`` (rad), switched on smoothly.
 
     Examples
     --------
-    >>> rm = reference_model()
-    >>> bool(np.all(np.linalg.eigvals(rm["Am"]).real < 0)), rm["certificate"].status
-    (True, 'optimal')
+    >>> reference(np.array([0.0, 10.0]), 0.02).round(4)
+    array([[ 0.    , -0.0096],
+           [ 0.    ,  0.0079]])
     """
-    s = dict(SETTINGS if settings is None else settings)
-    P = aircraft_lateral(outputs=("psi", "phi"))
-    A, B, C = (np.asarray(m, dtype=float) for m in (P.A, P.B, P.C))
-    me = float(s["model_error"])
-    if not 0 <= me < 1:
-        raise ValueError(f"model_error must be in [0, 1), got {me}")
-    Bn = (1 - me) * B
-    K, _, _ = control.lqr(A, Bn, np.diag(s["lqr_q"]), float(s["lqr_r"]) * np.eye(2))
-    Am = A - Bn @ K
-    K2n = -np.linalg.inv(C @ np.linalg.inv(Am) @ Bn)
-    Bm = Bn @ K2n
-    cert = lyapunov_certificate(Am, np.eye(5))
-    return dict(plant=P, A=A, B=B, C=C, Am=Am, Bm=Bm, certificate=cert,
-                nominal=state_tracking_parameters(
-                    A, Bn, Am, Bm, theta_n=np.array([[1.0, 0.0, 1.0, 0.0]] * 2)),
-                nominal0=state_tracking_parameters(A, Bn, Am, Bm))
+    t = np.asarray(timepts, dtype=float)
+    shape = np.vstack([0.6 * np.sin(0.4 * t) + 0.4 * np.sin(0.23 * t + 1.0),
+                       0.6 * np.sin(0.3 * t) + 0.4 * np.sin(0.53 * t + 2.0)])
+    return amplitude * (1.0 - np.exp(-t / ONSET)) ** 2 * shape
 
 
-def _loop(design: str, width: float, settings: dict[str, Any]):
-    if design not in DESIGNS:
-        raise ValueError(f"design must be one of {DESIGNS}, got {design!r}")
-    width = _positive(width, "deadzone width")
-    rm = reference_model(settings)
-    P, Am, Bm, C = rm["plant"], rm["Am"], rm["Bm"], rm["C"]
-    nom, nom0 = rm["nominal"], rm["nominal0"]
-    signs = np.sign(nom.d)
-    nl = deadzone([1.0, 1.0], [1.0, 1.0], [width] * 2, [-width] * 2)
-    g, gi = settings["gamma"], settings["gamma_inverse"]
-    if design == "fixed_nominal":
-        ctrl, inv = nominal_controller(nom.K1, nom.K2), None
-    elif design == "no_inverse":
-        ctrl = state_tracking_adaptive_controller(Am, Bm, nom0.L0, signs, inverse=False,
-                                                  initial=nom0, gamma_theta=g,
-                                                  name="no_inverse_controller")
-        inv = None
+def _settings(options: dict[str, Any]) -> dict[str, Any]:
+    unknown = set(options) - set(SETTINGS)
+    if unknown:
+        raise ValueError(f"unknown options {sorted(unknown)}; known: {sorted(SETTINGS)}")
+    s = {**SETTINGS, **options}
+    if s["nonlinearity"] not in NONLINEARITIES:
+        raise ValueError(f"nonlinearity must be one of {NONLINEARITIES}, got "
+                         f"{s['nonlinearity']!r}")
+    return s
+
+
+def _actuator(kind: str, params: dict[str, Any] | None):
+    """The true actuator block and its inverse parameters ``theta*`` (M, p)."""
+    p = {**ACTUATORS[kind], **(params or {})}
+    a = {k: np.asarray(v, dtype=float) for k, v in p.items()}
+    if kind == "deadzone":
+        blk = deadzone(a["mr"], a["ml"], a["br"], a["bl"])
+        th = np.stack([a["mr"], a["mr"] * a["br"], a["ml"], a["ml"] * a["bl"]], axis=-1)
+    elif kind == "backlash":
+        blk = backlash(a["m"], a["cr"], a["cl"])
+        th = np.stack([a["m"], a["m"] * a["cr"], a["m"] * a["cl"]], axis=-1)
     else:
-        gains = [np.concatenate([np.full(4, gi), np.full(q - 4, g)])
-                 for q in nom.structure.sizes]
-        ctrl = state_tracking_adaptive_controller(Am, Bm, nom.L0, signs, initial=nom,
-                                                  gamma_theta=gains,
-                                                  theta_n_bounds=THETA_N_BOUNDS)
-        inv = adaptive_deadzone_inverse(2)
-    loop = closed_loop(P, ctrl, state_reference_model(Am, Bm, C), nonlinearity=nl,
-                       inverse=inv, name=f"aircraft_state_{design}")
-    return loop, rm
+        blk = hysteresis(a["m"], a["mt"], a["cr"], a["cl"])
+        th = np.stack([a["m"], a["m"] * a["cr"], a["m"] * a["cl"], a["mt"]], axis=-1)
+    return blk, th
+
+
+def designs(nonlinearity: str = "deadzone") -> tuple[str, ...]:
+    """The designs compared for a nonlinearity (``"none"``: ``adaptive``, ``fixed_nominal``)."""
+    if nonlinearity == "none":
+        return ("adaptive", "fixed_nominal")
+    return ("adaptive_inverse", "no_inverse", "fixed_nominal")
+
+
+def _problem(design: str, s: dict[str, Any]):
+    kind = s["nonlinearity"]
+    if design not in designs(kind):
+        raise ValueError(f"design must be one of {designs(kind)}, got {design!r}")
+    nominal = aircraft_lateral(outputs=OUTPUTS)
+    true = perturbed_plant(nominal, float(s["model_error"]), seed=int(s["seed"]),
+                           fixed_states=("phi", "psi"))
+    blk, theta_true = (None, None) if kind == "none" else _actuator(kind, s["actuator"])
+    amp = float(s["amplitude"])
+    if design == "adaptive_inverse":
+        des = design_state_tracking(nominal, nonlinearity=kind, signal_scale=amp)
+    else:
+        des = design_state_tracking(nominal, signal_scale=amp)
+    tol = float(s["unmatched_tolerance"])
+    if design == "fixed_nominal":
+        des.check_plant(true, unmatched_tolerance=tol)
+        loop = closed_loop(true, nominal_controller(des.initial.K1, des.initial.K2),
+                           des.reference_model, nonlinearity=blk, name="fixed_nominal_loop")
+    else:
+        loop = des.closed_loop(true, blk, unmatched_tolerance=tol, name=f"{design}_loop")
+    return loop, des, true, theta_true
 
 
 def simulation_problem(t_final: float | None = None, design: str = "adaptive_inverse",
-                       deadzone: float = 0.05, **options: Any) -> dict[str, Any]:
+                       **options: Any) -> dict[str, Any]:
     """Arguments of ``control.input_output_response`` for one closed loop.
 
     Examples
@@ -132,79 +161,178 @@ def simulation_problem(t_final: float | None = None, design: str = "adaptive_inv
     >>> prob["sys"].input_labels[:2], prob["inputs"].shape
     (['r[0]', 'r[1]'], (4, 21))
     """
-    unknown = set(options) - set(SETTINGS)
-    if unknown:
-        raise ValueError(f"unknown options {sorted(unknown)}; known: {sorted(SETTINGS)}")
-    settings = {**SETTINGS, **options}
-    t_final = _positive(T_FINAL if t_final is None else t_final, "t_final")
-    loop, _ = _loop(design, deadzone, settings)
-    timepts = np.arange(0.0, t_final + OUTPUT_DT / 2, OUTPUT_DT)
-    r = reference(timepts, settings["amplitude"], 1.0)
+    s = _settings(options)
+    tf = float(T_FINAL if t_final is None else t_final)
+    if not (np.isfinite(tf) and tf > 0):
+        raise ValueError(f"t_final must be finite and positive, got {tf}")
+    loop, des, true, theta_true = _problem(design, s)
+    timepts = np.arange(0.0, tf + OUTPUT_DT / 2, OUTPUT_DT)
+    r = reference(timepts, float(s["amplitude"]))
     return {"sys": loop, "timepts": timepts, "inputs": np.vstack([r, np.zeros_like(r)]),
-            "X0": initial_state(loop), "solve_ivp_kwargs": rk4_options(STEP)}
+            "X0": initial_state(loop), "solve_ivp_kwargs": rk4_options(STEP),
+            "design": des, "plant": true, "theta_true": theta_true}
 
 
-def simulate(t_final: float | None = None, design: str = "adaptive_inverse",
-             deadzone: float = 0.05, **options: Any) -> control.TimeResponseData:
-    """Simulate one design with :func:`analysis.simulate` (the compiled equivalent of
-    ``control.input_output_response``); a diverged simulation raises
-    :class:`analysis.errors.SimulationDivergedError`."""
-    prob = simulation_problem(t_final, design, deadzone, **options)
-    return fast_simulate(prob["sys"], prob["timepts"], prob["inputs"], prob["X0"],
-                         solve_ivp_kwargs=prob["solve_ivp_kwargs"])
+def simulate(t_final: float | None = None, design: str = "adaptive_inverse", *,
+             step: float = STEP, **options: Any) -> control.TimeResponseData:
+    """Simulate one design with :func:`analysis.simulate` (fixed-step RK4 of ``step``)."""
+    prob = simulation_problem(t_final, design, **options)
+    resp = fast_simulate(prob["sys"], prob["timepts"], prob["inputs"], prob["X0"],
+                         solve_ivp_kwargs=rk4_options(step))
+    resp.problem = prob
+    return resp
 
 
-def _metrics(resp: control.TimeResponseData) -> dict[str, Any]:
-    ex = _signal(resp, "ex")
-    v = _signal(resp, "v")
-    y = _signal(resp, "y")
+def _signal(resp: control.TimeResponseData, name: str) -> np.ndarray:
+    labels = resp.output_labels
+    return resp.outputs[[i for i, lab in enumerate(labels) if lab.startswith(name + "[")]]
+
+
+def reversals(v: np.ndarray, tol: float = 1e-9) -> list[int]:
+    """Per channel, the number of sign changes of the slope of a sampled command ``v``."""
+    out = []
+    for row in np.atleast_2d(v):
+        dv = np.diff(row)
+        dv = dv[np.abs(dv) > tol]
+        out.append(int(np.count_nonzero(np.diff(np.sign(dv)))))
+    return out
+
+
+def _controller_states(resp, prob) -> np.ndarray:
+    loop, ctrl = prob["sys"], prob["design"].controller
+    names = [f"{ctrl.name}_{s}" for s in ctrl.state_labels]
+    lab = list(loop.state_labels)
+    if names[0] not in lab:
+        return np.zeros((0, resp.time.size))
+    start = lab.index(names[0])
+    return resp.states[start:start + ctrl.nstates]
+
+
+def metrics(resp: control.TimeResponseData, design: str) -> dict[str, Any]:
+    """Per-design metrics (see the module docstring)."""
+    prob = resp.problem
+    ex, e, v, y = (_signal(resp, k) for k in ("ex", "e", "v", "y"))
     k = int(np.floor(0.8 * (resp.time.size - 1)))
-    sq = np.sum(ex**2, axis=0)
+    states = list(prob["plant"].state_labels)
     finite = bool(np.all(np.isfinite(resp.states)) and np.all(np.isfinite(resp.outputs)))
-    return {"rms_error": float(np.sqrt(np.mean(sq))),
-            "rms_error_final": float(np.sqrt(np.mean(sq[k:]))),
-            "max_abs_v": float(np.abs(v).max()),
-            "bounded": finite and float(np.abs(v).max()) < 10 and float(np.abs(y).max()) < 10}
+
+    def per_state(x):
+        return {f"{s} [{STATE_UNITS.get(s, '')}]": float(np.sqrt(np.mean(x[j] ** 2)))
+                for j, s in enumerate(states)}
+
+    out = {"rms_state_error": per_state(ex), "rms_state_error_final": per_state(ex[:, k:]),
+           "rms_output_error_final": float(np.sqrt(np.mean(np.sum(e[:, k:] ** 2, axis=0)))),
+           "max_abs_v": float(np.abs(v).max()), "reversals": reversals(v),
+           "bounded": finite and float(np.abs(v).max()) < V_BOUND
+           and float(np.abs(y).max()) < Y_BOUND}
+    des = prob["design"]
+    if design != "fixed_nominal":
+        th_true = prob["theta_true"] if design == "adaptive_inverse" else None
+        true = des.true_parameters(prob["plant"], th_true)
+        st = des.initial.structure
+        keep = np.ones(st.total, bool)
+        keep[st.theta_n_index()] = False
+        xs = _controller_states(resp, prob)
+        est = np.minimum(np.maximum(xs, des.bounds["box"].lower[:, None]),
+                         des.bounds["box"].upper[:, None])
+        dist = np.linalg.norm((est - np.concatenate(true.Theta)[:, None])[keep], axis=0)
+        out["controller_parameter_error"] = {"start": float(dist[0]), "end": float(dist[-1])}
+        if design == "adaptive_inverse":
+            out["truth"] = np.asarray(th_true).round(12).tolist()
+            out["estimates_final"] = _signal(resp, "thetaN")[:, -1].reshape(
+                th_true.shape).tolist()
+    return out
 
 
-def run(t_final: float | None = None, deadzone: float = 0.05, **options: Any) -> ScenarioResult:
-    """Run the three designs of ``aircraft-state-tracking``.
+def run(t_final: float | None = None, **options: Any) -> ScenarioResult:
+    """Run the designs of ``aircraft-state-tracking``.
 
     Examples
     --------
     >>> SCENARIO.name, SCENARIO.run is run
     ('aircraft-state-tracking', True)
     """
-    responses = {d: simulate(t_final, d, deadzone, **options) for d in DESIGNS}
-    per = {d: _metrics(r) for d, r in responses.items()}
-    cert = reference_model({**SETTINGS, **options})["certificate"]
-    payload = {"scenario": "aircraft-state-tracking", "designs": per,
-               "lyapunov": {"status": cert.status, "residual": float(cert.residual),
-                            "min_eig_P": float(cert.min_eig)}}
-    ratio = (per["no_inverse"]["rms_error_final"]
-             / max(per["adaptive_inverse"]["rms_error_final"], 1e-300))
-    lines = [f"aircraft-state-tracking: 747 lateral, dead-zone half-width {deadzone} rad, "
-             f"horizon {responses['fixed_nominal'].time[-1]:g} s",
-             f"Lyapunov certificate P A_m + A_m' P = -I: {cert.status}, residual "
-             f"{cert.residual:.2e}, min eig P {cert.min_eig:.3g}",
-             f"{'design':18s} {'rms |e_x|':>11s} {'rms_final':>11s} {'max|v|':>8s} bounded"]
+    s = _settings(options)
+    names = designs(s["nonlinearity"])
+    responses = {d: simulate(t_final, d, **options) for d in names}
+    per = {d: metrics(r, d) for d, r in responses.items()}
+    prob = responses[names[0]].problem
+    check = prob["design"].check_plant(prob["plant"], unmatched_tolerance=1.0)
+    best = names[0]
+    ratios = {f"{other}/{best}": per[other]["rms_output_error_final"]
+              / max(per[best]["rms_output_error_final"], 1e-300) for other in names[1:]}
+    payload = {"scenario": "aircraft-state-tracking", "nonlinearity": s["nonlinearity"],
+               "model_error": float(s["model_error"]), "seed": int(s["seed"]),
+               "unmatched": check["unmatched"], "designs": per, "ratios": ratios}
+    tf = responses[best].time[-1]
+    lines = [f"aircraft-state-tracking: 747 lateral designed from the nominal model, run on a "
+             f"plant with model error {s['model_error']} (seed {s['seed']}, unmatched part "
+             f"{check['unmatched']:.3f}), nonlinearity {s['nonlinearity']}, horizon {tf:g} s",
+             f"{'design':18s} {'rms |e| final':>14s} {'max|v|':>8s} {'reversals':>10s} "
+             "bounded"]
     for d, m in per.items():
-        lines.append(f"{d:18s} {m['rms_error']:11.3e} {m['rms_error_final']:11.3e} "
-                     f"{m['max_abs_v']:8.3f} {m['bounded']}")
-    lines.append(f"final-window RMS: no_inverse / adaptive_inverse = {ratio:.1f}")
+        lines.append(f"{d:18s} {m['rms_output_error_final']:14.3e} {m['max_abs_v']:8.3f} "
+                     f"{str(m['reversals']):>10s} {m['bounded']}")
+        lines.append("    final state error: " + ", ".join(
+            f"{k} {x:.2e}" for k, x in m["rms_state_error_final"].items()))
+    lines += [f"final-window output RMS ratio {k} = {r:.2f}" for k, r in ratios.items()]
 
     def plot(outdir: Path) -> list[Path]:
-        return _plot(responses, Path(outdir), "aircraft_state_tracking")
+        return _plot(responses, Path(outdir))
 
     return ScenarioResult(metrics=payload, summary="\n".join(lines), plot=plot)
 
 
+def _plot(responses: dict[str, control.TimeResponseData], outdir: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+    for key, sig, title, labels in (
+            ("errors", "e", "Output errors y - y_m", ("psi [rad]", "phi [rad]")),
+            ("controls", "v", "Surface commands v", ("rudder [rad]", "aileron [rad]"))):
+        fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+        for i, ax in enumerate(axes):
+            for d, res in responses.items():
+                ax.plot(res.time, _signal(res, sig)[i], label=d)
+            ax.set_ylabel(labels[i])
+            ax.grid(True)
+        axes[0].legend(fontsize=7)
+        axes[0].set_title(title)
+        axes[1].set_xlabel("t [s]")
+        paths.append(outdir / f"aircraft_state_tracking_{key}.png")
+        fig.tight_layout()
+        fig.savefig(paths[-1], dpi=100)
+        plt.close(fig)
+    return paths
+
+
+def _model_error(text: str) -> float:
+    value = float(text)
+    if not (np.isfinite(value) and 0 <= value < 1):
+        raise argparse.ArgumentTypeError(f"model error must be in [0, 1), got {text}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--model-error E``, ``--nonlinearity KIND``, ``--seed N``."""
+    parser.add_argument("--model-error", type=_model_error, default=SETTINGS["model_error"],
+                        metavar="E", help="relative model error of the true plant (default 0.2)")
+    parser.add_argument("--nonlinearity", choices=NONLINEARITIES,
+                        default=SETTINGS["nonlinearity"],
+                        help="true actuator nonlinearity (default deadzone)")
+    parser.add_argument("--seed", type=int, default=SETTINGS["seed"],
+                        help="seed of the model error (default 0)")
+
+
 SCENARIO = Scenario(
     name="aircraft-state-tracking",
-    summary="747 lateral state tracking, (A, B) unknown, adaptive dead-zone inverses",
+    summary="747 lateral state tracking designed from a nominal model, run on a perturbed one",
     run=run,
     add_arguments=add_arguments,
     report_options={"t_final": 80.0},
-    papers="Tao & Burkholder (2011): eqs. (95)-(118)",
+    papers="Tao & Burkholder (2011): eqs. (85)-(91), (95)-(118)",
     order=22,
 )
