@@ -16,8 +16,8 @@ Defaults (all from the nominal model and the expected signal scale ``s``, ``sign
   Both match the nominal model exactly (``A_m - A_0``, ``B_m`` in the range of ``B_0``).
 * **Lyapunov matrix** ``P``: the solution of ``P A_m + A_m^T P = -Q_P`` with ``Q_P = S^-2``,
   ``S = diag(sigma_x)`` the expected state amplitudes below.  In the scaled state
-  ``S^-1 x`` this is ``Q = I``: the states enter ``V`` and ``ebar`` in comparable units, which
-  keeps the laws far better conditioned than ``Q = I`` in mixed units (m/s and rad).
+  ``S^-1 x`` this is ``Q = I``: the states enter ``V`` and ``ebar`` relative to their expected
+  size, whatever their units (m/s and rad for the 747, where ``S P S`` has condition number 91).
 * **Signal scales** ``sigma``: the peak over frequency of the nominal closed-loop responses to a
   command of amplitude ``s``: ``sigma_x = s max_w |(jw - A_m)^-1 B_m|`` per state (row norm),
   ``sigma_u`` likewise for the nominal ``u_d = K_1^T x_m + K_2 r``, ``sigma_r = s``.
@@ -37,6 +37,17 @@ Defaults (all from the nominal model and the expected signal scale ``s``, ``sign
   1), offsets ``m b`` / ``m c`` on their sign side with magnitude at most
   ``bounds["offset"] = sigma_u`` (the dead-zone ``m_r b_r >= 0 >= m_l b_l``, the backlash and
   hysteresis ``m c_r >= 0 >= m c_l``), the hysteresis inner slope in ``[0.25, 4]``.
+
+Why the gains are normalised (drift and chattering of fixed gains).  The law (117) is not
+normalised: its speed is ``Gamma_i |H_ii| sigma^2``, quadratic in the signal level and
+proportional to the loop gain ``H``, which depends on ``P`` and on the units of the states.
+Fixed gains chosen without these factors (``Gamma = 2`` on the 747's inverse parameters, 0.003
+on the others, with ``Q = I``) adapt 100-1000 times faster than the reference model: the
+estimates then follow every zero crossing of ``u_d``, the dead-zone inverse switches between
+its branches (about 1000 surface-command reversals in 80 s against about 10 for the fixed
+design) and the slopes drift (1.00 to 1.5-2 within minutes), with either reference model.
+With the normalised gains above the same loops reverse about 40 times in 80 s and the slope
+estimates settle (``tests/mrac/test_state_tracking_design.py``, slow tests: 600 s).
 
 The structural assumptions checked on the true plant (:class:`StateTrackingAssumptionError`):
 the input matching ``B K_2* = B_m`` has an exact solution, ``K_p = K_2*^-1`` has the design's

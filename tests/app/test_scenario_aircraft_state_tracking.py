@@ -79,3 +79,60 @@ def test_default_run_ratios_and_bounded():
     assert all(x["bounded"] for x in d.values())
     assert m["ratios"]["fixed_nominal/adaptive_inverse"] > 1.5
     assert d["adaptive_inverse"]["reversals"][0] <= 3 * max(d["fixed_nominal"]["reversals"])
+
+
+def _drift_check(t_final):
+    """Estimates in their box, settling; reversals of the adaptive design vs the fixed one."""
+    ad = ast.simulate(t_final, "adaptive_inverse")
+    fx = ast.simulate(t_final, "fixed_nominal")
+    des = ad.problem["design"]
+    xs = ast._controller_states(ad, ad.problem)
+    box = des.bounds["box"]
+    # the estimates in use are the box projection of the integrator state (eq. (91)); the
+    # state itself overshoots a face by at most one integration step
+    used = np.minimum(np.maximum(xs, box.lower[:, None]), box.upper[:, None])
+    th = ast._signal(ad, "thetaN")
+    np.testing.assert_array_equal(th, used[des.initial.structure.theta_n_index()])
+    width = (box.upper - box.lower)[:, None]
+    assert np.all(np.abs(xs - used) <= 1e-3 * width)
+    ma, mf = ast.metrics(ad, "adaptive_inverse"), ast.metrics(fx, "fixed_nominal")
+    assert ma["bounded"] and mf["bounded"]
+    for ra, rf in zip(ma["reversals"], mf["reversals"], strict=True):
+        assert ra <= 3 * rf, (ma["reversals"], mf["reversals"])
+    n = ad.time.size
+    first = np.abs(xs[:, n // 6] - xs[:, 0])
+    last = np.abs(xs[:, -1] - xs[:, -1 - n // 6])
+    return first, last, ma
+
+
+def test_short_run_estimates_in_box_and_reversals_like_the_fixed_design():
+    first, last, m = _drift_check(12.0)
+    assert first.max() > 0                                   # it adapts
+    assert all(x > 0 for x in m["rms_state_error_final"].values())
+
+
+def test_short_run_is_converged_in_the_step():
+    a = ast.metrics(ast.simulate(4.0, step=0.02), "adaptive_inverse")
+    b = ast.metrics(ast.simulate(4.0, step=0.01), "adaptive_inverse")
+    assert a["rms_output_error_final"] == pytest.approx(b["rms_output_error_final"], rel=0.05)
+
+
+@pytest.mark.slow
+def test_600_s_estimates_bounded_and_settled_reversals_at_most_3x_fixed():
+    first, last, m = _drift_check(600.0)
+    # settled: over the last 100 s the estimates move far less than over the first 100 s
+    assert last.max() <= 0.1 * first.max()
+    assert set(m["rms_state_error_final"]) == {"v [m/s]", "p [rad/s]", "r [rad/s]",
+                                               "phi [rad]", "psi [rad]"}
+
+
+@pytest.mark.slow
+def test_default_horizon_is_converged_in_the_step():
+    """20, 10 and 5 ms RK4 steps agree within 5 % (output error and every state's error)."""
+    ms = {h: ast.metrics(ast.simulate(step=h), "adaptive_inverse") for h in (0.02, 0.01, 0.005)}
+    ref = ms[0.005]
+    for h in (0.02, 0.01):
+        assert ms[h]["rms_output_error_final"] == pytest.approx(ref["rms_output_error_final"],
+                                                                rel=0.05)
+        for k, x in ref["rms_state_error_final"].items():
+            assert ms[h]["rms_state_error_final"][k] == pytest.approx(x, rel=0.05)
