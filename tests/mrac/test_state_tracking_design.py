@@ -154,3 +154,23 @@ def test_estimates_stay_in_their_box_along_a_short_aggressive_run(nominal):
     idx = des.initial.structure.theta_n_index()
     assert np.all(th >= box.lower[idx, None]) and np.all(th <= box.upper[idx, None])
     assert np.max(np.abs(th[:, -1] - th[:, 0])) > 1e-3      # it did adapt
+
+
+def test_defaults_work_on_another_plant_without_tuning():
+    """A 3-state, 2-input plant (not the 747): the default design, run on a plant with other
+    actuator effectiveness and an unknown dead-zone, reduces its output error."""
+    A = np.array([[-0.5, 1.0, 0.0], [0.0, -1.0, 0.5], [0.2, 0.0, -2.0]])
+    B = np.array([[1.0, 0.0], [0.0, 0.0], [0.3, 1.0]])
+    B[1, 0] = 0.4
+    G = control.ss(A, B, np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]), 0,
+                   states=["a", "b", "c"])
+    des = design_state_tracking(G, nonlinearity="deadzone", signal_scale=0.5)
+    true = control.ss(A, B @ np.diag([0.8, 1.25]), G.C, 0, states=["a", "b", "c"])
+    loop = des.closed_loop(true, deadzone([0.8, 1.1], [1.2, 0.9], [0.05, 0.1], [-0.1, -0.05]))
+    T = np.arange(0, 12.0 + 1e-9, 0.1)
+    r = 0.5 * np.vstack([np.sin(0.5 * T), np.cos(0.3 * T)])
+    resp = simulate_loop(loop, T, r, step=0.05)
+    e = resp.outputs[[loop.output_labels.index(f"e[{i}]") for i in range(2)]]
+    n = T.size // 4
+    assert np.isfinite(e).all()
+    assert np.sqrt(np.mean(e[:, -n:] ** 2)) < 0.5 * np.sqrt(np.mean(e[:, :n] ** 2))
