@@ -379,17 +379,17 @@ def design_state_tracking(
     lam = float(np.abs(np.linalg.eigvals(Am).real).min()) * g["rate"]
     G = (Bm @ init.L0).T @ P
     H = -G @ np.linalg.solve(Am, Bm @ init.L0 @ np.diag(init.d))
+    # expected size of every regressor entry: omega_i = [-omega_Ni, eta_i, x, r]; omega_N has
+    # entries ~ v (scale sigma_u) and indicator entries ~ 1; eta_i = [omega_Nj, a_j]_(j>i)
+    # (or u_dj without an inverse) is taken at the scale sigma_u of channel j
+    v_entries = {"deadzone": (1, 0, 1, 0), "backlash": (1, 0, 0), "hysteresis": (1, 0, 0, 1)}
     entry_scale = []
     for i in range(M):
         parts = []
         if p:
-            om = np.array([su[i], 1.0, su[i], 1.0][:p]) if nonlinearity != "backlash" else \
-                np.array([su[i], 1.0, 1.0])
-            if nonlinearity == "hysteresis":
-                om = np.array([su[i], 1.0, 1.0, su[i]])
-            parts.append(om)
+            parts.append(np.where(np.array(v_entries[nonlinearity]) == 1, su[i], 1.0))
         for j in range(i + 1, M):
-            parts.append(np.concatenate([np.full(p, su[j]), [su[j]]]) if p else [su[j]])
+            parts.append(np.full(p + 1 if p else 1, su[j]))
         parts += [sx, s]
         entry_scale.append(np.concatenate([np.asarray(q, float).ravel() for q in parts]))
     row_gain = []
