@@ -135,12 +135,12 @@ def test_lyapunov_function_non_increasing_along_trajectory(model):
         theta_n_bounds=([0.05, 0.0, 0.05, 0.0], [10.0, 0.0, 10.0, 0.0]))
     loop = _loop(model, ctrl)
     T = np.linspace(0, 3, 61)
-    resp = simulate_loop(loop, T, _reference(T), rtol=1e-9, atol=1e-11)
+    resp = simulate_loop(loop, T, _reference(T), step=0.002)
     ex = resp.outputs[[loop.output_labels.index(f"ex[{j}]") for j in range(5)]]
     V = ctrl.law.lyapunov(ex, _ctrl_states(loop, ctrl, resp.states), ctrl.P, par.Theta,
                           np.abs(par.d))
     assert V[0] - V[-1] > 1e-4 * V[0]
-    assert np.diff(V).max() <= 1e-8 * V[0]     # tolerance: integration error
+    assert np.diff(V).max() <= 1e-8 * V[0]     # tolerance: RK4 integration error (2 ms step)
 
 
 def test_bad_inputs(model):
