@@ -20,11 +20,16 @@ __all__ = [
     "AdaptctlError",
     "AlgebraicLoopError",
     "CertificateError",
+    "CharacteristicNumberVariesError",
     "DAEAssumptionError",
+    "IndexUndefinedError",
     "InfiniteCharacteristicNumber",
+    "NonAffineError",
     "NonMinimumPhaseError",
+    "NotStandardizableError",
     "PlantFileError",
     "RankDropError",
+    "SampleEvaluationError",
     "SimulationDivergedError",
     "SingularConfigurationError",
     "SingularDecouplingError",
@@ -79,6 +84,26 @@ class SingularDecouplingError(RankDropError):
 
 class InfiniteCharacteristicNumber(AdaptctlError):
     """The derivatives of a function never involve the unknowns ``(u, z)`` (Algorithm 1)."""
+
+
+class CharacteristicNumberVariesError(RankDropError):
+    """A characteristic number (or a rank it rests on) differs between sample points."""
+
+
+class IndexUndefinedError(DAEAssumptionError):
+    """The algebraic variables of a DAE are not determined: its differential index is undefined."""
+
+
+class NotStandardizableError(DAEAssumptionError):
+    """A DAE cannot be brought to the lower-triangular form (Algorithm 3 and eq. (2-46))."""
+
+
+class NonAffineError(AdaptctlError):
+    """An expression that must be affine in the unknowns (inputs, parameters, ...) is not."""
+
+
+class SampleEvaluationError(AdaptctlError):
+    """An expression cannot be evaluated (non-finite value) at the points a rank test samples."""
 
 
 class SimulationDivergedError(RuntimeError):

@@ -13,8 +13,10 @@ from mrac.basic import (
 from mrac.closed_loop import closed_loop, simulate_loop
 from mrac.decompositions import KpConditioning, kp_conditioning, ldu, leading_minors, sdu
 from mrac.disturbance_decoupling import (
+    ADDDesign,
     BacksteppingDesign,
     LowerTriangularSystem,
+    design_add,
     design_add_backstepping,
     robot_add_controller,
     robot_closed_loop,
@@ -38,6 +40,8 @@ __all__: list[str] = [
     "LowerTriangularSystem",
     "BacksteppingDesign",
     "design_add_backstepping",
+    "ADDDesign",
+    "design_add",
     "robot_add_controller",
     "robot_plain_controller",
     "robot_closed_loop",

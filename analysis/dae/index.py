@@ -24,6 +24,7 @@ import sympy as sp
 from analysis.dae.linalg import Sampler
 from analysis.dae.model import SemiExplicitDAE
 from analysis.dae.points import as_point
+from analysis.errors import IndexUndefinedError
 
 __all__ = ["differential_index"]
 
@@ -66,7 +67,7 @@ def differential_index(dae: SemiExplicitDAE, point: Mapping | None = None) -> in
 
     Raises
     ------
-    ValueError
+    IndexUndefinedError
         If the algebraic variables are not determined by the equations (the index is not
         defined) or the index exceeds ``n + 1``.
 
@@ -84,8 +85,9 @@ def differential_index(dae: SemiExplicitDAE, point: Mapping | None = None) -> in
     nz = len(dae.z)
     if dae.m == 0:
         if nz:
-            raise ValueError(
-                f"the DAE has algebraic variables {dae.z} but no algebraic equations")
+            raise IndexUndefinedError(
+                f"the DAE has algebraic variables {dae.z} but no algebraic equations (the "
+                "index is not defined)")
         return 0
     order = {s: 0 for s in dae.u + dae.w}
     rows = [sp.sympify(r) for r in dae.constraint]
@@ -128,9 +130,10 @@ def differential_index(dae: SemiExplicitDAE, point: Mapping | None = None) -> in
             new_rows.append(_time_derivative(hidden, dae, order))
             new_labels.append(f"d/dt({labels[j]})")
         if len(new_rows) == len(indep):
-            raise ValueError(
+            raise IndexUndefinedError(
                 f"the algebraic variables {tuple(dae.z)} are not determined: the z-Jacobian of "
                 f"the algebraic equations has generic rank {len(indep)} < {nz} and no hidden "
                 "constraint remains to differentiate (the index is not defined)")
         rows, labels = new_rows, new_labels
-    raise ValueError(f"the differential index exceeds n + 1 = {dae.n + 1}; the DAE is ill-posed")
+    raise IndexUndefinedError(
+        f"the differential index exceeds n + 1 = {dae.n + 1}; the DAE is ill-posed")

@@ -31,7 +31,7 @@ from io import StringIO
 import sympy as sp
 from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
 
-from analysis.errors import UnsafeExpressionError
+from analysis.errors import NonAffineError, UnsafeExpressionError
 
 __all__ = ["SemiExplicitDAE", "parse_expression", "ALLOWED_FUNCTIONS"]
 
@@ -139,9 +139,11 @@ class SemiExplicitDAE:
 
     Raises
     ------
-    ValueError
+    NonAffineError
         If an expression is not affine in ``(u, z, theta, w)`` (the message names the
-        equation and the offending term), uses an undeclared symbol, or has the wrong length.
+        equation and the offending term, and the parameters when they are the cause).
+    ValueError
+        If an expression uses an undeclared symbol or has the wrong length.
 
     Examples
     --------
@@ -158,7 +160,7 @@ class SemiExplicitDAE:
     >>> SemiExplicitDAE([px], [lam], [lam**2], [px])
     Traceback (most recent call last):
     ...
-    ValueError: xdot[0] = lam**2 is not affine in (u, z, theta, w): offending term lam**2
+    analysis.errors.NonAffineError: xdot[0] = lam**2 is not affine in (u, z, theta, w): ...
     """
 
     def __init__(
@@ -243,9 +245,12 @@ class SemiExplicitDAE:
                 for j in range(blk.shape[1]):
                     if blk[i, j].free_symbols & uset:
                         term = _offending_term(mat[i], unknowns)
-                        raise ValueError(
+                        which = sorted(map(str, sp.sympify(term).free_symbols & set(self.theta)))
+                        note = (f" (the unknown parameters {', '.join(which)} must enter "
+                                "affinely)") if which else ""
+                        raise NonAffineError(
                             f"{label}[{i}] = {mat[i]} is not affine in (u, z, theta, w): "
-                            f"offending term {term}")
+                            f"offending term {term}{note}")
         drift = mat.xreplace(zero) if rows else sp.zeros(0, 1)
         return drift, blocks
 

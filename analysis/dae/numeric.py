@@ -58,6 +58,17 @@ class NumericDAE:
         self._h = lambdify_matrix(dae.h, X)
         self.nu, self.nz = len(dae.u), len(dae.z)
         self.ntheta, self.nw = len(dae.theta), len(dae.w)
+        # fused forms for the simulation right-hand side: [H | residual at z = 0] and x'
+        groups = [list(dae.x), list(dae.u), list(dae.z), list(dae.theta), list(dae.w)]
+        no_z = dict.fromkeys(dae.z, 0)
+        resid0 = (dae.F if F is None else F) + dae.G * sp.Matrix(dae.u) \
+            if dae.u else (dae.F if F is None else F)
+        if dae.theta:
+            resid0 = resid0 + dae.Phi * sp.Matrix(dae.theta)
+        if dae.w:
+            resid0 = resid0 + dae.Psi * sp.Matrix(dae.w)
+        self._H_r0 = lambdify_matrix(dae.H.row_join(sp.Matrix(resid0).xreplace(no_z)), groups)
+        self._xdot_all = lambdify_matrix(dae.xdot, groups)
 
     @staticmethod
     def _combo(x, mats, vecs):
@@ -91,6 +102,31 @@ class NumericDAE:
         if not np.isfinite(cond) or cond > 1e12:
             raise ValueError(f"H is singular (condition number {cond:.3g}) at x = {np.asarray(x)}")
         return np.linalg.solve(H, rhs)
+
+    def xdot_solved(self, x, u, theta, w) -> np.ndarray:
+        """``x'`` with ``z`` solved from the algebraic equation (one evaluation of each part).
+
+        Examples
+        --------
+        >>> import sympy as sp
+        >>> x, z, u = sp.symbols("x z u")
+        >>> NumericDAE(SemiExplicitDAE([x], [z], [-x + z], [z - 2*u], u=[u])).xdot_solved(
+        ...     [1.0], [3.0], [], [])
+        array([5.])
+        """
+        if self.nz == 0:
+            return self._xdot_all(x, u, (), theta, w).ravel()
+        Hr = self._H_r0(x, u, np.zeros(self.nz), theta, w)
+        H, r0 = Hr[:, :self.nz], Hr[:, self.nz]
+        if H.shape[0] != H.shape[1]:
+            return self.xdot(x, u, self.solve_z(x, u, theta, w), theta, w)
+        try:
+            z = np.linalg.solve(H, -r0)
+        except np.linalg.LinAlgError:
+            z = np.full(self.nz, np.nan)
+        if not np.all(np.isfinite(z)):
+            z = self.solve_z(x, u, theta, w)       # raises with the condition number
+        return self._xdot_all(x, u, z, theta, w).ravel()
 
     def output(self, x) -> np.ndarray:
         return self._h(x).ravel()

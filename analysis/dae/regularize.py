@@ -285,14 +285,15 @@ class Regularization:
         return num
 
     def to_iosystem(self, theta=None, stabilization: str | None = None, alpha: float = 10.0,
-                    name: str | None = None, include_algebraic: bool = False
-                    ) -> control.NonlinearIOSystem:
+                    name: str | None = None, include_algebraic: bool = False,
+                    include_states: bool = False) -> control.NonlinearIOSystem:
         """Index-reduced model as a :class:`control.NonlinearIOSystem`.
 
         ``z`` is solved from the regular algebraic equation at every instant and ``x`` follows
         the ODE.  States ``x`` (named after the symbols), inputs ``u`` then ``w``, outputs ``y``
-        (then ``z`` if ``include_algebraic``); ``theta`` values are parameters (keyed by name,
-        defaults from ``theta``).
+        (then ``z`` if ``include_algebraic``, then the states ``x`` if ``include_states``, named
+        after them; an output that bears a state's name must be that state and is not repeated);
+        ``theta`` values are parameters (keyed by name, defaults from ``theta``).
 
         Parameters
         ----------
@@ -315,28 +316,44 @@ class Regularization:
         """
         dae = self.dae
         num = self._rhs_factory(stabilization, alpha)
+        outputs = list(dae.output_names) + ([str(s) for s in dae.z] if include_algebraic else [])
+        extra_states: list[int] = []
+        if include_states:
+            for k, s in enumerate(dae.x):
+                if str(s) not in outputs:
+                    extra_states.append(k)
+                elif str(s) not in dae.output_names or sp.simplify(
+                        dae.h[list(dae.output_names).index(str(s))] - s) != 0:
+                    raise ValueError(
+                        f"include_states: the output {str(s)!r} is not the state {s}; rename "
+                        "the output (output_names) to expose the states")
+            outputs += [str(dae.x[k]) for k in extra_states]
         defaults = dict(zip(dae.parameter_names, parameter_vector(dae, theta), strict=True)) \
             if dae.theta else {}
         nu, nw = num.nu, num.nw
 
+        pnames = dae.parameter_names
+
         def split(u, params):
             u = np.asarray(u, dtype=float).ravel()
-            th = parameter_vector(dae, defaults, params) if dae.theta else np.zeros(0)
+            merged = {**defaults, **(params or {})}
+            th = np.array([float(merged[nm]) for nm in pnames])
             return u[:nu], u[nu:nu + nw], th
 
         def updfcn(t, x, u, params):
             uu, ww, th = split(u, params)
-            z = num.solve_z(x, uu, th, ww)
-            return num.xdot(x, uu, z, th, ww)
+            return num.xdot_solved(x, uu, th, ww)
 
-        def outfcn(t, x, u, params):
-            y = num.output(x)
-            if include_algebraic:
+        if include_algebraic:
+            def outfcn(t, x, u, params):
                 uu, ww, th = split(u, params)
-                y = np.concatenate([y, num.solve_z(x, uu, th, ww)])
-            return y
+                y = np.concatenate([num.output(x), num.solve_z(x, uu, th, ww)])
+                return np.concatenate([y, np.asarray(x, dtype=float)[extra_states]])
+        else:
+            # the output does not read u: the compiled simulation then needs no loop solve
+            def outfcn(t, x, u, params):
+                return np.concatenate([num.output(x), np.asarray(x, dtype=float)[extra_states]])
 
-        outputs = list(dae.output_names) + ([str(s) for s in dae.z] if include_algebraic else [])
         return control.nlsys(updfcn, outfcn, name=name or f"{dae.name}_reduced",
                              states=list(dae.state_names),
                              inputs=list(dae.input_names) + list(dae.disturbance_names),
