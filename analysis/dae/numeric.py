@@ -125,6 +125,9 @@ class NumericDAE:
         except np.linalg.LinAlgError:
             z = np.full(self.nz, np.nan)
         if not np.all(np.isfinite(z)):
+            if not np.all(np.isfinite(Hr)):
+                # a diverged state: let the simulation's divergence check report it
+                return np.full(len(self.dae.x), np.nan)
             z = self.solve_z(x, u, theta, w)       # raises with the condition number
         return self._xdot_all(x, u, z, theta, w).ravel()
 

@@ -319,8 +319,8 @@ def _entries_in_zeta(std: Standardization, Z: list[sp.Symbol]):
     phi_z = [[_tidy(e.xreplace(inv)) for e in r] for r in phi_x]
     psi_z = [[_tidy(e.xreplace(inv)) for e in r] for r in psi_x]
     X = [list(dae.x)]
-    fx = lambdify_matrix(sp.Matrix([r for r in phi_x + psi_x if r] or [[0]]), X)
-    fz = lambdify_matrix(sp.Matrix([r for r in phi_z + psi_z if r] or [[0]]), [Z])
+    fx = lambdify_matrix(sp.Matrix([e for r in phi_x + psi_x for e in r]), X)
+    fz = lambdify_matrix(sp.Matrix([e for r in phi_z + psi_z for e in r]), [Z])
     k = len(Z)
     for x in std.sample_states():
         a, b = fx(x), fz(std.transform(x)[:k])

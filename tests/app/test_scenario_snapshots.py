@@ -28,6 +28,7 @@ RUNS = {
     "aircraft-mrac-discrete": ["--t-final", "10"],
     "aircraft-state-tracking": ["--t-final", "10"],
     "robot-add": ["--t-final", "3"],
+    "dae-add": ["--t-final", "3"],
 }
 
 RTOL, ATOL = 1e-9, 1e-12
