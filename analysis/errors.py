@@ -20,7 +20,6 @@ __all__ = [
     "AdaptctlError",
     "AlgebraicLoopError",
     "CertificateError",
-    "CharacteristicNumberVariesError",
     "DAEAssumptionError",
     "IndexUndefinedError",
     "InfiniteCharacteristicNumber",
@@ -33,6 +32,7 @@ __all__ = [
     "SimulationDivergedError",
     "SingularConfigurationError",
     "SingularDecouplingError",
+    "StructureVariesError",
     "UnsafeExpressionError",
     "ZeroMinorError",
 ]
@@ -86,8 +86,8 @@ class InfiniteCharacteristicNumber(AdaptctlError):
     """The derivatives of a function never involve the unknowns ``(u, z)`` (Algorithm 1)."""
 
 
-class CharacteristicNumberVariesError(RankDropError):
-    """A characteristic number (or a rank it rests on) differs between sample points."""
+class StructureVariesError(RankDropError):
+    """A structural decision (rank, zero test, characteristic number) differs between samples."""
 
 
 class IndexUndefinedError(DAEAssumptionError):

@@ -35,7 +35,7 @@ import sympy as sp
 
 from analysis.dae.linalg import Sampler, lambdify_matrix
 from analysis.dae.model import SemiExplicitDAE
-from analysis.dae.points import as_point
+from analysis.dae.points import as_point, sampler_for
 from analysis.errors import DAEAssumptionError, InfiniteCharacteristicNumber
 
 __all__ = ["CharacteristicNumber", "characteristic_number"]
@@ -183,9 +183,9 @@ def characteristic_number(
         raise ValueError(f"{label} depends on {', '.join(sorted(map(str, bad)))}; it must be "
                          "a function of x only")
     if sampler is None:
-        sampler = Sampler(dae.x, point=as_point(dae, point))
+        sampler = sampler_for(dae, as_point(dae, point))
     if rows is None:
-        rows = sampler.independent_rows(dae.E) if dae.m else []
+        rows = sampler.independent_rows(dae.E, "[G, H]") if dae.m else []
     E = dae.E.extract(rows, list(range(dae.E.shape[1]))) if rows else sp.zeros(
         0, dae.E.shape[1])
     F = dae.F.extract(rows, [0]) if rows else sp.zeros(0, 1)

@@ -23,7 +23,7 @@ import sympy as sp
 
 from analysis.dae.linalg import Sampler
 from analysis.dae.model import SemiExplicitDAE
-from analysis.dae.points import as_point
+from analysis.dae.points import as_point, sampler_for
 from analysis.errors import IndexUndefinedError
 
 __all__ = ["differential_index"]
@@ -99,16 +99,16 @@ def differential_index(dae: SemiExplicitDAE, point: Mapping | None = None) -> in
         syms = list(dae.x) + list(dae.theta)
         for s in dae.u + dae.w:
             syms += [_dsym(s, j) for j in range(order[s] + 1)]
-        sampler = Sampler(syms)
+        sampler = Sampler(syms, domain=dae.domain, center=pt)
         if nz == 0:
             Hz = sp.zeros(len(rows), 0)
             indep: list[int] = []
         else:
             Hz = sp.Matrix(rows).jacobian(zvec)
-            indep = sampler.independent_rows(Hz)
+            indep = sampler.independent_rows(Hz, "z-Jacobian of the algebraic equations")
         if len(indep) == nz:
             if pt is not None and nz:
-                psampler = Sampler(dae.x, point=pt)
+                psampler = sampler_for(dae, pt)
                 sub = Hz.extract(indep, list(range(nz)))
                 rest = {s: sp.Float(0.5) for s in syms if s not in set(dae.x)}
                 psampler.check_rank_at_point(
@@ -125,7 +125,7 @@ def differential_index(dae: SemiExplicitDAE, point: Mapping | None = None) -> in
             else:
                 hidden = rows[j]
             hidden = hidden.xreplace(zero_z)
-            if sampler.is_zero(sp.Matrix([hidden])):
+            if sampler.is_zero(sp.Matrix([hidden]), f"hidden constraint from {labels[j]}"):
                 continue
             new_rows.append(_time_derivative(hidden, dae, order))
             new_labels.append(f"d/dt({labels[j]})")

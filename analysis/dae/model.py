@@ -28,6 +28,7 @@ import tokenize
 from collections.abc import Iterable, Mapping, Sequence
 from io import StringIO
 
+import numpy as np
 import sympy as sp
 from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
 
@@ -80,6 +81,25 @@ def _as_column(exprs, what: str) -> sp.Matrix:
     return sp.Matrix(len(out), 1, out)
 
 
+def _as_domain(domain: Mapping | None, declared: Mapping[sp.Symbol, str]
+               ) -> dict[sp.Symbol, tuple[float, float]]:
+    """Validate ``variable -> (low, high)`` over the declared symbols (not ``z``)."""
+    out: dict[sp.Symbol, tuple[float, float]] = {}
+    by_name = {str(s): s for s in declared}
+    for key, bounds in (domain or {}).items():
+        sym = key if isinstance(key, sp.Symbol) else by_name.get(str(key))
+        if sym not in declared or declared[sym] == "z":
+            raise ValueError(f"domain: {key!r} is not a declared x, u, theta or w variable")
+        try:
+            low, high = (float(b) for b in bounds)
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"domain[{key}] must be a pair (low, high); got {bounds!r}") from err
+        if not (np.isfinite(low) and np.isfinite(high) and low < high):
+            raise ValueError(f"domain[{key}] = {bounds!r} must satisfy finite low < high")
+        out[sym] = (low, high)
+    return out
+
+
 def _offending_term(expr: sp.Expr, unknowns: Sequence[sp.Symbol]) -> sp.Expr:
     """Return the additive term of ``expr`` that is not affine in ``unknowns``."""
     uset = set(unknowns)
@@ -127,6 +147,10 @@ class SemiExplicitDAE:
         System name used by the python-control wrappers.
     output_names : sequence of str, optional
         Signal names of the outputs (default ``y[0]``, ``y[1]``, ...).
+    domain : mapping, optional
+        ``variable -> (low, high)`` (symbol or name of an ``x``, ``u``, ``theta`` or ``w``):
+        where the model is defined.  Every structure algorithm samples inside it (e.g.
+        ``{x1: (2, 5)}`` for a model with ``sqrt(x1 - 2)``).
 
     Attributes
     ----------
@@ -176,6 +200,7 @@ class SemiExplicitDAE:
         *,
         name: str = "dae",
         output_names: Sequence[str] | None = None,
+        domain: Mapping | None = None,
     ) -> None:
         self.x = _as_symbols(x, "x")
         self.z = _as_symbols(z, "z")
@@ -223,6 +248,7 @@ class SemiExplicitDAE:
                 f"output_names has {len(output_names)} entries for {self.h.shape[0]} outputs")
         self.output_names = tuple(output_names)
 
+        self.domain = _as_domain(domain, seen)
         unknowns = self.u + self.z + self.theta + self.w
         self.f, (self.g, self.p, self.phi, self.psi) = self._affine(self.xdot, "xdot", unknowns)
         self.F, (self.G, self.H, self.Phi, self.Psi) = self._affine(
@@ -309,7 +335,7 @@ class SemiExplicitDAE:
         """Return the same DAE with other outputs ``y = h(x)``."""
         return SemiExplicitDAE(self.x, self.z, self.xdot, self.constraint, u=self.u, y=y,
                                theta=self.theta, w=self.w, name=self.name,
-                               output_names=output_names)
+                               output_names=output_names, domain=self.domain)
 
     def __repr__(self) -> str:
         return (f"SemiExplicitDAE(name={self.name!r}, n={self.n}, nz={len(self.z)}, "

@@ -43,7 +43,7 @@ from analysis.dae.index import differential_index
 from analysis.dae.linalg import Sampler, format_point, lambdify_matrix
 from analysis.dae.model import SemiExplicitDAE
 from analysis.dae.numeric import NumericDAE, gauss_newton_project, parameter_vector
-from analysis.dae.points import as_point
+from analysis.dae.points import as_point, sampler_for
 from analysis.errors import DAEAssumptionError, RankDropError, SimulationDivergedError
 
 __all__ = ["Regularization", "HiddenChain", "ReducedSimulation", "regularize"]
@@ -121,7 +121,7 @@ def _nonzero_where(sampler: Sampler, mat: sp.Matrix) -> str:
 
 
 def _check_free(sampler: Sampler, coeff: sp.Matrix, what: str, label: str, expr) -> None:
-    if coeff.shape[1] and not sampler.is_zero(coeff):
+    if coeff.shape[1] and not sampler.is_zero(coeff, f"{what} coefficient of {label}"):
         raise DAEAssumptionError(
             f"hidden constraint {label}: 0 = {expr} has a nonzero {what} coefficient "
             f"{list(coeff)} {_nonzero_where(sampler, coeff)}; Assumption 1 (hidden "
@@ -467,7 +467,7 @@ def regularize(dae: SemiExplicitDAE, point: Mapping | None = None) -> Regulariza
     True
     """
     pt = as_point(dae, point)
-    sampler = Sampler(dae.x, point=pt)
+    sampler = sampler_for(dae, pt)
     try:
         index = differential_index(dae, point=pt)
     except RankDropError:
@@ -476,7 +476,7 @@ def regularize(dae: SemiExplicitDAE, point: Mapping | None = None) -> Regulariza
         index = None  # not defined with u(t) given; feedback may still regularize the DAE
     E = dae.E
     ncol = E.shape[1]
-    indep = sampler.independent_rows(E) if dae.m else []
+    indep = sampler.independent_rows(E, "[G, H]") if dae.m else []
     if indep:
         sampler.check_rank_at_point(E.extract(indep, list(range(ncol))), len(indep),
                                     "[G, H] of the independent algebraic-equation rows")
@@ -500,7 +500,7 @@ def regularize(dae: SemiExplicitDAE, point: Mapping | None = None) -> Regulariza
                     "theta", label, lam)
         _check_free(sampler, dae.Psi[j, :] - c * PsiI if PsiI.shape[0] else dae.Psi[j, :],
                     "w", label, lam)
-        if sampler.is_zero(sp.Matrix([lam])):
+        if sampler.is_zero(sp.Matrix([lam]), f"hidden constraint {label}"):
             continue
         pending.append((lam, label))
     rows = _combine(dae, FI, EI, PhiI, PsiI)
@@ -508,7 +508,7 @@ def regularize(dae: SemiExplicitDAE, point: Mapping | None = None) -> Regulariza
     def make(rows_):
         return SemiExplicitDAE(dae.x, dae.z, dae.xdot, rows_, u=dae.u, y=dae.h,
                                theta=dae.theta, w=dae.w, name=dae.name,
-                               output_names=dae.output_names)
+                               output_names=dae.output_names, domain=dae.domain)
 
     current = make(rows)
     chains: list[HiddenChain] = []
@@ -533,7 +533,7 @@ def regularize(dae: SemiExplicitDAE, point: Mapping | None = None) -> Regulariza
     mu = result.hidden_constraints
     if mu.shape[0]:
         J = mu.jacobian(sp.Matrix(dae.x))
-        r = sampler.rank(J)
+        r = sampler.rank(J, "Jacobian of the hidden constraints")
         if r < mu.shape[0]:
             raise RankDropError(
                 f"the {mu.shape[0]} hidden constraints {result.hidden_labels} are dependent "

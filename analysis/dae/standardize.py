@@ -48,10 +48,10 @@ import scipy.linalg
 import sympy as sp
 
 from analysis.dae.characteristic import CharacteristicNumber, characteristic_number
-from analysis.dae.linalg import Sampler, format_point, lambdify_matrix, numeric_rank
+from analysis.dae.linalg import format_point, lambdify_matrix, numeric_rank
 from analysis.dae.model import SemiExplicitDAE
 from analysis.dae.numeric import gauss_newton_project, parameter_vector
-from analysis.dae.points import as_point
+from analysis.dae.points import as_point, sampler_for
 from analysis.dae.regularize import Regularization, regularize
 from analysis.errors import RankDropError, SingularDecouplingError
 
@@ -538,13 +538,13 @@ def standardize(dae: SemiExplicitDAE | Regularization, point: Mapping | None = N
     if M == 0:
         raise ValueError("the DAE has no outputs y = h(x) to standardize")
     if point is None:
-        guess = Sampler(R.x).values[0]
+        guess = sampler_for(R).values[0]
     else:
         p = as_point(R, point)
         guess = np.array([p[s] for s in R.x])
     x0 = reg.consistent_state(guess) if reg.hidden_constraints.shape[0] else guess
     pt = dict(zip(R.x, x0.tolist(), strict=True))
-    sampler = Sampler(R.x, point=pt)
+    sampler = sampler_for(R, pt)
     chains = [characteristic_number(R, R.h[i], rows=list(range(R.m)), sampler=sampler,
                                     label=f"output {R.output_names[i]} = {R.h[i]}")
               for i in range(M)]
@@ -556,13 +556,13 @@ def standardize(dae: SemiExplicitDAE | Regularization, point: Mapping | None = N
             f"the decoupling matrix [a_1; ...; a_{M}; E] is {D.shape[0]}x{D.shape[1]}: it must "
             f"be square ({M} outputs + {R.m} algebraic equations = {len(R.u)} inputs + "
             f"{len(R.z)} algebraic variables)")
-    if sampler.rank(D) < nxi:
+    if sampler.rank(D, "the decoupling matrix") < nxi:
         raise SingularDecouplingError(
             "the decoupling matrix is singular at every sample point (Assumption 1 of "
             "Algorithm 3 fails)")
     sampler.check_rank_at_point(D, nxi, "the decoupling matrix", error=SingularDecouplingError)
     if R.z:
-        if sampler.rank(R.H) < len(R.z):
+        if sampler.rank(R.H, "H of the regular algebraic equation") < len(R.z):
             raise RankDropError(
                 "H of the regular algebraic equation is singular generically: with the "
                 "regular feedback the algebraic variables are not determined")
