@@ -40,7 +40,7 @@ whose stability the design does not change (check them for the DAE at hand).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import control
@@ -130,7 +130,12 @@ class ADDDesign:
     reference_names: tuple[str, ...]
     controller: AdaptiveIOSystem
     point: dict
-    _num: dict
+    _num: dict = field(repr=False, compare=False)
+
+    def __repr__(self) -> str:
+        return (f"ADDDesign(dae={self.dae.name!r}, index={self.index}, "
+                f"rho={self.standardization.characteristic_numbers}, gamma={self.gamma}, "
+                f"references={list(self.reference_names)})")
 
     @property
     def theta_hat_names(self) -> list[str]:
@@ -396,8 +401,10 @@ def design_add(
 
     >>> from analysis.dae import cartesian_pendulum
     >>> d = design_add(cartesian_pendulum(), gamma=0.2, point=[0.3, -0.95, 0.0, 0.0])
-    >>> d.index, d.standardized.relative_degrees, d.reference_names
-    (3, [2], ('px_ref',))
+    >>> d
+    ADDDesign(dae='pendulum', index=3, rho=[2], gamma=0.2, references=['px_ref'])
+    >>> d.standardized.relative_degrees, d.reference_names
+    ([2], ('px_ref',))
     >>> d.controller.input_labels, d.controller.output_labels
     (['px', 'py', 'vx', 'vy', 'px_ref'], ['u'])
     >>> loop = d.closed_loop([0.5])
