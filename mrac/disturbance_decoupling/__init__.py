@@ -3,7 +3,7 @@
 * :mod:`~mrac.disturbance_decoupling.backstepping` — the symbolic designer for MIMO
   lower-triangular systems with unknown parameters (eq. (3-15) and its recursion):
   :class:`LowerTriangularSystem`, :func:`design_add_backstepping`, :class:`BacksteppingDesign`.
-* :mod:`~mrac.disturbance_decoupling.design_add` — :func:`design_add`, a semi-explicit DAE
+* :mod:`~mrac.disturbance_decoupling.dae_design` — :func:`design_add`, a semi-explicit DAE
   taken through the index, Algorithms 2 and 3 and the backstepping design to a controller
   (:class:`ADDDesign`).
 * :mod:`~mrac.disturbance_decoupling.robot` — the robot controllers (4-36) (ADD) and (4-38)
@@ -16,7 +16,7 @@ from mrac.disturbance_decoupling.backstepping import (
     LowerTriangularSystem,
     design_add_backstepping,
 )
-from mrac.disturbance_decoupling.design_add import ADDDesign, design_add
+from mrac.disturbance_decoupling.dae_design import ADDDesign, design_add
 from mrac.disturbance_decoupling.robot import (
     THESIS_ROBOT_GAINS,
     ModelTerms,

@@ -57,10 +57,7 @@ from analysis.dae import (
     standardize,
 )
 from analysis.dae.linalg import lambdify_matrix
-from analysis.errors import (
-    AdaptctlError,
-    NotStandardizableError,
-)
+from analysis.errors import AdaptctlError, IndexUndefinedError, NotStandardizableError
 from analysis.simulation import AdaptiveIOSystem, joint_nlsys
 from analysis.validation import checked_vector
 from mrac.disturbance_decoupling.backstepping import (
@@ -271,7 +268,9 @@ def _controller_block(num, dae, std, refs, th_names, x0, name) -> AdaptiveIOSyst
 
 
 def _tidy(expr: sp.Expr) -> sp.Expr:
-    return sp.simplify(expr) if sp.count_ops(expr) < _SIMPLIFY_OPS else expr
+    # cancel is enough for the rational-with-radicals entries of mechanical systems and far
+    # cheaper than simplify
+    return sp.cancel(expr) if sp.count_ops(expr) < _SIMPLIFY_OPS else expr
 
 
 def _inverse_map(std: Standardization, Z: list[sp.Symbol]) -> dict:
@@ -284,8 +283,30 @@ def _inverse_map(std: Standardization, Z: list[sp.Symbol]) -> dict:
     eqs += [mu.xreplace(eta_vals) for mu in std.hidden]
     unknown = [s for s in X if s not in eta_vals]
     what = "the coordinate map x -> (zeta, eta, mu)"
+    # states given by an equation linear in them with a constant coefficient (typically
+    # zeta_k = x_j) are eliminated first; sympy.solve gets the smaller rest
+    direct: dict[sp.Symbol, sp.Expr] = {}
+    changed = True
+    while changed:
+        changed = False
+        for k, eq in enumerate(eqs):
+            for v in [s for s in unknown if s not in direct and s in eq.free_symbols]:
+                a = sp.diff(eq, v)
+                if a.free_symbols or a == 0 or sp.diff(a, v) != 0:
+                    continue
+                value = sp.expand(v - eq / a)
+                direct[v] = value
+                eqs = [e.xreplace({v: value}) for i, e in enumerate(eqs) if i != k]
+                changed = True
+                break
+            if changed:
+                break
+    rest = [s for s in unknown if s not in direct]
+    eqs = [e for e in eqs if e != 0]
     try:
-        sols = sp.solve(eqs, unknown, dict=True)
+        # check=False: the branch is selected at the point and every entry verified below
+        sols = sp.solve(eqs, rest, dict=True, check=False) if rest else [{}]
+        sols = [{**{v: e.xreplace(sol) for v, e in direct.items()}, **sol} for sol in sols]
     except (NotImplementedError, ValueError) as err:
         raise NotStandardizableError(
             f"{what} has no closed-form inverse on the consistent manifold (sympy.solve: "
@@ -420,14 +441,26 @@ def design_add(
     gamma = float(gamma)
     if not (np.isfinite(gamma) and gamma > 0):
         raise ValueError(f"gamma must be finite and positive; got {gamma}")
-    try:
-        index = differential_index(dae, point=point)
-    except AdaptctlError as err:
-        raise _step("index", err) from err
+    def index_error() -> AdaptctlError | None:
+        try:
+            differential_index(dae, point=point)
+        except AdaptctlError as err:
+            return err
+        return None
+
+    # regularize computes the index (None when it is undefined); the index step is
+    # re-run only to report why it failed
     try:
         reg = regularize(dae, point=point)
     except AdaptctlError as err:
+        ierr = index_error()
+        if ierr is not None:
+            raise _step("index", ierr) from ierr
         raise _step("regularization (Algorithm 2)", err) from err
+    if reg.index is None:
+        ierr = index_error() or IndexUndefinedError("the differential index is not defined")
+        raise _step("index", ierr) from ierr
+    index = reg.index
     try:
         std = standardize(reg, point=point, structure="level")
     except AdaptctlError as err:
