@@ -23,7 +23,8 @@ import sympy as sp
 
 from analysis.dae.linalg import Sampler
 from analysis.dae.model import SemiExplicitDAE
-from analysis.dae.points import as_point
+from analysis.dae.points import as_point, sampler_for
+from analysis.errors import IndexUndefinedError
 
 __all__ = ["differential_index"]
 
@@ -66,7 +67,7 @@ def differential_index(dae: SemiExplicitDAE, point: Mapping | None = None) -> in
 
     Raises
     ------
-    ValueError
+    IndexUndefinedError
         If the algebraic variables are not determined by the equations (the index is not
         defined) or the index exceeds ``n + 1``.
 
@@ -84,8 +85,9 @@ def differential_index(dae: SemiExplicitDAE, point: Mapping | None = None) -> in
     nz = len(dae.z)
     if dae.m == 0:
         if nz:
-            raise ValueError(
-                f"the DAE has algebraic variables {dae.z} but no algebraic equations")
+            raise IndexUndefinedError(
+                f"the DAE has algebraic variables {dae.z} but no algebraic equations (the "
+                "index is not defined)")
         return 0
     order = {s: 0 for s in dae.u + dae.w}
     rows = [sp.sympify(r) for r in dae.constraint]
@@ -97,16 +99,16 @@ def differential_index(dae: SemiExplicitDAE, point: Mapping | None = None) -> in
         syms = list(dae.x) + list(dae.theta)
         for s in dae.u + dae.w:
             syms += [_dsym(s, j) for j in range(order[s] + 1)]
-        sampler = Sampler(syms)
+        sampler = Sampler(syms, domain=dae.domain, center=pt)
         if nz == 0:
             Hz = sp.zeros(len(rows), 0)
             indep: list[int] = []
         else:
             Hz = sp.Matrix(rows).jacobian(zvec)
-            indep = sampler.independent_rows(Hz)
+            indep = sampler.independent_rows(Hz, "z-Jacobian of the algebraic equations")
         if len(indep) == nz:
             if pt is not None and nz:
-                psampler = Sampler(dae.x, point=pt)
+                psampler = sampler_for(dae, pt)
                 sub = Hz.extract(indep, list(range(nz)))
                 rest = {s: sp.Float(0.5) for s in syms if s not in set(dae.x)}
                 psampler.check_rank_at_point(
@@ -123,14 +125,15 @@ def differential_index(dae: SemiExplicitDAE, point: Mapping | None = None) -> in
             else:
                 hidden = rows[j]
             hidden = hidden.xreplace(zero_z)
-            if sampler.is_zero(sp.Matrix([hidden])):
+            if sampler.is_zero(sp.Matrix([hidden]), f"hidden constraint from {labels[j]}"):
                 continue
             new_rows.append(_time_derivative(hidden, dae, order))
             new_labels.append(f"d/dt({labels[j]})")
         if len(new_rows) == len(indep):
-            raise ValueError(
+            raise IndexUndefinedError(
                 f"the algebraic variables {tuple(dae.z)} are not determined: the z-Jacobian of "
                 f"the algebraic equations has generic rank {len(indep)} < {nz} and no hidden "
                 "constraint remains to differentiate (the index is not defined)")
         rows, labels = new_rows, new_labels
-    raise ValueError(f"the differential index exceeds n + 1 = {dae.n + 1}; the DAE is ill-posed")
+    raise IndexUndefinedError(
+        f"the differential index exceeds n + 1 = {dae.n + 1}; the DAE is ill-posed")
