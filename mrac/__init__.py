@@ -12,6 +12,7 @@ from mrac.basic import (
 )
 from mrac.closed_loop import closed_loop, simulate_loop
 from mrac.decompositions import KpConditioning, kp_conditioning, ldu, leading_minors, sdu
+from mrac.design import DesignAssumptionError, MRACDesign, choose_output_order, design_mrac
 from mrac.disturbance_decoupling import (
     BacksteppingDesign,
     LowerTriangularSystem,
@@ -54,6 +55,10 @@ __all__: list[str] = [
     "known_plant_inverse_controller",
     "closed_loop",
     "simulate_loop",
+    "DesignAssumptionError",
+    "MRACDesign",
+    "choose_output_order",
+    "design_mrac",
     "LDUParameters",
     "SDUParameters",
     "StateTrackingParameters",

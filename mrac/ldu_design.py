@@ -145,6 +145,7 @@ def ldu_adaptive_controller(
     theta_n_bounds: tuple | None = None,
     d_bounds: tuple | None = None,
     d0: Sequence[float] | None = None,
+    theta_bounds: tuple | None = None,
     filters: Sequence[Sequence[float]] | None = None,
     name: str = "ldu_controller",
 ) -> control.NonlinearIOSystem:
@@ -181,6 +182,9 @@ def ldu_adaptive_controller(
     d0 : sequence of float, optional
         Discrete time: known bounds ``|d*_i| <= d0_i``; required there to check
         ``0 < gamma_theta < 2 / d0_i``.
+    theta_bounds : (lower, upper), optional
+        Box of the whole concatenated ``Theta`` (arrays of its total length, inverse parameters
+        included); overrides ``theta_n_bounds``.  Default: only the inverse parameters bounded.
     filters : list of polynomials, optional
         ``f_i`` (monic, stable, degree >= largest row degree of ``xi_m`` in rows ``1..i``);
         default ``d_i (D + 1)^k`` (continuous), ``D^(n_i)`` (discrete).
@@ -215,7 +219,7 @@ def ldu_adaptive_controller(
         raise ValueError(f"n_states must be a non-negative integer, got {n_states}")
     p = int(n_params) if inverse else 0
     st = RowStructure(M=M, n=int(n_states), p=p, triangular=True)
-    tbox = _theta_box(st, theta_n_bounds)
+    tbox = _theta_box(st, theta_n_bounds, theta_bounds)
     if d_bounds is None:
         lo = np.where(sg > 0, 1e-6, -np.inf)
         hi = np.where(sg > 0, np.inf, -1e-6)
@@ -234,7 +238,9 @@ def ldu_adaptive_controller(
     return make_controller(law, x0, name)
 
 
-def _theta_box(st: RowStructure, theta_n_bounds) -> ParameterBox:
+def _theta_box(st: RowStructure, theta_n_bounds, theta_bounds=None) -> ParameterBox:
+    if theta_bounds is not None:
+        return ParameterBox(theta_bounds[0], theta_bounds[1], st.total)
     lower = np.full(st.total, -np.inf)
     upper = np.full(st.total, np.inf)
     if st.inverse:

@@ -84,13 +84,20 @@ class OutputTrackingLaw:
         Projection boxes of ``Theta`` and (LDU) ``d``.
     Ds : ndarray or None
         SDU: the known ``D_s`` diagonal; None for LDU.
+    P_bounds : (lower, upper), optional
+        SDU: bounds on the eigenvalues of the symmetric estimate ``P`` of ``S^-1``; the ``P``
+        law is projected onto ``lower <= lambda(P) <= upper`` (continuous time: the
+        components of ``P'`` that push an eigenvalue at a bound outwards, in the eigenbasis of
+        ``P``, are removed; discrete time: the eigenvalues of the updated ``P`` are clipped),
+        the analogue for ``P`` of the box projection (91).  ``lower > 0`` keeps ``P`` away from
+        the invariant set ``P = 0`` of the unprojected law.
     """
 
     def __init__(
         self, interactor_matrix: Interactor, structure: RowStructure, *, estimator: str,
         signs: np.ndarray, filters: Sequence[Sequence[float]] | None, gamma_theta, gamma_L,
         gamma_d, gamma_P, theta_bounds: ParameterBox, d_bounds: ParameterBox,
-        Ds: np.ndarray | None,
+        Ds: np.ndarray | None, P_bounds: tuple[float, float] | None = None,
     ) -> None:
         xi = interactor_matrix
         if xi.M != structure.M:
@@ -140,6 +147,7 @@ class OutputTrackingLaw:
         self.tbox = theta_bounds
         self.dbox = d_bounds
         self.Ds = None if Ds is None else np.asarray(Ds, dtype=float)
+        self.P_bounds = None if P_bounds is None else (float(P_bounds[0]), float(P_bounds[1]))
         # ---- the evaluation plan and the sizes of the state
         p = self.plan = EvaluationPlan(xi, structure, self.f, estimator, theta_bounds, d_bounds)
         self.n_theta, self.n_est, self.nL, self.nstates = p.n_theta, p.n_est, p.nL, p.nstates
@@ -290,7 +298,11 @@ class OutputTrackingLaw:
         if self.discrete:
             out[:ne] += est
             out[:k] = np.minimum(np.maximum(out[:k], plan.proj_lo), plan.proj_hi)
+            if self.P_bounds is not None:
+                out[nt:ne] = self._project_P(out[nt:ne])
             return out
+        if self.P_bounds is not None:
+            out[nt:ne] = self._project_P_rate(est[nt:ne], out[nt:ne])
         # box projection (mrac.projection.box_projection) of the Theta and d laws, eq. (91)
         outl = out[:k].tolist()
         for j, lo, hi in plan.faces:
@@ -298,6 +310,30 @@ class OutputTrackingLaw:
             if (p <= lo and g < 0.0) or (p >= hi and g > 0.0):
                 out[j] = 0.0
         return out
+
+    def _project_P(self, P: np.ndarray) -> np.ndarray:
+        """Nearest (Frobenius) symmetric matrix with eigenvalues in ``P_bounds``."""
+        M = self.M
+        Pm = P.reshape(M, M)
+        w, V = np.linalg.eigh(0.5 * (Pm + Pm.T))
+        w = np.clip(w, *self.P_bounds)
+        return ((V * w) @ V.T).ravel()
+
+    def _project_P_rate(self, P: np.ndarray, dP: np.ndarray) -> np.ndarray:
+        """``P'`` with the outward components at an eigenvalue bound removed."""
+        M = self.M
+        Pm = P.reshape(M, M)
+        w, V = np.linalg.eigh(0.5 * (Pm + Pm.T))
+        lo, hi = self.P_bounds
+        if np.all((w > lo) & (w < hi)):
+            return dP
+        Dm = V.T @ dP.reshape(M, M) @ V
+        changed = False
+        for k in range(M):
+            if (w[k] <= lo and Dm[k, k] < 0.0) or (w[k] >= hi and Dm[k, k] > 0.0):
+                Dm[k, k] = 0.0
+                changed = True
+        return (V @ Dm @ V.T).ravel() if changed else dP
 
     def outfcn(self, t, x, u, params=None):
         """Outputs ``ud`` (controller (66)), ``thetaN`` (with an inverse) and ``eps``."""

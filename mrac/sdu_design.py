@@ -5,7 +5,15 @@ gamma_i)`` known and ``U_s`` unit upper triangular.  The controller is the struc
 ``Theta_0* = I - U_s`` (:mod:`mrac.structure`); the estimator (see :mod:`mrac.output_tracking`)
 uses one common filter ``h = 1/f``, an estimate ``P`` of the symmetric ``S^-1`` and
 ``eps = P ebar + D_s chi``, with ``Theta_i' = -s_i Gamma_i eps_i zeta_i / m^2`` and
-``P' = -Gamma_P sym(eps ebar^T) / m^2``.  Continuous time.
+``P' = -Gamma_P sym(eps ebar^T) / m^2``, continuous or discrete time (the same increments;
+with ``V = 1/2 (sum Theta~_i^T Gamma_i^-1 Theta~_i + tr(P~^2)/Gamma_P)`` and ``m^2 >= zeta^T zeta
++ ebar^T ebar``, ``V(t+1) - V(t) <= -(1 - g/2) eps^T eps / m^2`` with ``g = max(max_i Gamma_i
+gamma_i^2, Gamma_P)``, so ``0 < g < 2`` is required there).
+
+The estimate ``P`` is projected onto ``lower <= lambda(P) <= upper`` (``P_bounds``) from known
+bounds on the eigenvalues of ``S``: ``P = 0`` (where nothing adapts, since then ``eps = D_s chi``
+vanishes with ``chi``) is not an admissible estimate, and from any admissible ``P(0)`` the law
+adapts.
 """
 
 from __future__ import annotations
@@ -35,7 +43,7 @@ def sdu_parameters(plant: control.StateSpace, interactor_matrix: Interactor | No
     Parameters
     ----------
     plant : control.StateSpace
-        Square, strictly proper, minimum-phase continuous-time plant.
+        Square, strictly proper, minimum-phase plant (continuous or discrete).
     interactor_matrix : Interactor, optional
         Default ``analysis.interactor(plant)``.
     theta_n : array_like (M, p), optional
@@ -73,14 +81,15 @@ def sdu_adaptive_controller(
     theta_n0: Sequence[float] | np.ndarray | None = (1.0, 0.0, 1.0, 0.0),
     gamma_theta: float | Sequence = 1.0, gamma_P: float = 1.0,
     theta_n_bounds: tuple | None = None, common_filter: Sequence[float] | None = None,
-    name: str = "sdu_controller",
+    theta_bounds: tuple | None = None, P_bounds: tuple[float, float] | None = None,
+    d0: Sequence[float] | None = None, name: str = "sdu_controller",
 ) -> control.NonlinearIOSystem:
     """SDU-based adaptive state-feedback output-tracking controller (eq. (94)).
 
     Parameters
     ----------
     interactor_matrix : analysis.Interactor
-        Continuous-time modified interactor.
+        Modified interactor (its ``dt`` selects continuous or discrete time).
     n_states : int
     signs : sequence of +1/-1
         ``sign(d*_i)`` (required).
@@ -93,7 +102,16 @@ def sdu_adaptive_controller(
         default ``Theta = 0``, ``P = I``.
     gamma_theta, gamma_P : adaptation gains (0 freezes).
     common_filter : polynomial, optional
-        Common ``f`` (default ``d_k (D + 1)^j`` of the row of largest degree).
+        Common ``f`` (default ``d_k (D + 1)^j`` of the row of largest degree; discrete time
+        ``z^n``).
+    theta_bounds : (lower, upper), optional
+        Box of the whole concatenated ``Theta`` (overrides ``theta_n_bounds``).
+    P_bounds : (lower, upper), optional
+        Eigenvalue bounds ``0 < lower <= lambda(P) <= upper`` of the projection of ``P``
+        (default: no projection of ``P``).
+    d0 : ignored
+        Accepted for symmetry with :func:`mrac.ldu_adaptive_controller` (the SDU law needs no
+        bound on ``|d*_i|``: its gains are checked against the known ``gamma_i``).
 
     Returns
     -------
@@ -109,22 +127,30 @@ def sdu_adaptive_controller(
     ['eps[0]', 'eps[1]']
     """
     xi = interactor_matrix
-    if xi.dt:
-        raise ValueError("the SDU design is implemented in continuous time; use "
-                         "ldu_adaptive_controller for a discrete-time plant")
     M = xi.M
     sg = check_signs(signs, M)
     g = np.ones(M) if gammas is None else np.broadcast_to(np.asarray(gammas, float), (M,))
     if np.any(~np.isfinite(g)) or np.any(g <= 0):
         raise ValueError(f"gammas must be positive, got {np.asarray(gammas).tolist()}")
     Ds = sg * g
+    if P_bounds is not None:
+        lo, hi = (float(v) for v in P_bounds)
+        if not (np.isfinite(lo) and lo > 0 and hi >= lo):
+            raise ValueError(f"P_bounds must satisfy 0 < lower <= upper, got {list(P_bounds)}")
+        P_bounds = (lo, hi)
     st = RowStructure(M=M, n=int(n_states), p=int(n_params) if inverse else 0, triangular=True)
     law = OutputTrackingLaw(
         xi, st, estimator="sdu", signs=sg,
         filters=None if common_filter is None else [common_filter], gamma_theta=gamma_theta,
-        gamma_L=0.0, gamma_d=0.0, gamma_P=gamma_P, theta_bounds=_theta_box(st, theta_n_bounds),
-        d_bounds=ParameterBox.unbounded(M), Ds=Ds,
+        gamma_L=0.0, gamma_d=0.0, gamma_P=gamma_P,
+        theta_bounds=_theta_box(st, theta_n_bounds, theta_bounds),
+        d_bounds=ParameterBox.unbounded(M), Ds=Ds, P_bounds=P_bounds,
     )
+    if law.discrete:
+        g_max = max(max(float(np.max(gi)) * g[i] ** 2 for i, gi in enumerate(law.gT)), law.gP)
+        if not 0 < g_max < 2:
+            raise ValueError(f"discrete SDU gains must satisfy max(Gamma_i gamma_i^2, Gamma_P) "
+                             f"< 2, got {g_max:.4g}")
     x0 = np.zeros(law.nstates)
     P0 = np.eye(M)
     if initial is not None:
@@ -132,6 +158,11 @@ def sdu_adaptive_controller(
         P0 = np.asarray(initial.P, dtype=float)
     if not np.allclose(P0, P0.T):
         raise ValueError(f"initial P must be symmetric, got {P0.tolist()}")
+    if P_bounds is not None:
+        ev = np.linalg.eigvalsh(P0)
+        if ev.min() < P_bounds[0] * (1 - 1e-12) or ev.max() > P_bounds[1] * (1 + 1e-12):
+            raise ValueError(f"initial P has eigenvalues {ev.tolist()} outside P_bounds "
+                             f"{list(P_bounds)}")
     x0[law.n_theta:law.n_est] = P0.ravel()
     if inverse and theta_n0 is not None:
         x0[st.theta_n_index()] = np.broadcast_to(np.asarray(theta_n0, float), (M, st.p)).ravel()

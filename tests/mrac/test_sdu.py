@@ -103,8 +103,11 @@ def test_bad_inputs(setup):
         sdu_adaptive_controller(xi, 5, None)
     with pytest.raises(ValueError, match="gammas must be positive"):
         sdu_adaptive_controller(xi, 5, [-1, 1], gammas=[1, -1])
-    with pytest.raises(ValueError, match="continuous time"):
-        sdu_adaptive_controller(interactor(aircraft_lateral(dt=0.5)), 5, [1, 1])
+    with pytest.raises(ValueError, match="discrete SDU gains"):
+        sdu_adaptive_controller(interactor(aircraft_lateral(dt=0.5)), 5, [1, 1],
+                                gamma_theta=3.0)
+    with pytest.raises(ValueError, match="outside P_bounds"):
+        sdu_adaptive_controller(xi, 5, [-1, 1], P_bounds=(2.0, 3.0))
     with pytest.raises(ValueError, match="symmetric"):
         sdu_adaptive_controller(xi, 5, [-1, 1], initial=replace(
             sdu_parameters(P, xi, theta_n=np.ones((2, 4))), P=np.array([[1, 2], [0, 1]])),

@@ -1,0 +1,737 @@
+"""Output-tracking MRAC designed from a nominal model only (Tao & Burkholder (2011), Section III).
+
+:func:`design_mrac` builds the whole adaptive design -- reference model, adaptive LDU or SDU
+controller (eqs. (66), (75)-(94)), adaptive actuator inverse (eqs. (7)-(9)), adaptation gains,
+filters and projection bounds (eqs. (85)-(91)) -- from a *nominal* model ``(A_0, B_0, C_0)`` and
+the form of the actuator nonlinearity.  The true plant is not an argument: it enters only in
+:meth:`MRACDesign.closed_loop`, which checks the paper's structural assumptions (same interactor
+degrees, same signs of ``d*_i``, minimum phase) and refuses a plant that violates them.
+
+What the design takes from the nominal model (the designer's knowledge)
+    The modified left interactor ``xi_m`` (degrees, structure) and so ``W_m = xi_m^-1``; the
+    signs of ``d*_i`` of ``K_p = L D* U``; the initial estimates (the nominal matching
+    parameters of eq. (57) and the nominal inverse parameters); the scales that set the default
+    gains and bounds below.
+
+Defaults (continuous time; ``D`` is ``s``)
+    * ``a = 0.4 rho(A_0)`` (``rho`` the spectral radius; 1 when ``rho = 0``): the reference model
+      ``W_m = diag(1/(s + a)^l_i)`` is somewhat slower than the fastest open-loop mode.
+    * Estimator filters ``h_i = 1/(s + 10 a)^n_i`` (``n_i`` the largest row degree of ``xi_m``
+      in rows ``1..i``): fast against ``W_m`` so the filtered regressor of an inverse branch
+      forgets the other branch quickly.
+    * Scales at the reference bandwidth ``s_a = j a``: ``y_s`` = ``signal_scale`` (expected
+      output amplitude, default 1 in the model's units), ``u_s = y_s sigma_max(G_0(s_a)^-1)``
+      (actuator commands), ``x_s = y_s ||(s_a I - A_0 - B_0 K_1^T)^-1 B_0 K_2 xi_m(s_a)||_F``
+      (states of the matched loop), ``h_s = max_i |h_i(s_a)|``, ``m_s^2 = 1 + h_s^2 (x_s^2 +
+      u_s^2)`` (the normalisation ``m^2`` of eq. (88)).
+    * Adaptation gains: diagonal ``Gamma_i`` per row, entry ``k`` of ``Theta_i`` getting
+      ``Gamma_ik = kappa m_s^2 / (|d_0,i| h_s^2 sigma_k^2)``, where ``sigma_k`` is the expected
+      amplitude of regressor entry ``k`` (states: the matched-loop state amplitudes; ``r``:
+      ``|xi_m(s_a)| y_s``; inverse slopes and later-row ``u_d``, ``a_j``: ``0.7 u_s,j`` /
+      ``u_s,j`` with ``u_s,j`` the command amplitude of channel ``j``; branch indicators:
+      ``0.7``).  Each entry then converges at about the rate ``kappa`` whatever the units:
+      ``kappa = kappa_N = 2 a`` on the inverse parameters (``gains["inverse_rate"]``) and
+      ``kappa = kappa_theta = 3 a`` on all others (``gains["theta_rate"]``).
+      ``gamma_L = gamma_d = 1`` (LDU), ``Gamma_P = 1`` (SDU).  The SDU design uses ``|d_0,i|``
+      of the nominal ``D*`` as its ``gamma_i`` (``D_s``).
+    * Bounds (the projection of eqs. (85)-(91)): each controller parameter within
+      ``2 |Theta_0,k| + 0.2 max_j |Theta_0,ij|`` of its nominal value ``Theta_0,k`` (row ``i``);
+      ``d_i`` of the nominal sign with ``|d_i|`` in ``[|d_0,i|/3, 3 |d_0,i|]``; ``theta_L``
+      within ``2 |theta_L0| + 1``; inverse slopes in ``[m_0/2, 2 m_0]`` (hysteresis inner slope
+      in ``[0.05 m_0, 2 m_0]``), break-point products ``m b`` (``m c``) on their sign side and at
+      most ``B = max(4 |m_0 b_0|, u_s/2)``; SDU: the eigenvalues of ``P`` in
+      ``[1/(3 lambda_max(S_0)), 3/lambda_min(S_0)]``.
+
+Discrete time (``D`` the advance operator, dt from the nominal model)
+    ``a`` is the continuous-time equivalent (``0.4 rho(log(eig(A_0)))/dt``) and ``xi_m`` has
+    ``d_i(z) = (z - p)^l_i``, ``p = exp(-a dt)``; filters ``f_i = z^n_i``, ``s_a = exp(j a dt)``,
+    ``h_s = 1``; the gains above are multiplied by ``dt`` (a rate per step) and capped at
+    half the admissible value: ``1/d0_i`` with the known bounds ``d0_i = 2 |d_0,i|`` (LDU),
+    ``1/gamma_i^2`` (SDU); ``gamma_L = gamma_d = 1``, ``Gamma_P = 0.5`` (admissible: below 2).
+
+Every default can be overridden through ``gains`` and ``bounds``; :attr:`MRACDesign.gains` and
+:attr:`MRACDesign.bounds` report the values in use.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike
+
+from analysis import Interactor, interactor
+from analysis.errors import AdaptctlError, NonMinimumPhaseError, ZeroMinorError
+from analysis.interactor import as_square_strictly_proper
+from blocks import (
+    adaptive_backlash_inverse,
+    adaptive_deadzone_inverse,
+    adaptive_hysteresis_inverse,
+    backlash_inverse,
+    deadzone_inverse,
+    hysteresis_inverse,
+)
+from mrac.basic import nominal_controller
+from mrac.closed_loop import closed_loop as _closed_loop
+from mrac.decompositions import ldu
+from mrac.ldu_design import ldu_adaptive_controller, ldu_parameters
+from mrac.matching import unstable_zeros
+from mrac.parameters import LDUParameters, SDUParameters
+from mrac.sdu_design import sdu_adaptive_controller, sdu_parameters
+
+__all__ = ["MRACDesign", "DesignAssumptionError", "design_mrac", "NONLINEARITIES",
+           "choose_output_order"]
+
+#: Parameters per channel and the identity-like nominal inverse of each nonlinearity form.
+NONLINEARITIES: dict[str, tuple[int, tuple[float, ...]]] = {
+    "deadzone": (4, (1.0, 0.0, 1.0, 0.0)),       # [m_r, m_r b_r, m_l, m_l b_l]
+    "backlash": (3, (1.0, 0.0, 0.0)),            # [m, m c_r, m c_l]
+    "hysteresis": (4, (1.0, 0.0, 0.0, 1.0)),     # [m, m c_r, m c_l, m_t]
+}
+KAPPA_N = 2.0        # inverse adaptation rate / a
+KAPPA_THETA = 3.0    # controller adaptation rate / a
+A_FRACTION = 0.4     # a = A_FRACTION * spectral radius of A_0
+FILTER_FACTOR = 10.0
+D_RANGE = 3.0        # |d_i| in [|d_0i| / D_RANGE, D_RANGE |d_0i|]
+D0_FACTOR = 2.0      # discrete: d0_i = D0_FACTOR |d_0i|
+GAIN_KEYS = ("inverse_rate", "theta_rate", "Gamma", "d", "L", "P", "filter_pole")
+BOUND_KEYS = ("inverse", "theta", "d", "thetaL", "P", "d0")
+
+
+class DesignAssumptionError(AdaptctlError):
+    """A true plant violates a structural assumption of the design (interactor degrees or
+    structure, signs of ``d*_i``, state dimension, sampling time)."""
+
+
+@dataclass(frozen=True)
+class MRACDesign:
+    """An output-tracking MRAC design built from a nominal model by :func:`design_mrac`.
+
+    Attributes
+    ----------
+    method : {"ldu", "sdu"}
+    nonlinearity : str or None
+        Form of the actuator nonlinearity compensated by the adaptive inverse.
+    adaptive : bool
+        False for the fixed nominal design (nominal matching gains, fixed nominal inverse).
+    nominal : control.StateSpace
+        The nominal model with its outputs in the design's order.
+    output_order : tuple of int
+        Indices of the nominal model's outputs in the order the design uses (``y[i]`` of the
+        loop is nominal output ``output_order[i]``).
+    output_names : tuple of str
+    interactor : analysis.Interactor
+        Modified left interactor ``xi_m`` of the nominal model.
+    reference_model : control.StateSpace
+        ``W_m = xi_m^-1`` (inputs ``r[i]``, outputs ``y_m[i]``).
+    controller : control.InputOutputSystem
+        The adaptive controller (or the fixed nominal matching controller).
+    inverse : control.InputOutputSystem or None
+        Adaptive (or fixed nominal) inverse of the actuator nonlinearity.
+    signs : ndarray
+        ``sign(d*_i)`` assumed for the true plant.
+    initial : dict
+        ``matching``: :class:`LDUParameters` / :class:`SDUParameters` of the nominal model (with
+        the nominal inverse parameters in ``Theta``); ``inverse``: nominal ``theta_N`` (M, p)
+        or None.
+    a : float
+        Reference-model shift (continuous-time equivalent).
+    gains, bounds : dict
+        The gains, filters and projection bounds in use (see the module docstring).
+    scales : dict
+        ``y``, ``u``, ``x``, ``h``, ``m2``: the signal scales the defaults were chosen from.
+    order_scores : dict
+        With ``output_order="auto"``: the score ``min|d_i| / ||K_p||`` of each permutation.
+    """
+
+    method: str
+    nonlinearity: str | None
+    adaptive: bool
+    nominal: control.StateSpace
+    output_order: tuple[int, ...]
+    output_names: tuple[str, ...]
+    interactor: Interactor
+    reference_model: control.StateSpace
+    controller: control.InputOutputSystem
+    inverse: control.InputOutputSystem | None
+    signs: np.ndarray
+    initial: dict
+    a: float
+    gains: dict
+    bounds: dict
+    scales: dict
+    order_scores: dict = field(default_factory=dict)
+
+    @property
+    def dt(self):
+        """Sampling time of the design (0 for continuous time)."""
+        return self.nominal.dt
+
+    def check_plant(self, plant: control.StateSpace) -> control.StateSpace:
+        """Validate a true plant against the design's assumptions; return it in output order.
+
+        Raises
+        ------
+        DesignAssumptionError
+            Different state or channel dimensions, sampling time, interactor degrees or
+            structure, or signs of ``d*_i``.
+        analysis.errors.NonMinimumPhaseError
+            Unstable transmission zeros.
+        """
+        if not isinstance(plant, control.StateSpace):
+            raise DesignAssumptionError(f"the true plant must be a control.StateSpace, got "
+                                        f"{type(plant).__name__}")
+        P0 = self.nominal
+        if plant.nstates != P0.nstates or plant.ninputs != P0.ninputs \
+                or plant.noutputs != P0.noutputs:
+            raise DesignAssumptionError(
+                f"the true plant has (states, inputs, outputs) = ({plant.nstates}, "
+                f"{plant.ninputs}, {plant.noutputs}); the design assumes ({P0.nstates}, "
+                f"{P0.ninputs}, {P0.noutputs})")
+        if bool(control.isdtime(plant, strict=True)) != bool(self.dt) or (
+                self.dt and not np.isclose(plant.dt, self.dt)):
+            raise DesignAssumptionError(f"the true plant has dt = {plant.dt!r}, the design "
+                                        f"dt = {self.dt!r}")
+        names = list(plant.output_labels)
+        if set(self.output_names) <= set(names) and len(set(names)) == len(names):
+            rows = [names.index(n) for n in self.output_names]
+        else:
+            rows = list(self.output_order)
+        true = control.ss(plant.A, plant.B, np.asarray(plant.C)[rows], np.asarray(plant.D)[rows],
+                          dt=plant.dt, name=plant.name, states=list(plant.state_labels),
+                          inputs=list(plant.input_labels), outputs=[names[i] for i in rows])
+        as_square_strictly_proper(true)
+        bad = unstable_zeros(true)
+        if bad.size:
+            raise NonMinimumPhaseError(
+                f"the true plant is not minimum phase: transmission zeros {bad.tolist()}; "
+                "the MRAC design would cancel them")
+        xi = self._true_interactor(true)
+        if list(xi.degrees) != list(self.interactor.degrees):
+            raise DesignAssumptionError(
+                f"the true plant's interactor degrees {list(xi.degrees)} differ from the "
+                f"design's {list(self.interactor.degrees)} (xi_m must be the true plant's)")
+        if not _same_structure(xi, self.interactor):
+            raise DesignAssumptionError(
+                "the true plant's modified interactor xi_m differs from the design's (a "
+                "non-diagonal interactor must be known exactly)")
+        try:
+            d = np.diag(ldu(xi.Kp)[1])
+        except ZeroMinorError as exc:
+            raise DesignAssumptionError(f"the true plant's K_p has no LDU decomposition: "
+                                        f"{exc}") from exc
+        if not np.array_equal(np.sign(d), self.signs):
+            raise DesignAssumptionError(
+                f"the true plant's signs of d*_i {np.sign(d).tolist()} differ from the "
+                f"design's {self.signs.tolist()} (d* = {d.tolist()})")
+        return true
+
+    def _true_interactor(self, true: control.StateSpace) -> Interactor:
+        return interactor(true, a=self.interactor.a.tolist())
+
+    def closed_loop(self, plant: control.StateSpace,
+                    nonlinearity_block: control.InputOutputSystem | None = None, *,
+                    name: str = "mrac_loop") -> control.InterconnectedSystem:
+        """The design in closed loop with a true plant (and its actuator nonlinearity).
+
+        Parameters
+        ----------
+        plant : control.StateSpace
+            True plant with the nominal model's states, inputs and outputs (outputs are taken
+            by name in the design's order when the names match, else by index).
+        nonlinearity_block : control.InputOutputSystem, optional
+            The true actuator (inputs ``v[i]``, outputs ``u[i]``), e.g.
+            :func:`blocks.deadzone`; default none (``u = v``).
+        name : str
+
+        Returns
+        -------
+        control.InterconnectedSystem
+            :func:`mrac.closed_loop` of plant, controller, reference model, nonlinearity and
+            inverse: inputs ``r[i]``, ``w[i]``; outputs ``y``, ``y_m``, ``e``, ``v``, ``u``,
+            ``ud`` (+ ``thetaN``, ``eps``).
+
+        Raises
+        ------
+        DesignAssumptionError, analysis.errors.NonMinimumPhaseError
+            See :meth:`check_plant`.
+        """
+        true = self.check_plant(plant)
+        if nonlinearity_block is not None and (nonlinearity_block.ninputs != true.ninputs
+                                               or nonlinearity_block.noutputs != true.ninputs):
+            raise DesignAssumptionError(
+                f"the nonlinearity block must have {true.ninputs} inputs and outputs, got "
+                f"{nonlinearity_block.ninputs} and {nonlinearity_block.noutputs}")
+        return _closed_loop(true, self.controller, self.reference_model,
+                            nonlinearity=nonlinearity_block, inverse=self.inverse, name=name)
+
+    def true_parameters(self, plant: control.StateSpace,
+                        theta_n: np.ndarray | None = None) -> LDUParameters | SDUParameters:
+        """Matching parameters ``Theta*`` of a true plant in the design's parametrisation.
+
+        For verification only (the design never uses them): ``theta_n`` are the true actuator
+        parameters (M, p) when the design has an inverse.
+        """
+        true = self.check_plant(plant)
+        xi = self._true_interactor(true)
+        tn = None
+        if self.nonlinearity is not None:
+            if theta_n is None:
+                raise AdaptctlError("true_parameters of a design with an inverse needs the "
+                                    "true actuator parameters theta_n")
+            tn = np.asarray(theta_n, dtype=float).reshape(true.ninputs, -1)
+        if self.method == "sdu":
+            return sdu_parameters(true, xi, theta_n=tn, gammas=self.gains["sdu_gammas"])
+        return ldu_parameters(true, xi, theta_n=tn)
+
+    def estimates(self, states: np.ndarray, state_labels: Sequence[str]) -> np.ndarray:
+        """The controller's ``Theta`` estimates along loop states (rows ``Theta[k]``)."""
+        prefix = f"{self.controller.name}_Theta["
+        idx = [i for i, s in enumerate(state_labels) if s.startswith(prefix)]
+        return np.asarray(states)[idx]
+
+    def summary(self) -> dict[str, Any]:
+        """A JSON-ready description: interactor, ``W_m``, signs, gains, bounds, scales."""
+        xi = self.interactor
+        return {
+            "method": self.method, "nonlinearity": self.nonlinearity, "adaptive": self.adaptive,
+            "dt": float(self.dt or 0.0), "outputs": list(self.output_names),
+            "output_order": list(self.output_order),
+            "order_scores": {",".join(k): v for k, v in self.order_scores.items()},
+            "interactor_degrees": [int(k) for k in xi.degrees], "diagonal": xi.is_diagonal,
+            "a": self.a, "Kp": np.asarray(xi.Kp).tolist(),
+            "W_m": [[_poly_string(xi.diagonal_polynomial(i), bool(self.dt))]
+                    for i in range(xi.M)] if xi.is_diagonal else "non-diagonal",
+            "signs": self.signs.tolist(), "gains": _jsonable(self.gains),
+            "bounds": _jsonable(self.bounds), "scales": _jsonable(self.scales),
+        }
+
+
+def _poly_string(c: np.ndarray, discrete: bool) -> str:
+    return f"1/({np.poly1d(c)})".replace("x", "z" if discrete else "s").replace("\n", " ")
+
+
+def _jsonable(obj):
+    if isinstance(obj, Mapping):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.floating | np.integer):
+        return obj.item()
+    return obj
+
+
+def _same_structure(xi: Interactor, ref: Interactor) -> bool:
+    if xi.is_diagonal and ref.is_diagonal:
+        return True
+    a, b = xi.matrix_coefficients(), ref.matrix_coefficients()
+    return a.shape == b.shape and bool(np.allclose(a, b, rtol=1e-6, atol=1e-9))
+
+
+def _permuted(plant: control.StateSpace, order: Sequence[int]) -> control.StateSpace:
+    names = list(plant.output_labels)
+    rows = list(order)
+    return control.ss(plant.A, plant.B, np.asarray(plant.C)[rows], np.asarray(plant.D)[rows],
+                      dt=plant.dt, name=plant.name, states=list(plant.state_labels),
+                      inputs=list(plant.input_labels), outputs=[names[i] for i in rows])
+
+
+def _default_a(plant: control.StateSpace) -> float:
+    eig = np.linalg.eigvals(np.asarray(plant.A, dtype=float))
+    if plant.dt:
+        eig = np.log(eig[np.abs(eig) > 0].astype(complex)) / plant.dt
+    rho = float(np.max(np.abs(eig))) if eig.size else 0.0
+    return A_FRACTION * rho if rho > 1e-9 else 1.0
+
+
+def _interactor_for(plant: control.StateSpace, a: float) -> Interactor:
+    if plant.dt:
+        return interactor(plant, a=-float(np.exp(-a * plant.dt)))
+    return interactor(plant, a=a)
+
+
+def choose_output_order(nominal: control.StateSpace, a: float | None = None
+                        ) -> tuple[tuple[int, ...], dict[tuple[str, ...], float]]:
+    """Output permutation whose LDU factor ``D*`` has the largest ``min_i |d*_i| / ||K_p||``.
+
+    Row ``i`` of the LDU error model (eqs. (75)-(83)) excites the parameters of the channels
+    ``j >= i`` only through ``d*_i``; a tiny ``|d*_i|`` makes row ``i``'s estimator blind, so
+    the nonlinearity of the channel it pairs with is not learned.  With the 747, ``[phi, psi]``
+    gives ``d*_1 = 0.041`` (the rudder barely rolls the aircraft) and leaves the rudder
+    dead-zone unlearned; ``[psi, phi]`` gives ``|d*| = (0.151, 0.238)``.
+
+    Returns
+    -------
+    order : tuple of int
+    scores : dict
+        Score of every admissible permutation (keyed by output names); permutations with a
+        zero leading minor are left out.
+
+    Examples
+    --------
+    >>> from plants import aircraft_lateral
+    >>> order, scores = choose_output_order(aircraft_lateral(outputs=("phi", "psi")), a=0.5)
+    >>> order, {k: round(v, 3) for k, v in scores.items()}
+    ((1, 0), {('phi', 'psi'): 0.163, ('psi', 'phi'): 0.626})
+    """
+    nominal = as_square_strictly_proper(nominal)
+    a = _default_a(nominal) if a is None else float(a)
+    names = list(nominal.output_labels)
+    best, best_score, scores = None, -np.inf, {}
+    for perm in itertools.permutations(range(nominal.noutputs)):
+        try:
+            xi = _interactor_for(_permuted(nominal, perm), a)
+            d = np.diag(ldu(xi.Kp)[1])
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        score = float(np.min(np.abs(d)) / np.linalg.norm(xi.Kp, 2))
+        scores[tuple(names[i] for i in perm)] = score
+        if score > best_score * (1 + 1e-12):
+            best, best_score = perm, score
+    if best is None:
+        raise ZeroMinorError("no output order gives K_p an LDU decomposition (a leading "
+                             "principal minor is zero for every permutation)")
+    return tuple(best), scores
+
+
+def _check_choice(value, name: str, allowed: Sequence) -> None:
+    if value not in allowed:
+        raise AdaptctlError(f"{name} must be one of {list(allowed)}, got {value!r}")
+
+
+def _scales(P: control.StateSpace, xi: Interactor, par, a: float, filters, signal_scale):
+    dt = P.dt
+    sa = np.exp(1j * a * dt) if dt else 1j * a
+    G = np.asarray(P(sa), dtype=complex).reshape(P.noutputs, P.ninputs)
+    u_s = signal_scale * float(np.linalg.svd(np.linalg.inv(G), compute_uv=False)[0])
+    Ac = np.asarray(P.A) + np.asarray(P.B) @ par.K1.T
+    X = np.linalg.solve(sa * np.eye(P.nstates) - Ac, np.asarray(P.B) @ par.K2 @ xi(sa))
+    x_s = signal_scale * float(np.linalg.norm(X))
+    h_s = 1.0 if dt else max(1.0 / abs(np.polyval(f, sa)) for f in filters)
+    m2 = 1.0 + h_s**2 * (x_s**2 + u_s**2)
+    Xi = np.asarray(xi(sa), dtype=complex)
+    return dict(y=float(signal_scale), u=u_s, x=x_s, h=h_s, m2=m2,
+                u_channels=signal_scale * np.linalg.norm(np.linalg.inv(G), axis=1),
+                x_states=signal_scale * np.linalg.norm(X, axis=1),
+                r_channels=signal_scale * np.linalg.norm(Xi, axis=1))
+
+
+#: Expected size of each inverse regressor entry relative to (u_j, 1): (uses u_j, activity).
+_OMEGA_PATTERN = {"deadzone": (True, False, True, False), "backlash": (True, False, False),
+                  "hysteresis": (True, False, False, True)}
+ACTIVITY = 0.7   # a branch indicator is on about half the time: RMS ~ 0.7
+
+
+def _regressor_scales(st, kind, sc) -> np.ndarray:
+    """Expected amplitude of every entry of the concatenated regressor ``omega``."""
+    Wo, Wa, Wx, Wr, Wu = st.regressor_maps()
+    u = sc["u_channels"]
+    parts = np.abs(Wx) @ sc["x_states"] + np.abs(Wr) @ sc["r_channels"] + np.abs(Wu) @ u
+    if kind:
+        pat = np.array(_OMEGA_PATTERN[kind])
+        s_om = np.concatenate([np.where(pat, ACTIVITY * uj, ACTIVITY) for uj in u])
+        parts = parts + np.abs(Wo) @ s_om + np.abs(Wa) @ u
+    return np.maximum(parts, 1e-12)
+
+
+def _inverse_box(kind: str, theta0: np.ndarray, u_s: float):
+    """Default (lower, upper) of each channel's inverse parameters, shape (M, p) each."""
+    M, p = theta0.shape
+    lo, hi = np.empty((M, p)), np.empty((M, p))
+    for i in range(M):
+        t = theta0[i]
+        if kind == "deadzone":
+            B = max(4 * abs(t[1]), 4 * abs(t[3]), u_s / 2)
+            lo[i] = [t[0] / 2, 0.0, t[2] / 2, -B]
+            hi[i] = [2 * t[0], B, 2 * t[2], 0.0]
+        elif kind == "backlash":
+            B = max(4 * abs(t[1]), 4 * abs(t[2]), u_s / 2)
+            lo[i] = [t[0] / 2, 0.0, -B]
+            hi[i] = [2 * t[0], B, 0.0]
+        else:
+            B = max(4 * abs(t[1]), 4 * abs(t[2]), u_s / 2)
+            lo[i] = [t[0] / 2, 0.0, -B, 0.05 * t[0]]
+            hi[i] = [2 * t[0], B, 0.0, 2 * t[0]]
+    return lo, hi
+
+
+def _theta0(kind: str, M: int, nominal_inverse) -> np.ndarray:
+    p, ident = NONLINEARITIES[kind]
+    if nominal_inverse is None:
+        return np.tile(np.asarray(ident, float), (M, 1))
+    t = np.asarray(nominal_inverse, dtype=float)
+    if t.ndim == 1:
+        t = np.tile(t, (M, 1))
+    if t.shape != (M, p) or not np.all(np.isfinite(t)):
+        raise AdaptctlError(f"nominal_inverse for a {kind} must have shape ({p},) or ({M}, {p}) "
+                            f"and be finite, got {np.asarray(nominal_inverse).tolist()}")
+    slopes = t[:, [0, 3]] if kind == "hysteresis" else t[:, [0, 2]] if kind == "deadzone" \
+        else t[:, [0]]
+    if np.any(slopes <= 0):
+        raise AdaptctlError(f"nominal_inverse slopes must be positive, got {t.tolist()}")
+    return t
+
+
+def _fixed_inverse(kind: str, t: np.ndarray, dt):
+    """Fixed inverse of the nominal parameters; None when they describe the identity."""
+    ident = np.asarray(NONLINEARITIES[kind][1])
+    if np.allclose(t, ident):
+        return None
+    if kind == "deadzone":
+        return deadzone_inverse(t[:, 0], t[:, 2], t[:, 1] / t[:, 0], t[:, 3] / t[:, 2],
+                                dt=dt, name="nominal_inverse")
+    if kind == "backlash":
+        return backlash_inverse(t[:, 0], t[:, 1] / t[:, 0], t[:, 2] / t[:, 0], dt=dt,
+                                name="nominal_inverse")
+    return hysteresis_inverse(t[:, 0], t[:, 3], t[:, 1] / t[:, 0], t[:, 2] / t[:, 0], dt=dt,
+                              name="nominal_inverse")
+
+
+_ADAPTIVE_INVERSES = {"deadzone": adaptive_deadzone_inverse, "backlash": adaptive_backlash_inverse,
+                      "hysteresis": adaptive_hysteresis_inverse}
+
+
+def _row_gain(value, M: int, name: str) -> np.ndarray:
+    g = np.broadcast_to(np.asarray(value, dtype=float), (M,)).copy()
+    if not np.all(np.isfinite(g)) or np.any(g < 0):
+        raise AdaptctlError(f"gains[{name!r}] must be finite and >= 0, got {np.asarray(value)}")
+    return g
+
+
+def _theta_bounds(par, st, inv_lo, inv_hi, thetaN_slice) -> tuple[np.ndarray, np.ndarray]:
+    """Default box of the concatenated Theta (module docstring)."""
+    lo, hi = [], []
+    for th in par.Theta:
+        th = np.asarray(th, dtype=float)
+        w = 2 * np.abs(th) + 0.2 * (np.max(np.abs(th)) if th.size else 0.0)
+        w = np.where(w > 0, w, 1.0)
+        lo.append(th - w)
+        hi.append(th + w)
+    lo, hi = np.concatenate(lo), np.concatenate(hi)
+    if st.inverse:
+        idx = st.theta_n_index().reshape(st.M, st.p)
+        lo[idx], hi[idx] = inv_lo, inv_hi
+    return lo, hi
+
+
+def design_mrac(
+    nominal: control.StateSpace,
+    *,
+    method: str = "ldu",
+    nonlinearity: str | None = None,
+    a: float | None = None,
+    output_order: str | Sequence[int] | None = None,
+    gains: Mapping[str, Any] | None = None,
+    bounds: Mapping[str, Any] | None = None,
+    signal_scale: float | None = None,
+    nominal_inverse: ArrayLike | None = None,
+    adaptive: bool = True,
+) -> MRACDesign:
+    """Output-tracking MRAC with adaptive actuator inverse, designed from a nominal model.
+
+    Tao & Burkholder (2011), Section III: controller (66) with the LDU (eqs. (75)-(93)) or SDU
+    (eq. (94)) estimator, adaptive inverse (eqs. (7)-(9)), projection (eqs. (85)-(91)).  The
+    defaults are described in the module docstring (:mod:`mrac.design`).
+
+    Parameters
+    ----------
+    nominal : control.StateSpace
+        Square, strictly proper, minimum-phase nominal model (continuous or discrete).  Only
+        this model is seen by the design.
+    method : {"ldu", "sdu"}, default "ldu"
+    nonlinearity : {None, "deadzone", "backlash", "hysteresis"}
+        Form of the actuator nonlinearity (one per input channel); None: no inverse.
+    a : float, optional
+        Reference-model shift (continuous-time equivalent in discrete time); default
+        ``0.4 rho(A_0)``.
+    output_order : None, "auto" or sequence of int
+        Order of the outputs (``y[i]`` = nominal output ``output_order[i]``); "auto" takes
+        :func:`choose_output_order`.
+    gains : dict, optional
+        Overrides: ``inverse_rate`` and ``theta_rate`` (the ``kappa`` of the module
+        docstring, 1/s), ``Gamma`` (explicit per-row gain vectors), ``d``, ``L``, ``P`` and
+        ``filter_pole`` (continuous filters ``(s + filter_pole)^n_i``).
+    bounds : dict, optional
+        Overrides: ``inverse`` ((lower, upper), each ``(p,)`` or ``(M, p)``), ``theta``
+        ((lower, upper) of the whole concatenated ``Theta``), ``d`` ((lower, upper)),
+        ``thetaL`` (half-width), ``P`` ((lower, upper) eigenvalue bounds), ``d0`` (discrete).
+    signal_scale : float, optional
+        Expected output amplitude (default 1 in the model's units).
+    nominal_inverse : array_like, optional
+        Nominal actuator parameters ``theta_N0`` ((p,) or (M, p)); default the identity
+        (unit slopes, no dead band).
+    adaptive : bool, default True
+        False: the fixed nominal design (matching gains of the nominal model, eq. (57), and
+        the fixed inverse of ``nominal_inverse``).
+
+    Returns
+    -------
+    MRACDesign
+
+    Raises
+    ------
+    analysis.errors.AdaptctlError
+        Bad options, a non-square, improper or non-minimum-phase nominal model, a zero leading
+        minor of ``K_p``.
+
+    Examples
+    --------
+    >>> from plants import aircraft_lateral
+    >>> des = design_mrac(aircraft_lateral(outputs=("phi", "psi")), nonlinearity="deadzone",
+    ...                   output_order="auto", signal_scale=0.08)
+    >>> des.output_names, des.signs.tolist(), round(des.a, 3)
+    (('psi', 'phi'), [-1.0, 1.0], 0.489)
+    >>> des.controller.name, des.inverse.name
+    ('ldu_controller', 'adaptive_deadzone_inverse')
+    """
+    _check_choice(method, "method", ("ldu", "sdu"))
+    _check_choice(nonlinearity, "nonlinearity", (None, *NONLINEARITIES))
+    if not isinstance(nominal, control.StateSpace):
+        raise AdaptctlError(f"nominal must be a control.StateSpace, got {type(nominal).__name__}")
+    nominal = as_square_strictly_proper(nominal)
+    gains = dict(gains or {})
+    bounds = dict(bounds or {})
+    for d, keys, what in ((gains, GAIN_KEYS, "gains"), (bounds, BOUND_KEYS, "bounds")):
+        unknown = sorted(set(d) - set(keys))
+        if unknown:
+            raise AdaptctlError(f"unknown {what} keys {unknown}; known: {list(keys)}")
+    ys = 1.0 if signal_scale is None else float(signal_scale)
+    if not (np.isfinite(ys) and ys > 0):
+        raise AdaptctlError(f"signal_scale must be finite and positive, got {signal_scale!r}")
+    a = _default_a(nominal) if a is None else float(a)
+    if not (np.isfinite(a) and a > 0):
+        raise AdaptctlError(f"a must be finite and positive, got {a!r}")
+    M = nominal.noutputs
+    scores: dict = {}
+    if output_order is None:
+        order = tuple(range(M))
+    elif isinstance(output_order, str):
+        if output_order != "auto":
+            raise AdaptctlError(f"output_order must be None, 'auto' or a permutation, got "
+                                f"{output_order!r}")
+        order, scores = choose_output_order(nominal, a)
+    else:
+        order = tuple(int(i) for i in output_order)
+        if sorted(order) != list(range(M)):
+            raise AdaptctlError(f"output_order must be a permutation of 0..{M - 1}, got "
+                                f"{list(output_order)}")
+    P = _permuted(nominal, order)
+    bad = unstable_zeros(P)
+    if bad.size:
+        raise NonMinimumPhaseError(f"the nominal model is not minimum phase: transmission "
+                                   f"zeros {bad.tolist()}")
+    dt = P.dt if control.isdtime(P, strict=True) else 0
+    xi = _interactor_for(P, a)
+    kind = nonlinearity
+    p = NONLINEARITIES[kind][0] if kind else 0
+    theta0 = _theta0(kind, M, nominal_inverse) if kind else None
+    par_ldu = ldu_parameters(P, xi)
+    d_nom = np.asarray(par_ldu.d, dtype=float)
+    signs = np.sign(d_nom)
+    # ---- filters and scales
+    fp = float(gains.get("filter_pole", FILTER_FACTOR * a))
+    if not (np.isfinite(fp) and fp > 0):
+        raise AdaptctlError(f"gains['filter_pole'] must be finite and positive, got {fp!r}")
+    degrees = list(xi.degrees)
+    if dt:
+        filters = [np.eye(1, max(degrees[:i + 1]) + 1)[0] for i in range(M)]
+    else:
+        filters = [np.poly(np.full(max(degrees[:i + 1]), -fp)) for i in range(M)]
+    sc = _scales(P, xi, par_ldu, a, filters, ys)
+    gam_sdu = np.abs(d_nom)
+    # ---- initial (nominal) parameters and bounds
+    if method == "ldu":
+        par = ldu_parameters(P, xi, theta_n=theta0)
+    else:
+        par = sdu_parameters(P, xi, theta_n=theta0, gammas=gam_sdu)
+    st = par.structure
+    # ---- gains: per-entry Gamma from the regressor scales (module docstring)
+    k_inv = float(gains.get("inverse_rate", KAPPA_N * a))
+    k_th = float(gains.get("theta_rate", KAPPA_THETA * a))
+    if not (np.isfinite(k_inv) and k_inv >= 0 and np.isfinite(k_th) and k_th >= 0):
+        raise AdaptctlError(f"gains['inverse_rate'] and gains['theta_rate'] must be finite and "
+                            f">= 0, got {k_inv!r}, {k_th!r}")
+    sigma = _regressor_scales(st, kind, sc)
+    rate = dt if dt else 1.0
+    d0 = None
+    if dt:
+        d0 = np.asarray(bounds.get("d0", D0_FACTOR * np.abs(d_nom)), dtype=float).reshape(-1)
+    row_gains = []
+    for i, (o, q) in enumerate(zip(st.offsets, st.sizes, strict=True)):
+        kap = np.full(q, k_th)
+        kap[:p] = k_inv
+        g = kap * sc["m2"] * rate / (np.abs(d_nom[i]) * sc["h"] ** 2 * sigma[o:o + q] ** 2)
+        if dt:
+            g = np.minimum(g, 1.0 / d0[i] if method == "ldu" else 1.0 / gam_sdu[i] ** 2)
+        row_gains.append(g)
+    if "Gamma" in gains:
+        row_gains = [np.broadcast_to(np.asarray(g, float), (q,)).copy()
+                     for g, q in zip(gains["Gamma"], st.sizes, strict=True)]
+    g_d = _row_gain(gains.get("d", 1.0), M, "d")
+    g_L = float(gains.get("L", 1.0))
+    g_P = float(gains.get("P", 0.5 if dt else 1.0))
+    inv_lo = inv_hi = None
+    if kind:
+        if "inverse" in bounds:
+            inv_lo = np.broadcast_to(np.asarray(bounds["inverse"][0], float), (M, p))
+            inv_hi = np.broadcast_to(np.asarray(bounds["inverse"][1], float), (M, p))
+        else:
+            inv_lo, inv_hi = _inverse_box(kind, theta0, sc["u"])
+    if "theta" in bounds:
+        th_lo, th_hi = (np.asarray(b, float) for b in bounds["theta"])
+    else:
+        th_lo, th_hi = _theta_bounds(par, st, inv_lo, inv_hi, None)
+    if "d" in bounds:
+        d_lo, d_hi = (np.asarray(b, float) for b in bounds["d"])
+    else:
+        mag_lo, mag_hi = np.abs(d_nom) / D_RANGE, D_RANGE * np.abs(d_nom)
+        if dt:
+            mag_hi = np.minimum(mag_hi, d0)
+        d_lo = np.where(signs > 0, mag_lo, -mag_hi)
+        d_hi = np.where(signs > 0, mag_hi, -mag_lo)
+    gains_out = {"inverse_rate": k_inv, "theta_rate": k_th, "Gamma": row_gains,
+                 "d": g_d, "L": g_L, "P": g_P,
+                 "filter_pole": None if dt else fp, "filters": [f.tolist() for f in filters],
+                 "sdu_gammas": gam_sdu}
+    bounds_out = {"inverse": None if inv_lo is None else (inv_lo, inv_hi),
+                  "theta": (th_lo, th_hi), "d": (d_lo, d_hi), "d0": d0}
+    inverse = None
+    if not adaptive:
+        ctrl = nominal_controller(par_ldu.K1, par_ldu.K2, dt=dt or None)
+        if kind:
+            inverse = _fixed_inverse(kind, theta0, dt)
+    elif method == "ldu":
+        ctrl = ldu_adaptive_controller(
+            xi, P.nstates, signs, n_params=p or 4, inverse=bool(kind), initial=par,
+            theta_n0=theta0, gamma_theta=row_gains, gamma_L=g_L, gamma_d=g_d,
+            theta_bounds=(th_lo, th_hi), d_bounds=(d_lo, d_hi), d0=d0, filters=filters,
+            name="ldu_controller")
+    else:
+        Pbox = bounds.get("P")
+        if Pbox is None:
+            ev = np.linalg.eigvalsh(par.S)
+            Pbox = (1.0 / (D_RANGE * ev.max()), D_RANGE / ev.min())
+        bounds_out["P"] = tuple(float(v) for v in Pbox)
+        ctrl = sdu_adaptive_controller(
+            xi, P.nstates, signs, gammas=gam_sdu, n_params=p or 4, inverse=bool(kind),
+            initial=par, theta_n0=theta0, gamma_theta=row_gains, gamma_P=g_P,
+            theta_bounds=(th_lo, th_hi), P_bounds=Pbox, common_filter=filters[-1], d0=None,
+            name="sdu_controller")
+    if adaptive and kind:
+        inverse = _ADAPTIVE_INVERSES[kind](M, dt=dt)
+    names = tuple(P.output_labels)
+    return MRACDesign(
+        method=method, nonlinearity=kind, adaptive=bool(adaptive), nominal=P,
+        output_order=order, output_names=names, interactor=xi,
+        reference_model=xi.reference_model(), controller=ctrl, inverse=inverse, signs=signs,
+        initial={"matching": par, "inverse": theta0}, a=a, gains=gains_out, bounds=bounds_out,
+        scales=sc, order_scores=scores)
+
+
+
