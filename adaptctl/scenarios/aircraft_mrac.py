@@ -1,55 +1,56 @@
-"""``aircraft-mrac``: 747 lateral MRAC with adaptive dead-zone inverses on rudder and aileron.
+"""``aircraft-mrac``: 747 lateral MRAC designed from a nominal model, run on a different plant.
 
-The central result of Tao & Burkholder (2011), Section III (eqs. (54)-(93)): an adaptive
-dead-zone inverse plus an adaptive state-feedback controller, built on the LDU decomposition of
-the high-frequency gain ``K_p``, for a MIMO plant whose ``A, B, C`` and dead-zone parameters are
-unknown to the controller.  Three designs share the plant, the dead-zones and the reference:
+The central result of Tao & Burkholder (2011), Section III (eqs. (54)-(93)): an adaptive actuator
+inverse plus an adaptive state-feedback controller built on the LDU decomposition of ``K_p``,
+for a MIMO plant whose ``A, B, C`` and actuator parameters are unknown.  Every design is built by
+:func:`mrac.design_mrac` from the *nominal* 747 model (:func:`plants.aircraft_lateral`) and
+simulated on a *true* plant it never sees:
 
-* ``adaptive_inverse``: :func:`mrac.ldu_adaptive_controller` driving
-  :func:`blocks.adaptive_deadzone_inverse` (full compensation);
-* ``no_inverse``: the same adaptive LDU controller for ``v = u_d`` (no inverse);
-* ``fixed_nominal``: the nominal matching gains ``K_1*, K_2*`` of eq. (57), no adaptation, no
-  inverse.
+* true plant: :func:`plants.perturbed_plant` of the nominal model with relative error
+  ``--model-error E`` (default 0.2; rows of ``A`` except the kinematic ``phi``, ``psi`` rows and
+  the actuator columns of ``B``, drawn from ``--seed``, default 0); the discrete scenario perturbs
+  the continuous model and then discretises it;
+* true actuators (``--nonlinearity``, default ``deadzone``) on rudder and aileron, asymmetric
+  and with slopes != 1, scaled by ``--width W`` (default 0.05 rad):
 
-Choices (and why)
------------------
-* Outputs ``y = [psi, phi]``: rudder is paired with yaw and aileron with roll.  With this order
-  ``K_p = C A B`` has ``d*_1 = -0.151``, ``d*_2 = 0.238`` and ``|U_12| = 0.17``; the order
-  ``[phi, psi]`` gives ``d*_1 = 0.041`` (rudder barely rolls the aircraft) and ``U_12 = 5.6``,
-  i.e. a badly conditioned LDU and a very slow first row.  Signs ``sign(d*) = (-1, +1)`` are given
-  to the controller (the paper's assumption); nothing else about ``A, B, C`` is.
-* Reference model ``W_m = diag(1/(s + 0.5)^2)`` (the modified interactor with ``a = 0.5``) and
-  commands of at most 0.08 rad (4.6 deg) in heading and roll: two sinusoids per axis with
-  periods of 12-27 s, zero mean, switched on smoothly (``(1 - exp(-t/3))^2``), so each
-  surface changes sign every few seconds and the estimator sees both branches of each
-  dead-zone.  ``r = a^2 y_desired`` because ``W_m(0) =
-  1/a^2``.  The faster ``1/(s + 1)^2`` with 0.2-0.4 rad commands asks for about 1.8 rad of surface;
-  this choice keeps ``max_abs_v`` at 0.29-0.42 rad (the inverse adds up to the dead-zone
-  width), about the 747's +-0.4 rad.
-* Dead-zones ``m_r = m_l = 1``, ``b_r = -b_l = WIDTH`` (``--deadzone``, default 0.05 rad) on both
-  surfaces; the inverse starts as the identity (``theta_N = [1, 0, 1, 0]``) inside the box
-  ``0.5 <= m <= 2``, ``0 <= m b_r <= 0.3``, ``-0.3 <= m b_l <= 0``.
-* Initial controller estimates: the LDU parameters of a nominal model whose control matrix is
-  ``(1 - model_error) B`` (default ``model_error = 0.1``: 10 % less control effectiveness than
-  the real aircraft); ``fixed_nominal`` uses the same nominal model.
-* Adaptation gains ``Gamma = 1000`` on the inverse parameters, 1 on all other parameters and on
-  ``theta_L``, ``d``; fast estimator filters ``h_i = 1/(s + 5)^2`` (``f_i`` of degree 2 >= the
-  row degrees of ``xi_m``).  With the default ``h_i = 1/d_i`` the filtered regressor of a
-  dead-zone branch lingers for seconds after a sign change of ``u_d`` and the estimates of the
-  two break points leak into each other.
-* Integration: fixed-step RK4 (``h = 0.02`` s, :class:`analysis.FixedStepRK4`).  When the
-  break-point estimates exceed the true ones the inverse acts like a relay and the loop can slide
-  along ``u_d = 0``; an adaptive step-size solver then stalls.
+  - ``deadzone``: ``m_r = (0.8, 1.2)``, ``m_l = (1.15, 0.85)``, ``b_r = W (0.8, 1.2)``,
+    ``b_l = -W (1.2, 0.7)``;
+  - ``backlash``: ``m = (0.85, 1.2)``, ``c_r = W (0.8, 1.0)``, ``c_l = -W (0.6, 0.9)``;
+  - ``hysteresis``: ``m = (0.9, 1.15)``, ``m_t = (0.3, 0.25)``, ``c_r = W (1.0, 0.8)``,
+    ``c_l = -W (0.7, 1.0)``;
 
-Metrics (per design): ``rms_error = sqrt(mean_t |e(t)|^2)`` over the run (rad),
-``rms_error_final`` over the last 20 % of it, ``max_abs_v`` (largest surface command, rad),
-``bounded`` (every signal finite, ``|v| < 10`` rad and ``|y| < 10`` rad throughout).  A diverged
-simulation (NaN/inf) raises ``ValueError``.
+  (override with ``--truth JSON``, the keyword arguments of :func:`blocks.deadzone`,
+  :func:`blocks.backlash` or :func:`blocks.hysteresis`);
+* the designer knows the form of the nonlinearity, not its values (Tao & Burkholder's
+  assumption): the nominal inverse is the identity (unit slopes, no dead band or play), so the
+  fixed nominal design does not compensate the actuator at all and the adaptive inverse starts
+  from nothing.
+
+Designs: ``adaptive_inverse`` (adaptive LDU controller and adaptive inverse), ``no_inverse``
+(the same adaptive controller, ``v = u_d``) and ``fixed_nominal`` (the nominal matching gains
+of eq. (57) and the fixed nominal inverse); with ``--nonlinearity none``: ``adaptive`` and
+``fixed_nominal``.  All use the outputs in the order chosen by ``output_order="auto"``
+(``y = [psi, phi]``: with ``[phi, psi]`` ``d*_1 = 0.041`` and the rudder's nonlinearity is not
+learned, see :func:`mrac.design.choose_output_order`), the default ``a``, gains, filters and
+bounds of :func:`mrac.design_mrac` for ``signal_scale = 0.08`` rad.
+
+Reference: two sinusoids per axis (periods 12-27 s, zero mean, smooth onset
+``(1 - exp(-t/3))^2``) with model output ``y_m`` peaking near 0.08 rad (continuous; 0.06 rad
+discrete), so each surface changes sign every few seconds and both branches of each
+nonlinearity are excited; ``r = y_desired / W_m(0)``.  Horizon 80 s (continuous, fixed-step RK4,
+``h = 0.02`` s) and 120 s (discrete, ``dt = 0.5`` s).
+
+Metrics per design: ``rms_error`` (rad, over the run), ``rms_error_final`` (last 20 %),
+``max_abs_v``, ``bounded``, ``truth`` and ``estimates_final`` (inverse parameters, channel-major
+``thetaN``), ``controller_parameter_error`` (``start``/``end``: relative distance
+``||Theta - Theta*|| / ||Theta*||`` of the controller parameters, inverse entries excluded, to
+the true plant's matching parameters in the same parametrisation).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 from typing import Any
 
@@ -58,36 +59,32 @@ import numpy as np
 
 from adaptctl.argtypes import positive_float_up_to
 from adaptctl.scenarios import Scenario, ScenarioResult
-from analysis import initial_state, interactor, rk4_options
+from analysis import initial_state, rk4_options
 from analysis import simulate as fast_simulate
-from blocks import adaptive_deadzone_inverse, deadzone
-from mrac import (
-    closed_loop,
-    ldu_adaptive_controller,
-    ldu_parameters,
-    nominal_controller,
-)
-from plants import aircraft_lateral
+from analysis.errors import AdaptctlError
+from blocks import Backlash, DeadZone, Hysteresis, backlash, deadzone, hysteresis
+from mrac.design import MRACDesign, design_mrac
+from plants import aircraft_lateral, perturbed_plant
 
-__all__ = ["SCENARIO", "DESIGNS", "simulation_problem", "simulate", "run", "metrics",
-           "add_arguments", "reference", "design_settings"]
+__all__ = ["SCENARIO", "DESIGNS", "NONLINEARITY_DESIGNS", "simulation_problem", "simulate",
+           "run", "metrics", "add_arguments", "add_mrac_arguments", "reference", "designs_for",
+           "true_nonlinearity", "true_plant", "build_designs"]
 
 DESIGNS = ("adaptive_inverse", "no_inverse", "fixed_nominal")
+NONLINEARITY_DESIGNS = {None: ("adaptive", "fixed_nominal")}
 T_FINAL = 80.0
 OUTPUT_DT = 0.05
 STEP = 0.02
 ONSET = 3.0      # s, time constant of the smooth command onset
 V_BOUND = 10.0   # rad: far beyond any surface, a clear sign of instability
 Y_BOUND = 10.0   # rad
-
-#: Tunable settings of the continuous-time scenario (see the module docstring).
-CONTINUOUS = dict(a=0.5, amplitude=0.08, gamma_inverse=1000.0, gamma=1.0, filter_pole=5.0,
-                  model_error=0.1)
-#: Tunable settings of the discrete-time scenario (``d0`` in units of K_p: 1/s^2 * s^2).
-DISCRETE = dict(pole=0.5, amplitude=0.06, gamma_inverse=30.0, gamma=1.0, model_error=0.1,
-                d0=(0.037, 0.05))
+SIGNAL_SCALE = 0.08
+AMPLITUDE = {False: 0.08, True: 0.06}   # continuous, discrete
+MODEL_ERROR = 0.2
+WIDTH = 0.05
+NONLINEARITY_CHOICES = ("deadzone", "backlash", "hysteresis", "none")
+#: box of the dead-zone inverse used by the state-tracking scenario
 THETA_N_BOUNDS = ([0.5, 0.0, 0.5, -0.3], [2.0, 0.3, 2.0, 0.0])
-OUTPUTS = ("psi", "phi")
 
 
 def _positive(value: float, name: str) -> float:
@@ -115,91 +112,114 @@ def reference(timepts: np.ndarray, amplitude: float, gain: float) -> np.ndarray:
     return gain * amplitude * onset * shape
 
 
-def design_settings(dt: float | None = None, **overrides: Any) -> dict[str, Any]:
-    """Settings of the scenario (continuous, or discrete for ``dt``), with overrides checked."""
-    base = dict(DISCRETE if dt else CONTINUOUS)
-    unknown = set(overrides) - set(base)
-    if unknown:
-        raise ValueError(f"unknown options {sorted(unknown)}; known: {sorted(base)}")
-    base.update(overrides)
-    return base
+def _kind(nonlinearity: str | None) -> str | None:
+    if nonlinearity in (None, "none"):
+        return None
+    if nonlinearity not in NONLINEARITY_CHOICES:
+        raise AdaptctlError(f"nonlinearity must be one of {list(NONLINEARITY_CHOICES)}, got "
+                            f"{nonlinearity!r}")
+    return nonlinearity
 
 
-def _loop(design: str, width: float, dt: float | None, settings: dict[str, Any]):
-    if design not in DESIGNS:
-        raise ValueError(f"design must be one of {DESIGNS}, got {design!r}")
-    width = _positive(width, "deadzone width")
-    if width > 0.3:
-        raise ValueError(
-            f"deadzone width must be at most 0.3 rad (the projection box), got {width}"
-        )
-    P = aircraft_lateral(outputs=OUTPUTS, dt=dt)
-    if dt:
-        xi = interactor(P, a=-float(np.exp(-settings["pole"] * dt)))
-    else:
-        xi = interactor(P, a=settings["a"])
-    model_error = float(settings["model_error"])
-    if not 0 <= model_error < 1:
-        raise ValueError(f"model_error must be in [0, 1), got {model_error}")
-    nominal = control.ss(P.A, (1 - model_error) * np.asarray(P.B), P.C, P.D, dt=P.dt)
-    # the signs of d*_i are the designer's knowledge: taken from the nominal model
-    signs = np.sign(ldu_parameters(nominal, xi).d)
-    kw = {}
-    if dt:
-        kw = dict(d0=settings["d0"])
-        filters = None
-    else:
-        f = np.polymul([1.0, settings["filter_pole"]], [1.0, settings["filter_pole"]])
-        filters = [f, f]
-    nl = deadzone([1.0, 1.0], [1.0, 1.0], [width] * 2, [-width] * 2, dt=dt or 0)
-    g, gi = settings["gamma"], settings["gamma_inverse"]
-    if design == "fixed_nominal":
-        par = ldu_parameters(nominal, xi)
-        ctrl = nominal_controller(par.K1, par.K2, dt=dt)
-        inv = None
-    elif design == "no_inverse":
-        par = ldu_parameters(nominal, xi)
-        ctrl = ldu_adaptive_controller(xi, P.nstates, signs, inverse=False, initial=par,
-                                       gamma_theta=g, gamma_L=g, gamma_d=g, filters=filters,
-                                       name="no_inverse_controller", **kw)
-        inv = None
-    else:
-        par = ldu_parameters(nominal, xi, theta_n=np.array([[1.0, 0.0, 1.0, 0.0]] * 2))
-        gains = [np.concatenate([np.full(4, gi), np.full(q - 4, g)])
-                 for q in par.structure.sizes]
-        ctrl = ldu_adaptive_controller(xi, P.nstates, signs, initial=par, gamma_theta=gains,
-                                       gamma_L=g, gamma_d=g, theta_n_bounds=THETA_N_BOUNDS,
-                                       filters=filters, name="ldu_controller", **kw)
-        inv = adaptive_deadzone_inverse(2, dt=dt or 0)
-    loop = closed_loop(P, ctrl, xi.reference_model(), nonlinearity=nl, inverse=inv,
-                       name=f"aircraft_{design}")
-    gain = (1.0 - float(np.exp(-settings["pole"] * dt))) if dt else settings["a"] ** 2
-    return loop, gain
+def designs_for(nonlinearity: str | None) -> tuple[str, ...]:
+    """The designs compared for a nonlinearity (``none``: ``adaptive``, ``fixed_nominal``)."""
+    return NONLINEARITY_DESIGNS[None] if _kind(nonlinearity) is None else DESIGNS
+
+
+def _truth_params(kind: str, width: float) -> dict[str, list[float]]:
+    W = width
+    if kind == "deadzone":
+        return dict(mr=[0.8, 1.2], ml=[1.15, 0.85], br=[0.8 * W, 1.2 * W],
+                    bl=[-1.2 * W, -0.7 * W])
+    if kind == "backlash":
+        return dict(m=[0.85, 1.2], cr=[0.8 * W, 1.0 * W], cl=[-0.6 * W, -0.9 * W])
+    return dict(m=[0.9, 1.15], mt=[0.3, 0.25], cr=[1.0 * W, 0.8 * W], cl=[-0.7 * W, -1.0 * W])
+
+
+_MODELS = {"deadzone": (DeadZone, ("mr", "ml", "br", "bl"), deadzone),
+           "backlash": (Backlash, ("m", "cr", "cl"), backlash),
+           "hysteresis": (Hysteresis, ("m", "mt", "cr", "cl"), hysteresis)}
+
+
+def true_nonlinearity(kind: str, width: float = WIDTH, truth: dict | None = None,
+                      dt: float | None = None):
+    """``(block, theta)``: the true actuator system and its parameters ``theta*`` (M, p).
+
+    Examples
+    --------
+    >>> blk, th = true_nonlinearity("deadzone")
+    >>> th.round(3).tolist()
+    [[0.8, 0.032, 1.15, -0.069], [1.2, 0.072, 0.85, -0.03]]
+    """
+    cls, keys, factory = _MODELS[kind]
+    params = _truth_params(kind, _positive(width, "width"))
+    if truth:
+        unknown = sorted(set(truth) - set(keys))
+        if unknown:
+            raise AdaptctlError(f"unknown {kind} parameters {unknown}; known: {list(keys)}")
+        params.update({k: list(np.broadcast_to(np.asarray(v, float), (2,)))
+                       for k, v in truth.items()})
+    models = [cls(*(params[k][i] for k in keys)) for i in range(2)]
+    theta = np.vstack([mdl.theta for mdl in models])
+    return factory(**params, dt=dt or 0, name="actuator"), theta
+
+
+def true_plant(model_error: float = MODEL_ERROR, seed: int = 0, dt: float | None = None):
+    """The true 747: the nominal model perturbed by :func:`plants.perturbed_plant`."""
+    T = perturbed_plant(aircraft_lateral(outputs=("phi", "psi")), model_error, seed=seed,
+                        fixed_states=("phi", "psi"), name="aircraft_true")
+    return control.c2d(T, dt, method="zoh", name="aircraft_true") if dt else T
+
+
+def build_designs(nonlinearity: str | None = "deadzone", dt: float | None = None,
+                  width: float = WIDTH, method: str = "ldu",
+                  gains: dict | None = None) -> dict[str, MRACDesign]:
+    """The designs of the scenario, built from the nominal model only."""
+    kind = _kind(nonlinearity)
+    nominal = aircraft_lateral(outputs=("phi", "psi"), dt=dt)
+    common = dict(method=method, output_order="auto", signal_scale=SIGNAL_SCALE, gains=gains)
+    if kind is None:
+        return {"adaptive": design_mrac(nominal, **common),
+                "fixed_nominal": design_mrac(nominal, adaptive=False, **common)}
+    nom = None   # the form is known, the values are not: the identity inverse
+    return {
+        "adaptive_inverse": design_mrac(nominal, nonlinearity=kind, nominal_inverse=nom,
+                                        **common),
+        "no_inverse": design_mrac(nominal, **common),
+        "fixed_nominal": design_mrac(nominal, nonlinearity=kind, nominal_inverse=nom,
+                                     adaptive=False, **common),
+    }
 
 
 def simulation_problem(t_final: float | None = None, design: str = "adaptive_inverse",
-                       deadzone: float = 0.05, dt: float | None = None,
-                       **options: Any) -> dict[str, Any]:
+                       deadzone: float | None = None, dt: float | None = None, *,
+                       nonlinearity: str = "deadzone", model_error: float = MODEL_ERROR,
+                       seed: int = 0, width: float | None = None, truth: dict | None = None,
+                       method: str = "ldu", gains: dict | None = None) -> dict[str, Any]:
     """Arguments of ``control.input_output_response`` for one closed loop of the scenario.
 
     Parameters
     ----------
     t_final : float, optional
         Horizon (default 80 s).
-    design : {"adaptive_inverse", "no_inverse", "fixed_nominal"}
-    deadzone : float, default 0.05
-        Dead-zone half-width ``b_r = -b_l`` (rad) on both surfaces.
+    design : str
+        One of :func:`designs_for` ``(nonlinearity)``.
+    deadzone : float, optional
+        Alias of ``width``.
     dt : float, optional
         Sampling time: the discrete-time scenario (see ``aircraft-mrac-discrete``).
-    **options
-        Overrides of the settings (``a``, ``amplitude``, ``gamma_inverse``, ``gamma``,
-        ``filter_pole``, ``model_error``; discrete: ``pole``, ``d0`` ...).
+    nonlinearity, model_error, seed, width, truth
+        See the module docstring.
+    method : {"ldu", "sdu"}
+    gains : dict, optional
+        Overrides of the design gains (:func:`mrac.design_mrac`).
 
     Returns
     -------
     dict
         ``sys``, ``timepts``, ``inputs`` (``r`` then the zero input disturbance ``w``), ``X0``,
-        and for continuous time ``solve_ivp_kwargs`` (fixed-step RK4).
+        for continuous time ``solve_ivp_kwargs`` (fixed-step RK4), and ``design`` (the
+        :class:`mrac.MRACDesign`), ``plant`` (the true plant), ``theta_true``.
 
     Examples
     --------
@@ -207,36 +227,44 @@ def simulation_problem(t_final: float | None = None, design: str = "adaptive_inv
     >>> prob["sys"].input_labels, prob["inputs"].shape
     (['r[0]', 'r[1]', 'w[0]', 'w[1]'], (4, 21))
     """
-    settings = design_settings(dt, **options)
+    kind = _kind(nonlinearity)
+    if design not in designs_for(kind):
+        raise AdaptctlError(f"design must be one of {designs_for(kind)}, got {design!r}")
+    w = WIDTH if width is None and deadzone is None else (width if width is not None
+                                                         else deadzone)
+    w = _positive(w, "nonlinearity width")
     t_final = _positive(T_FINAL if t_final is None else t_final, "t_final")
-    loop, gain = _loop(design, deadzone, dt, settings)
+    des = build_designs(kind, dt, w, method, gains)[design]
+    plant = true_plant(model_error, seed, dt)
+    blk, theta = (None, None) if kind is None else true_nonlinearity(kind, w, truth, dt)
+    loop = des.closed_loop(plant, blk, name=f"aircraft_{design}")
     step = dt if dt else OUTPUT_DT
     timepts = np.arange(0.0, t_final + step / 2, step)
-    r = reference(timepts, settings["amplitude"], gain)
+    gain = 1.0 / float(np.real(des.reference_model(1.0 if dt else 0.0)[0, 0]))
+    r = reference(timepts, AMPLITUDE[bool(dt)], gain)
     prob = {"sys": loop, "timepts": timepts, "inputs": np.vstack([r, np.zeros_like(r)]),
-            "X0": initial_state(loop)}
+            "X0": initial_state(loop), "design": des, "plant": plant, "theta_true": theta}
     if not dt:
         prob["solve_ivp_kwargs"] = rk4_options(STEP)
     return prob
 
 
-def simulate(t_final: float | None = None, design: str = "adaptive_inverse",
-             deadzone: float = 0.05, dt: float | None = None,
-             **options: Any) -> control.TimeResponseData:
-    """Simulate one design.
+def _solve(prob: dict[str, Any]) -> control.TimeResponseData:
+    kwargs = {"solve_ivp_kwargs": prob["solve_ivp_kwargs"]} if "solve_ivp_kwargs" in prob else {}
+    return fast_simulate(prob["sys"], prob["timepts"], prob["inputs"], prob["X0"], **kwargs)
 
-    The loop of :func:`simulation_problem` is integrated by :func:`analysis.simulate` (the same
-    solver settings as ``control.input_output_response``, with the block diagram compiled once;
-    the tests check both give the same response).
+
+def simulate(t_final: float | None = None, design: str = "adaptive_inverse",
+             deadzone: float | None = None, dt: float | None = None,
+             **options: Any) -> control.TimeResponseData:
+    """Simulate one design (the loop of :func:`simulation_problem`, :func:`analysis.simulate`).
 
     Raises
     ------
     analysis.errors.SimulationDivergedError
         If the simulation fails or diverges (NaN/inf), naming the loop and the time.
     """
-    prob = simulation_problem(t_final, design, deadzone, dt, **options)
-    kwargs = {"solve_ivp_kwargs": prob["solve_ivp_kwargs"]} if "solve_ivp_kwargs" in prob else {}
-    return fast_simulate(prob["sys"], prob["timepts"], prob["inputs"], prob["X0"], **kwargs)
+    return _solve(simulation_problem(t_final, design, deadzone, dt, **options))
 
 
 def _signal(resp: control.TimeResponseData, name: str) -> np.ndarray:
@@ -261,25 +289,84 @@ def metrics(resp: control.TimeResponseData) -> dict[str, Any]:
     }
 
 
-def run_designs(name: str, t_final: float | None, deadzone: float, dt: float | None,
-                designs: tuple[str, ...] = DESIGNS, **options: Any) -> ScenarioResult:
+def _parameter_metrics(prob: dict[str, Any], resp: control.TimeResponseData) -> dict[str, Any]:
+    """``truth``, ``estimates_final`` and ``controller_parameter_error`` of one design."""
+    des: MRACDesign = prob["design"]
+    theta = prob["theta_true"]
+    out: dict[str, Any] = {"truth": None if theta is None else theta.ravel().tolist()}
+    if des.nonlinearity is not None and des.adaptive:
+        out["estimates_final"] = _signal(resp, "thetaN")[:, -1].tolist()
+    elif des.nonlinearity is not None:
+        out["estimates_final"] = np.asarray(des.initial["inverse"]).ravel().tolist()
+    else:
+        out["estimates_final"] = None
+    true = des.true_parameters(prob["plant"], theta)
+    star = np.concatenate(true.Theta)
+    st = true.structure
+    keep = np.ones(star.size, dtype=bool)
+    if st.inverse:
+        keep[st.theta_n_index()] = False
+    if des.adaptive:
+        est = des.estimates(resp.states, resp.state_labels)
+        start, end = est[:, 0], est[:, -1]
+    else:
+        start = end = np.concatenate(des.initial["matching"].Theta)
+    norm = float(np.linalg.norm(star[keep]))
+    out["controller_parameter_error"] = {
+        "start": float(np.linalg.norm((start - star)[keep]) / norm),
+        "end": float(np.linalg.norm((end - star)[keep]) / norm)}
+    return out
+
+
+def run_designs(name: str, t_final: float | None, dt: float | None, *,
+                nonlinearity: str = "deadzone", model_error: float = MODEL_ERROR,
+                seed: int = 0, width: float | None = None, deadzone: float | None = None,
+                truth: dict | str | None = None, method: str = "ldu",
+                gains: dict | None = None) -> ScenarioResult:
     """Run the designs of an aircraft scenario and collect metrics, summary and plots."""
-    responses = {d: simulate(t_final, d, deadzone, dt, **options) for d in designs}
-    per = {d: metrics(r) for d, r in responses.items()}
-    payload = {"scenario": name, "designs": per}
-    ratio = None
-    if "adaptive_inverse" in per and "no_inverse" in per:
-        ratio = (per["no_inverse"]["rms_error_final"]
-                 / max(per["adaptive_inverse"]["rms_error_final"], 1e-300))
-    tf = responses[designs[0]].time[-1]
-    lines = [f"{name}: 747 lateral, y = [psi, phi], dead-zone half-width {deadzone} rad, "
-             f"horizon {tf:g} s" + (f", dt = {dt} s" if dt else "")]
-    lines.append(f"{'design':18s} {'rms_error':>11s} {'rms_final':>11s} {'max|v|':>8s} bounded")
+    if isinstance(truth, str):
+        try:
+            truth = json.loads(truth)
+        except json.JSONDecodeError as exc:
+            raise AdaptctlError(f"--truth must be a JSON object, got {truth!r}: {exc}") from exc
+    kind = _kind(nonlinearity)
+    designs = designs_for(kind)
+    opts = dict(nonlinearity=nonlinearity, model_error=model_error, seed=seed,
+                width=width if width is not None else deadzone, truth=truth, method=method,
+                gains=gains)
+    responses, per = {}, {}
+    for d in designs:
+        prob = simulation_problem(t_final, d, None, dt, **opts)
+        resp = _solve(prob)
+        responses[d] = resp
+        per[d] = {**metrics(resp), **_parameter_metrics(prob, resp)}
+    first = prob["design"]
+    payload = {"scenario": name, "nonlinearity": kind or "none",
+               "model_error": float(model_error), "seed": int(seed), "method": method,
+               "outputs": list(first.output_names), "designs": per}
+    best = designs[0]
+    ratios = {f"{d}_over_{best}": per[d]["rms_error_final"]
+              / max(per[best]["rms_error_final"], 1e-300) for d in designs[1:]}
+    payload["ratios"] = ratios
+    tf = responses[best].time[-1]
+    lines = [f"{name}: 747 lateral designed from the nominal model, true plant with model "
+             f"error {model_error:g} (seed {seed}), actuator {kind or 'linear'}, "
+             f"y = [{', '.join(first.output_names)}], horizon {tf:g} s"
+             + (f", dt = {dt} s" if dt else "")]
+    lines.append(f"{'design':18s} {'rms_error':>11s} {'rms_final':>11s} {'max|v|':>8s} "
+                 f"{'Theta err start->end':>22s} bounded")
     for d, m in per.items():
+        ce = m["controller_parameter_error"]
         lines.append(f"{d:18s} {m['rms_error']:11.3e} {m['rms_error_final']:11.3e} "
-                     f"{m['max_abs_v']:8.3f} {m['bounded']}")
-    if ratio is not None:
-        lines.append(f"final-window RMS: no_inverse / adaptive_inverse = {ratio:.1f}")
+                     f"{m['max_abs_v']:8.3f} {ce['start']:10.3f} -> {ce['end']:7.3f} "
+                     f"{m['bounded']}")
+    if kind is not None:
+        lines.append("inverse parameters  truth: " + " ".join(
+            f"{v:.3f}" for v in per[best]["truth"]))
+        lines.append("                 estimate: " + " ".join(
+            f"{v:.3f}" for v in per[best]["estimates_final"]))
+    for k, v in ratios.items():
+        lines.append(f"final-window RMS ratio {k} = {v:.1f}")
 
     def plot(outdir: Path) -> list[Path]:
         return _plot(responses, Path(outdir), name.replace("-", "_"))
@@ -287,15 +374,15 @@ def run_designs(name: str, t_final: float | None, deadzone: float, dt: float | N
     return ScenarioResult(metrics=payload, summary="\n".join(lines), plot=plot)
 
 
-def run(t_final: float | None = None, deadzone: float = 0.05, **options: Any) -> ScenarioResult:
-    """Run the three designs of ``aircraft-mrac``.
+def run(t_final: float | None = None, **options: Any) -> ScenarioResult:
+    """Run the designs of ``aircraft-mrac`` (options: see :func:`run_designs`).
 
     Examples
     --------
     >>> SCENARIO.name, SCENARIO.run is run
     ('aircraft-mrac', True)
     """
-    return run_designs("aircraft-mrac", t_final, deadzone, None, **options)
+    return run_designs("aircraft-mrac", t_final, None, **options)
 
 
 def _plot(responses: dict[str, control.TimeResponseData], outdir: Path,
@@ -341,15 +428,15 @@ def _plot(responses: dict[str, control.TimeResponseData], outdir: Path,
     if "adaptive_inverse" in responses:
         res = responses["adaptive_inverse"]
         th = _signal(res, "thetaN")
+        p = th.shape[0] // 2
         fig3, axes3 = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-        labels = ("m_r", "m_r b_r", "m_l", "m_l b_l")
         for i, ax in enumerate(axes3):
-            for j in range(4):
-                ax.plot(res.time, th[4 * i + j], label=labels[j])
+            for j in range(p):
+                ax.plot(res.time, th[p * i + j], label=f"theta_N[{j}]")
             ax.set_ylabel(f"{surfaces[i]} estimates")
             ax.grid(True)
         axes3[0].legend(fontsize=7, ncol=4)
-        axes3[0].set_title("Adaptive dead-zone inverse parameter estimates")
+        axes3[0].set_title("Adaptive inverse parameter estimates")
         axes3[1].set_xlabel("t [s]")
         paths.append(outdir / f"{stem}_estimates.png")
         fig3.tight_layout()
@@ -359,6 +446,7 @@ def _plot(responses: dict[str, control.TimeResponseData], outdir: Path,
 
 
 _width = positive_float_up_to(0.3, "dead-zone width (rad)")
+_error = positive_float_up_to(0.99, "model error")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -367,11 +455,36 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="dead-zone half-width b_r = -b_l in rad (default 0.05)")
 
 
+def _model_error(text: str) -> float:
+    value = float(text)
+    if not (np.isfinite(value) and 0 <= value < 1):
+        raise argparse.ArgumentTypeError(f"model error must be in [0, 1), got {text}")
+    return value
+
+
+def add_mrac_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--model-error``, ``--nonlinearity``, ``--width``, ``--truth``, ``--seed``,
+    ``--method``."""
+    parser.add_argument("--model-error", type=_model_error, default=MODEL_ERROR, metavar="E",
+                        help=f"relative error of the true plant (default {MODEL_ERROR})")
+    parser.add_argument("--nonlinearity", choices=NONLINEARITY_CHOICES, default="deadzone",
+                        help="true actuator nonlinearity (default deadzone)")
+    parser.add_argument("--width", "--deadzone", dest="width", type=_width, default=WIDTH,
+                        metavar="W", help=f"nonlinearity half-width scale in rad (default "
+                        f"{WIDTH})")
+    parser.add_argument("--truth", default=None, metavar="JSON",
+                        help="override true actuator parameters, e.g. '{\"mr\": [0.7, 1.3]}'")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the model error")
+    parser.add_argument("--method", choices=("ldu", "sdu"), default="ldu",
+                        help="decomposition of K_p (default ldu)")
+
+
 SCENARIO = Scenario(
     name="aircraft-mrac",
-    summary="747 lateral MRAC: LDU adaptive control with adaptive dead-zone inverses",
+    summary="747 lateral MRAC from a nominal model: LDU adaptive control with adaptive "
+            "actuator inverses on a perturbed plant",
     run=run,
-    add_arguments=add_arguments,
+    add_arguments=add_mrac_arguments,
     report_options={"t_final": 80.0},
     papers="Tao & Burkholder (2011): eqs. (5)-(15), (16)-(27), (54)-(93)",
     order=20,

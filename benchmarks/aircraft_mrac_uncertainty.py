@@ -1,0 +1,38 @@
+"""Final-window RMS ratios of ``aircraft-mrac`` and ``aircraft-mrac-discrete`` on perturbed plants.
+
+Every design is built from the nominal 747 model (:func:`mrac.design_mrac`) and run on a true
+plant with relative model error E (:func:`plants.perturbed_plant`, seed 0), at the scenarios'
+default horizons.  Prints, per nonlinearity and time domain, the ratios
+``no_inverse / adaptive_inverse`` and ``fixed_nominal / adaptive_inverse`` (``--nonlinearity
+none``: ``fixed_nominal / adaptive``) at E = 0.2 and 0.4 (none: 0.3 and 0.4).  Targets: >= 5
+(nonlinearities, E = 0.2) and >= 3 (none, E = 0.3).
+
+Run:  python benchmarks/aircraft_mrac_uncertainty.py   (slow: about 10 minutes)
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from adaptctl.scenarios import aircraft_mrac, aircraft_mrac_discrete  # noqa: E402
+
+CASES = [("deadzone", (0.2, 0.4)), ("backlash", (0.2, 0.4)), ("hysteresis", (0.2, 0.4)),
+         ("none", (0.3, 0.4))]
+
+
+def main() -> None:
+    print(f"{'scenario':24s} {'nonlinearity':12s} {'E':>4s}  ratios (final-window RMS)")
+    for name, module in (("aircraft-mrac", aircraft_mrac),
+                         ("aircraft-mrac-discrete", aircraft_mrac_discrete)):
+        for nl, errors in CASES:
+            for E in errors:
+                res = module.run(nonlinearity=nl, model_error=E)
+                ratios = "  ".join(f"{k} = {v:6.2f}" for k, v in res.metrics["ratios"].items())
+                print(f"{name:24s} {nl:12s} {E:4.1f}  {ratios}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
