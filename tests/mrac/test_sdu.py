@@ -112,3 +112,70 @@ def test_bad_inputs(setup):
         sdu_adaptive_controller(xi, 5, [-1, 1], initial=replace(
             sdu_parameters(P, xi, theta_n=np.ones((2, 4))), P=np.array([[1, 2], [0, 1]])),
             theta_n0=None, theta_n_bounds=(-10, 10))
+
+
+def _P_path(ctrl, xc):
+    lay = ctrl.law.plan.est_layout["P"]
+    return xc[lay].T.reshape(-1, 2, 2)
+
+
+def _linear_run(P, xi, ctrl, T, r):
+    loop = closed_loop(P, ctrl, xi.reference_model())
+    resp = simulate_loop(loop, T, r, **({} if P.dt else dict(step=0.02)))
+    off = sum(s.nstates for s in loop.syslist[:loop.syslist.index(ctrl)])
+    return resp.states[off:off + ctrl.nstates]
+
+
+@pytest.mark.parametrize("dt", [None, 0.5], ids=["continuous", "discrete"])
+def test_no_invariant_trap_from_an_admissible_estimate(dt):
+    """Unprojected, ``P = 0`` with constant ``Theta`` is invariant (``eps = D_s chi = 0``);
+    with the eigenvalue projection ``P = 0`` is refused and from the face ``P = p_lo I`` the
+    estimates adapt while ``P`` stays in its set."""
+    P = aircraft_lateral(outputs=("psi", "phi"), dt=dt)
+    xi = interactor(P, a=-np.exp(-0.5 * dt) if dt else 0.5)
+    true = sdu_parameters(P, xi, gammas=GAMMAS)
+    signs = np.sign(np.diag(true.Ds))
+    start = replace(true, Theta=[0.8 * t for t in true.Theta], P=np.zeros((2, 2)))
+    T = np.arange(0, 20 + 1e-9, dt or 0.05)
+    r = _ref(T, 0.05) * (1 - np.exp(-T))
+    g = dict(gamma_theta=0.5, gamma_P=0.5) if dt else dict(gamma_theta=20.0, gamma_P=20.0)
+    trapped = sdu_adaptive_controller(xi, 5, signs, gammas=GAMMAS, inverse=False,
+                                      initial=start, **g)
+    xc = _linear_run(P, xi, trapped, T, r)
+    n_est = trapped.law.n_est
+    np.testing.assert_allclose(xc[:n_est, -1], xc[:n_est, 0], atol=1e-12)  # nothing adapts
+    ev = np.linalg.eigvalsh(true.P)
+    lo, hi = ev.min() / 3, 3 * ev.max()
+    with pytest.raises(ValueError, match="outside P_bounds"):
+        sdu_adaptive_controller(xi, 5, signs, gammas=GAMMAS, inverse=False, initial=start,
+                                P_bounds=(lo, hi), **g)
+    face = replace(start, P=lo * np.eye(2))
+    ctrl = sdu_adaptive_controller(xi, 5, signs, gammas=GAMMAS, inverse=False, initial=face,
+                                   P_bounds=(lo, hi), **g)
+    xc = _linear_run(P, xi, ctrl, T, r)
+    assert np.linalg.norm(xc[:n_est, -1] - xc[:n_est, 0]) > 1e-3      # it adapts
+    eig = np.linalg.eigvalsh(0.5 * (_P_path(ctrl, xc) + _P_path(ctrl, xc).transpose(0, 2, 1)))
+    assert eig.min() >= lo * (1 - 1e-3) and eig.max() <= hi * (1 + 1e-3)
+    V = ctrl.law.lyapunov(xc, true)
+    assert V[-1] < V[0]
+
+
+def test_P_projection_holds_the_set_beyond_the_faces():
+    """The projection maps any symmetric matrix into the set and removes outward rates."""
+    P = aircraft_lateral(outputs=("psi", "phi"))
+    xi = interactor(P, a=0.5)
+    ctrl = sdu_adaptive_controller(xi, 5, [-1, 1], gammas=GAMMAS, inverse=False,
+                                   P_bounds=(0.5, 2.0))
+    law = ctrl.law
+    out = law._project_P(np.array([[5.0, 1.0], [1.0, -3.0]]).ravel()).reshape(2, 2)
+    ev = np.linalg.eigvalsh(out)
+    np.testing.assert_allclose([ev.min(), ev.max()], [0.5, 2.0])
+    # at the lower face: an outward rate is removed, an inward one passes
+    at = np.diag([0.5, 1.0]).ravel()
+    np.testing.assert_allclose(law._project_P_rate(at, np.diag([-1.0, 0.3]).ravel()),
+                               np.diag([0.0, 0.3]).ravel())
+    np.testing.assert_allclose(law._project_P_rate(at, np.diag([1.0, 0.3]).ravel()),
+                               np.diag([1.0, 0.3]).ravel())
+    beyond = np.diag([0.4, 2.5]).ravel()                              # outside on both sides
+    np.testing.assert_allclose(law._project_P_rate(beyond, np.diag([-1.0, 1.0]).ravel()),
+                               np.zeros(4))
