@@ -30,8 +30,9 @@ Defaults (continuous time; ``D`` is ``s``)
       ``|xi_m(s_a)| y_s``; inverse slopes and later-row ``u_d``, ``a_j``: ``0.7 u_s,j`` /
       ``u_s,j`` with ``u_s,j`` the command amplitude of channel ``j``; branch indicators:
       ``0.7``).  Each entry then converges at about the rate ``kappa`` whatever the units:
-      ``kappa = kappa_N = 2 a`` on the inverse parameters (``gains["inverse_rate"]``) and
-      ``kappa = kappa_theta = 3 a`` on all others (``gains["theta_rate"]``).
+      ``kappa = kappa_N = 6 a`` on the inverse parameters (``gains["inverse_rate"]``) and
+      ``kappa = kappa_theta = a`` on all others (``gains["theta_rate"]``); the inverse learns
+      faster than the controller, so the controller does not absorb the actuator error.
       ``gamma_L = gamma_d = 1`` (LDU), ``Gamma_P = 1`` (SDU).  The SDU design uses ``|d_0,i|``
       of the nominal ``D*`` as its ``gamma_i`` (``D_s``).
     * Bounds (the projection of eqs. (85)-(91)): each controller parameter within
@@ -90,10 +91,10 @@ __all__ = ["MRACDesign", "DesignAssumptionError", "design_mrac", "NONLINEARITIES
 NONLINEARITIES: dict[str, tuple[int, tuple[float, ...]]] = {
     "deadzone": (4, (1.0, 0.0, 1.0, 0.0)),       # [m_r, m_r b_r, m_l, m_l b_l]
     "backlash": (3, (1.0, 0.0, 0.0)),            # [m, m c_r, m c_l]
-    "hysteresis": (4, (1.0, 0.0, 0.0, 1.0)),     # [m, m c_r, m c_l, m_t]
+    "hysteresis": (4, (1.0, 0.0, 0.0, 0.5)),     # [m, m c_r, m c_l, m_t]
 }
-KAPPA_N = 2.0        # inverse adaptation rate / a
-KAPPA_THETA = 3.0    # controller adaptation rate / a
+KAPPA_N = 6.0        # inverse adaptation rate / a
+KAPPA_THETA = 1.0    # controller adaptation rate / a
 A_FRACTION = 0.4     # a = A_FRACTION * spectral radius of A_0
 FILTER_FACTOR = 10.0
 D_RANGE = 3.0        # |d_i| in [|d_0i| / D_RANGE, D_RANGE |d_0i|]

@@ -48,7 +48,7 @@ def launched(tmp_path_factory):
 def test_examples_present():
     names = {p.name for p in EXAMPLES}
     assert {"interactor_user_plant.py", "aircraft_mrac.py", "certificate.py",
-            "robot_add.py"} <= names
+            "robot_add.py", "mrac_user_plant.py"} <= names
 
 
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
