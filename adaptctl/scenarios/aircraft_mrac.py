@@ -195,7 +195,9 @@ def simulation_problem(t_final: float | None = None, design: str = "adaptive_inv
                        deadzone: float | None = None, dt: float | None = None, *,
                        nonlinearity: str = "deadzone", model_error: float = MODEL_ERROR,
                        seed: int = 0, width: float | None = None, truth: dict | None = None,
-                       method: str = "ldu", gains: dict | None = None) -> dict[str, Any]:
+                       method: str = "ldu", gains: dict | None = None,
+                       amplitude: float | None = None,
+                       frequency_scale: float = 1.0) -> dict[str, Any]:
     """Arguments of ``control.input_output_response`` for one closed loop of the scenario.
 
     Parameters
@@ -213,6 +215,10 @@ def simulation_problem(t_final: float | None = None, design: str = "adaptive_inv
     method : {"ldu", "sdu"}
     gains : dict, optional
         Overrides of the design gains (:func:`mrac.design_mrac`).
+    amplitude : float, optional
+        Peak of the desired outputs (default 0.08 rad continuous, 0.06 rad discrete).
+    frequency_scale : float, default 1
+        Multiplies every frequency of the reference (and the onset rate).
 
     Returns
     -------
@@ -241,7 +247,8 @@ def simulation_problem(t_final: float | None = None, design: str = "adaptive_inv
     step = dt if dt else OUTPUT_DT
     timepts = np.arange(0.0, t_final + step / 2, step)
     gain = 1.0 / float(np.real(des.reference_model(1.0 if dt else 0.0)[0, 0]))
-    r = reference(timepts, AMPLITUDE[bool(dt)], gain)
+    amp = AMPLITUDE[bool(dt)] if amplitude is None else _positive(amplitude, "amplitude")
+    r = reference(_positive(frequency_scale, "frequency_scale") * timepts, amp, gain)
     prob = {"sys": loop, "timepts": timepts, "inputs": np.vstack([r, np.zeros_like(r)]),
             "X0": initial_state(loop), "design": des, "plant": plant, "theta_true": theta}
     if not dt:

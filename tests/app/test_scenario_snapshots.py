@@ -26,6 +26,7 @@ RUNS = {
     "interactor": [],
     "aircraft-mrac": ["--t-final", "10"],
     "aircraft-mrac-discrete": ["--t-final", "10"],
+    "aircraft-mrac-campaign": ["--samples", "2", "--t-final", "10"],
     "aircraft-state-tracking": ["--t-final", "10"],
     "robot-add": ["--t-final", "3"],
 }
