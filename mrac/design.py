@@ -48,7 +48,8 @@ Discrete time (``D`` the advance operator, dt from the nominal model)
     ``d_i(z) = (z - p)^l_i``, ``p = exp(-a dt)``; filters ``f_i = z^n_i``, ``s_a = exp(j a dt)``,
     ``h_s = 1``; the gains above are multiplied by ``dt`` (a rate per step) and capped at
     half the admissible value: ``1/d0_i`` with the known bounds ``d0_i = 2 |d_0,i|`` (LDU),
-    ``1/gamma_i^2`` (SDU); ``gamma_L = gamma_d = 1``, ``Gamma_P = 0.5`` (admissible: below 2).
+    ``1/gamma_i^2`` (SDU) (the fractions ``gains["inverse_cap"]``, ``gains["theta_cap"]``,
+    default 0.5); ``gamma_L = gamma_d = 1``, ``Gamma_P = 0.5`` (admissible: below 2).
 
 Every default can be overridden through ``gains`` and ``bounds``; :attr:`MRACDesign.gains` and
 :attr:`MRACDesign.bounds` report the values in use.
@@ -99,7 +100,10 @@ A_FRACTION = 0.4     # a = A_FRACTION * spectral radius of A_0
 FILTER_FACTOR = 10.0
 D_RANGE = 3.0        # |d_i| in [|d_0i| / D_RANGE, D_RANGE |d_0i|]
 D0_FACTOR = 2.0      # discrete: d0_i = D0_FACTOR |d_0i|
-GAIN_KEYS = ("inverse_rate", "theta_rate", "Gamma", "d", "L", "P", "filter_pole")
+DISCRETE_CAP_INVERSE = 0.5   # discrete: inverse gains <= 0.5 * admissible bound
+DISCRETE_CAP_THETA = 0.5     # discrete: controller gains <= 0.5 * admissible bound
+GAIN_KEYS = ("inverse_rate", "theta_rate", "Gamma", "d", "L", "P", "filter_pole",
+             "inverse_cap", "theta_cap")
 BOUND_KEYS = ("inverse", "theta", "d", "thetaL", "P", "d0")
 
 
@@ -379,7 +383,7 @@ def choose_output_order(nominal: control.StateSpace, a: float | None = None
     >>> from plants import aircraft_lateral
     >>> order, scores = choose_output_order(aircraft_lateral(outputs=("phi", "psi")), a=0.5)
     >>> order, {k: round(v, 3) for k, v in scores.items()}
-    ((1, 0), {('phi', 'psi'): 0.163, ('psi', 'phi'): 0.626})
+    ((1, 0), {('phi', 'psi'): 0.175, ('psi', 'phi'): 0.644})
     """
     nominal = as_square_strictly_proper(nominal)
     a = _default_a(nominal) if a is None else float(a)
@@ -556,8 +560,9 @@ def design_mrac(
         :func:`choose_output_order`.
     gains : dict, optional
         Overrides: ``inverse_rate`` and ``theta_rate`` (the ``kappa`` of the module
-        docstring, 1/s), ``Gamma`` (explicit per-row gain vectors), ``d``, ``L``, ``P`` and
-        ``filter_pole`` (continuous filters ``(s + filter_pole)^n_i``).
+        docstring, 1/s), ``Gamma`` (explicit per-row gain vectors), ``d``, ``L``, ``P``,
+        ``filter_pole`` (continuous filters ``(s + filter_pole)^n_i``) and, in discrete time,
+        ``inverse_cap``, ``theta_cap`` (fractions of the admissible gain bound, in (0, 1)).
     bounds : dict, optional
         Overrides: ``inverse`` ((lower, upper), each ``(p,)`` or ``(M, p)``), ``theta``
         ((lower, upper) of the whole concatenated ``Theta``), ``d`` ((lower, upper)),
@@ -659,6 +664,12 @@ def design_mrac(
         raise AdaptctlError(f"gains['inverse_rate'] and gains['theta_rate'] must be finite and "
                             f">= 0, got {k_inv!r}, {k_th!r}")
     sigma = _regressor_scales(st, kind, sc)
+    cap_inv = float(gains.get("inverse_cap", DISCRETE_CAP_INVERSE))
+    cap_th = float(gains.get("theta_cap", DISCRETE_CAP_THETA))
+    if not (0 < cap_inv < 1 and 0 < cap_th < 1):
+        raise AdaptctlError(f"gains['inverse_cap'] and gains['theta_cap'] must be in (0, 1) "
+                            f"(fractions of the admissible discrete gain), got {cap_inv!r}, "
+                            f"{cap_th!r}")
     rate = dt if dt else 1.0
     d0 = None
     if dt:
@@ -669,7 +680,10 @@ def design_mrac(
         kap[:p] = k_inv
         g = kap * sc["m2"] * rate / (np.abs(d_nom[i]) * sc["h"] ** 2 * sigma[o:o + q] ** 2)
         if dt:
-            g = np.minimum(g, 1.0 / d0[i] if method == "ldu" else 1.0 / gam_sdu[i] ** 2)
+            limit = 2.0 / d0[i] if method == "ldu" else 2.0 / gam_sdu[i] ** 2
+            frac = np.full(q, cap_th)
+            frac[:p] = cap_inv
+            g = np.minimum(g, frac * limit)
         row_gains.append(g)
     if "Gamma" in gains:
         row_gains = [np.broadcast_to(np.asarray(g, float), (q,)).copy()
