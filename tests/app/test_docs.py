@@ -25,7 +25,7 @@ DOCS = ROOT / "docs"
 SITE = DOCS / "_build" / "html"
 
 #: The MRAC design entry point whose API page the browser check opens.
-DESIGN_ENTRY_POINT = "mrac.ldu_adaptive_controller"
+DESIGN_ENTRY_POINT = "mrac.design_mrac"
 #: The gallery example whose figure the browser check loads.
 GALLERY_EXAMPLE = "aircraft_mrac"
 
