@@ -23,15 +23,17 @@ be reported.
 
 from __future__ import annotations
 
+import ast
 import keyword
+import math
 import tokenize
 from collections.abc import Iterable, Mapping, Sequence
 from io import StringIO
 
+import numpy as np
 import sympy as sp
-from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
 
-from analysis.errors import UnsafeExpressionError
+from analysis.errors import DAEAssumptionError, UnsafeExpressionError
 
 __all__ = ["SemiExplicitDAE", "parse_expression", "ALLOWED_FUNCTIONS"]
 
@@ -44,10 +46,17 @@ ALLOWED_FUNCTIONS: dict[str, object] = {
     "sign": sp.sign, "pi": sp.pi, "E": sp.E,
 }
 
+#: Numbers of arguments of the functions that do not take exactly one.
+_ARITY = {"atan2": (2,), "log": (1, 2)}
 _ALLOWED_OPS = {"+", "-", "*", "/", "**", "^", "(", ")", ","}
+#: Limits of :func:`parse_expression`: characters of one expression, characters of a numeric
+#: literal, levels of parentheses, unary signs and powers in a row, size of a numeric exponent,
+#: bits of an exact numeric power.
 _MAX_EXPR_CHARS = 20_000
-_MAX_NUMERIC_EXPONENT = 1000
 _MAX_INTEGER_DIGITS = 60
+_MAX_NESTING = 50
+_MAX_NUMERIC_EXPONENT = 1000
+_MAX_RESULT_BITS = 100_000
 
 
 def _as_symbols(seq: Iterable, what: str) -> tuple[sp.Symbol, ...]:
@@ -81,28 +90,23 @@ def _as_column(exprs, what: str) -> sp.Matrix:
 
 
 def _offending_term(expr: sp.Expr, unknowns: Sequence[sp.Symbol]) -> sp.Expr:
-    """Return the additive term of ``expr`` that is not affine in ``unknowns``."""
+    """Return the additive term of ``expr`` that is not affine in ``unknowns``.
+
+    The terms are those of ``expr`` as written (no expansion, which could take forever for
+    ``(x + u)**100``): the first whose derivatives still depend on an unknown, else ``expr``.
+    """
     uset = set(unknowns)
-    terms = sp.Add.make_args(sp.expand(expr))
-    for term in terms:
+    for term in sp.Add.make_args(expr):
         present = term.free_symbols & uset
-        if not present:
-            continue
-        poly_ok = True
-        degree = 0
-        for factor in sp.Mul.make_args(term):
-            fs = factor.free_symbols & uset
-            if not fs:
-                continue
-            if factor in uset:
-                degree += 1
-            elif factor.is_Pow and factor.base in uset and factor.exp.is_Integer:
-                degree += int(factor.exp)
-            else:
-                poly_ok = False
-        if not poly_ok or degree != 1:
+        if any(sp.diff(term, v).free_symbols & uset for v in present):
             return term
     return expr
+
+
+def _brief(expr: sp.Basic, limit: int = 200) -> str:
+    """``str(expr)``, shortened to ``limit`` characters for a message."""
+    text = str(expr)
+    return text if len(text) <= limit else text[:limit] + f"... ({len(text)} chars)"
 
 
 class SemiExplicitDAE:
@@ -139,9 +143,11 @@ class SemiExplicitDAE:
 
     Raises
     ------
-    ValueError
+    analysis.errors.DAEAssumptionError
         If an expression is not affine in ``(u, z, theta, w)`` (the message names the
-        equation and the offending term), uses an undeclared symbol, or has the wrong length.
+        equation and the offending term, found without expanding the expression).
+    ValueError
+        If an expression uses an undeclared symbol, or has the wrong length.
 
     Examples
     --------
@@ -158,7 +164,7 @@ class SemiExplicitDAE:
     >>> SemiExplicitDAE([px], [lam], [lam**2], [px])
     Traceback (most recent call last):
     ...
-    ValueError: xdot[0] = lam**2 is not affine in (u, z, theta, w): offending term lam**2
+    analysis.errors.DAEAssumptionError: xdot[0] = lam**2 is not affine in (u, z, theta, w): ...
     """
 
     def __init__(
@@ -243,9 +249,9 @@ class SemiExplicitDAE:
                 for j in range(blk.shape[1]):
                     if blk[i, j].free_symbols & uset:
                         term = _offending_term(mat[i], unknowns)
-                        raise ValueError(
-                            f"{label}[{i}] = {mat[i]} is not affine in (u, z, theta, w): "
-                            f"offending term {term}")
+                        raise DAEAssumptionError(
+                            f"{label}[{i}] = {_brief(mat[i])} is not affine in (u, z, theta, "
+                            f"w): offending term {_brief(term)}")
         drift = mat.xreplace(zero) if rows else sp.zeros(0, 1)
         return drift, blocks
 
@@ -332,13 +338,17 @@ class SemiExplicitDAE:
 
         Only the declared variable names, the names in ``constants`` (substituted by their
         values) and :data:`ALLOWED_FUNCTIONS` may occur; attribute access, indexing, string
-        literals and keywords are rejected before sympy sees the text, and the text is parsed by
-        ``sympy.parsing.sympy_parser.parse_expr`` without Python builtins.
+        literals and keywords are rejected before the text is parsed, and nothing is evaluated as
+        Python (see :func:`parse_expression` for the grammar and its size limits).
 
         Raises
         ------
-        ValueError
-            If an expression contains a name or construct outside the whitelist.
+        analysis.errors.UnsafeExpressionError
+            If an expression contains a name or construct outside the whitelist or beyond the
+            limits of :func:`parse_expression`, a variable name is unusable, or a constant is
+            not a finite real number.
+        analysis.errors.DAEAssumptionError
+            If an equation is not affine in the unknowns.
 
         Examples
         --------
@@ -361,8 +371,9 @@ class SemiExplicitDAE:
             out = []
             for nm in names:
                 if not isinstance(nm, str) or not nm.isidentifier() or keyword.iskeyword(nm) \
-                        or nm.startswith("_") or nm in ALLOWED_FUNCTIONS:
-                    raise ValueError(f"{gname}: {nm!r} is not a usable variable name")
+                        or nm.startswith("_") or nm in ALLOWED_FUNCTIONS or len(nm) > 100:
+                    raise UnsafeExpressionError(
+                        f"{gname}: {str(nm)[:100]!r} is not a usable variable name")
                 if nm in syms:
                     raise ValueError(f"variable name {nm!r} is declared twice")
                 syms[nm] = sp.Symbol(nm, real=True)
@@ -370,11 +381,12 @@ class SemiExplicitDAE:
             decl[gname] = tuple(out)
         consts = {}
         for cname, val in (constants or {}).items():
-            if not isinstance(cname, str) or not cname.isidentifier() or cname.startswith("_"):
-                raise ValueError(f"constants: {cname!r} is not a usable name")
+            if not isinstance(cname, str) or not cname.isidentifier() or cname.startswith("_") \
+                    or keyword.iskeyword(cname) or cname in ALLOWED_FUNCTIONS or len(cname) > 100:
+                raise UnsafeExpressionError(f"constants: {str(cname)[:100]!r} is not a usable name")
             if cname in syms:
                 raise ValueError(f"constants: {cname!r} is also declared as a variable")
-            consts[cname] = sp.Float(float(val)) if not isinstance(val, sp.Basic) else val
+            consts[cname] = _constant_value(cname, val)
         namespace = {**syms, **consts}
 
         def parse_all(texts, label):
@@ -388,59 +400,258 @@ class SemiExplicitDAE:
                    theta=decl["theta"], w=decl["w"], name=name, output_names=output_names)
 
 
-def _check_tokens(text: str, allowed_names: set[str], label: str) -> None:
+def _constant_value(name: str, value) -> sp.Expr:
+    """A constant of :meth:`SemiExplicitDAE.from_strings` as a sympy number, finite and real."""
+    if isinstance(value, sp.Basic):
+        if not (value.is_number and value.is_finite and value.is_real):
+            raise UnsafeExpressionError(
+                f"constants: {name} = {_brief(value, 60)} is not a finite real number")
+        return value
+    if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+        raise UnsafeExpressionError(
+            f"constants: {name} = {str(value)[:60]!r} ({type(value).__name__}) is not a real "
+            "number")
+    if not math.isfinite(float(value)):
+        raise UnsafeExpressionError(f"constants: {name} = {value} is not finite")
+    return sp.Float(float(value))
+
+
+def _refuse(label: str, what: str) -> UnsafeExpressionError:
+    return UnsafeExpressionError(f"{label}: {what}")
+
+
+def _check_tokens(text: str, allowed_names: set[str], label: str) -> list:
+    """Refuse, from the tokens alone, everything outside the grammar or the size limits.
+
+    Names must be in ``allowed_names``; only the operators of :data:`_ALLOWED_OPS`; integer
+    literals of at most :data:`_MAX_INTEGER_DIGITS` characters; no line break outside
+    parentheses (it would end the expression); at most :data:`_MAX_NESTING` levels of
+    parentheses, unary signs and powers in a row (``(-(x))``, ``- - x``, ``a**b**c``), so
+    that the parse tree stays shallow whatever the text.
+
+    Returns the tokens that carry meaning (no line breaks, comments or indentation), with
+    ``^`` turned into ``**``.
+    """
     try:
         tokens = list(tokenize.generate_tokens(StringIO(text).readline))
     except (tokenize.TokenError, IndentationError, SyntaxError) as err:
-        raise ValueError(f"{label}: cannot tokenize {text!r}: {err}") from err
-    ignorable = {tokenize.NEWLINE, tokenize.NL, tokenize.ENDMARKER, tokenize.INDENT,
-                 tokenize.DEDENT}
+        raise _refuse(label, f"cannot tokenize {_shown(text)}: {err}") from err
+    ignorable = {tokenize.NL, tokenize.ENDMARKER, tokenize.INDENT, tokenize.DEDENT,
+                 tokenize.COMMENT}
+    depth, chains, previous, ended, kept = 0, [0], None, None, []
     for tok in tokens:
+        if tok.type == tokenize.NEWLINE:
+            ended = ended or tok
+            continue
         if tok.type in ignorable:
             continue
+        if ended is not None:
+            raise _refuse(
+                label, f"line break after line {ended.start[0]} ends the expression before "
+                f"{tok.line.strip()[:40]!r}; write it on one line or inside parentheses")
         if tok.type == tokenize.NAME:
             if tok.string not in allowed_names:
-                raise UnsafeExpressionError(
-                    f"{label}: name {tok.string!r} is not allowed (declared variables, "
+                raise _refuse(
+                    label, f"name {tok.string[:40]!r} is not allowed (declared variables, "
                     f"constants and {sorted(ALLOWED_FUNCTIONS)} only)")
         elif tok.type == tokenize.NUMBER:
             digits = tok.string.rstrip("jJ")
             if tok.string != digits:
-                raise UnsafeExpressionError(
-                    f"{label}: complex literal {tok.string!r} is not allowed")
+                raise _refuse(label, f"complex literal {tok.string[:40]!r} is not allowed")
             if len(digits) > _MAX_INTEGER_DIGITS:
-                raise UnsafeExpressionError(
-                    f"{label}: numeric literal {tok.string[:20]}... is too long")
+                raise _refuse(label, f"numeric literal {tok.string[:20]}... is longer than "
+                              f"{_MAX_INTEGER_DIGITS} characters")
         elif tok.type == tokenize.OP:
             if tok.string not in _ALLOWED_OPS:
-                raise UnsafeExpressionError(f"{label}: operator {tok.string!r} is not allowed")
+                raise _refuse(label, f"operator {tok.string!r} is not allowed")
+            if tok.string == "(":
+                depth += 1
+                chains.append(0)
+            elif tok.string == ")":
+                if depth == 0:
+                    raise _refuse(label, f"unbalanced ')' at column {tok.start[1]}")
+                depth -= 1
+                chains.pop()
+            elif tok.string in ("**", "^") or (
+                    tok.string in "+-" and (previous is None or previous.string in _ALLOWED_OPS
+                                            and previous.string != ")")):
+                chains[-1] += 1                 # a unary sign or a power: one level deeper
+            elif tok.string in ("+", "-", "*", "/", ","):
+                chains[-1] = 0
+            if depth + sum(chains) > _MAX_NESTING:
+                raise _refuse(label, f"expression nested deeper than {_MAX_NESTING} levels "
+                              "(parentheses, unary signs and powers in a row)")
         else:
-            raise UnsafeExpressionError(f"{label}: token {tok.string!r} is not allowed")
+            raise _refuse(label, f"token {tok.string[:40]!r} is not allowed")
+        previous = tok
+        kept.append(tok._replace(string="**") if tok.string == "^" else tok)
+    return kept
 
 
-def _rebuild(expr: sp.Basic, label: str) -> sp.Basic:
-    """Evaluate an unevaluated parse tree bottom-up, refusing huge numeric powers."""
-    if not expr.args:
+def _shown(text: str, limit: int = 60) -> str:
+    """``repr`` of ``text`` shortened to about ``limit`` characters for a message."""
+    return repr(text) if len(text) <= limit else repr(text[:limit]) + f"... ({len(text)} chars)"
+
+
+def _numeric_power(base: sp.Expr, exp: sp.Expr, label: str) -> sp.Expr:
+    """``base**exp`` of two numbers, refused when the result would be huge or not finite."""
+    if not exp.is_Number or abs(float(exp)) > _MAX_NUMERIC_EXPONENT:
+        raise _refuse(label, f"numeric power {base}**({exp}) is too large to evaluate "
+                      f"(exponents up to {_MAX_NUMERIC_EXPONENT})")
+    if base.is_Rational and exp.is_Integer:
+        bits = max(int(base.p).bit_length(), int(base.q).bit_length()) * abs(int(exp))
+        if bits > _MAX_RESULT_BITS:
+            raise _refuse(label, f"numeric power {base}**{exp} has about {bits} bits "
+                          f"(at most {_MAX_RESULT_BITS})")
+    return base**exp
+
+
+class _Parser:
+    """Recursive descent over the checked tokens, building sympy directly.
+
+    The grammar is Python's for these operators (``**`` binds tighter than a unary sign on
+    its left and takes a signed factor on its right)::
+
+        sum     := product (("+" | "-") product)*
+        product := factor (("*" | "/") factor)*
+        factor  := ("+" | "-") factor | power
+        power   := atom ["**" factor]
+        atom    := NUMBER | NAME | NAME "(" sum ("," sum)* ")" | "(" sum ")"
+
+    Sums and products are loops (any number of terms), so the recursion depth is that of the
+    nesting, which :func:`_check_tokens` bounds.
+    """
+
+    def __init__(self, tokens: list, namespace: Mapping[str, sp.Basic], text: str,
+                 label: str) -> None:
+        self.tokens, self.namespace, self.text, self.label = tokens, namespace, text, label
+        self.pos = 0
+
+    def peek(self) -> str | None:
+        return self.tokens[self.pos].string if self.pos < len(self.tokens) else None
+
+    def fail(self, what: str) -> UnsafeExpressionError:
+        where = (f"{self.tokens[self.pos].string!r} at column {self.tokens[self.pos].start[1]}"
+                 if self.pos < len(self.tokens) else "the end")
+        return _refuse(self.label, f"cannot parse {_shown(self.text)}: {what}, found {where}")
+
+    def expect(self, string: str) -> None:
+        if self.peek() != string:
+            raise self.fail(f"expected {string!r}")
+        self.pos += 1
+
+    def parse(self) -> sp.Expr:
+        expr = self.sum()
+        if self.pos != len(self.tokens):
+            raise self.fail("expected an operator or the end")
         return expr
-    args = [_rebuild(a, label) for a in expr.args]
-    if isinstance(expr, sp.Pow):
-        base, exp = args
-        if not exp.free_symbols and not base.free_symbols:
-            if not (exp.is_Number and abs(float(exp)) <= _MAX_NUMERIC_EXPONENT):
-                raise ValueError(f"{label}: numeric power {expr} is too large to evaluate")
-        elif not exp.free_symbols and exp.is_Number and abs(float(exp)) > _MAX_NUMERIC_EXPONENT:
-            raise ValueError(f"{label}: exponent {exp} exceeds {_MAX_NUMERIC_EXPONENT}")
-    return expr.func(*args)
+
+    def sum(self) -> sp.Expr:
+        terms = [self.product()]
+        while self.peek() in ("+", "-"):
+            sign = self.tokens[self.pos].string
+            self.pos += 1
+            term = self.product()
+            terms.append(-term if sign == "-" else term)
+        return sp.Add(*terms)
+
+    def product(self) -> sp.Expr:
+        factors = [self.factor()]
+        while self.peek() in ("*", "/"):
+            op = self.tokens[self.pos].string
+            self.pos += 1
+            factor = self.factor()
+            if op == "/":
+                if factor.is_zero:
+                    raise _refuse(self.label, "division by zero")
+                factor = sp.Pow(factor, -1)
+            factors.append(factor)
+        return sp.Mul(*factors)
+
+    def factor(self) -> sp.Expr:
+        if self.peek() in ("+", "-"):
+            sign = self.tokens[self.pos].string
+            self.pos += 1
+            operand = self.factor()
+            return -operand if sign == "-" else operand
+        return self.power()
+
+    def power(self) -> sp.Expr:
+        base = self.atom()
+        if self.peek() != "**":
+            return base
+        self.pos += 1
+        exp = self.factor()
+        if not exp.free_symbols:
+            if not base.free_symbols:
+                return _numeric_power(base, exp, self.label)
+            if exp.is_Number and abs(float(exp)) > _MAX_NUMERIC_EXPONENT:
+                raise _refuse(self.label, f"exponent {exp} exceeds {_MAX_NUMERIC_EXPONENT}")
+        return sp.Pow(base, exp)
+
+    def atom(self) -> sp.Expr:
+        if self.pos >= len(self.tokens):
+            raise self.fail("expected a number, a name or '('")
+        tok = self.tokens[self.pos]
+        if tok.string == "(":
+            self.pos += 1
+            inner = self.sum()
+            self.expect(")")
+            return inner
+        if tok.type == tokenize.NUMBER:
+            self.pos += 1
+            value = ast.literal_eval(tok.string)      # one numeric literal, nothing else
+            if not math.isfinite(value):
+                raise _refuse(self.label, f"numeric literal {tok.string!r} is not finite")
+            return sp.Integer(value) if isinstance(value, int) else sp.Float(value)
+        if tok.type != tokenize.NAME:
+            raise self.fail("expected a number, a name or '('")
+        self.pos += 1
+        name = tok.string
+        target = self.namespace[name]
+        if self.peek() != "(":
+            if name in ALLOWED_FUNCTIONS and callable(target):
+                raise _refuse(self.label, f"function {name} needs its arguments, {name}(...)")
+            return target
+        if not (name in ALLOWED_FUNCTIONS and callable(target)):
+            raise _refuse(self.label, f"{name} is not a function and cannot be called")
+        self.pos += 1
+        args = [] if self.peek() == ")" else [self.sum()]
+        while self.peek() == ",":
+            self.pos += 1
+            if self.peek() == ")":                  # a trailing comma, as Python allows
+                break
+            args.append(self.sum())
+        self.expect(")")
+        arity = _ARITY.get(name, (1,))
+        if len(args) not in arity:
+            raise _refuse(self.label, f"{name} takes {' or '.join(map(str, arity))} "
+                          f"argument(s), got {len(args)}")
+        try:
+            return target(*args)
+        except (TypeError, ValueError) as err:
+            raise _refuse(self.label, f"{name} of {_brief(args, 60)}: {err}") from err
 
 
 def parse_expression(text: str, namespace: Mapping[str, sp.Basic], label: str = "expression"
                      ) -> sp.Expr:
     """Parse ``text`` into a sympy expression using only the names in ``namespace``.
 
+    Nothing is evaluated as Python: the text is checked token by token (:mod:`tokenize`) and
+    parsed by a small recursive-descent parser that builds sympy directly from numbers,
+    declared names, ``+ - * / **``, unary signs and calls of :data:`ALLOWED_FUNCTIONS` (with
+    their numbers of arguments), the only constructs of the grammar.  Limits
+    keep time and memory bounded whatever the text: at most :data:`_MAX_EXPR_CHARS` characters,
+    numeric literals of :data:`_MAX_INTEGER_DIGITS` characters, :data:`_MAX_NESTING` levels of
+    parentheses, unary signs and powers in a row (``(-(a))`` is three levels), numeric
+    exponents up to :data:`_MAX_NUMERIC_EXPONENT` and exact numeric powers of at most
+    :data:`_MAX_RESULT_BITS` bits.  Any number of terms may be summed.
+
     Parameters
     ----------
     text : str
-        Expression in Python/sympy syntax (``^`` is accepted for powers).
+        Expression in Python/sympy syntax (``^`` is accepted for powers, with the precedence
+        of ``**``).  Line breaks are allowed inside parentheses only.
     namespace : mapping
         Allowed names (symbols or constants); :data:`ALLOWED_FUNCTIONS` are always available.
     label : str
@@ -448,8 +659,9 @@ def parse_expression(text: str, namespace: Mapping[str, sp.Basic], label: str = 
 
     Raises
     ------
-    ValueError
-        For any name, token or construct outside the whitelist, or a malformed expression.
+    analysis.errors.UnsafeExpressionError
+        For any name, token or construct outside the whitelist, a text beyond the limits, a
+        malformed expression, or a non-finite number (``1e999``, ``1/0``).
 
     Examples
     --------
@@ -457,28 +669,28 @@ def parse_expression(text: str, namespace: Mapping[str, sp.Basic], label: str = 
     >>> a = sp.Symbol("a")
     >>> parse_expression("2*sin(a)^2", {"a": a})
     2*sin(a)**2
+    >>> parse_expression("(a\\n - 5)", {"a": a})
+    a - 5
     >>> parse_expression("a.__class__", {"a": a})
     Traceback (most recent call last):
     ...
     analysis.errors.UnsafeExpressionError: expression: operator '.' is not allowed
     """
     if not isinstance(text, str):
-        raise ValueError(f"{label}: expected a string, got {type(text).__name__}")
+        raise _refuse(label, f"expected a string, got {type(text).__name__}")
     if len(text) > _MAX_EXPR_CHARS:
-        raise ValueError(f"{label}: expression longer than {_MAX_EXPR_CHARS} characters")
+        raise _refuse(label, f"expression of {len(text)} characters is longer than "
+                      f"{_MAX_EXPR_CHARS}")
     if not text.strip():
-        raise ValueError(f"{label}: empty expression")
+        raise _refuse(label, "empty expression")
+    if "\x00" in text:
+        raise _refuse(label, "NUL character in the expression")
     local = {**ALLOWED_FUNCTIONS, **namespace}
-    _check_tokens(text, set(local), label)
-    global_dict = {"__builtins__": {}, "Integer": sp.Integer, "Float": sp.Float,
-                   "Rational": sp.Rational, "Symbol": sp.Symbol, "Add": sp.Add, "Mul": sp.Mul,
-                   "Pow": sp.Pow}
-    try:
-        expr = parse_expr(text, local_dict=local, global_dict=global_dict,
-                          transformations=standard_transformations + (convert_xor,),
-                          evaluate=False)
-    except (SyntaxError, TypeError, NameError, AttributeError, ValueError) as err:
-        raise ValueError(f"{label}: cannot parse {text!r}: {err}") from err
-    if not isinstance(expr, sp.Expr):
-        raise ValueError(f"{label}: {text!r} is not a scalar expression")
-    return _rebuild(expr, label)
+    tokens = _check_tokens(text, set(local), label)
+    expr = _Parser(tokens, local, text, label).parse()
+    if not isinstance(expr, sp.Expr) or isinstance(expr, sp.MatrixBase):
+        raise _refuse(label, f"{_shown(text)} is not a scalar expression")
+    if expr.has(sp.zoo, sp.nan, sp.oo, -sp.oo) or any(
+            not math.isfinite(float(n)) for n in expr.atoms(sp.Number)):
+        raise _refuse(label, f"{_shown(text)} has a non-finite value ({_shown(str(expr))})")
+    return expr
