@@ -11,6 +11,7 @@ diverged response (:func:`check_response`).
 from __future__ import annotations
 
 import bisect
+import time as _time
 from collections.abc import Callable, Mapping
 
 import control
@@ -19,6 +20,7 @@ import scipy.integrate
 
 from analysis.errors import SimulationDivergedError
 from analysis.signals import is_discrete
+from analysis.simulation.budget import DEFAULT_MAX_STEPS, Verdict, budgeted_solver, check_budget
 from analysis.simulation.compiled import CompiledSystem, compile_system
 from analysis.simulation.fixed_step import rk4_options
 from analysis.simulation.systems import initial_state
@@ -92,9 +94,21 @@ def _interpolator(T: np.ndarray, U: np.ndarray) -> Callable[[float], np.ndarray]
     return ufun
 
 
+def _diverged(message: str, time: float | None, signal: str | None) -> SimulationDivergedError:
+    """A :class:`SimulationDivergedError` with ``time`` and ``signal`` attributes."""
+    err = SimulationDivergedError(message)
+    err.time, err.signal = time, signal
+    return err
+
+
+def _labels(labels, n: int, prefix: str) -> list[str]:
+    labels = list(labels) if labels is not None else []
+    return [str(labels[k]) if k < len(labels) else f"{prefix}[{k}]" for k in range(n)]
+
+
 def check_response(resp: control.TimeResponseData, name: str | None = None,
-                   t_final: float | None = None) -> None:
-    """Refuse a diverged response: a solver failure, NaN/inf, or an early end.
+                   t_final: float | None = None, bound: float | None = None) -> None:
+    """Refuse a diverged response: a solver failure, NaN/inf, a value beyond a bound, an early end.
 
     Parameters
     ----------
@@ -105,45 +119,70 @@ def check_response(resp: control.TimeResponseData, name: str | None = None,
         System name for the message (default ``resp.sysname``).
     t_final : float, optional
         Last time the response should reach; an earlier end is a divergence.
+    bound : float, optional
+        Largest admissible magnitude of a state or output (default: only NaN/inf diverge).
 
     Raises
     ------
     analysis.errors.SimulationDivergedError
-        Naming the system and the first time at which the response failed, became NaN/inf
-        (in a state or an output) or stopped.
+        Naming the system, the first time at which the response failed, became NaN/inf or left
+        the bound (in a state or an output) or stopped, and the offending signal; the error's
+        ``time`` and ``signal`` attributes hold them (``signal`` is None for a solver failure
+        or an early end).
 
     Examples
     --------
     >>> import control, numpy as np
     >>> resp = control.TimeResponseData([0.0, 1.0, 2.0], [0.0, 1.0, np.inf], issiso=True,
-    ...                                 sysname="loop")
+    ...                                 sysname="loop", output_labels=["y"])
     >>> check_response(resp)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    analysis.errors.SimulationDivergedError: simulation of 'loop' diverged: ... from t = 2
+    analysis.errors.SimulationDivergedError: ... diverged: NaN/inf in output y from t = 2
+    >>> check_response(resp.__class__([0.0, 1.0], [0.0, 5.0], issiso=True), "lag", bound=2.0)
+    Traceback (most recent call last):
+    ...
+    analysis.errors.SimulationDivergedError: ... output y[0] = 5 exceeds the bound 2 at t = 1
     """
     name = resp.sysname if name is None else name
     time = np.asarray(resp.time, dtype=float).reshape(-1)
     if not resp.success:
-        when = f" at t = {time[-1]:g}" if time.size else ""
-        raise SimulationDivergedError(f"simulation of {name!r} failed{when}: {resp.message}")
+        when = float(time[-1]) if time.size else None
+        at = f" at t = {when:g}" if when is not None else ""
+        raise _diverged(f"simulation of {name!r} failed{at}: {resp.message}", when, None)
     outputs = np.asarray(resp.y, dtype=float).reshape(-1, time.size)
     states = (np.zeros((0, time.size)) if resp.x is None
               else np.asarray(resp.x, dtype=float).reshape(-1, time.size))
-    bad = ~(np.all(np.isfinite(states), axis=0) & np.all(np.isfinite(outputs), axis=0))
+    signals = np.vstack([states, outputs])
+    names = ([f"state {s}" for s in _labels(resp.state_labels, states.shape[0], "x")]
+             + [f"output {s}" for s in _labels(resp.output_labels, outputs.shape[0], "y")])
+    bad = ~np.isfinite(signals)
     if bad.any():
-        raise SimulationDivergedError(
-            f"simulation of {name!r} diverged: NaN/inf in the states or outputs from "
-            f"t = {time[np.argmax(bad)]:g}")
+        k = int(np.argmax(bad.any(axis=0)))
+        row = int(np.argmax(bad[:, k]))
+        raise _diverged(f"simulation of {name!r} diverged: NaN/inf in {names[row]} from "
+                        f"t = {time[k]:g}", float(time[k]), names[row].split(" ", 1)[1])
+    if bound is not None:
+        over = np.abs(signals) > bound
+        if over.any():
+            k = int(np.argmax(over.any(axis=0)))
+            row = int(np.argmax(over[:, k]))
+            raise _diverged(
+                f"simulation of {name!r} diverged: {names[row]} = {signals[row, k]:g} exceeds "
+                f"the bound {bound:g} at t = {time[k]:g}", float(time[k]),
+                names[row].split(" ", 1)[1])
     if t_final is not None and time.size and time[-1] < t_final - 1e-12 * max(1.0, abs(t_final)):
-        raise SimulationDivergedError(
-            f"simulation of {name!r} stopped early at t = {time[-1]:g}, before t = {t_final:g}")
+        raise _diverged(
+            f"simulation of {name!r} stopped early at t = {time[-1]:g}, before t = {t_final:g}",
+            float(time[-1]), None)
 
 
 def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *,
              step: float | None = None, engine: str = "compiled",
              solve_ivp_kwargs: Mapping | None = None, ignore_errors: bool = False,
              return_states: bool = False, squeeze: bool | None = None,
+             max_steps: int | None = DEFAULT_MAX_STEPS, timeout: float | None = None,
+             divergence_bound: float | None = None,
              **kwargs) -> control.TimeResponseData:
     """Simulate a python-control system through its compiled right-hand side.
 
@@ -177,11 +216,21 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     solve_ivp_kwargs : dict, optional
         Keywords for :func:`scipy.integrate.solve_ivp` (as in python-control).
     ignore_errors : bool, optional
-        If True, return the response whatever happened: a solver failure is reported
-        through ``response.success`` and ``response.message``, and NaN/inf or an early end
-        are left for the caller to inspect.
+        If True, return the response whatever happened: a solver failure, an exhausted
+        budget or a divergence caught during the run is reported through
+        ``response.success`` and ``response.message`` (the response ends there), and
+        NaN/inf or an early end are left for the caller to inspect.
     return_states, squeeze : optional
         As in :func:`control.input_output_response` (``return_x`` is accepted too).
+    max_steps : int or None, default :data:`~analysis.simulation.budget.DEFAULT_MAX_STEPS`
+        Step budget: the most solver steps (accepted or rejected; in discrete time, samples)
+        of the run; None for no limit.  A run that stalls ends with a
+        :class:`~analysis.errors.SimulationDivergedError` instead of hanging.
+    timeout : float or None, optional
+        Wall-clock budget in seconds (default None: no limit), checked at every solver step.
+    divergence_bound : float or None, optional
+        A run whose state leaves ``max|x_i| <= divergence_bound`` diverges there (default
+        None: only NaN/inf diverge); the outputs are checked against it after the run.
     **kwargs
         Further :func:`scipy.integrate.solve_ivp` keywords (``method``, ``rtol``, ``atol``,
         ``max_step``, ``t_eval`` or ``evaluation_times``, ``events``, ...).
@@ -197,9 +246,11 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
         On malformed time points, inputs, initial state, ``step`` or ``engine``, or a
         discrete-time system whose sampling time differs from the spacing of ``timepts``.
     analysis.errors.SimulationDivergedError
-        Unless ``ignore_errors``: if the solver fails, a state or output becomes NaN/inf, or
-        the response ends before the last time point without a terminal event
-        (:func:`check_response`).
+        Unless ``ignore_errors``: if the solver fails, a budget is exhausted, a state or
+        output becomes NaN/inf or leaves ``divergence_bound``, or the response ends before the
+        last time point without a terminal event (:func:`check_response`).  The message and
+        the error's ``time`` and ``signal`` attributes name the time and the offending state
+        or output (for an exhausted budget: the largest state).
 
     Examples
     --------
@@ -218,12 +269,18 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     >>> rk4 = simulate(loop, T, 2.0, step=0.01)
     >>> bool(np.allclose(rk4.outputs, ref.outputs, atol=1e-6))
     True
+    >>> unstable = control.ss([[1.0]], [[1.0]], [[1.0]], [[0.0]], states="q", name="unstable")
+    >>> simulate(unstable, T, 0.0, 1.0, divergence_bound=100.0)
+    Traceback (most recent call last):
+    ...
+    analysis.errors.SimulationDivergedError: ... state q left the divergence bound 100 at t = 4.6...
     """
     T = np.asarray(timepts, dtype=float).reshape(-1)
     if T.size < 2 or not np.all(np.isfinite(T)) or np.any(np.diff(T) <= 0):
         raise ValueError(f"timepts must be at least two increasing finite values, got {T}")
     if engine not in _ENGINES:
         raise ValueError(f"engine must be one of {_ENGINES}, got {engine!r}")
+    check_budget(max_steps, timeout, divergence_bound)
     if isinstance(sys, control.TransferFunction):
         sys = control.ss(sys)
     model = sys.sys if isinstance(sys, CompiledSystem) else sys
@@ -248,6 +305,12 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     options.pop("vectorized", None)
     terminal = options.get("events") is not None
     X0 = initial_state(model) if X0 is None else X0
+    budget = {"max_steps": max_steps, "timeout": timeout, "bound": divergence_bound}
+    if is_discrete(model):
+        verdict = Verdict()
+    else:
+        options["method"], verdict = budgeted_solver(options["method"], **budget,
+                                                     labels=model.state_labels)
 
     with np.errstate(all="ignore"):
         if engine == "python-control":
@@ -262,16 +325,21 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
                 evaluation_times=t_eval)
         else:
             resp = _compiled_response(sys, T, inputs, X0, params, options, t_eval,
-                                      return_states, squeeze)
+                                      return_states, squeeze, budget, verdict)
     if not ignore_errors:
+        if verdict.reason is not None:
+            what = {"bound": "diverged", "non-finite": "diverged", "solver": "failed"}.get(
+                verdict.reason, "stopped")
+            raise _diverged(f"simulation of {model.name!r} {what}: {verdict.message}",
+                            verdict.time, verdict.signal)
         t_final = None if terminal or t_eval is None else float(np.max(t_eval))
-        check_response(resp, model.name, t_final)
+        check_response(resp, model.name, t_final, divergence_bound)
     return resp
 
 
 def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, options: dict,
-                       t_eval, return_states: bool,
-                       squeeze: bool | None) -> control.TimeResponseData:
+                       t_eval, return_states: bool, squeeze: bool | None,
+                       budget: dict, verdict: Verdict) -> control.TimeResponseData:
     """The response of the compiled engine, solver failures reported through ``success``."""
     if isinstance(sys, CompiledSystem):
         if params is not None:
@@ -296,7 +364,9 @@ def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, o
         if not soln.success:
             message = "solve_ivp failed: " + soln.message
             success = False
-        times, states = soln.t, soln.y
+        # a failure on the first step leaves no sample: keep the arrays' shapes all the same
+        times = np.asarray(soln.t, dtype=float).reshape(-1)
+        states = np.asarray(soln.y, dtype=float).reshape(fast.nstates, times.size)
     else:
         times = T if t_eval is None else np.asarray(t_eval, dtype=float)
         spacing = times[1] - times[0]
@@ -305,12 +375,28 @@ def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, o
         if model.dt is not True and not np.isclose(spacing, model.dt):
             raise ValueError(
                 f"time step {spacing:g} of timepts differs from the sampling time {model.dt:g}")
+        max_steps, timeout, bound = budget["max_steps"], budget["timeout"], budget["bound"]
+        if max_steps is not None and times.size > max_steps:
+            raise ValueError(
+                f"timepts has {times.size} samples, more than max_steps={max_steps} of "
+                f"{model.name!r}; pass a larger max_steps (or None)")
+        deadline = None if timeout is None else _time.monotonic() + timeout
+        labels = _labels(model.state_labels, fast.nstates, "x")
         states = np.empty((fast.nstates, times.size))
         outputs = np.empty((fast.noutputs, times.size))
         x = x0
         for k, t in enumerate(times):
             states[:, k] = x
+            stop = _discrete_verdict(x, float(t), k, deadline, timeout, bound, labels)
+            if stop is not None:
+                verdict.reason, verdict.time, verdict.signal, verdict.message = stop
+                verdict.steps = k
+                success, message = False, stop[3]
+                times, states, outputs = times[:k], states[:, :k], outputs[:, :k]
+                break
             outputs[:, k], x = fast.step(t, x, ufun(t))
+    if verdict.reason is not None and success:
+        success, message = False, verdict.message
     if times.shape == T.shape and np.array_equal(times, T):
         u_out = U.copy()                       # the interpolation is exact on the grid
     else:
@@ -323,3 +409,22 @@ def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, o
         state_labels=model.state_labels, sysname=model.name,
         title="Input/output response for " + str(model.name), return_x=return_states,
         squeeze=squeeze, success=success, message=message)
+
+
+def _discrete_verdict(x: np.ndarray, t: float, k: int, deadline: float | None,
+                      timeout: float | None, bound: float | None, labels: list[str]):
+    """``(reason, time, signal, message)`` if a discrete run must stop at sample ``k``."""
+    finite = np.isfinite(x)
+    if not finite.all():
+        signal = labels[int(np.argmin(finite))]
+        return "non-finite", t, signal, f"state {signal} became NaN/inf at t = {t:g}"
+    if bound is not None and x.size and np.max(np.abs(x)) > bound:
+        j = int(np.argmax(np.abs(x)))
+        return ("bound", t, labels[j], f"state {labels[j]} = {x[j]:g} left the divergence "
+                f"bound {bound:g} at t = {t:g}")
+    if deadline is not None and k % 64 == 0 and _time.monotonic() > deadline:
+        j = int(np.argmax(np.abs(x))) if x.size else None
+        signal = labels[j] if j is not None else None
+        return ("timeout", t, signal, f"wall-clock budget of {timeout:g} s exhausted at "
+                f"t = {t:g}")
+    return None
