@@ -176,8 +176,8 @@ def budgeted_solver(method, *, max_steps: int | None = DEFAULT_MAX_STEPS,
             ok, message = super()._step_impl()
             if not ok:                  # the solver's own failure: name the largest state
                 signal, value = _largest(np.asarray(self.y), labels)
-                return self._stop("solver", f"{message} (at t = {self.t:g}, largest state "
-                                  f"{signal} = {value:g})", signal)
+                return self._stop("solver", f"{message} (largest state {signal} = "
+                                  f"{value:g})", signal)
             y = np.asarray(self.y)
             finite = np.isfinite(y)
             if not finite.all():

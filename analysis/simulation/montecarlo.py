@@ -7,7 +7,8 @@ threads, :class:`SerialExecutor`, or a cluster through ``distributed.Client(...)
 Because nothing random happens on the workers except through the seed they are handed, the
 results depend only on the seed, never on the executor or on the order of completion. A sample
 that fails (an exception while building or simulating, a solver failure, a non-finite or
-diverging trajectory) is kept in the results, with its parameters and the reason.
+diverging trajectory, ``sys.exit()``, a per-sample timeout, a worker process that dies) is kept
+in the results, with its parameters and the reason; the other samples are not affected.
 """
 
 from __future__ import annotations
@@ -15,10 +16,15 @@ from __future__ import annotations
 import inspect
 import os
 import pickle
+import signal
+import threading
 import time
 import traceback
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from concurrent.futures import TimeoutError as FutureTimeout
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -89,9 +95,10 @@ class MonteCarloResult:
     ----------
     samples : list of SampleResult
         One entry per sample, failures included.
-    seed : int or sequence of int
-        Entropy of the campaign's :class:`numpy.random.SeedSequence`; passing it back as
-        ``seed`` reproduces the campaign.
+    seed : int, sequence of int or numpy.random.SeedSequence
+        The campaign's seed: the entropy of its :class:`numpy.random.SeedSequence`, or that
+        sequence itself when it was spawned from another (a non-empty ``spawn_key``, which
+        the entropy alone would lose); passing it back as ``seed`` reproduces the campaign.
     wall_time : float
         Wall time of the whole campaign, in seconds.
 
@@ -117,6 +124,12 @@ class MonteCarloResult:
 
     def __getitem__(self, index: int) -> SampleResult:
         return self.samples[index]
+
+    @property
+    def timed_out(self) -> list[SampleResult]:
+        """The samples stopped by the per-sample timeout, each with its parameters."""
+        return [s for s in self.samples if not s.success and s.error is not None
+                and s.error.startswith("timed out")]
 
     @property
     def failures(self) -> list[SampleResult]:
@@ -243,15 +256,72 @@ def _diverged_event(bound: float):
     return event
 
 
+class _SampleTimeout(BaseException):
+    """Raised in a sample by the per-sample alarm (a BaseException: ``except Exception`` in
+    the user's code does not swallow it)."""
+
+
+@contextmanager
+def _alarm(timeout: float | None):
+    """Interrupt the block after ``timeout`` seconds, where a signal can do it.
+
+    ``SIGALRM`` reaches only the main thread of a process: samples on local processes and
+    on :class:`SerialExecutor` in the main thread are interrupted (a ``time.sleep`` too); on
+    threads (a thread pool, Dask workers) the campaign's own wait for the result is the limit.
+    """
+    usable = (timeout is not None and hasattr(signal, "setitimer")
+              and threading.current_thread() is threading.main_thread())
+    if not usable:
+        yield
+        return
+
+    def ring(signum, frame):
+        raise _SampleTimeout
+
+    previous = signal.signal(signal.SIGALRM, ring)
+    signal.setitimer(signal.ITIMER_REAL, timeout)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _accepts_timeout(simulator: Callable) -> bool:
+    try:
+        return "timeout" in inspect.signature(simulator).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+def _failure_text(exc: BaseException) -> str:
+    if isinstance(exc, SystemExit):
+        return f"SystemExit: the sample called sys.exit({exc.code!r})"
+    return "".join(traceback.format_exception_only(type(exc), exc)).strip()
+
+
 def _run_sample(build: Callable, index: int, params: dict, seed: np.random.SeedSequence,
                 defaults: dict, metric: Callable | None, keep_response: bool,
-                bound: float | None, simulator: Callable) -> SampleResult:
+                bound: float | None, simulator: Callable,
+                timeout: float | None = None) -> SampleResult:
     """Build and simulate one sample; every failure becomes a result."""
     start = time.perf_counter()
 
     def failed(reason: str, response=None) -> SampleResult:
         return SampleResult(index, params, False, response if keep_response else None,
                             None, reason, time.perf_counter() - start)
+    try:
+        with _alarm(timeout):
+            return _sample_body(build, index, params, seed, defaults, metric, keep_response,
+                                bound, simulator, timeout, start, failed)
+    except _SampleTimeout:
+        return failed(f"timed out after {timeout:g} s (per-sample timeout)")
+    except (Exception, SystemExit) as exc:           # sys.exit() in a sample fails only it
+        return failed(_failure_text(exc))
+
+
+def _sample_body(build, index, params, seed, defaults, metric, keep_response, bound,
+                 simulator, timeout, start, failed) -> SampleResult:
     try:
         rng = np.random.default_rng(seed)
         built = build(params, rng) if _takes_rng(build) else build(params)
@@ -264,12 +334,18 @@ def _run_sample(build: Callable, index: int, params: dict, seed: np.random.SeedS
             guard = _diverged_event(bound)
             options["events"] = [*events, guard]
         T = np.asarray(problem["timepts"], dtype=float)
+        extra = {}
+        if timeout is not None and _accepts_timeout(simulator):   # also on threads
+            extra["timeout"] = max(timeout - (time.perf_counter() - start), 1e-3)
         response = simulator(problem["sys"], T, problem.get("inputs", 0.0),
                              problem.get("X0", 0.0), params=problem.get("params"),
-                             solve_ivp_kwargs=options, ignore_errors=True)
-    except Exception as exc:
-        return failed("".join(traceback.format_exception_only(type(exc), exc)).strip())
+                             solve_ivp_kwargs=options, ignore_errors=True, **extra)
+    except (Exception, SystemExit) as exc:
+        return failed(_failure_text(exc))
     if not response.success:
+        if "wall-clock budget" in str(response.message):
+            return failed(f"timed out after {timeout:g} s (per-sample timeout): "
+                          f"{response.message}", response)
         return failed(str(response.message), response)
     states = np.asarray(response.x) if response.x is not None else np.zeros((0, 0))
     finite = np.all(np.isfinite(np.asarray(response.y))) and np.all(np.isfinite(states))
@@ -284,15 +360,53 @@ def _run_sample(build: Callable, index: int, params: dict, seed: np.random.SeedS
         return failed(reason, response)
     try:
         metrics = metric(response) if metric is not None else None
-    except Exception as exc:
-        return failed("metric failed: " + "".join(
-            traceback.format_exception_only(type(exc), exc)).strip(), response)
+    except (Exception, SystemExit) as exc:
+        return failed("metric failed: " + _failure_text(exc), response)
     return SampleResult(index, params, True, response if keep_response else None, metrics,
                         None, time.perf_counter() - start)
 
 
 def _run_chunk(build, items, *args) -> list[SampleResult]:
     return [_run_sample(build, i, params, seed, *args) for i, params, seed in items]
+
+
+# --------------------------------------------------------------------------------------------
+# Local processes: never orphaned, ended when they hang, isolated when one dies
+# --------------------------------------------------------------------------------------------
+
+#: Seconds the campaign waits for a chunk beyond the per-sample timeouts of its samples
+#: before it gives the chunk up (and, on its own processes, ends the workers).
+_GRACE = 10.0
+#: Seconds between two checks of a local worker that its campaign's process is still alive.
+_WATCH_PERIOD = 0.5
+
+
+def _watch_parent(parent: int) -> None:
+    """Initializer of local workers: end the worker as soon as the campaign's process is gone."""
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(_WATCH_PERIOD)
+        os._exit(1)
+    threading.Thread(target=watch, daemon=True, name="monte-carlo-parent-watch").start()
+
+
+def _local_pool(workers: int) -> ProcessPoolExecutor:
+    return ProcessPoolExecutor(workers, initializer=_watch_parent, initargs=(os.getpid(),))
+
+
+def _end_pool(pool: ProcessPoolExecutor) -> None:
+    """End a local pool now, killing its workers (a hung sample never returns by itself)."""
+    # Python < 3.14 has no public way to end the workers of a ProcessPoolExecutor
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for proc in processes:
+        proc.kill()
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        proc.join(timeout=5)
+
+
+def _finished(fut: Future) -> bool:
+    return fut.done() and not fut.cancelled() and fut.exception() is None
 
 
 # --------------------------------------------------------------------------------------------
@@ -306,7 +420,8 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
                 metric: Callable | None = None, keep_response: bool = True,
                 divergence_bound: float | None = None,
                 solve_ivp_kwargs: Mapping | None = None,
-                simulator: Callable = simulate) -> MonteCarloResult:
+                simulator: Callable = simulate,
+                timeout: float | None = None) -> MonteCarloResult:
     """Simulate a closed loop over sampled parameters, on local processes or any executor.
 
     Parameters
@@ -351,6 +466,16 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
     simulator : callable, optional
         ``simulator(sys, timepts, inputs, X0, params=, solve_ivp_kwargs=, ignore_errors=True)``;
         default :func:`analysis.simulate` (:func:`control.input_output_response` also fits).
+        Its own budgets apply to every sample (:func:`analysis.simulate`'s step budget).
+    timeout : float, optional
+        Per-sample wall-clock limit in seconds (default None: none).  A sample that exceeds
+        it is reported as failed, ``"timed out ..."``, with its parameters
+        (:attr:`MonteCarloResult.timed_out`), and the campaign goes on.  It is enforced in
+        the sample by an alarm signal where one can be delivered (local processes, the main
+        thread), by the simulator's wall-clock budget when it takes ``timeout=`` (as
+        :func:`analysis.simulate` does), and by the campaign, which waits at most
+        ``timeout * chunksize + 10`` s for a chunk: on its own processes it then ends the
+        hung worker; on another executor it cancels the task.
 
     Returns
     -------
@@ -361,7 +486,7 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
     Raises
     ------
     ValueError
-        On a malformed sample specification, ``n_samples``, ``max_workers`` or
+        On a malformed sample specification, ``n_samples``, ``max_workers``, ``timeout`` or
         ``divergence_bound``, or an unpicklable ``build`` for the default process pool.
 
     Notes
@@ -369,6 +494,13 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
     The sample parameters are drawn in the calling process from the child ``(0,)`` of
     ``SeedSequence(seed)``; sample ``i`` gets the child ``(i + 1,)`` for its own ``rng``. Hence the
     results are a function of ``seed`` alone, whatever the executor and the completion order.
+
+    The default local processes watch the calling process and end when it dies (they are
+    never orphaned).  If one of them dies (``os._exit``, a crash, the out-of-memory killer),
+    the unfinished chunks of the pool are run again, one process each, so that only the
+    samples of the chunk whose process dies are lost; they are reported as failed with their
+    parameters.  On Dask, the scheduler reschedules the tasks of a dead worker and reports a
+    task that kills its workers as ``KilledWorker``, which fails only that task's samples.
 
     Examples
     --------
@@ -398,6 +530,8 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
     if executor is not None and not isinstance(executor, Executor):
         raise ValueError(
             f"executor must be a concurrent.futures.Executor, got {type(executor).__name__}")
+    if timeout is not None and not (np.isfinite(timeout) and timeout > 0):
+        raise ValueError(f"timeout must be a positive finite number of seconds, got {timeout!r}")
     root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     start = time.perf_counter()
 
@@ -415,23 +549,80 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
             raise ValueError(
                 "build, metric and simulator must be picklable to run on local processes "
                 f"(module-level functions or functools.partial of them): {exc}") from None
-    pool = ProcessPoolExecutor(max_workers or os.cpu_count() or 1) if own else executor
+    workers = max_workers or os.cpu_count() or 1
+    chunks = [list(range(lo, min(lo + chunksize, len(draws))))
+              for lo in range(0, len(draws), chunksize)]
+
+    def submit(pool: Executor, chunk: list[int]) -> Future:
+        return pool.submit(_run_chunk, build, [(i, draws[i], children[i]) for i in chunk],
+                           defaults, metric, keep_response, divergence_bound, simulator,
+                           timeout)
+
+    def lost(chunk: list[int], reason: str) -> list[SampleResult]:
+        return [SampleResult(i, draws[i], False, None, None, reason) for i in chunk]
+
+    def patience(chunk: list[int]) -> float | None:
+        return None if timeout is None else timeout * len(chunk) + _GRACE
+
+    def timed_out(chunk: list[int]) -> list[SampleResult]:
+        return lost(chunk, f"timed out: no result within {patience(chunk):g} s (per-sample "
+                    f"timeout {timeout:g} s; the worker was stopped)")
+
+    pool = _local_pool(workers) if own else executor
+    results: dict[int, list[SampleResult]] = {}
+    suspects: list[int] = []           # chunks of a local pool broken by a dying worker
     try:
-        chunks = [list(range(lo, min(lo + chunksize, len(draws))))
-                  for lo in range(0, len(draws), chunksize)]
-        futures = [pool.submit(_run_chunk, build, [(i, draws[i], children[i]) for i in chunk],
-                               defaults, metric, keep_response, divergence_bound, simulator)
-                   for chunk in chunks]
-        results = []
-        for chunk, fut in zip(chunks, futures, strict=True):
+        futures = [submit(pool, chunk) for chunk in chunks]
+        for k, chunk in enumerate(chunks):
+            if k in suspects:
+                continue
             try:
-                results += fut.result()
-            except Exception as exc:                      # the worker itself failed
-                reason = "worker failed: " + "".join(
-                    traceback.format_exception_only(type(exc), exc)).strip()
-                results += [SampleResult(i, draws[i], False, None, None, reason)
-                            for i in chunk]
-    finally:
+                results[k] = futures[k].result(timeout=patience(chunk))
+            except FutureTimeout:
+                futures[k].cancel()
+                results[k] = timed_out(chunk)
+                if own:                # end the hung worker, go on with a fresh pool
+                    _end_pool(pool)
+                    pool = _local_pool(workers)
+                    for j in range(k + 1, len(chunks)):
+                        if not _finished(futures[j]):
+                            futures[j] = submit(pool, chunks[j])
+            except BrokenProcessPool:
+                if not own:
+                    results[k] = lost(chunk, "worker failed: the process pool broke (a "
+                                      "worker process died)")
+                    continue
+                # every unfinished chunk of the pool is broken with it: rerun them one per
+                # process below, so that only the chunk that kills its worker is lost
+                suspects += [j for j in range(k, len(chunks)) if not _finished(futures[j])]
+                _end_pool(pool)
+                pool = _local_pool(workers)
+            except (Exception, SystemExit) as exc:            # the worker itself failed
+                results[k] = lost(chunk, "worker failed: " + _failure_text(exc))
+        for lo in range(0, len(suspects), workers):
+            batch = suspects[lo:lo + workers]
+            alone = {k: _local_pool(1) for k in batch}
+            try:
+                pending = {k: submit(alone[k], chunks[k]) for k in batch}
+                for k in batch:
+                    try:
+                        results[k] = pending[k].result(timeout=patience(chunks[k]))
+                    except FutureTimeout:
+                        results[k] = timed_out(chunks[k])
+                    except BrokenProcessPool:
+                        results[k] = lost(chunks[k], "worker failed: its process died while "
+                                          "running this sample")
+                    except (Exception, SystemExit) as exc:
+                        results[k] = lost(chunks[k], "worker failed: " + _failure_text(exc))
+            finally:
+                for one in alone.values():
+                    _end_pool(one)
+    except BaseException:
         if own:
-            pool.shutdown()
-    return MonteCarloResult(results, root.entropy, time.perf_counter() - start)
+            _end_pool(pool)
+        raise
+    if own:
+        pool.shutdown(wait=True)
+    ordered = [r for k in range(len(chunks)) for r in results[k]]
+    recorded = root.entropy if not root.spawn_key else root
+    return MonteCarloResult(ordered, recorded, time.perf_counter() - start)

@@ -328,7 +328,8 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
                                       return_states, squeeze, budget, verdict)
     if not ignore_errors:
         if verdict.reason is not None:
-            what = {"bound": "diverged", "non-finite": "diverged", "solver": "failed"}.get(
+            what = {"bound": "diverged", "non-finite": "diverged",
+                    "solver": f"failed at t = {verdict.time:g}: solve_ivp failed"}.get(
                 verdict.reason, "stopped")
             raise _diverged(f"simulation of {model.name!r} {what}: {verdict.message}",
                             verdict.time, verdict.signal)
