@@ -46,7 +46,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``adaptctl``; return the process exit status."""
+    """Run ``adaptctl``; return the process exit status.
+
+    Ctrl-C at any moment (also while the commands are imported or the arguments parsed)
+    prints one line and returns 130; ``--debug`` shows the traceback instead.
+    """
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        if "--debug" in (sys.argv[1:] if argv is None else list(argv)):
+            raise
+        print("adaptctl: interrupted", file=sys.stderr)
+        return 130
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:

@@ -16,8 +16,11 @@ examples:
   adaptctl report /tmp/one --only interactor       just the named scenario(s)
 
 OUTDIR receives index.html (open it in a browser), metrics.json and one folder of PNG
-figures per scenario. The exit status is 1 if any scenario failed (it is shown as failed in
-the report, with its message), 2 for bad arguments.
+figures per scenario. The report is written next to OUTDIR and renamed into place once
+complete: an interrupted run (Ctrl-C) leaves the previous report as it was. OUTDIR must be
+new, empty or a previous report. The exit status is 1 if any scenario failed (it is shown
+as failed in the report, with its message), 2 for bad arguments or an unwritable OUTDIR,
+130 when interrupted.
 """
 
 
@@ -46,8 +49,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _report(args: argparse.Namespace) -> int:
-    if args.outdir.exists() and not args.outdir.is_dir():
-        raise ValueError(f"OUTDIR {args.outdir} exists and is not a directory")
     report = render_report(args.outdir, names=args.only, t_final=args.t_final,
                            progress=args.progress)
     for record in report.failed:

@@ -11,15 +11,19 @@ PNG figures into ``OUTDIR/<scenario>/``, and writes
   prints them, with the options used, the figures, the run time and the status.
 
 A scenario that raises is recorded as failed, with its message, and the others still run.
+The report is written into a staging directory next to ``OUTDIR`` and renamed into place at
+the end (:func:`~adaptctl.report.staging.staged_directory`): an interrupted run leaves the
+previous report as it was, and ``index.html`` lists exactly the figures beside it.
 """
 
 from adaptctl.report.html import write_html
 from adaptctl.report.metrics import write_metrics
-from adaptctl.report.records import Report, ScenarioRecord
+from adaptctl.report.records import Report, ReportError, ScenarioRecord
 from adaptctl.report.run import render_report, run_scenario, scenario_options
 
 __all__ = [
     "Report",
+    "ReportError",
     "ScenarioRecord",
     "render_report",
     "run_scenario",

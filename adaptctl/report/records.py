@@ -6,10 +6,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-__all__ = ["INDEX_FILE", "METRICS_FILE", "Report", "ScenarioRecord"]
+from analysis.errors import AdaptctlError
+
+__all__ = ["INDEX_FILE", "METRICS_FILE", "Report", "ReportError", "ScenarioRecord"]
 
 METRICS_FILE = "metrics.json"
 INDEX_FILE = "index.html"
+
+
+class ReportError(AdaptctlError):
+    """A report that cannot be written where asked, or a scenario name unusable as a folder."""
 
 
 @dataclass

@@ -16,6 +16,7 @@ import adaptctl.scenarios as registry
 from adaptctl.report.html import write_html
 from adaptctl.report.metrics import _jsonable, write_metrics
 from adaptctl.report.records import Report, ScenarioRecord
+from adaptctl.report.staging import check_scenario_name, staged_directory
 from adaptctl.scenarios import Scenario
 
 __all__ = ["render_report", "run_scenario", "scenario_options"]
@@ -101,7 +102,9 @@ def run_scenario(scenario: Scenario, outdir: Path, options: Mapping[str, Any]) -
     ``status`` is then ``"failed"`` and ``error`` holds the exception's type and message.
     Metrics that are not JSON-serialisable also mark the scenario failed.  Warnings are
     recorded, not printed.  PNG files left in the scenario's folder by an earlier report are
-    removed first, so the folder holds exactly this run's figures.
+    removed first, so the folder holds exactly this run's figures; the scenario's name must
+    be one safe path component (:func:`~adaptctl.report.staging.check_scenario_name`), so
+    nothing outside ``outdir`` is touched.
 
     Parameters
     ----------
@@ -116,6 +119,11 @@ def run_scenario(scenario: Scenario, outdir: Path, options: Mapping[str, Any]) -
     -------
     ScenarioRecord
         The outcome.
+
+    Raises
+    ------
+    adaptctl.report.ReportError
+        If the scenario's name is not usable as a folder name (``"../x"``).
 
     Examples
     --------
@@ -136,6 +144,7 @@ def run_scenario(scenario: Scenario, outdir: Path, options: Mapping[str, Any]) -
     import matplotlib.pyplot as plt
 
     outdir = Path(outdir)
+    check_scenario_name(scenario.name)
     record = ScenarioRecord(
         name=scenario.name, summary=scenario.summary, papers=scenario.papers,
         options=_jsonable(dict(options)),
@@ -227,6 +236,16 @@ def render_report(
     ValueError
         For an unknown scenario name, an override for a scenario not run, or a non-positive
         ``t_final``.
+    adaptctl.report.ReportError
+        If a scenario's name is not usable as a folder name, or ``outdir`` cannot be written
+        or holds files that are not part of a report -- checked before any scenario runs.
+
+    Notes
+    -----
+    The report is written into a staging directory next to ``outdir``, renamed to ``outdir``
+    once complete (:func:`~adaptctl.report.staging.staged_directory`).  If the run is
+    interrupted (``KeyboardInterrupt``) or fails, the staging directory is deleted and the
+    previous report, if any, is left untouched.
 
     Examples
     --------
@@ -255,23 +274,26 @@ def render_report(
     stray = sorted(set(options or {}) - set(selected))
     if stray:
         raise ValueError(f"options given for scenarios that are not run: {', '.join(stray)}")
+    for n in selected:
+        check_scenario_name(n)
+        check_scenario_name(available[n].name)
     per_scenario = {
         n: scenario_options(available[n], t_final, (options or {}).get(n)) for n in selected
     }
-    # absolute, so that plot functions may return paths built from the directory they are given
     outdir = Path(outdir).resolve()
-    outdir.mkdir(parents=True, exist_ok=True)
 
     records = []
-    bar = tqdm(
-        selected, desc="scenarios", unit="scenario", disable=not _progress_enabled(progress),
-        file=sys.stderr, dynamic_ncols=True,
-    )
-    with bar:
-        for name in bar:
-            bar.set_postfix_str(name)
-            records.append(run_scenario(available[name], outdir, per_scenario[name]))
-    report = Report(outdir=outdir, records=records)
-    write_metrics(report, t_final=t_final)
-    write_html(report)
-    return report
+    # absolute, so that plot functions may return paths built from the directory they are given
+    with staged_directory(outdir) as stage:
+        bar = tqdm(
+            selected, desc="scenarios", unit="scenario",
+            disable=not _progress_enabled(progress), file=sys.stderr, dynamic_ncols=True,
+        )
+        with bar:
+            for name in bar:
+                bar.set_postfix_str(name)
+                records.append(run_scenario(available[name], stage, per_scenario[name]))
+        staged = Report(outdir=stage, records=records)
+        write_metrics(staged, t_final=t_final)
+        write_html(staged)
+    return Report(outdir=outdir, records=records)

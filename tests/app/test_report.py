@@ -8,11 +8,13 @@ import math
 import os
 import pty
 import shutil
+import signal
 import struct
 import subprocess
 import sys
 import termios
 import textwrap
+import time
 import warnings
 import zlib
 from html.parser import HTMLParser
@@ -24,7 +26,7 @@ import pytest
 
 import adaptctl.scenarios as registry
 from adaptctl.cli import main
-from adaptctl.report import render_report, run_scenario, scenario_options
+from adaptctl.report import ReportError, render_report, run_scenario, scenario_options
 from adaptctl.scenarios import Scenario, ScenarioResult
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -522,3 +524,217 @@ def test_browser_check_detects_broken_image(tiny, tmp_path):
     (outdir / "lag" / "step_response.png").write_bytes(b"not an image")
     result = _chromium_image_check(outdir, tmp_path)
     assert result == {"count": 1, "broken": ["lag/step_response.png"]}
+
+
+# --------------------------------------------------------------------------------------------
+# nothing lost, nothing claimed falsely: staging, interrupts, unwritable or foreign OUTDIR
+
+
+def _figure_run(stem: str):
+    def run(t_final: float = 1.0) -> ScenarioResult:
+        def plot(outdir: Path) -> list[Path]:
+            import matplotlib.pyplot as plt
+
+            fig, ax = plt.subplots(figsize=(2, 1), dpi=40)
+            ax.plot([0.0, t_final], [0.0, 1.0])
+            path = outdir / f"{stem}.png"
+            fig.savefig(path)
+            return [path]
+        return ScenarioResult({"scenario": "quick", "stem": stem}, stem, plot)
+    return run
+
+
+def _snapshot(outdir: Path) -> dict[str, bytes]:
+    return {p.relative_to(outdir).as_posix(): p.read_bytes()
+            for p in sorted(outdir.rglob("*")) if p.is_file()}
+
+
+def _no_staging_left(parent: Path) -> None:
+    left = [p.name for p in parent.iterdir() if ".partial-" in p.name or ".previous-" in p.name]
+    assert not left, left
+
+
+_INTERRUPT_SCRIPT = textwrap.dedent("""
+    import pathlib, sys, time
+    import adaptctl.scenarios as registry
+    from adaptctl.scenarios import Scenario, ScenarioResult
+    from adaptctl.cli import main
+
+    marker = pathlib.Path(sys.argv[2])
+
+    def quick(t_final=1.0):
+        def plot(outdir):
+            import matplotlib.pyplot as plt
+            fig, ax = plt.subplots(figsize=(2, 1), dpi=40)
+            fig.savefig(outdir / "new.png")
+            return [outdir / "new.png"]
+        return ScenarioResult({"scenario": "quick"}, "new", plot)
+
+    def slow(t_final=1.0):
+        marker.write_text("started")
+        time.sleep(600)
+
+    registry.scenarios = lambda: {
+        "quick": Scenario("quick", "writes new.png", quick, order=1),
+        "slow": Scenario("slow", "never ends", slow, order=2)}
+    sys.exit(main(["report", sys.argv[1]]))
+""")
+
+
+def test_interrupt_leaves_the_previous_report(tmp_path):
+    outdir = tmp_path / "report"
+    previous = render_report(outdir, progress=False, scenarios={
+        "quick": Scenario("quick", "writes old.png", _figure_run("old"))})
+    assert previous.ok
+    before = _snapshot(outdir)
+    assert set(before) == {"index.html", "metrics.json", "quick/old.png"}
+    marker = tmp_path / "started"
+    proc = subprocess.Popen([sys.executable, "-c", _INTERRUPT_SCRIPT, str(outdir), str(marker)],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not marker.exists():
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "the slow scenario never started"
+            time.sleep(0.05)
+        # the quick scenario of the new run has written new.png (in the staging directory)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert err == "adaptctl report: interrupted\n" and "Traceback" not in err
+    assert _snapshot(outdir) == before              # the previous report, byte for byte
+    _no_staging_left(tmp_path)
+
+
+def test_a_new_report_replaces_the_previous_one_whole(tmp_path):
+    outdir = tmp_path / "report"
+    render_report(outdir, progress=False, scenarios={
+        "quick": Scenario("quick", "writes old.png", _figure_run("old")),
+        "other": Scenario("other", "writes other.png", _figure_run("other"))})
+    report = render_report(outdir, progress=False, scenarios={
+        "quick": Scenario("quick", "writes new.png", _figure_run("new")),
+        "broken": Scenario("broken", "raises", _broken_run)})
+    assert report.outdir == outdir.resolve() and report.index == outdir.resolve() / "index.html"
+    present = sorted(p.relative_to(outdir).as_posix() for p in outdir.rglob("*.png"))
+    page = check_self_contained(outdir)
+    assert present == sorted(page.images) == ["quick/new.png"]   # exactly the files present
+    text = " ".join(page.text)
+    assert "1 of 2 scenarios failed: broken" in text
+    data = json.loads((outdir / "metrics.json").read_text())
+    assert list(data["scenarios"]) == ["quick", "broken"]
+    assert data["scenarios"]["broken"]["status"] == "failed"
+    _no_staging_left(tmp_path)
+
+
+def test_unwritable_outdir_fails_before_any_scenario_runs(tmp_path, capsys):
+    ran = []
+
+    def run(t_final: float = 1.0) -> ScenarioResult:
+        ran.append(t_final)
+        return ScenarioResult({"scenario": "x"}, "")
+
+    blocker = tmp_path / "file"
+    blocker.write_text("a file, not a directory")
+    with pytest.raises(ReportError, match="is not writable"):
+        render_report(blocker / "report", progress=False,
+                      scenarios={"x": Scenario("x", "", run)})
+    assert ran == []
+    if os.geteuid() != 0:                          # root writes into read-only directories
+        locked = tmp_path / "locked"
+        locked.mkdir()
+        locked.chmod(0o555)
+        try:
+            with pytest.raises(ReportError, match="is not writable"):
+                render_report(locked / "report", progress=False,
+                              scenarios={"x": Scenario("x", "", run)})
+        finally:
+            locked.chmod(0o755)
+        assert ran == []
+
+
+def test_cli_unwritable_outdir_is_one_line_exit_2(tiny, tmp_path, capsys):
+    (tmp_path / "file").write_text("")
+    assert main(["report", str(tmp_path / "file" / "report")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("adaptctl report: error: cannot write the report")
+    assert err.count("\n") == 1
+
+
+def test_outdir_holding_other_files_is_refused(tmp_path):
+    outdir = tmp_path / "mine"
+    outdir.mkdir()
+    (outdir / "notes.txt").write_text("keep me")
+    (outdir / "lag").mkdir()
+    (outdir / "lag" / "data.csv").write_text("1,2")
+    with pytest.raises(ReportError, match=r"not part of a report \(lag/data.csv, notes.txt\)"):
+        render_report(outdir, progress=False, scenarios={"lag": TINY["lag"]})
+    assert (outdir / "notes.txt").read_text() == "keep me"
+    _no_staging_left(tmp_path)
+    not_a_dir = tmp_path / "plain"
+    not_a_dir.write_text("")
+    with pytest.raises(ReportError, match="exists and is not a directory"):
+        render_report(not_a_dir, progress=False, scenarios={"lag": TINY["lag"]})
+
+
+@pytest.mark.fuzz("report-text")
+@pytest.mark.parametrize("name", ["../x", "..", ".hidden", "a/b", "/abs", "", "x" * 101,
+                                  "<script>"])
+def test_scenario_names_that_leave_the_directory_are_refused(tmp_path, name):
+    # the defect: a scenario named '../x' deleted the PNG files of tmp/x
+    outside = tmp_path / "x"
+    outside.mkdir()
+    (outside / "keep.png").write_bytes(b"not mine to delete")
+    scenario = Scenario(name, "", _figure_run("new"))
+    with pytest.raises(ReportError, match="not usable as a folder name"):
+        render_report(tmp_path / "out", progress=False, scenarios={name: scenario})
+    with pytest.raises(ReportError, match="not usable as a folder name"):
+        run_scenario(scenario, tmp_path / "out", {})
+    assert (outside / "keep.png").read_bytes() == b"not mine to delete"
+    assert not (tmp_path / "out").exists()
+
+
+_PAYLOAD = "<script>alert('x')</script>"
+
+
+@pytest.mark.fuzz("report-text")
+def test_user_strings_are_escaped_in_the_page(tmp_path):
+    def run(plant: str = "aircraft.json", t_final: float = 1.0) -> ScenarioResult:
+        warnings.warn(f"odd plant {plant}", UserWarning, stacklevel=1)
+
+        def plot(outdir: Path) -> list[Path]:
+            import matplotlib.pyplot as plt
+
+            fig, ax = plt.subplots(figsize=(2, 1), dpi=40)
+            path = outdir / f"{_PAYLOAD.replace('/', '_')}.png"
+            fig.savefig(path)
+            return [path]
+        metrics = {"scenario": "hostile", "plant": plant, _PAYLOAD: 1.0,
+                   "signals": {f"y{_PAYLOAD}": {"rms": 0.5}, "u": {"rms": 0.1}},
+                   "labels": [_PAYLOAD, "u"], "matrix": [[_PAYLOAD, "b"], ["c", "d"]]}
+        return ScenarioResult(metrics, f"summary {_PAYLOAD}", plot)
+
+    def fails(t_final: float = 1.0) -> ScenarioResult:
+        raise ValueError(f"plant file {_PAYLOAD}.json is not readable")
+
+    scenarios = {
+        "hostile": Scenario("hostile", f"summary {_PAYLOAD}", run, papers=f"eq. {_PAYLOAD}"),
+        "fails": Scenario("fails", "fails", fails),
+    }
+    report = render_report(tmp_path / "out", progress=False, scenarios=scenarios,
+                           options={"hostile": {"plant": f"{_PAYLOAD}.json"}})
+    page = check_self_contained(tmp_path / "out")
+    assert "script" not in page.tags               # no element was injected
+    html_text = (tmp_path / "out" / "index.html").read_text()
+    assert "<script" not in html_text.lower()
+    text = " ".join(page.text)
+    # every payload arrives as text: options, metric keys and values, labels, error,
+    # warning, summary, papers, figure caption
+    assert text.count(_PAYLOAD) >= 9, text.count(_PAYLOAD)
+    assert f"plant file {_PAYLOAD}.json is not readable" in text
+    assert f"odd plant {_PAYLOAD}.json" in text
+    assert f"plant = {_PAYLOAD}.json" in text
+    assert [r.status for r in report.records] == ["ok", "failed"]
