@@ -143,8 +143,8 @@ def staged_directory(outdir: Path) -> Iterator[Path]:
                                                  dir=parent))
                 os.replace(outdir, previous)      # an empty directory is replaced
             os.replace(stage, outdir)
-        if previous is not None:
-            shutil.rmtree(previous, ignore_errors=True)
+            if previous is not None:          # still held: no stray copy if interrupted
+                shutil.rmtree(previous, ignore_errors=True)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
