@@ -495,7 +495,11 @@ def _shown(text: str, limit: int = 60) -> str:
 
 def _numeric_power(base: sp.Expr, exp: sp.Expr, label: str) -> sp.Expr:
     """``base**exp`` of two numbers, refused when the result would be huge or not finite."""
-    if not exp.is_Number or abs(float(exp)) > _MAX_NUMERIC_EXPONENT:
+    try:
+        size = abs(float(exp))
+    except TypeError:                            # a complex exponent
+        raise _refuse(label, f"numeric power {base}**({exp}) is not real") from None
+    if size > _MAX_NUMERIC_EXPONENT:
         raise _refuse(label, f"numeric power {base}**({exp}) is too large to evaluate "
                       f"(exponents up to {_MAX_NUMERIC_EXPONENT})")
     if base.is_Rational and exp.is_Integer:
@@ -693,4 +697,6 @@ def parse_expression(text: str, namespace: Mapping[str, sp.Basic], label: str = 
     if expr.has(sp.zoo, sp.nan, sp.oo, -sp.oo) or any(
             not math.isfinite(float(n)) for n in expr.atoms(sp.Number)):
         raise _refuse(label, f"{_shown(text)} has a non-finite value ({_shown(str(expr))})")
+    if expr.has(sp.I):
+        raise _refuse(label, f"{_shown(text)} has a complex value ({_shown(str(expr))})")
     return expr

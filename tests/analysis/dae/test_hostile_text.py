@@ -164,6 +164,8 @@ HUGE_NUMBERS = [
     ("1/0", "division by zero"),
     ("x1/(2 - 2)", "division by zero"),
     ("0**-1 + x1", "non-finite"),
+    ("(-1)**0.5 * x1", "complex value"),
+    ("sqrt(-4) + x1", "complex value"),
     ("1" * 61, "longer than 60"),
     ("0." + "1" * 80, "longer than 60"),
 ]
@@ -187,6 +189,14 @@ LONG = [
 def test_long_input_refused(text, match):
     message = refused(text, match)
     assert len(message) < 300                     # the message does not echo the input
+
+
+def test_numeric_constants_and_powers_that_are_fine():
+    with bounded():
+        assert parse_expression("2**pi * x1", NAMESPACE) == 2**sp.pi * x1
+        assert parse_expression("E^2 + (10**59)**5 * x2", NAMESPACE) == \
+            sp.E**2 + sp.Integer(10)**295 * x2
+        assert parse_expression("sqrt(4) * 0.5**3 * x1", NAMESPACE) == sp.Float(0.25) * x1
 
 
 def test_many_terms_within_the_limit():
