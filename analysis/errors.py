@@ -25,6 +25,7 @@ __all__ = [
     "NonMinimumPhaseError",
     "PlantFileError",
     "RankDropError",
+    "ReportError",
     "SimulationDivergedError",
     "SingularConfigurationError",
     "SingularDecouplingError",
@@ -83,3 +84,15 @@ class InfiniteCharacteristicNumber(AdaptctlError):
 
 class SimulationDivergedError(RuntimeError):
     """A simulation left the finite numbers (NaN/inf) or its solver failed."""
+
+
+class ReportError(AdaptctlError):
+    """A report that cannot be written where asked, or a scenario name unusable as a folder."""
+
+
+class _SampleTimeout(BaseException):
+    """Raised in a Monte Carlo sample by its per-sample alarm; never leaves the sample.
+
+    A :class:`BaseException`, so that an ``except Exception`` in the user's code does not
+    swallow it (see :func:`analysis.simulation.monte_carlo`).
+    """

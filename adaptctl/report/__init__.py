@@ -18,12 +18,11 @@ previous report as it was, and ``index.html`` lists exactly the figures beside i
 
 from adaptctl.report.html import write_html
 from adaptctl.report.metrics import write_metrics
-from adaptctl.report.records import Report, ReportError, ScenarioRecord
+from adaptctl.report.records import Report, ScenarioRecord
 from adaptctl.report.run import render_report, run_scenario, scenario_options
 
 __all__ = [
     "Report",
-    "ReportError",
     "ScenarioRecord",
     "render_report",
     "run_scenario",

@@ -6,16 +6,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from analysis.errors import AdaptctlError
-
-__all__ = ["INDEX_FILE", "METRICS_FILE", "Report", "ReportError", "ScenarioRecord"]
+__all__ = ["INDEX_FILE", "METRICS_FILE", "Report", "ScenarioRecord"]
 
 METRICS_FILE = "metrics.json"
 INDEX_FILE = "index.html"
-
-
-class ReportError(AdaptctlError):
-    """A report that cannot be written where asked, or a scenario name unusable as a folder."""
 
 
 @dataclass

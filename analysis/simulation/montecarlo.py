@@ -31,6 +31,7 @@ from typing import Any
 import control
 import numpy as np
 
+from analysis.errors import _SampleTimeout
 from analysis.simulation.response import simulate
 
 __all__ = ["MonteCarloResult", "SampleResult", "SerialExecutor", "monte_carlo"]
@@ -254,11 +255,6 @@ def _diverged_event(bound: float):
     event.direction = -1
     event.hit = hit
     return event
-
-
-class _SampleTimeout(BaseException):
-    """Raised in a sample by the per-sample alarm (a BaseException: ``except Exception`` in
-    the user's code does not swallow it)."""
 
 
 @contextmanager
