@@ -20,6 +20,8 @@ from scipy import stats
 from analysis.simulation import SerialExecutor, monte_carlo, montecarlo
 
 T = np.linspace(0.0, 1.0, 11)
+#: Dask worker address of each sample's first run, by its parameter ``a``.
+WHERE: dict[float, str] = {}
 ROOT = Path(__file__).resolve().parents[3]
 
 
@@ -34,6 +36,8 @@ def lag(params, rng=None):
         time.sleep(params["deaf"])
     if params.get("die"):
         os._exit(7)
+    if params.get("on_dask"):                   # where the sample ran (threads of one process)
+        WHERE.setdefault(params["a"], distributed.get_worker().address)
     if params.get("close_worker"):              # its Dask worker goes away mid-sample
         worker = distributed.get_worker()
         worker.loop.add_callback(worker.close)
@@ -141,7 +145,8 @@ def test_a_spawned_seed_sequence_is_reproduced_by_result_seed():
 
 @pytest.fixture(scope="module")
 def dask_client():
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), \
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0,
+                          "distributed.scheduler.worker-saturation": 1.0}), \
             distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
                                      dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
@@ -164,13 +169,19 @@ def test_same_seed_same_results_on_serial_processes_and_dask(dask_client):
 
 def test_a_dask_worker_that_dies_costs_only_its_samples(dask_client):
     serial = monte_carlo(lag, samples(8), T, 1.0, executor=SerialExecutor(), seed=4)
-    res = monte_carlo(lag, samples(8, s2={"close_worker": True}), T, 1.0,
-                      executor=dask_client.get_executor(), seed=4)
-    failed = [s.index for s in res.failures]
-    assert 2 in failed and len(failed) <= 2   # the sample, and at most one queued beside it
-    for s in res.failures:
-        assert "KilledWorker" in s.error and s.params == samples(8, s2={"close_worker":
-                                                                          True})[s.index]
+    WHERE.clear()
+    spec = [dict(s, on_dask=True) for s in samples(8, s2={"close_worker": True})]
+    res = monte_carlo(lag, spec, T, 1.0, executor=dask_client.get_executor(), seed=4)
+    dead = WHERE[3.0]                         # the worker of sample 2 (a = 3)
+    failed = {s.index for s in res.failures}
+    assert 2 in failed
+    # a sample that ran on the surviving worker is never lost: the lost ones ran on the dead
+    # worker (which held their results) or were waiting in its queue, never started
+    survived = {k for k, s in enumerate(spec) if WHERE.get(s["a"]) not in (None, dead)}
+    assert not failed & survived and len(failed) <= 3
+    for s in res.failures:                    # ... and each is reported with its parameters
+        assert s.error.startswith("worker failed: ") and s.params == spec[s.index]
+    assert len(res.successes) >= 4
     for s in res.successes:
         np.testing.assert_array_equal(s.response.outputs, serial[s.index].response.outputs)
 
