@@ -21,6 +21,7 @@ __all__ = [
     "AlgebraicLoopError",
     "CertificateError",
     "DAEAssumptionError",
+    "DesignAssumptionError",
     "IndexUndefinedError",
     "InfiniteCharacteristicNumber",
     "NonAffineError",
@@ -28,10 +29,12 @@ __all__ = [
     "NotStandardizableError",
     "PlantFileError",
     "RankDropError",
+    "ReportError",
     "SampleEvaluationError",
     "SimulationDivergedError",
     "SingularConfigurationError",
     "SingularDecouplingError",
+    "StateTrackingAssumptionError",
     "StructureVariesError",
     "UnsafeExpressionError",
     "ZeroMinorError",
@@ -98,7 +101,7 @@ class NotStandardizableError(DAEAssumptionError):
     """A DAE cannot be brought to the lower-triangular form (Algorithm 3 and eq. (2-46))."""
 
 
-class NonAffineError(AdaptctlError):
+class NonAffineError(DAEAssumptionError):
     """An expression that must be affine in the unknowns (inputs, parameters, ...) is not."""
 
 
@@ -106,5 +109,27 @@ class SampleEvaluationError(AdaptctlError):
     """An expression cannot be evaluated (non-finite value) at the points a rank test samples."""
 
 
+class DesignAssumptionError(AdaptctlError):
+    """A true plant violates a structural assumption of an adaptive design built from a nominal
+    model (interactor degrees or structure, signs of ``d*_i``, dimensions, sampling time)."""
+
+
+class StateTrackingAssumptionError(DesignAssumptionError):
+    """A true plant violates a structural assumption of a state-tracking design (matching
+    condition, ``L_0``, signs of ``d*_i``)."""
+
+
 class SimulationDivergedError(RuntimeError):
     """A simulation left the finite numbers (NaN/inf) or its solver failed."""
+
+
+class ReportError(AdaptctlError):
+    """A report that cannot be written where asked, or a scenario name unusable as a folder."""
+
+
+class _SampleTimeout(BaseException):
+    """Raised in a Monte Carlo sample by its per-sample alarm; never leaves the sample.
+
+    A :class:`BaseException`, so that an ``except Exception`` in the user's code does not
+    swallow it (see :func:`analysis.simulation.monte_carlo`).
+    """

@@ -67,7 +67,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from analysis import Interactor, interactor
-from analysis.errors import AdaptctlError, NonMinimumPhaseError, ZeroMinorError
+from analysis.errors import (
+    AdaptctlError,
+    DesignAssumptionError,
+    NonMinimumPhaseError,
+    ZeroMinorError,
+)
 from analysis.interactor import as_square_strictly_proper
 from blocks import (
     adaptive_backlash_inverse,
@@ -105,11 +110,6 @@ DISCRETE_CAP_THETA = 0.5     # discrete: controller gains <= 0.5 * admissible bo
 GAIN_KEYS = ("inverse_rate", "theta_rate", "Gamma", "d", "L", "P", "filter_pole",
              "inverse_cap", "theta_cap")
 BOUND_KEYS = ("inverse", "theta", "d", "thetaL", "P", "d0")
-
-
-class DesignAssumptionError(AdaptctlError):
-    """A true plant violates a structural assumption of the design (interactor degrees or
-    structure, signs of ``d*_i``, state dimension, sampling time)."""
 
 
 @dataclass(frozen=True)

@@ -68,7 +68,7 @@ from typing import Any
 import control
 import numpy as np
 
-from analysis.errors import AdaptctlError
+from analysis.errors import AdaptctlError, StateTrackingAssumptionError
 from mrac.closed_loop import closed_loop as _closed_loop
 from mrac.decompositions import ldu
 from mrac.parameters import StateTrackingParameters
@@ -90,10 +90,6 @@ NOMINAL_INVERSE_PARAMETERS = {
 }
 _GAINS = {"rate": 1.0, "inverse": 10.0}
 _BOUNDS = {"controller": 1.0, "slope": (0.25, 4.0), "offset": None}
-
-
-class StateTrackingAssumptionError(AdaptctlError):
-    """A true plant violates a structural assumption of a state-tracking design."""
 
 
 def _frequency_peak(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> np.ndarray:

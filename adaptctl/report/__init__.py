@@ -11,6 +11,9 @@ PNG figures into ``OUTDIR/<scenario>/``, and writes
   prints them, with the options used, the figures, the run time and the status.
 
 A scenario that raises is recorded as failed, with its message, and the others still run.
+The report is written into a staging directory next to ``OUTDIR`` and renamed into place at
+the end (:func:`~adaptctl.report.staging.staged_directory`): an interrupted run leaves the
+previous report as it was, and ``index.html`` lists exactly the figures beside it.
 """
 
 from adaptctl.report.html import write_html
