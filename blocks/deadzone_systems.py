@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from analysis.signals import vector_names
+from analysis.simulation.kernels import attach_kernel, lazy_kernel
 from blocks._params import DEFAULT_M_MIN, check_m_min
 from blocks._systems import _TINY, _input_values, _inverse_signals, _static
 from blocks.adaptive_signals import _check_channels
@@ -61,7 +62,9 @@ def deadzone(
     def outfcn(t, x, u, params):
         return np.array(_characteristic_values(_input_values(u, channels, name), pars))
 
-    return _static(outfcn, vector_names("v", channels), vector_names("u", channels), dt, name)
+    return attach_kernel(
+        _static(outfcn, vector_names("v", channels), vector_names("u", channels), dt, name),
+        lazy_kernel("blocks.kernels", "deadzone_kernel", mr, ml, br, bl))
 
 
 def _deadzone_inverse_system(channels, theta, m_min, dt, name) -> control.NonlinearIOSystem:
@@ -79,7 +82,10 @@ def _deadzone_inverse_system(channels, theta, m_min, dt, name) -> control.Nonlin
             return np.array(_inverse_values(_input_values(u, ninputs, name), fixed, m_min,
                                             False))
 
-    return _static(outfcn, inputs, outputs, dt, name)
+    kernel = (lazy_kernel("blocks.kernels", "adaptive_deadzone_inverse_kernel", m_min)
+              if theta is None else
+              lazy_kernel("blocks.kernels", "deadzone_inverse_kernel", theta, m_min))
+    return attach_kernel(_static(outfcn, inputs, outputs, dt, name), kernel)
 
 
 def deadzone_inverse(

@@ -49,6 +49,7 @@ import numpy as np
 
 from analysis import Interactor
 from analysis.simulation import AdaptiveIOSystem
+from analysis.simulation.kernels import attach_kernel, lazy_kernel
 from mrac._output_tracking_plan import EvaluationPlan, checked_point, row_gains
 from mrac.filters import default_filters, monic_stable
 from mrac.parameters import LDUParameters, SDUParameters
@@ -357,7 +358,8 @@ class OutputTrackingLaw:
 
 def make_controller(law: OutputTrackingLaw, x0: np.ndarray, name: str) -> AdaptiveIOSystem:
     """Wrap a law as an :class:`~analysis.simulation.AdaptiveIOSystem` with named signals."""
-    return AdaptiveIOSystem(
+    sys = AdaptiveIOSystem(
         law.updfcn, law.outfcn, x0=x0, law=law, inputs=law.inputs, outputs=law.outputs,
         states=law.state_names, dt=law.dt if law.discrete else 0, name=name,
     )
+    return attach_kernel(sys, lazy_kernel("mrac.kernels", "output_tracking_kernel", law))

@@ -12,7 +12,8 @@
 * :func:`monte_carlo` — seeded campaigns on any executor.
 """
 
-from analysis.simulation.compiled import CompiledSystem, compile_system
+from analysis.simulation.compiled import CompiledSystem
+from analysis.simulation.engine import compile_system
 from analysis.simulation.fixed_step import FixedStepRK4, rk4_options
 from analysis.simulation.montecarlo import (
     MonteCarloResult,

@@ -35,7 +35,7 @@ from control.nlsys import InterconnectedSystem, NonlinearIOSystem
 from analysis.errors import AlgebraicLoopError
 from analysis.simulation.systems import JointIOSystem
 
-__all__ = ["CompiledSystem", "compile_system"]
+__all__ = ["CompiledSystem"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -345,6 +345,9 @@ class CompiledSystem:
         self.loops = [[nonlin[k].sys.name for k in c] for c in comps if is_loop(c)]
         first = [k for k in range(len(nonlin)) if not funcs[k].feedthrough]
         order = [[k] for k in first] + [c for c in comps if not (len(c) == 1 and c[0] in first)]
+        # the block-diagram analysis, read by the numba engine (analysis.simulation.numba_codegen)
+        self._plan = dict(nonlin=nonlin, funcs=funcs, W=W, slots=slots, order=order,
+                          loops=[c for c in comps if is_loop(c)])
         self._generate(nonlin, funcs, W, slots, order, is_loop)
 
     def _generate(self, nonlin, funcs, W, slots, order, is_loop) -> None:
@@ -467,6 +470,7 @@ class CompiledSystem:
             rhs_mask |= (W[k] != 0).any(axis=0)
         for_rhs = needed(rhs_mask)
         for_out = needed((self._Wout != 0).any(axis=0))
+        self._plan.update(for_rhs=for_rhs, for_out=for_out, stateful=stateful)
         # unevaluated slots stay exactly zero, so the products below never see garbage
         lines = [f"    z = _zeros({nz})", f"    z[:{nx}] = x"]
         head = list(lines)
@@ -568,58 +572,3 @@ def _loop_error(names: list[str]) -> Callable[[float], None]:
             f"algebraic loop detected among subsystems {names}: their outputs did not settle "
             f"at t={t:g}")
     return fail
-
-
-def compile_system(sys, params: Mapping | None = None) -> CompiledSystem:
-    """Compile a python-control system into a flat right-hand side.
-
-    Parameters
-    ----------
-    sys : control.InterconnectedSystem, control.NonlinearIOSystem or control.StateSpace
-        The system; nested interconnections are flattened into their leaf blocks.
-    params : dict, optional
-        Parameter values, resolved for every block exactly as
-        :func:`control.input_output_response` does (block defaults, then the
-        interconnection's parameters, then ``params``).
-
-    Returns
-    -------
-    CompiledSystem
-        With ``dynamics(t, x, u)``, ``output(t, x, u)`` and ``rhs(ufun)``.
-
-    Raises
-    ------
-    ValueError
-        If ``sys`` is not an input/output system.
-    AlgebraicLoopError
-        If a loop of linear feedthrough is ill-posed (``I - D K`` singular).
-
-    Notes
-    -----
-    Linear blocks (``StateSpace``, including linear interconnections) are eliminated exactly:
-    a well-posed loop of linear feedthrough is solved rather than iterated. A nonlinear block
-    has feedthrough unless its output function provably never reads its input argument (for
-    example ``outfcn=None`` or ``lambda t, x, u, params: x``). A loop through nonlinear blocks
-    with feedthrough (for example a controller output that depends on a regressor computed
-    from another of its outputs) is evaluated by Gauss-Seidel fixed-point passes, re-evaluating
-    only blocks whose input changed, until every signal is exactly settled as in
-    python-control's sweeps; it raises :class:`AlgebraicLoopError` if they do not settle. A
-    block built by :func:`analysis.joint_nlsys` (one law for its state derivative and its
-    outputs) is evaluated once per solver right-hand side when it is outside such a loop; in
-    a loop, and in ``dynamics``/``output``/discrete-time steps, its two parts are evaluated
-    apart, like any other block.
-
-    Examples
-    --------
-    >>> import control, numpy as np
-    >>> from analysis import compile_system
-    >>> plant = control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], inputs="u", outputs="y")
-    >>> sat = control.nlsys(None, lambda t, x, u, p: np.clip(u, -1, 1), inputs="e",
-    ...                     outputs="u", name="sat")
-    >>> err = control.summing_junction(["r", "-y"], "e")
-    >>> loop = control.interconnect([plant, sat, err], inplist="r", outlist="y")
-    >>> fast = compile_system(loop)
-    >>> fast.dynamics(0.0, [0.5], [3.0]), loop.dynamics(0.0, [0.5], [3.0])
-    (array([0.5]), array([0.5]))
-    """
-    return CompiledSystem(sys, params)

@@ -19,13 +19,15 @@ import scipy.integrate
 
 from analysis.errors import SimulationDivergedError
 from analysis.signals import is_discrete
-from analysis.simulation.compiled import CompiledSystem, compile_system
+from analysis.simulation.compiled import CompiledSystem
+from analysis.simulation.engine import compile_system
 from analysis.simulation.fixed_step import rk4_options
+from analysis.simulation.numba_response import compiled_run, expected_evaluations
 from analysis.simulation.systems import initial_state
 
 __all__ = ["check_response", "simulate"]
 
-_ENGINES = ("compiled", "python-control")
+_ENGINES = ("compiled", "python", "numba", "auto", "python-control")
 
 
 def _input_array(inputs, T: np.ndarray, ninputs: int) -> np.ndarray:
@@ -171,9 +173,14 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     step : float, optional
         Continuous time only: integrate with :class:`FixedStepRK4` of this step (for loops
         with discontinuous adaptive inverses) instead of ``method``; tolerances are ignored.
-    engine : {"compiled", "python-control"}, default "compiled"
-        ``"python-control"`` runs :func:`control.input_output_response` with the same
-        arguments (for comparison); a :class:`CompiledSystem` needs ``"compiled"``.
+    engine : {"compiled", "python", "numba", "auto", "python-control"}, default "compiled"
+        ``"compiled"`` (alias ``"python"``): the Python fast path of :func:`compile_system`;
+        ``"numba"``: the fused compiled right-hand side, integrated by compiled RK4, RK45 or
+        discrete steps (other solvers run :func:`scipy.integrate.solve_ivp` on it), falling
+        back to Python with a warning if a block has no kernel; ``"auto"``: numba when every
+        block has a kernel and the run repays the compilation; ``"python-control"`` runs
+        :func:`control.input_output_response` with the same arguments (for comparison). A
+        :class:`CompiledSystem` is used as it is, whatever its engine.
     solve_ivp_kwargs : dict, optional
         Keywords for :func:`scipy.integrate.solve_ivp` (as in python-control).
     ignore_errors : bool, optional
@@ -262,7 +269,7 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
                 evaluation_times=t_eval)
         else:
             resp = _compiled_response(sys, T, inputs, X0, params, options, t_eval,
-                                      return_states, squeeze)
+                                      return_states, squeeze, engine)
     if not ignore_errors:
         t_final = None if terminal or t_eval is None else float(np.max(t_eval))
         check_response(resp, model.name, t_final)
@@ -270,8 +277,8 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
 
 
 def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, options: dict,
-                       t_eval, return_states: bool,
-                       squeeze: bool | None) -> control.TimeResponseData:
+                       t_eval, return_states: bool, squeeze: bool | None,
+                       engine: str = "compiled") -> control.TimeResponseData:
     """The response of the compiled engine, solver failures reported through ``success``."""
     if isinstance(sys, CompiledSystem):
         if params is not None:
@@ -280,14 +287,19 @@ def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, o
                 f"params={params!r} as well")
         fast = sys
     else:
-        fast = compile_system(sys, params)
+        fast = compile_system(sys, params, engine, expected_evaluations(
+            T, options, not control.isctime(sys)))
     model = fast.sys
     U = _input_array(inputs, T, fast.ninputs)
     x0 = _initial_state(X0, fast.nstates)
     ufun = _interpolator(T, U)
 
     success, message = True, None
-    if fast.nstates == 0:
+    run = None if fast.nstates == 0 or not hasattr(fast, "integrate") else compiled_run(
+        fast, T, U, x0, options, t_eval, not control.isctime(model))
+    if run is not None:                       # the numba engine's compiled integrators
+        times, states, outputs, success, message = run
+    elif fast.nstates == 0:
         times = T if t_eval is None else np.asarray(t_eval, dtype=float)
         states = np.zeros((0, times.size))
     elif control.isctime(model):
@@ -305,17 +317,20 @@ def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, o
         if model.dt is not True and not np.isclose(spacing, model.dt):
             raise ValueError(
                 f"time step {spacing:g} of timepts differs from the sampling time {model.dt:g}")
-        states = np.empty((fast.nstates, times.size))
-        outputs = np.empty((fast.noutputs, times.size))
-        x = x0
-        for k, t in enumerate(times):
-            states[:, k] = x
-            outputs[:, k], x = fast.step(t, x, ufun(t))
+        if hasattr(fast, "integrate"):        # the numba engine steps in compiled code
+            states, outputs = fast.integrate("discrete", T, U, x0, times, {})
+        else:
+            states = np.empty((fast.nstates, times.size))
+            outputs = np.empty((fast.noutputs, times.size))
+            x = x0
+            for k, t in enumerate(times):
+                states[:, k] = x
+                outputs[:, k], x = fast.step(t, x, ufun(t))
     if times.shape == T.shape and np.array_equal(times, T):
         u_out = U.copy()                       # the interpolation is exact on the grid
     else:
         u_out = np.array([ufun(t) for t in times]).T.reshape(fast.ninputs, times.size)
-    if fast.nstates == 0 or control.isctime(model):
+    if run is None and (fast.nstates == 0 or control.isctime(model)):
         outputs = fast.outputs(times, states, u_out)
     return control.TimeResponseData(
         times, outputs, states, u_out, params=params, issiso=model.issiso(),

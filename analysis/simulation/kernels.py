@@ -1,0 +1,176 @@
+"""The kernel protocol: how a block hands the numba engine compilable update and output functions.
+
+A block (any :class:`control.NonlinearIOSystem`) opts into the numba engine of
+:func:`analysis.compile_system` by carrying an attribute ``numba_kernel``: a callable without
+arguments that returns a :class:`Kernel`. The call is made only when a system is compiled with
+the numba engine, so building a block never imports numba. A :class:`Kernel` holds
+
+* ``output(t, x, u, p) -> y`` and (for a block with states) ``update(t, x, u, p) -> dx``
+  (the next state in discrete time): numba-compiled functions (``numba.njit`` dispatchers,
+  preferably ``cache=True``) over float64 arrays, with the same values as the block's Python
+  ``outfcn`` and ``updfcn``, which stay the reference;
+* ``params``: the flat float64 parameter vector ``p`` that both functions receive;
+* ``feedthrough``: whether ``output`` reads ``u`` (False lets the engine evaluate the block
+  before the blocks that feed it, as for ``outfcn=None``).
+
+Linear blocks (:class:`control.StateSpace`, including summing junctions and linear
+interconnections) need no kernel: the engine eliminates them into the matrices of the fused
+right-hand side. :func:`attach_kernel` is the small hunk a factory adds.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from analysis.errors import AdaptctlError
+
+__all__ = ["KERNEL_ATTRIBUTE", "Kernel", "KernelError", "attach_kernel", "kernel_of",
+           "lazy_kernel"]
+
+#: Name of the attribute holding the kernel factory of a block.
+KERNEL_ATTRIBUTE = "numba_kernel"
+
+
+class KernelError(AdaptctlError):
+    """A block's kernel is malformed (wrong parameter vector, missing function)."""
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """Numba-compilable update and output of one block (see the module docstring).
+
+    Parameters
+    ----------
+    output : numba dispatcher or None
+        ``output(t, x, u, p) -> y``; None when the output is the state (``outfcn=None``).
+    update : numba dispatcher or None
+        ``update(t, x, u, p) -> dx`` (next state in discrete time); None without states.
+    params : ndarray
+        Flat float64 parameter vector ``p``.
+    feedthrough : bool
+        Whether ``output`` reads its input ``u``.
+
+    Examples
+    --------
+    >>> k = Kernel(None, None, np.array([1.0, 2.0]), feedthrough=False)
+    >>> k.params
+    array([1., 2.])
+    """
+
+    output: Any
+    update: Any
+    params: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    feedthrough: bool = True
+
+    def __post_init__(self) -> None:
+        p = np.ascontiguousarray(np.asarray(self.params, dtype=float).reshape(-1))
+        object.__setattr__(self, "params", p)
+
+
+def attach_kernel(sys: Any, factory: Callable[[], Kernel]) -> Any:
+    """Give ``sys`` the kernel factory ``factory`` (a callable returning a :class:`Kernel`).
+
+    Returns ``sys``, so a factory function can end with ``return attach_kernel(sys, ...)``.
+
+    Examples
+    --------
+    >>> import control
+    >>> blk = control.nlsys(None, lambda t, x, u, p: 2 * u, inputs=1, outputs=1)
+    >>> attach_kernel(blk, lambda: Kernel(None, None)) is blk
+    True
+    """
+    if not callable(factory):
+        raise KernelError(f"the kernel factory must be callable, got {type(factory).__name__}")
+    setattr(sys, KERNEL_ATTRIBUTE, factory)
+    return sys
+
+
+def lazy_kernel(module: str, factory: str, *args: Any) -> Callable[[], Kernel]:
+    """A kernel factory that imports ``module`` (and numba) only when it is called.
+
+    ``lazy_kernel("blocks.kernels", "deadzone_kernel", mr, ml, br, bl)`` returns a callable
+    giving ``blocks.kernels.deadzone_kernel(mr, ml, br, bl)``: the hunk a block factory adds
+    with :func:`attach_kernel`.
+
+    Examples
+    --------
+    >>> make = lazy_kernel("blocks.kernels", "adaptive_deadzone_inverse_kernel", 1e-3)
+    >>> make().params
+    array([0.001])
+    """
+    def make() -> Kernel:
+        return getattr(importlib.import_module(module), factory)(*args)
+    return make
+
+
+def kernel_of(sys: Any) -> Kernel | None:
+    """The :class:`Kernel` of a block, or None if it declares none.
+
+    Raises
+    ------
+    KernelError
+        If the factory returns something other than a :class:`Kernel`, or a kernel without
+        the output (or, for a block with states, the update) function it needs.
+
+    Examples
+    --------
+    >>> import control
+    >>> kernel_of(control.nlsys(None, lambda t, x, u, p: u, inputs=1, outputs=1)) is None
+    True
+    """
+    factory = getattr(sys, KERNEL_ATTRIBUTE, None)
+    if factory is None:
+        return None
+    kernel = factory()
+    name = getattr(sys, "name", "?")
+    if not isinstance(kernel, Kernel):
+        raise KernelError(
+            f"numba_kernel of {name!r} must return a Kernel, got {type(kernel).__name__}")
+    if sys.nstates and kernel.update is None:
+        raise KernelError(f"kernel of {name!r} has no update function for its "
+                          f"{sys.nstates} states")
+    if kernel.output is None and sys.noutputs > sys.nstates:
+        raise KernelError(f"kernel of {name!r} has no output function and {sys.noutputs} "
+                          f"outputs for {sys.nstates} states")
+    return kernel
+
+
+def pack_params(*arrays: Any, sparse: tuple[int, ...] = ()) -> np.ndarray:
+    """One flat parameter vector holding ``arrays`` (scalars, vectors, matrices, index arrays).
+
+    Layout: ``p[0]`` = number of slots ``S``; slot ``s`` is described by ``p[1 + 3 s]``
+    (offset), ``p[2 + 3 s]`` (rows) and ``p[3 + 3 s]`` (columns), its entries row-major at the
+    offset. The arrays at the positions ``sparse`` are stored as three slots each, the CSR
+    ``indptr``, ``indices`` and ``data`` (a matrix with mostly zero entries). The compiled
+    accessors are in :mod:`analysis.simulation.numba_params`. Integers are stored as floats
+    (exact up to ``2**53``).
+
+    Examples
+    --------
+    >>> p = pack_params(2.0, [1.0, 3.0])
+    >>> p[:7].tolist(), p[7:].tolist()
+    ([2.0, 7.0, 1.0, 1.0, 8.0, 1.0, 2.0], [2.0, 1.0, 3.0])
+    """
+    slots = []
+    for i, a in enumerate(arrays):
+        a = np.asarray(a, dtype=float)
+        if i in sparse:
+            a = np.atleast_2d(a)
+            rows, cols = np.nonzero(a)
+            indptr = np.searchsorted(rows, np.arange(a.shape[0] + 1))
+            slots += [indptr.astype(float).reshape(1, -1), cols.astype(float).reshape(1, -1),
+                      a[rows, cols].reshape(1, -1)]
+        else:
+            slots.append(a.reshape(1, -1) if a.ndim < 2 else a)
+    header = 1 + 3 * len(slots)
+    meta, data, offset = [float(len(slots))], [], header
+    for a in slots:
+        meta += [float(offset), float(a.shape[0]), float(a.shape[1])]
+        data.append(a.reshape(-1))
+        offset += a.size
+    return np.concatenate([np.array(meta)] + data)

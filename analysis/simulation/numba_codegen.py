@@ -1,0 +1,412 @@
+"""Code generation of the numba engine: one fused, compiled right-hand side per interconnection.
+
+:class:`NumbaSystem` starts from the block-diagram analysis of
+:class:`analysis.simulation.CompiledSystem` (leaf blocks, linear blocks eliminated into the
+matrices of the work vector ``z = [x, u, y_N]``, nonlinear blocks in topological order, the
+structural algebraic loops) and writes it as the source of one Python module:
+
+* ``signals_rhs`` / ``signals_all``: the outputs of the nonlinear blocks, each through its
+  :class:`~analysis.simulation.kernels.Kernel`, their inputs gathered from ``z`` by sparse
+  products written out term by term (a dense product for a large, mostly non-zero matrix);
+  a loop of blocks with feedthrough is settled by Gauss-Seidel passes exactly as the Python
+  path does (a block is evaluated again only when its input changed; ``AlgebraicLoopError``
+  if the outputs do not settle);
+* ``finish``: the state derivative (next state in discrete time), linear rows then the
+  kernels' updates; ``rhs``, ``output`` and ``wout`` (the system outputs from ``z``);
+* the integrators of :mod:`analysis.simulation.numba_integrators`.
+
+Every function is ``numba.njit(cache=True)``. The source is written to a file named by the hash
+of its text and of the kernels' code, in the cache directory (:func:`cache_directory`), so that
+numba's on-disk cache finds the compiled code again in another process. The parameter vectors
+of the blocks are arguments (a tuple ``P``), not constants: systems that differ only in block
+parameters share the compiled code.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import sys as _sys
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numba
+import numpy as np
+
+from analysis.errors import AlgebraicLoopError
+from analysis.simulation import numba_integrators
+from analysis.simulation.compiled import CompiledSystem
+from analysis.simulation.kernels import Kernel, KernelError, kernel_of
+
+__all__ = ["CACHE_ENV", "NumbaSystem", "NumbaFallbackWarning", "cache_directory",
+           "missing_kernels"]
+
+#: Environment variable naming the directory of generated sources and numba's cache.
+CACHE_ENV = "ADAPTCTL_NUMBA_CACHE"
+
+#: A matrix block is written as a dense product when it has more entries than this and more
+#: than a quarter of them are non-zero; otherwise term by term.
+_DENSE_MIN = 400
+
+
+class NumbaFallbackWarning(UserWarning):
+    """The numba engine was asked for but a block has no kernel: the Python path runs."""
+
+
+def cache_directory() -> Path:
+    """Directory of the generated sources and numba's cache files.
+
+    ``$ADAPTCTL_NUMBA_CACHE`` if set, else ``$XDG_CACHE_HOME/adaptctl/numba`` (default
+    ``~/.cache/adaptctl/numba``); created on first use.
+
+    Examples
+    --------
+    >>> cache_directory().name
+    'numba'
+    """
+    env = os.environ.get(CACHE_ENV)
+    if env:
+        path = Path(env)
+    else:
+        base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+        path = Path(base) / "adaptctl" / "numba"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def missing_kernels(compiled: CompiledSystem) -> list[str]:
+    """Names of the nonlinear leaf blocks of a compiled system that have no kernel."""
+    plan = compiled._plan
+    return [leaf.sys.name for leaf in plan["nonlin"] if kernel_of(leaf.sys) is None]
+
+
+# --------------------------------------------------------------------------------------------
+# Source text
+# --------------------------------------------------------------------------------------------
+
+def _term(w: float, src: str) -> str:
+    if w == 1.0:
+        return f"+ {src}"
+    if w == -1.0:
+        return f"- {src}"
+    return f"+ {float(w)!r} * {src}" if w > 0 else f"- {float(-w)!r} * {src}"
+
+
+class _Writer:
+    """Source lines of products of constant matrices with the work vector."""
+
+    def __init__(self) -> None:
+        self.dense: list[np.ndarray] = []         # matrices passed in the tuple P (flattened)
+        self.n_params = 0
+
+    def product(self, target: str, M: np.ndarray, src: str, indent: str,
+                offset: int = 0) -> list[str]:
+        """``target[offset + r] = (M @ src)[r]`` for every row ``r``."""
+        rows, cols = M.shape
+        nnz = int(np.count_nonzero(M))
+        if M.size > _DENSE_MIN and nnz > M.size // 4:
+            j = self.n_params + len(self.dense)
+            self.dense.append(np.ascontiguousarray(M, dtype=float).reshape(-1))
+            return [f"{indent}{target}[{offset}:{offset + rows}] = "
+                    f"_matvec(P[{j}], {rows}, {cols}, {src})"]
+        lines = []
+        for r in range(rows):
+            cols_r = np.flatnonzero(M[r])
+            if cols_r.size == 0:
+                expr = "0.0"
+            else:
+                expr = " ".join(_term(M[r, c], f"{src}[{c}]") for c in cols_r.tolist())
+                expr = expr[2:] if expr.startswith("+ ") else "-" + expr[2:]
+            lines.append(f"{indent}{target}[{offset + r}] = {expr}")
+        return lines
+
+    def gather(self, var: str, M: np.ndarray, indent: str) -> list[str]:
+        """``var = M @ z`` as a fresh array."""
+        return [f"{indent}{var} = np.empty({M.shape[0]})"] + self.product(var, M, "z", indent)
+
+
+def _kernel_fingerprint(fn: Any) -> str:
+    py = getattr(fn, "py_func", fn)
+    code = getattr(py, "__code__", None)
+    text = f"{getattr(py, '__module__', '')}.{getattr(py, '__qualname__', '')}"
+    if code is not None:
+        text += code.co_code.hex() + repr(code.co_consts)
+        try:
+            text += str(os.path.getmtime(code.co_filename))
+        except OSError:
+            pass
+    return text
+
+
+class NumbaSystem(CompiledSystem):
+    """A system compiled by numba into one fused right-hand side (see the module docstring).
+
+    Built by :func:`analysis.compile_system` with ``engine="numba"``; same interface as
+    :class:`CompiledSystem` (``dynamics``, ``output``, ``step``, ``outputs``, ``rhs``), every
+    evaluation compiled, plus :meth:`integrate`, the compiled integrators used by
+    :func:`analysis.simulate`.
+
+    Attributes
+    ----------
+    source_path : pathlib.Path
+        The generated module (in :func:`cache_directory`).
+    kernels : list of Kernel
+        The kernels of the nonlinear blocks, in evaluation order.
+    params : tuple of ndarray
+        The parameter vectors passed to the compiled functions (one per nonlinear block,
+        then the dense matrices).
+
+    Raises
+    ------
+    KernelError
+        If a nonlinear block has no kernel (:func:`analysis.compile_system` falls back to the
+        Python path instead, with a warning).
+    """
+
+    def __init__(self, sys, params: Mapping | None = None):
+        super().__init__(sys, params)
+        plan = self._plan
+        nonlin = plan["nonlin"]
+        kernels: list[Kernel] = []
+        for leaf in nonlin:
+            kernel = kernel_of(leaf.sys)
+            if kernel is None:
+                raise KernelError(f"block {leaf.sys.name!r} has no numba kernel")
+            user = {k: v for k, v in leaf.params.items()
+                    if k not in (getattr(leaf.sys, "params", None) or {})}
+            if user:
+                raise KernelError(
+                    f"block {leaf.sys.name!r}: its numba kernel has fixed parameters, got "
+                    f"params {sorted(user)}")
+            kernels.append(kernel)
+        self.kernels = kernels
+        self._write(plan, kernels)
+
+    # ----------------------------------------------------------------------------------------
+    def _write(self, plan: dict, kernels: list[Kernel]) -> None:
+        nonlin, funcs, W, slots, order = (plan[k] for k in ("nonlin", "funcs", "W", "slots",
+                                                             "order"))
+        loops = [set(c) for c in plan["loops"]]
+        nx, nu, nz = self._nx, self._nu, self._nz
+        writer = _Writer()
+        writer.n_params = len(nonlin)
+        ns: dict[str, Any] = {}
+        prints = []
+        for k, kernel in enumerate(kernels):
+            if kernel.output is not None:
+                ns[f"_o{k}"] = kernel.output
+                prints.append(_kernel_fingerprint(kernel.output))
+            if kernel.update is not None:
+                ns[f"_u{k}"] = kernel.update
+                prints.append(_kernel_fingerprint(kernel.update))
+
+        def xs(k: int) -> str:
+            f = nonlin[k]
+            return f"x[{f.x0}:{f.x0 + f.sys.nstates}]"
+
+        def output_call(k: int, u_var: str) -> str:
+            if kernels[k].output is None:
+                f = nonlin[k]
+                return f"x[{f.x0}:{f.x0 + f.sys.noutputs}].copy()"
+            return f"_o{k}(t, {xs(k)}, {u_var}, P[{k}])"
+
+        def evaluate(k: int, indent: str) -> list[str]:
+            sl = slots[k]
+            if funcs[k].feedthrough:
+                lines = writer.gather(f"_in{k}", W[k], indent)
+            else:
+                lines = [f"{indent}_in{k} = np.zeros({nonlin[k].sys.ninputs})"]
+            return lines + [f"{indent}z[{sl.start}:{sl.stop}] = {output_call(k, f'_in{k}')}"]
+
+        def settle(g: int, comp: list[int]) -> list[str]:
+            passes = sum(nonlin[k].sys.noutputs for k in comp) + 2
+            names = [nonlin[k].sys.name for k in comp]
+            lines = []
+            for k in comp:
+                lines.append(f"    _last{k} = np.zeros({nonlin[k].sys.ninputs})")
+                lines.append(f"    _fresh{k} = True")
+            lines += ["    _settled = False", f"    for _pass in range({passes}):",
+                      "        _changed = False"]
+            for k in comp:
+                sl = slots[k]
+                lines += writer.gather(f"_in{k}", W[k], "        ")
+                lines += [f"        if _fresh{k} or not same(_in{k}, _last{k}):",
+                          f"            _fresh{k} = False",
+                          f"            _last{k} = _in{k}",
+                          "            _changed = True",
+                          f"            z[{sl.start}:{sl.stop}] = {output_call(k, f'_in{k}')}"]
+            lines += ["        if not _changed:", "            _settled = True",
+                      "            break", "    if not _settled:",
+                      "        raise AlgebraicLoopError(" + repr(
+                          f"algebraic loop detected among subsystems {names}: their outputs "
+                          "did not settle") + ")"]
+            return lines
+
+        def body(want: set[int]) -> list[str]:
+            lines = []
+            for g, comp in enumerate(order):
+                if not want & set(comp):
+                    continue
+                if set(comp) in loops:
+                    lines += settle(g, comp)
+                else:
+                    lines += evaluate(comp[0], "    ")
+            return lines
+
+        head = [f"    z = np.zeros({nz})", f"    z[:{nx}] = x"]
+        if nu:
+            head.append(f"    z[{nx}:{nx + nu}] = u")
+        out = ["# generated by adaptctl (analysis.simulation.numba_codegen); do not edit",
+               "import numpy as np", "from numba import njit", ""]
+        for name, want in (("signals_rhs", plan["for_rhs"]),
+                           ("signals_all", plan["for_rhs"] | plan["for_out"])):
+            out += ["@njit(cache=True)", f"def {name}(t, x, u, P):"] + head + body(want)
+            out += ["    return z", ""]
+        out += ["@njit(cache=True)", "def finish(t, x, z, P):", f"    dx = np.empty({nx})"]
+        out += writer.product("dx", self._X, "z", "    ")
+        for k in plan["stateful"]:
+            f = nonlin[k]
+            out += writer.gather(f"_in{k}", W[k], "    ")
+            out.append(f"    dx[{f.x0}:{f.x0 + f.sys.nstates}] = _u{k}(t, {xs(k)}, _in{k}, "
+                       f"P[{k}])")
+        out += ["    return dx", ""]
+        out += ["@njit(cache=True)", "def wout(z):", f"    y = np.empty({self.noutputs})"]
+        out += writer.product("y", self._Wout, "z", "    ")
+        out += ["    return y", ""]
+        out += ["@njit(cache=True)", "def rhs(t, x, u, P):",
+                "    return finish(t, x, signals_rhs(t, x, u, P), P)", "",
+                "@njit(cache=True)", "def output(t, x, u, P):",
+                "    return wout(signals_all(t, x, u, P))", "",
+                "@njit(cache=True)", "def step(t, x, u, P):",
+                "    z = signals_all(t, x, u, P)", "    return wout(z), finish(t, x, z, P)", "",
+                f"NOUT = {self.noutputs}"]
+        out.append(numba_integrators.INTEGRATOR_SOURCE)
+        source = "\n".join(out)
+        # the helpers every generated module uses
+        ns.update(interp=numba_integrators.interp, same=numba_integrators.same,
+                  rms=numba_integrators.rms, _matvec=_matvec,
+                  AlgebraicLoopError=AlgebraicLoopError, **numba_integrators.TABLEAU)
+        digest = hashlib.sha256("\n".join([source, numba.__version__, np.__version__]
+                                          + prints).encode()).hexdigest()[:24]
+        path = cache_directory() / f"adaptctl_{digest}.py"
+        if not path.exists() or path.read_text() != source:
+            tmp = path.with_suffix(f".{os.getpid()}.tmp")
+            tmp.write_text(source)
+            os.replace(tmp, path)
+        self.source_path = path
+        self.params = tuple(k.params for k in kernels) + tuple(writer.dense)
+        if not self.params:
+            self.params = (np.zeros(0),)
+        self._module = _load(path, f"adaptctl_generated_{digest}", ns)
+
+    # ----------------------------------------------------------------------------------------
+    def dynamics(self, t: float, x: np.ndarray, u=()) -> np.ndarray:
+        """State derivative (continuous time) or next state (discrete time), compiled."""
+        return self._module.rhs(float(t), _vec(x), _vec(u), self.params)
+
+    def output(self, t: float, x: np.ndarray, u=()) -> np.ndarray:
+        """System outputs at time ``t``, compiled."""
+        return self._module.output(float(t), _vec(x), _vec(u), self.params)
+
+    def step(self, t: float, x: np.ndarray, u=()) -> tuple[np.ndarray, np.ndarray]:
+        """Outputs and right-hand side (next state) from one compiled evaluation."""
+        return self._module.step(float(t), _vec(x), _vec(u), self.params)
+
+    def outputs(self, times: np.ndarray, states: np.ndarray, inputs: np.ndarray) -> np.ndarray:
+        """Outputs along a trajectory, inputs given at the times themselves."""
+        times = np.ascontiguousarray(times, dtype=float)
+        out = np.empty((self.noutputs, times.size))
+        fn, P = self._module.output, self.params
+        X = np.ascontiguousarray(states.T)
+        U = np.ascontiguousarray(np.asarray(inputs, dtype=float).reshape(-1, times.size).T)
+        for k in range(times.size):
+            out[:, k] = fn(float(times[k]), X[k], U[k], P)
+        return out
+
+    def rhs(self, ufun=None):
+        """``f(t, x)`` for :func:`scipy.integrate.solve_ivp` (the compiled ``rhs`` per call)."""
+        fn, P = self._module.rhs, self.params
+        zero = np.zeros(self._nu)
+        if ufun is None:
+            return lambda t, x: fn(t, x, zero, P)
+        return lambda t, x: fn(t, x, np.ascontiguousarray(ufun(t), dtype=float), P)
+
+    @property
+    def cached(self) -> bool:
+        """Whether numba's on-disk cache already holds compiled code of this module."""
+        pycache = self.source_path.parent / "__pycache__"
+        stem = self.source_path.stem + "."
+        return pycache.is_dir() and any(p.name.startswith(stem) and p.suffix == ".nbi"
+                                        for p in pycache.iterdir())
+
+    def warm_up(self) -> None:
+        """Compile (or load from the cache) the evaluation functions now."""
+        x, u = np.zeros(self._nx), np.zeros(self._nu)
+        self._module.rhs(0.0, x, u, self.params)
+        self._module.step(0.0, x, u, self.params)
+
+    def integrate(self, method: str, T: np.ndarray, U: np.ndarray, x0: np.ndarray,
+                  t_eval: np.ndarray, options: Mapping, P: tuple | None = None):
+        """Run a compiled integrator: ``(states, outputs, status, t_stop, filled)``.
+
+        Discrete time returns ``(states, outputs)`` (one sample per time of ``t_eval``).
+
+        ``method`` is ``"rk4"`` (``options["step"]``), ``"rk45"`` (``rtol``, ``atol``,
+        ``max_step``, ``first_step``) or ``"discrete"``; ``U`` holds the inputs at the times
+        ``T`` (one column each); ``P`` replaces the parameter vectors (same shapes).
+        """
+        P = self.params if P is None else P
+        m = self._module
+        T = np.ascontiguousarray(T, dtype=float)
+        UT = np.ascontiguousarray(np.asarray(U, dtype=float).reshape(self._nu, T.size).T)
+        x0 = np.ascontiguousarray(x0, dtype=float)
+        t_eval = np.ascontiguousarray(t_eval, dtype=float)
+        if method == "discrete":
+            return m.run_discrete(T, UT, x0, t_eval, P)
+        if method == "rk4":
+            X, status, t_stop, k = m.run_rk4(T, UT, x0, float(options["step"]), t_eval, P)
+        elif method == "rk45":
+            atol = np.broadcast_to(np.asarray(options.get("atol", 1e-6), dtype=float),
+                                   x0.shape).copy()
+            rtol = float(options.get("rtol", 1e-3))
+            rtol = max(rtol, 100 * np.finfo(float).eps)
+            first = options.get("first_step")
+            X, status, t_stop, k = m.run_rk45(
+                T, UT, x0, t_eval, rtol, atol, float(options.get("max_step", np.inf)),
+                0.0 if first is None else float(first), P)
+        else:
+            raise ValueError(f"method must be 'rk4', 'rk45' or 'discrete', got {method!r}")
+        X = X[:, :k]
+        Y = m.run_outputs(T, UT, t_eval[:k], np.ascontiguousarray(X), P)
+        return X, Y, status, t_stop, k
+
+
+@numba.njit(cache=True)
+def _matvec(flat, rows, cols, z):
+    out = np.zeros(rows)
+    for r in range(rows):
+        acc = 0.0
+        base = r * cols
+        for c in range(cols):
+            acc += flat[base + c] * z[c]
+        out[r] = acc
+    return out
+
+
+def _vec(v) -> np.ndarray:
+    return np.ascontiguousarray(np.asarray(v, dtype=float).reshape(-1))
+
+
+def _load(path: Path, name: str, namespace: dict):
+    """Import the generated module at ``path`` with ``namespace`` in its globals."""
+    module = _sys.modules.get(name)
+    if module is not None and getattr(module, "__file__", None) == str(path):
+        return module
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    module.__dict__.update(namespace)
+    _sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module

@@ -1,0 +1,58 @@
+"""Compiled accessors of the flat parameter vectors of
+:func:`analysis.simulation.kernels.pack_params`.
+
+``vector(p, s)`` and ``matrix(p, s)`` are views of slot ``s``; ``index(p, s, k)`` is its
+``k``-th entry as an integer; ``csr_matvec(p, s, x)`` multiplies the sparse matrix stored from
+slot ``s`` (``indptr``, ``indices``, ``data``) by ``x``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["csr_matvec", "index", "matrix", "scalar", "vector"]
+
+
+@njit(cache=True)
+def vector(p, s):
+    """Slot ``s`` as a flat view."""
+    o = int(p[1 + 3 * s])
+    n = int(p[2 + 3 * s]) * int(p[3 + 3 * s])
+    return p[o:o + n]
+
+
+@njit(cache=True)
+def matrix(p, s):
+    """Slot ``s`` as a 2-D view."""
+    o = int(p[1 + 3 * s])
+    r, c = int(p[2 + 3 * s]), int(p[3 + 3 * s])
+    return p[o:o + r * c].reshape((r, c))
+
+
+@njit(cache=True)
+def scalar(p, s):
+    """First entry of slot ``s``."""
+    return p[int(p[1 + 3 * s])]
+
+
+@njit(cache=True)
+def index(p, s, k):
+    """Entry ``k`` of slot ``s`` as an integer."""
+    return int(p[int(p[1 + 3 * s]) + k])
+
+
+@njit(cache=True)
+def csr_matvec(p, s, x):
+    """``A @ x`` for the CSR matrix ``A`` stored in slots ``s, s + 1, s + 2``."""
+    ptr = vector(p, s)
+    idx = vector(p, s + 1)
+    val = vector(p, s + 2)
+    rows = ptr.size - 1
+    out = np.zeros(rows)
+    for r in range(rows):
+        acc = 0.0
+        for j in range(int(ptr[r]), int(ptr[r + 1])):
+            acc += val[j] * x[int(idx[j])]
+        out[r] = acc
+    return out

@@ -1,0 +1,71 @@
+"""How :func:`analysis.simulate` runs a :class:`~analysis.simulation.numba_codegen.NumbaSystem`.
+
+:func:`compiled_run` integrates entirely in compiled code when the solver settings are those of
+a compiled integrator (``RK45`` or :class:`analysis.FixedStepRK4` without events or dense
+output); for any other setting (``Radau``, ``BDF``, ``LSODA``, events)
+it returns None and :func:`scipy.integrate.solve_ivp` runs on the compiled right-hand side.
+:func:`expected_evaluations` is the estimate of the run length that ``engine="auto"`` weighs
+against the compile time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from analysis.simulation.fixed_step import FixedStepRK4
+
+__all__ = ["compiled_run", "expected_evaluations"]
+
+#: solve_ivp keywords the compiled integrators implement.
+_RK45_KEYS = {"method", "rtol", "atol", "max_step", "first_step"}
+_RK4_KEYS = {"method", "step", "rtol", "atol"}             # tolerances are ignored by RK4
+
+
+def expected_evaluations(T: np.ndarray, options: Mapping, discrete: bool) -> float:
+    """Right-hand-side evaluations a run will roughly need (for ``engine="auto"``).
+
+    Examples
+    --------
+    >>> expected_evaluations(np.linspace(0, 10, 11), {"method": FixedStepRK4, "step": 0.01},
+    ...                      False)
+    4000.0
+    """
+    if discrete:
+        return float(T.size)
+    span = float(T[-1] - T[0])
+    if options.get("method") is FixedStepRK4:
+        return 4.0 * span / float(options["step"])
+    return 6.0 * max(T.size, 100)
+
+
+def compiled_run(fast, T: np.ndarray, U: np.ndarray, x0: np.ndarray, options: Mapping,
+                 t_eval, discrete: bool):
+    """``(times, states, outputs, success, message)`` from a compiled integrator, or None.
+
+    None when the settings need :func:`scipy.integrate.solve_ivp` (see the module docstring)
+    and for a discrete-time system, which :func:`analysis.simulate` checks and steps through
+    ``fast.integrate("discrete", ...)``.
+    """
+    times = T if t_eval is None else np.asarray(t_eval, dtype=float).reshape(-1)
+    if discrete:
+        return None                                      # stepped by simulate itself
+    method = options.get("method", "RK45")
+    if method is FixedStepRK4 and set(options) <= _RK4_KEYS:
+        kind = "rk4"
+    elif method == "RK45" and set(options) <= _RK45_KEYS:
+        kind = "rk45"
+    else:
+        return None
+    if t_eval is None or times.size == 0 or times[0] < T[0] or times[-1] > T[-1] \
+            or np.any(np.diff(times) < 0):
+        return None                                      # solve_ivp's own step points
+    states, outputs, status, t_stop, k = fast.integrate(kind, T, U, x0, times, options)
+    message = None
+    if status == 1:
+        message = f"solve_ivp failed: state became NaN/inf at t = {t_stop}"
+    elif status == 2:
+        message = ("solve_ivp failed: Required step size is less than spacing between "
+                   "numbers.")
+    return times[:k], states, outputs, status == 0, message
