@@ -1,4 +1,9 @@
-"""Monte Carlo throughput: 200 aircraft-mrac samples serial vs on 2 local worker processes.
+"""Monte Carlo throughput: 200 aircraft-mrac samples as one numba batch, serial, on 2 workers.
+
+First line ``runs_per_s X``: the 200 samples (random dead-zone widths, 5-s runs) in one
+``monte_carlo(..., batch=...)`` call on the numba engine (one compiled model, a parallel loop
+over the samples; compile time printed apart, best of 3 calls), and beside it the serial
+Python-engine figure on the same loop. ``--no-python`` skips the Python-engine campaigns below.
 
 Each sample is the ``aircraft-mrac`` closed loop (LDU adaptive controller with adaptive
 dead-zone inverse, ``adaptctl.scenarios.aircraft_mrac.simulation_problem``) over a short
@@ -56,7 +61,40 @@ def machine_ratio(tasks=8, n=1_000_000):
     return serial / parallel
 
 
+def build_width(params):
+    """The aircraft-mrac problem for a sampled dead-zone width (nominal model error)."""
+    return aircraft_mrac.simulation_problem(t_final=T_FINAL, deadzone=params["deadzone"])
+
+
+def width_kernel(params):
+    """The dead-zone block's kernel parameters of a sample (both surfaces)."""
+    from blocks.kernels import deadzone_kernel
+    w = params["deadzone"]
+    return {"deadzone": deadzone_kernel([1.0, 1.0], [1.0, 1.0], [w, w], [-w, -w]).params}
+
+
+def batch_figures(n, n_python):
+    """runs/s of the numba batch (best of 3) and of the serial Python engine on the same loop."""
+    from time import perf_counter
+    spec = {"deadzone": SPEC["deadzone"]}
+    start = perf_counter()
+    first = monte_carlo(build_width, spec, n_samples=n, seed=2024, batch=width_kernel,
+                        keep_response=False)
+    t_first = perf_counter() - start
+    best = min(monte_carlo(build_width, spec, n_samples=n, seed=2024, batch=width_kernel,
+                           keep_response=False).wall_time for _ in range(3))
+    python = monte_carlo(build_width, spec, n_samples=n_python, seed=2024,
+                         executor=SerialExecutor(), keep_response=False)
+    print(f"runs_per_s {n / best:.1f}   (numba batch, {n} samples, {len(first.failures)} "
+          f"failed; first call with compile {t_first:.2f} s; serial Python engine "
+          f"{python.throughput:.2f} runs/s over {n_python} samples; ratio "
+          f"{n / best / python.throughput:.0f})")
+
+
 def main(n=200):
+    batch_figures(n, max(n // 10, 4))
+    if "--no-python" in sys.argv:
+        return
     serial = monte_carlo(build, SPEC, n_samples=n, seed=2024, executor=SerialExecutor(),
                          keep_response=False)
     parallel = monte_carlo(build, SPEC, n_samples=n, seed=2024, max_workers=2,
@@ -72,4 +110,5 @@ def main(n=200):
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 200)
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    main(int(args[0]) if args else 200)

@@ -8,9 +8,14 @@ python-control defaults, t_eval = timepts):
 * a hand-fused single right-hand-side function of the same model, written out here (plus
   its outputs at the time points, vectorised, so that both produce the same response).
 
-Prints the times and ratios per loop (first a 747 + dead-zone loop of cheap blocks for
-reference); the last line is ``speedup <X>``, the smaller python-control / fast-path ratio over
-the two scenario loops. Run: ``python benchmarks/simulate.py``.
+By default the numba engine is measured (:func:`engine_case`): per scenario loop the lines
+``speedup <loop> X`` (input_output_response / ``simulate(engine="numba")`` at the scenario's
+own solver settings) and ``vs_hand <loop> X`` (engine / hand-written numba model,
+``benchmarks/hand_numba.py``), and last ``speedup X``, the minimum over the loops; compile
+times are printed apart. ``--python-path`` prints the Python engine's analysis below instead:
+the times and ratios per loop (first a 747 + dead-zone loop of cheap blocks for reference),
+the last line ``speedup <X>`` the smaller python-control / fast-path ratio.
+Run: ``PYTHONPATH=. python benchmarks/simulate.py [--python-path]``.
 
 Two further lines per loop say what bounds that ratio. The calls of each block function per
 right-hand side, python-control / fast path: python-control evaluates every output once per
@@ -365,11 +370,87 @@ def cases():
     return [aircraft_mrac_problem(), robot_add_problem()]
 
 
+def engine_case(label, problem, hand=None):
+    """``speedup <label>`` of the numba engine over input_output_response, ``vs_hand <label>``.
+
+    Contestants, interleaved, best of ``REPEATS``: ``control.input_output_response``,
+    ``analysis.simulate`` with the Python engine, with the numba engine (compiled beforehand:
+    the compile time is printed apart) and the hand-written numba model (``hand``, a callable
+    returning states and outputs, compiled beforehand as well). Returns the speedup.
+    """
+    import warnings
+
+    sys, T, U, X0 = problem["sys"], problem["timepts"], problem["inputs"], problem["X0"]
+    opts = dict(problem.get("solve_ivp_kwargs") or {})
+    U = np.atleast_2d(np.asarray(U, dtype=float))
+    start = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fast = compile_system(sys, engine="numba")
+    simulate(fast, T, U, X0, solve_ivp_kwargs=opts)        # compiles the integrator
+    t_compile = time.perf_counter() - start
+    contestants = {
+        "input_output_response": lambda: control.input_output_response(
+            sys, T, U, X0, solve_ivp_kwargs=opts, return_states=True),
+        "simulate, python engine": lambda: simulate(sys, T, U, X0, solve_ivp_kwargs=opts,
+                                                     engine="python", return_states=True),
+        "simulate, numba engine": lambda: simulate(fast, T, U, X0, solve_ivp_kwargs=opts,
+                                                    return_states=True),
+    }
+    t_hand_compile = None
+    if hand is not None:
+        start = time.perf_counter()
+        hand()
+        t_hand_compile = time.perf_counter() - start
+        contestants["hand-written numba"] = hand
+    best = dict.fromkeys(contestants, np.inf)
+    results = {}
+    for _ in range(REPEATS):                              # interleaved repeats
+        for name, fn in contestants.items():
+            start = time.perf_counter()
+            results[name] = fn()
+            best[name] = min(best[name], time.perf_counter() - start)
+    ref = results["input_output_response"]
+    print(f"{label}: {sys.nstates} states, {T.size} time points, solver {opts or 'RK45'}")
+    if caught:
+        print(f"  (numba engine fell back: {caught[0].message})")
+    print(f"  numba engine compile (first call, or cache load) {t_compile:.2f} s"
+          + (f"; hand-written model {t_hand_compile:.2f} s" if t_hand_compile else ""))
+    scale = max(np.max(np.abs(ref.states)), 1e-300)
+    for name, t in best.items():
+        res = results[name]
+        states = res[0] if isinstance(res, tuple) else res.states
+        diff = np.max(np.abs(states - ref.states)) / scale
+        print(f"  {name:26s} {t:9.4f} s   ratio {best['input_output_response'] / t:7.1f}   "
+              f"state difference {diff:.1e}")
+    speedup = best["input_output_response"] / best["simulate, numba engine"]
+    print(f"speedup {label} {speedup:.1f}")
+    if hand is not None:
+        print(f"vs_hand {label} {best['simulate, numba engine'] / best['hand-written numba']:.2f}")
+    else:
+        print(f"vs_hand {label} n/a (no hand-written numba model)")
+    return speedup
+
+
 def main():
-    print("reference loop with cheap blocks (not part of the speedup figure):")
-    run_case(*aircraft_case())
-    print()
-    ratios = [run_case(*case) for case in cases()]
+    import sys as _sys
+
+    if "--python-path" in _sys.argv:                    # the Python engine's own analysis
+        print("reference loop with cheap blocks (not part of the speedup figure):")
+        run_case(*aircraft_case())
+        print()
+        ratios = [run_case(*case) for case in cases()]
+        print(f"speedup {min(ratios):.1f}")
+        return
+    from hand_numba import aircraft_mrac_hand
+
+    from adaptctl.scenarios import aircraft_mrac, robot_add
+
+    air = aircraft_mrac.simulation_problem(t_final=10.0)
+    robot = robot_add.simulation_problem(t_final=3.0)
+    ratios = [engine_case("aircraft-mrac", air,
+                          aircraft_mrac_hand(air, air["solve_ivp_kwargs"]["step"])),
+              engine_case("robot-add", robot)]
     print(f"speedup {min(ratios):.1f}")
 
 

@@ -85,10 +85,11 @@ def output_tracking_kernel(law) -> Kernel:
 
 @njit(cache=True)
 def _gather(src, p, s):
+    o = int(p[1 + 3 * s])
     n = int(p[2 + 3 * s]) * int(p[3 + 3 * s])
     out = np.empty(n)
     for j in range(n):
-        out[j] = src[index(p, s, j)]
+        out[j] = src[int(p[o + j])]
     return out
 
 

@@ -25,9 +25,10 @@ __all__ = ["ENGINES", "EngineError", "compile_system", "compile_with", "pays_to_
 #: Engines of :func:`analysis.compile_system` ("compiled" is an alias of "python").
 ENGINES = ("python", "compiled", "numba", "auto")
 
-#: Estimated seconds to compile a fused model that numba's cache does not hold, and to load
-#: one that it holds (measured on the reference loops: 2-8 s and 0.1-0.5 s).
-COMPILE_SECONDS, LOAD_SECONDS = 6.0, 0.5
+#: Estimated seconds to compile a fused model with its integrator that numba's cache does not
+#: hold, and to load one that it holds (measured on the reference loops on 2 busy cores:
+#: 20-100 s and 0.5-1.5 s).
+COMPILE_SECONDS, LOAD_SECONDS = 30.0, 1.5
 
 
 class EngineError(AdaptctlError):

@@ -306,7 +306,8 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
                 metric: Callable | None = None, keep_response: bool = True,
                 divergence_bound: float | None = None,
                 solve_ivp_kwargs: Mapping | None = None,
-                simulator: Callable = simulate) -> MonteCarloResult:
+                simulator: Callable = simulate,
+                batch: Callable | None = None) -> MonteCarloResult:
     """Simulate a closed loop over sampled parameters, on local processes or any executor.
 
     Parameters
@@ -351,6 +352,11 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
     simulator : callable, optional
         ``simulator(sys, timepts, inputs, X0, params=, solve_ivp_kwargs=, ignore_errors=True)``;
         default :func:`analysis.simulate` (:func:`control.input_output_response` also fits).
+    batch : callable, optional
+        ``batch(params) -> {block name: kernel parameter vector}``: run every sample on the one
+        numba-compiled model of ``build(first sample)`` in one parallel call
+        (:func:`analysis.simulation.batch.simulate_batch`), the samples differing only in
+        those blocks' parameters; ``executor``, ``chunksize`` and ``simulator`` are not used.
 
     Returns
     -------
@@ -407,6 +413,12 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
     children = [child(i + 1) for i in range(len(draws))]
     defaults = {"timepts": timepts, "inputs": inputs, "X0": X0,
                 "solve_ivp_kwargs": dict(solve_ivp_kwargs or {})}
+    if batch is not None:                      # one compiled model, all samples in one call
+        from analysis.simulation.batch import batch_campaign
+        rows = batch_campaign(_problem(build(draws[0]), defaults), draws, batch, metric,
+                              keep_response, divergence_bound)
+        return MonteCarloResult([SampleResult(i, draws[i], *row) for i, row in enumerate(rows)],
+                                root.entropy, time.perf_counter() - start)
     own = executor is None
     if own:
         try:

@@ -237,3 +237,61 @@ def run_discrete(T, UT, x0, times, P):
 
 #: Globals of the generated modules besides the kernels.
 TABLEAU = dict(DP_A=DP_A, DP_B=DP_B, DP_C=DP_C, DP_E=DP_E, DP_P=DP_P)
+
+
+def batch_source(n_params: int) -> str:
+    """Source of the batch runners over ``n_params`` stacked parameter arrays ``PP0, ...``.
+
+    ``run_*_batch`` run the single-sample integrator for every row ``i`` (sample ``i``'s
+    parameter vectors are the rows ``PP0[i], PP1[i], ...``) in a ``numba.prange`` loop: the
+    same compiled arithmetic per sample as one by one, the samples spread over the cores.
+    """
+    pp = ", ".join(f"PP{j}" for j in range(n_params))
+    row = "(" + ", ".join(f"PP{j}[i]" for j in range(n_params)) + ",)"
+    return f'''
+@njit(parallel=True, cache=True)
+def run_rk4_batch(T, UT, X0, h_abs, t_eval, {pp}):
+    N = X0.shape[0]
+    XS = np.full((N, X0.shape[1], t_eval.size), np.nan)
+    YS = np.full((N, NOUT, t_eval.size), np.nan)
+    ST = np.zeros(N, dtype=np.int64)
+    KS = np.zeros(N, dtype=np.int64)
+    for i in prange(N):
+        P = {row}
+        X, st, ts, k = run_rk4(T, UT[i], X0[i], h_abs, t_eval, P)
+        XS[i, :, :k] = X[:, :k]
+        YS[i, :, :k] = run_outputs(T, UT[i], t_eval[:k], np.ascontiguousarray(X[:, :k]), P)
+        ST[i] = st
+        KS[i] = k
+    return XS, YS, ST, KS
+
+
+@njit(parallel=True, cache=True)
+def run_rk45_batch(T, UT, X0, t_eval, rtol, atol, max_step, first_step, {pp}):
+    N = X0.shape[0]
+    XS = np.full((N, X0.shape[1], t_eval.size), np.nan)
+    YS = np.full((N, NOUT, t_eval.size), np.nan)
+    ST = np.zeros(N, dtype=np.int64)
+    KS = np.zeros(N, dtype=np.int64)
+    for i in prange(N):
+        P = {row}
+        X, st, ts, k = run_rk45(T, UT[i], X0[i], t_eval, rtol, atol, max_step, first_step, P)
+        XS[i, :, :k] = X[:, :k]
+        YS[i, :, :k] = run_outputs(T, UT[i], t_eval[:k], np.ascontiguousarray(X[:, :k]), P)
+        ST[i] = st
+        KS[i] = k
+    return XS, YS, ST, KS
+
+
+@njit(parallel=True, cache=True)
+def run_discrete_batch(T, UT, X0, times, {pp}):
+    N = X0.shape[0]
+    XS = np.empty((N, X0.shape[1], times.size))
+    YS = np.empty((N, NOUT, times.size))
+    for i in prange(N):
+        P = {row}
+        X, Y = run_discrete(T, UT[i], X0[i], times, P)
+        XS[i] = X
+        YS[i] = Y
+    return XS, YS
+'''

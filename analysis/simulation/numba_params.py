@@ -45,14 +45,12 @@ def index(p, s, k):
 @njit(cache=True)
 def csr_matvec(p, s, x):
     """``A @ x`` for the CSR matrix ``A`` stored in slots ``s, s + 1, s + 2``."""
-    ptr = vector(p, s)
-    idx = vector(p, s + 1)
-    val = vector(p, s + 2)
-    rows = ptr.size - 1
-    out = np.zeros(rows)
+    op, oi, ov = int(p[1 + 3 * s]), int(p[4 + 3 * s]), int(p[7 + 3 * s])
+    rows = int(p[2 + 3 * s]) * int(p[3 + 3 * s]) - 1
+    out = np.empty(rows)
     for r in range(rows):
         acc = 0.0
-        for j in range(int(ptr[r]), int(ptr[r + 1])):
-            acc += val[j] * x[int(idx[j])]
+        for j in range(int(p[op + r]), int(p[op + r + 1])):
+            acc += p[ov + j] * x[int(p[oi + j])]
         out[r] = acc
     return out

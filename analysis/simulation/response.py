@@ -11,6 +11,7 @@ diverged response (:func:`check_response`).
 from __future__ import annotations
 
 import bisect
+import os
 from collections.abc import Callable, Mapping
 
 import control
@@ -143,7 +144,7 @@ def check_response(resp: control.TimeResponseData, name: str | None = None,
 
 
 def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *,
-             step: float | None = None, engine: str = "compiled",
+             step: float | None = None, engine: str | None = None,
              solve_ivp_kwargs: Mapping | None = None, ignore_errors: bool = False,
              return_states: bool = False, squeeze: bool | None = None,
              **kwargs) -> control.TimeResponseData:
@@ -173,7 +174,8 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     step : float, optional
         Continuous time only: integrate with :class:`FixedStepRK4` of this step (for loops
         with discontinuous adaptive inverses) instead of ``method``; tolerances are ignored.
-    engine : {"compiled", "python", "numba", "auto", "python-control"}, default "compiled"
+    engine : {"compiled", "python", "numba", "auto", "python-control"}, optional
+        Default ``$ADAPTCTL_ENGINE`` if set, else ``"compiled"``.
         ``"compiled"`` (alias ``"python"``): the Python fast path of :func:`compile_system`;
         ``"numba"``: the fused compiled right-hand side, integrated by compiled RK4, RK45 or
         discrete steps (other solvers run :func:`scipy.integrate.solve_ivp` on it), falling
@@ -229,6 +231,8 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     T = np.asarray(timepts, dtype=float).reshape(-1)
     if T.size < 2 or not np.all(np.isfinite(T)) or np.any(np.diff(T) <= 0):
         raise ValueError(f"timepts must be at least two increasing finite values, got {T}")
+    if engine is None:
+        engine = os.environ.get("ADAPTCTL_ENGINE", "compiled")
     if engine not in _ENGINES:
         raise ValueError(f"engine must be one of {_ENGINES}, got {engine!r}")
     if isinstance(sys, control.TransferFunction):

@@ -1,0 +1,53 @@
+"""Numba kernels of the output-tracking controllers against the laws' Python functions.
+
+Slow: compiling the controller kernels takes tens of seconds (once per machine with numba's
+cache). Every variant of the law is covered: LDU and SDU estimators, with and without an
+adaptive inverse, continuous and (LDU) discrete time, states near and beyond the projection box.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from analysis import interactor
+from analysis.simulation.kernels import kernel_of
+from mrac import ldu_adaptive_controller, sdu_adaptive_controller
+from plants import aircraft_lateral
+
+pytestmark = pytest.mark.slow
+
+
+def controllers():
+    out = {}
+    for dt in (None, 0.05):
+        P = aircraft_lateral(outputs=("psi", "phi"), dt=dt)
+        xi = interactor(P, a=-float(np.exp(-0.5 * dt))) if dt else interactor(P, a=0.5)
+        for inverse in (True, False):
+            box = ([0.5, 0.0, 0.5, -0.3], [2.0, 0.3, 2.0, 0.0]) if inverse else None
+            out[("ldu", dt, inverse)] = ldu_adaptive_controller(
+                xi, P.nstates, [-1.0, 1.0], inverse=inverse, theta_n_bounds=box,
+                **(dict(d0=(0.04, 0.05)) if dt else {}))
+            if not dt:                            # the SDU design is continuous-time only
+                out[("sdu", dt, inverse)] = sdu_adaptive_controller(
+                    xi, P.nstates, [-1.0, 1.0], inverse=inverse, theta_n_bounds=box)
+    return out
+
+
+CONTROLLERS = controllers()
+KEYS = sorted(CONTROLLERS, key=str)
+
+
+@settings(max_examples=15, deadline=None)
+@given(key=st.sampled_from(KEYS), seed=st.integers(0, 2**32 - 1),
+       scale=st.sampled_from([1e-3, 0.1, 1.0]))
+def test_kernel_equals_python_law(key, seed, scale):
+    ctrl = CONTROLLERS[key]
+    kernel = kernel_of(ctrl)
+    rng = np.random.default_rng(seed)
+    x = ctrl.x0 + scale * rng.normal(size=ctrl.nstates)
+    u = scale * rng.normal(size=ctrl.ninputs)
+    for got, want in ((kernel.update(0.0, x, u, kernel.params), ctrl.updfcn(0.0, x, u, {})),
+                      (kernel.output(0.0, x, u, kernel.params), ctrl.outfcn(0.0, x, u, {}))):
+        np.testing.assert_allclose(got, want, rtol=1e-12,
+                                   atol=1e-13 * max(1.0, float(np.max(np.abs(want)))))
