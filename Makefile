@@ -20,7 +20,7 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	touch $@ $(DEMO_STAMP)
 
 demo: $(DEMO_STAMP)
-	@$(BIN)/adaptctl report report; status=$$?; \
+	@ADAPTCTL_ENGINE=$${ADAPTCTL_ENGINE:-auto} $(BIN)/adaptctl report report; status=$$?; \
 	echo "Report written to $(CURDIR)/report/index.html"; exit $$status
 
 test: $(STAMP)
