@@ -19,11 +19,14 @@ from __future__ import annotations
 __all__ = [
     "AdaptctlError",
     "AlgebraicLoopError",
+    "BatchError",
     "CertificateError",
     "DAEAssumptionError",
     "DesignAssumptionError",
+    "EngineError",
     "IndexUndefinedError",
     "InfiniteCharacteristicNumber",
+    "KernelError",
     "NonAffineError",
     "NonMinimumPhaseError",
     "NotStandardizableError",
@@ -117,6 +120,18 @@ class DesignAssumptionError(AdaptctlError):
 class StateTrackingAssumptionError(DesignAssumptionError):
     """A true plant violates a structural assumption of a state-tracking design (matching
     condition, ``L_0``, signs of ``d*_i``)."""
+
+
+class BatchError(AdaptctlError):
+    """A batch that cannot run on one compiled model (unknown block, wrong parameter size)."""
+
+
+class EngineError(AdaptctlError):
+    """Unknown engine name."""
+
+
+class KernelError(AdaptctlError):
+    """A block's kernel is malformed (wrong parameter vector, missing function)."""
 
 
 class SimulationDivergedError(RuntimeError):

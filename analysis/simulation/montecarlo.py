@@ -417,7 +417,8 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
                 divergence_bound: float | None = None,
                 solve_ivp_kwargs: Mapping | None = None,
                 simulator: Callable = simulate,
-                timeout: float | None = None) -> MonteCarloResult:
+                timeout: float | None = None,
+                batch: Callable | None = None) -> MonteCarloResult:
     """Simulate a closed loop over sampled parameters, on local processes or any executor.
 
     Parameters
@@ -472,6 +473,11 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
         :func:`analysis.simulate` does), and by the campaign, which waits at most
         ``timeout * chunksize + 10`` s for a chunk: on its own processes it then ends the
         hung worker; on another executor it cancels the task.
+    batch : callable, optional
+        ``batch(params) -> {block name: kernel parameter vector}``: run every sample on the one
+        numba-compiled model of ``build(first sample)`` in one parallel call
+        (:func:`analysis.simulation.batch.simulate_batch`), the samples differing only in
+        those blocks' parameters; ``executor``, ``chunksize`` and ``simulator`` are not used.
 
     Returns
     -------
@@ -537,6 +543,13 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
     children = [child(i + 1) for i in range(len(draws))]
     defaults = {"timepts": timepts, "inputs": inputs, "X0": X0,
                 "solve_ivp_kwargs": dict(solve_ivp_kwargs or {})}
+    if batch is not None:                      # one compiled model, all samples in one call
+        from analysis.simulation.batch import batch_campaign
+        rows = batch_campaign(_problem(build(draws[0]), defaults), draws, batch, metric,
+                              keep_response, divergence_bound)
+        return MonteCarloResult([SampleResult(i, draws[i], *row) for i, row in enumerate(rows)],
+                                root.entropy if not root.spawn_key else root,
+                                time.perf_counter() - start)
     own = executor is None
     if own:
         try:
@@ -596,11 +609,11 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
             except (Exception, SystemExit) as exc:            # the worker itself failed
                 results[k] = lost(chunk, "worker failed: " + _failure_text(exc))
         for lo in range(0, len(suspects), workers):
-            batch = suspects[lo:lo + workers]
-            alone = {k: _local_pool(1) for k in batch}
+            group = suspects[lo:lo + workers]
+            alone = {k: _local_pool(1) for k in group}
             try:
-                pending = {k: submit(alone[k], chunks[k]) for k in batch}
-                for k in batch:
+                pending = {k: submit(alone[k], chunks[k]) for k in group}
+                for k in group:
                     try:
                         results[k] = pending[k].result(timeout=patience(chunks[k]))
                     except FutureTimeout:

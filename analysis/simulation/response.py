@@ -11,6 +11,7 @@ diverged response (:func:`check_response`).
 from __future__ import annotations
 
 import bisect
+import os
 import time as _time
 from collections.abc import Callable, Mapping
 
@@ -21,13 +22,15 @@ import scipy.integrate
 from analysis.errors import SimulationDivergedError
 from analysis.signals import is_discrete
 from analysis.simulation.budget import DEFAULT_MAX_STEPS, Verdict, budgeted_solver, check_budget
-from analysis.simulation.compiled import CompiledSystem, compile_system
-from analysis.simulation.fixed_step import rk4_options
+from analysis.simulation.compiled import CompiledSystem
+from analysis.simulation.engine import compile_system
+from analysis.simulation.fixed_step import FixedStepRK4, rk4_options
+from analysis.simulation.numba_response import compiled_run, expected_evaluations
 from analysis.simulation.systems import initial_state
 
 __all__ = ["check_response", "simulate"]
 
-_ENGINES = ("compiled", "python-control")
+_ENGINES = ("compiled", "python", "numba", "auto", "python-control")
 
 
 def _input_array(inputs, T: np.ndarray, ninputs: int) -> np.ndarray:
@@ -178,7 +181,7 @@ def check_response(resp: control.TimeResponseData, name: str | None = None,
 
 
 def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *,
-             step: float | None = None, engine: str = "compiled",
+             step: float | None = None, engine: str | None = None,
              solve_ivp_kwargs: Mapping | None = None, ignore_errors: bool = False,
              return_states: bool = False, squeeze: bool | None = None,
              max_steps: int | None = DEFAULT_MAX_STEPS, timeout: float | None = None,
@@ -210,9 +213,15 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     step : float, optional
         Continuous time only: integrate with :class:`FixedStepRK4` of this step (for loops
         with discontinuous adaptive inverses) instead of ``method``; tolerances are ignored.
-    engine : {"compiled", "python-control"}, default "compiled"
-        ``"python-control"`` runs :func:`control.input_output_response` with the same
-        arguments (for comparison); a :class:`CompiledSystem` needs ``"compiled"``.
+    engine : {"compiled", "python", "numba", "auto", "python-control"}, optional
+        Default ``$ADAPTCTL_ENGINE`` if set, else ``"compiled"``.
+        ``"compiled"`` (alias ``"python"``): the Python fast path of :func:`compile_system`;
+        ``"numba"``: the fused compiled right-hand side, integrated by compiled RK4, RK45 or
+        discrete steps (other solvers run :func:`scipy.integrate.solve_ivp` on it), falling
+        back to Python with a warning if a block has no kernel; ``"auto"``: numba when every
+        block has a kernel and the run repays the compilation; ``"python-control"`` runs
+        :func:`control.input_output_response` with the same arguments (for comparison). A
+        :class:`CompiledSystem` is used as it is, whatever its engine.
     solve_ivp_kwargs : dict, optional
         Keywords for :func:`scipy.integrate.solve_ivp` (as in python-control).
     ignore_errors : bool, optional
@@ -278,6 +287,8 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     T = np.asarray(timepts, dtype=float).reshape(-1)
     if T.size < 2 or not np.all(np.isfinite(T)) or np.any(np.diff(T) <= 0):
         raise ValueError(f"timepts must be at least two increasing finite values, got {T}")
+    if engine is None:
+        engine = os.environ.get("ADAPTCTL_ENGINE", "compiled")
     if engine not in _ENGINES:
         raise ValueError(f"engine must be one of {_ENGINES}, got {engine!r}")
     check_budget(max_steps, timeout, divergence_bound)
@@ -306,6 +317,7 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     terminal = options.get("events") is not None
     X0 = initial_state(model) if X0 is None else X0
     budget = {"max_steps": max_steps, "timeout": timeout, "bound": divergence_bound}
+    plain_options = dict(options)             # before the budget wraps the solver
     if is_discrete(model):
         verdict = Verdict()
     else:
@@ -325,7 +337,8 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
                 evaluation_times=t_eval)
         else:
             resp = _compiled_response(sys, T, inputs, X0, params, options, t_eval,
-                                      return_states, squeeze, budget, verdict)
+                                      return_states, squeeze, budget, verdict, engine,
+                                      plain_options)
     if not ignore_errors:
         if verdict.reason is not None:
             what = {"bound": "diverged", "non-finite": "diverged",
@@ -340,7 +353,8 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
 
 def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, options: dict,
                        t_eval, return_states: bool, squeeze: bool | None,
-                       budget: dict, verdict: Verdict) -> control.TimeResponseData:
+                       budget: dict, verdict: Verdict, engine: str = "compiled",
+                       plain_options: Mapping | None = None) -> control.TimeResponseData:
     """The response of the compiled engine, solver failures reported through ``success``."""
     if isinstance(sys, CompiledSystem):
         if params is not None:
@@ -349,14 +363,24 @@ def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, o
                 f"params={params!r} as well")
         fast = sys
     else:
-        fast = compile_system(sys, params)
+        fast = compile_system(sys, params, engine, expected_evaluations(
+            T, plain_options or options, not control.isctime(sys)))
     model = fast.sys
     U = _input_array(inputs, T, fast.ninputs)
     x0 = _initial_state(X0, fast.nstates)
     ufun = _interpolator(T, U)
 
     success, message = True, None
-    if fast.nstates == 0:
+    # The numba engine's compiled integrators stop on NaN/inf and on step-size underflow;
+    # a wall-clock budget or a divergence bound needs the budgeted solve_ivp path instead.
+    in_compiled = (hasattr(fast, "integrate") and budget["timeout"] is None
+                   and budget["bound"] is None)
+    run = None if fast.nstates == 0 or not in_compiled else compiled_run(
+        fast, T, U, x0, _within_steps(plain_options or options, T, budget["max_steps"]),
+        t_eval, not control.isctime(model))
+    if run is not None:                       # the numba engine's compiled integrators
+        times, states, outputs, success, message = run
+    elif fast.nstates == 0:
         times = T if t_eval is None else np.asarray(t_eval, dtype=float)
         states = np.zeros((0, times.size))
     elif control.isctime(model):
@@ -386,7 +410,18 @@ def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, o
         states = np.empty((fast.nstates, times.size))
         outputs = np.empty((fast.noutputs, times.size))
         x = x0
-        for k, t in enumerate(times):
+        if in_compiled:                        # the numba engine steps in compiled code
+            states, outputs = fast.integrate("discrete", T, U, x0, times, {})
+            bad = ~np.all(np.isfinite(states), axis=0)
+            if bad.any():
+                k = int(np.argmax(bad))
+                stop = _discrete_verdict(states[:, k], float(times[k]), k, None, None, None,
+                                         labels)
+                verdict.reason, verdict.time, verdict.signal, verdict.message = stop
+                verdict.steps = k
+                success, message = False, stop[3]
+                times, states, outputs = times[:k], states[:, :k], outputs[:, :k]
+        for k, t in enumerate(() if in_compiled else times):
             states[:, k] = x
             stop = _discrete_verdict(x, float(t), k, deadline, timeout, bound, labels)
             if stop is not None:
@@ -402,7 +437,7 @@ def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, o
         u_out = U.copy()                       # the interpolation is exact on the grid
     else:
         u_out = np.array([ufun(t) for t in times]).T.reshape(fast.ninputs, times.size)
-    if fast.nstates == 0 or control.isctime(model):
+    if run is None and (fast.nstates == 0 or control.isctime(model)):
         outputs = fast.outputs(times, states, u_out)
     return control.TimeResponseData(
         times, outputs, states, u_out, params=params, issiso=model.issiso(),
@@ -410,6 +445,15 @@ def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, o
         state_labels=model.state_labels, sysname=model.name,
         title="Input/output response for " + str(model.name), return_x=return_states,
         squeeze=squeeze, success=success, message=message)
+
+
+def _within_steps(options: Mapping, T: np.ndarray, max_steps: int | None) -> Mapping:
+    """``options`` for a compiled fixed-step run, or ``{"method": None}`` (not compiled) when
+    its step count would exceed ``max_steps`` (the budgeted solve_ivp then reports it)."""
+    if max_steps is None or options.get("method") is not FixedStepRK4:
+        return options
+    steps = float(T[-1] - T[0]) / float(options["step"])
+    return options if steps <= max_steps else {"method": None}
 
 
 def _discrete_verdict(x: np.ndarray, t: float, k: int, deadline: float | None,
