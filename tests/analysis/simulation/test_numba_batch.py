@@ -34,7 +34,9 @@ def fast():
     return compile_system(loop(0.1), engine="numba")
 
 
-@pytest.mark.parametrize("opts", [rk4_options(0.01), {"rtol": 1e-8, "atol": 1e-10}])
+@pytest.mark.parametrize("opts", [rk4_options(0.01),
+                                  pytest.param({"rtol": 1e-8, "atol": 1e-10},
+                                               marks=pytest.mark.slow)])
 def test_batch_equals_one_by_one(fast, opts):
     batch = simulate_batch(fast, T, R, [0.2], [dz_params(w) for w in WIDTHS],
                            solve_ivp_kwargs=opts)
