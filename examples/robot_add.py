@@ -5,9 +5,12 @@ controller (4-36) with attenuation ``gamma`` and the plain adaptive backstepping
 (4-38)) are separate python-control systems; ``control.interconnect`` wires them by signal name
 (``q1, q2, dq1, dq2`` to the controller, ``tau1, tau2`` back to the robot).  Both loops start at
 rest at the set point with the exact parameter estimate (zero storage, as the L2-gain definition
-requires) and receive the same joint disturbance torque; the empirical L2 gain from the
-disturbance to the joint error ``z_1 = q_a - q_d`` must stay below ``gamma`` for ADD
-(Abareghi (2015), eq. (4-37)).  ``analysis.simulate`` integrates each interconnection.
+requires) and receive the same disturbance torque on the actuated joints (the thesis's
+``d = [d1, d2, 0, 0]``: robot and controllers built with ``disturbance="active"``, for which the
+ADD term is ``z_2 / (4 gamma^2)``); the empirical L2 gain from the disturbance to the joint error
+``z_1 = q_a - q_d`` must stay below ``gamma`` for ADD (Abareghi (2015), eq. (4-37)).  One signal
+only bounds the gain from below: ``adaptctl run robot-add`` reports the worst case over a family
+of disturbances and the H-infinity norm of the linearisation.  ``analysis.simulate`` integrates each interconnection.
 
 Run:  python examples/robot_add.py
 Set ADAPTCTL_EXAMPLE_SHORT=1 for a short simulation horizon; the figure goes to a temporary
@@ -30,9 +33,9 @@ GAMMA = 0.1
 short = bool(os.environ.get("ADAPTCTL_EXAMPLE_SHORT"))
 t_final, t_on, t_off = (1.5, 0.25, 1.25) if short else (8.0, 1.0, 5.0)
 t = np.linspace(0.0, t_final, int(t_final / 0.01) + 1)
-# disturbance torque on the four joints (N m), switched on for t_on <= t <= t_off
+# disturbance torque on the two actuated joints (N m), switched on for t_on <= t <= t_off
 window = (t >= t_on) & (t <= t_off)
-d = np.array([[1.0], [0.8], [0.3], [0.3]]) * np.sin(2 * np.pi * (t - t_on)) * window
+d = np.array([[1.0], [0.8]]) * np.sin(2 * np.pi * (t - t_on)) * window
 
 model, theta, qd = FiveBarModel(), FiveBarParameters().theta, QD_THESIS[:2]
 controllers = {
@@ -42,7 +45,7 @@ controllers = {
 results = {}
 for label, controller in controllers.items():
     loop = control.interconnect(
-        [five_bar_robot(), controller], inplist=["d1", "d2", "d3", "d4"],
+        [five_bar_robot(disturbance="active"), controller], inplist=["d1", "d2"],
         outlist=["q1", "q2", "tau1", "tau2"], ignore_outputs=["q3", "q4", "dq3", "dq4"],
         name="robot_loop",
     )

@@ -4,7 +4,8 @@
   lower-triangular systems with unknown parameters (eq. (3-15) and its recursion):
   :class:`LowerTriangularSystem`, :func:`design_add_backstepping`, :class:`BacksteppingDesign`.
 * :mod:`~mrac.disturbance_decoupling.robot` — the robot controllers (4-36) (ADD) and (4-38)
-  (plain adaptive backstepping), the fused closed loop, the storage function (4-32) and the
+  (plain adaptive backstepping) for a chosen disturbance input matrix
+  (:func:`disturbance_matrix`), the fused closed loop, the storage function (4-32) and the
   dissipation identity (4-37).
 """
 
@@ -15,10 +16,12 @@ from mrac.disturbance_decoupling.backstepping import (
 )
 from mrac.disturbance_decoupling.robot import (
     THESIS_ROBOT_GAINS,
+    GammaRangeError,
     ModelTerms,
     RobotGains,
     RobotLawValues,
     SingleLinkModel,
+    disturbance_matrix,
     robot_add_controller,
     robot_backstepping_law,
     robot_closed_loop,
@@ -32,10 +35,12 @@ __all__ = [
     "LowerTriangularSystem",
     "design_add_backstepping",
     "THESIS_ROBOT_GAINS",
+    "GammaRangeError",
     "ModelTerms",
     "RobotGains",
     "RobotLawValues",
     "SingleLinkModel",
+    "disturbance_matrix",
     "robot_add_controller",
     "robot_backstepping_law",
     "robot_closed_loop",

@@ -4,10 +4,12 @@ Controllers (4-36) (adaptive almost disturbance decoupling, ADD) and (4-38) (pla
 backstepping) for a robot whose closed-chain dynamics, reduced to the active coordinates
 ``q_a`` (for the five-bar robot see :mod:`plants.five_bar`), read
 
-    M_r(q) q_a'' + C_r(q, q_a') q_a' + G_r(q) = tau_a + W(q)^T d,                (4-27)-(4-28)
+    M_r(q) q_a'' + C_r(q, q_a') q_a' + G_r(q) = tau_a + W(q)^T B d,              (4-27)-(4-28)
 
-with ``W = dq/dq_a``, ``M_r = M_r^T > 0``, ``M_r' - 2 C_r`` skew-symmetric and the left side linear
-in the unknown parameters: ``M_r a + C_r b + G_r = Y(q, q_a', a, b) Theta``.  The kinematics
+with ``W = dq/dq_a``, ``B`` the disturbance input matrix (``n_joints x m``: the joint torques
+``B d`` of the disturbance ``d`` with ``m`` channels), ``M_r = M_r^T > 0``, ``M_r' - 2 C_r``
+skew-symmetric and the left side linear in the unknown parameters:
+``M_r a + C_r b + G_r = Y(q, q_a', a, b) Theta``.  The kinematics
 (``W`` and the passive angles) are known; ``Theta`` is not.
 
 Derivation
@@ -19,32 +21,44 @@ Set point ``q_d`` (constant).  Step 1 (eqs. (4-29)-(4-31)): ``z_1 = q_a - q_d``,
 Step 2 (eqs. (4-32)-(4-35)): ``V = V_1 + z_2^T M_r z_2 / 2 + Theta~^T Gamma^-1 Theta~ / 2`` with
 ``Theta~ = Theta - Theta^``.  Since ``alpha' = -c_1 q_a'`` and ``q_a' = z_2 + alpha``,
 
-    M_r z_2' = tau_a + W^T d - C_r z_2 - (M_r alpha' + C_r alpha + G_r)
-             = tau_a + W^T d - C_r z_2 - Y_alpha Theta,     Y_alpha = Y(q, q_a', alpha', alpha),
+    M_r z_2' = tau_a + W^T B d - C_r z_2 - (M_r alpha' + C_r alpha + G_r)
+             = tau_a + W^T B d - C_r z_2 - Y_alpha Theta,     Y_alpha = Y(q, q_a', alpha', alpha),
 
 and the skew-symmetry of ``M_r' - 2 C_r`` removes ``z_2^T (M_r'/2 - C_r) z_2``:
 
-    V' = -z_1^T c_1 z_1 + z_2^T (z_1 + tau_a - Y_alpha Theta + W^T d) - Theta~^T Gamma^-1 Theta^'.
+    V' = -z_1^T c_1 z_1 + z_2^T (z_1 + tau_a - Y_alpha Theta + W^T B d) - Theta~^T Gamma^-1 Theta^'.
 
 Young's inequality (eq. (3-5)) bounds the disturbance term,
-``z_2^T W^T d <= gamma^2 |d|^2 + |W z_2|^2 / (4 gamma^2)``, and the control and the update law
-(4-36)
+``z_2^T W^T B d <= gamma^2 |d|^2 + |B^T W z_2|^2 / (4 gamma^2)``, and the control and the update
+law (4-36)
 
-    tau_a = Y_alpha Theta^ - z_1 - c_2 z_2 - W^T W z_2 / (4 gamma^2),
+    tau_a = Y_alpha Theta^ - z_1 - c_2 z_2 - W^T B B^T W z_2 / (4 gamma^2),
     Theta^' = -Gamma Y_alpha^T z_2
 
 (the sign of the update follows from ``Theta~ = Theta - Theta^``: it cancels
 ``-z_2^T Y_alpha Theta~``) give the exact identity
 
-    V' = -z_1^T c_1 z_1 - z_2^T c_2 z_2 + gamma^2 |d|^2 - |gamma d - W z_2 / (2 gamma)|^2.   (4-37)
+    V' = -z_1^T c_1 z_1 - z_2^T c_2 z_2 + gamma^2 |d|^2 - |gamma d - B^T W z_2 / (2 gamma)|^2
+                                                                                       (4-37)
 
 Hence ``V' + |z_1|^2 - gamma^2 |d|^2 <= 0`` whenever ``c_1 >= I``, and integrating from a state
 with ``V = 0`` (set point reached, ``Theta^ = Theta``) gives ``int |z_1|^2 <= gamma^2 int |d|^2``:
 the L2 gain from ``d`` to ``z_1`` is at most ``gamma`` (for ``c_1 >= c I``, ``0 < c < 1``, the bound
 is ``gamma / sqrt(c)``).  With ``d = 0``, ``V' <= -z_1^T c_1 z_1 - z_2^T c_2 z_2`` and Barbalat's
 lemma gives ``z_1, z_2 -> 0``.  The plain controller (4-38) drops the term
-``W^T W z_2 / (4 gamma^2)``: ``V' = -z_1^T c_1 z_1 - z_2^T c_2 z_2 + z_2^T W^T d`` has no
-disturbance-attenuation guarantee.
+``W^T B B^T W z_2 / (4 gamma^2)``: ``V' = -z_1^T c_1 z_1 - z_2^T c_2 z_2 + z_2^T W^T B d`` has
+no disturbance-attenuation guarantee.
+
+Disturbance channels
+--------------------
+The thesis writes the disturbance in the same pattern as the input, ``tau = [tau_1, tau_2, 0,
+0]^T``, and shows two disturbance signals: it acts on the *actuated* joints, ``d = [d_1, d_2, 0,
+0]^T``, i.e. ``B = [I; 0]`` (``disturbance="active"``, the default here).  Since
+``W = [I; W_p]``, ``W^T B = I`` and the ADD term is ``z_2 / (4 gamma^2)``.  A disturbance torque
+on every joint (``disturbance="all"``, ``B = I``) enters the reduced model through ``W^T`` and
+needs the larger term ``W^T W z_2 / (4 gamma^2)``; any other ``B`` (an ``n_joints x m`` array)
+is accepted as well (:func:`disturbance_matrix`).  The L2 bound holds for the channels the law
+was derived for: a design for ``"active"`` promises nothing about torques on the passive joints.
 
 The default gains are the thesis's, :data:`THESIS_ROBOT_GAINS` (Section 4.6); in code the
 adaptation gain ``Gamma`` is ``adaptation_gain``.
@@ -70,12 +84,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.errors import AdaptctlError
 from analysis.signals import vector_names
 from analysis.simulation import AdaptiveIOSystem, JointIOSystem, joint_nlsys
 from analysis.validation import checked_vector
 
 __all__ = [
     "THESIS_ROBOT_GAINS",
+    "GammaRangeError",
+    "disturbance_matrix",
     "ModelTerms",
     "SingleLinkModel",
     "RobotGains",
@@ -96,6 +113,67 @@ THESIS_ROBOT_GAINS: dict[str, Any] = {
     "adaptation_gain": (30.0, 30.0, 30.0, 30.0, 30.0, 30.0, 30.0, 60.0, 150.0, 150.0),
     "gamma": 0.1,
 }
+
+
+class GammaRangeError(AdaptctlError):
+    """An attenuation level ``gamma`` outside the range where ``1/(4 gamma^2)`` is computable."""
+
+
+#: ``gamma`` must lie strictly inside this range: ``4 gamma^2`` and ``1/(4 gamma^2)`` are then
+#: finite, positive double-precision numbers.
+GAMMA_LIMITS = (1e-150, 1e150)
+
+
+def _check_gamma(gamma: float) -> float:
+    gamma = float(gamma)
+    if not (np.isfinite(gamma) and gamma > 0):
+        raise GammaRangeError(f"gamma must be finite and positive, got {gamma}")
+    lo, hi = GAMMA_LIMITS
+    if not lo < gamma < hi:
+        raise GammaRangeError(f"gamma = {gamma:g} is out of range: the ADD term 1/(4 gamma^2) "
+                              f"is computable only for {lo:g} < gamma < {hi:g}")
+    return gamma
+
+
+def disturbance_matrix(model: Any, disturbance: str | ArrayLike = "active") -> np.ndarray:
+    """Disturbance input matrix ``B`` (``n_joints x m``): the joint torques are ``B d``.
+
+    Parameters
+    ----------
+    model : robot model (see the module docstring)
+    disturbance : {"active", "all"} or array_like
+        ``"active"``: the actuated joints, ``B = [I; 0]`` (the thesis's ``d = [d1, d2, 0, 0]``;
+        the model's first ``n_active`` joints are its actuated ones); ``"all"``: every joint,
+        ``B = I``; or the matrix itself, shape ``(n_joints, m)``.
+
+    Returns
+    -------
+    ndarray, shape (n_joints, m)
+
+    Examples
+    --------
+    >>> class Robot:
+    ...     n_active, n_joints = 2, 4
+    >>> disturbance_matrix(Robot()).tolist()
+    [[1.0, 0.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0]]
+    >>> disturbance_matrix(Robot(), "all").shape
+    (4, 4)
+    """
+    na, nj = model.n_active, model.n_joints
+    if isinstance(disturbance, str):
+        if disturbance == "active":
+            return np.eye(nj, na)
+        if disturbance == "all":
+            return np.eye(nj)
+        raise ValueError(f"disturbance must be 'active', 'all' or an {nj} x m matrix, "
+                         f"got {disturbance!r}")
+    arr = np.asarray(disturbance, dtype=float)
+    if arr.ndim != 2 or arr.shape[0] != nj or arr.shape[1] == 0:
+        raise ValueError(f"disturbance matrix must have shape ({nj}, m) with m >= 1, got shape "
+                         f"{arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"disturbance matrix must be finite, got {arr.tolist()}")
+    return arr
 
 
 def _positive_diag(value: ArrayLike, name: str, n: int) -> np.ndarray:
@@ -130,7 +208,7 @@ class RobotGains:
     >>> RobotGains.build(2, 10, gamma=-1.0)
     Traceback (most recent call last):
     ...
-    ValueError: gamma must be finite and positive, got -1.0
+    mrac.disturbance_decoupling.robot.GammaRangeError: gamma must be finite and positive, got -1.0
     """
 
     c1: np.ndarray
@@ -178,9 +256,7 @@ class RobotGains:
                                  "parameter gain)")
             adaptation_gain = thesis
         if gamma is not None:
-            gamma = float(gamma)
-            if not (np.isfinite(gamma) and gamma > 0):
-                raise ValueError(f"gamma must be finite and positive, got {gamma}")
+            gamma = _check_gamma(gamma)
         c1 = _positive_diag(c1, "c1", n_active)
         if gamma is not None and c1.min() < 1.0:
             warnings.warn(f"c1 = {c1.tolist()} has entries below 1: the L2-gain bound from d to "
@@ -290,6 +366,7 @@ def robot_backstepping_law(
     q_d: ArrayLike,
     gains: RobotGains,
     theta: ArrayLike | None = None,
+    disturbance: str | ArrayLike = "active",
 ) -> RobotLawValues:
     """Evaluate control (4-36) (or (4-38) when ``gains.gamma`` is None) and the update law.
 
@@ -306,6 +383,9 @@ def robot_backstepping_law(
     theta : array_like, optional
         True parameters; when given, the returned terms also hold ``M_r, C_r, G_r`` (used to
         simulate the plant in the same pass).
+    disturbance : {"active", "all"} or array_like
+        Disturbance channels ``B`` the ADD term is derived for (:func:`disturbance_matrix`):
+        the term is ``W^T B B^T W z_2 / (4 gamma^2)``, ``z_2 / (4 gamma^2)`` for ``"active"``.
 
     Returns
     -------
@@ -334,10 +414,17 @@ def robot_backstepping_law(
     Y = terms.Y
     tau = Y @ theta_hat - z1 - gains.c2 * z2
     if gains.gamma is not None:
-        W = terms.W
-        tau = tau - (W.T @ (W @ z2)) / (4.0 * gains.gamma**2)
+        BtW = _channels(model, disturbance).T @ terms.W
+        tau = tau - (BtW.T @ (BtW @ z2)) / (4.0 * gains.gamma**2)
     theta_hat_rate = -gains.adaptation_gain * (Y.T @ z2)
     return RobotLawValues(tau, theta_hat_rate, z1, z2, terms)
+
+
+def _channels(model: Any, disturbance: str | ArrayLike) -> np.ndarray:
+    if isinstance(disturbance, np.ndarray) and disturbance.ndim == 2 and \
+            disturbance.shape[0] == model.n_joints:
+        return disturbance                    # already resolved (the hot path)
+    return disturbance_matrix(model, disturbance)
 
 
 def _signal_names(model: Any) -> tuple[list[str], list[str], list[str]]:
@@ -348,14 +435,15 @@ def _signal_names(model: Any) -> tuple[list[str], list[str], list[str]]:
     return q_names, dq_names, tau_names
 
 
-def _controller(model, q_d, gains, theta0, name):
+def _controller(model, q_d, gains, theta0, name, disturbance="active"):
     na, npar = model.n_active, model.n_params
+    B = disturbance_matrix(model, disturbance)
     q_d = checked_vector(q_d, "q_d", na)
     theta0 = checked_vector(theta0, "theta0", npar)
     q_names, dq_names, tau_names = _signal_names(model)
 
     def law(t, x, u, prm):
-        values = robot_backstepping_law(model, u[:na], u[na:], x, q_d, gains)
+        values = robot_backstepping_law(model, u[:na], u[na:], x, q_d, gains, None, B)
         return values.theta_hat_rate, values.tau
 
     return joint_nlsys(
@@ -373,11 +461,13 @@ def robot_add_controller(
     adaptation_gain: ArrayLike | None = None,
     theta0: ArrayLike | None = None,
     name: str = "add_controller",
+    disturbance: str | ArrayLike = "active",
 ) -> JointIOSystem:
     """Adaptive almost-disturbance-decoupling controller, Abareghi (2015), eq. (4-36).
 
-    ``tau_a = Y_alpha Theta^ - z_1 - c_2 z_2 - W^T W z_2 / (4 gamma^2)``,
-    ``Theta^' = -Gamma Y_alpha^T z_2`` (derivation in the module docstring).
+    ``tau_a = Y_alpha Theta^ - z_1 - c_2 z_2 - W^T B B^T W z_2 / (4 gamma^2)``,
+    ``Theta^' = -Gamma Y_alpha^T z_2`` (derivation in the module docstring); for the thesis's
+    disturbance on the actuated joints (``B = [I; 0]``) the ADD term is ``z_2 / (4 gamma^2)``.
 
     Parameters
     ----------
@@ -395,6 +485,9 @@ def robot_add_controller(
         Initial estimate, stored as ``sys.x0`` (default ``model.theta0``; for the five-bar robot
         the thesis's ``Theta(0)``).
     name : str
+    disturbance : {"active", "all"} or array_like
+        Disturbance channels the ADD term is derived for (:func:`disturbance_matrix`; default
+        the thesis's actuated joints).
 
     Returns
     -------
@@ -414,7 +507,7 @@ def robot_add_controller(
     (['q1', 'dq1'], ['tau1'], 2)
     """
     gains = RobotGains.build(model.n_active, model.n_params, c1, c2, adaptation_gain, gamma)
-    return _controller(model, q_d, gains, _theta0(model, theta0), name)
+    return _controller(model, q_d, gains, _theta0(model, theta0), name, disturbance)
 
 
 def robot_plain_controller(
@@ -461,6 +554,7 @@ def robot_closed_loop(
     adaptation_gain: ArrayLike | None = None,
     theta0: ArrayLike | None = None,
     name: str | None = None,
+    disturbance: str | ArrayLike = "active",
 ) -> AdaptiveIOSystem:
     """Robot (reduced model, true ``theta``) in closed loop with (4-36) or (4-38), one system.
 
@@ -483,12 +577,16 @@ def robot_closed_loop(
         Initial estimate (default ``model.theta0``).
     name : str, optional
         Default ``"robot_<design>"``.
+    disturbance : {"active", "all"} or array_like
+        Disturbance input matrix ``B`` (:func:`disturbance_matrix`): the robot receives the joint
+        torques ``B d`` and the ADD law is derived for these channels (default the thesis's
+        actuated joints).
 
     Returns
     -------
     AdaptiveIOSystem
         States ``q1..q{na}, dq1..dq{na}, theta_hat[0..p-1]``, starting at
-        ``x0 = (0, 0, theta0)``; inputs ``d1..d{n_joints}``;
+        ``x0 = (0, 0, theta0)``; inputs ``d1..d{m}`` (the columns of ``B``);
         outputs ``q1..q{n_joints}, dq1..dq{na}, tau1..tau{na}, z1_1..z1_{na}`` (joint errors
         ``z_1 = q_a - q_d``).
 
@@ -506,30 +604,31 @@ def robot_closed_loop(
     """
     if design not in ("add", "plain"):
         raise ValueError(f"design must be 'add' or 'plain', got {design!r}")
-    na, nj, npar = model.n_active, model.n_joints, model.n_params
+    na, npar = model.n_active, model.n_params
     gains = RobotGains.build(na, npar, c1, c2, adaptation_gain,
                              gamma if design == "add" else None)
     theta = checked_vector(theta, "theta", npar)
     q_d = checked_vector(q_d, "q_d", na)
     x0 = np.concatenate([np.zeros(2 * na), _theta0(model, theta0)])
     q_names, dq_names, tau_names = _signal_names(model)
+    B = disturbance_matrix(model, disturbance)
 
     def updfcn(t, x, u, prm):
         dqa = x[na:2 * na]
-        law = robot_backstepping_law(model, x[:na], dqa, x[2 * na:], q_d, gains, theta)
+        law = robot_backstepping_law(model, x[:na], dqa, x[2 * na:], q_d, gains, theta, B)
         tm = law.terms
-        acc = np.linalg.solve(tm.Mr, law.tau + tm.W.T @ u - tm.Cr @ dqa - tm.Gr)
+        acc = np.linalg.solve(tm.Mr, law.tau + tm.W.T @ (B @ u) - tm.Cr @ dqa - tm.Gr)
         return np.concatenate([dqa, acc, law.theta_hat_rate])
 
     def outfcn(t, x, u, prm):
         dqa = x[na:2 * na]
-        law = robot_backstepping_law(model, x[:na], dqa, x[2 * na:], q_d, gains)
+        law = robot_backstepping_law(model, x[:na], dqa, x[2 * na:], q_d, gains, None, B)
         return np.concatenate([law.terms.q, dqa, law.tau, law.z1])
 
     return AdaptiveIOSystem(
         updfcn, outfcn, x0=x0, name=name or f"robot_{design}",
         states=q_names[:na] + dq_names + vector_names("theta_hat", npar),
-        inputs=[f"d{k + 1}" for k in range(nj)],
+        inputs=[f"d{k + 1}" for k in range(B.shape[1])],
         outputs=q_names + dq_names + tau_names + [f"z1_{k + 1}" for k in range(na)],
     )
 
@@ -574,10 +673,13 @@ def robot_dissipation_identity(
     gamma: float = THESIS_ROBOT_GAINS["gamma"],
     c1: ArrayLike | None = None,
     c2: ArrayLike | None = None,
+    disturbance: str | ArrayLike = "active",
 ) -> float:
     """Right side of the identity (4-37) for ``V'`` under the ADD controller.
 
-    ``-z_1^T c_1 z_1 - z_2^T c_2 z_2 + gamma^2 |d|^2 - |gamma d - W z_2 / (2 gamma)|^2``.
+    ``-z_1^T c_1 z_1 - z_2^T c_2 z_2 + gamma^2 |d|^2 - |gamma d - B^T W z_2 / (2 gamma)|^2``
+    for the disturbance ``d`` (``m`` channels) entering as the joint torques ``B d``
+    (:func:`disturbance_matrix`, default the actuated joints).
 
     Examples
     --------
@@ -589,10 +691,11 @@ def robot_dissipation_identity(
                              gamma)  # the adaptation gain does not enter the identity
     qa = np.asarray(qa, dtype=float)
     dqa = np.asarray(dqa, dtype=float)
-    d = checked_vector(d, "d", model.n_joints)
+    B = disturbance_matrix(model, disturbance)
+    d = checked_vector(d, "d", B.shape[1])
     z1 = qa - np.asarray(q_d, dtype=float)
     z2 = dqa + gains.c1 * z1
     W = model.terms(qa, dqa, z2, z2).W
     g = gains.gamma
-    resid = g * d - W @ z2 / (2 * g)
+    resid = g * d - B.T @ (W @ z2) / (2 * g)
     return float(-z1 @ (gains.c1 * z1) - z2 @ (gains.c2 * z2) + g**2 * d @ d - resid @ resid)

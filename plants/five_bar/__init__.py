@@ -12,7 +12,10 @@ Two motors on a horizontal base drive the active joints ``q1``, ``q2``; the pass
 - :mod:`~plants.five_bar.symbolic`: the one symbolic statement of the constraint and the
   dynamics, the DAE :func:`five_bar_dae` and the lambdified closed forms;
 - :mod:`~plants.five_bar.system`: the python-control system :func:`five_bar_robot`;
-- :mod:`~plants.five_bar.model`: :class:`FiveBarModel`, the interface of the robot controllers.
+- :mod:`~plants.five_bar.model`: :class:`FiveBarModel`, the interface of the robot controllers;
+- :mod:`~plants.five_bar.singularity`: the singularity measure, a terminal event on it and
+  :func:`simulate_five_bar`, which stops at a singular pose with a
+  :class:`~analysis.errors.SingularConfigurationError` instead of stalling the solver.
 """
 
 from plants.five_bar.dynamics import (
@@ -36,6 +39,12 @@ from plants.five_bar.kinematics import (
 )
 from plants.five_bar.model import FiveBarModel
 from plants.five_bar.parameters import Q0_THESIS, QD_THESIS, THETA0_THESIS, FiveBarParameters
+from plants.five_bar.singularity import (
+    SINGULARITY_EVENT_TOL,
+    simulate_five_bar,
+    singularity_event,
+    singularity_measure,
+)
 from plants.five_bar.symbolic import five_bar_dae
 from plants.five_bar.system import (
     FIVE_BAR_INPUTS,
@@ -55,6 +64,10 @@ __all__ = [
     "FIVE_BAR_OUTPUTS",
     "five_bar_robot",
     "five_bar_dae",
+    "SINGULARITY_EVENT_TOL",
+    "singularity_measure",
+    "singularity_event",
+    "simulate_five_bar",
     "constraint",
     "constraint_jacobian",
     "constraint_jacobian_rate",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import control
 import numpy as np
+from numpy.typing import ArrayLike
 
 from plants.five_bar.kinematics import _passive
 from plants.five_bar.parameters import FiveBarParameters, _branch, _params
@@ -20,10 +21,11 @@ def five_bar_robot(
     params: FiveBarParameters | None = None,
     name: str = "five_bar",
     branch: int = 1,
+    disturbance: str | ArrayLike = "all",
 ) -> control.NonlinearIOSystem:
     """Five-bar robot as a ``NonlinearIOSystem`` in the active coordinates (Abareghi (2015), Ch. 4).
 
-    The reduced model ``M_r q_a'' + C_r q_a' + G_r = tau_a + W^T d`` (see
+    The reduced model ``M_r q_a'' + C_r q_a' + G_r = tau_a + W^T B d`` (see
     :mod:`plants.five_bar.dynamics`) with the passive angles computed in closed form at every
     evaluation, so the position constraint holds to round-off and the velocity constraint
     ``Phi_q q' = 0`` by construction.
@@ -35,17 +37,22 @@ def five_bar_robot(
     name : str, default "five_bar"
     branch : {1, -1}
         Working mode of the passive angles (see :func:`~plants.five_bar.kinematics.passive_angles`).
+    disturbance : {"all", "active"} or array_like, default "all"
+        Disturbance input matrix ``B`` (4 x m): the joint torques are ``B d``.  ``"all"``
+        (``B = I``, a torque on every joint), ``"active"`` (``B = [I; 0]``, the actuated joints
+        only: the thesis's ``d = [d1, d2, 0, 0]``), or the matrix.
 
     Returns
     -------
     control.NonlinearIOSystem
-        States ``q1, q2, dq1, dq2``; inputs ``tau1, tau2`` (motor torques) and ``d1..d4``
-        (disturbance torques on the four joints); outputs ``q1..q4, dq1..dq4``.
+        States ``q1, q2, dq1, dq2``; inputs ``tau1, tau2`` (motor torques) and ``d1..dm``
+        (the disturbance channels, ``d1..d4`` on the four joints by default); outputs
+        ``q1..q4, dq1..dq4``.
 
     Raises
     ------
     ValueError
-        If ``branch`` is not 1 or -1.
+        If ``branch`` is not 1 or -1, or the disturbance matrix is not 4 x m.
     SingularConfigurationError
         During simulation, if the motion reaches a pose with links 3 and 4 aligned.
 
@@ -54,18 +61,23 @@ def five_bar_robot(
     >>> robot = five_bar_robot()
     >>> robot.nstates, robot.ninputs, robot.noutputs
     (4, 6, 8)
+    >>> five_bar_robot(disturbance="active").input_labels
+    ['tau1', 'tau2', 'd1', 'd2']
     >>> x0 = [0.0, 0.0, 0.0, 0.0]
     >>> np.round(np.rad2deg(robot.output(0.0, x0, np.zeros(6))[2:4]), 3)
     array([ 62.557, 117.443])
     """
     p = _params(params)
     branch = _branch(branch)
+    B = _disturbance_matrix(disturbance)
+    everywhere = B.shape == (4, 4) and np.array_equal(B, np.eye(4))
     constants = (*p.theta.tolist(), *p.l)
     terms, velocities = _terms_function(), _velocity_function()
 
     def updfcn(t, x, u, prm):
         q1, q2, w1, w2 = np.asarray(x, dtype=float).tolist()
-        d = np.asarray(u, dtype=float).tolist()
+        u = np.asarray(u, dtype=float)
+        d = u.tolist() if everywhere else [u[0], u[1], *(B @ u[2:]).tolist()]
         q = (q1, q2, *_passive(q1, q2, p, branch))
         f = terms(*q, w1, w2, 0.0, 0.0, 0.0, 0.0, *constants)
         wp = f[_TERMS["W_p"]]
@@ -87,6 +99,22 @@ def five_bar_robot(
 
     return control.nlsys(
         updfcn, outfcn, name=name, states=list(FIVE_BAR_STATES),
-        inputs=list(FIVE_BAR_INPUTS), outputs=list(FIVE_BAR_OUTPUTS),
+        inputs=["tau1", "tau2"] + [f"d{k + 1}" for k in range(B.shape[1])],
+        outputs=list(FIVE_BAR_OUTPUTS),
     )
+
+
+def _disturbance_matrix(disturbance: str | ArrayLike) -> np.ndarray:
+    if isinstance(disturbance, str):
+        if disturbance == "all":
+            return np.eye(4)
+        if disturbance == "active":
+            return np.eye(4, 2)
+        raise ValueError(f"disturbance must be 'all', 'active' or a 4 x m matrix, got "
+                         f"{disturbance!r}")
+    arr = np.asarray(disturbance, dtype=float)
+    if arr.ndim != 2 or arr.shape[0] != 4 or arr.shape[1] == 0 or not np.all(np.isfinite(arr)):
+        raise ValueError(f"disturbance matrix must be finite with shape (4, m), m >= 1, got "
+                         f"{arr.tolist()}")
+    return arr
 

@@ -1,45 +1,114 @@
-"""Scenario ``robot-add``: metrics, L2 gain vs gamma, dissipation along the run, CLI."""
+"""Scenario ``robot-add``: worst-case L2 evidence, the gamma sweep, dissipation, CLI, defects."""
 
 import json
+import math
 
 import control
 import numpy as np
 import pytest
 
 from adaptctl.cli import main
-from adaptctl.scenarios import scenarios
+from adaptctl.scenarios import robot_add, scenarios
 from adaptctl.scenarios.robot_add import (
+    GAMMA_SWEEP,
     SCENARIO,
     disturbance_torque,
+    gamma_sweep,
     run,
     simulate,
     simulation_problem,
 )
-from analysis import dissipation_margin, l2_gain
+from analysis import dissipation_margin, hinf_bound
 from mrac.disturbance_decoupling import robot_dissipation_identity, robot_storage
+from mrac.disturbance_decoupling.evidence import reduced_linearization
 from plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters
 
 SHORT = {"t_final": 3.5, "window": (1.0, 2.5)}
+TINY = {"t_final": 1.0, "window": (0.2, 0.8)}
+C1, C2 = 5.0, 15.0
+
+
+def _no_nan(text):
+    def refuse(token):
+        raise AssertionError(f"JSON holds {token}")
+    return json.loads(text, parse_constant=refuse)
 
 
 @pytest.fixture(scope="module")
-def short_result():
-    return run(**SHORT)
+def tiny_result():
+    return run(**TINY)
 
 
-def test_payload_shape_and_expected_ordering(short_result):
-    m = short_result.metrics
-    assert set(m) == {"scenario", "gamma", "designs"}
-    assert m["scenario"] == "robot-add" and m["gamma"] == 0.1
-    assert set(m["designs"]) == {"add", "plain"}
+def test_payload_holds_worst_case_evidence_that_add_passes(tiny_result):
+    m = tiny_result.metrics
+    assert set(m) == {"scenario", "gamma", "disturbance", "initial_pose_deg", "designs",
+                      "checks"}
+    assert m["scenario"] == "robot-add" and m["gamma"] == 0.1 and m["disturbance"] == "active"
+    assert m["initial_pose_deg"] == [0.0, 0.0]
     for metrics in m["designs"].values():
-        assert set(metrics) == {"rms_error", "rms_error_disturbance", "max_abs_tau", "l2_gain"}
-        assert all(np.isfinite(v) and v > 0 for v in metrics.values())
+        assert set(metrics) >= {"rms_error", "rms_error_disturbance", "max_abs_tau",
+                                "first_abs_tau", "bounded", "dissipation", "l2_gain",
+                                "l2_gain_by_signal", "worst_signal", "l2_gain_linearized",
+                                "omega_peak"}
+        ratios = metrics["l2_gain_by_signal"]
+        assert set(ratios) == {"sines", "chirp", "steps", "noise", "worst_direction"}
+        assert metrics["l2_gain"] == max(ratios.values()) == ratios[metrics["worst_signal"]]
+        # a lower bound of the true gain: below the linearised H-infinity norm (small signals)
+        assert metrics["l2_gain"] <= metrics["l2_gain_linearized"] * 1.02
+        assert metrics["bounded"] is True
+        diss = metrics["dissipation"]
+        assert math.isclose(diss["slack"],
+                            diss["gamma_sq_int_d_sq"] + diss["V0"] - diss["int_z1_sq"])
     add, plain = m["designs"]["add"], m["designs"]["plain"]
-    assert add["rms_error_disturbance"] < plain["rms_error_disturbance"]
-    assert add["l2_gain"] <= 0.1
-    json.dumps(m)  # serialisable
-    assert "robot-add" in short_result.summary
+    assert add["l2_gain"] <= 0.1 and add["l2_gain_linearized"] <= 0.1
+    assert add["dissipation"]["slack"] >= 0
+    assert all(m["checks"].values()), m["checks"]
+    assert add["l2_gain"] < plain["l2_gain"]
+    # the 90-degree initial error: |tau(0)| includes c1 |z1| / (4 gamma^2) for ADD
+    assert add["first_abs_tau"] > plain["first_abs_tau"] > 50.0
+    _no_nan(json.dumps(m))
+    assert "robot-add" in tiny_result.summary and "<= gamma = 0.1" in tiny_result.summary
+
+
+@pytest.mark.parametrize("gamma", GAMMA_SWEEP)
+def test_linearised_gain_is_the_closed_form_and_matches_linfnorm(gamma):
+    """At the set point (q1 = q2 = 90 deg) the gravity regressor has rank one, so one joint
+    direction has no adaptive integral action and the worst gain is the DC gain there:
+    1 / (c1 (c2 + 1/(4 gamma^2)) + 1) for ADD (active channels), 1 / (c1 c2 + 1) for plain."""
+    expected = {"add": 1.0 / (C1 * (C2 + 1.0 / (4 * gamma**2)) + 1.0),
+                "plain": 1.0 / (C1 * C2 + 1.0)}
+    for design in ("add", "plain"):
+        prob = simulation_problem(t_final=0.1, design=design, gamma=gamma, at_set_point=True)
+        lin = reduced_linearization(prob["sys"], prob["X0"], outputs=["z1_1", "z1_2"])
+        bound = hinf_bound(lin)
+        norm = float(control.linfnorm(lin)[0])
+        assert bound.gamma_lower <= norm * (1 + 1e-7) and norm <= bound.gamma * (1 + 1e-7)
+        assert math.isclose(norm, expected[design], rel_tol=1e-3)  # finite-difference Jacobian
+    assert expected["add"] <= gamma
+    assert (expected["plain"] <= gamma) == (gamma >= 0.02)
+
+
+def test_reduced_linearisation_keeps_the_transfer_matrix():
+    prob = simulation_problem(t_final=0.1, design="add", at_set_point=True)
+    full = control.linearize(prob["sys"], prob["X0"], np.zeros(2))
+    full = full[[8, 9], :]
+    lin = reduced_linearization(prob["sys"], prob["X0"], outputs=["z1_1", "z1_2"])
+    assert lin.nstates < full.nstates
+    assert np.all(np.linalg.eigvals(lin.A).real < 0)
+    for w in (0.05, 1.0, 30.0):
+        np.testing.assert_allclose(lin(1j * w), full(1j * w), rtol=1e-6, atol=1e-12)
+
+
+def test_short_gamma_sweep_separates_the_designs():
+    sweep = gamma_sweep((0.1, 0.002), **TINY)
+    add, plain = sweep["add"], sweep["plain"]
+    assert add["below_gamma"] == [True, True]
+    assert all(g <= gam for g, gam in zip(add["l2_gain"], sweep["gamma"], strict=True))
+    # the plain design has no gamma: one gain, above the small gamma
+    assert isinstance(plain["l2_gain"], float)
+    assert plain["below_gamma"] == [True, False] and plain["l2_gain"] > 0.002
+    # the price of a small gamma: the first-instant torque grows like 1/gamma^2
+    assert add["first_abs_tau"][1] > 100 * add["first_abs_tau"][0]
 
 
 def test_both_designs_reach_the_set_point():
@@ -50,23 +119,16 @@ def test_both_designs_reach_the_set_point():
         assert np.abs(z1[:, -1]).max() < 1e-3, design
 
 
-@pytest.mark.parametrize("gamma", [0.05, 0.1, 0.2])
-def test_add_l2_gain_below_gamma(gamma):
-    res = simulate(t_final=2.0, design="add", gamma=gamma, at_set_point=True,
-                   window=(0.2, 1.8))
-    assert l2_gain(res.time, res.inputs, res.outputs[8:10]) <= gamma
-
-
 def test_dissipation_inequality_along_the_scenario_run():
     gamma = 0.1
     res = simulate(design="add", gamma=gamma, **SHORT)
     model, theta = FiveBarModel(), FiveBarParameters().theta
     X, d, QD = res.states, res.inputs, QD_THESIS[:2]
+    assert d.shape[0] == 2  # the thesis's channels: the actuated joints
     V = [robot_storage(model, x[:2], x[2:4], x[4:], theta, QD) for x in X.T]
     Vdot = [robot_dissipation_identity(model, x[:2], x[2:4], d[:, k], QD, gamma)
             for k, x in enumerate(X.T)]
     assert dissipation_margin(res.time, V, res.outputs[8:10], d, gamma, Vdot=Vdot) <= 1e-8
-    # after the fast initial transient, the sampled V agrees with the exact rate
     late = res.time >= 1.0
     np.testing.assert_allclose(np.gradient(V, res.time)[late][1:-1],
                                np.asarray(Vdot)[late][1:-1], atol=2e-3)
@@ -78,39 +140,107 @@ def test_simulation_problem_contract():
     res = control.input_output_response(prob["sys"], prob["timepts"], prob["inputs"],
                                         prob["X0"], solve_ivp_kwargs=prob["solve_ivp_kwargs"])
     np.testing.assert_allclose(res.outputs, simulate(t_final=0.5, design="plain").outputs)
-    assert prob["inputs"].shape == (4, prob["timepts"].size)
+    assert prob["inputs"].shape == (2, prob["timepts"].size)
+    every = simulation_problem(t_final=0.5, disturbance="all")
+    assert every["inputs"].shape == (4, every["timepts"].size)
+    assert every["sys"].input_labels == ["d1", "d2", "d3", "d4"]
+    # the window's edges are grid points, so a horizon just past the onset has a window
+    t = simulation_problem(t_final=2.001)["timepts"]
+    assert 2.0 in t and t[-1] == 2.001
+
+
+def test_unbounded_run_never_passes(monkeypatch):
+    """A run whose torques leave TORQUE_LIMIT is flagged and no verdict passes on it."""
+    res = simulate(t_final=0.2, design="plain")
+    assert robot_add.is_bounded(res)
+    monkeypatch.setattr(robot_add, "TORQUE_LIMIT", 1.0)
+    assert not robot_add.is_bounded(res)
+    good = {"bounded": True, "l2_gain": 0.01, "l2_gain_linearized": 0.01,
+            "dissipation": {"slack": 1.0}}
+    assert all(robot_add.verdicts(good, 0.1).values())
+    assert not any(robot_add.verdicts(dict(good, bounded=False), 0.1).values())
+    assert not robot_add.verdicts(dict(good, l2_gain=0.2), 0.1)["add_l2_gain_le_gamma"]
+
+
+def test_initial_pose_near_the_set_point_asks_for_a_small_first_torque():
+    near = simulate(t_final=0.1, design="add", initial_pose=np.deg2rad([89.0, 91.0]))
+    far = simulate(t_final=0.1, design="add")
+    assert np.abs(near.outputs[6:8, 0]).max() < 0.1 * np.abs(far.outputs[6:8, 0]).max()
+    np.testing.assert_allclose(near.states[:2, 0], np.deg2rad([89.0, 91.0]))
 
 
 def test_cli_json_and_plots(tmp_path, capsys):
+    """``--t-final 2.001`` (window edge inside the last step) writes finite JSON."""
     assert "robot-add" in scenarios() and SCENARIO.name == "robot-add"
-    code = main(["run", "robot-add", "--json", "--t-final", "2.2", "--gamma", "0.2",
+    code = main(["run", "robot-add", "--json", "--t-final", "2.001", "--gamma", "0.2",
                  "--plot", str(tmp_path)])
     assert code == 0
-    payload = json.loads(capsys.readouterr().out)
+    payload = _no_nan(capsys.readouterr().out)
     assert payload["gamma"] == 0.2 and payload["scenario"] == "robot-add"
+    assert all(np.isfinite(v["rms_error_disturbance"]) for v in payload["designs"].values())
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == sorted(["robot_add_disturbance.png"] + [
         f"robot_add_{k}{s}.png" for k in ("torques", "errors", "velocities")
         for s in ("", "_window")])
 
 
+@pytest.mark.parametrize("value", ["1e300", "1e-20", "inf", "-0.1", "0"])
+def test_cli_refuses_gamma_out_of_range(value, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "robot-add", "--gamma", value])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "gamma" in err and "Traceback" not in err
+
+
+def test_cli_refuses_bad_initial_pose(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "robot-add", "--initial-pose", "180,0"])
+    assert exc.value.code == 2
+    assert "initial_pose" in capsys.readouterr().err
+
+
 def test_bad_input(capsys):
     with pytest.raises(ValueError, match="gamma must be finite and positive, got 0.0"):
         run(t_final=3.0, gamma=0.0)
+    with pytest.raises(ValueError, match=r"gamma = 1e-05 is outside the range"):
+        run(t_final=3.0, gamma=1e-5)
     with pytest.raises(ValueError, match="t_final must exceed the disturbance onset"):
         run(t_final=1.0)
-    with pytest.raises(ValueError, match="amplitude and omega must have length 4"):
-        disturbance_torque([0.0], amplitude=(1.0, 1.0))
+    with pytest.raises(ValueError, match="disturbance must be one of"):
+        run(t_final=3.0, disturbance="passive")
+    with pytest.raises(ValueError, match="amplitude and omega must both have length 2"):
+        disturbance_torque([0.0], amplitude=(1.0, 1.0, 1.0))
+    with pytest.raises(ValueError, match="amplitude must have length 4"):
+        simulation_problem(t_final=1.0, disturbance="all", amplitude=(1.0, 1.0),
+                           omega=(1.0, 1.0))
     with pytest.raises(ValueError, match="unknown options"):
         simulation_problem(t_final=1.0, colour="red")
     with pytest.raises(SystemExit):
-        main(["run", "robot-add", "--gamma", "-0.1"])
-    assert "positive" in capsys.readouterr().err
+        main(["run", "robot-add", "--disturbance", "passive"])
+    assert "invalid choice" in capsys.readouterr().err
 
 
 @pytest.mark.slow
-def test_full_horizon_run_matches_expectations():
-    for gamma in (0.05, 0.1, 0.2):
-        m = run(gamma=gamma).metrics["designs"]
-        assert m["add"]["rms_error_disturbance"] < m["plain"]["rms_error_disturbance"]
-        assert m["add"]["l2_gain"] <= gamma
+def test_full_gamma_sweep():
+    """Over GAMMA_SWEEP: ADD's worst-case and linearised gains stay below gamma at every gamma;
+    the plain design's gain is one number, above gamma for the small ones."""
+    result = run(gamma_sweep=True)
+    sweep = result.metrics["sweep"]
+    assert sweep["gamma"] == list(GAMMA_SWEEP)
+    assert all(sweep["add"]["below_gamma"])
+    assert all(sweep["add"]["bounded"])
+    plain = sweep["plain"]["l2_gain"]
+    assert sweep["plain"]["below_gamma"] == [plain <= g for g in GAMMA_SWEEP]
+    assert not all(sweep["plain"]["below_gamma"])
+    assert all(r >= 1.0 for r in np.diff(sweep["add"]["max_abs_tau"]))  # grows as gamma falls
+    assert all(result.metrics["checks"].values())
+
+
+@pytest.mark.slow
+def test_full_horizon_all_channels():
+    for gamma in (0.05, 0.2):
+        m = run(gamma=gamma, disturbance="all")
+        d = m.metrics["designs"]
+        assert d["add"]["rms_error_disturbance"] < d["plain"]["rms_error_disturbance"]
+        assert all(m.metrics["checks"].values())

@@ -19,6 +19,7 @@ from mrac.disturbance_decoupling import (
     robot_plain_controller,
     robot_storage,
 )
+from mrac.disturbance_decoupling.robot import GammaRangeError, disturbance_matrix
 from plants.five_bar import (
     Q0_THESIS,
     QD_THESIS,
@@ -57,14 +58,17 @@ def _inertia_rate(q, dq, theta):
     return Md
 
 
-def _storage_rate(x, d, gains):
-    """V' by the chain rule along the closed-loop vector field (no skew-symmetry used)."""
+def _storage_rate(x, d, gains, disturbance="all"):
+    """V' by the chain rule along the closed-loop vector field (no skew-symmetry used); the
+    joint torques are ``B d``."""
     q = MODEL.full_configuration(x[:2])
     dqa, theta_hat = x[2:4], x[4:]
     Mr, Cr, Gr, W = MODEL.reduced_dynamics(q, dqa, THETA)
-    law = robot_backstepping_law(MODEL, x[:2], dqa, theta_hat, QD, gains)
+    law = robot_backstepping_law(MODEL, x[:2], dqa, theta_hat, QD, gains,
+                                 disturbance=disturbance)
     z1, z2 = law.z1, law.z2
-    acc = np.linalg.solve(Mr, law.tau + W.T @ d - Cr @ dqa - Gr)
+    B = disturbance_matrix(MODEL, disturbance)
+    acc = np.linalg.solve(Mr, law.tau + W.T @ (B @ d) - Cr @ dqa - Gr)
     dq = W @ dqa
     Wd = velocity_map_rate(q, dq)
     M = inertia_matrix(q, THETA)
@@ -76,25 +80,28 @@ def _storage_rate(x, d, gains):
             - err @ (law.theta_hat_rate / gains.adaptation_gain)), z1, z2, W
 
 
-@pytest.mark.parametrize("gamma", [0.1, 0.05])
-def test_add_dissipation_inequality_pointwise(gamma):
-    loop = robot_closed_loop(MODEL, THETA, QD, design="add", gamma=gamma)
+@pytest.mark.parametrize("gamma,disturbance", [(0.1, "all"), (0.05, "all"), (0.1, "active"),
+                                               (0.05, "active")])
+def test_add_dissipation_inequality_pointwise(gamma, disturbance):
+    loop = robot_closed_loop(MODEL, THETA, QD, design="add", gamma=gamma,
+                             disturbance=disturbance)
     T = np.linspace(0.0, 1.6, 161)
-    d = _disturbance(T)
+    d = _disturbance(T)[:loop.ninputs]
     res = simulate(loop, T, d, X0, return_x=True, **SOLVER)
     gains = RobotGains.build(2, 10, gamma=gamma)
     worst = -np.inf
     for k in range(T.size):
-        vdot, z1, z2, W = _storage_rate(res.states[:, k], d[:, k], gains)
+        vdot, z1, z2, W = _storage_rate(res.states[:, k], d[:, k], gains, disturbance)
         x = res.states[:, k]
-        identity = robot_dissipation_identity(MODEL, x[:2], x[2:4], d[:, k], QD, gamma)
+        identity = robot_dissipation_identity(MODEL, x[:2], x[2:4], d[:, k], QD, gamma,
+                                              disturbance=disturbance)
         assert abs(vdot - identity) <= 1e-8 * max(1.0, abs(vdot))
         worst = max(worst, vdot + z1 @ z1 - gamma**2 * d[:, k] @ d[:, k])
     assert worst <= 1e-8
 
 
 def test_plain_storage_rate_has_unattenuated_disturbance_term():
-    loop = robot_closed_loop(MODEL, THETA, QD, design="plain")
+    loop = robot_closed_loop(MODEL, THETA, QD, design="plain", disturbance="all")
     T = np.linspace(0.0, 1.6, 81)
     d = _disturbance(T)
     res = simulate(loop, T, d, X0, return_x=True, **SOLVER_PLAIN)
@@ -107,11 +114,11 @@ def test_plain_storage_rate_has_unattenuated_disturbance_term():
 
 def test_fused_loop_matches_interconnection_of_plant_and_controller():
     robot = five_bar_robot()
-    for design, ctrl in (("add", robot_add_controller(MODEL, QD)),
+    for design, ctrl in (("add", robot_add_controller(MODEL, QD, disturbance="all")),
                          ("plain", robot_plain_controller(MODEL, QD))):
         inter = control.interconnect([robot, ctrl], inplist=["d1", "d2", "d3", "d4"],
                                      outlist=["q1", "q2", "tau1", "tau2"], check_unused=False)
-        fused = robot_closed_loop(MODEL, THETA, QD, design=design)
+        fused = robot_closed_loop(MODEL, THETA, QD, design=design, disturbance="all")
         # the fused loop starts where the interconnection of its blocks starts: the thesis pose
         np.testing.assert_array_equal(fused.x0, initial_state(inter))
         np.testing.assert_array_equal(fused.x0, X0)
@@ -127,7 +134,7 @@ def test_fused_loop_matches_interconnection_of_plant_and_controller():
 def test_reaches_set_point_without_disturbance(design):
     loop = robot_closed_loop(MODEL, THETA, QD, design=design)
     T = np.linspace(0.0, 4.0, 81)
-    res = simulate(loop, T, np.zeros((4, T.size)), X0, return_x=True,
+    res = simulate(loop, T, np.zeros((2, T.size)), X0, return_x=True,
                                         **(SOLVER if design == "add" else SOLVER_PLAIN))
     z1 = res.outputs[-2:]
     assert np.abs(z1[:, 0]).max() > 1.5       # starts 90 degrees away
@@ -148,6 +155,52 @@ def test_controller_signals_and_initial_estimate():
     q = MODEL.full_configuration(QD)
     tau = ctrl.output(0.0, THETA, np.concatenate([QD, [0.0, 0.0]]))
     np.testing.assert_allclose(tau, MODEL.reduced_dynamics(q, [0.0, 0.0], THETA)[2], atol=1e-12)
+
+
+def test_thesis_channels_give_the_add_term_z2_over_4_gamma_squared():
+    """With d on the actuated joints (the thesis's d = [d1, d2, 0, 0]) W^T B = I: the ADD term
+    is z2 / (4 gamma^2); with d on all joints it is W^T W z2 / (4 gamma^2)."""
+    gamma = 0.05
+    x = X0 + np.concatenate([[0.3, -0.2, 0.4, 0.1], 0.01 * np.ones(10)])
+    add = RobotGains.build(2, 10, gamma=gamma)
+    plain = RobotGains.build(2, 10, gamma=None)
+    base = robot_backstepping_law(MODEL, x[:2], x[2:4], x[4:], QD, plain)
+    active = robot_backstepping_law(MODEL, x[:2], x[2:4], x[4:], QD, add)
+    every = robot_backstepping_law(MODEL, x[:2], x[2:4], x[4:], QD, add, disturbance="all")
+    z2, W = base.z2, base.terms.W
+    np.testing.assert_allclose(base.tau - active.tau, z2 / (4 * gamma**2), rtol=1e-12)
+    np.testing.assert_allclose(base.tau - every.tau, W.T @ W @ z2 / (4 * gamma**2), rtol=1e-12)
+    np.testing.assert_array_equal(disturbance_matrix(MODEL), np.eye(4, 2))
+    # a custom channel: a torque on the passive joint q3 only
+    B = np.array([[0.0], [0.0], [1.0], [0.0]])
+    custom = robot_backstepping_law(MODEL, x[:2], x[2:4], x[4:], QD, add, disturbance=B)
+    np.testing.assert_allclose(base.tau - custom.tau, W.T @ B @ B.T @ W @ z2 / (4 * gamma**2),
+                               rtol=1e-12)
+    loop = robot_closed_loop(MODEL, THETA, QD, disturbance=B)
+    assert loop.input_labels == ["d1"]
+    # the robot's disturbance input matrix: "active" feeds d1, d2 to the actuated joints
+    u = np.array([0.3, -0.2, 0.7, -0.4])
+    full = np.array([0.3, -0.2, 0.7, -0.4, 0.0, 0.0])
+    xr = [0.5, 0.9, 0.3, -0.2]
+    np.testing.assert_array_equal(five_bar_robot(disturbance="active").dynamics(0.0, xr, u),
+                                  five_bar_robot().dynamics(0.0, xr, full))
+    np.testing.assert_array_equal(
+        five_bar_robot(disturbance=B).dynamics(0.0, xr, [0.3, -0.2, 0.5]),
+        five_bar_robot().dynamics(0.0, xr, [0.3, -0.2, 0.0, 0.0, 0.5, 0.0]))
+    with pytest.raises(ValueError, match="disturbance must be 'active', 'all'"):
+        disturbance_matrix(MODEL, "passive")
+    with pytest.raises(ValueError, match=r"must have shape \(4, m\)"):
+        robot_closed_loop(MODEL, THETA, QD, disturbance=np.ones((3, 2)))
+    with pytest.raises(ValueError, match="disturbance must be 'all', 'active'"):
+        five_bar_robot(disturbance="some")
+
+
+def test_gamma_out_of_the_computable_range_is_refused():
+    for gamma in (1e300, 1e-200):
+        with pytest.raises(GammaRangeError, match="out of range"):
+            robot_add_controller(MODEL, QD, gamma=gamma)
+    with pytest.raises(GammaRangeError, match="out of range"):
+        robot_dissipation_identity(MODEL, QD, [0.0, 0.0], [0.0, 0.0], QD, gamma=1e200)
 
 
 def test_bad_input():
