@@ -10,7 +10,8 @@ requires) and receive the same disturbance torque on the actuated joints (the th
 ADD term is ``z_2 / (4 gamma^2)``); the empirical L2 gain from the disturbance to the joint error
 ``z_1 = q_a - q_d`` must stay below ``gamma`` for ADD (Abareghi (2015), eq. (4-37)).  One signal
 only bounds the gain from below: ``adaptctl run robot-add`` reports the worst case over a family
-of disturbances and the H-infinity norm of the linearisation.  ``analysis.simulate`` integrates each interconnection.
+of disturbances and the H-infinity norm of the linearisation.  ``analysis.simulate`` integrates
+each interconnection.
 
 Run:  python examples/robot_add.py
 Set ADAPTCTL_EXAMPLE_SHORT=1 for a short simulation horizon; the figure goes to a temporary
