@@ -50,6 +50,14 @@ linearised at the set point -- with the ratio of each member in ``l2_gain_by_sig
 depend on ``gamma`` at all, so its gain is one number, and a small enough ``gamma`` is below it.
 ``checks`` holds the verdicts; a run that is not ``bounded`` never passes.
 
+At the set point ``q1 = q2 = 90`` degrees the gravity columns ``cos q1``, ``cos q2`` of the
+regressor vanish and the remaining ones act on both joints alike: the gravity regressor has rank
+one, so the estimate integrates the error in one joint direction only and the other keeps the
+static gain of the two backstepping steps, ``1 / (c_1 (c_2 + 1/(4 gamma^2)) + 1)`` for ADD on the
+actuated joints and ``1 / (c_1 c_2 + 1) = 1/76`` for the plain design.  That is where the
+linearisation peaks (``omega_peak = 0``) and why the worst member of the family is usually
+``worst_direction``, a slowly faded-in constant torque along that direction.
+
 ``--gamma-sweep`` repeats the ADD evidence for ``gamma`` in ``GAMMA_SWEEP`` (0.2 ... 0.002) and
 the plain design's once, and the plots show both gains against ``gamma`` on log-log axes with
 the line ``gain = gamma``, and the peak and first-instant torques against ``gamma``.
@@ -100,7 +108,7 @@ from plants.five_bar import (
 )
 
 __all__ = ["SCENARIO", "GAMMA_SWEEP", "disturbance_torque", "simulate", "simulation_problem",
-           "l2_evidence", "gamma_sweep", "is_bounded", "verdicts", "run"]
+           "l2_evidence", "sweep_gammas", "is_bounded", "verdicts", "run"]
 
 T_FINAL = 10.0
 DT = 0.01
@@ -338,7 +346,7 @@ def l2_evidence(
 
     Examples
     --------
-    >>> ev = l2_evidence("plain", t_final=1.0, window=(0.2, 0.8))
+    >>> ev = l2_evidence("plain", t_final=0.5, window=(0.1, 0.4))
     >>> sorted(ev["l2_gain_by_signal"])
     ['chirp', 'noise', 'sines', 'steps', 'worst_direction']
     >>> bool(ev["l2_gain"] <= ev["l2_gain_linearized"] * 1.05)
@@ -445,7 +453,7 @@ def _design_metrics(design: str, gamma: float, t_final: float, disturbance: str,
     return {"metrics": metrics, "main": main}
 
 
-def gamma_sweep(
+def sweep_gammas(
     gammas: tuple[float, ...] = GAMMA_SWEEP,
     t_final: float = T_FINAL,
     disturbance: str = "active",
@@ -468,9 +476,9 @@ def gamma_sweep(
 
     Examples
     --------
-    >>> sw = gamma_sweep((0.1, 0.002), t_final=0.6, window=(0.1, 0.5))
-    >>> sw["add"]["below_gamma"], sw["plain"]["below_gamma"]
-    ([True, True], [True, False])
+    >>> sw = sweep_gammas((0.002,), t_final=0.4, window=(0.1, 0.3))
+    >>> sw["add"]["below_gamma"], sw["plain"]["below_gamma"]    # plain: 1/76 > 0.002
+    ([True], [False])
     """
     gammas = tuple(_check_gamma(g) for g in gammas)
     known = dict(known or {})
@@ -548,7 +556,7 @@ def run(t_final: float = T_FINAL, gamma: float = THESIS_ROBOT_GAINS["gamma"],
         "initial_pose_deg": np.rad2deg(pose).tolist(), "designs": metrics, "checks": checks}
     sweep = None
     if sweep_on:
-        sweep = gamma_sweep(GAMMA_SWEEP, t_final, disturbance, initial_pose,
+        sweep = sweep_gammas(GAMMA_SWEEP, t_final, disturbance, initial_pose,
                             plain=metrics["plain"], known={gamma: add}, **options)
         payload["sweep"] = sweep
     payload = _finite(payload)

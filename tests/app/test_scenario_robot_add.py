@@ -13,7 +13,6 @@ from adaptctl.scenarios.robot_add import (
     GAMMA_SWEEP,
     SCENARIO,
     disturbance_torque,
-    gamma_sweep,
     run,
     simulate,
     simulation_problem,
@@ -99,16 +98,26 @@ def test_reduced_linearisation_keeps_the_transfer_matrix():
         np.testing.assert_allclose(lin(1j * w), full(1j * w), rtol=1e-6, atol=1e-12)
 
 
-def test_short_gamma_sweep_separates_the_designs():
-    sweep = gamma_sweep((0.1, 0.002), **TINY)
+def test_short_gamma_sweep_separates_the_designs(monkeypatch, tmp_path):
+    """The sweep of ``run(gamma_sweep=True)`` on two gammas and a short horizon, with its plots."""
+    monkeypatch.setattr(robot_add, "GAMMA_SWEEP", (0.1, 0.002))
+    result = run(gamma_sweep=True, **TINY)
+    sweep = result.metrics["sweep"]
     add, plain = sweep["add"], sweep["plain"]
+    assert sweep["gamma"] == [0.1, 0.002]
     assert add["below_gamma"] == [True, True]
     assert all(g <= gam for g, gam in zip(add["l2_gain"], sweep["gamma"], strict=True))
+    # gamma = 0.1 is the main run's: reused, not recomputed
+    assert add["l2_gain"][0] == result.metrics["designs"]["add"]["l2_gain"]
     # the plain design has no gamma: one gain, above the small gamma
     assert isinstance(plain["l2_gain"], float)
     assert plain["below_gamma"] == [True, False] and plain["l2_gain"] > 0.002
     # the price of a small gamma: the first-instant torque grows like 1/gamma^2
     assert add["first_abs_tau"][1] > 100 * add["first_abs_tau"][0]
+    _no_nan(json.dumps(result.metrics))
+    assert "plain: L2 gain" in result.summary
+    names = {p.name for p in result.plot(tmp_path)}
+    assert {"robot_add_gain_vs_gamma.png", "robot_add_torque_vs_gamma.png"} <= names
 
 
 def test_both_designs_reach_the_set_point():
