@@ -28,10 +28,10 @@ from plants.five_bar.parameters import FiveBarParameters, _branch, _params
 __all__ = ["SINGULARITY_EVENT_TOL", "singularity_measure", "singularity_event",
            "simulate_five_bar"]
 
-#: A simulation stops when the singularity measure falls below this value (links 3 and 4 within
-#: about 0.06 degrees of alignment; the velocity map is then ~1e3 times its size at the thesis's
-#: poses).
-SINGULARITY_EVENT_TOL = 1e-3
+#: A simulation stops when the singularity measure falls below this value: links 3 and 4 within
+#: about 0.6 degrees of alignment, where the passive velocities are ~100 times the active ones
+#: (at the thesis's poses the measure is 0.82).
+SINGULARITY_EVENT_TOL = 1e-2
 
 
 def singularity_measure(qa: ArrayLike, params: FiveBarParameters | None = None) -> float:

@@ -55,7 +55,7 @@ def test_a_loop_driven_to_a_singular_set_point_stops_instead_of_stalling():
     loop = robot_closed_loop(FiveBarModel(), params.theta, aligned, design="plain")
     x0 = np.concatenate([[0.0, 0.0, 0.0, 0.0], THETA0_THESIS])
     with pytest.raises(SingularConfigurationError, match="singular pose at t = ") as info:
-        simulate_five_bar(loop, np.linspace(0.0, 10.0, 201), 0.0, x0, tol=1e-2,
+        simulate_five_bar(loop, np.linspace(0.0, 10.0, 201), 0.0, x0,
                           solve_ivp_kwargs={"rtol": 1e-6, "atol": 1e-8})
     t = float(str(info.value).split("t = ")[1].split(" s")[0])
     assert 0.0 < t < 10.0
