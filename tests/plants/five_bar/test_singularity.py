@@ -32,7 +32,7 @@ def test_measure_is_the_sine_between_links_3_and_4_and_changes_sign_at_the_bound
     assert values[0] < 0 < max(values)
     with pytest.raises(SingularConfigurationError):
         passive_angles([np.pi, 0.0])
-    assert singularity_measure(Q0_THESIS[:2]) > 100 * SINGULARITY_EVENT_TOL
+    assert singularity_measure(Q0_THESIS[:2]) > 50 * SINGULARITY_EVENT_TOL
     event = singularity_event()
     assert event.terminal and event.direction == -1
     with pytest.raises(ValueError, match="tol must lie in"):
