@@ -24,6 +24,7 @@ __all__ = [
     "DAEAssumptionError",
     "DesignAssumptionError",
     "EngineError",
+    "GammaRangeError",
     "IndexUndefinedError",
     "InfiniteCharacteristicNumber",
     "KernelError",
@@ -132,6 +133,10 @@ class EngineError(AdaptctlError):
 
 class KernelError(AdaptctlError):
     """A block's kernel is malformed (wrong parameter vector, missing function)."""
+
+
+class GammaRangeError(AdaptctlError):
+    """An attenuation level ``gamma`` outside the range where ``1/(4 gamma^2)`` is computable."""
 
 
 class SimulationDivergedError(RuntimeError):

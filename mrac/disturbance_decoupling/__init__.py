@@ -7,7 +7,8 @@
   taken through the index, Algorithms 2 and 3 and the backstepping design to a controller
   (:class:`ADDDesign`).
 * :mod:`~mrac.disturbance_decoupling.robot` — the robot controllers (4-36) (ADD) and (4-38)
-  (plain adaptive backstepping), the fused closed loop, the storage function (4-32) and the
+  (plain adaptive backstepping) for a chosen disturbance input matrix
+  (:func:`disturbance_matrix`), the fused closed loop, the storage function (4-32) and the
   dissipation identity (4-37).
 """
 
@@ -19,10 +20,12 @@ from mrac.disturbance_decoupling.backstepping import (
 from mrac.disturbance_decoupling.dae_design import ADDDesign, design_add
 from mrac.disturbance_decoupling.robot import (
     THESIS_ROBOT_GAINS,
+    GammaRangeError,
     ModelTerms,
     RobotGains,
     RobotLawValues,
     SingleLinkModel,
+    disturbance_matrix,
     robot_add_controller,
     robot_backstepping_law,
     robot_closed_loop,
@@ -38,10 +41,12 @@ __all__ = [
     "ADDDesign",
     "design_add",
     "THESIS_ROBOT_GAINS",
+    "GammaRangeError",
     "ModelTerms",
     "RobotGains",
     "RobotLawValues",
     "SingleLinkModel",
+    "disturbance_matrix",
     "robot_add_controller",
     "robot_backstepping_law",
     "robot_closed_loop",
