@@ -50,8 +50,8 @@ from dataclasses import dataclass, field
 
 import control
 import numpy as np
-import scipy.linalg
 
+from analysis.errors import RankDropError
 from analysis.signals import is_discrete, vector_names
 
 __all__ = [
@@ -327,19 +327,33 @@ class Interactor:
         }
 
     def reference_model(self, name: str = "reference_model") -> control.StateSpace:
-        """Reference model ``W_m(D) = xi_m(D)^-1`` as a minimal ``StateSpace``.
+        """Reference model ``W_m(D) = xi_m(D)^-1`` as a minimal, stable, strictly proper
+        ``StateSpace``.
 
-        Inputs ``r[i]``, outputs ``y_m[i]``, states ``x_m[k]`` (``sum(l_i)`` of them, the
-        degree of ``det xi_m``), with the plant's ``dt``. Realised exactly from the rows of
-        ``xi_m(D) y_m = r``: row ``i`` has degree ``l_i`` and the leading-coefficient matrix
-        ``Gamma`` (the ``D^l_i`` coefficients of row ``i``) is unit lower triangular, so with
-        ``v = Gamma y_m`` each row is in observer form,
+        Inputs ``r[i]``, outputs ``y_m[i]``, states ``x_m[k]`` (``sum(l_i)`` of them: the
+        degree of ``det xi_m``, which is the McMillan degree of ``xi_m^-1`` because
+        ``xi_m^-1 = xi_m^-1 I`` is a left-coprime fraction), with the plant's ``dt``; its poles
+        are the roots of the ``d_i``.
 
-            ``D x_i1 = x_i2 - w_i,l_i-1, ..., D x_il_i = r_i - w_i0``,  ``v_i = x_i1``,
+        ``xi_m`` need not be row reduced: an off-diagonal ``h_ij`` may have a higher degree
+        than ``d_i``.  Unimodular row operations ``U(D)`` first
+        make ``P = U xi_m`` row reduced (nonsingular leading-coefficient matrix ``Gamma`` of
+        the row degrees ``k_i``, ``sum k_i = sum l_i``); then ``P(D) y_m = U(D) r`` with
+        ``v = Gamma y_m`` is realised row by row in observer form,
 
-        where ``w_ip = sum_k h_ik,p y_mk`` collects the ``D^p`` coefficients of row ``i``
-        and ``y_m = Gamma^-1 v``. No pole-zero cancellation is involved (a transfer-function
-        route cancels the repeated roots of the ``d_i`` numerically and loses accuracy).
+            ``D x_i1 = x_i2 - w_i,k_i-1 + u_i,k_i-1 r, ..., D x_ik_i = - w_i0 + u_i0 r``,
+            ``v_i = x_i1``,
+
+        where ``w_ip`` and ``u_ip`` collect the ``D^p`` coefficients of row ``i`` of ``P``
+        (applied to ``y_m = Gamma^-1 v``) and of ``U``.  No pole-zero cancellation is involved
+        (a transfer-function route cancels the repeated roots of the ``d_i`` numerically and
+        loses accuracy).
+
+        Raises
+        ------
+        RankDropError
+            If ``xi_m^-1`` is not strictly proper (a polynomial matrix that is no interactor
+            of a strictly proper plant).
 
         Examples
         --------
@@ -348,7 +362,7 @@ class Interactor:
         >>> Wm.nstates, complex(Wm(0.0)).real
         (2, 0.25)
         """
-        A, B, C = _row_observer_form(self.coeffs, self.degrees)
+        A, B, C = _inverse_realisation(self.coeffs, self.degrees)
         M, dt = self.M, (self.dt if self.dt else 0)
         return control.ss(
             A, B, C, np.zeros((M, M)), dt=dt, name=name,
@@ -358,38 +372,103 @@ class Interactor:
         )
 
 
-def _row_observer_form(coeffs: np.ndarray, degrees: list[int]):
-    """``(A, B, C)`` of ``xi(D)^-1`` for a lower-triangular ``xi`` with row degrees ``l_i``.
+_ROW_RTOL = 1e-9
 
-    ``coeffs`` as in :class:`Interactor` (highest power first); the diagonal entries are monic
-    of degree ``l_i``. Raises ``ValueError`` if an entry of row ``i`` has degree above
-    ``l_i`` (beyond round-off), where this realisation does not apply.
+
+def _row_degrees(P: np.ndarray) -> list[int]:
+    """Row degrees of an ascending polynomial matrix ``P`` (shape (M, M, K)), ``-1`` for zero."""
+    out = []
+    for row in P:
+        nz = np.flatnonzero(np.any(row != 0, axis=0))
+        out.append(int(nz[-1]) if nz.size else -1)
+    return out
+
+
+def _clean_rows(P: np.ndarray) -> None:
+    """Zero, in place, the coefficients of each row at round-off level of its largest one."""
+    for row in P:
+        scale = np.abs(row).max()
+        row[np.abs(row) <= _ROW_RTOL * scale] = 0.0
+
+
+def _row_reduce(xi_asc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unimodular ``U`` and row-reduced ``P = U xi`` (ascending arrays, shape (M, M, K)).
+
+    While the leading-coefficient matrix ``Gamma`` of the row degrees ``k_i`` is singular,
+    take ``alpha`` with ``alpha^T Gamma = 0`` and, for the row ``i0`` of largest degree with
+    ``alpha_i0 != 0``, replace row ``i0`` by ``sum_i (alpha_i / alpha_i0) D^(k_i0 - k_i)`` row
+    ``i``; this lowers ``k_i0`` and keeps ``det``, so at most ``sum k_i`` steps are needed.
+    """
+    M = xi_asc.shape[0]
+    K = xi_asc.shape[2] + int(np.sum(np.maximum(_row_degrees(xi_asc), 0))) + 1
+    P = np.zeros((M, M, K))
+    P[:, :, :xi_asc.shape[2]] = xi_asc
+    U = np.zeros((M, M, K))
+    U[np.arange(M), np.arange(M), 0] = 1.0
+    _clean_rows(P)
+    for _ in range(K * M + 1):
+        k = _row_degrees(P)
+        if min(k) < 0:
+            raise RankDropError(f"polynomial matrix has a zero row (row degrees {k})")
+        Gamma = np.array([P[i, :, k[i]] for i in range(M)])
+        sv = np.linalg.svd(Gamma, compute_uv=False)
+        if sv[-1] > _ROW_RTOL * sv[0]:
+            return P, U
+        alpha = np.linalg.svd(Gamma.T)[2][-1]       # alpha @ Gamma = 0
+        support = np.flatnonzero(np.abs(alpha) > _ROW_RTOL * np.abs(alpha).max())
+        top = max(k[i] for i in support)
+        i0 = max((i for i in support if k[i] == top), key=lambda i: abs(alpha[i]))
+        newP = np.zeros((M, K))
+        newU = np.zeros((M, K))
+        scale_p = scale_u = 0.0                       # size of the terms before cancellation
+        for i in support:
+            shift = k[i0] - k[i]
+            c = alpha[i] / alpha[i0]
+            newP[:, shift:] += c * P[i, :, :K - shift]
+            newU[:, shift:] += c * U[i, :, :K - shift]
+            scale_p = max(scale_p, abs(c) * np.abs(P[i]).max())
+            scale_u = max(scale_u, abs(c) * np.abs(U[i]).max())
+        newP[:, k[i0]] = 0.0                          # cancelled exactly by alpha^T Gamma = 0
+        newP[np.abs(newP) <= _ROW_RTOL * scale_p] = 0.0
+        newU[np.abs(newU) <= _ROW_RTOL * scale_u] = 0.0
+        P[i0], U[i0] = newP, newU
+    raise RankDropError(  # pragma: no cover - every step lowers sum k_i
+        "row reduction of the interactor did not terminate")
+
+
+def _inverse_realisation(coeffs: np.ndarray, degrees: list[int]):
+    """``(A, B, C)`` of ``xi(D)^-1`` for a nonsingular polynomial matrix ``xi``.
+
+    ``coeffs`` as in :class:`Interactor` (highest power first).  The realisation has
+    ``deg det xi`` states (:meth:`Interactor.reference_model` explains the construction);
+    ``degrees`` (the ``l_i``) only checks that ``deg det xi = sum l_i``.  Raises
+    :class:`RankDropError` if ``xi^-1`` is not strictly proper.
     """
     M = len(degrees)
-    asc = coeffs[:, :, ::-1]                       # ascending powers
-    offsets = np.concatenate([[0], np.cumsum(degrees)]).astype(int)
+    P, U = _row_reduce(np.asarray(coeffs, dtype=float)[:, :, ::-1])
+    k = _row_degrees(P)
+    ku = _row_degrees(U)
+    bad = [i for i in range(M) if ku[i] >= k[i]]
+    if bad or sum(k) != sum(degrees):
+        raise RankDropError(
+            f"xi^-1 is not strictly proper: the row-reduced form has row degrees {k}, the "
+            f"unimodular factor row degrees {ku} (each must be below its row's, and "
+            f"sum {sum(k)} must equal sum(l_i) = {sum(degrees)})")
+    offsets = np.concatenate([[0], np.cumsum(k)]).astype(int)
     N = int(offsets[-1])
-    Gamma = np.zeros((M, M))
-    for i, l_i in enumerate(degrees):
-        scale = np.abs(asc[i]).max()
-        if np.any(np.abs(asc[i, :, l_i + 1:]) > 1e-9 * scale):
-            raise ValueError(
-                f"row {i} of the interactor has an entry of degree above l_{i} = {l_i}: "
-                "not row reduced")
-        Gamma[i] = asc[i, :, l_i]
-    Ginv = scipy.linalg.solve_triangular(Gamma, np.eye(M), lower=True, unit_diagonal=True)
+    Gamma = np.array([P[i, :, k[i]] for i in range(M)])
     V = np.zeros((M, N))
     V[np.arange(M), offsets[:-1]] = 1.0
-    C = Ginv @ V                                     # y = Gamma^-1 v, v_i = x_i1
+    C = np.linalg.solve(Gamma, V)                     # y = Gamma^-1 v, v_i = x_i1
     A = np.zeros((N, N))
     B = np.zeros((N, M))
-    for i, l_i in enumerate(degrees):
+    for i, k_i in enumerate(k):
         o = offsets[i]
-        for m in range(l_i):                         # row o + m: D x_i,m+1
-            if m + 1 < l_i:
+        for m in range(k_i):                          # row o + m: D x_i,m+1
+            if m + 1 < k_i:
                 A[o + m, o + m + 1] = 1.0
-            A[o + m] -= asc[i, :, l_i - 1 - m] @ C   # - w_i,l_i-1-m
-        B[o + l_i - 1, i] = 1.0
+            A[o + m] -= P[i, :, k_i - 1 - m] @ C      # - w_i,k_i-1-m
+            B[o + m] += U[i, :, k_i - 1 - m]          # + u_i,k_i-1-m r
     return A, B, C
 
 

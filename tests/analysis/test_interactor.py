@@ -271,12 +271,3 @@ def test_bad_input_errors():
         interactor(control.ss([], [], [], np.zeros((2, 2))))
     with pytest.raises(ValueError, match="not reachable"):
         relative_degrees(control.ss(np.diag([-1.0, -2]), [[1.0], [0]], [[0, 1.0]], 0))
-
-
-def test_reference_model_realisation_refuses_rows_above_their_degree():
-    from analysis.interactor import _row_observer_form
-
-    # row 2 = [s^2, s + 1]: an off-diagonal entry of degree 2 > l_2 = 1
-    coeffs = np.array([[[0.0, 1.0, 1.0], [0.0, 0.0, 0.0]], [[1.0, 0.0, 0.0], [0.0, 1.0, 1.0]]])
-    with pytest.raises(ValueError, match="row 1 of the interactor has an entry of degree"):
-        _row_observer_form(coeffs, [1, 1])
