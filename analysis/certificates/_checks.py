@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import cvxpy as cp
 import numpy as np
+import scipy.linalg
 from numpy.typing import ArrayLike
 
 from analysis.errors import CertificateError
@@ -37,39 +38,66 @@ def _square(A: ArrayLike, name: str = "A") -> np.ndarray:
     return a
 
 
-def _stability_tolerance(A: np.ndarray) -> float:
-    return 100 * np.finfo(float).eps * max(1.0, float(np.linalg.norm(A, 2)))
+def _eigenvalues_with_tolerance(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues of ``a`` and, per eigenvalue, the rounding margin of a stability test.
+
+    ``a`` is first balanced by LAPACK ``gebal`` (permutation and diagonal scaling, both
+    exact): eigenvalues it isolates are diagonal entries of a triangular part, known exactly
+    (margin 0); the others come from the balanced core block ``a[lo:hi+1, lo:hi+1]``, whose
+    eigenvalues are accurate to about ``eps |core|`` (margin ``100 eps |core|_2``).  So the
+    margin follows the scale of the modes it concerns: ``diag(-1e12, -1e-3)`` is stable, a
+    norm-based margin ``100 eps |A|`` would call ``-1e-3`` zero.
+    """
+    ba, lo, hi, _, info = scipy.linalg.lapack.dgebal(a, permute=1, scale=1)
+    if info != 0:  # pragma: no cover - gebal fails only for invalid arguments
+        raise CertificateError(f"balancing A failed (LAPACK info {info})")
+    n = a.shape[0]
+    eig = np.empty(n, dtype=complex)
+    tol = np.zeros(n)
+    isolated = [i for i in range(n) if i < lo or i > hi]
+    eig[isolated] = np.diag(ba)[isolated]
+    if hi >= lo:
+        core = ba[lo:hi + 1, lo:hi + 1]
+        eig[lo:hi + 1] = np.linalg.eigvals(core)
+        tol[lo:hi + 1] = 100 * np.finfo(float).eps * float(np.linalg.norm(core, 2))
+    return eig, tol
 
 
 def check_stable(A: ArrayLike, discrete: bool) -> None:
     """Raise :class:`CertificateError` unless ``A`` is Hurwitz (continuous) or Schur (discrete).
 
-    Stability is decided with the margin ``100 eps max(1, |A|_2)`` so that an eigenvalue that is
-    zero (or on the unit circle) up to rounding is rejected.
+    Each eigenvalue must clear its rounding margin: zero for an eigenvalue that balancing
+    isolates exactly (a diagonal entry of a triangular part), ``100 eps |core|_2`` for the
+    others, where ``core`` is the balanced block they come from.  So an eigenvalue that is zero
+    (or on the unit circle) up to rounding is rejected, and well separated scales are not
+    confused: ``diag(-1e12, -1e-3)`` is Hurwitz.
 
     Examples
     --------
     >>> check_stable([[-1.0]], discrete=False)
+    >>> check_stable([[-1e12, 0.0], [0.0, -1e-3]], discrete=False)
     >>> check_stable([[0.0, 1.0], [0.0, 0.0]], discrete=False)
     Traceback (most recent call last):
     ...
     analysis.errors.CertificateError: A is not Hurwitz: ... real part is 0 >= 0 ...
     """
     a = _square(A)
-    eig = np.linalg.eigvals(a)
-    tol = _stability_tolerance(a)
+    eig, tol = _eigenvalues_with_tolerance(a)
     if discrete:
-        rho = float(np.max(np.abs(eig)))
-        if not rho < 1.0 - tol:
+        bad = ~(np.abs(eig) < 1.0 - tol)
+        if np.any(bad):
+            rho = float(np.max(np.abs(eig[bad])))
             raise CertificateError(
-                f"A is not Schur: its spectral radius is {rho:.6g} >= 1 (discrete time)"
+                f"A is not Schur: it has an eigenvalue of modulus {rho:.6g} >= 1 (discrete "
+                "time, up to rounding)"
             )
     else:
-        worst = float(np.max(eig.real))
-        if not worst < -tol:
+        bad = ~(eig.real < -tol)
+        if np.any(bad):
+            worst = float(np.max(eig.real[bad]))
             raise CertificateError(
                 f"A is not Hurwitz: its largest eigenvalue real part is {worst:.6g} >= 0 "
-                f"(continuous time)"
+                f"(continuous time, up to rounding)"
             )
 
 

@@ -93,6 +93,27 @@ class LyapunovCertificate:
         return np.einsum("i...,ij,j...->...", xs, self.P, xs)
 
 
+def _scaled_min_eig(p: np.ndarray) -> float:
+    """Smallest eigenvalue of ``S P S`` with ``S = diag(P)^-1/2`` (``-inf`` if a diagonal
+    entry is not positive): positive definiteness independent of the scale of each state."""
+    d = np.diag(p)
+    if not np.all(d > 0):
+        return -np.inf
+    s = 1.0 / np.sqrt(d)
+    return float(np.min(np.linalg.eigvalsh(s[:, None] * p * s[None, :])))
+
+
+def _positive_definite(p: np.ndarray) -> bool:
+    """``P > 0`` beyond rounding, tested scale-aware: the diagonally scaled ``S P S`` (unit
+    diagonal) has its smallest eigenvalue above ``1e-10``, so ``diag(5e-13, 500)`` passes,
+    where a test relative to ``|P|`` would call it singular.
+
+    Applied to the solver's ``P`` and to the Bartels--Stewart solution (accurate to rounding,
+    so a ``P`` that is singular in exact arithmetic, unobservable ``(A, Q)``, fails there even
+    when the solver's tolerance leaves a small positive entry)."""
+    return _scaled_min_eig(p) > 1e-10
+
+
 def lyapunov_certificate(
     A: ArrayLike | control.StateSpace,
     Q: ArrayLike | None = None,
@@ -184,13 +205,16 @@ def lyapunov_certificate(
             f"{LYAPUNOV_RTOL:g}"
         )
     min_eig = float(np.min(np.linalg.eigvalsh(p)))
-    if not min_eig > 1e-10 * float(np.linalg.norm(p, 2)):
-        raise CertificateError(
-            f"Lyapunov certificate: P is not positive definite (smallest eigenvalue {min_eig:.3g});"
-            " with a singular Q the pair (A, Q) must be observable"
-        )
     reference = control.dlyap(a.T, q) if discrete else control.lyap(a.T, q)
     reference = (reference + reference.T) / 2
+    if not (min_eig > 0 and _positive_definite(p) and _positive_definite(reference)):
+        hint = ("; with a singular Q the pair (A, Q) must be observable"
+                if qmin <= 1e-12 * qscale else "")
+        raise CertificateError(
+            f"Lyapunov certificate: P is not positive definite (smallest eigenvalue "
+            f"{min_eig:.3g}, smallest eigenvalue of diag(P)^-1/2 P diag(P)^-1/2 "
+            f"{_scaled_min_eig(p):.3g}){hint}"
+        )
     discrepancy = float(np.linalg.norm(p - reference, "fro") / np.linalg.norm(reference, "fro"))
     return LyapunovCertificate(
         P=p,
