@@ -33,6 +33,9 @@ def test_hinf_bound_of_a_stiff_diagonal_is_not_refused_as_unstable():
     # ||diag(1/(s + 1e9), 1/(s + 1e-3))||_inf = 1000 (at w = 0)
     res = hinf_bound(control.ss(np.diag([-1e9, -1e-3]), np.eye(2), np.eye(2), 0))
     assert 1000.0 <= res.gamma <= 1000.0 * (1 + 1e-3)
+
+
+def test_hinf_bound_of_diag_minus_1e12_minus_1e3_is_not_refused_as_unstable():
     # at 15 decades of stiffness the LMI witness may not verify in floating point, but the
     # refusal must then say so, never that the plant is unstable
     try:
