@@ -1,10 +1,43 @@
-"""argparse value types shared by the subcommands and the scenarios' options."""
+"""argparse value types shared by the subcommands and the scenarios' options.
+
+Each type accepts only finite numbers in its documented range and otherwise raises
+``argparse.ArgumentTypeError`` whose message names the option's meaning and the text given;
+``nan``, ``inf`` and overflowing literals such as ``1e999`` are never accepted.
+"""
 
 from __future__ import annotations
 
 import argparse
 import math
 from collections.abc import Callable
+
+__all__ = ["finite_float", "positive_float", "positive_float_up_to", "sampling_period"]
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    return value
+
+
+def finite_float(text: str, what: str = "value") -> float:
+    """A finite float (any sign); ``argparse.ArgumentTypeError`` for nan/inf/non-numbers.
+
+    Examples
+    --------
+    >>> finite_float("-2.5")
+    -2.5
+    >>> finite_float("nan")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: value must be a finite number, got nan
+    """
+    value = _number(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{what} must be a finite number, got {text}")
+    return value
 
 
 def positive_float(text: str, upper: float = math.inf, what: str = "value") -> float:
@@ -19,10 +52,7 @@ def positive_float(text: str, upper: float = math.inf, what: str = "value") -> f
     ...
     argparse.ArgumentTypeError: value must be a positive number, got -1
     """
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    value = _number(text)
     if not (math.isfinite(value) and 0 < value <= upper):
         bound = "a positive number" if upper == math.inf else f"in (0, {upper:g}]"
         raise argparse.ArgumentTypeError(f"{what} must be {bound}, got {text}")
@@ -47,3 +77,18 @@ def positive_float_up_to(upper: float, what: str) -> Callable[[str], float]:
         return positive_float(text, upper=upper, what=what)
 
     return parse
+
+
+def sampling_period(text: str) -> float:
+    """``--dt``: a finite sampling period in ``(0, 1e3]`` seconds.
+
+    Examples
+    --------
+    >>> sampling_period("0.05")
+    0.05
+    >>> sampling_period("0")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: sampling period dt (s) must be in (0, 1000], got 0
+    """
+    return positive_float(text, upper=1e3, what="sampling period dt (s)")

@@ -26,9 +26,18 @@ class CLIError(AdaptctlError):
     """A command-line usage error: printed as one line, exit status 2."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """``ArgumentParser`` whose usage errors are one line on stderr (exit status 2), like the
+    commands' own errors; ``--help`` still shows the usage."""
+
+    def error(self, message: str) -> None:
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())} (see {self.prog} "
+                     "--help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Parser with one subcommand per module of :mod:`adaptctl.commands`."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="adaptctl",
         description="Multivariable adaptive control: interactor matrices, MIMO MRAC with "
         "adaptive actuator-nonlinearity compensation, adaptive disturbance decoupling.",

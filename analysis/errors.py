@@ -22,12 +22,15 @@ __all__ = [
     "CertificateError",
     "DAEAssumptionError",
     "InfiniteCharacteristicNumber",
+    "InvalidValueError",
     "NonMinimumPhaseError",
     "PlantFileError",
     "RankDropError",
+    "ShapeError",
     "SimulationDivergedError",
     "SingularConfigurationError",
     "SingularDecouplingError",
+    "SizeLimitError",
     "UnsafeExpressionError",
     "ZeroMinorError",
 ]
@@ -35,6 +38,18 @@ __all__ = [
 
 class AdaptctlError(ValueError):
     """Bad input: a model, signal or option the library cannot work with."""
+
+
+class InvalidValueError(AdaptctlError):
+    """A numeric argument that is NaN/inf, complex, not a number, or outside its range."""
+
+
+class ShapeError(AdaptctlError):
+    """An array argument that is ragged, empty or of the wrong shape."""
+
+
+class SizeLimitError(AdaptctlError):
+    """A model larger than a documented limit, refused before anything large is allocated."""
 
 
 class NonMinimumPhaseError(AdaptctlError):

@@ -25,6 +25,7 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.errors import InvalidValueError, ShapeError
 from analysis.signals import vector_names
 
 if TYPE_CHECKING:
@@ -72,7 +73,7 @@ class SingularValues:
 def _as_lti(sys: object, name: str = "sys") -> control.LTI:
     if isinstance(sys, control.TransferFunction | control.StateSpace):
         return sys
-    raise ValueError(f"{name} must be a control.StateSpace or TransferFunction, "
+    raise InvalidValueError(f"{name} must be a control.StateSpace or TransferFunction, "
                      f"got {type(sys).__name__}")
 
 
@@ -105,10 +106,12 @@ def singular_values(sys: control.LTI, omega: ArrayLike | None = None) -> Singula
     if omega is not None:
         w = np.atleast_1d(np.asarray(omega, dtype=float))
         if w.ndim != 1 or w.size == 0 or not np.all(np.isfinite(w)) or np.any(w < 0):
-            raise ValueError(f"omega must be a non-empty 1-D array of finite frequencies >= 0, "
+            raise InvalidValueError(
+                f"omega must be a non-empty 1-D array of finite frequencies >= 0, "
                              f"got {np.asarray(omega)!r}")
         if sys.isdtime(strict=True) and sys.dt is not True and np.any(w > np.pi / sys.dt):
-            raise ValueError(f"omega exceeds the Nyquist frequency pi/dt = {np.pi / sys.dt:.6g} "
+            raise InvalidValueError(
+                f"omega exceeds the Nyquist frequency pi/dt = {np.pi / sys.dt:.6g} "
                              f"(max given {w.max():.6g})")
         response = control.singular_values_response(sys, w)
     else:
@@ -158,9 +161,9 @@ def plot_singular_values(
 
     systems = [systems] if isinstance(systems, control.LTI) else list(systems)
     if not systems:
-        raise ValueError("systems must contain at least one system, got an empty sequence")
+        raise ShapeError("systems must contain at least one system, got an empty sequence")
     if labels is not None and len(labels) != len(systems):
-        raise ValueError(f"labels must have one entry per system ({len(systems)}), "
+        raise ShapeError(f"labels must have one entry per system ({len(systems)}), "
                          f"got {len(labels)}")
     fig = Figure(figsize=(7.0, 4.5))
     ax = fig.add_subplot(1, 1, 1)
@@ -204,7 +207,7 @@ def loop_transfer(plant: control.LTI, controller: control.LTI, at: str = "input"
         return control.series(plant, controller)
     if at == "output":
         return control.series(controller, plant)
-    raise ValueError(f"at must be 'input' or 'output', got {at!r}")
+    raise InvalidValueError(f"at must be 'input' or 'output', got {at!r}")
 
 
 def state_feedback_loop(plant: control.StateSpace, K: ArrayLike, transpose: bool = True,
@@ -241,13 +244,13 @@ def state_feedback_loop(plant: control.StateSpace, K: ArrayLike, transpose: bool
     -2.0
     """
     if not isinstance(plant, control.StateSpace):
-        raise ValueError(f"plant must be a control.StateSpace, got {type(plant).__name__}")
+        raise InvalidValueError(f"plant must be a control.StateSpace, got {type(plant).__name__}")
     n, m = plant.nstates, plant.ninputs
     k = np.atleast_2d(np.asarray(K, dtype=float))
     gain = k.T if transpose else k
     if gain.shape != (m, n):
         expected = (n, m) if transpose else (m, n)
-        raise ValueError(f"K must have shape {expected} for a plant with {n} states and {m} "
+        raise ShapeError(f"K must have shape {expected} for a plant with {n} states and {m} "
                          f"inputs, got {k.shape}")
     inputs = list(plant.input_labels)
     outputs = [f"{u}_return" for u in plant.input_labels]
@@ -356,14 +359,14 @@ def loop_margins(L: control.LTI, channels: Sequence[int] | None = None) -> list[
     """
     L = _as_lti(L, "L")
     if L.ninputs != L.noutputs:
-        raise ValueError(f"L must be square, got {L.noutputs} outputs and {L.ninputs} inputs")
+        raise ShapeError(f"L must be square, got {L.noutputs} outputs and {L.ninputs} inputs")
     M = L.ninputs
     chosen = range(M) if channels is None else list(channels)
     labels = list(getattr(L, "input_labels", vector_names("u", M)))
     out = []
     for i in chosen:
         if not 0 <= int(i) < M:
-            raise ValueError(f"channel index {i} out of range for a {M}x{M} loop")
+            raise ShapeError(f"channel index {i} out of range for a {M}x{M} loop")
         i = int(i)
         if M == 1:
             Li = L
@@ -486,24 +489,24 @@ def linearize_loop(
     (True, [[0.0, 1.0], [-0.866, -1.0]])
     """
     if not isinstance(sys, control.InputOutputSystem):
-        raise ValueError(f"sys must be a python-control input/output system, "
+        raise InvalidValueError(f"sys must be a python-control input/output system, "
                          f"got {type(sys).__name__}")
     if sys.isdtime(strict=True):
-        raise ValueError("linearize_loop handles continuous-time systems; got dt="
+        raise InvalidValueError("linearize_loop handles continuous-time systems; got dt="
                          f"{sys.dt!r}")
     n, m = sys.nstates, sys.ninputs
     x = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
     u = np.zeros(m) if u0 is None else np.asarray(u0, dtype=float).reshape(-1)
     if x.size != n:
-        raise ValueError(f"x0 must have {n} entries (the states of {sys.name}), got {x.size}")
+        raise ShapeError(f"x0 must have {n} entries (the states of {sys.name}), got {x.size}")
     if u.size != m:
-        raise ValueError(f"u0 must have {m} entries (the inputs of {sys.name}), got {u.size}")
+        raise ShapeError(f"u0 must have {m} entries (the inputs of {sys.name}), got {u.size}")
     if find_equilibrium:
         op = control.find_operating_point(sys, x, u, params=params, return_result=True)
         x, u = np.asarray(op.states, dtype=float), np.asarray(op.inputs, dtype=float)
         residual = float(np.linalg.norm(sys.dynamics(0.0, x, u, params)))
         if not residual <= tol:
-            raise ValueError(f"no equilibrium found near x0 for u0={u.tolist()}: residual "
+            raise InvalidValueError(f"no equilibrium found near x0 for u0={u.tolist()}: residual "
                              f"|f(x, u)| = {residual:.3g} > tol = {tol:g}")
     linsys = control.linearize(sys, x, u, params=params, copy_names=True, name=f"{sys.name}_lin")
     return linsys, x, u

@@ -20,19 +20,21 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.integrate import trapezoid
 
+from analysis.errors import InvalidValueError, ShapeError
+
 __all__ = ["l2_gain", "signal_energy", "dissipation_rate", "dissipation_margin"]
 
 
 def _timepts(timepts: ArrayLike) -> np.ndarray:
     t = np.asarray(timepts, dtype=float)
     if t.ndim != 1 or t.size < 2:
-        raise ValueError(f"timepts must be a 1-D array of at least 2 points, got shape {t.shape}")
+        raise ShapeError(f"timepts must be a 1-D array of at least 2 points, got shape {t.shape}")
     if not np.all(np.isfinite(t)):
-        raise ValueError("timepts must be finite, got a non-finite entry")
+        raise InvalidValueError("timepts must be finite, got a non-finite entry")
     steps = np.diff(t)
     if np.any(steps <= 0):
         k = int(np.argmax(steps <= 0))
-        raise ValueError(
+        raise InvalidValueError(
             f"timepts must be strictly increasing, got t[{k}]={t[k]} followed by "
             f"t[{k + 1}]={t[k + 1]}"
         )
@@ -45,15 +47,15 @@ def _signal(values: ArrayLike, ntimes: int, name: str) -> np.ndarray:
     if x.ndim == 1:
         x = x[np.newaxis, :]
     if x.ndim != 2:
-        raise ValueError(f"{name} must have shape (nsignals, ntimes), got shape {x.shape}")
+        raise ShapeError(f"{name} must have shape (nsignals, ntimes), got shape {x.shape}")
     if x.shape[1] != ntimes:
         hint = " (transpose it: signals are rows)" if x.shape[0] == ntimes else ""
-        raise ValueError(
+        raise ShapeError(
             f"{name} must have {ntimes} samples along its last axis to match timepts, "
             f"got shape {x.shape}{hint}"
         )
     if not np.all(np.isfinite(x)):
-        raise ValueError(f"{name} must be finite, got a non-finite sample")
+        raise InvalidValueError(f"{name} must be finite, got a non-finite sample")
     return x
 
 
@@ -122,7 +124,7 @@ def l2_gain(timepts: ArrayLike, w: ArrayLike, y: ArrayLike) -> float:
     ew = signal_energy(t, w)
     ey = signal_energy(t, y)
     if not ew > 0.0:
-        raise ValueError(f"the input w must have positive energy, got int |w|^2 dt = {ew}")
+        raise InvalidValueError(f"the input w must have positive energy, got int |w|^2 dt = {ew}")
     return float(np.sqrt(ey / ew))
 
 
@@ -166,16 +168,16 @@ def dissipation_rate(
     t = _timepts(timepts)
     gamma = float(gamma)
     if not (np.isfinite(gamma) and gamma > 0.0):
-        raise ValueError(f"gamma must be a positive finite number, got {gamma}")
+        raise ShapeError(f"gamma must be a positive finite number, got {gamma}")
     v = _signal(V, t.size, "V")
     if v.shape[0] != 1:
-        raise ValueError(f"V must be a scalar storage function (shape (N,)), got shape {v.shape}")
+        raise ShapeError(f"V must be a scalar storage function (shape (N,)), got shape {v.shape}")
     if Vdot is None:
         vdot = np.gradient(v[0], t, edge_order=2) if t.size > 2 else np.gradient(v[0], t)
     else:
         vd = _signal(Vdot, t.size, "Vdot")
         if vd.shape[0] != 1:
-            raise ValueError(f"Vdot must have shape (N,), got shape {vd.shape}")
+            raise ShapeError(f"Vdot must have shape (N,), got shape {vd.shape}")
         vdot = vd[0]
     ys = _signal(y, t.size, "y")
     ws = _signal(w, t.size, "w")

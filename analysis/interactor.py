@@ -51,8 +51,9 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
-from analysis.errors import RankDropError
+from analysis.errors import InvalidValueError, RankDropError, ShapeError
 from analysis.signals import is_discrete, vector_names
+from analysis.validation import checked_statespace
 
 __all__ = [
     "Interactor",
@@ -79,8 +80,13 @@ def as_square_strictly_proper(sys: control.LTI) -> control.StateSpace:
 
     Raises
     ------
-    ValueError
-        If the plant is not an LTI system, not square, has no states, or has ``D != 0``.
+    InvalidValueError
+        If the plant is not an LTI system, has non-finite or complex entries, a bad ``dt``,
+        no states, or ``D != 0``.
+    ShapeError
+        If it is not square.
+    SizeLimitError
+        Above :data:`analysis.validation.MAX_STATES` states.
 
     Examples
     --------
@@ -88,19 +94,16 @@ def as_square_strictly_proper(sys: control.LTI) -> control.StateSpace:
     >>> as_square_strictly_proper(control.tf([1], [1, 1])).nstates
     1
     """
-    if isinstance(sys, control.TransferFunction):
-        sys = control.ss(sys)
-    if not isinstance(sys, control.StateSpace):
-        raise ValueError(f"plant must be a control.StateSpace or TransferFunction, got {type(sys)}")
+    sys = checked_statespace(sys, "plant")
     if sys.ninputs != sys.noutputs:
-        raise ValueError(
+        raise ShapeError(
             f"plant must be square: it has {sys.noutputs} outputs and {sys.ninputs} inputs"
         )
     if sys.nstates == 0:
-        raise ValueError("plant has no states: a static gain is not strictly proper")
+        raise InvalidValueError("plant has no states: a static gain is not strictly proper")
     D = np.asarray(sys.D, dtype=float)
     if np.any(D != 0):
-        raise ValueError(f"plant must be strictly proper (D = 0), got D = {D.tolist()}")
+        raise InvalidValueError(f"plant must be strictly proper (D = 0), got D = {D.tolist()}")
     return sys
 
 
@@ -141,6 +144,31 @@ class _Markov:
         return float(np.abs(row) @ self._row_norms[k - 1])
 
 
+def _check_normal_rank(sys: control.StateSpace) -> None:
+    """Raise :class:`RankDropError` if ``G(D)`` is rank deficient at two generic points.
+
+    The normal rank is the rank at almost every point; two points on a circle of radius
+    ``1 + 2 |A|_inf`` (outside the spectrum) with relative singular-value threshold ``1e-12``
+    detect a rank-deficient ``B`` or ``C`` (or a structurally singular ``G``) before the
+    Wolovich-Falb construction, whose round-off would otherwise let it run on.
+    """
+    A = np.asarray(sys.A, dtype=float)
+    B = np.asarray(sys.B, dtype=float)
+    C = np.asarray(sys.C, dtype=float)
+    radius = 1.0 + 2.0 * float(np.linalg.norm(A, np.inf))   # bounds the spectral radius
+    ranks = []
+    for theta in (0.7, 1.9):
+        s = radius * np.exp(1j * theta)
+        G = C @ np.linalg.solve(s * np.eye(A.shape[0]) - A, B)
+        sv = np.linalg.svd(G, compute_uv=False)
+        ranks.append(int(np.sum(sv > 1e-12 * sv[0])) if sv[0] > 0 else 0)
+    if max(ranks) < sys.noutputs:
+        raise RankDropError(
+            f"plant transfer matrix is rank deficient: normal rank {max(ranks)} < "
+            f"{sys.noutputs} (rank B = {np.linalg.matrix_rank(B)}, rank C = "
+            f"{np.linalg.matrix_rank(C)}); no interactor exists")
+
+
 def _check_shift(a, M: int, discrete: bool) -> np.ndarray:
     if a is None:
         a = 0.0 if discrete else 1.0
@@ -148,20 +176,20 @@ def _check_shift(a, M: int, discrete: bool) -> np.ndarray:
     if a_arr.ndim == 0:
         a_arr = np.full(M, float(a_arr))
     if a_arr.shape != (M,):
-        raise ValueError(f"a must be a scalar or have one value per output row ({M}), got {a}")
+        raise ShapeError(f"a must be a scalar or have one value per output row ({M}), got {a}")
     if not np.all(np.isfinite(a_arr)):
-        raise ValueError(f"a must be finite, got {a_arr.tolist()}")
+        raise InvalidValueError(f"a must be finite, got {a_arr.tolist()}")
     if discrete:
         bad = np.abs(a_arr) >= 1
         if np.any(bad):
-            raise ValueError(
+            raise InvalidValueError(
                 "discrete-time d_i(z) = (z + a_i)^l_i must be stable: root -a_i must satisfy "
                 f"|root| < 1, got a = {a_arr[bad].tolist()}"
             )
     else:
         bad = a_arr <= 0
         if np.any(bad):
-            raise ValueError(
+            raise InvalidValueError(
                 "continuous-time d_i(s) = (s + a_i)^l_i must be stable: a_i must be positive, "
                 f"got a = {a_arr[bad].tolist()}"
             )
@@ -207,7 +235,7 @@ def _leading_order(p: np.ndarray, markov: _Markov, n: int, rtol: float, row: int
         c, scale = _coefficient(p, t, markov)
         if np.linalg.norm(c) > rtol * scale and np.linalg.norm(c) > 0:
             return t
-    raise ValueError(
+    raise RankDropError(
         f"plant transfer matrix is rank deficient: row {row} of the interactor construction "
         "annihilates G(D) (G is not full rank)"
     )
@@ -533,7 +561,8 @@ def relative_degrees(sys: control.LTI, rtol: float = DEFAULT_RTOL) -> list[int]:
                 out.append(k)
                 break
         else:
-            raise ValueError(f"output row {i} has G_i(D) = 0: it is not reachable from the inputs")
+            raise RankDropError(
+                f"output row {i} has G_i(D) = 0: it is not reachable from the inputs")
     return out
 
 
@@ -597,6 +626,7 @@ def interactor(
     M = sys.noutputs
     n = sys.nstates
     a_arr = _check_shift(a, M, discrete)
+    _check_normal_rank(sys)
     markov = _Markov(sys)
 
     rows: list[np.ndarray] = []  # xi_i, ascending coefficient arrays (J+1, M)
@@ -628,7 +658,7 @@ def interactor(
             while p.shape[0] > 1 and not np.any(p[-1]):
                 p = p[:-1]
         else:  # pragma: no cover - guarded by the rank test in _leading_order
-            raise ValueError(f"interactor construction did not terminate on row {i}")
+            raise RankDropError(f"interactor construction did not terminate on row {i}")
         rows.append(p)
         kp_rows.append(r)
         degrees.append(l_i)

@@ -45,6 +45,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.errors import InvalidValueError
 from blocks._params import (
     DEFAULT_M_MIN,
     channel_arrays,
@@ -89,9 +90,11 @@ def validate_deadzone(mr, ml, br, bl, channels: int | None = None):
     check_positive("mr", mr_a)
     check_positive("ml", ml_a)
     if np.any(br_a < 0):
-        raise ValueError(f"parameter br (right break point) must be >= 0, got {br_a.tolist()}")
+        raise InvalidValueError(
+            f"parameter br (right break point) must be >= 0, got {br_a.tolist()}")
     if np.any(bl_a > 0):
-        raise ValueError(f"parameter bl (left break point) must be <= 0, got {bl_a.tolist()}")
+        raise InvalidValueError(
+            f"parameter bl (left break point) must be <= 0, got {bl_a.tolist()}")
     return mr_a, ml_a, br_a, bl_a
 
 

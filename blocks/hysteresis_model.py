@@ -51,6 +51,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.errors import InvalidValueError
 from blocks._params import (
     DEFAULT_M_MIN,
     channel_arrays,
@@ -93,7 +94,7 @@ def validate_hysteresis(m, mt, cr, cl, channels: int | None = None):
     check_positive("m", m_a)
     check_positive("mt", mt_a)
     if np.any(mt_a >= m_a):
-        raise ValueError(
+        raise InvalidValueError(
             f"parameter mt (inner slope) must be below m, got mt={mt_a.tolist()}, m={m_a.tolist()}"
         )
     check_crossings(cr_a, cl_a)

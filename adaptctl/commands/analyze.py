@@ -18,6 +18,7 @@ from pathlib import Path
 import control
 import numpy as np
 
+from adaptctl.argtypes import sampling_period
 from adaptctl.plantfile import load_plant
 from analysis import (
     hinf_bound,
@@ -29,6 +30,12 @@ from analysis import (
 from analysis.errors import CertificateError
 from analysis.signals import vector_names
 from mrac import output_tracking_gains
+
+#: Largest plant ``adaptctl analyze`` accepts: the bounded-real LMI has ``n (n + 1) / 2``
+#: unknowns, and its time and memory grow steeply (``benchmarks/size_limits.py``: about 10 s at
+#: 30 states, over a minute at 40, 1.3 GB at 60); larger plants are refused before the file's
+#: matrices are converted.
+MAX_STATES = 30
 
 BREAK_POINT = ("plant input u, loop-at-a-time (one channel broken, the others closed), "
                "L(s) = -K1' (sI - A)^-1 B")
@@ -194,7 +201,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Certified H-infinity bound (bounded-real LMI), singular-value peak and "
         "loop-at-a-time margins (broken at the plant input) of the nominal output-tracking "
         "closed loop of Tao & Burkholder (2011), eqs. (56)-(57); a plant without a nominal "
-        "design is analysed open loop.",
+        f"design is analysed open loop. Plants above {MAX_STATES} states are refused.",
         epilog="examples: adaptctl analyze aircraft --json;  adaptctl analyze plant.json "
         "--plot out  (plant.json: {\"A\":..,\"B\":..,\"C\":..,\"dt\":0})",
     )
@@ -203,11 +210,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print JSON (null = infinite/undefined)")
     p.add_argument("--plot", type=Path, default=None, metavar="DIR",
                    help="write the singular-value plot singular_values.png into DIR")
+    p.add_argument("--dt", type=sampling_period, default=None,
+                   help="sampling period of a zero-order-hold discretisation of the plant "
+                   "(any continuous plant; a discrete plant file accepts only its own period)")
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
-    plant = load_plant(args.plant)
+    plant = load_plant(args.plant, dt=args.dt, max_states=MAX_STATES)
     report, systems = analyze_report(plant)
     if args.plot is not None:
         args.plot.mkdir(parents=True, exist_ok=True)

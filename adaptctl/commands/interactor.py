@@ -7,8 +7,10 @@ import json
 
 import numpy as np
 
+from adaptctl.argtypes import finite_float, sampling_period
 from adaptctl.plantfile import load_plant
 from analysis import interactor, relative_degrees
+from analysis.validation import MAX_STATES
 from mrac import kp_conditioning, ldu, sdu
 
 
@@ -72,16 +74,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("plant", nargs="?", default="aircraft",
                    help="'aircraft' (747 lateral, y=[phi, psi]) or a JSON plant file")
-    p.add_argument("--a", type=float, nargs="+", default=None, metavar="A",
+    p.add_argument("--a", type=finite_float, nargs="+", default=None, metavar="A",
                    help="shift(s) a_i of d_i(D) = (D + a_i)^l_i (default 1 continuous, 0 discrete)")
-    p.add_argument("--dt", type=float, default=None,
-                   help="for 'aircraft': zero-order-hold sampling period")
+    p.add_argument("--dt", type=sampling_period, default=None,
+                   help="sampling period of a zero-order-hold discretisation of the plant "
+                   "(any continuous plant; a discrete plant file accepts only its own period)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
-    plant = load_plant(args.plant, dt=args.dt)
+    plant = load_plant(args.plant, dt=args.dt, max_states=MAX_STATES)
     a = None if args.a is None else (args.a[0] if len(args.a) == 1 else args.a)
     report = interactor_report(plant, a=a)
     print(json.dumps(report, indent=2) if args.json else format_report(report))

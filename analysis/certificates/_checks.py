@@ -10,7 +10,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
-from analysis.errors import CertificateError
+from analysis.errors import CertificateError, InvalidValueError, ShapeError
 
 __all__ = ["check_stable"]
 
@@ -23,7 +23,7 @@ def _solver_name(solver: str | None) -> str:
         return DEFAULT_SOLVER if DEFAULT_SOLVER in cp.installed_solvers() else "SCS"
     name = str(solver).upper()
     if name not in cp.installed_solvers():
-        raise ValueError(
+        raise InvalidValueError(
             f"solver {solver!r} is not installed; installed solvers: {cp.installed_solvers()}"
         )
     return name
@@ -32,9 +32,9 @@ def _solver_name(solver: str | None) -> str:
 def _square(A: ArrayLike, name: str = "A") -> np.ndarray:
     a = np.atleast_2d(np.asarray(A, dtype=float))
     if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] == 0:
-        raise ValueError(f"{name} must be a non-empty square matrix, got shape {a.shape}")
+        raise ShapeError(f"{name} must be a non-empty square matrix, got shape {a.shape}")
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, got a non-finite entry")
+        raise InvalidValueError(f"{name} must be finite, got a non-finite entry")
     return a
 
 

@@ -14,7 +14,7 @@ import numpy as np
 import scipy.linalg as sl
 
 from analysis.certificates._checks import _solver_name, _stein, check_stable
-from analysis.errors import CertificateError
+from analysis.errors import CertificateError, InvalidValueError, ShapeError
 from analysis.signals import is_discrete
 
 __all__ = ["HinfBound", "hinf_bound", "brl_matrix"]
@@ -308,15 +308,15 @@ def hinf_bound(sys: control.StateSpace, solver: str | None = None) -> HinfBound:
     if isinstance(sys, control.TransferFunction):
         sys = control.ss(sys)
     if not isinstance(sys, control.StateSpace):
-        raise ValueError(f"sys must be a control.StateSpace, got {type(sys).__name__}")
+        raise ShapeError(f"sys must be a control.StateSpace, got {type(sys).__name__}")
     A, B, C, D = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
     n = A.shape[0]
     if n == 0:
-        raise ValueError("sys has no states: its H-infinity norm is sigma_max(D); "
+        raise ShapeError("sys has no states: its H-infinity norm is sigma_max(D); "
                          "the bounded-real LMI needs at least one state")
     for name, x in zip("ABCD", (A, B, C, D), strict=True):
         if not np.all(np.isfinite(x)):
-            raise ValueError(f"sys.{name} must be finite, got a non-finite entry")
+            raise InvalidValueError(f"sys.{name} must be finite, got a non-finite entry")
     discrete = is_discrete(sys.dt)
     check_stable(A, discrete)
     name = _solver_name(solver)

@@ -20,7 +20,7 @@ from analysis.certificates._checks import (
     _stein,
     check_stable,
 )
-from analysis.errors import CertificateError
+from analysis.errors import CertificateError, InvalidValueError, ShapeError
 from analysis.signals import is_discrete
 
 __all__ = ["LyapunovCertificate", "lyapunov_certificate", "lyapunov_residual"]
@@ -170,15 +170,15 @@ def lyapunov_certificate(
     n = a.shape[0]
     q = np.eye(n) if Q is None else _square(Q, "Q")
     if q.shape != a.shape:
-        raise ValueError(f"Q must have the shape of A {a.shape}, got shape {q.shape}")
+        raise ShapeError(f"Q must have the shape of A {a.shape}, got shape {q.shape}")
     qscale = float(np.linalg.norm(q, 2))
     if np.linalg.norm(q - q.T, "fro") > 1e-12 * max(qscale, 1.0):
-        raise ValueError("Q must be symmetric, got |Q - Q'|_F = "
+        raise InvalidValueError("Q must be symmetric, got |Q - Q'|_F = "
                          f"{np.linalg.norm(q - q.T, 'fro'):.3g}")
     q = (q + q.T) / 2
     qmin = float(np.min(np.linalg.eigvalsh(q)))
     if qscale == 0.0 or qmin < -1e-12 * qscale:
-        raise ValueError(
+        raise InvalidValueError(
             f"Q must be positive semidefinite and nonzero, got smallest eigenvalue {qmin:.6g} "
             f"and norm {qscale:.6g}"
         )
