@@ -29,6 +29,7 @@ __all__ = [
     "checked_array",
     "checked_dt",
     "checked_scalar",
+    "checked_signal",
     "checked_statespace",
     "checked_vector",
 ]
@@ -131,6 +132,47 @@ def checked_array(value: ArrayLike, name: str, *, ndim: int | None = None,
     if not np.all(np.isfinite(arr)):
         raise InvalidValueError(f"{name} must be finite, got {_preview(arr)}")
     return arr
+
+
+def checked_signal(value: ArrayLike, name: str) -> np.ndarray:
+    """A signal sample (or samples) as a float array; NaN and inf are kept.
+
+    Unlike :func:`checked_array` the values need not be finite: a non-finite sample is how a
+    diverging simulation shows, and the blocks propagate it so that the divergence detection
+    sees it (never mapping it to a finite value).  ``None``, strings, booleans and complex
+    numbers are refused with :class:`~analysis.errors.InvalidValueError` (numpy would raise
+    ``TypeError`` or silently drop the imaginary part).
+
+    Examples
+    --------
+    >>> checked_signal([1.0, float("nan")], "v")
+    array([ 1., nan])
+    >>> checked_signal(1 + 2j, "v")
+    Traceback (most recent call last):
+    ...
+    analysis.errors.InvalidValueError: v must be real, got complex (1+2j)
+    """
+    if isinstance(value, np.ndarray) and value.dtype.kind == "f":
+        return value.astype(float, copy=False)
+    if isinstance(value, float):
+        return np.asarray(value)
+    if isinstance(value, str | bytes) or value is None:
+        raise InvalidValueError(f"{name} must be a real number or array, got {_preview(value)}")
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError):
+        raise ShapeError(f"{name} is ragged: {_preview(value)}") from None
+    kind = arr.dtype.kind
+    if kind == "c" or (kind == "O" and any(isinstance(v, complex | np.complexfloating)
+                                            for v in arr.ravel())):
+        raise InvalidValueError(f"{name} must be real, got complex {_preview(value)}")
+    if kind == "b" or kind not in "iufO":
+        raise InvalidValueError(f"{name} must hold real numbers, got {_preview(value)}")
+    if kind == "O":
+        if not all(isinstance(v, numbers.Real) and not isinstance(v, bool)
+                   for v in arr.ravel()):
+            raise InvalidValueError(f"{name} must hold real numbers, got {_preview(value)}")
+    return arr.astype(float)
 
 
 def checked_scalar(value, name: str, *, positive: bool = False, nonnegative: bool = False,

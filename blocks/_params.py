@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from analysis.errors import InvalidValueError, ShapeError
+from analysis.validation import checked_signal
+
 __all__ = [
     "DEFAULT_M_MIN",
     "DEFAULT_TAU",
@@ -31,21 +34,21 @@ def channel_array(name: str, value, channels: int | None = None) -> np.ndarray:
     Scalars are broadcast to ``channels`` entries (1 if ``channels`` is None); a sequence must
     have exactly ``channels`` entries when ``channels`` is given.
     """
-    arr = np.asarray(value, dtype=float)
+    arr = checked_signal(value, f"parameter {name}")
     if arr.ndim > 1:
-        raise ValueError(
+        raise ShapeError(
             f"parameter {name} must be a scalar or a 1-D sequence, got shape {arr.shape}"
         )
     if arr.ndim == 0:
         arr = np.full(1 if channels is None else channels, float(arr))
     elif channels is not None and arr.size != channels:
-        raise ValueError(
+        raise ShapeError(
             f"parameter {name} has {arr.size} entries but {channels} channels are required"
         )
     if arr.size == 0:
-        raise ValueError(f"parameter {name} is empty")
+        raise ShapeError(f"parameter {name} is empty")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"parameter {name} must be finite, got {arr.tolist()}")
+        raise InvalidValueError(f"parameter {name} must be finite, got {arr.tolist()}")
     return arr
 
 
@@ -63,7 +66,7 @@ def resolve_channels(**params) -> int:
         if channels is None:
             channels, first = size, key
         elif size != channels:
-            raise ValueError(
+            raise ShapeError(
                 f"parameter {key} has {size} entries but {first} has {channels}: inconsistent "
                 "lengths of the per-channel parameters"
             )
@@ -84,13 +87,13 @@ def check_scalars(kind: str, **params) -> None:
     """Raise ``ValueError`` naming the first parameter of a one-channel ``kind`` not a scalar."""
     for name, value in params.items():
         if np.ndim(value) != 0:
-            raise ValueError(f"parameter {name} of {kind} must be a scalar, got {value!r}")
+            raise InvalidValueError(f"parameter {name} of {kind} must be a scalar, got {value!r}")
 
 
 def check_crossings(cr: np.ndarray, cl: np.ndarray) -> None:
     """Raise ``ValueError`` unless the right crossing ``cr`` exceeds the left one ``cl``."""
     if np.any(cr <= cl):
-        raise ValueError(
+        raise InvalidValueError(
             f"parameter cr (right crossing) must exceed cl (left crossing), got cr={cr.tolist()}"
             f", cl={cl.tolist()}"
         )
@@ -101,14 +104,15 @@ def check_positive(name: str, arr: np.ndarray, strict: bool = True) -> None:
     bad = arr <= 0 if strict else arr < 0
     if np.any(bad):
         rel = "positive" if strict else "non-negative"
-        raise ValueError(f"parameter {name} must be {rel}, got {arr.tolist()}")
+        raise InvalidValueError(f"parameter {name} must be {rel}, got {arr.tolist()}")
 
 
 def check_m_min(m_min: float) -> float:
     """Validate the projection floor ``m_min > 0``."""
     m_min = float(m_min)
     if not np.isfinite(m_min) or m_min <= 0:
-        raise ValueError(f"projection floor m_min must be a positive finite number, got {m_min}")
+        raise InvalidValueError(
+            f"projection floor m_min must be a positive finite number, got {m_min}")
     return m_min
 
 
@@ -117,7 +121,7 @@ def check_tau(tau: float) -> float:
     """Validate a relaxation time constant ``tau > 0``."""
     tau = float(tau)
     if not np.isfinite(tau) or tau <= 0:
-        raise ValueError(f"relaxation time constant tau must be positive, got {tau}")
+        raise InvalidValueError(f"relaxation time constant tau must be positive, got {tau}")
     return tau
 
 

@@ -52,6 +52,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.validation import checked_signal
 from blocks._params import (
     DEFAULT_M_MIN,
     channel_arrays,
@@ -102,7 +103,7 @@ def play(v: ArrayLike, x: ArrayLike, m, cr, cl) -> np.ndarray:
     >>> play([0.0, 2.0, -2.0], 0.0, 1.0, 0.5, -0.5)
     array([ 0. ,  1.5, -1.5])
     """
-    v = np.asarray(v, dtype=float)
+    v = checked_signal(v, "v")
     return np.minimum(np.maximum(x, m * (v - cr)), m * (v - cl))
 
 
@@ -118,9 +119,9 @@ def play_response(v: ArrayLike, u0: ArrayLike, m, cr, cl) -> np.ndarray:
     >>> play_response([0.0, 1.0, 2.0, 1.5, 0.0], 0.0, 1.0, 0.5, -0.5)
     array([0. , 0.5, 1.5, 1.5, 0.5])
     """
-    v = np.asarray(v, dtype=float)
+    v = checked_signal(v, "v")
     out = np.empty(np.broadcast_shapes(v.shape, (1,) + np.shape(u0)))
-    x = np.asarray(u0, dtype=float)
+    x = checked_signal(u0, "u0")
     lo = m * (v - cr)
     hi = m * (v - cl)
     for k in range(v.shape[0]):
@@ -140,8 +141,8 @@ def backlash_model_regressor(
     >>> omega @ [1.0, 0.5, -0.5] + a  # pushed on the lower line; held at 0.3
     array([1.5, 0.3])
     """
-    v = np.asarray(v, dtype=float)
-    x = np.asarray(x, dtype=float)
+    v = checked_signal(v, "v")
+    x = checked_signal(x, "x")
     chi_r = (x < m * (v - cr)).astype(float)
     chi_l = (x > m * (v - cl)).astype(float)
     moving = chi_r + chi_l
@@ -169,8 +170,8 @@ def backlash_inverse_regressor(
     >>> omega @ [2.0, 1.0, -1.0] + a
     array([ 1., -1.])
     """
-    ud = np.asarray(ud, dtype=float)
-    theta = np.asarray(theta, dtype=float)
+    ud = checked_signal(ud, "ud")
+    theta = checked_signal(theta, "theta")
     sigma = np.sign(ud - w)
     sigma = np.where(sigma == 0.0, side, sigma)
     chi_r = 0.5 * (1.0 + sigma)
@@ -263,7 +264,7 @@ class Backlash:
         m_min: float = DEFAULT_M_MIN, side0: float = 0.0,
     ) -> np.ndarray:
         """Discrete-time inverse output for the sequence ``ud`` from ``w[0] = w0``."""
-        ud = np.asarray(ud, dtype=float)
+        ud = checked_signal(ud, "ud")
         v = np.empty_like(ud)
         w, side = w0, side0
         for k in range(ud.shape[0]):

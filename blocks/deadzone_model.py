@@ -46,6 +46,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from analysis.errors import InvalidValueError
+from analysis.validation import checked_signal
 from blocks._params import (
     DEFAULT_M_MIN,
     channel_arrays,
@@ -84,7 +85,7 @@ def validate_deadzone(mr, ml, br, bl, channels: int | None = None):
     >>> validate_deadzone(1.0, 1.0, -0.1, -0.1)
     Traceback (most recent call last):
     ...
-    ValueError: parameter br (right break point) must be >= 0, got [-0.1]
+    analysis.errors.InvalidValueError: parameter br (right break point) must be >= 0, got [-0.1]
     """
     mr_a, ml_a, br_a, bl_a = channel_arrays(channels, mr=mr, ml=ml, br=br, bl=bl)
     check_positive("mr", mr_a)
@@ -106,8 +107,11 @@ def deadzone_characteristic(v: ArrayLike, mr, ml, br, bl) -> np.ndarray:
     >>> deadzone_characteristic([-2.0, 0.1, 2.0], 1.0, 2.0, 0.5, -0.5)
     array([-3. ,  0. ,  1.5])
     """
-    v = np.asarray(v, dtype=float)
-    return np.where(v >= br, mr * (v - br), np.where(v <= bl, ml * (v - bl), 0.0))
+    v = checked_signal(v, "v")
+    # a NaN input stays NaN (both comparisons are False for NaN, which would give 0 and hide
+    # a diverging signal)
+    inside = np.where(np.isnan(v), v, 0.0)
+    return np.where(v >= br, mr * (v - br), np.where(v <= bl, ml * (v - bl), inside))
 
 
 def deadzone_model_regressor(v: ArrayLike, br, bl) -> tuple[np.ndarray, np.ndarray]:
@@ -121,7 +125,7 @@ def deadzone_model_regressor(v: ArrayLike, br, bl) -> tuple[np.ndarray, np.ndarr
     >>> omega @ [1.0, 0.5, 1.0, -0.5] + a  # = N(v) for mr = ml = 1
     array([1.5, 0. ])
     """
-    v = np.asarray(v, dtype=float)
+    v = checked_signal(v, "v")
     chi_r = (v >= br).astype(float)
     chi_l = (v <= bl).astype(float) * (1.0 - chi_r)
     omega = stack_last(chi_r * v, -chi_r, chi_l * v, -chi_l)
@@ -145,8 +149,8 @@ def deadzone_inverse_regressor(
     >>> omega @ [2.0, 1.0, 1.0, -0.5] + a
     array([ 1.,  0., -1.])
     """
-    ud = np.asarray(ud, dtype=float)
-    theta = np.asarray(theta, dtype=float)
+    ud = checked_signal(ud, "ud")
+    theta = checked_signal(theta, "theta")
     t1 = np.maximum(theta[..., 0], m_min)
     t3 = np.maximum(theta[..., 2], m_min)
     chi_r = (ud > 0).astype(float)
@@ -211,7 +215,7 @@ def deadzone_disturbance_bound(
     >>> float(deadzone_disturbance_bound([1.0, 0.3, 1.0, -0.2], 1.0, 1.0, 0.3, -0.2))
     0.0
     """
-    theta = np.asarray(theta, dtype=float)
+    theta = checked_signal(theta, "theta")
     bhr = theta[..., 1] / np.maximum(theta[..., 0], m_min)
     bhl = theta[..., 3] / np.maximum(theta[..., 2], m_min)
     pos = np.maximum

@@ -52,6 +52,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from analysis.errors import InvalidValueError
+from analysis.validation import checked_signal
 from blocks._params import (
     DEFAULT_M_MIN,
     channel_arrays,
@@ -111,7 +112,7 @@ def hysteresis_memory(v: ArrayLike, q: ArrayLike, m, mt, cr, cl) -> np.ndarray:
     >>> 0.25 * v + q
     array([ 0. ,  1.5, -1.5])
     """
-    v = np.asarray(v, dtype=float)
+    v = checked_signal(v, "v")
     k = m - mt
     return np.minimum(np.maximum(q, k * v - m * cr), k * v - m * cl)
 
@@ -124,9 +125,9 @@ def hysteresis_response(v: ArrayLike, q0: ArrayLike, m, mt, cr, cl) -> np.ndarra
     >>> hysteresis_response([0.0, 1.0, 2.0, 1.0], 0.0, 1.0, 0.5, 0.5, -0.5)
     array([0. , 0.5, 1.5, 1. ])
     """
-    v = np.asarray(v, dtype=float)
+    v = checked_signal(v, "v")
     out = np.empty(np.broadcast_shapes(v.shape, (1,) + np.shape(q0)))
-    q = np.asarray(q0, dtype=float)
+    q = checked_signal(q0, "q0")
     k = m - mt
     lo = k * v - m * cr
     hi = k * v - m * cl
@@ -147,8 +148,8 @@ def hysteresis_model_regressor(
     >>> omega @ [1.0, 0.5, -0.5, 0.5] + a  # lower line; inner segment 0.5 v + q
     array([1.5, 0.2])
     """
-    v = np.asarray(v, dtype=float)
-    q = np.asarray(q, dtype=float)
+    v = checked_signal(v, "v")
+    q = checked_signal(q, "q")
     k = m - mt
     chi_r = (q < k * v - m * cr).astype(float)
     chi_l = (q > k * v - m * cl).astype(float)
@@ -171,8 +172,8 @@ def hysteresis_inverse_regressor(
     >>> omega @ theta + a
     array([0.5, 0. ])
     """
-    ud = np.asarray(ud, dtype=float)
-    theta = np.asarray(theta, dtype=float)
+    ud = checked_signal(ud, "ud")
+    theta = checked_signal(theta, "theta")
     t1 = np.maximum(theta[..., 0], m_min)
     t4 = np.maximum(theta[..., 3], m_min)
     v_in = (ud - q_hat) / t4
@@ -201,8 +202,8 @@ def hysteresis_disturbance_bound(
     >>> float(hysteresis_disturbance_bound(3.0, [1.0, 0.5, -0.5, 0.5], 1.0, 0.5, 0.5, -0.5))
     1.0
     """
-    v = np.asarray(v, dtype=float)
-    theta = np.asarray(theta, dtype=float)
+    v = checked_signal(v, "v")
+    theta = checked_signal(theta, "theta")
     t1 = np.maximum(theta[..., 0], m_min)
     t4 = np.maximum(theta[..., 3], m_min)
     delta = (m - mt) - (t1 - t4)
@@ -271,7 +272,7 @@ class Hysteresis:
 
     def step(self, v: ArrayLike, q: ArrayLike) -> np.ndarray:
         """Output for input ``v`` and memory ``q``."""
-        return self.mt * np.asarray(v, dtype=float) + self.memory(v, q)
+        return self.mt * checked_signal(v, "v") + self.memory(v, q)
 
     def response(self, v: ArrayLike, q0: float = 0.0) -> np.ndarray:
         """Exact discrete-time response to the sequence ``v`` from memory ``q0``."""
@@ -295,7 +296,7 @@ class Hysteresis:
         m_min: float = DEFAULT_M_MIN,
     ) -> np.ndarray:
         """Discrete-time inverse output for the sequence ``ud`` from memory estimate ``q0``."""
-        ud = np.asarray(ud, dtype=float)
+        ud = checked_signal(ud, "ud")
         v = np.empty_like(ud)
         q = q0
         for k in range(ud.shape[0]):
