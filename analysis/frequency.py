@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike
 
 from analysis.errors import InvalidValueError, ShapeError
 from analysis.signals import vector_names
+from analysis.validation import checked_array, checked_signal, checked_statespace
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -71,7 +72,10 @@ class SingularValues:
 
 
 def _as_lti(sys: object, name: str = "sys") -> control.LTI:
-    if isinstance(sys, control.TransferFunction | control.StateSpace):
+    if isinstance(sys, control.StateSpace):
+        return checked_statespace(sys, name)
+    if isinstance(sys, control.TransferFunction):
+        checked_statespace(sys, name)                # finite real coefficients, size
         return sys
     raise InvalidValueError(f"{name} must be a control.StateSpace or TransferFunction, "
                      f"got {type(sys).__name__}")
@@ -104,7 +108,7 @@ def singular_values(sys: control.LTI, omega: ArrayLike | None = None) -> Singula
     """
     sys = _as_lti(sys)
     if omega is not None:
-        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        w = np.atleast_1d(checked_signal(omega, "omega"))
         if w.ndim != 1 or w.size == 0 or not np.all(np.isfinite(w)) or np.any(w < 0):
             raise InvalidValueError(
                 f"omega must be a non-empty 1-D array of finite frequencies >= 0, "
@@ -246,7 +250,7 @@ def state_feedback_loop(plant: control.StateSpace, K: ArrayLike, transpose: bool
     if not isinstance(plant, control.StateSpace):
         raise InvalidValueError(f"plant must be a control.StateSpace, got {type(plant).__name__}")
     n, m = plant.nstates, plant.ninputs
-    k = np.atleast_2d(np.asarray(K, dtype=float))
+    k = np.atleast_2d(checked_array(K, "K"))
     gain = k.T if transpose else k
     if gain.shape != (m, n):
         expected = (n, m) if transpose else (m, n)
@@ -495,8 +499,8 @@ def linearize_loop(
         raise InvalidValueError("linearize_loop handles continuous-time systems; got dt="
                          f"{sys.dt!r}")
     n, m = sys.nstates, sys.ninputs
-    x = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
-    u = np.zeros(m) if u0 is None else np.asarray(u0, dtype=float).reshape(-1)
+    x = np.zeros(n) if x0 is None else checked_array(x0, "x0", allow_empty=True).reshape(-1)
+    u = np.zeros(m) if u0 is None else checked_array(u0, "u0", allow_empty=True).reshape(-1)
     if x.size != n:
         raise ShapeError(f"x0 must have {n} entries (the states of {sys.name}), got {x.size}")
     if u.size != m:

@@ -21,12 +21,13 @@ from numpy.typing import ArrayLike
 from scipy.integrate import trapezoid
 
 from analysis.errors import InvalidValueError, ShapeError
+from analysis.validation import checked_signal
 
 __all__ = ["l2_gain", "signal_energy", "dissipation_rate", "dissipation_margin"]
 
 
 def _timepts(timepts: ArrayLike) -> np.ndarray:
-    t = np.asarray(timepts, dtype=float)
+    t = checked_signal(timepts, "timepts")
     if t.ndim != 1 or t.size < 2:
         raise ShapeError(f"timepts must be a 1-D array of at least 2 points, got shape {t.shape}")
     if not np.all(np.isfinite(t)):
@@ -43,7 +44,7 @@ def _timepts(timepts: ArrayLike) -> np.ndarray:
 
 def _signal(values: ArrayLike, ntimes: int, name: str) -> np.ndarray:
     """Signal as a (nsignals, ntimes) float array, validated against the time grid."""
-    x = np.asarray(values, dtype=float)
+    x = checked_signal(values, name)
     if x.ndim == 1:
         x = x[np.newaxis, :]
     if x.ndim != 2:

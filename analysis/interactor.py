@@ -53,7 +53,7 @@ import numpy as np
 
 from analysis.errors import InvalidValueError, RankDropError, ShapeError
 from analysis.signals import is_discrete, vector_names
-from analysis.validation import checked_statespace
+from analysis.validation import checked_signal, checked_statespace
 
 __all__ = [
     "Interactor",
@@ -172,7 +172,7 @@ def _check_normal_rank(sys: control.StateSpace) -> None:
 def _check_shift(a, M: int, discrete: bool) -> np.ndarray:
     if a is None:
         a = 0.0 if discrete else 1.0
-    a_arr = np.asarray(a, dtype=float)
+    a_arr = checked_signal(a, "a")
     if a_arr.ndim == 0:
         a_arr = np.full(M, float(a_arr))
     if a_arr.shape != (M,):

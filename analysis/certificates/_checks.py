@@ -11,6 +11,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike
 
 from analysis.errors import CertificateError, InvalidValueError, ShapeError
+from analysis.validation import checked_signal
 
 __all__ = ["check_stable"]
 
@@ -30,7 +31,7 @@ def _solver_name(solver: str | None) -> str:
 
 
 def _square(A: ArrayLike, name: str = "A") -> np.ndarray:
-    a = np.atleast_2d(np.asarray(A, dtype=float))
+    a = np.atleast_2d(checked_signal(A, name))
     if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] == 0:
         raise ShapeError(f"{name} must be a non-empty square matrix, got shape {a.shape}")
     if not np.all(np.isfinite(a)):

@@ -16,6 +16,7 @@ import scipy.linalg as sl
 from analysis.certificates._checks import _solver_name, _stein, check_stable
 from analysis.errors import CertificateError, InvalidValueError, ShapeError
 from analysis.signals import is_discrete
+from analysis.validation import checked_statespace
 
 __all__ = ["HinfBound", "hinf_bound", "brl_matrix"]
 
@@ -305,10 +306,7 @@ def hinf_bound(sys: control.StateSpace, solver: str | None = None) -> HinfBound:
     >>> round(res.gamma, 4)
     5.0252
     """
-    if isinstance(sys, control.TransferFunction):
-        sys = control.ss(sys)
-    if not isinstance(sys, control.StateSpace):
-        raise ShapeError(f"sys must be a control.StateSpace, got {type(sys).__name__}")
+    sys = checked_statespace(sys, "sys")
     A, B, C, D = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
     n = A.shape[0]
     if n == 0:

@@ -22,6 +22,7 @@ from analysis.certificates._checks import (
 )
 from analysis.errors import CertificateError, InvalidValueError, ShapeError
 from analysis.signals import is_discrete
+from analysis.validation import checked_signal
 
 __all__ = ["LyapunovCertificate", "lyapunov_certificate", "lyapunov_residual"]
 
@@ -39,8 +40,8 @@ def lyapunov_residual(A: ArrayLike, P: ArrayLike, Q: ArrayLike, dt: object = Non
     0.0
     """
     a = _square(A)
-    p = np.asarray(P, dtype=float)
-    q = np.asarray(Q, dtype=float)
+    p = checked_signal(P, "P")
+    q = checked_signal(Q, "Q")
     lhs = _stein(a - np.eye(a.shape[0]), p) if is_discrete(dt) else a.T @ p + p @ a
     qnorm = max(float(np.linalg.norm(q, "fro")), np.finfo(float).tiny)
     return float(np.linalg.norm(lhs + q, "fro") / qnorm)
