@@ -61,7 +61,16 @@ def _check_dims(data: dict, spec: str, max_states: int) -> None:
         raise PlantFileError(str(exc)) from None
 
 
+def _has_bool(value) -> bool:
+    if isinstance(value, list):
+        return any(_has_bool(v) for v in value)
+    return isinstance(value, bool)
+
+
 def _matrix(value, key: str, spec: str) -> np.ndarray:
+    if _has_bool(value):                        # numpy would read true/false as 1.0/0.0
+        raise PlantFileError(f"plant file {spec!r}: {key} must hold numbers, got a true/false "
+                             f"entry in {json.dumps(value)[:60]}")
     try:
         arr = checked_array(value, key)
     except AdaptctlError as exc:

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike
 from scipy.integrate import trapezoid
 
 from analysis.errors import InvalidValueError, ShapeError
-from analysis.validation import checked_signal
+from analysis.validation import checked_scalar, checked_signal
 
 __all__ = ["l2_gain", "signal_energy", "dissipation_rate", "dissipation_margin"]
 
@@ -167,7 +167,7 @@ def dissipation_rate(
     array([-3., -3., -3., -3., -3.])
     """
     t = _timepts(timepts)
-    gamma = float(gamma)
+    gamma = checked_scalar(gamma, "gamma")
     if not (np.isfinite(gamma) and gamma > 0.0):
         raise ShapeError(f"gamma must be a positive finite number, got {gamma}")
     v = _signal(V, t.size, "V")

@@ -14,6 +14,8 @@ from typing import Any
 import control
 import numpy as np
 
+from analysis.errors import InvalidValueError
+
 __all__ = ["common_timebase", "is_discrete", "sampling_time", "vector_names"]
 
 
@@ -51,11 +53,11 @@ def sampling_time(dt: Any) -> float | bool:
     try:
         value = float(dt)
     except (TypeError, ValueError):
-        raise ValueError(
+        raise InvalidValueError(
             f"sampling time dt must be 0 (continuous), True or a positive period, got {dt!r}"
         ) from None
     if not np.isfinite(value) or value < 0:
-        raise ValueError(
+        raise InvalidValueError(
             f"sampling time dt must be 0 (continuous), True or a positive period, got {dt!r}")
     return value
 

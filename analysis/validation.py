@@ -30,6 +30,7 @@ __all__ = [
     "checked_dt",
     "checked_scalar",
     "checked_signal",
+    "checked_state_data",
     "checked_statespace",
     "checked_vector",
 ]
@@ -282,11 +283,34 @@ def checked_statespace(sys, name: str = "plant", *,
         raise InvalidValueError(
             f"{name} must be a control.StateSpace or TransferFunction, got "
             f"{type(sys).__name__}")
-    check_size(sys.nstates, max(sys.ninputs, sys.noutputs), name, max_states)
-    for label in "ABCD":
-        checked_array(getattr(sys, label), f"{name}.{label}", allow_empty=True)
+    A, B, C = (checked_array(getattr(sys, label), f"{name}.{label}", allow_empty=True)
+               for label in "ABC")
+    checked_array(sys.D, f"{name}.D", allow_empty=True)
+    check_size(max(A.shape or (0,)), max(B.shape[-1:] + C.shape[:1] or (0,)), name, max_states)
     checked_dt(sys.dt, f"{name}.dt")
     return sys
+
+
+def checked_state_data(A: ArrayLike, B: ArrayLike, Am: ArrayLike, Bm: ArrayLike
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(A, B, A_m, B_m)`` of a state-tracking design as float matrices of consistent shapes
+    ``(n, n), (n, M), (n, n), (n, M)``, or a named error.
+
+    Examples
+    --------
+    >>> A, B, Am, Bm = checked_state_data([[0.0]], [[1.0]], [[-1.0]], [[1.0]])
+    >>> checked_state_data([[0.0]], [[1.0]], [[-1.0]], [[1.0, 2.0]])
+    Traceback (most recent call last):
+    ...
+    analysis.errors.ShapeError: Bm must have shape (1, 1), got shape (1, 2)
+    """
+    A = checked_array(A, "A", ndim=2)
+    n = A.shape[0]
+    A = checked_array(A, "A", shape=(n, n))
+    B = checked_array(B, "B", shape=(n, None))
+    Am = checked_array(Am, "Am", shape=(n, n))
+    Bm = checked_array(Bm, "Bm", shape=(n, B.shape[1]))
+    return A, B, Am, Bm
 
 
 def checked_vector(value: ArrayLike, name: str, length: int, *, positive: bool = False,

@@ -78,6 +78,7 @@ def channel_arrays(channels: int | None = None, **params) -> tuple[np.ndarray, .
 
     The count is ``channels`` if given, else :func:`resolve_channels` of the parameters.
     """
+    params = {key: checked_signal(value, f"parameter {key}") for key, value in params.items()}
     if channels is None:
         channels = resolve_channels(**params)
     return tuple(channel_array(key, value, channels) for key, value in params.items())
@@ -86,6 +87,7 @@ def channel_arrays(channels: int | None = None, **params) -> tuple[np.ndarray, .
 def check_scalars(kind: str, **params) -> None:
     """Raise ``ValueError`` naming the first parameter of a one-channel ``kind`` not a scalar."""
     for name, value in params.items():
+        checked_signal(value, f"parameter {name} of {kind}")
         if np.ndim(value) != 0:
             raise InvalidValueError(f"parameter {name} of {kind} must be a scalar, got {value!r}")
 

@@ -11,8 +11,10 @@ from __future__ import annotations
 import control
 import numpy as np
 
+from analysis.errors import ShapeError
 from analysis.signals import sampling_time, vector_names
 from analysis.simulation import AdaptiveIOSystem
+from analysis.validation import checked_signal
 from blocks.adaptive_signals import adaptive_signal_names
 
 _TINY = float(np.finfo(float).tiny)
@@ -20,9 +22,9 @@ _TINY = float(np.finfo(float).tiny)
 
 def _input_values(u, ninputs: int, name: str) -> list[float]:
     """The input vector of a memoryless block as floats; ``ValueError`` for a wrong length."""
-    u = np.asarray(u, dtype=float)
+    u = checked_signal(u, 'u')
     if u.shape != (ninputs,):
-        raise ValueError(f"{name}: input u must have shape ({ninputs},), got {u.shape}")
+        raise ShapeError(f"{name}: input u must have shape ({ninputs},), got {u.shape}")
     return u.tolist()
 
 

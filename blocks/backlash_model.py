@@ -104,6 +104,7 @@ def play(v: ArrayLike, x: ArrayLike, m, cr, cl) -> np.ndarray:
     array([ 0. ,  1.5, -1.5])
     """
     v = checked_signal(v, "v")
+    x = checked_signal(x, "x")
     return np.minimum(np.maximum(x, m * (v - cr)), m * (v - cl))
 
 

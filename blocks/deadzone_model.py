@@ -168,7 +168,9 @@ def _characteristic_values(v: list[float], channel_params: list[tuple]) -> list[
     from ``zip`` unless ``v`` has one entry per channel); the arithmetic is the vectorised one
     term by term (same values), without per-call array overhead.
     """
-    return [m_r * (x - b_r) if x >= b_r else (m_l * (x - b_l) if x <= b_l else 0.0)
+    # ``x != x`` is NaN: it stays NaN (inside the band 0.0 would hide a diverging input)
+    return [m_r * (x - b_r) if x >= b_r else (m_l * (x - b_l) if x <= b_l else
+                                              (x if x != x else 0.0))
             for x, (m_r, m_l, b_r, b_l) in zip(v, channel_params, strict=True)]
 
 

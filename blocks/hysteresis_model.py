@@ -113,6 +113,7 @@ def hysteresis_memory(v: ArrayLike, q: ArrayLike, m, mt, cr, cl) -> np.ndarray:
     array([ 0. ,  1.5, -1.5])
     """
     v = checked_signal(v, "v")
+    q = checked_signal(q, "q")
     k = m - mt
     return np.minimum(np.maximum(q, k * v - m * cr), k * v - m * cl)
 

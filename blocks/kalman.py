@@ -22,22 +22,24 @@ import numpy as np
 from filterpy.kalman import predict, update
 from numpy.typing import ArrayLike
 
+from analysis.errors import InvalidValueError, ShapeError
 from analysis.signals import vector_names
 from analysis.simulation import AdaptiveIOSystem
+from analysis.validation import checked_signal
 
 __all__ = ["kalman_filter"]
 
 
 def _square(name: str, value, n: int) -> np.ndarray:
-    arr = np.atleast_2d(np.asarray(value, dtype=float))
+    arr = np.atleast_2d(checked_signal(value, name))
     if arr.shape == (1, 1) and n != 1:
         arr = arr[0, 0] * np.eye(n)
     if arr.shape != (n, n):
-        raise ValueError(f"{name} must be a {n}x{n} matrix (or a scalar), got shape {arr.shape}")
+        raise ShapeError(f"{name} must be a {n}x{n} matrix (or a scalar), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite")
+        raise InvalidValueError(f"{name} must be finite")
     if not np.allclose(arr, arr.T, rtol=1e-10, atol=1e-14):
-        raise ValueError(f"{name} must be symmetric, got {arr.tolist()}")
+        raise InvalidValueError(f"{name} must be symmetric, got {arr.tolist()}")
     return 0.5 * (arr + arr.T)
 
 
@@ -46,7 +48,7 @@ def _psd(name: str, arr: np.ndarray, strict: bool) -> None:
     scale = max(1.0, float(np.max(np.abs(arr))))
     if (strict and low <= 0) or (not strict and low < -1e-12 * scale):
         kind = "positive definite" if strict else "positive semidefinite"
-        raise ValueError(f"{name} must be {kind}, smallest eigenvalue {low:g}")
+        raise InvalidValueError(f"{name} must be {kind}, smallest eigenvalue {low:g}")
 
 
 def kalman_filter(
@@ -105,18 +107,18 @@ def kalman_filter(
     1.0
     """
     if not isinstance(sys_d, control.StateSpace):
-        raise ValueError(f"sys_d must be a control.StateSpace, got {type(sys_d).__name__}")
+        raise InvalidValueError(f"sys_d must be a control.StateSpace, got {type(sys_d).__name__}")
     if not sys_d.isdtime(strict=True):
-        raise ValueError(f"sys_d must be discrete time (dt > 0), got dt={sys_d.dt}")
+        raise InvalidValueError(f"sys_d must be discrete time (dt > 0), got dt={sys_d.dt}")
     A, B, C, D = (np.asarray(M, dtype=float) for M in (sys_d.A, sys_d.B, sys_d.C, sys_d.D))
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
     Q = _square("Q", Q, n)
     R = _square("R", R, p)
     _psd("Q", Q, strict=False)
     _psd("R", R, strict=True)
-    x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
+    x0 = np.zeros(n) if x0 is None else checked_signal(x0, 'x0').reshape(-1)
     if x0.size != n:
-        raise ValueError(f"x0 must have {n} entries, got {x0.size}")
+        raise ShapeError(f"x0 must have {n} entries, got {x0.size}")
     P0 = np.eye(n) if P0 is None else _square("P0", P0, n)
     _psd("P0", P0, strict=False)
     nn = n * n

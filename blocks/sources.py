@@ -29,29 +29,32 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.errors import InvalidValueError, ShapeError
 from analysis.signals import sampling_time
+from analysis.validation import checked_signal
 
 __all__ = ["step", "sine", "pulse", "source"]
 
 
 def _prepare(timepts: ArrayLike, **params) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Time array and parameters shaped to broadcast to ``(M, N)`` (or ``(N,)``)."""
-    t = np.asarray(timepts, dtype=float)
+    t = checked_signal(timepts, 'timepts')
     if t.ndim > 1:
-        raise ValueError(f"timepts must be a scalar or 1-D array, got shape {t.shape}")
+        raise ShapeError(f"timepts must be a scalar or 1-D array, got shape {t.shape}")
     if not np.all(np.isfinite(t)):
-        raise ValueError("timepts must be finite")
+        raise InvalidValueError("timepts must be finite")
+    params = {k: checked_signal(v, k) for k, v in params.items()}
     sizes = {k: np.size(v) for k, v in params.items() if np.ndim(v) > 0}
     if len(set(sizes.values())) > 1:
-        raise ValueError(f"per-channel source parameters have inconsistent lengths: {sizes}")
+        raise ShapeError(f"per-channel source parameters have inconsistent lengths: {sizes}")
     vector = bool(sizes)
     out = {}
     for key, value in params.items():
-        arr = np.asarray(value, dtype=float)
+        arr = checked_signal(value, key)
         if arr.ndim > 1:
-            raise ValueError(f"{key} must be a scalar or a 1-D sequence, got shape {arr.shape}")
+            raise ShapeError(f"{key} must be a scalar or a 1-D sequence, got shape {arr.shape}")
         if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{key} must be finite, got {arr.tolist()}")
+            raise InvalidValueError(f"{key} must be finite, got {arr.tolist()}")
         if vector:
             arr = np.broadcast_to(arr, (max(sizes.values()),))
             arr = arr.reshape(-1, *([1] * t.ndim))
@@ -151,11 +154,12 @@ def pulse(
         params["period"] = period
     t, p = _prepare(timepts, **params)
     if np.any(p["width"] <= 0):
-        raise ValueError(f"pulse width must be positive, got {np.ravel(p['width']).tolist()}")
+        raise InvalidValueError(
+            f"pulse width must be positive, got {np.ravel(p['width']).tolist()}")
     elapsed = t - p["t0"]
     if period is not None:
         if np.any(p["period"] <= p["width"]):
-            raise ValueError(
+            raise InvalidValueError(
                 f"pulse period must exceed the width, got period={np.ravel(p['period']).tolist()}"
                 f", width={np.ravel(p['width']).tolist()}"
             )
@@ -202,7 +206,7 @@ def source(
     nout = outputs if isinstance(outputs, int) else len(outputs)
     probe = np.asarray(fn(0.0), dtype=float).reshape(-1)
     if probe.size != nout:
-        raise ValueError(f"fn(0) gives {probe.size} values but {nout} outputs are declared")
+        raise ShapeError(f"fn(0) gives {probe.size} values but {nout} outputs are declared")
 
     def outfcn(t, x, u, params):
         return np.asarray(fn(t), dtype=float).reshape(-1)

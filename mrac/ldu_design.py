@@ -20,6 +20,8 @@ import control
 import numpy as np
 
 from analysis import Interactor, interactor
+from analysis.interactor import as_square_strictly_proper
+from analysis.validation import checked_array
 from mrac.decompositions import ldu
 from mrac.matching import output_tracking_gains
 from mrac.output_tracking import OutputTrackingLaw, make_controller
@@ -91,6 +93,9 @@ def ldu_parameters(
     >>> [t.size for t in par.Theta], bool(np.all(par.d > 0))
     ([16, 11], True)
     """
+    plant = as_square_strictly_proper(plant)
+    if theta_n is not None:
+        theta_n = checked_array(theta_n, "theta_n", shape=(plant.noutputs, None))
     xi = interactor_matrix if interactor_matrix is not None else interactor(plant)
     K1, K2 = output_tracking_gains(plant, xi)
     L, D, U = ldu(xi.Kp)

@@ -22,6 +22,7 @@ import numpy as np
 from analysis.errors import NonMinimumPhaseError
 from analysis.interactor import Interactor, as_square_strictly_proper, interactor
 from analysis.signals import vector_names
+from analysis.validation import checked_array, checked_statespace
 
 __all__ = ["output_tracking_gains", "unstable_zeros", "matching_closed_loop"]
 
@@ -138,8 +139,10 @@ def matching_closed_loop(
     >>> loop.input_labels
     ['r[0]', 'r[1]']
     """
-    K1 = np.asarray(K1, dtype=float)
-    K2 = np.asarray(K2, dtype=float)
+    plant = checked_statespace(plant, "plant")
+    n, M = plant.nstates, plant.ninputs
+    K1 = checked_array(K1, "K1", shape=(n, M))
+    K2 = checked_array(K2, "K2", shape=(M, None))
     A = np.asarray(plant.A) + np.asarray(plant.B) @ K1.T
     B = np.asarray(plant.B) @ K2
     return control.ss(

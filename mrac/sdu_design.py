@@ -16,6 +16,8 @@ import control
 import numpy as np
 
 from analysis import Interactor, interactor
+from analysis.interactor import as_square_strictly_proper
+from analysis.validation import checked_array
 from mrac.decompositions import sdu
 from mrac.ldu_design import _theta_box, check_signs
 from mrac.matching import output_tracking_gains
@@ -54,6 +56,9 @@ def sdu_parameters(plant: control.StateSpace, interactor_matrix: Interactor | No
     >>> bool(np.allclose(par.S @ par.Ds @ par.Us, par.Kp))
     True
     """
+    plant = as_square_strictly_proper(plant)
+    if theta_n is not None:
+        theta_n = checked_array(theta_n, "theta_n", shape=(plant.noutputs, None))
     xi = interactor_matrix if interactor_matrix is not None else interactor(plant)
     K1, K2 = output_tracking_gains(plant, xi)
     S, Ds, Us = sdu(xi.Kp, gammas)

@@ -30,8 +30,10 @@ from collections.abc import Sequence
 import control
 import numpy as np
 
+from analysis.errors import InvalidValueError
 from analysis.signals import vector_names
 from analysis.simulation import AdaptiveIOSystem
+from analysis.validation import checked_array, checked_state_data
 from mrac._output_tracking_plan import checked_point, row_gains
 from mrac.decompositions import ldu
 from mrac.ldu_design import _theta_box, check_signs
@@ -66,13 +68,13 @@ def state_tracking_matching(A: np.ndarray, B: np.ndarray, Am: np.ndarray,
     >>> K1.ravel().tolist(), K2.tolist()
     ([-1.0, -2.0], [[2.0]])
     """
-    A, B, Am, Bm = (np.asarray(m, dtype=float) for m in (A, B, Am, Bm))
+    A, B, Am, Bm = checked_state_data(A, B, Am, Bm)
     K1T, *_ = np.linalg.lstsq(B, Am - A, rcond=None)
     K2, *_ = np.linalg.lstsq(B, Bm, rcond=None)
     for name, lhs, rhs in (("A + B K1^T = A_m", A + B @ K1T, Am), ("B K2 = B_m", B @ K2, Bm)):
         res = np.linalg.norm(lhs - rhs) / max(1.0, np.linalg.norm(rhs))
         if res > rtol:
-            raise ValueError(f"state-tracking matching {name} has no solution "
+            raise InvalidValueError(f"state-tracking matching {name} has no solution "
                              f"(relative residual {res:.2e})")
     return K1T.T, K2
 
@@ -87,8 +89,11 @@ def state_reference_model(Am: np.ndarray, Bm: np.ndarray, C: np.ndarray | None =
     >>> Wm.output_labels
     ['x_m[0]', 'x_m[1]', 'y_m[0]', 'y_m[1]']
     """
-    Am = np.asarray(Am, dtype=float)
-    Bm = np.asarray(Bm, dtype=float)
+    Am = checked_array(Am, "Am", ndim=2)
+    Am = checked_array(Am, "Am", shape=(Am.shape[0], Am.shape[0]))
+    Bm = checked_array(Bm, "Bm", shape=(Am.shape[0], None))
+    if C is not None:
+        C = checked_array(C, "C", shape=(None, Am.shape[0]))
     n, M = Bm.shape
     Cs = np.eye(n) if C is None else np.vstack([np.eye(n), np.asarray(C, dtype=float)])
     outs = vector_names("x_m", n)
@@ -279,6 +284,9 @@ def state_tracking_parameters(A: np.ndarray, B: np.ndarray, Am: np.ndarray, Bm: 
     >>> par.L0.tolist(), par.d.tolist()
     ([[1.0, 0.0], [0.0, 1.0]], [1.0, 1.0])
     """
+    A, B, Am, Bm = checked_state_data(A, B, Am, Bm)
+    if theta_n is not None:
+        theta_n = checked_array(theta_n, "theta_n", shape=(B.shape[1], None))
     K1, K2 = state_tracking_matching(A, B, Am, Bm)
     Kp = np.linalg.inv(K2)
     L0, D, U = ldu(Kp)

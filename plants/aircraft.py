@@ -26,6 +26,8 @@ from collections.abc import Sequence
 import control
 import numpy as np
 
+from analysis.errors import InvalidValueError
+
 __all__ = ["aircraft_lateral", "AIRCRAFT_STATES", "AIRCRAFT_INPUTS"]
 
 AIRCRAFT_STATES = ("v", "p", "r", "phi", "psi")
@@ -98,10 +100,11 @@ def aircraft_lateral(
     """
     outputs = tuple(outputs)
     if not outputs:
-        raise ValueError("outputs must name at least one state of " f"{AIRCRAFT_STATES}")
+        raise InvalidValueError("outputs must name at least one state of " f"{AIRCRAFT_STATES}")
     unknown = [o for o in outputs if o not in AIRCRAFT_STATES]
     if unknown:
-        raise ValueError(f"unknown aircraft output(s) {unknown}; choose from {AIRCRAFT_STATES}")
+        raise InvalidValueError(
+            f"unknown aircraft output(s) {unknown}; choose from {AIRCRAFT_STATES}")
     if units == "source":
         A, B = A_SOURCE.copy(), B_SOURCE.copy()
     elif units == "si":
@@ -109,7 +112,7 @@ def aircraft_lateral(
         A = T @ A_SOURCE @ np.linalg.inv(T)
         B = T @ B_SOURCE / CRAD_TO_RAD
     else:
-        raise ValueError(f"units must be 'si' or 'source', got {units!r}")
+        raise InvalidValueError(f"units must be 'si' or 'source', got {units!r}")
     C = np.zeros((len(outputs), len(AIRCRAFT_STATES)))
     for row, label in enumerate(outputs):
         C[row, AIRCRAFT_STATES.index(label)] = 1.0
@@ -118,8 +121,10 @@ def aircraft_lateral(
         A, B, C, D, name=name, states=list(AIRCRAFT_STATES), inputs=list(AIRCRAFT_INPUTS),
         outputs=list(outputs),
     )
-    if dt is None or dt == 0:
+    if dt is None:
         return sys
-    if not np.isfinite(dt) or dt < 0:
-        raise ValueError(f"sampling period dt must be positive, got {dt!r}")
+    if isinstance(dt, bool) or not isinstance(dt, int | float) or not np.isfinite(dt) or dt < 0:
+        raise InvalidValueError(f"sampling period dt must be positive (and finite), got {dt!r}")
+    if dt == 0:
+        return sys
     return control.c2d(sys, dt, method="zoh", name=name)

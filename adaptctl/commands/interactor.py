@@ -10,6 +10,7 @@ import numpy as np
 from adaptctl.argtypes import finite_float, sampling_period
 from adaptctl.plantfile import load_plant
 from analysis import interactor, relative_degrees
+from analysis.errors import AdaptctlError
 from analysis.validation import MAX_STATES
 from mrac import kp_conditioning, ldu, sdu
 
@@ -86,6 +87,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _run(args: argparse.Namespace) -> int:
     plant = load_plant(args.plant, dt=args.dt, max_states=MAX_STATES)
     a = None if args.a is None else (args.a[0] if len(args.a) == 1 else args.a)
-    report = interactor_report(plant, a=a)
+    try:
+        report = interactor_report(plant, a=a)
+    except AdaptctlError as exc:                 # name the plant the message is about
+        raise type(exc)(f"plant {args.plant!r}: {exc}") from None
     print(json.dumps(report, indent=2) if args.json else format_report(report))
     return 0
