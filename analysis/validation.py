@@ -285,7 +285,14 @@ def checked_statespace(sys, name: str = "plant", *,
             f"{type(sys).__name__}")
     A, B, C = (checked_array(getattr(sys, label), f"{name}.{label}", allow_empty=True)
                for label in "ABC")
-    checked_array(sys.D, f"{name}.D", allow_empty=True)
+    D = checked_array(sys.D, f"{name}.D", allow_empty=True)
+    shapes = [np.shape(M) for M in (A, B, C, D)]
+    n = A.shape[0] if A.ndim == 2 else -1
+    if (any(len(s) != 2 for s in shapes) or A.shape != (n, n) or B.shape[0] != n
+            or C.shape[1] != n or D.shape != (C.shape[0], B.shape[1])):
+        raise ShapeError(
+            f"{name} has inconsistent shapes A {A.shape}, B {B.shape}, C {C.shape}, D "
+            f"{D.shape} (need A (n, n), B (n, m), C (p, n), D (p, m))")
     check_size(max(A.shape or (0,)), max(B.shape[-1:] + C.shape[:1] or (0,)), name, max_states)
     checked_dt(sys.dt, f"{name}.dt")
     return sys

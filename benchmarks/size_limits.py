@@ -4,8 +4,9 @@ The command line refuses plants above a documented size before converting the fi
 ``interactor`` above :data:`analysis.validation.MAX_STATES` states, ``analyze`` above
 :data:`adaptctl.commands.analyze.MAX_STATES` (its bounded-real LMI grows steeply).  This script
 runs each command in a fresh process on random stable plant files of increasing size up to the
-limit, and one just above it, and prints the wall time and the peak resident memory
-(``ru_maxrss`` of the child) of each run, with the ratio to the smallest size.
+limit, and one just above it, and prints the time of the command itself (reading the file
+included, the package imports excluded) and the peak resident memory (``ru_maxrss`` of the
+child, imports included) of each run, with the time ratio to the smallest size.
 
 The interactor plants have a dependent leading Markov row (non-diagonal interactor); the
 analyze plants are random stable 2x2 plants.
@@ -47,23 +48,29 @@ def plant_file(n: int, directory: Path, seed: int = 0) -> Path:
 
 #: The child: ``adaptctl`` in-process, then its own peak resident memory on stderr.
 CHILD = """
-import resource, sys
+import resource, sys, time
 from adaptctl.cli import main
+start = time.perf_counter()
 status = main(sys.argv[1:])
-sys.stderr.write(f"\\nMAXRSS_KB {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}\\n")
+elapsed = time.perf_counter() - start
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+sys.stderr.write(f"\\nMAXRSS_KB {peak} SECONDS {elapsed}\\n")
 sys.exit(status)
 """
 
 
 def run(command: str, path: Path) -> tuple[float, float, int]:
-    """Wall time (s), peak RSS (MB) and exit status of ``adaptctl command path`` in a child."""
+    """Time of the command after the imports (s), peak RSS of the child (MB, imports
+    included) and exit status of ``adaptctl command path --json`` in a fresh process."""
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     start = time.perf_counter()
     proc = subprocess.run([sys.executable, "-c", CHILD, command, str(path), "--json"],
                           env=env, capture_output=True, text=True, check=False)
     wall = time.perf_counter() - start
-    kb = [line.split()[1] for line in proc.stderr.splitlines() if line.startswith("MAXRSS_KB")]
-    return wall, (float(kb[-1]) / 1024.0 if kb else float("nan")), proc.returncode
+    last = [line.split() for line in proc.stderr.splitlines() if line.startswith("MAXRSS_KB")]
+    if not last:
+        return wall, float("nan"), proc.returncode
+    return float(last[-1][3]), float(last[-1][1]) / 1024.0, proc.returncode
 
 
 def main() -> None:

@@ -561,3 +561,39 @@ CASES = _with_known_failures(
 @pytest.mark.parametrize(("call", "match"), CASES)
 def test_bad_input_is_refused_with_a_named_error(call, match):
     refused(call, match)
+
+
+# --------------------------------------------------------------------------------------------
+# generated inputs (hypothesis; not counted as cases by the fuzz marker)
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_json_values = st.recursive(
+    st.none() | st.booleans() | st.floats(allow_nan=True, allow_infinity=True)
+    | st.integers(-10**30, 10**30) | st.text(max_size=3) | st.complex_numbers(max_magnitude=9),
+    lambda inner: st.lists(inner, max_size=3), max_leaves=12)
+
+
+@settings(max_examples=80, deadline=None)
+@given(_json_values)
+def test_checked_array_accepts_finite_real_arrays_or_names_the_problem(value):
+    from analysis.validation import checked_array
+
+    try:
+        out = checked_array(value, "A")
+    except errors.AdaptctlError as exc:
+        assert type(exc) in DOCUMENTED and str(exc).startswith("A ")
+    else:
+        assert out.dtype == float and out.size > 0 and np.all(np.isfinite(out))
+
+
+@settings(max_examples=30, deadline=None)
+@given(A=_json_values, dt=_json_values)
+def test_generated_plants_reach_the_interactor_or_a_named_error(A, dt):
+    from analysis import interactor
+
+    try:
+        interactor(_ss(A=A, dt=dt))
+    except errors.AdaptctlError as exc:
+        assert type(exc) in DOCUMENTED
