@@ -45,6 +45,7 @@ modes together) should be balanced first.
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -287,6 +288,8 @@ class Interactor:
 
     def __call__(self, s: complex) -> np.ndarray:
         """Value of ``xi_m`` at the complex point ``s`` (an ``M x M`` complex array)."""
+        if isinstance(s, bool) or not isinstance(s, numbers.Number) or not np.isfinite(s):
+            raise InvalidValueError(f"xi_m is evaluated at a finite complex number, got {s!r}")
         out = np.zeros((self.M, self.M), dtype=complex)
         for i in range(self.M):
             for j in range(i + 1):
@@ -295,6 +298,8 @@ class Interactor:
 
     def row_polynomials(self, i: int) -> list[np.poly1d]:
         """Entries of row ``i`` of ``xi_m`` as ``numpy.poly1d`` (zero beyond the diagonal)."""
+        if isinstance(i, bool) or not isinstance(i, numbers.Integral) or not 0 <= i < self.M:
+            raise InvalidValueError(f"row index must be an integer in [0, {self.M}), got {i!r}")
         return [_poly(self.coeffs[i, j]) for j in range(self.M)]
 
     def diagonal_polynomial(self, i: int) -> np.ndarray:
@@ -318,6 +323,10 @@ class Interactor:
         >>> xi.psi(P), xi.Kp
         (array([[3.]]), array([[3.]]))
         """
+        sys = checked_statespace(sys, "plant")
+        if sys.noutputs != self.M:
+            raise ShapeError(f"psi needs a plant with {self.M} outputs (the interactor's rows), "
+                             f"got {sys.noutputs}")
         A = np.asarray(sys.A, dtype=float)
         C = np.asarray(sys.C, dtype=float)
         out = np.zeros((self.M, A.shape[0]))
@@ -336,6 +345,9 @@ class Interactor:
         >>> interactor(control.tf([1], [1, 2, 0.5])).entry_strings()
         [['s^2 + 2*s + 1']]
         """
+        if isinstance(precision, bool) or not isinstance(precision, numbers.Integral) \
+                or precision < 1:
+            raise InvalidValueError(f"precision must be a positive integer, got {precision!r}")
         var = var or ("z" if self.is_discrete else "s")
         return [
             [_format_polynomial(self.coeffs[i, j], var, precision) for j in range(self.M)]

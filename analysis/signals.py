@@ -116,6 +116,6 @@ def common_timebase(*systems: Any) -> float | bool | None:
         try:
             dt = this if dt is None else control.common_timebase(dt, this)
         except ValueError:
-            raise ValueError(f"time bases differ: {', '.join(seen + [label])}") from None
+            raise InvalidValueError(f"time bases differ: {', '.join(seen + [label])}") from None
         seen.append(label)
     return dt

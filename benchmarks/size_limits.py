@@ -5,7 +5,7 @@ The command line refuses plants above a documented size before converting the fi
 :data:`adaptctl.commands.analyze.MAX_STATES` (its bounded-real LMI grows steeply).  This script
 runs each command in a fresh process on random stable plant files of increasing size up to the
 limit, and one just above it, and prints the time of the command itself (reading the file
-included, the package imports excluded) and the peak resident memory (``ru_maxrss`` of the
+included, the package imports excluded) and the peak resident memory (``VmHWM`` of the
 child, imports included) of each run, with the time ratio to the smallest size.
 
 The interactor plants have a dependent leading Markov row (non-diagonal interactor); the
@@ -48,12 +48,14 @@ def plant_file(n: int, directory: Path, seed: int = 0) -> Path:
 
 #: The child: ``adaptctl`` in-process, then its own peak resident memory on stderr.
 CHILD = """
-import resource, sys, time
+import sys, time
 from adaptctl.cli import main
 start = time.perf_counter()
 status = main(sys.argv[1:])
 elapsed = time.perf_counter() - start
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+# VmHWM: this process's own peak (ru_maxrss would include the parent's peak before exec)
+peak = next(int(line.split()[1]) for line in open("/proc/self/status")
+            if line.startswith("VmHWM"))
 sys.stderr.write(f"\\nMAXRSS_KB {peak} SECONDS {elapsed}\\n")
 sys.exit(status)
 """

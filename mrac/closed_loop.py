@@ -19,9 +19,10 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from analysis.errors import NonMinimumPhaseError
+from analysis.errors import InvalidValueError, NonMinimumPhaseError, ShapeError
 from analysis.signals import common_timebase, vector_names
 from analysis.simulation import simulate
+from analysis.validation import checked_array, checked_statespace
 
 __all__ = ["closed_loop", "simulate_loop", "labelled_plant"]
 
@@ -112,9 +113,18 @@ def closed_loop(
     >>> loop.input_labels
     ['r[0]', 'r[1]', 'w[0]', 'w[1]']
     """
+    plant = checked_statespace(plant, "plant")
+    if not isinstance(reference_model, control.StateSpace):
+        raise InvalidValueError(f"reference_model must be a control.StateSpace (W_m), got "
+                                f"{type(reference_model).__name__}")
+    for label, block in (("controller", controller), ("nonlinearity", nonlinearity),
+                         ("inverse", inverse)):
+        if block is not None and not isinstance(block, control.InputOutputSystem):
+            raise InvalidValueError(f"{label} must be a python-control system, got "
+                                    f"{type(block).__name__}")
     M = plant.ninputs
     if plant.noutputs != M:
-        raise ValueError(f"plant must be square, got {plant.noutputs} outputs, {M} inputs")
+        raise ShapeError(f"plant must be square, got {plant.noutputs} outputs, {M} inputs")
     dt = plant.dt
     for blk in (controller, reference_model, nonlinearity, inverse):
         common_timebase(plant, blk)
@@ -213,6 +223,10 @@ def simulate_loop(
     >>> round(float(resp.outputs[-1]), 4)
     0.6321
     """
-    r = np.atleast_2d(np.asarray(r, dtype=float))
-    w = np.zeros_like(r) if w is None else np.atleast_2d(np.asarray(w, dtype=float))
+    t = checked_array(timepts, "timepts", ndim=1)
+    if t.size < 2 or np.any(np.diff(t) <= 0):
+        raise InvalidValueError(f"timepts must be at least two increasing values, got "
+                                f"{t.tolist()[:6]}")
+    r = np.atleast_2d(checked_array(r, "r"))
+    w = np.zeros_like(r) if w is None else np.atleast_2d(checked_array(w, "w"))
     return simulate(loop, timepts, np.vstack([r, w]), X0, step=step, rtol=rtol, atol=atol)

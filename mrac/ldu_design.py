@@ -20,6 +20,7 @@ import control
 import numpy as np
 
 from analysis import Interactor, interactor
+from analysis.errors import InvalidValueError, ShapeError
 from analysis.interactor import as_square_strictly_proper
 from analysis.validation import checked_array
 from mrac.decompositions import ldu
@@ -41,13 +42,13 @@ def check_signs(signs, M: int) -> np.ndarray:
     array([ 1., -1.])
     """
     if signs is None:
-        raise ValueError(
+        raise InvalidValueError(
             "the signs of d*_i (the diagonal of D* in K_p = L D* U) must be given: "
             "signs=[+1 or -1, ...]"
         )
-    s = np.asarray(signs, dtype=float).reshape(-1)
+    s = checked_array(signs, "signs").reshape(-1)
     if s.size != M or not np.all(np.isin(s, (-1.0, 1.0))):
-        raise ValueError(
+        raise InvalidValueError(
             f"signs must be {M} entries each +1 or -1, got {np.asarray(signs).tolist()}"
         )
     return s
@@ -118,14 +119,14 @@ def _initial_state(law: OutputTrackingLaw, initial: LDUParameters | None, theta_
     if initial is not None:
         Theta = initial.Theta
         if len(Theta) != s.M or any(np.size(t) != q for t, q in zip(Theta, s.sizes, strict=True)):
-            raise ValueError(f"initial.Theta must be {s.M} vectors of sizes {s.sizes}, got "
+            raise ShapeError(f"initial.Theta must be {s.M} vectors of sizes {s.sizes}, got "
                              f"sizes {[int(np.size(t)) for t in Theta]}")
         x0[:law.n_theta] = np.concatenate([np.asarray(t, float).ravel() for t in Theta])
     if theta_n0 is not None and s.inverse:
         tn = np.asarray(theta_n0, dtype=float)
         tn = np.broadcast_to(tn, (s.M, s.p)) if tn.ndim == 1 else tn
         if tn.shape != (s.M, s.p):
-            raise ValueError(f"theta_n0 must have shape ({s.M}, {s.p}) or ({s.p},)")
+            raise ShapeError(f"theta_n0 must have shape ({s.M}, {s.p}) or ({s.p},)")
         x0[s.theta_n_index()] = tn.ravel()
     if law.estimator == "ldu":
         d0 = signs.copy() if initial is None else np.asarray(initial.d, float)
@@ -217,7 +218,7 @@ def ldu_adaptive_controller(
     M = xi.M
     sg = check_signs(signs, M)
     if int(n_states) != n_states or n_states < 0:
-        raise ValueError(f"n_states must be a non-negative integer, got {n_states}")
+        raise InvalidValueError(f"n_states must be a non-negative integer, got {n_states}")
     p = int(n_params) if inverse else 0
     st = RowStructure(M=M, n=int(n_states), p=p, triangular=True)
     tbox = _theta_box(st, theta_n_bounds)
@@ -262,17 +263,19 @@ def _theta_box(st: RowStructure, theta_n_bounds) -> ParameterBox:
 def _check_discrete_gains(law: OutputTrackingLaw, d0) -> None:
     M = law.M
     if d0 is None:
-        raise ValueError("discrete-time design needs d0 (known bounds |d*_i| <= d0_i)")
+        raise InvalidValueError("discrete-time design needs d0 (known bounds |d*_i| <= d0_i)")
     d0 = np.asarray(d0, dtype=float).reshape(-1)
     if d0.size != M or np.any(d0 <= 0):
-        raise ValueError(f"d0 must be {M} positive bounds, got {d0.tolist()}")
+        raise InvalidValueError(f"d0 must be {M} positive bounds, got {d0.tolist()}")
     if not 0 <= law.gL < 2:
-        raise ValueError(f"discrete gamma_L must satisfy 0 < gamma_L < 2, got {law.gL}")
+        raise InvalidValueError(
+            f"discrete gamma_L must satisfy 0 < gamma_L < 2, got {law.gL}")
     if np.any(law.gd >= 2):
-        raise ValueError(f"discrete gamma_d must satisfy 0 < gamma_d < 2, got {law.gd.tolist()}")
+        raise InvalidValueError(
+            f"discrete gamma_d must satisfy 0 < gamma_d < 2, got {law.gd.tolist()}")
     for i in range(M):
         if np.any(law.gT[i] * d0[i] >= 2):
-            raise ValueError(
+            raise InvalidValueError(
                 f"discrete gamma_theta of row {i} must satisfy 0 < Gamma_i < 2/d0_i = "
                 f"{2 / d0[i]:.4g}, got max {law.gT[i].max():.4g}"
             )

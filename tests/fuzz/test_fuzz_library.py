@@ -278,6 +278,72 @@ def _validation_cases():
     ]
 
 
+def _simulation_and_signals_cases():
+    from analysis import (
+        check_response,
+        compile_system,
+        initial_state,
+        monte_carlo,
+        rk4_options,
+        simulate,
+    )
+    from analysis.signals import common_timebase, is_discrete, sampling_time
+
+    G = control.ss(-np.eye(2), np.eye(2), np.eye(2), np.zeros((2, 2)), name="G")
+    t = np.linspace(0.0, 1.0, 11)
+
+    def sim(timepts=None, inputs=0.0, X0=None, step=None):
+        return simulate(G, t if timepts is None else timepts, inputs, X0, step=step)
+
+    extra = [
+        ("timepts-decreasing", lambda: sim(timepts=t[::-1]), r"increasing|timepts"),
+        ("inputs-shape", lambda: sim(inputs=np.ones((3, 11))), r"inputs|shape"),
+        ("X0-length", lambda: sim(X0=[1.0, 2.0, 3.0]), r"X0|state|length|shape"),
+        ("step-negative", lambda: sim(step=-0.1), r"step.*-0\.1"),
+        ("engine", lambda: simulate(G, t, engine="warp"), r"warp"),
+        ("not-a-system", lambda: simulate("G", t), r"system"),
+        ("rk4-step-zero", lambda: rk4_options(0.0), r"step.*0"),
+        ("rk4-step-nan", lambda: rk4_options(NAN), r"step.*nan"),
+        ("compile-not-a-system", lambda: compile_system(3.0), r"system"),
+        ("initial_state-not-a-system", lambda: initial_state("G"), r"system"),
+        ("check_response-not-a-response", lambda: check_response([1.0, 2.0]), r"response"),
+        ("monte_carlo-n_samples", lambda: monte_carlo(lambda p: G, [{}], t, n_samples=-1),
+         r"n_samples.*-1"),
+        ("monte_carlo-chunksize", lambda: monte_carlo(lambda p: G, [{}], t, chunksize=0),
+         r"chunksize.*0"),
+        ("sampling_time-negative", lambda: sampling_time(-1.0), r"-1"),
+        ("sampling_time-nan", lambda: sampling_time(NAN), r"nan"),
+        ("sampling_time-string", lambda: sampling_time("fast"), r"fast"),
+        ("is_discrete-string", lambda: is_discrete("fast"), r"fast"),
+        ("common_timebase-mixed", lambda: common_timebase(G, control.c2d(G, 0.1)),
+         r"time bases differ"),
+    ]
+    out = []
+    for cid, call, match in extra:
+        out.append(pytest.param(call, match, id=f"simulation-{cid}",
+                                marks=pytest.mark.fuzz("analysis")))
+    out += _cases("analysis", "simulate", sim, {"timepts": (11,), "X0": (2,)},
+                  optional={"X0"})
+    return out
+
+
+def _interactor_methods_cases():
+    from analysis import interactor
+
+    xi = interactor(_plant())
+    out = []
+    for cid, call, match in [
+        ("call-string", lambda: xi("s"), r"s|complex|number"),
+        ("psi-other-plant", lambda: xi.psi(control.ss(-np.eye(3), np.ones((3, 3)),
+                                                      np.ones((3, 3)), 0)), r"2 outputs"),
+        ("row-index", lambda: xi.row_polynomials(7), r"row|7"),
+        ("entry-precision", lambda: xi.entry_strings(precision=-1), r"precision|-1"),
+    ]:
+        out.append(pytest.param(call, match, id=f"Interactor-{cid}",
+                                marks=pytest.mark.fuzz("analysis")))
+    return out
+
+
 # --------------------------------------------------------------------------------------------
 # analysis.dae (the text parser is fuzzed with hostile strings elsewhere)
 
@@ -496,7 +562,69 @@ def _mrac_cases():
         ("nonminimum-phase", lambda: output_tracking_gains(
             __import__("plants").aircraft_lateral(outputs=("p", "r"))), r"not minimum phase"),
     ])
+    out += _mrac_more_cases()
     return out
+
+
+def _mrac_more_cases():
+    from analysis import interactor
+    from mrac import (
+        box_project,
+        box_projection,
+        closed_loop,
+        design_add_backstepping,
+        kp_conditioning,
+        ldu_adaptive_controller,
+        leading_minors,
+        nominal_controller,
+        sdu_adaptive_controller,
+        simple_case_controller,
+        simple_case_plant,
+        simulate_loop,
+        state_tracking_adaptive_controller,
+        unstable_zeros,
+    )
+
+    P = _plant()
+    xi = interactor(P)
+    Am = np.array([[0.0, 1.0], [-4.0, -4.0]])
+    Bm = np.array([[0.0], [4.0]])
+    cases = [
+        ("nominal-K1-nan", lambda: nominal_controller(np.full((5, 2), NAN), np.eye(2)),
+         r"K1.*nan|finite"),
+        ("nominal-K2-shape", lambda: nominal_controller(np.ones((5, 2)), np.ones((3, 3))),
+         r"K2.*shape"),
+        ("ldu-signs-zero", lambda: ldu_adaptive_controller(xi, 5, [1.0, 0.0]), r"signs.*0"),
+        ("ldu-signs-length", lambda: ldu_adaptive_controller(xi, 5, [1.0]), r"signs"),
+        ("ldu-n_states", lambda: ldu_adaptive_controller(xi, -5, [1.0, 1.0]), r"n_states|-5"),
+        ("ldu-gamma_L-nan", lambda: ldu_adaptive_controller(xi, 5, [1.0, 1.0], gamma_L=NAN),
+         r"gamma_L|nan"),
+        ("sdu-gamma_P-negative", lambda: sdu_adaptive_controller(xi, 5, [1.0, 1.0],
+                                                                 gamma_P=-1.0),
+         r"gamma_P|-1"),
+        ("state-adaptive-signs", lambda: state_tracking_adaptive_controller(
+            Am, Bm, np.eye(1), [2.0]), r"signs|2"),
+        ("simple-case-kind", lambda: simple_case_controller(xi, [1.0, 1.0], kind="XYZ"),
+         r"XYZ"),
+        ("simple-case-Kp-nan", lambda: simple_case_plant(xi, np.full((2, 2), NAN)),
+         r"Kp|nan|finite"),
+        ("box-inverted", lambda: box_project([0.0], [1.0], [-1.0]), r"lower|upper|bound"),
+        ("box-projection-nan", lambda: box_projection([NAN], [0.0], [-1.0], [1.0]),
+         r"theta|nan|finite"),
+        ("leading-minors-string", lambda: leading_minors("K"), r"K"),
+        ("kp-conditioning-gammas", lambda: kp_conditioning(np.eye(2), [1.0, -1.0]),
+         r"gamma"),
+        ("unstable-zeros-string", lambda: unstable_zeros("P"), r"StateSpace|plant"),
+        ("closed-loop-model", lambda: closed_loop(P, nominal_controller(*__import__(
+            "mrac").output_tracking_gains(P)), "Wm"), r"reference_model|system"),
+        ("simulate-loop-timepts", lambda: simulate_loop(closed_loop(
+            P, nominal_controller(*__import__("mrac").output_tracking_gains(P)),
+            xi.reference_model()), [1.0, 0.0], np.zeros((2, 2))), r"timepts|increasing"),
+        ("backstepping-system", lambda: design_add_backstepping("system", 1.0),
+         r"LowerTriangularSystem|system"),
+    ]
+    return [pytest.param(call, match, id=f"mrac-{cid}", marks=pytest.mark.fuzz("mrac"))
+            for cid, call, match in cases]
 
 
 # --------------------------------------------------------------------------------------------
@@ -518,6 +646,16 @@ def _plants_cases():
                          marks=pytest.mark.fuzz("plants")),
             pytest.param(lambda: FiveBarParameters(m=(1.0, 1.0, NAN, 1.0)), r"nan|finite",
                          id="five_bar-params-nan", marks=pytest.mark.fuzz("plants"))]
+    from plants.five_bar import constraint, inertia_matrix, passive_angles
+
+    for cid, call, match in [
+        ("constraint-nan", lambda: constraint([NAN, 0.0, 0.0, 0.0]), r"q|nan|finite"),
+        ("constraint-length", lambda: constraint([0.0, 0.0]), r"q|4|length|shape"),
+        ("inertia-complex", lambda: inertia_matrix([1j, 0.0, 0.0, 0.0]), r"complex|q"),
+        ("passive-string", lambda: passive_angles("q"), r"q"),
+    ]:
+        out.append(pytest.param(call, match, id=f"five_bar-{cid}",
+                                marks=pytest.mark.fuzz("plants")))
     return out
 
 
@@ -538,6 +676,32 @@ KNOWN_FAILURES = {
     "sdu-K-": "mrac.decompositions: sdu converts K with numpy (raw errors)",
     "sdu-gammas-": "mrac.decompositions: sdu does not check gammas (raw numpy errors)",
     "five_bar-branch": "plants.five_bar: a bad branch raises a plain ValueError",
+    "five_bar-constraint-": "plants.five_bar: q is checked with plain ValueError (NaN passes)",
+    "five_bar-inertia-": "plants.five_bar: complex q raises TypeError",
+    "five_bar-passive-": "plants.five_bar: a string q raises a numpy ValueError",
+    "simulation-timepts": "analysis.simulation: simulate's argument errors are plain "
+                          "ValueError",
+    "simulation-inputs": "analysis.simulation: plain ValueError for the inputs' shape",
+    "simulation-X0": "analysis.simulation: plain ValueError for X0",
+    "simulation-step": "analysis.simulation: plain ValueError for step",
+    "simulation-engine": "analysis.simulation: plain ValueError for engine",
+    "simulation-not-a-system": "analysis.simulation: AttributeError for a non-system",
+    "simulation-rk4": "analysis.simulation: rk4_options raises a plain ValueError",
+    "simulation-compile": "analysis.simulation: compile_system raises a plain ValueError",
+    "simulation-initial_state": "analysis.simulation: AttributeError for a non-system",
+    "simulation-check_response": "analysis.simulation: AttributeError for a non-response",
+    "simulation-monte_carlo": "analysis.simulation: monte_carlo's argument errors are plain "
+                              "ValueError",
+    "simulate-timepts-": "analysis.simulation: plain ValueError or numpy errors for timepts",
+    "simulate-X0-": "analysis.simulation: plain ValueError or numpy errors for X0",
+    "mrac-nominal-": "mrac.basic: nominal_controller's checks are plain ValueError (NaN passes)",
+    "mrac-ldu-gamma_L-nan": "mrac.output_tracking: gamma_L = nan is accepted",
+    "mrac-sdu-gamma_P-negative": "mrac.output_tracking: plain ValueError for gamma_P",
+    "mrac-simple-case-": "mrac.simple_case: plain ValueError / no check",
+    "mrac-box-": "mrac.projection: inverted or non-finite boxes not refused by name",
+    "mrac-leading-minors-string": "mrac.decompositions: numpy ValueError",
+    "mrac-kp-conditioning-gammas": "mrac.decompositions: plain ValueError",
+    "mrac-backstepping-system": "mrac.disturbance_decoupling: AttributeError for a non-system",
 }
 
 
@@ -555,7 +719,8 @@ def _with_known_failures(cases):
 
 CASES = _with_known_failures(
     _interactor_cases() + _certificate_cases() + _frequency_cases() + _gains_cases()
-    + _validation_cases() + _dae_cases() + _blocks_cases() + _mrac_cases() + _plants_cases())
+    + _validation_cases() + _simulation_and_signals_cases() + _interactor_methods_cases()
+    + _dae_cases() + _blocks_cases() + _mrac_cases() + _plants_cases())
 
 
 @pytest.mark.parametrize(("call", "match"), CASES)
