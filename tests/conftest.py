@@ -2,8 +2,8 @@
 
 Every test item marked ``@pytest.mark.fuzz("category")`` is one bad input (one explicit,
 parametrized case; hypothesis-generated inputs are not counted). At the end of the run the
-terminal summary states how many such items ran, in how many categories, and the count per
-category, e.g. ``fuzz: 412 bad inputs in 8 categories``.
+terminal summary states how many such items ran (passed, failed or xfailed), in how many
+categories, and the count per category, e.g. ``fuzz: 779 bad inputs in 8 categories``.
 """
 
 from __future__ import annotations
@@ -12,48 +12,31 @@ from collections import Counter
 
 import pytest
 
-_FUZZ_KEY = pytest.StashKey[Counter]()
-_CATEGORY = pytest.StashKey[dict]()
+_COUNTS = pytest.StashKey[Counter]()
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    config.stash[_FUZZ_KEY] = Counter()
-    config.stash[_CATEGORY] = {}
+    config.stash[_COUNTS] = Counter()
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    categories = config.stash[_CATEGORY]
     for item in items:
         marker = item.get_closest_marker("fuzz")
+        if marker is not None and (len(marker.args) != 1 or not isinstance(marker.args[0], str)):
+            raise pytest.UsageError(f"{item.nodeid}: use @pytest.mark.fuzz('category')")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo):
+    yield
+    if call.when == "call":                       # the item ran (its setup succeeded)
+        marker = item.get_closest_marker("fuzz")
         if marker is not None:
-            if len(marker.args) != 1 or not isinstance(marker.args[0], str):
-                raise pytest.UsageError(f"{item.nodeid}: use @pytest.mark.fuzz('category')")
-            categories[item.nodeid] = marker.args[0]
-
-
-def pytest_runtest_logreport(report: pytest.TestReport) -> None:
-    # counted once per item that ran: its call phase (passed, failed or xfailed)
-    if report.when != "call":
-        return
-    config = _config
-    if config is None:
-        return
-    category = config.stash[_CATEGORY].get(report.nodeid)
-    if category is not None:
-        config.stash[_FUZZ_KEY][category] += 1
-
-
-_config: pytest.Config | None = None
-
-
-@pytest.hookimpl(tryfirst=True)
-def pytest_sessionstart(session: pytest.Session) -> None:
-    global _config
-    _config = session.config
+            item.config.stash[_COUNTS][marker.args[0]] += 1
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Config) -> None:
-    counts = config.stash.get(_FUZZ_KEY, Counter())
+    counts = config.stash.get(_COUNTS, Counter())
     if not counts:
         return
     terminalreporter.write_line(
