@@ -227,6 +227,6 @@ def simulate_loop(
     if t.size < 2 or np.any(np.diff(t) <= 0):
         raise InvalidValueError(f"timepts must be at least two increasing values, got "
                                 f"{t.tolist()[:6]}")
-    r = np.atleast_2d(checked_array(r, "r"))
-    w = np.zeros_like(r) if w is None else np.atleast_2d(checked_array(w, "w"))
+    r = np.atleast_2d(checked_array(r, "r", allow_empty=True))
+    w = np.zeros_like(r) if w is None else np.atleast_2d(checked_array(w, "w", allow_empty=True))
     return simulate(loop, timepts, np.vstack([r, w]), X0, step=step, rtol=rtol, atol=atol)

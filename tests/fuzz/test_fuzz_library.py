@@ -107,7 +107,7 @@ def _ss(A=None, B=None, C=None, D=None, dt=0):
 
 
 def _interactor_cases():
-    from analysis import high_frequency_gain, interactor, relative_degrees
+    from analysis.interactor import high_frequency_gain, interactor, relative_degrees
 
     def inter(A=None, B=None, C=None, a=None, dt=0):
         return interactor(_ss(A, B, C, dt=dt), a=a)
@@ -328,7 +328,7 @@ def _simulation_and_signals_cases():
 
 
 def _interactor_methods_cases():
-    from analysis import interactor
+    from analysis.interactor import interactor
 
     xi = interactor(_plant())
     out = []
@@ -567,11 +567,10 @@ def _mrac_cases():
 
 
 def _mrac_more_cases():
-    from analysis import interactor
+    from analysis.interactor import interactor
     from mrac import (
         box_project,
         box_projection,
-        closed_loop,
         design_add_backstepping,
         kp_conditioning,
         ldu_adaptive_controller,
@@ -580,10 +579,10 @@ def _mrac_more_cases():
         sdu_adaptive_controller,
         simple_case_controller,
         simple_case_plant,
-        simulate_loop,
         state_tracking_adaptive_controller,
         unstable_zeros,
     )
+    from mrac.closed_loop import closed_loop, simulate_loop
 
     P = _plant()
     xi = interactor(P)
@@ -756,7 +755,7 @@ def test_checked_array_accepts_finite_real_arrays_or_names_the_problem(value):
 @settings(max_examples=30, deadline=None)
 @given(A=_json_values, dt=_json_values)
 def test_generated_plants_reach_the_interactor_or_a_named_error(A, dt):
-    from analysis import interactor
+    from analysis.interactor import interactor
 
     try:
         interactor(_ss(A=A, dt=dt))
