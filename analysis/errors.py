@@ -27,6 +27,7 @@ __all__ = [
     "GammaRangeError",
     "IndexUndefinedError",
     "InfiniteCharacteristicNumber",
+    "InvalidValueError",
     "KernelError",
     "NonAffineError",
     "NonMinimumPhaseError",
@@ -35,9 +36,11 @@ __all__ = [
     "RankDropError",
     "ReportError",
     "SampleEvaluationError",
+    "ShapeError",
     "SimulationDivergedError",
     "SingularConfigurationError",
     "SingularDecouplingError",
+    "SizeLimitError",
     "StateTrackingAssumptionError",
     "StructureVariesError",
     "UnsafeExpressionError",
@@ -47,6 +50,18 @@ __all__ = [
 
 class AdaptctlError(ValueError):
     """Bad input: a model, signal or option the library cannot work with."""
+
+
+class InvalidValueError(AdaptctlError):
+    """A numeric argument that is NaN/inf, complex, not a number, or outside its range."""
+
+
+class ShapeError(AdaptctlError):
+    """An array argument that is ragged, empty or of the wrong shape."""
+
+
+class SizeLimitError(AdaptctlError):
+    """A model larger than a documented limit, refused before anything large is allocated."""
 
 
 class NonMinimumPhaseError(AdaptctlError):

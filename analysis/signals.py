@@ -14,6 +14,8 @@ from typing import Any
 import control
 import numpy as np
 
+from analysis.errors import InvalidValueError
+
 __all__ = ["common_timebase", "is_discrete", "sampling_time", "vector_names"]
 
 
@@ -51,11 +53,11 @@ def sampling_time(dt: Any) -> float | bool:
     try:
         value = float(dt)
     except (TypeError, ValueError):
-        raise ValueError(
+        raise InvalidValueError(
             f"sampling time dt must be 0 (continuous), True or a positive period, got {dt!r}"
         ) from None
     if not np.isfinite(value) or value < 0:
-        raise ValueError(
+        raise InvalidValueError(
             f"sampling time dt must be 0 (continuous), True or a positive period, got {dt!r}")
     return value
 
@@ -100,7 +102,7 @@ def common_timebase(*systems: Any) -> float | bool | None:
     >>> common_timebase(control.ss(0.5, 1, 1, 0, dt=0.1, name="plant"), 0)
     Traceback (most recent call last):
     ...
-    ValueError: time bases differ: plant has dt=0.1, dt=0 given
+    analysis.errors.InvalidValueError: time bases differ: plant has dt=0.1, dt=0 given
     """
     dt: Any = None
     seen: list[str] = []
@@ -114,6 +116,6 @@ def common_timebase(*systems: Any) -> float | bool | None:
         try:
             dt = this if dt is None else control.common_timebase(dt, this)
         except ValueError:
-            raise ValueError(f"time bases differ: {', '.join(seen + [label])}") from None
+            raise InvalidValueError(f"time bases differ: {', '.join(seen + [label])}") from None
         seen.append(label)
     return dt

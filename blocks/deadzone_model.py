@@ -45,6 +45,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.errors import InvalidValueError
+from analysis.validation import checked_signal
 from blocks._params import (
     DEFAULT_M_MIN,
     channel_arrays,
@@ -83,15 +85,17 @@ def validate_deadzone(mr, ml, br, bl, channels: int | None = None):
     >>> validate_deadzone(1.0, 1.0, -0.1, -0.1)
     Traceback (most recent call last):
     ...
-    ValueError: parameter br (right break point) must be >= 0, got [-0.1]
+    analysis.errors.InvalidValueError: parameter br (right break point) must be >= 0, got [-0.1]
     """
     mr_a, ml_a, br_a, bl_a = channel_arrays(channels, mr=mr, ml=ml, br=br, bl=bl)
     check_positive("mr", mr_a)
     check_positive("ml", ml_a)
     if np.any(br_a < 0):
-        raise ValueError(f"parameter br (right break point) must be >= 0, got {br_a.tolist()}")
+        raise InvalidValueError(
+            f"parameter br (right break point) must be >= 0, got {br_a.tolist()}")
     if np.any(bl_a > 0):
-        raise ValueError(f"parameter bl (left break point) must be <= 0, got {bl_a.tolist()}")
+        raise InvalidValueError(
+            f"parameter bl (left break point) must be <= 0, got {bl_a.tolist()}")
     return mr_a, ml_a, br_a, bl_a
 
 
@@ -103,8 +107,11 @@ def deadzone_characteristic(v: ArrayLike, mr, ml, br, bl) -> np.ndarray:
     >>> deadzone_characteristic([-2.0, 0.1, 2.0], 1.0, 2.0, 0.5, -0.5)
     array([-3. ,  0. ,  1.5])
     """
-    v = np.asarray(v, dtype=float)
-    return np.where(v >= br, mr * (v - br), np.where(v <= bl, ml * (v - bl), 0.0))
+    v = checked_signal(v, "v")
+    # a NaN input stays NaN (both comparisons are False for NaN, which would give 0 and hide
+    # a diverging signal)
+    inside = np.where(np.isnan(v), v, 0.0)
+    return np.where(v >= br, mr * (v - br), np.where(v <= bl, ml * (v - bl), inside))
 
 
 def deadzone_model_regressor(v: ArrayLike, br, bl) -> tuple[np.ndarray, np.ndarray]:
@@ -118,7 +125,7 @@ def deadzone_model_regressor(v: ArrayLike, br, bl) -> tuple[np.ndarray, np.ndarr
     >>> omega @ [1.0, 0.5, 1.0, -0.5] + a  # = N(v) for mr = ml = 1
     array([1.5, 0. ])
     """
-    v = np.asarray(v, dtype=float)
+    v = checked_signal(v, "v")
     chi_r = (v >= br).astype(float)
     chi_l = (v <= bl).astype(float) * (1.0 - chi_r)
     omega = stack_last(chi_r * v, -chi_r, chi_l * v, -chi_l)
@@ -142,8 +149,8 @@ def deadzone_inverse_regressor(
     >>> omega @ [2.0, 1.0, 1.0, -0.5] + a
     array([ 1.,  0., -1.])
     """
-    ud = np.asarray(ud, dtype=float)
-    theta = np.asarray(theta, dtype=float)
+    ud = checked_signal(ud, "ud")
+    theta = checked_signal(theta, "theta")
     t1 = np.maximum(theta[..., 0], m_min)
     t3 = np.maximum(theta[..., 2], m_min)
     chi_r = (ud > 0).astype(float)
@@ -161,7 +168,9 @@ def _characteristic_values(v: list[float], channel_params: list[tuple]) -> list[
     from ``zip`` unless ``v`` has one entry per channel); the arithmetic is the vectorised one
     term by term (same values), without per-call array overhead.
     """
-    return [m_r * (x - b_r) if x >= b_r else (m_l * (x - b_l) if x <= b_l else 0.0)
+    # ``x != x`` is NaN: it stays NaN (inside the band 0.0 would hide a diverging input)
+    return [m_r * (x - b_r) if x >= b_r else (m_l * (x - b_l) if x <= b_l else
+                                              (x if x != x else 0.0))
             for x, (m_r, m_l, b_r, b_l) in zip(v, channel_params, strict=True)]
 
 
@@ -208,7 +217,7 @@ def deadzone_disturbance_bound(
     >>> float(deadzone_disturbance_bound([1.0, 0.3, 1.0, -0.2], 1.0, 1.0, 0.3, -0.2))
     0.0
     """
-    theta = np.asarray(theta, dtype=float)
+    theta = checked_signal(theta, "theta")
     bhr = theta[..., 1] / np.maximum(theta[..., 0], m_min)
     bhl = theta[..., 3] / np.maximum(theta[..., 2], m_min)
     pos = np.maximum

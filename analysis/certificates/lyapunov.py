@@ -20,8 +20,9 @@ from analysis.certificates._checks import (
     _stein,
     check_stable,
 )
-from analysis.errors import CertificateError
+from analysis.errors import CertificateError, InvalidValueError, ShapeError
 from analysis.signals import is_discrete
+from analysis.validation import checked_signal
 
 __all__ = ["LyapunovCertificate", "lyapunov_certificate", "lyapunov_residual"]
 
@@ -39,8 +40,8 @@ def lyapunov_residual(A: ArrayLike, P: ArrayLike, Q: ArrayLike, dt: object = Non
     0.0
     """
     a = _square(A)
-    p = np.asarray(P, dtype=float)
-    q = np.asarray(Q, dtype=float)
+    p = checked_signal(P, "P")
+    q = checked_signal(Q, "Q")
     lhs = _stein(a - np.eye(a.shape[0]), p) if is_discrete(dt) else a.T @ p + p @ a
     qnorm = max(float(np.linalg.norm(q, "fro")), np.finfo(float).tiny)
     return float(np.linalg.norm(lhs + q, "fro") / qnorm)
@@ -91,6 +92,27 @@ class LyapunovCertificate:
         """Lyapunov function ``V = x'Px`` for a state (n,) or a trajectory (n, N)."""
         xs = np.asarray(x, dtype=float)
         return np.einsum("i...,ij,j...->...", xs, self.P, xs)
+
+
+def _scaled_min_eig(p: np.ndarray) -> float:
+    """Smallest eigenvalue of ``S P S`` with ``S = diag(P)^-1/2`` (``-inf`` if a diagonal
+    entry is not positive): positive definiteness independent of the scale of each state."""
+    d = np.diag(p)
+    if not np.all(d > 0):
+        return -np.inf
+    s = 1.0 / np.sqrt(d)
+    return float(np.min(np.linalg.eigvalsh(s[:, None] * p * s[None, :])))
+
+
+def _positive_definite(p: np.ndarray) -> bool:
+    """``P > 0`` beyond rounding, tested scale-aware: the diagonally scaled ``S P S`` (unit
+    diagonal) has its smallest eigenvalue above ``1e-10``, so ``diag(5e-13, 500)`` passes,
+    where a test relative to ``|P|`` would call it singular.
+
+    Applied to the solver's ``P`` and to the Bartels--Stewart solution (accurate to rounding,
+    so a ``P`` that is singular in exact arithmetic, unobservable ``(A, Q)``, fails there even
+    when the solver's tolerance leaves a small positive entry)."""
+    return _scaled_min_eig(p) > 1e-10
 
 
 def lyapunov_certificate(
@@ -149,15 +171,15 @@ def lyapunov_certificate(
     n = a.shape[0]
     q = np.eye(n) if Q is None else _square(Q, "Q")
     if q.shape != a.shape:
-        raise ValueError(f"Q must have the shape of A {a.shape}, got shape {q.shape}")
+        raise ShapeError(f"Q must have the shape of A {a.shape}, got shape {q.shape}")
     qscale = float(np.linalg.norm(q, 2))
     if np.linalg.norm(q - q.T, "fro") > 1e-12 * max(qscale, 1.0):
-        raise ValueError("Q must be symmetric, got |Q - Q'|_F = "
+        raise InvalidValueError("Q must be symmetric, got |Q - Q'|_F = "
                          f"{np.linalg.norm(q - q.T, 'fro'):.3g}")
     q = (q + q.T) / 2
     qmin = float(np.min(np.linalg.eigvalsh(q)))
     if qscale == 0.0 or qmin < -1e-12 * qscale:
-        raise ValueError(
+        raise InvalidValueError(
             f"Q must be positive semidefinite and nonzero, got smallest eigenvalue {qmin:.6g} "
             f"and norm {qscale:.6g}"
         )
@@ -184,13 +206,16 @@ def lyapunov_certificate(
             f"{LYAPUNOV_RTOL:g}"
         )
     min_eig = float(np.min(np.linalg.eigvalsh(p)))
-    if not min_eig > 1e-10 * float(np.linalg.norm(p, 2)):
-        raise CertificateError(
-            f"Lyapunov certificate: P is not positive definite (smallest eigenvalue {min_eig:.3g});"
-            " with a singular Q the pair (A, Q) must be observable"
-        )
     reference = control.dlyap(a.T, q) if discrete else control.lyap(a.T, q)
     reference = (reference + reference.T) / 2
+    if not (min_eig > 0 and _positive_definite(p) and _positive_definite(reference)):
+        hint = ("; with a singular Q the pair (A, Q) must be observable"
+                if qmin <= 1e-12 * qscale else "")
+        raise CertificateError(
+            f"Lyapunov certificate: P is not positive definite (smallest eigenvalue "
+            f"{min_eig:.3g}, smallest eigenvalue of diag(P)^-1/2 P diag(P)^-1/2 "
+            f"{_scaled_min_eig(p):.3g}){hint}"
+        )
     discrepancy = float(np.linalg.norm(p - reference, "fro") / np.linalg.norm(reference, "fro"))
     return LyapunovCertificate(
         P=p,
