@@ -36,9 +36,14 @@ SHORT_T_FINAL = 1.0
 SHORT_T_FINAL_FOR = {"robot-add": 2.5}
 
 
+#: Options that keep the quick report quick (the sweep has its own tests in the scenario's).
+SHORT_OPTIONS_FOR = {"robot-add": {"gamma_sweep": False}}
+
+
 def short_horizons() -> dict[str, dict[str, float]]:
     """Per-scenario ``t_final`` overrides for a quick report of the whole registry."""
-    return {name: {"t_final": SHORT_T_FINAL_FOR.get(name, SHORT_T_FINAL)}
+    return {name: {"t_final": SHORT_T_FINAL_FOR.get(name, SHORT_T_FINAL),
+                   **SHORT_OPTIONS_FOR.get(name, {})}
             for name in registry.scenarios()}
 
 # --------------------------------------------------------------------------------------------
