@@ -12,7 +12,6 @@ import importlib.util
 import json
 import re
 import shutil
-import subprocess
 import textwrap
 import tomllib
 from html.parser import HTMLParser
@@ -177,7 +176,7 @@ def test_built_site_has_every_page():
         assert (SITE / "gallery" / f"{script.stem}.html").exists(), script.name
 
 
-def _chromium_site_check(tmp_path: Path) -> dict:
+def _chromium_site_check(tmp_path: Path, dump_dom) -> dict:
     """Walk the built site from index.html in headless Chromium, as a reader clicks through.
 
     A harness page next to index.html loads pages into an iframe, following links from the
@@ -242,20 +241,9 @@ def _chromium_site_check(tmp_path: Path) -> dict:
         </script></body></html>
         """).replace("PACKAGE", package).replace("NAME", DESIGN_ENTRY_POINT)
         .replace("EXAMPLE", GALLERY_EXAMPLE))
-    cmd = [
-        shutil.which("chromium"), "--headless", "--no-sandbox", "--disable-gpu",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-        "--no-first-run", f"--user-data-dir={tmp_path / 'profile'}",
-        "--allow-file-access-from-files", "--virtual-time-budget=30000", "--dump-dom",
-        harness.as_uri(),
-    ]
-    try:
-        done = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
-    finally:
-        harness.unlink()
-    assert done.returncode == 0, done.stderr[-2000:]
-    match = re.search(r'<pre id="result">(.*?)</pre>', done.stdout, re.S)
-    assert match, f"the harness produced no result; DOM was:\n{done.stdout[:2000]}"
+    stdout = dump_dom(harness, tmp_path / "profile", 30000)
+    match = re.search(r'<pre id="result">(.*?)</pre>', stdout, re.S)
+    assert match, f"the harness produced no result; DOM was:\n{stdout[:2000]}"
     text = match.group(1).replace("&quot;", '"').replace("&lt;", "<").replace("&gt;", ">")
     return json.loads(text.replace("&amp;", "&"))
 
@@ -263,8 +251,8 @@ def _chromium_site_check(tmp_path: Path) -> dict:
 @built
 @pytest.mark.browser
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium is not installed")
-def test_site_in_browser(tmp_path):
-    result = _chromium_site_check(tmp_path)
+def test_site_in_browser(tmp_path, dump_dom):
+    result = _chromium_site_check(tmp_path, dump_dom)
     assert "error" not in result, result
     assert "adaptctl" in result["index_title"]
     api = result["api"]

@@ -456,7 +456,7 @@ def test_metrics_json_is_the_run_json_output(reference_report, capsys):
     assert stored["metrics"] == printed
 
 
-def _chromium_image_check(outdir: Path, tmp_path: Path) -> dict:
+def _chromium_image_check(outdir: Path, tmp_path: Path, dump_dom) -> dict:
     """Load index.html in headless Chromium; return the images' load state as the browser saw it.
 
     A harness page in the report directory frames index.html and, once the frame has loaded
@@ -481,18 +481,7 @@ def _chromium_image_check(outdir: Path, tmp_path: Path) -> dict:
         });
         </script></body></html>
         """))
-    cmd = [
-        shutil.which("chromium"), "--headless", "--no-sandbox", "--disable-gpu",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-        "--no-first-run", f"--user-data-dir={tmp_path / 'profile'}",
-        "--allow-file-access-from-files", "--virtual-time-budget=20000", "--dump-dom",
-        harness.as_uri(),
-    ]
-    try:
-        done = subprocess.run(cmd, capture_output=True, text=True, timeout=180)
-    finally:
-        harness.unlink()
-    assert done.returncode == 0, done.stderr[-2000:]
+    stdout = dump_dom(harness, tmp_path / "profile", 20000)
     result = {}
 
     class _Result(HTMLParser):
@@ -508,15 +497,15 @@ def _chromium_image_check(outdir: Path, tmp_path: Path) -> dict:
             if self.inside:
                 result.update(json.loads(data))
 
-    _Result().feed(done.stdout)
-    assert result, f"the harness produced no result; DOM was:\n{done.stdout[:2000]}"
+    _Result().feed(stdout)
+    assert result, f"the harness produced no result; DOM was:\n{stdout[:2000]}"
     return result
 
 
 @pytest.mark.browser
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium is not installed")
-def test_reference_report_in_browser(reference_report, tmp_path):
-    result = _chromium_image_check(reference_report.outdir, tmp_path)
+def test_reference_report_in_browser(reference_report, tmp_path, dump_dom):
+    result = _chromium_image_check(reference_report.outdir, tmp_path, dump_dom)
     expected = len(parse_page(reference_report.index).images)
     assert result["count"] == expected > 0
     assert result["broken"] == []
@@ -524,11 +513,11 @@ def test_reference_report_in_browser(reference_report, tmp_path):
 
 @pytest.mark.browser
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium is not installed")
-def test_browser_check_detects_broken_image(tiny, tmp_path):
+def test_browser_check_detects_broken_image(tiny, tmp_path, dump_dom):
     outdir = tmp_path / "report"
     render_report(outdir, names=["lag"], progress=False)
     (outdir / "lag" / "step_response.png").write_bytes(b"not an image")
-    result = _chromium_image_check(outdir, tmp_path)
+    result = _chromium_image_check(outdir, tmp_path, dump_dom)
     assert result == {"count": 1, "broken": ["lag/step_response.png"]}
 
 
