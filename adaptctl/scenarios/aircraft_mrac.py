@@ -59,6 +59,7 @@ import numpy as np
 
 from adaptctl.argtypes import positive_float_up_to
 from adaptctl.scenarios import Scenario, ScenarioResult
+from adaptctl.scenarios._aircraft_plots import channel_panels, signal_rows
 from analysis import initial_state, rk4_options
 from analysis import simulate as fast_simulate
 from analysis.errors import AdaptctlError
@@ -274,18 +275,13 @@ def simulate(t_final: float | None = None, design: str = "adaptive_inverse",
     return _solve(simulation_problem(t_final, design, deadzone, dt, **options))
 
 
-def _signal(resp: control.TimeResponseData, name: str) -> np.ndarray:
-    labels = resp.output_labels
-    return resp.outputs[[i for i, lab in enumerate(labels) if lab.startswith(name + "[")]]
-
-
 def metrics(resp: control.TimeResponseData) -> dict[str, Any]:
     """``rms_error``, ``rms_error_final`` (last 20 %), ``max_abs_v``, ``bounded``."""
-    e = _signal(resp, "e")
-    v = _signal(resp, "v")
+    e = signal_rows(resp, "e")
+    v = signal_rows(resp, "v")
     k = int(np.floor(0.8 * (resp.time.size - 1)))
     sq = np.sum(e**2, axis=0)
-    y = _signal(resp, "y")
+    y = signal_rows(resp, "y")
     finite = bool(np.all(np.isfinite(resp.states)) and np.all(np.isfinite(resp.outputs)))
     return {
         "rms_error": float(np.sqrt(np.mean(sq))),
@@ -302,7 +298,7 @@ def _parameter_metrics(prob: dict[str, Any], resp: control.TimeResponseData) -> 
     theta = prob["theta_true"]
     out: dict[str, Any] = {"truth": None if theta is None else theta.ravel().tolist()}
     if des.nonlinearity is not None and des.adaptive:
-        out["estimates_final"] = _signal(resp, "thetaN")[:, -1].tolist()
+        out["estimates_final"] = signal_rows(resp, "thetaN")[:, -1].tolist()
     elif des.nonlinearity is not None:
         out["estimates_final"] = np.asarray(des.initial["inverse"]).ravel().tolist()
     else:
@@ -405,9 +401,9 @@ def _plot(responses: dict[str, control.TimeResponseData], outdir: Path,
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     first = next(iter(responses.values()))
     for i, ax in enumerate(axes):
-        ax.plot(first.time, _signal(first, "y_m")[i], "k:", label="y_m (reference model)")
+        ax.plot(first.time, signal_rows(first, "y_m")[i], "k:", label="y_m (reference model)")
         for d, res in responses.items():
-            ax.plot(res.time, _signal(res, "y")[i], label=d)
+            ax.plot(res.time, signal_rows(res, "y")[i], label=d)
         ax.set_ylabel(f"{names[i]} [rad]")
         ax.grid(True)
     axes[0].legend(fontsize=7)
@@ -415,26 +411,16 @@ def _plot(responses: dict[str, control.TimeResponseData], outdir: Path,
     axes[1].set_xlabel("t [s]")
     for key, sig, title, label in (("errors", "e", "Tracking errors", "e_{} [rad]"),
                                    ("controls", "v", "Surface commands v", "v_{} [rad]")):
-        fig2, axes2 = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-        for i, ax in enumerate(axes2):
-            for d, res in responses.items():
-                ax.plot(res.time, _signal(res, sig)[i], label=d)
-            ax.set_ylabel(label.format(names[i] if sig == "e" else surfaces[i]))
-            ax.grid(True)
-        axes2[0].legend(fontsize=7)
-        axes2[0].set_title(title)
-        axes2[1].set_xlabel("t [s]")
-        paths.append(outdir / f"{stem}_{key}.png")
-        fig2.tight_layout()
-        fig2.savefig(paths[-1], dpi=100)
-        plt.close(fig2)
+        ylabels = [label.format(names[i] if sig == "e" else surfaces[i]) for i in range(2)]
+        paths.append(channel_panels(responses, sig, title, ylabels,
+                                    outdir / f"{stem}_{key}.png"))
     paths.insert(0, outdir / f"{stem}_outputs.png")
     fig.tight_layout()
     fig.savefig(paths[0], dpi=100)
     plt.close(fig)
     if "adaptive_inverse" in responses:
         res = responses["adaptive_inverse"]
-        th = _signal(res, "thetaN")
+        th = signal_rows(res, "thetaN")
         p = th.shape[0] // 2
         fig3, axes3 = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
         for i, ax in enumerate(axes3):

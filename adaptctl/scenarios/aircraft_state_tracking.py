@@ -52,6 +52,7 @@ import control
 import numpy as np
 
 from adaptctl.scenarios import Scenario, ScenarioResult
+from adaptctl.scenarios._aircraft_plots import channel_panels, signal_rows
 from analysis import initial_state, rk4_options
 from analysis import simulate as fast_simulate
 from blocks import backlash, deadzone, hysteresis
@@ -183,11 +184,6 @@ def simulate(t_final: float | None = None, design: str = "adaptive_inverse", *,
     return resp
 
 
-def _signal(resp: control.TimeResponseData, name: str) -> np.ndarray:
-    labels = resp.output_labels
-    return resp.outputs[[i for i, lab in enumerate(labels) if lab.startswith(name + "[")]]
-
-
 def reversals(v: np.ndarray, tol: float = 1e-9) -> list[int]:
     """Per channel, the number of sign changes of the slope of a sampled command ``v``."""
     out = []
@@ -211,7 +207,7 @@ def _controller_states(resp, prob) -> np.ndarray:
 def metrics(resp: control.TimeResponseData, design: str) -> dict[str, Any]:
     """Per-design metrics (see the module docstring)."""
     prob = resp.problem
-    ex, e, v, y = (_signal(resp, k) for k in ("ex", "e", "v", "y"))
+    ex, e, v, y = (signal_rows(resp, k) for k in ("ex", "e", "v", "y"))
     k = int(np.floor(0.8 * (resp.time.size - 1)))
     states = list(prob["plant"].state_labels)
     finite = bool(np.all(np.isfinite(resp.states)) and np.all(np.isfinite(resp.outputs)))
@@ -239,7 +235,7 @@ def metrics(resp: control.TimeResponseData, design: str) -> dict[str, Any]:
         out["controller_parameter_error"] = {"start": float(dist[0]), "end": float(dist[-1])}
         if design == "adaptive_inverse":
             out["truth"] = np.asarray(th_true).round(12).tolist()
-            out["estimates_final"] = _signal(resp, "thetaN")[:, -1].reshape(
+            out["estimates_final"] = signal_rows(resp, "thetaN")[:, -1].reshape(
                 th_true.shape).tolist()
     return out
 
@@ -287,25 +283,13 @@ def _plot(responses: dict[str, control.TimeResponseData], outdir: Path) -> list[
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     paths = []
     for key, sig, title, labels in (
             ("errors", "e", "Output errors y - y_m", ("psi [rad]", "phi [rad]")),
             ("controls", "v", "Surface commands v", ("rudder [rad]", "aileron [rad]"))):
-        fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-        for i, ax in enumerate(axes):
-            for d, res in responses.items():
-                ax.plot(res.time, _signal(res, sig)[i], label=d)
-            ax.set_ylabel(labels[i])
-            ax.grid(True)
-        axes[0].legend(fontsize=7)
-        axes[0].set_title(title)
-        axes[1].set_xlabel("t [s]")
-        paths.append(outdir / f"aircraft_state_tracking_{key}.png")
-        fig.tight_layout()
-        fig.savefig(paths[-1], dpi=100)
-        plt.close(fig)
+        paths.append(channel_panels(responses, sig, title, labels,
+                                    outdir / f"aircraft_state_tracking_{key}.png"))
     return paths
 
 

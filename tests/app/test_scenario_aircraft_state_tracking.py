@@ -91,7 +91,7 @@ def _drift_check(t_final):
     # the estimates in use are the box projection of the integrator state (eq. (91)); the
     # state itself overshoots a face by at most one integration step
     used = np.minimum(np.maximum(xs, box.lower[:, None]), box.upper[:, None])
-    th = ast._signal(ad, "thetaN")
+    th = ast.signal_rows(ad, "thetaN")
     np.testing.assert_array_equal(th, used[des.initial.structure.theta_n_index()])
     width = (box.upper - box.lower)[:, None]
     assert np.all(np.abs(xs - used) <= 1e-3 * width)
