@@ -693,10 +693,15 @@ def _plot_sweep(sweep: dict[str, Any], outdir: Path) -> list[Path]:
 
 def _gamma_arg(text: str) -> float:
     try:
-        return _check_gamma(float(text))
-    except (ValueError, OverflowError) as exc:
-        raise argparse.ArgumentTypeError(str(exc) if not isinstance(exc, OverflowError)
-                                         else f"gamma out of range, got {text}") from None
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):                 # nan, inf and overflowing literals (1e999)
+        raise argparse.ArgumentTypeError(f"gamma must be finite and positive, got {text}")
+    try:
+        return _check_gamma(value)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _pose_arg(text: str) -> np.ndarray:

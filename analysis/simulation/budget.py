@@ -12,6 +12,7 @@ can be ended).
 
 from __future__ import annotations
 
+import numbers
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -19,6 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.integrate
 import scipy.optimize
+
+from analysis.errors import InvalidValueError
 
 __all__ = ["DEFAULT_MAX_STEPS", "Verdict", "budgeted_solver", "check_budget"]
 
@@ -73,14 +76,18 @@ def check_budget(max_steps: int | None, timeout: float | None,
     >>> check_budget(0, None, None)
     Traceback (most recent call last):
     ...
-    ValueError: max_steps must be a positive integer or None, got 0
+    analysis.errors.InvalidValueError: max_steps must be a positive integer or None, got 0
     """
-    if max_steps is not None and (isinstance(max_steps, bool) or int(max_steps) != max_steps
+    if max_steps is not None and (isinstance(max_steps, bool)
+                                  or not isinstance(max_steps, numbers.Real)
+                                  or not np.isfinite(max_steps) or int(max_steps) != max_steps
                                   or max_steps < 1):
-        raise ValueError(f"max_steps must be a positive integer or None, got {max_steps!r}")
+        raise InvalidValueError(f"max_steps must be a positive integer or None, got {max_steps!r}")
     for name, value in (("timeout", timeout), ("divergence_bound", bound)):
-        if value is not None and not (np.isfinite(value) and value > 0):
-            raise ValueError(f"{name} must be a positive finite number or None, got {value!r}")
+        if value is not None and (isinstance(value, bool) or not isinstance(value, numbers.Real)
+                                  or not (np.isfinite(value) and value > 0)):
+            raise InvalidValueError(
+                f"{name} must be a positive finite number or None, got {value!r}")
 
 
 def _largest(y: np.ndarray, labels) -> tuple[str | None, float]:
@@ -130,7 +137,7 @@ def budgeted_solver(method, *, max_steps: int | None = DEFAULT_MAX_STEPS,
     """
     base = _SOLVERS.get(method, method) if isinstance(method, str) else method
     if not (isinstance(base, type) and issubclass(base, scipy.integrate.OdeSolver)):
-        raise ValueError(
+        raise InvalidValueError(
             f"method must be one of {sorted(_SOLVERS)} or an OdeSolver subclass, got {method!r}")
     check_budget(max_steps, timeout, bound)
     verdict = Verdict()

@@ -32,7 +32,7 @@ import control
 import numpy as np
 from control.nlsys import InterconnectedSystem, NonlinearIOSystem
 
-from analysis.errors import AlgebraicLoopError
+from analysis.errors import AlgebraicLoopError, InvalidValueError
 from analysis.simulation.systems import JointIOSystem
 
 __all__ = ["CompiledSystem"]
@@ -270,10 +270,10 @@ class CompiledSystem:
         if isinstance(sys, control.TransferFunction):
             sys = control.ss(sys)
         if not isinstance(sys, NonlinearIOSystem):
-            raise ValueError(
+            raise InvalidValueError(
                 f"sys must be a python-control input/output system, got {type(sys).__name__}")
         if params is not None and not isinstance(params, Mapping):
-            raise ValueError(f"params must be a mapping, got {type(params).__name__}")
+            raise InvalidValueError(f"params must be a mapping, got {type(params).__name__}")
         self.sys = sys
         self.nstates, self.ninputs, self.noutputs = sys.nstates, sys.ninputs, sys.noutputs
         self.dt = sys.dt

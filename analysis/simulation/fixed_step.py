@@ -13,8 +13,13 @@ selects it with ``step=h``, and ``control.input_output_response`` takes it as
 
 from __future__ import annotations
 
+import math
+import numbers
+
 import numpy as np
 from scipy.integrate import DenseOutput, OdeSolver
+
+from analysis.errors import InvalidValueError
 
 __all__ = ["FixedStepRK4", "rk4_options"]
 
@@ -90,6 +95,7 @@ def rk4_options(step: float) -> dict:
     >>> rk4_options(0.02)["step"]
     0.02
     """
-    if not np.isfinite(step) or step <= 0:
-        raise ValueError(f"step must be a positive finite number, got {step}")
+    if isinstance(step, bool) or not isinstance(step, numbers.Real) or not (
+            math.isfinite(step) and step > 0):
+        raise InvalidValueError(f"step must be a positive finite number, got {step!r}")
     return {"method": FixedStepRK4, "step": float(step)}

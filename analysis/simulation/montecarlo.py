@@ -31,7 +31,7 @@ from typing import Any
 import control
 import numpy as np
 
-from analysis.errors import _SampleTimeout
+from analysis.errors import InvalidValueError, _SampleTimeout
 from analysis.simulation.response import simulate
 
 __all__ = ["MonteCarloResult", "SampleResult", "SerialExecutor", "monte_carlo"]
@@ -177,7 +177,7 @@ def _draw(spec, rng: np.random.Generator, name: str):
 def _parameter_samples(samples, n_samples: int | None, rng: np.random.Generator) -> list[dict]:
     if isinstance(samples, Mapping) or callable(samples):
         if n_samples is None or int(n_samples) != n_samples or n_samples < 1:
-            raise ValueError(
+            raise InvalidValueError(
                 "n_samples must be a positive integer when samples is a distribution "
                 f"specification, got {n_samples!r}")
         if callable(samples) and not isinstance(samples, Mapping):
@@ -185,7 +185,7 @@ def _parameter_samples(samples, n_samples: int | None, rng: np.random.Generator)
             for i in range(int(n_samples)):
                 drawn = samples(rng)
                 if not isinstance(drawn, Mapping):
-                    raise ValueError(
+                    raise InvalidValueError(
                         f"the sampler must return a mapping of parameters, got "
                         f"{type(drawn).__name__} for sample {i}")
                 out.append(dict(drawn))
@@ -194,17 +194,17 @@ def _parameter_samples(samples, n_samples: int | None, rng: np.random.Generator)
                 for _ in range(int(n_samples))]
     if isinstance(samples, Sequence) and not isinstance(samples, (str, bytes)):
         if n_samples is not None and n_samples != len(samples):
-            raise ValueError(
+            raise InvalidValueError(
                 f"n_samples={n_samples} disagrees with the {len(samples)} samples given")
         out = []
         for i, s in enumerate(samples):
             if not isinstance(s, Mapping):
-                raise ValueError(f"sample {i} must be a mapping of parameters, got {s!r}")
+                raise InvalidValueError(f"sample {i} must be a mapping of parameters, got {s!r}")
             out.append(dict(s))
         if not out:
-            raise ValueError("samples is empty")
+            raise InvalidValueError("samples is empty")
         return out
-    raise ValueError(
+    raise InvalidValueError(
         "samples must be a sequence of parameter mappings, a mapping of distributions or a "
         f"callable rng -> mapping, got {type(samples).__name__}")
 
@@ -231,14 +231,14 @@ def _problem(built, defaults: dict) -> dict:
     if isinstance(built, Mapping):
         unknown = set(built) - {"sys", "timepts", "inputs", "X0", "params", "solve_ivp_kwargs"}
         if unknown or "sys" not in built:
-            raise ValueError(
+            raise InvalidValueError(
                 "build must return a system or a mapping with keys sys, timepts, inputs, X0, "
                 f"params, solve_ivp_kwargs; got keys {sorted(built)}")
         problem.update({k: v for k, v in built.items() if v is not None})
     else:
         problem["sys"] = built
     if problem.get("timepts") is None:
-        raise ValueError("no time points: pass timepts or return them from build")
+        raise InvalidValueError("no time points: pass timepts or return them from build")
     return problem
 
 
@@ -520,20 +520,22 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
     True
     """
     if not callable(build):
-        raise ValueError(f"build must be callable, got {type(build).__name__}")
+        raise InvalidValueError(f"build must be callable, got {type(build).__name__}")
     if max_workers is not None and (int(max_workers) != max_workers or max_workers < 1):
-        raise ValueError(f"max_workers must be a positive integer, got {max_workers!r}")
+        raise InvalidValueError(f"max_workers must be a positive integer, got {max_workers!r}")
     if int(chunksize) != chunksize or chunksize < 1:
-        raise ValueError(f"chunksize must be a positive integer, got {chunksize!r}")
+        raise InvalidValueError(f"chunksize must be a positive integer, got {chunksize!r}")
     chunksize = int(chunksize)
     if divergence_bound is not None and not (np.isfinite(divergence_bound)
                                              and divergence_bound > 0):
-        raise ValueError(f"divergence_bound must be positive and finite, got {divergence_bound}")
+        raise InvalidValueError(
+            f"divergence_bound must be positive and finite, got {divergence_bound}")
     if executor is not None and not isinstance(executor, Executor):
-        raise ValueError(
+        raise InvalidValueError(
             f"executor must be a concurrent.futures.Executor, got {type(executor).__name__}")
     if timeout is not None and not (np.isfinite(timeout) and timeout > 0):
-        raise ValueError(f"timeout must be a positive finite number of seconds, got {timeout!r}")
+        raise InvalidValueError(
+            f"timeout must be a positive finite number of seconds, got {timeout!r}")
     root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     start = time.perf_counter()
 
@@ -555,7 +557,7 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
         try:
             pickle.dumps((build, metric, simulator))
         except Exception as exc:
-            raise ValueError(
+            raise InvalidValueError(
                 "build, metric and simulator must be picklable to run on local processes "
                 f"(module-level functions or functools.partial of them): {exc}") from None
     workers = max_workers or os.cpu_count() or 1

@@ -19,7 +19,7 @@ import control
 import numpy as np
 import scipy.integrate
 
-from analysis.errors import SimulationDivergedError
+from analysis.errors import EngineError, InvalidValueError, ShapeError, SimulationDivergedError
 from analysis.signals import is_discrete
 from analysis.simulation.budget import DEFAULT_MAX_STEPS, Verdict, budgeted_solver, check_budget
 from analysis.simulation.compiled import CompiledSystem
@@ -27,6 +27,7 @@ from analysis.simulation.engine import compile_system
 from analysis.simulation.fixed_step import FixedStepRK4, rk4_options
 from analysis.simulation.numba_response import compiled_run, expected_evaluations
 from analysis.simulation.systems import initial_state
+from analysis.validation import checked_array, checked_signal
 
 __all__ = ["check_response", "simulate"]
 
@@ -39,42 +40,43 @@ def _input_array(inputs, T: np.ndarray, ninputs: int) -> np.ndarray:
     if isinstance(inputs, (tuple, list)) and len(inputs) != nt:
         parts = []
         for i, u in enumerate(inputs):
-            u = np.asarray(u, dtype=float)
+            u = checked_signal(u, f"input element {i}")
             if u.ndim == 0 or (u.ndim == 1 and u.shape[0] != nt):
                 u = np.outer(u, np.ones(nt))
             elif not ((u.ndim == 1 and u.shape[0] == nt) or (u.ndim == 2 and u.shape[1] == nt)):
-                raise ValueError(f"input element {i} has inconsistent shape {u.shape}")
+                raise ShapeError(f"input element {i} has inconsistent shape {u.shape}")
             parts.append(np.atleast_2d(u))
         U = np.vstack(parts) if parts else np.zeros((0, nt))
     else:
-        U = np.asarray(inputs, dtype=float)
+        U = checked_signal(inputs, "inputs")
         if U.ndim == 0:
             U = np.full((ninputs, nt), float(U))
     if ninputs == 1 and U.shape == (nt,):
         U = U.reshape(1, nt)
     if U.shape != (ninputs, nt):
-        raise ValueError(
+        raise ShapeError(
             f"inputs must have shape ({ninputs}, {nt}) for {ninputs} inputs and {nt} time "
             f"points, got {U.shape}")
     if not np.all(np.isfinite(U)):
-        raise ValueError("inputs contain non-finite values")
+        raise InvalidValueError("inputs contain non-finite values")
     return U
 
 
 def _initial_state(X0, nstates: int) -> np.ndarray:
     """Initial state, flattened and zero-padded as python-control does."""
     if isinstance(X0, (tuple, list)):
-        x0 = np.concatenate([np.asarray(v, dtype=float).reshape(-1) for v in X0] or [[]])
-    elif np.isscalar(X0):
-        x0 = np.full(nstates, float(X0))
+        x0 = np.concatenate([checked_signal(v, "X0").reshape(-1)
+                             for v in X0] or [np.zeros(0)])
+    elif np.ndim(X0) == 0 and not isinstance(X0, str | bytes):
+        x0 = np.full(nstates, float(checked_signal(X0, "X0")))
     else:
-        x0 = np.asarray(X0, dtype=float).reshape(-1)
+        x0 = checked_signal(X0, "X0").reshape(-1)
     if x0.size > nstates:
-        raise ValueError(f"X0 has {x0.size} entries, the system has {nstates} states")
+        raise ShapeError(f"X0 has {x0.size} entries, the system has {nstates} states")
     if x0.size < nstates:
         x0 = np.concatenate([x0, np.zeros(nstates - x0.size)])
     if not np.all(np.isfinite(x0)):
-        raise ValueError(f"X0 contains non-finite values: {x0}")
+        raise InvalidValueError(f"X0 contains non-finite values: {x0}")
     return x0
 
 
@@ -147,6 +149,9 @@ def check_response(resp: control.TimeResponseData, name: str | None = None,
     ...
     analysis.errors.SimulationDivergedError: ... output y[0] = 5 exceeds the bound 2 at t = 1
     """
+    if not isinstance(resp, control.TimeResponseData):
+        raise InvalidValueError(
+            f"resp must be a control.TimeResponseData, got {type(resp).__name__}")
     name = resp.sysname if name is None else name
     time = np.asarray(resp.time, dtype=float).reshape(-1)
     if not resp.success:
@@ -284,13 +289,17 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     ...
     analysis.errors.SimulationDivergedError: ... state q left the divergence bound 100 at t = 4.6...
     """
-    T = np.asarray(timepts, dtype=float).reshape(-1)
-    if T.size < 2 or not np.all(np.isfinite(T)) or np.any(np.diff(T) <= 0):
-        raise ValueError(f"timepts must be at least two increasing finite values, got {T}")
+    if not isinstance(sys, control.InputOutputSystem | CompiledSystem):
+        raise InvalidValueError(f"sys must be a python-control system or a CompiledSystem, "
+                                f"got {type(sys).__name__}")
+    T = checked_array(timepts, "timepts").reshape(-1)
+    if T.size < 2 or np.any(np.diff(T) <= 0):
+        raise InvalidValueError(
+            f"timepts must be at least two increasing finite values, got {T}")
     if engine is None:
         engine = os.environ.get("ADAPTCTL_ENGINE", "compiled")
-    if engine not in _ENGINES:
-        raise ValueError(f"engine must be one of {_ENGINES}, got {engine!r}")
+    if not isinstance(engine, str) or engine not in _ENGINES:
+        raise EngineError(f"engine must be one of {_ENGINES}, got {engine!r}")
     check_budget(max_steps, timeout, divergence_bound)
     if isinstance(sys, control.TransferFunction):
         sys = control.ss(sys)
@@ -304,11 +313,11 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     options.update(kwargs)
     if step is not None:
         if is_discrete(model):
-            raise ValueError(
+            raise InvalidValueError(
                 f"step={step!r} selects a fixed-step solver for continuous time, but "
                 f"{model.name!r} is discrete (dt={model.dt!r})")
         if "method" in options:
-            raise ValueError(
+            raise InvalidValueError(
                 f"step={step!r} selects FixedStepRK4, got method={options['method']!r} as well")
         options.update(rk4_options(step))
     options.setdefault("method", "RK45")
@@ -327,7 +336,7 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     with np.errstate(all="ignore"):
         if engine == "python-control":
             if isinstance(sys, CompiledSystem):
-                raise ValueError(
+                raise InvalidValueError(
                     "engine='python-control' simulates the system itself, got the "
                     f"CompiledSystem of {model.name!r}; pass its .sys")
             resp = control.input_output_response(
@@ -358,7 +367,7 @@ def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, o
     """The response of the compiled engine, solver failures reported through ``success``."""
     if isinstance(sys, CompiledSystem):
         if params is not None:
-            raise ValueError(
+            raise InvalidValueError(
                 "params of a CompiledSystem are bound by compile_system(sys, params); got "
                 f"params={params!r} as well")
         fast = sys
@@ -396,13 +405,13 @@ def _compiled_response(sys, T: np.ndarray, inputs, X0, params: Mapping | None, o
         times = T if t_eval is None else np.asarray(t_eval, dtype=float)
         spacing = times[1] - times[0]
         if not np.allclose(np.diff(times), spacing):
-            raise ValueError("time points must be equally spaced for a discrete-time system")
+            raise InvalidValueError("time points must be equally spaced for a discrete-time system")
         if model.dt is not True and not np.isclose(spacing, model.dt):
-            raise ValueError(
+            raise InvalidValueError(
                 f"time step {spacing:g} of timepts differs from the sampling time {model.dt:g}")
         max_steps, timeout, bound = budget["max_steps"], budget["timeout"], budget["bound"]
         if max_steps is not None and times.size > max_steps:
-            raise ValueError(
+            raise InvalidValueError(
                 f"timepts has {times.size} samples, more than max_steps={max_steps} of "
                 f"{model.name!r}; pass a larger max_steps (or None)")
         deadline = None if timeout is None else _time.monotonic() + timeout

@@ -20,8 +20,11 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
+import control
 import numpy as np
 from control.nlsys import InterconnectedSystem, NonlinearIOSystem
+
+from analysis.errors import InvalidValueError
 
 __all__ = ["AdaptiveIOSystem", "JointIOSystem", "initial_state", "joint_nlsys"]
 
@@ -101,6 +104,9 @@ def initial_state(sys: Any) -> np.ndarray:
     >>> initial_state(loop)
     array([0., 2.])
     """
+    if not isinstance(sys, control.InputOutputSystem):
+        raise InvalidValueError(
+            f"sys must be a python-control input/output system, got {type(sys).__name__}")
     if isinstance(sys, InterconnectedSystem) and hasattr(sys, "syslist"):
         parts = [initial_state(sub) for sub in sys.syslist]
         return np.concatenate(parts) if parts else np.zeros(0)
