@@ -24,7 +24,9 @@ import control
 import numpy as np
 
 from analysis import Interactor
+from analysis.errors import ShapeError
 from analysis.signals import vector_names
+from analysis.validation import checked_array
 
 __all__ = ["nominal_controller", "adaptive_state_feedback", "known_plant_inverse_controller"]
 
@@ -51,10 +53,11 @@ def nominal_controller(K1: np.ndarray, K2: np.ndarray, *, dt: float | None = Non
     >>> c.input_labels, c.output_labels
     (['x[0]', 'x[1]', 'x[2]', 'r[0]', 'r[1]'], ['ud[0]', 'ud[1]'])
     """
-    K1 = np.asarray(K1, dtype=float)
-    K2 = np.asarray(K2, dtype=float)
-    if K1.ndim != 2 or K2.ndim != 2 or K2.shape[0] != K2.shape[1] or K1.shape[1] != K2.shape[0]:
-        raise ValueError(f"need K1 (n, M) and K2 (M, M), got {K1.shape} and {K2.shape}")
+    K1 = checked_array(K1, "K1", ndim=2)
+    K2 = checked_array(K2, "K2", ndim=2)
+    if K2.shape[0] != K2.shape[1] or K1.shape[1] != K2.shape[0]:
+        raise ShapeError(
+            f"need K1 (n, M) and K2 (M, M), got shapes {K1.shape} and {K2.shape}")
     n, M = K1.shape
     D = np.hstack([K1.T, K2])
     return control.ss([], [], [], D, dt=dt if dt else 0, name=name,

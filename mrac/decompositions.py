@@ -22,7 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.errors import ZeroMinorError
+from analysis.errors import InvalidValueError, ShapeError, ZeroMinorError
+from analysis.validation import checked_array, checked_signal
 
 __all__ = ["leading_minors", "ldu", "sdu", "KpConditioning", "kp_conditioning"]
 
@@ -32,11 +33,11 @@ MINOR_RTOL = 1e-12
 
 
 def _square(K: np.ndarray) -> np.ndarray:
-    K = np.asarray(K, dtype=float)
+    K = checked_signal(K, "K")
     if K.ndim != 2 or K.shape[0] != K.shape[1] or K.shape[0] == 0:
-        raise ValueError(f"K must be a non-empty square matrix, got shape {K.shape}")
+        raise ShapeError(f"K must be a non-empty square matrix, got shape {K.shape}")
     if not np.all(np.isfinite(K)):
-        raise ValueError("K must be finite (it contains NaN or inf)")
+        raise InvalidValueError(f"K must be finite (it contains NaN or inf): {K.tolist()}")
     return K
 
 
@@ -119,13 +120,13 @@ def ldu(K: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def _gammas(gammas: float | Sequence[float] | None, M: int) -> np.ndarray:
     if gammas is None:
         return np.ones(M)
-    g = np.asarray(gammas, dtype=float)
+    g = checked_array(gammas, "gammas")
     if g.ndim == 0:
         g = np.full(M, float(g))
     if g.shape != (M,):
-        raise ValueError(f"gammas must be a scalar or have {M} entries, got shape {g.shape}")
-    if not np.all(np.isfinite(g)) or np.any(g <= 0):
-        raise ValueError(f"gammas must be positive and finite, got {g.tolist()}")
+        raise ShapeError(f"gammas must be a scalar or have {M} entries, got shape {g.shape}")
+    if np.any(g <= 0):
+        raise InvalidValueError(f"gammas must be positive and finite, got {g.tolist()}")
     return g
 
 

@@ -50,6 +50,7 @@ import numpy as np
 from analysis import Interactor
 from analysis.simulation import AdaptiveIOSystem
 from analysis.simulation.kernels import attach_kernel, lazy_kernel
+from analysis.validation import checked_scalar
 from mrac._output_tracking_plan import EvaluationPlan, checked_point, row_gains
 from mrac.filters import default_filters, monic_stable
 from mrac.parameters import LDUParameters, SDUParameters
@@ -141,10 +142,8 @@ class OutputTrackingLaw:
         self.gT_cat = np.concatenate(self.gT)
         gd = row_gains(gamma_d, [1] * M, "gamma_d")
         self.gd = np.array([g[0] for g in gd])
-        self.gL = float(gamma_L)
-        self.gP = float(gamma_P)
-        if self.gL < 0 or self.gP < 0:
-            raise ValueError(f"gamma_L and gamma_P must be >= 0, got {self.gL}, {self.gP}")
+        self.gL = checked_scalar(gamma_L, "gamma_L", nonnegative=True)
+        self.gP = checked_scalar(gamma_P, "gamma_P", nonnegative=True)
         self.tbox = theta_bounds
         self.dbox = d_bounds
         self.Ds = None if Ds is None else np.asarray(Ds, dtype=float)

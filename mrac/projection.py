@@ -20,6 +20,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.errors import InvalidValueError, ShapeError
+from analysis.validation import checked_array, checked_signal
+
 __all__ = ["ParameterBox", "box_projection", "box_project"]
 
 
@@ -35,8 +38,10 @@ class ParameterBox:
 
     Raises
     ------
-    ValueError
-        If a bound is NaN, has the wrong length, or some ``lower_k > upper_k``.
+    analysis.errors.InvalidValueError
+        If a bound is NaN or not a real number, or some ``lower_k > upper_k``.
+    analysis.errors.ShapeError
+        If a bound has the wrong length.
 
     Examples
     --------
@@ -54,7 +59,7 @@ class ParameterBox:
         bad = np.flatnonzero(self.lower > self.upper)
         if bad.size:
             k = int(bad[0])
-            raise ValueError(
+            raise InvalidValueError(
                 f"parameter box is empty: lower[{k}] = {self.lower[k]} > upper[{k}] = "
                 f"{self.upper[k]}"
             )
@@ -75,7 +80,7 @@ class ParameterBox:
         outside = np.flatnonzero((theta < self.lower) | (theta > self.upper))
         if outside.size:
             k = int(outside[0])
-            raise ValueError(
+            raise InvalidValueError(
                 f"{name}[{k}] = {theta[k]} is outside its projection bounds "
                 f"[{self.lower[k]}, {self.upper[k]}]"
             )
@@ -86,15 +91,36 @@ class ParameterBox:
 
 
 def _broadcast(value: ArrayLike, size: int, name: str) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
+    arr = checked_signal(value, name)
     if arr.ndim == 0:
         arr = np.full(size, float(arr))
     arr = arr.reshape(-1)
     if arr.size != size:
-        raise ValueError(f"{name} must have {size} entries, got {arr.size}")
+        raise ShapeError(f"{name} must have {size} entries, got {arr.size}")
     if np.any(np.isnan(arr)):
-        raise ValueError(f"{name} contains NaN: {arr.tolist()}")
+        raise InvalidValueError(f"{name} contains NaN: {arr.tolist()}")
     return arr
+
+
+def _checked_box(theta: ArrayLike, lower: ArrayLike, upper: ArrayLike
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``theta`` (finite) and the bounds (no NaN, ``lower <= upper``) as float arrays."""
+    theta = checked_array(theta, "theta", allow_empty=True)
+    lo, hi = checked_signal(lower, "lower"), checked_signal(upper, "upper")
+    for name, bound in (("lower", lo), ("upper", hi)):
+        if np.any(np.isnan(bound)):
+            raise InvalidValueError(f"{name} contains NaN: {bound.tolist()}")
+    try:
+        lo_b, hi_b, _ = np.broadcast_arrays(lo, hi, theta)
+    except ValueError:
+        raise ShapeError(f"bounds of shapes {lo.shape} and {hi.shape} do not broadcast to "
+                         f"theta's shape {theta.shape}") from None
+    bad = np.flatnonzero(lo_b > hi_b)
+    if bad.size:
+        k = int(bad[0])
+        raise InvalidValueError(f"parameter box is empty: lower[{k}] = {lo_b.flat[k]} > "
+                                f"upper[{k}] = {hi_b.flat[k]}")
+    return theta, lo, hi
 
 
 def box_projection(
@@ -123,8 +149,8 @@ def box_projection(
     >>> box_projection([0.1, 0.5], [-1.0, -1.0], [0.1, 0.1], [1.0, 1.0])
     array([ 0., -1.])
     """
-    theta = np.asarray(theta, dtype=float)
-    g = np.array(dtheta, dtype=float)
+    theta, lower, upper = _checked_box(theta, lower, upper)
+    g = checked_array(dtheta, "dtheta", allow_empty=True).copy()
     out = ((theta <= lower) & (g < 0.0)) | ((theta >= upper) & (g > 0.0))
     g[out] = 0.0
     return g
@@ -138,4 +164,5 @@ def box_project(theta: ArrayLike, lower: ArrayLike, upper: ArrayLike) -> np.ndar
     >>> box_project([0.05, 2.0, 0.5], 0.1, 1.0)
     array([0.1, 1. , 0.5])
     """
-    return np.minimum(np.maximum(np.asarray(theta, dtype=float), lower), upper)
+    theta, lower, upper = _checked_box(theta, lower, upper)
+    return np.minimum(np.maximum(theta, lower), upper)

@@ -33,7 +33,9 @@ import control
 import numpy as np
 
 from analysis import Interactor
+from analysis.errors import InvalidValueError, ShapeError
 from analysis.signals import vector_names
+from analysis.validation import checked_array, checked_vector
 from mrac._output_tracking_plan import checked_point
 from mrac.ldu_design import _theta_box, check_signs
 from mrac.output_tracking import OutputTrackingLaw, make_controller
@@ -131,10 +133,10 @@ def simple_case_plant(interactor_matrix: Interactor, Kp: np.ndarray,
     >>> bool(np.allclose(G(10j) * (10j + 1), [[2, 1], [1, 3]]))
     True
     """
+    M = interactor_matrix.M
+    Kp = checked_array(Kp, "Kp", shape=(M, M))
     Wm = interactor_matrix.reference_model()
-    Kp = np.asarray(Kp, dtype=float)
     G = Wm * control.ss([], [], [], Kp, dt=Wm.dt)
-    M = Kp.shape[0]
     return control.ss(G.A, G.B, G.C, G.D, dt=G.dt, name=name,
                       inputs=vector_names("u", M), outputs=vector_names("y", M))
 
@@ -186,37 +188,38 @@ def simple_case_controller(
     ['e[0]', 'e[1]', 'r[0]', 'r[1]']
     """
     xi = interactor_matrix
+    if kind not in ("SDs", "diagonal"):
+        raise InvalidValueError(f"kind must be 'SDs' or 'diagonal', got {kind!r}")
     if xi.dt:
-        raise ValueError("the simple-case designs are implemented in continuous time")
+        raise InvalidValueError("the simple-case designs are implemented in continuous time")
     M = xi.M
     sg = check_signs(signs, M)
     st = RowStructure(M=M, n=0, p=int(n_params), triangular=False)
     if kind == "SDs":
-        g = np.ones(M) if gammas is None else np.broadcast_to(np.asarray(gammas, float), (M,))
+        g = np.ones(M) if gammas is None else checked_vector(gammas, "gammas", M,
+                                                             broadcast=True)
         if np.any(g <= 0):
-            raise ValueError(f"gammas must be positive, got {g.tolist()}")
+            raise InvalidValueError(f"gammas must be positive, got {g.tolist()}")
         est, Ds, gP, gd = "sdu", sg * g, gamma_P, 0.0
         filters = None if common_filter is None else [common_filter]
-    elif kind == "diagonal":
+    else:
         est, Ds, gP, gd = "ldu", None, 0.0, gamma_d
         filters = None if common_filter is None else [common_filter] * M
-    else:
-        raise ValueError(f"kind must be 'SDs' or 'diagonal', got {kind!r}")
     dbox = ParameterBox(np.where(sg > 0, 1e-6, -np.inf), np.where(sg > 0, np.inf, -1e-6), M)
     law = (SimpleCaseLaw if kind == "SDs" else OutputTrackingLaw)(
         xi, st, estimator=est, signs=sg, filters=filters, gamma_theta=gamma_theta, gamma_L=0.0,
         gamma_d=gd, gamma_P=gP, theta_bounds=_theta_box(st, theta_n_bounds), d_bounds=dbox, Ds=Ds,
     )
-    T3 = np.eye(M) if theta3_0 is None else np.asarray(theta3_0, dtype=float)
+    T3 = np.eye(M) if theta3_0 is None else checked_array(theta3_0, "theta3_0")
     if T3.shape != (M, M):
-        raise ValueError(f"theta3_0 must be {M}x{M}, got shape {T3.shape}")
+        raise ShapeError(f"theta3_0 must be {M}x{M}, got shape {T3.shape}")
     tn = np.broadcast_to(np.asarray(theta_n0, float), (M, st.p))
     x0 = np.zeros(law.nstates)
     x0[:law.n_theta] = np.concatenate([np.concatenate([tn[i], T3[i]]) for i in range(M)])
     if est == "sdu":
         K0 = np.eye(M) if kp0 is None else np.asarray(kp0, dtype=float)
         if K0.shape != (M, M) or not np.all(np.isfinite(K0)):
-            raise ValueError(f"kp0 must be a finite {M}x{M} matrix, got {np.shape(kp0)}")
+            raise InvalidValueError(f"kp0 must be a finite {M}x{M} matrix, got {np.shape(kp0)}")
         x0[law.n_theta:law.n_est] = K0.ravel()
     else:
         x0[law.n_theta:law.n_theta + M] = sg

@@ -55,9 +55,10 @@ import numpy as np
 import sympy as sp
 from numpy.typing import ArrayLike
 
+from analysis.errors import InvalidValueError, ShapeError
 from analysis.signals import vector_names
 from analysis.simulation import AdaptiveIOSystem, JointIOSystem, joint_nlsys
-from analysis.validation import checked_vector
+from analysis.validation import checked_scalar, checked_vector
 
 __all__ = ["LowerTriangularSystem", "BacksteppingDesign", "design_add_backstepping"]
 
@@ -459,9 +460,10 @@ def design_add_backstepping(
     >>> d.controller.input_labels, d.controller.output_labels
     (['x'], ['u1'])
     """
-    gamma = float(gamma)
-    if not (np.isfinite(gamma) and gamma > 0):
-        raise ValueError(f"gamma must be finite and positive, got {gamma}")
+    if not isinstance(system, LowerTriangularSystem):
+        raise InvalidValueError(
+            f"system must be a LowerTriangularSystem, got {type(system).__name__}")
+    gamma = checked_scalar(gamma, "gamma", positive=True)
     rho = system.relative_degrees
     p = system.n_params
     adaptation_gain = checked_vector(adaptation_gain, "adaptation_gain", p, positive=True,
@@ -469,16 +471,17 @@ def design_add_backstepping(
     steps = sorted(((i, j) for i, r in enumerate(rho) for j in range(r)),
                    key=lambda s: (s[1] == rho[s[0]] - 1, s[1], s[0]))
     n_steps = len(steps)
-    c_arr = np.asarray(c, dtype=object)
-    if c_arr.ndim == 0:
-        gains = {s: float(c) for s in steps}
+    if np.ndim(c) == 0 and not isinstance(c, str | bytes) and c is not None:
+        gains = {s: checked_scalar(c, "c", positive=True) for s in steps}
     else:
-        if len(c) != len(rho) or any(len(ci) != r for ci, r in zip(c, rho, strict=True)):
-            raise ValueError(f"c must be a scalar or per-subsystem lists of lengths {rho}, got {c}")
-        gains = {(i, j): float(c[i][j]) for i, j in steps}
-    for (i, j), v in gains.items():
-        if not (np.isfinite(v) and v > 0):
-            raise ValueError(f"c[{i}][{j}] must be finite and positive, got {v}")
+        if (isinstance(c, str | bytes) or not isinstance(c, Sequence | np.ndarray)
+                or len(c) != len(rho)
+                or any(isinstance(ci, str | bytes) or np.ndim(ci) != 1 or len(ci) != r
+                       for ci, r in zip(c, rho, strict=True))):
+            raise ShapeError(
+                f"c must be a scalar or per-subsystem lists of lengths {rho}, got {c!r}")
+        gains = {(i, j): checked_scalar(c[i][j], f"c[{i}][{j}]", positive=True)
+                 for i, j in steps}
     low = [(i, v) for (i, j), v in gains.items() if j == 0 and v < 1.0]
     if low:
         cmin = min(v for _, v in low)

@@ -539,7 +539,7 @@ def _mrac_cases():
     ])
     out += _cases("mrac", "sdu", lambda K=None, gammas=None: sdu(
         np.array([[2.0, 1.0], [1.0, 3.0]]) if K is None else K, gammas),
-        {"K": (2, 2), "gammas": ()}, [])
+        {"K": (2, 2), "gammas": ()}, [], optional={"gammas"})
     out += _cases("mrac", "ldu_parameters",
                   lambda theta_n=None: ldu_parameters(P, theta_n=theta_n), {"theta_n": (2, 4)},
                   [("plant-nonsquare", lambda: ldu_parameters(
@@ -669,23 +669,10 @@ KNOWN_FAILURES = {
                             "(numpy TypeError/ValueError, NaN returned)",
     "dae-consistent_state-": "analysis.dae: Regularization.consistent_state does not check "
                              "x_guess (numpy errors, or a NaN state returned)",
-    "ldu-K-": "mrac.decompositions: ldu converts K with numpy (raw TypeError/ValueError; NaN "
-              "gives a plain ValueError)",
-    "ldu-nonsquare": "mrac.decompositions: ldu's shape error is a plain ValueError",
-    "sdu-K-": "mrac.decompositions: sdu converts K with numpy (raw errors)",
-    "sdu-gammas-": "mrac.decompositions: sdu does not check gammas (raw numpy errors)",
     "five_bar-branch": "plants.five_bar: a bad branch raises a plain ValueError",
     "five_bar-constraint-": "plants.five_bar: q is checked with plain ValueError (NaN passes)",
     "five_bar-inertia-": "plants.five_bar: complex q raises TypeError",
     "five_bar-passive-": "plants.five_bar: a string q raises a numpy ValueError",
-    "mrac-nominal-": "mrac.basic: nominal_controller's checks are plain ValueError (NaN passes)",
-    "mrac-ldu-gamma_L-nan": "mrac.output_tracking: gamma_L = nan is accepted",
-    "mrac-sdu-gamma_P-negative": "mrac.output_tracking: plain ValueError for gamma_P",
-    "mrac-simple-case-": "mrac.simple_case: plain ValueError / no check",
-    "mrac-box-": "mrac.projection: inverted or non-finite boxes not refused by name",
-    "mrac-leading-minors-string": "mrac.decompositions: numpy ValueError",
-    "mrac-kp-conditioning-gammas": "mrac.decompositions: plain ValueError",
-    "mrac-backstepping-system": "mrac.disturbance_decoupling: AttributeError for a non-system",
 }
 
 
