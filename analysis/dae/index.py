@@ -22,7 +22,7 @@ from collections.abc import Mapping
 import sympy as sp
 
 from analysis.dae.linalg import Sampler
-from analysis.dae.model import SemiExplicitDAE
+from analysis.dae.model import SemiExplicitDAE, check_dae
 from analysis.dae.points import as_point, sampler_for
 from analysis.errors import IndexUndefinedError
 
@@ -82,6 +82,7 @@ def differential_index(dae: SemiExplicitDAE, point: Mapping | None = None) -> in
     >>> differential_index(dae)
     3
     """
+    check_dae(dae)
     nz = len(dae.z)
     if dae.m == 0:
         if nz:

@@ -33,7 +33,7 @@ from io import StringIO
 import numpy as np
 import sympy as sp
 
-from analysis.errors import NonAffineError, UnsafeExpressionError
+from analysis.errors import InvalidValueError, NonAffineError, UnsafeExpressionError
 
 __all__ = ["SemiExplicitDAE", "parse_expression", "ALLOWED_FUNCTIONS"]
 
@@ -126,6 +126,27 @@ def _brief(expr: sp.Basic, limit: int = 200) -> str:
     """``str(expr)``, shortened to ``limit`` characters for a message."""
     text = str(expr)
     return text if len(text) <= limit else text[:limit] + f"... ({len(text)} chars)"
+
+
+def check_dae(dae, what: str = "a SemiExplicitDAE") -> None:
+    """Raise :class:`~analysis.errors.InvalidValueError` unless ``dae`` is a
+    :class:`SemiExplicitDAE`.
+
+    Examples
+    --------
+    >>> check_dae(42)
+    Traceback (most recent call last):
+    ...
+    analysis.errors.InvalidValueError: dae must be a SemiExplicitDAE, got int 42
+    """
+    if not isinstance(dae, SemiExplicitDAE):
+        raise InvalidValueError(f"dae must be {what}, got {type(dae).__name__} "
+                                f"{_short_repr(dae)}")
+
+
+def _short_repr(value, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 class SemiExplicitDAE:

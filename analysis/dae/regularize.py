@@ -41,10 +41,11 @@ from analysis.dae.characteristic import (
 )
 from analysis.dae.index import differential_index
 from analysis.dae.linalg import Sampler, format_point, lambdify_matrix
-from analysis.dae.model import SemiExplicitDAE
+from analysis.dae.model import SemiExplicitDAE, check_dae
 from analysis.dae.numeric import NumericDAE, gauss_newton_project, parameter_vector
 from analysis.dae.points import as_point, sampler_for
 from analysis.errors import DAEAssumptionError, RankDropError, SimulationDivergedError
+from analysis.validation import checked_array
 
 __all__ = ["Regularization", "HiddenChain", "ReducedSimulation", "regularize"]
 
@@ -188,7 +189,8 @@ class Regularization:
                 lambdify_matrix(mu.jacobian(sp.Matrix(self.dae.x)), X))
 
     def hidden_residual(self, x) -> np.ndarray:
-        """Values of the hidden constraints at ``x``."""
+        """Values of the hidden constraints at ``x`` (``n`` finite real numbers)."""
+        x = checked_array(x, "x", shape=(self.dae.n,))
         return self._hidden_funcs[0](x).ravel()
 
     def consistency_residual(self, x0, u0=None, z0=None, theta=None, w0=None) -> np.ndarray:
@@ -232,6 +234,7 @@ class Regularization:
         >>> np.round(x, 6).tolist()
         [0.6, -0.8, 1.0, 0.75]
         """
+        x_guess = checked_array(x_guess, "x_guess", shape=(self.dae.n,))
         free = None
         if fixed:
             names = self.dae.state_names
@@ -424,7 +427,7 @@ class Regularization:
         Y = np.array([num.output(xx) for xx in X.T]).T.reshape(-1, t.size)
         Z = np.array([num.solve_z(xx, ufun(tt)[:nu], th, ufun(tt)[nu:])
                       for tt, xx in zip(t, X.T, strict=True)]).T.reshape(-1, t.size)
-        hidden = np.array([self.hidden_residual(xx) for xx in X.T]).T.reshape(-1, t.size)
+        hidden = np.array([self._hidden_funcs[0](xx).ravel() for xx in X.T]).T.reshape(-1, t.size)
         return ReducedSimulation(t, X, Y, Z, hidden)
 
 
@@ -466,6 +469,7 @@ def regularize(dae: SemiExplicitDAE, point: Mapping | None = None) -> Regulariza
     >>> reg.is_consistent([0.0, -1.0, 0.3, 0.0])
     True
     """
+    check_dae(dae)
     pt = as_point(dae, point)
     sampler = sampler_for(dae, pt)
     try:

@@ -49,11 +49,11 @@ import sympy as sp
 
 from analysis.dae.characteristic import CharacteristicNumber, characteristic_number
 from analysis.dae.linalg import format_point, lambdify_matrix, numeric_rank
-from analysis.dae.model import SemiExplicitDAE
+from analysis.dae.model import SemiExplicitDAE, check_dae
 from analysis.dae.numeric import gauss_newton_project, parameter_vector
 from analysis.dae.points import as_point, sampler_for
 from analysis.dae.regularize import Regularization, regularize
-from analysis.errors import RankDropError, SingularDecouplingError
+from analysis.errors import InvalidValueError, RankDropError, SingularDecouplingError
 
 __all__ = ["Standardization", "TriangularViolation", "standardize"]
 
@@ -530,8 +530,10 @@ def standardize(dae: SemiExplicitDAE | Regularization, point: Mapping | None = N
     >>> sp.simplify(std.alpha[0]), sp.simplify(std.beta[0, 0])
     (x2 + x3, -1)
     """
+    if not isinstance(dae, Regularization):
+        check_dae(dae, "a SemiExplicitDAE or a Regularization")
     if structure not in _STRUCTURES:
-        raise ValueError(f"structure must be one of {_STRUCTURES}; got {structure!r}")
+        raise InvalidValueError(f"structure must be one of {_STRUCTURES}; got {structure!r}")
     reg = dae if isinstance(dae, Regularization) else regularize(dae, point=point)
     R = reg.regular
     M = R.h.shape[0]

@@ -31,7 +31,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.errors import SingularConfigurationError
+from analysis.errors import InvalidValueError, SingularConfigurationError
 from plants.five_bar.parameters import FiveBarParameters, _branch, _params, _q4, _qa
 
 __all__ = [
@@ -59,7 +59,10 @@ def constraint(q: ArrayLike, params: FiveBarParameters | None = None) -> np.ndar
     True
     """
     p = _params(params)
-    q1, q2, q3, q4 = _q4(q)
+    q = _q4(q)
+    if not np.all(np.isfinite(q)):
+        raise InvalidValueError(f"q must be finite, got {q.tolist()}")
+    q1, q2, q3, q4 = q
     l1, l2, l3, l4 = p.l
     return np.array([
         l1 * np.cos(q1) + l3 * np.cos(q1 + q3) - p.d - l2 * np.cos(q2) - l4 * np.cos(q2 + q4),

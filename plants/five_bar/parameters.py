@@ -12,7 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.validation import checked_vector
+from analysis.errors import InvalidValueError, ShapeError
+from analysis.validation import checked_signal, checked_vector
 
 __all__ = ["FiveBarParameters", "THETA0_THESIS", "Q0_THESIS", "QD_THESIS"]
 
@@ -105,21 +106,21 @@ def _theta(theta: ArrayLike | None, params: FiveBarParameters | None) -> np.ndar
     return arr
 
 
-def _q4(q: ArrayLike) -> np.ndarray:
-    arr = np.asarray(q, dtype=float)
+def _q4(q: ArrayLike, name: str = "q") -> np.ndarray:
+    arr = checked_signal(q, name)
     if arr.shape != (4,):
-        raise ValueError(f"q must have length 4 (q1, q2, q3, q4), got shape {arr.shape}")
+        raise ShapeError(f"q must have length 4 (q1, q2, q3, q4), got shape {arr.shape}")
     return arr
 
 
 def _branch(branch: int) -> int:
-    if branch not in (1, -1):
-        raise ValueError(f"branch must be 1 or -1, got {branch!r}")
+    if isinstance(branch, bool) or branch not in (1, -1):
+        raise InvalidValueError(f"branch must be 1 or -1, got {branch!r}")
     return branch
 
 
 def _qa(qa: ArrayLike) -> np.ndarray:
-    arr = np.asarray(qa, dtype=float)
+    arr = checked_signal(qa, "qa")
     if arr.shape != (2,):
-        raise ValueError(f"qa must have length 2 (q1, q2), got shape {arr.shape}")
+        raise ShapeError(f"qa must have length 2 (q1, q2), got shape {arr.shape}")
     return arr

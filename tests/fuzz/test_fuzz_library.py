@@ -658,37 +658,7 @@ def _plants_cases():
     return out
 
 
-#: Known failures in modules other engineers are changing (``analysis.dae``,
-#: ``plants.five_bar``) or that this campaign does not edit (``mrac.decompositions``): each
-#: case with an id starting with a key is a strict xfail, so a fix shows up as XPASS.
-KNOWN_FAILURES = {
-    "dae-index-not-a-dae": "analysis.dae: differential_index accepts a non-DAE (AttributeError)",
-    "dae-regularize-not-a-dae": "analysis.dae: regularize of a non-DAE raises AttributeError",
-    "dae-standardize-not-a-dae": "analysis.dae: standardize of a non-DAE raises AttributeError",
-    "dae-hidden_residual-": "analysis.dae: Regularization.hidden_residual does not check x "
-                            "(numpy TypeError/ValueError, NaN returned)",
-    "dae-consistent_state-": "analysis.dae: Regularization.consistent_state does not check "
-                             "x_guess (numpy errors, or a NaN state returned)",
-    "five_bar-branch": "plants.five_bar: a bad branch raises a plain ValueError",
-    "five_bar-constraint-": "plants.five_bar: q is checked with plain ValueError (NaN passes)",
-    "five_bar-inertia-": "plants.five_bar: complex q raises TypeError",
-    "five_bar-passive-": "plants.five_bar: a string q raises a numpy ValueError",
-}
-
-
-def _with_known_failures(cases):
-    out = []
-    for case in cases:
-        reason = next((r for key, r in KNOWN_FAILURES.items() if case.id.startswith(key)), None)
-        if reason is None:
-            out.append(case)
-        else:
-            out.append(pytest.param(*case.values, id=case.id, marks=[
-                *case.marks, pytest.mark.xfail(strict=True, reason=reason)]))
-    return out
-
-
-CASES = _with_known_failures(
+CASES = (
     _interactor_cases() + _certificate_cases() + _frequency_cases() + _gains_cases()
     + _validation_cases() + _simulation_and_signals_cases() + _interactor_methods_cases()
     + _dae_cases() + _blocks_cases() + _mrac_cases() + _plants_cases())
