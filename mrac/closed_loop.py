@@ -22,6 +22,7 @@ import numpy as np
 from analysis.errors import InvalidValueError, NonMinimumPhaseError, ShapeError
 from analysis.signals import common_timebase, vector_names
 from analysis.simulation import simulate
+from analysis.simulation.budget import DEFAULT_MAX_STEPS
 from analysis.validation import checked_array, checked_statespace
 
 __all__ = ["closed_loop", "simulate_loop", "labelled_plant"]
@@ -181,6 +182,9 @@ def simulate_loop(
     step: float | None = None,
     rtol: float = 1e-6,
     atol: float = 1e-8,
+    max_steps: int | None = DEFAULT_MAX_STEPS,
+    timeout: float | None = None,
+    divergence_bound: float | None = None,
 ) -> control.TimeResponseData:
     """Simulate a closed loop of :func:`closed_loop` with :func:`analysis.simulate`.
 
@@ -204,6 +208,9 @@ def simulate_loop(
         ``atol``.
     rtol, atol : float
         Tolerances of the variable-step solver.
+    max_steps, timeout, divergence_bound : optional
+        The run's step budget, wall-clock budget (s) and divergence bound, passed to
+        :func:`analysis.simulate` (same defaults).
 
     Returns
     -------
@@ -212,7 +219,8 @@ def simulate_loop(
     Raises
     ------
     analysis.errors.SimulationDivergedError
-        If the solver fails, the response stops early or any state or output becomes NaN/inf.
+        If the solver fails, the response stops early, any state or output becomes NaN/inf or
+        leaves ``divergence_bound``, or a budget is exhausted.
 
     Examples
     --------
@@ -229,4 +237,5 @@ def simulate_loop(
                                 f"{t.tolist()[:6]}")
     r = np.atleast_2d(checked_array(r, "r", allow_empty=True))
     w = np.zeros_like(r) if w is None else np.atleast_2d(checked_array(w, "w", allow_empty=True))
-    return simulate(loop, timepts, np.vstack([r, w]), X0, step=step, rtol=rtol, atol=atol)
+    return simulate(loop, timepts, np.vstack([r, w]), X0, step=step, rtol=rtol, atol=atol,
+                    max_steps=max_steps, timeout=timeout, divergence_bound=divergence_bound)

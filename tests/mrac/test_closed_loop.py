@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from analysis import interactor, simulate
+from analysis.errors import InvalidValueError, SimulationDivergedError
 from blocks import adaptive_deadzone_inverse, deadzone
 from mrac import (
     closed_loop,
@@ -109,6 +110,23 @@ def test_simulate_loop_stacks_r_and_w_for_analysis_simulate(plant):
     got = simulate_loop(loop, T, r, rtol=1e-9, atol=1e-11)
     ref = simulate(loop, T, np.vstack([r, 0 * r]), rtol=1e-9, atol=1e-11)
     np.testing.assert_array_equal(got.states, ref.states)
+
+
+def test_simulate_loop_forwards_the_budget_and_the_divergence_bound():
+    # x' = x + u from x(0) = 1 with u = 0 is e^t: it leaves |x| <= 10 at t = ln 10
+    unstable = control.ss([[1.0]], [[1.0]], [[1.0]], [[0.0]], states="q", name="unstable")
+    T = np.linspace(0.0, 5.0, 51)
+    r, w = np.zeros((1, 51)), np.zeros((0, 51))
+    with pytest.raises(SimulationDivergedError, match="state q left the divergence bound") as e:
+        simulate_loop(unstable, T, r, w, X0=[1.0], divergence_bound=10.0)
+    assert e.value.time == pytest.approx(np.log(10.0), abs=1e-3) and e.value.signal == "q"
+    with pytest.raises(SimulationDivergedError, match="budget|max_steps|steps"):
+        simulate_loop(unstable, T, r, w, X0=[1.0], step=0.01, max_steps=10)
+    with pytest.raises(InvalidValueError, match="timeout.*-1"):
+        simulate_loop(unstable, T, r, w, X0=[1.0], timeout=-1.0)
+    # without a bound the same run reaches t = 5 with x = e^5
+    resp = simulate_loop(unstable, T, r, w, X0=[1.0], rtol=1e-10, atol=1e-12)
+    assert resp.outputs[-1] == pytest.approx(np.exp(5.0), rel=1e-6)
 
 
 def test_closed_loop_bad_inputs(plant):
