@@ -11,7 +11,8 @@ import argparse
 import math
 from collections.abc import Callable
 
-__all__ = ["finite_float", "positive_float", "positive_float_up_to", "sampling_period"]
+__all__ = ["finite_float", "nonnegative_float", "positive_float", "positive_float_up_to",
+           "sampling_period", "seed"]
 
 
 def _number(text: str) -> float:
@@ -56,6 +57,46 @@ def positive_float(text: str, upper: float = math.inf, what: str = "value") -> f
     if not (math.isfinite(value) and 0 < value <= upper):
         bound = "a positive number" if upper == math.inf else f"in (0, {upper:g}]"
         raise argparse.ArgumentTypeError(f"{what} must be {bound}, got {text}")
+    return value
+
+
+def nonnegative_float(text: str, what: str = "value") -> float:
+    """A finite float ``>= 0``; ``argparse.ArgumentTypeError`` otherwise.
+
+    Examples
+    --------
+    >>> nonnegative_float("0")
+    0.0
+    >>> nonnegative_float("-1")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: value must be a finite number >= 0, got -1
+    """
+    value = _number(text)
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"{what} must be a finite number >= 0, got {text}")
+    return value
+
+
+def seed(text: str) -> int:
+    """``--seed``: a non-negative integer (what :class:`numpy.random.SeedSequence` takes).
+
+    Examples
+    --------
+    >>> seed("7")
+    7
+    >>> seed("-1")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: seed must be a non-negative integer, got '-1'
+    """
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"seed must be a non-negative integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"seed must be a non-negative integer, got {text!r}")
     return value
 
 

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from adaptctl.argtypes import nonnegative_float, positive_float, sampling_period
 from adaptctl.plantfile import load_plant
 from analysis.errors import AdaptctlError
 from blocks import backlash, deadzone, hysteresis
@@ -135,14 +136,18 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="decomposition of K_p (default ldu)")
     p.add_argument("--output-order", choices=("auto", "given"), default="auto",
                    help="choose the output order (auto) or keep the file's (default auto)")
-    p.add_argument("--a", type=float, default=None, help="reference-model shift a")
-    p.add_argument("--signal-scale", type=float, default=1.0, metavar="S",
+    p.add_argument("--a", type=lambda text: positive_float(text, what="a"),
+                   default=None, help="reference-model shift a")
+    p.add_argument("--signal-scale", type=lambda text: positive_float(text, what="signal_scale"),
+                   default=1.0, metavar="S",
                    help="expected output amplitude (default 1)")
-    p.add_argument("--width", type=float, default=None, metavar="W",
+    p.add_argument("--width", type=lambda text: positive_float(text, what="width"),
+                   default=None, metavar="W",
                    help="half-width of the simulated nonlinearity (default u_s/10)")
-    p.add_argument("--t-final", type=float, default=None, metavar="T",
+    p.add_argument("--t-final", type=lambda text: nonnegative_float(text, what="t_final"),
+                   default=None, metavar="T",
                    help="simulation horizon (default 40/a s; 0 skips the simulation)")
-    p.add_argument("--dt", type=float, default=None,
+    p.add_argument("--dt", type=sampling_period, default=None,
                    help="for 'aircraft': zero-order-hold sampling period")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--plot", type=Path, default=None, metavar="DIR",

@@ -58,6 +58,7 @@ import control
 import numpy as np
 
 from adaptctl.argtypes import positive_float_up_to
+from adaptctl.argtypes import seed as seed_arg
 from adaptctl.scenarios import Scenario, ScenarioResult
 from analysis import initial_state, rk4_options
 from analysis import simulate as fast_simulate
@@ -481,7 +482,7 @@ def add_mrac_arguments(parser: argparse.ArgumentParser) -> None:
                         f"{WIDTH})")
     parser.add_argument("--truth", default=None, metavar="JSON",
                         help="override true actuator parameters, e.g. '{\"mr\": [0.7, 1.3]}'")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the model error")
+    parser.add_argument("--seed", type=seed_arg, default=0, help="seed of the model error")
     parser.add_argument("--method", choices=("ldu", "sdu"), default="ldu",
                         help="decomposition of K_p (default ldu)")
 

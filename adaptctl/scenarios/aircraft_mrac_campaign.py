@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from adaptctl.argtypes import seed as seed_arg
 from adaptctl.scenarios import Scenario, ScenarioResult
 from adaptctl.scenarios import aircraft_mrac as am
 from analysis import SerialExecutor, monte_carlo
@@ -181,7 +182,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """``--samples N``, ``--seed S``, ``--workers W``."""
     parser.add_argument("--samples", type=_positive_int, default=N_SAMPLES, metavar="N",
                         help=f"number of samples (default {N_SAMPLES})")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the campaign")
+    parser.add_argument("--seed", type=seed_arg, default=0, help="seed of the campaign")
     parser.add_argument("--workers", type=_positive_int, default=1, metavar="W",
                         help="local worker processes (default 1: serial)")
 

@@ -51,6 +51,7 @@ from typing import Any
 import control
 import numpy as np
 
+from adaptctl.argtypes import seed as seed_arg
 from adaptctl.scenarios import Scenario, ScenarioResult
 from analysis import initial_state, rk4_options
 from analysis import simulate as fast_simulate
@@ -323,7 +324,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--nonlinearity", choices=NONLINEARITIES,
                         default=SETTINGS["nonlinearity"],
                         help="true actuator nonlinearity (default deadzone)")
-    parser.add_argument("--seed", type=int, default=SETTINGS["seed"],
+    parser.add_argument("--seed", type=seed_arg, default=SETTINGS["seed"],
                         help="seed of the model error (default 0)")
 
 

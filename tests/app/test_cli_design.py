@@ -13,7 +13,10 @@ PLANT = {"A": [[-1.0, 0.3], [0.2, -2.0]], "B": [[1.0, 0.4], [0.2, 1.5]],
 def _run(args):
     out, err = io.StringIO(), io.StringIO()
     with redirect_stdout(out), redirect_stderr(err):
-        status = main(args)
+        try:
+            status = main(args)
+        except SystemExit as exc:              # argparse refuses a flag's value
+            status = exc.code
     return status, out.getvalue(), err.getvalue()
 
 

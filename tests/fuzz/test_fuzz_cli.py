@@ -96,6 +96,61 @@ def _flag_cases():
     return cases
 
 
+def _new_flag_cases():
+    """``adaptctl design`` and the scenario flags added after the first campaign."""
+    cases = []
+
+    def add(cid, argv, match):
+        cases.append(pytest.param(argv, match, id=cid, marks=pytest.mark.fuzz("cli")))
+
+    for flag in ("--a", "--signal-scale", "--width", "--t-final", "--dt"):
+        for text in BAD_NUMBERS + ["-1"] + ([] if flag == "--t-final" else ["0"]):
+            add(f"design{flag}={text!r}", ["design", "aircraft", f"{flag}={text}"],
+                rf"{flag}.*{re.escape(text)}")
+    add("design-no-plant", ["design"], r"plant")
+    add("design-missing-file", ["design", "no/such/plant.json"],
+        r"cannot read plant file 'no/such/plant.json'")
+    add("design-method", ["design", "aircraft", "--method", "qr"], r"--method.*qr")
+    add("design-nonlinearity", ["design", "aircraft", "--nonlinearity", "relay"],
+        r"--nonlinearity.*relay")
+    add("design-output-order", ["design", "aircraft", "--output-order", "3,1"],
+        r"--output-order.*3,1")
+    add("design-plot-no-dir", ["design", "aircraft", "--plot"], r"--plot")
+    add("design-unknown-flag", ["design", "aircraft", "--bogus"], r"--bogus")
+    for text in ("x", "1,2,3", "nan,0", "0,inf", "", "1e999,0"):
+        add(f"robot-add--initial-pose={text!r}", ["run", "robot-add", f"--initial-pose={text}"],
+            r"--initial-pose")
+    add("robot-add--disturbance", ["run", "robot-add", "--disturbance", "none"],
+        r"--disturbance.*none")
+    add("robot-add--gamma-sweep-value", ["run", "robot-add", "--gamma-sweep=yes"],
+        r"--gamma-sweep")
+    add("robot-add--gamma-range", ["run", "robot-add", "--gamma", "1e300"], r"--gamma.*range")
+    for name in ("aircraft-mrac", "aircraft-state-tracking"):
+        for text in BAD_NUMBERS + ["-0.5", "5"]:
+            add(f"{name}--model-error={text!r}", ["run", name, f"--model-error={text}"],
+                rf"--model-error.*{re.escape(text)}")
+        add(f"{name}--nonlinearity", ["run", name, "--nonlinearity", "relay"],
+            r"--nonlinearity.*relay")
+        for text in ("x", "-1", "1.5", ""):
+            add(f"{name}--seed={text!r}", ["run", name, f"--seed={text}"],
+                rf"--seed.*{re.escape(text)}")
+    for text in BAD_POSITIVE:
+        add(f"aircraft-mrac--width={text!r}", ["run", "aircraft-mrac", f"--width={text}"],
+            rf"--width.*{re.escape(text)}")
+        add(f"dae-add--gamma={text!r}", ["run", "dae-add", f"--gamma={text}"],
+            rf"--gamma.*{re.escape(text)}")
+    for text in ("x", "0", "-3", "2.5", "", "1e999"):
+        add(f"aircraft-mrac-campaign--samples={text!r}",
+            ["run", "aircraft-mrac-campaign", f"--samples={text}"],
+            rf"--samples.*{re.escape(text)}")
+    return cases
+
+
+@pytest.mark.parametrize(("argv", "match"), _new_flag_cases())
+def test_bad_new_flag_exits_2_with_one_line(capsys, argv, match):
+    check_refused(*run(capsys, argv), match)
+
+
 @pytest.mark.parametrize(("argv", "match"), _flag_cases())
 def test_bad_flag_exits_2_with_one_line(capsys, argv, match):
     check_refused(*run(capsys, argv), match)
