@@ -70,10 +70,13 @@ from analysis import Interactor, interactor
 from analysis.errors import (
     AdaptctlError,
     DesignAssumptionError,
+    InvalidValueError,
     NonMinimumPhaseError,
+    ShapeError,
     ZeroMinorError,
 )
 from analysis.interactor import as_square_strictly_proper
+from analysis.validation import checked_scalar, checked_vector
 from blocks import (
     adaptive_backlash_inverse,
     adaptive_deadzone_inverse,
@@ -266,6 +269,10 @@ class MRACDesign:
             See :meth:`check_plant`.
         """
         true = self.check_plant(plant)
+        if nonlinearity_block is not None and not isinstance(nonlinearity_block,
+                                                             control.InputOutputSystem):
+            raise InvalidValueError("nonlinearity_block must be a python-control system, got "
+                                    f"{type(nonlinearity_block).__name__}")
         if nonlinearity_block is not None and (nonlinearity_block.ninputs != true.ninputs
                                                or nonlinearity_block.noutputs != true.ninputs):
             raise DesignAssumptionError(
@@ -607,12 +614,9 @@ def design_mrac(
         unknown = sorted(set(d) - set(keys))
         if unknown:
             raise AdaptctlError(f"unknown {what} keys {unknown}; known: {list(keys)}")
-    ys = 1.0 if signal_scale is None else float(signal_scale)
-    if not (np.isfinite(ys) and ys > 0):
-        raise AdaptctlError(f"signal_scale must be finite and positive, got {signal_scale!r}")
-    a = _default_a(nominal) if a is None else float(a)
-    if not (np.isfinite(a) and a > 0):
-        raise AdaptctlError(f"a must be finite and positive, got {a!r}")
+    ys = 1.0 if signal_scale is None else checked_scalar(signal_scale, "signal_scale",
+                                                         positive=True)
+    a = _default_a(nominal) if a is None else checked_scalar(a, "a", positive=True)
     M = nominal.noutputs
     scores: dict = {}
     if output_order is None:
@@ -686,8 +690,13 @@ def design_mrac(
             g = np.minimum(g, frac * limit)
         row_gains.append(g)
     if "Gamma" in gains:
-        row_gains = [np.broadcast_to(np.asarray(g, float), (q,)).copy()
-                     for g, q in zip(gains["Gamma"], st.sizes, strict=True)]
+        rows = gains["Gamma"]
+        if isinstance(rows, str | bytes) or np.ndim(rows) == 0 or len(rows) != M:
+            raise ShapeError(f"gains['Gamma'] must hold one gain vector per row ({M}), got "
+                             f"{rows!r}")
+        row_gains = [checked_vector(g, f"gains['Gamma'][{i}]", q, positive=True,
+                                    broadcast=True)
+                     for i, (g, q) in enumerate(zip(rows, st.sizes, strict=True))]
     g_d = _row_gain(gains.get("d", 1.0), M, "d")
     g_L = float(gains.get("L", 1.0))
     g_P = float(gains.get("P", 0.5 if dt else 1.0))

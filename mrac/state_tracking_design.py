@@ -68,7 +68,8 @@ from typing import Any
 import control
 import numpy as np
 
-from analysis.errors import AdaptctlError, StateTrackingAssumptionError
+from analysis.errors import AdaptctlError, ShapeError, StateTrackingAssumptionError
+from analysis.validation import checked_array, checked_statespace
 from mrac.closed_loop import closed_loop as _closed_loop
 from mrac.decompositions import ldu
 from mrac.parameters import StateTrackingParameters
@@ -325,6 +326,7 @@ def design_state_tracking(
     if not isinstance(nominal, control.StateSpace) or not control.isctime(nominal, strict=True):
         raise AdaptctlError(f"nominal must be a continuous-time control.StateSpace, got "
                             f"{nominal!r}")
+    nominal = checked_statespace(nominal, "nominal")
     A, B, C = (np.asarray(m, dtype=float) for m in (nominal.A, nominal.B, nominal.C))
     n, M = B.shape
     if C.shape[0] != M or np.any(np.asarray(nominal.D) != 0):
@@ -348,7 +350,10 @@ def design_state_tracking(
     if reference is None:
         Am, Bm = _default_reference(A, B, C, s)
     else:
-        Am, Bm = (np.asarray(m, dtype=float) for m in reference)
+        if isinstance(reference, str | bytes) or len(reference) != 2:
+            raise ShapeError(f"reference must be a pair (A_m, B_m), got {reference!r}")
+        Am, Bm = (checked_array(m, name) for m, name in zip(reference, ("A_m", "B_m"),
+                                                             strict=True))
         if Am.shape != (n, n) or Bm.shape != (n, M):
             raise AdaptctlError(f"reference must be (A_m, B_m) of shapes ({n}, {n}), ({n}, {M})")
         if np.any(np.linalg.eigvals(Am).real >= 0):

@@ -18,12 +18,14 @@ discretise it, so that ``E`` keeps its meaning of a relative error of physical c
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Sequence
 
 import control
 import numpy as np
 
-from analysis.errors import AdaptctlError
+from analysis.errors import AdaptctlError, InvalidValueError
+from analysis.validation import checked_statespace
 
 __all__ = ["perturbed_plant"]
 
@@ -73,9 +75,16 @@ def perturbed_plant(
     >>> bool(np.all(np.abs(T.B - G.B) <= 0.2 * np.abs(G.B) + 1e-15))
     True
     """
+    plant = checked_statespace(plant)
+    if isinstance(model_error, bool) or not isinstance(model_error, numbers.Real) or not (
+            np.isfinite(model_error) and 0.0 <= model_error < 1.0):
+        raise InvalidValueError(
+            f"model_error must be finite and in [0, 1), got {model_error!r}")
     E = float(model_error)
-    if not (np.isfinite(E) and 0.0 <= E < 1.0):
-        raise AdaptctlError(f"model_error must be finite and in [0, 1), got {model_error!r}")
+    if not (seed is None or isinstance(seed, np.random.SeedSequence) or (
+            isinstance(seed, numbers.Integral) and not isinstance(seed, bool) and seed >= 0)):
+        raise InvalidValueError(
+            f"seed must be None, a non-negative integer or a SeedSequence, got {seed!r}")
     if not control.isctime(plant, strict=True):
         raise AdaptctlError(
             f"perturbed_plant needs a continuous-time model (dt = 0), got dt = {plant.dt!r}; "

@@ -471,13 +471,13 @@ def design_add_backstepping(
     steps = sorted(((i, j) for i, r in enumerate(rho) for j in range(r)),
                    key=lambda s: (s[1] == rho[s[0]] - 1, s[1], s[0]))
     n_steps = len(steps)
-    if np.ndim(c) == 0 and not isinstance(c, str | bytes) and c is not None:
+    if not isinstance(c, Sequence | np.ndarray) or isinstance(c, str | bytes) or (
+            isinstance(c, np.ndarray) and c.ndim == 0):
         gains = {s: checked_scalar(c, "c", positive=True) for s in steps}
     else:
-        if (isinstance(c, str | bytes) or not isinstance(c, Sequence | np.ndarray)
-                or len(c) != len(rho)
-                or any(isinstance(ci, str | bytes) or np.ndim(ci) != 1 or len(ci) != r
-                       for ci, r in zip(c, rho, strict=True))):
+        if len(c) != len(rho) or any(
+                not isinstance(ci, Sequence | np.ndarray) or isinstance(ci, str | bytes)
+                or len(ci) != r for ci, r in zip(c, rho, strict=True)):
             raise ShapeError(
                 f"c must be a scalar or per-subsystem lists of lengths {rho}, got {c!r}")
         gains = {(i, j): checked_scalar(c[i][j], f"c[{i}][{j}]", positive=True)

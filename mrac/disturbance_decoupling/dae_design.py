@@ -39,6 +39,7 @@ whose stability the design does not change (check them for the DAE at hand).
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -57,7 +58,13 @@ from analysis.dae import (
     standardize,
 )
 from analysis.dae.linalg import lambdify_matrix
-from analysis.errors import AdaptctlError, IndexUndefinedError, NotStandardizableError
+from analysis.errors import (
+    AdaptctlError,
+    DAEAssumptionError,
+    IndexUndefinedError,
+    InvalidValueError,
+    NotStandardizableError,
+)
 from analysis.simulation import AdaptiveIOSystem, joint_nlsys
 from analysis.validation import checked_vector
 from mrac.disturbance_decoupling.backstepping import (
@@ -433,14 +440,17 @@ def design_add(
     (['px_ref', 'w'], ['px', 'u'])
     """
     if not isinstance(dae, SemiExplicitDAE):
-        raise ValueError(f"dae must be an analysis.dae.SemiExplicitDAE; got {type(dae).__name__}")
+        raise InvalidValueError(
+            f"dae must be an analysis.dae.SemiExplicitDAE; got {type(dae).__name__}")
     if not dae.theta:
-        raise ValueError("design_add needs unknown parameters dae.theta (the design is adaptive)")
+        raise DAEAssumptionError(
+            "design_add needs unknown parameters dae.theta (the design is adaptive)")
     if not dae.w:
-        raise ValueError("design_add needs disturbances dae.w (the design attenuates them)")
+        raise DAEAssumptionError("design_add needs disturbances dae.w (the design attenuates them)")
+    if isinstance(gamma, bool) or not isinstance(gamma, numbers.Real) or not (
+            np.isfinite(gamma) and gamma > 0):
+        raise InvalidValueError(f"gamma must be finite and positive; got {gamma!r}")
     gamma = float(gamma)
-    if not (np.isfinite(gamma) and gamma > 0):
-        raise ValueError(f"gamma must be finite and positive; got {gamma}")
     def index_error() -> AdaptctlError | None:
         try:
             differential_index(dae, point=point)

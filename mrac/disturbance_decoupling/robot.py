@@ -204,7 +204,7 @@ class RobotGains:
     >>> RobotGains.build(2, 10, gamma=-1.0)
     Traceback (most recent call last):
     ...
-    mrac.disturbance_decoupling.robot.GammaRangeError: gamma must be finite and positive, got -1.0
+    analysis.errors.GammaRangeError: gamma must be finite and positive, got -1.0
     """
 
     c1: np.ndarray

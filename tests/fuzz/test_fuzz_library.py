@@ -658,10 +658,149 @@ def _plants_cases():
     return out
 
 
+def _new_api_cases():
+    """Public functions added after the first campaign: the design entry points, the
+    closed loops of their designs, ``perturbed_plant``, the budget and engine arguments of
+    ``simulate`` and ``compile_system``."""
+    from analysis import compile_system, simulate
+    from analysis.dae import cartesian_pendulum
+    from mrac import design_add, design_mrac, design_state_tracking
+    from plants import aircraft_lateral, perturbed_plant
+
+    P = aircraft_lateral()
+    Pst = aircraft_lateral(outputs=("p", "r"))
+    G = control.ss(-np.eye(2), np.eye(2), np.eye(2), np.zeros((2, 2)), name="G")
+    t = np.linspace(0.0, 1.0, 11)
+    mrac_design = design_mrac(P, nonlinearity="deadzone", signal_scale=0.08)
+    st_design = design_state_tracking(Pst)
+    dae = cartesian_pendulum()
+
+    def nan_like(sys):
+        """``sys`` with a NaN in A, held as a caller's own object holds it."""
+        bad = control.ss(sys)
+        A = np.array(bad.A)
+        A[0, 0] = NAN
+        bad.A = A
+        return bad
+
+    cases = [
+        ("design_mrac-not-a-system", lambda: design_mrac("P"), r"StateSpace|system"),
+        ("design_mrac-nan", lambda: design_mrac(_ss(A=np.diag([NAN, -1.0]))), r"nan|finite"),
+        ("design_mrac-method", lambda: design_mrac(P, method="qr"), r"method.*qr"),
+        ("design_mrac-nonlinearity", lambda: design_mrac(P, nonlinearity="relay"),
+         r"nonlinearity.*relay"),
+        ("design_mrac-a-zero", lambda: design_mrac(P, a=0.0), r"a.*0"),
+        ("design_mrac-a-nan", lambda: design_mrac(P, a=NAN), r"a.*nan|finite"),
+        ("design_mrac-a-string", lambda: design_mrac(P, a="fast"), r"fast|number"),
+        ("design_mrac-output_order", lambda: design_mrac(P, output_order="sideways"),
+         r"output_order.*sideways"),
+        ("design_mrac-output_order-index", lambda: design_mrac(P, output_order=[0, 7]),
+         r"output_order|7"),
+        ("design_mrac-signal_scale-negative", lambda: design_mrac(P, signal_scale=-1.0),
+         r"signal_scale.*-1"),
+        ("design_mrac-signal_scale-inf", lambda: design_mrac(P, signal_scale=INF),
+         r"signal_scale.*inf"),
+        ("design_mrac-gains-unknown", lambda: design_mrac(P, gains={"zz": 1.0}), r"zz"),
+        ("design_mrac-gains-Gamma-scalar", lambda: design_mrac(P, gains={"Gamma": NAN}),
+         r"Gamma.*one gain vector per row"),
+        ("design_mrac-gains-Gamma-negative", lambda: design_mrac(
+            P, gains={"Gamma": [-1.0, 1.0]}), r"Gamma.*positive"),
+        ("design_mrac-bounds-unknown", lambda: design_mrac(P, bounds={"zz": 1.0}), r"zz"),
+        ("design_mrac-nonsquare", lambda: design_mrac(
+            control.ss(-np.eye(2), np.eye(2), [[1.0, 0.0]], 0)), r"square"),
+        ("design_mrac-nominal_inverse", lambda: design_mrac(
+            P, nonlinearity="deadzone", nominal_inverse=[NAN]), r"nominal_inverse|nan|finite"),
+        ("MRACDesign.closed_loop-not-a-system", lambda: mrac_design.closed_loop("P"),
+         r"StateSpace|system|plant"),
+        ("MRACDesign.closed_loop-other-plant", lambda: mrac_design.closed_loop(G),
+         r"states|inputs|outputs|shape|plant"),
+        ("MRACDesign.closed_loop-nan", lambda: mrac_design.closed_loop(nan_like(P)),
+         r"nan|finite"),
+        ("MRACDesign.closed_loop-block", lambda: mrac_design.closed_loop(P, "deadzone"),
+         r"nonlinearity_block|system"),
+        ("design_state_tracking-not-a-system", lambda: design_state_tracking(3.0),
+         r"StateSpace|system"),
+        ("design_state_tracking-nan", lambda: design_state_tracking(
+            nan_like(Pst)), r"nan|finite"),
+        ("design_state_tracking-nonlinearity", lambda: design_state_tracking(
+            Pst, nonlinearity="relay"), r"nonlinearity.*relay"),
+        ("design_state_tracking-reference-shape", lambda: design_state_tracking(
+            Pst, reference=(np.eye(3), np.ones((3, 2)))), r"shape|Am|A_m"),
+        ("design_state_tracking-reference-nan", lambda: design_state_tracking(
+            Pst, reference=(np.full((5, 5), NAN), np.ones((5, 2)))), r"nan|finite"),
+        ("design_state_tracking-gains-unknown", lambda: design_state_tracking(
+            Pst, gains={"zz": 1.0}), r"zz"),
+        ("design_state_tracking-signal_scale", lambda: design_state_tracking(
+            Pst, signal_scale=-2.0), r"signal_scale.*-2"),
+        ("StateTrackingDesign.closed_loop-not-a-system", lambda: st_design.closed_loop("P"),
+         r"StateSpace|system|plant"),
+        ("StateTrackingDesign.closed_loop-tolerance", lambda: st_design.closed_loop(
+            Pst, unmatched_tolerance=NAN), r"unmatched_tolerance|nan|finite"),
+        ("design_add-not-a-dae", lambda: design_add("x' = -x", gamma=0.1), r"SemiExplicitDAE"),
+        ("design_add-gamma-zero", lambda: design_add(dae, gamma=0.0), r"gamma.*0"),
+        ("design_add-gamma-negative", lambda: design_add(dae, gamma=-1.0), r"gamma.*-1"),
+        ("design_add-gamma-nan", lambda: design_add(dae, gamma=NAN), r"gamma.*nan"),
+        ("design_add-gamma-string", lambda: design_add(dae, gamma="small"), r"gamma.*small"),
+        ("design_add-c-negative", lambda: design_add(dae, gamma=0.1, c=-1.0), r"c.*-1"),
+        ("design_add-c-nan", lambda: design_add(dae, gamma=0.1, c=NAN), r"c.*nan"),
+        ("design_add-c-string", lambda: design_add(dae, gamma=0.1, c="big"), r"c.*big"),
+        ("design_add-c-ragged", lambda: design_add(dae, gamma=0.1, c=[[1.0], [1.0, 2.0, 3.0]]),
+         r"c must be a scalar or per-subsystem"),
+        ("design_add-adaptation_gain", lambda: design_add(dae, gamma=0.1,
+                                                          adaptation_gain=-1.0),
+         r"adaptation_gain.*-1"),
+        ("perturbed_plant-not-a-system", lambda: perturbed_plant("P", 0.1), r"StateSpace"),
+        ("perturbed_plant-error-negative", lambda: perturbed_plant(P, -0.1),
+         r"model_error.*-0\.1"),
+        ("perturbed_plant-error-one", lambda: perturbed_plant(P, 1.0), r"model_error.*1"),
+        ("perturbed_plant-error-nan", lambda: perturbed_plant(P, NAN), r"model_error.*nan"),
+        ("perturbed_plant-error-string", lambda: perturbed_plant(P, "big"),
+         r"model_error.*big"),
+        ("perturbed_plant-seed", lambda: perturbed_plant(P, 0.1, seed=-1), r"seed.*-1"),
+        ("perturbed_plant-seed-string", lambda: perturbed_plant(P, 0.1, seed="s"),
+         r"seed.*'s'"),
+        ("perturbed_plant-fixed-unknown", lambda: perturbed_plant(P, 0.1, fixed_states=["zz"]),
+         r"zz"),
+        ("perturbed_plant-discrete", lambda: perturbed_plant(aircraft_lateral(dt=0.1), 0.1),
+         r"continuous|dt"),
+        ("simulate-engine-number", lambda: simulate(G, t, engine=3), r"engine.*3"),
+        ("simulate-max_steps-zero", lambda: simulate(G, t, max_steps=0), r"max_steps.*0"),
+        ("simulate-max_steps-negative", lambda: simulate(G, t, max_steps=-5),
+         r"max_steps.*-5"),
+        ("simulate-max_steps-fraction", lambda: simulate(G, t, max_steps=2.5),
+         r"max_steps.*2\.5"),
+        ("simulate-max_steps-nan", lambda: simulate(G, t, max_steps=NAN), r"max_steps.*nan"),
+        ("simulate-max_steps-string", lambda: simulate(G, t, max_steps="many"),
+         r"max_steps.*many"),
+        ("simulate-timeout-zero", lambda: simulate(G, t, timeout=0.0), r"timeout.*0"),
+        ("simulate-timeout-nan", lambda: simulate(G, t, timeout=NAN), r"timeout.*nan"),
+        ("simulate-timeout-inf", lambda: simulate(G, t, timeout=INF), r"timeout.*inf"),
+        ("simulate-timeout-string", lambda: simulate(G, t, timeout="1s"), r"timeout.*1s"),
+        ("simulate-divergence_bound-negative", lambda: simulate(G, t, divergence_bound=-1.0),
+         r"divergence_bound.*-1"),
+        ("simulate-divergence_bound-nan", lambda: simulate(G, t, divergence_bound=NAN),
+         r"divergence_bound.*nan"),
+        ("simulate-divergence_bound-complex", lambda: simulate(G, t, divergence_bound=1j),
+         r"divergence_bound.*1j"),
+        ("compile_system-engine", lambda: compile_system(G, engine="warp"), r"engine.*warp"),
+        ("compile_system-engine-none", lambda: compile_system(G, engine=None), r"engine.*None"),
+        ("compile_system-params", lambda: compile_system(G, params=[1.0]), r"params.*list"),
+        ("compile_system-not-a-system", lambda: compile_system("G", engine="numba"),
+         r"system"),
+    ]
+    def category(cid: str) -> str:
+        if cid.startswith("perturbed_plant"):
+            return "plants"
+        return "analysis" if cid.startswith(("simulate", "compile_system")) else "mrac"
+
+    return [pytest.param(call, match, id=cid, marks=pytest.mark.fuzz(category(cid)))
+            for cid, call, match in cases]
+
+
 CASES = (
     _interactor_cases() + _certificate_cases() + _frequency_cases() + _gains_cases()
     + _validation_cases() + _simulation_and_signals_cases() + _interactor_methods_cases()
-    + _dae_cases() + _blocks_cases() + _mrac_cases() + _plants_cases())
+    + _dae_cases() + _blocks_cases() + _mrac_cases() + _plants_cases() + _new_api_cases())
 
 
 @pytest.mark.parametrize(("call", "match"), CASES)
