@@ -137,17 +137,18 @@ def test_budgeted_solver_wraps_any_ode_solver():
         budgeted_solver("Euler")
 
 
-def test_simulate_loop_inherits_the_budget_and_detection(monkeypatch):
+def test_simulate_loop_inherits_the_budget_and_detection():
     from mrac import simulate_loop
 
     T = np.linspace(0.0, 2.0, 21)
     with pytest.raises(SimulationDivergedError, match="largest state q") as info:
         simulate_loop(blow_up(), T, np.zeros((1, 21)), w=np.zeros((0, 21)), X0=[1.0])
     assert info.value.signal == "q"
-    # simulate_loop passes no budget of its own: the default of simulate applies
-    monkeypatch.setitem(simulate.__kwdefaults__, "max_steps", 50)
+    # simulate_loop's budget defaults to simulate's and is forwarded to it
+    assert simulate_loop.__kwdefaults__["max_steps"] == simulate.__kwdefaults__["max_steps"]
     with pytest.raises(SimulationDivergedError, match="step budget of 50"):
-        simulate_loop(stiff(), T, np.ones((1, 21)), w=np.zeros((0, 21)), X0=[0.0])
+        simulate_loop(stiff(), T, np.ones((1, 21)), w=np.zeros((0, 21)), X0=[0.0],
+                      max_steps=50)
 
 
 @pytest.mark.slow
