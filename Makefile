@@ -30,10 +30,10 @@ demo: $(DEMO_STAMP)
 	echo "Report written to $(CURDIR)/report/index.html"; exit $$status
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow and not browser"
+	$(BIN)/python -m pytest -q -n auto -m "not slow and not browser"
 
 test-all: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

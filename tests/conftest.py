@@ -12,34 +12,38 @@ from collections import Counter
 
 import pytest
 
-_COUNTS = pytest.StashKey[Counter]()
+
+class FuzzCount:
+    """Counts the fuzz items that ran, from their reports (so it also works under pytest-xdist,
+    whose workers send every report, with its ``user_properties``, to the controller)."""
+
+    def __init__(self) -> None:
+        self.counts: Counter = Counter()
+
+    def pytest_runtest_logreport(self, report: pytest.TestReport) -> None:
+        if report.when == "call":                     # the item ran (its setup succeeded)
+            for key, category in report.user_properties:
+                if key == "fuzz":
+                    self.counts[category] += 1
+
+    def pytest_terminal_summary(self, terminalreporter) -> None:
+        if not self.counts:
+            return
+        terminalreporter.write_line(
+            f"fuzz: {sum(self.counts.values())} bad inputs in {len(self.counts)} categories")
+        for category, n in sorted(self.counts.items()):
+            terminalreporter.write_line(f"  {category}: {n}")
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    config.stash[_COUNTS] = Counter()
+    config.pluginmanager.register(FuzzCount(), "fuzz-count")
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     for item in items:
         marker = item.get_closest_marker("fuzz")
-        if marker is not None and (len(marker.args) != 1 or not isinstance(marker.args[0], str)):
+        if marker is None:
+            continue
+        if len(marker.args) != 1 or not isinstance(marker.args[0], str):
             raise pytest.UsageError(f"{item.nodeid}: use @pytest.mark.fuzz('category')")
-
-
-@pytest.hookimpl(hookwrapper=True)
-def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo):
-    yield
-    if call.when == "call":                       # the item ran (its setup succeeded)
-        marker = item.get_closest_marker("fuzz")
-        if marker is not None:
-            item.config.stash[_COUNTS][marker.args[0]] += 1
-
-
-def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Config) -> None:
-    counts = config.stash.get(_COUNTS, Counter())
-    if not counts:
-        return
-    terminalreporter.write_line(
-        f"fuzz: {sum(counts.values())} bad inputs in {len(counts)} categories")
-    for category, n in sorted(counts.items()):
-        terminalreporter.write_line(f"  {category}: {n}")
+        item.user_properties.append(("fuzz", marker.args[0]))
