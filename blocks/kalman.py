@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike
 from analysis.errors import InvalidValueError, ShapeError
 from analysis.signals import vector_names
 from analysis.simulation import AdaptiveIOSystem
+from analysis.simulation.kernels import attach_kernel, lazy_kernel
 from analysis.validation import checked_signal
 
 __all__ = ["kalman_filter"]
@@ -137,7 +138,7 @@ def kalman_filter(
         xh, P = predict(xh, P, A, Q, u[:m], B)
         return np.concatenate((xh, (0.5 * (P + P.T)).reshape(nn, order="F")))
 
-    return AdaptiveIOSystem(
+    kf = AdaptiveIOSystem(
         updfcn,
         outfcn,
         x0=np.concatenate((x0, P0.reshape(nn, order="F"))),
@@ -148,3 +149,5 @@ def kalman_filter(
         dt=sys_d.dt,
         name=name,
     )
+    return attach_kernel(kf, lazy_kernel("blocks.kalman_kernels", "kalman_kernel", A, B, C, D,
+                                         Q, R))
