@@ -691,7 +691,7 @@ def design_mrac(
         row_gains.append(g)
     if "Gamma" in gains:
         rows = gains["Gamma"]
-        if isinstance(rows, str | bytes) or np.ndim(rows) == 0 or len(rows) != M:
+        if isinstance(rows, str | bytes) or not hasattr(rows, "__len__") or len(rows) != M:
             raise ShapeError(f"gains['Gamma'] must hold one gain vector per row ({M}), got "
                              f"{rows!r}")
         row_gains = [checked_vector(g, f"gains['Gamma'][{i}]", q, positive=True,
