@@ -38,9 +38,11 @@ Defaults (continuous time; ``D`` is ``s``)
     * Bounds (the projection of eqs. (85)-(91)): each controller parameter within
       ``2 |Theta_0,k| + 0.2 max_j |Theta_0,ij|`` of its nominal value ``Theta_0,k`` (row ``i``);
       ``d_i`` of the nominal sign with ``|d_i|`` in ``[|d_0,i|/3, 3 |d_0,i|]``; ``theta_L``
-      within ``2 |theta_L0| + 1``; inverse slopes in ``[m_0/2, 2 m_0]`` (hysteresis inner slope
-      in ``[0.05 m_0, 2 m_0]``), break-point products ``m b`` (``m c``) on their sign side and at
-      most ``B = max(4 |m_0 b_0|, u_s/2)``; SDU: the eigenvalues of ``P`` in
+      within ``2 |theta_L0| + 1``; inverse slopes in ``[m_0/2, 2 m_0]``, break-point products
+      ``m b`` (``m c``) on their sign side and at most ``B = max(4 |m_0 b_0|, u_s/2)``; the
+      hysteresis inner slope ``m_t`` in ``[0.05 m_0, m_0/2]``: ``m_0/2`` is the smallest
+      admissible outer slope, so every point of the box has ``m_t < m`` (a nominal ``m_t0``
+      outside widens the interval to it); SDU: the eigenvalues of ``P`` in
       ``[1/(3 lambda_max(S_0)), 3/lambda_min(S_0)]``.
 
 Discrete time (``D`` the advance operator, dt from the nominal model)
@@ -49,7 +51,8 @@ Discrete time (``D`` the advance operator, dt from the nominal model)
     ``h_s = 1``; the gains above are multiplied by ``dt`` (a rate per step) and capped at
     half the admissible value: ``1/d0_i`` with the known bounds ``d0_i = 2 |d_0,i|`` (LDU),
     ``1/gamma_i^2`` (SDU) (the fractions ``gains["inverse_cap"]``, ``gains["theta_cap"]``,
-    default 0.5); ``gamma_L = gamma_d = 1``, ``Gamma_P = 0.5`` (admissible: below 2).
+    default 0.5); ``gamma_L = gamma_d = 0.6``, ``Gamma_P = 0.5`` (admissible: below 2; 0.6 keeps
+    the whole range 3x either way, 0.2-1.8, admissible).
 
 Every default can be overridden through ``gains`` and ``bounds``; :attr:`MRACDesign.gains` and
 :attr:`MRACDesign.bounds` report the values in use.
@@ -110,6 +113,7 @@ D_RANGE = 3.0        # |d_i| in [|d_0i| / D_RANGE, D_RANGE |d_0i|]
 D0_FACTOR = 2.0      # discrete: d0_i = D0_FACTOR |d_0i|
 DISCRETE_CAP_INVERSE = 0.5   # discrete: inverse gains <= 0.5 * admissible bound
 DISCRETE_CAP_THETA = 0.5     # discrete: controller gains <= 0.5 * admissible bound
+DISCRETE_GAMMA_DL = 0.6      # discrete gamma_d, gamma_L: 3x either way stays below 2
 GAIN_KEYS = ("inverse_rate", "theta_rate", "Gamma", "d", "L", "P", "filter_pole",
              "inverse_cap", "theta_cap")
 BOUND_KEYS = ("inverse", "theta", "d", "thetaL", "P", "d0")
@@ -468,8 +472,11 @@ def _inverse_box(kind: str, theta0: np.ndarray, u_s: float):
             hi[i] = [2 * t[0], B, 0.0]
         else:
             B = max(4 * abs(t[1]), 4 * abs(t[2]), u_s / 2)
-            lo[i] = [t[0] / 2, 0.0, -B, 0.05 * t[0]]
-            hi[i] = [2 * t[0], B, 0.0, 2 * t[0]]
+            # inner slope below the smallest admissible outer slope: every point of the box
+            # is a hysteresis (m_t < m), and the estimate cannot turn the inner segment into
+            # a line steeper than the outer ones
+            lo[i] = [t[0] / 2, 0.0, -B, min(0.05 * t[0], t[3])]
+            hi[i] = [2 * t[0], B, 0.0, max(t[0] / 2, t[3])]
     return lo, hi
 
 
@@ -697,8 +704,9 @@ def design_mrac(
         row_gains = [checked_vector(g, f"gains['Gamma'][{i}]", q, positive=True,
                                     broadcast=True)
                      for i, (g, q) in enumerate(zip(rows, st.sizes, strict=True))]
-    g_d = _row_gain(gains.get("d", 1.0), M, "d")
-    g_L = float(gains.get("L", 1.0))
+    g_dl = DISCRETE_GAMMA_DL if dt else 1.0
+    g_d = _row_gain(gains.get("d", g_dl), M, "d")
+    g_L = float(gains.get("L", g_dl))
     g_P = float(gains.get("P", 0.5 if dt else 1.0))
     inv_lo = inv_hi = None
     if kind:

@@ -125,6 +125,27 @@ def test_cli_json_and_plots(tmp_path):
     assert len(list(tmp_path.glob("*.png"))) == 4
 
 
+def _nominal_feedback_radius(dt, model_error):
+    """Largest |eigenvalue| (discrete) or real part (continuous) of ``A + B K_1^T`` of the true
+    plant with the nominal matching gains ``K_1`` (the fixed nominal design's state feedback)."""
+    des = am.build_designs(None, dt)["fixed_nominal"]
+    true = des.check_plant(am.true_plant(model_error, 0, dt))
+    ev = np.linalg.eigvals(true.A + true.B @ des.initial["matching"].K1.T)
+    return float(np.max(np.abs(ev))) if dt else float(np.max(ev.real))
+
+
+def test_discrete_nominal_matching_feedback_is_fragile_to_the_model_error():
+    """Why the discrete point-4 baselines prove little: the sampled nominal model's matching
+    feedback puts closed-loop poles on its sampling zeros (-0.94, -0.87); on the true plant of
+    model error 0.2 one of them is at -1.17, so ``fixed_nominal`` without nonlinearity diverges
+    and the baselines with a nonlinearity stay bounded only because the actuator's dead band
+    or play quenches that alternating mode.  In continuous time the same feedback is stable."""
+    assert _nominal_feedback_radius(amd.DT, 0.0) == pytest.approx(0.971, abs=1e-3)
+    assert _nominal_feedback_radius(amd.DT, 0.1) < 1.0
+    assert _nominal_feedback_radius(amd.DT, 0.2) > 1.15
+    assert _nominal_feedback_radius(None, 0.2) < 0.0
+
+
 # ---- point-4 targets at the default horizons (slow).  Cases whose target is not reached are
 # marked xfail with the reached figure, so the suite reports them instead of hiding them.
 TARGET_NL = 5.0

@@ -173,3 +173,30 @@ def test_bad_options_are_named():
             design_mrac(nominal, **kw)
     with pytest.raises(NonMinimumPhaseError):
         design_mrac(aircraft_lateral(outputs=("p", "r")))
+
+
+def test_hysteresis_box_holds_only_admissible_hysteresis():
+    """Every point of the default inverse box has inner slope below outer slope (m_t < m),
+    and it contains asymmetric true actuators with slopes != 1."""
+    from blocks import Hysteresis
+
+    des = design_mrac(small_plant(), nonlinearity="hysteresis", signal_scale=0.5)
+    lo, hi = des.bounds["inverse"]
+    assert np.all(hi[:, 3] <= lo[:, 0])                 # max m_t <= min m
+    for truth in (Hysteresis(0.9, 0.3, 0.05, -0.035), Hysteresis(1.15, 0.25, 0.04, -0.05)):
+        assert np.all(lo <= truth.theta) and np.all(truth.theta <= hi)
+    # the nominal estimates lie in the box, and a nominal inner slope above m_0/2 widens it
+    assert np.all(lo <= des.initial["inverse"]) and np.all(des.initial["inverse"] <= hi)
+    wide = design_mrac(small_plant(), nonlinearity="hysteresis",
+                       nominal_inverse=[1.0, 0.0, 0.0, 0.7])
+    assert np.all(wide.bounds["inverse"][1][:, 3] == 0.7)
+
+
+@pytest.mark.parametrize("dt", [None, 0.1])
+def test_default_d_and_L_gains_admit_threefold_variation(dt):
+    """Discrete time needs gamma_d, gamma_L < 2: the defaults leave room for 3x either way."""
+    des = design_mrac(small_plant(dt), nonlinearity="deadzone")
+    g_d, g_L = float(des.gains["d"][0]), des.gains["L"]
+    assert (g_d, g_L) == ((0.6, 0.6) if dt else (1.0, 1.0))
+    for f in (1 / 3, 3.0):
+        design_mrac(small_plant(dt), nonlinearity="deadzone", gains={"d": f * g_d, "L": f * g_L})
