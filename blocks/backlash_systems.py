@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from analysis.signals import sampling_time, vector_names
+from analysis.simulation.kernels import attach_kernel, lazy_kernel
 from blocks._params import DEFAULT_M_MIN, DEFAULT_TAU, channel_array, check_m_min, check_tau
 from blocks._systems import _TINY, _inverse_signals, _memory_dynamics, _nonlinear
 from blocks.adaptive_signals import _check_channels
@@ -68,11 +69,13 @@ def backlash(
     def outfcn(t, x, u, params):
         return play(u, x, m, cr, cl)
 
-    return _nonlinear(
+    sys = _nonlinear(
         _memory_dynamics(memory, dt, tau), outfcn, vector_names("v", channels),
         vector_names("u", channels), vector_names("u_mem", channels), dt, name,
         channel_array("u0", u0, channels),
     )
+    return attach_kernel(sys, lazy_kernel("blocks.backlash_kernels", "backlash_kernel", m, cr,
+                                          cl, dt, tau))
 
 
 def _backlash_inverse_system(channels, theta, m_min, dt, tau, name, u0):
@@ -104,7 +107,10 @@ def _backlash_inverse_system(channels, theta, m_min, dt, tau, name, u0):
 
         states = vector_names("ud_mem", channels) + vector_names("side", channels)
         x0 = np.concatenate((u0, np.zeros(channels)))
-    return _nonlinear(updfcn, outfcn, inputs, outputs, states, dt, name, x0)
+    return attach_kernel(
+        _nonlinear(updfcn, outfcn, inputs, outputs, states, dt, name, x0),
+        lazy_kernel("blocks.backlash_kernels", "backlash_inverse_kernel", channels, theta, m_min,
+                    dt, tau))
 
 
 def backlash_inverse(

@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from analysis.signals import sampling_time, vector_names
+from analysis.simulation.kernels import attach_kernel, lazy_kernel
 from blocks._params import DEFAULT_M_MIN, DEFAULT_TAU, channel_array, check_m_min, check_tau
 from blocks._systems import _TINY, _inverse_signals, _memory_dynamics, _nonlinear
 from blocks.adaptive_signals import _check_channels
@@ -72,11 +73,13 @@ def hysteresis(
     def outfcn(t, x, u, params):
         return mt * u + hysteresis_memory(u, x, m, mt, cr, cl)
 
-    return _nonlinear(
+    sys = _nonlinear(
         _memory_dynamics(memory, dt, tau), outfcn, vector_names("v", channels),
         vector_names("u", channels), vector_names("q", channels), dt, name,
         channel_array("q0", q0, channels),
     )
+    return attach_kernel(sys, lazy_kernel("blocks.hysteresis_kernels", "hysteresis_kernel", m,
+                                          mt, cr, cl, dt, tau))
 
 
 def _hysteresis_inverse_system(channels, theta, m_min, dt, tau, name, q0):
@@ -91,10 +94,13 @@ def _hysteresis_inverse_system(channels, theta, m_min, dt, tau, name, q0):
     def outfcn(t, x, u, params):
         return out_of(*hysteresis_inverse_regressor(u[:channels], x, theta_of_u(u), m_min)[:3])
 
-    return _nonlinear(
+    sys = _nonlinear(
         _memory_dynamics(memory, dt, tau), outfcn, inputs, outputs,
         vector_names("q_hat", channels), dt, name, channel_array("q0", q0, channels),
     )
+    return attach_kernel(sys, lazy_kernel("blocks.hysteresis_kernels",
+                                          "hysteresis_inverse_kernel", channels, theta, m_min,
+                                          dt, tau))
 
 
 def hysteresis_inverse(

@@ -1,0 +1,158 @@
+"""Numba kernels of the hysteresis blocks (see :mod:`analysis.simulation.kernels`).
+
+Each ``*_kernel`` function returns the :class:`~analysis.simulation.kernels.Kernel` of one block
+built by :mod:`blocks.hysteresis_systems`; the compiled functions repeat, channel by channel,
+the arithmetic of :func:`blocks.hysteresis_model.hysteresis_memory` and
+:func:`blocks.hysteresis_model.hysteresis_inverse_regressor`, which stay the reference.
+Parameter vectors (header first):
+
+* hysteresis (eqs. (5)-(6)): ``p = [M, discrete, tau, m_i, mt_i, cr_i, cl_i ...]``, the state
+  is the memory ``q``;
+* inverses (eqs. (7)-(9)): ``p = [M, discrete, tau, m_min, adaptive, theta ...]``, ``theta``
+  channel-major ``[m, m cr, m cl, mt]`` for the fixed inverse (the adaptive inverse reads the
+  estimates ``thetaN`` from its inputs); the state is the memory estimate ``q_hat``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from analysis.simulation.kernels import Kernel
+
+__all__ = ["hysteresis_inverse_kernel", "hysteresis_kernel"]
+
+_HEAD = 3          # M, discrete, tau
+_INV_HEAD = 5      # M, discrete, tau, m_min, adaptive
+
+
+@njit(cache=True)
+def _memory(q, v, m, mt, cr, cl):
+    """``clip(q, (m - mt) v - m cr, (m - mt) v - m cl)`` as ``hysteresis_memory``."""
+    k = m - mt
+    lo = k * v - m * cr
+    hi = k * v - m * cl
+    y = q if q >= lo else lo
+    return y if y <= hi else hi
+
+
+@njit(cache=True)
+def hysteresis_output(t, x, u, p):
+    """Output ``mt v + clip(q, ...)`` channel by channel."""
+    M = int(p[0])
+    y = np.empty(M)
+    for i in range(M):
+        o = _HEAD + 4 * i
+        mt = p[o + 1]
+        y[i] = mt * u[i] + _memory(x[i], u[i], p[o], mt, p[o + 2], p[o + 3])
+    return y
+
+
+@njit(cache=True)
+def hysteresis_update(t, x, u, p):
+    """Next memory (discrete time) or its relaxation ``(clip(q, ...) - q)/tau``."""
+    M = int(p[0])
+    discrete = p[1] != 0.0
+    dx = np.empty(M)
+    for i in range(M):
+        o = _HEAD + 4 * i
+        new = _memory(x[i], u[i], p[o], p[o + 1], p[o + 2], p[o + 3])
+        dx[i] = new if discrete else (new - x[i]) / p[2]
+    return dx
+
+
+@njit(cache=True)
+def _theta(u, p, M, i, adaptive):
+    if adaptive:
+        o = M + 4 * i
+        return u[o], u[o + 1], u[o + 2], u[o + 3]
+    o = _INV_HEAD + 4 * i
+    return p[o], p[o + 1], p[o + 2], p[o + 3]
+
+
+@njit(cache=True)
+def _inverse(ud, q, th0, th1, th2, th3, m_min):
+    """``v``, ``chi_r``, ``chi_l``, ``t1``, ``t4`` of ``hysteresis_inverse_regressor``."""
+    t1 = th0 if th0 >= m_min else m_min
+    t4 = th3 if th3 >= m_min else m_min
+    v_in = (ud - q) / t4
+    v_up = (ud + th2) / t1
+    v_lo = (ud + th1) / t1
+    v_max = v_in if v_in >= v_up else v_up
+    on_r = v_max > v_lo
+    on_l = (not on_r) and v_up > v_in
+    v = v_lo if on_r else v_max
+    return v, 1.0 if on_r else 0.0, 1.0 if on_l else 0.0, t1, t4
+
+
+@njit(cache=True)
+def hysteresis_inverse_output(t, x, u, p):
+    """Inverse outputs ``v`` (fixed) or ``[v, omegaN, aN]`` (adaptive)."""
+    M = int(p[0])
+    m_min = p[3]
+    adaptive = p[4] != 0.0
+    out = np.empty(6 * M if adaptive else M)
+    for i in range(M):
+        th0, th1, th2, th3 = _theta(u, p, M, i, adaptive)
+        q = x[i]
+        v, chi_r, chi_l, t1, t4 = _inverse(u[i], q, th0, th1, th2, th3, m_min)
+        out[i] = v
+        if adaptive:
+            chi_t = 1.0 - chi_r - chi_l
+            line_v = (chi_r + chi_l) * v
+            o = M + 4 * i
+            out[o] = line_v
+            out[o + 1] = -chi_r
+            out[o + 2] = -chi_l
+            out[o + 3] = chi_t * v
+            out[5 * M + i] = chi_t * q + (t1 - th0) * line_v + (t4 - th3) * chi_t * v
+    return out
+
+
+@njit(cache=True)
+def hysteresis_inverse_update(t, x, u, p):
+    """Memory estimate ``ud - max(mt, m_min) v`` (discrete) or its relaxation (continuous)."""
+    M = int(p[0])
+    discrete = p[1] != 0.0
+    m_min = p[3]
+    adaptive = p[4] != 0.0
+    dx = np.empty(M)
+    for i in range(M):
+        th0, th1, th2, th3 = _theta(u, p, M, i, adaptive)
+        v, _, _, _, t4 = _inverse(u[i], x[i], th0, th1, th2, th3, m_min)
+        new = u[i] - t4 * v
+        dx[i] = new if discrete else (new - x[i]) / p[2]
+    return dx
+
+
+def hysteresis_kernel(m, mt, cr, cl, dt: float, tau: float) -> Kernel:
+    """Kernel of :func:`blocks.hysteresis` (per-channel arrays of shape (M,)).
+
+    Examples
+    --------
+    >>> one = np.ones(1)
+    >>> k = hysteresis_kernel(one, 0.5 * one, 0.5 * one, -0.5 * one, 1.0, 0.01)
+    >>> k.output(0.0, np.zeros(1), np.array([2.0]), k.params)
+    array([1.5])
+    """
+    m = np.asarray(m, dtype=float).reshape(-1)
+    head = [m.size, float(dt != 0), tau]
+    return Kernel(hysteresis_output, hysteresis_update,
+                  np.concatenate([head, np.column_stack([m, mt, cr, cl]).reshape(-1)]))
+
+
+def hysteresis_inverse_kernel(channels: int, theta, m_min: float, dt: float,
+                              tau: float) -> Kernel:
+    """Kernel of :func:`blocks.hysteresis_inverse` (``theta`` of shape (M, 4)) or, with
+    ``theta=None``, of :func:`blocks.adaptive_hysteresis_inverse`.
+
+    Examples
+    --------
+    >>> k = hysteresis_inverse_kernel(1, None, 1e-3, 1.0, 0.01)
+    >>> k.output(0.0, np.zeros(1), np.array([0.25, 1.0, 0.5, -0.5, 0.5]), k.params)
+    array([ 0.5,  0. , -0. , -0. ,  0.5,  0. ])
+    """
+    head = [channels, float(dt != 0), tau, m_min, float(theta is None)]
+    rest = [] if theta is None else np.asarray(theta, dtype=float).reshape(-1)
+    return Kernel(hysteresis_inverse_output, hysteresis_inverse_update,
+                  np.concatenate([head, rest]))
