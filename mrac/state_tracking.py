@@ -33,6 +33,7 @@ import numpy as np
 from analysis.errors import InvalidValueError
 from analysis.signals import vector_names
 from analysis.simulation import AdaptiveIOSystem
+from analysis.simulation.kernels import attach_kernel, lazy_kernel
 from analysis.validation import checked_array, checked_state_data
 from mrac._output_tracking_plan import checked_point, row_gains
 from mrac.decompositions import ldu
@@ -221,8 +222,10 @@ class StateTrackingLaw:
 
 def _make(law: StateTrackingLaw, x0: np.ndarray, name: str) -> AdaptiveIOSystem:
     law.box.check(x0, "initial Theta")
-    return AdaptiveIOSystem(law.updfcn, law.outfcn, x0=x0, law=law, inputs=law.inputs,
-                            outputs=law.outputs, states=law.state_names, name=name)
+    sys = AdaptiveIOSystem(law.updfcn, law.outfcn, x0=x0, law=law, inputs=law.inputs,
+                           outputs=law.outputs, states=law.state_names, name=name)
+    return attach_kernel(sys, lazy_kernel("mrac.state_tracking_kernels", "state_tracking_kernel",
+                                          law))
 
 
 def state_tracking_known_controller(
