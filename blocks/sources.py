@@ -9,6 +9,12 @@ Two ways to use them:
 * as python-control systems without inputs, ``source(fn, outputs)``, whose outputs are
   ``fn(t)``; they join a diagram by signal name (e.g. a reference ``r[i]`` or a disturbance)
   through ``control.interconnect`` and are evaluated at the integrator's own time points.
+  With ``engine="numba"`` a source whose ``fn`` numba compiles (an ``numba.njit`` function,
+  or plain arithmetic on ``t`` and numpy calls numba supports) is fused into the compiled
+  right-hand side (:mod:`blocks.source_kernels`); otherwise the loop runs on the Python
+  engine with a ``NumbaFallbackWarning`` naming the source.  ``step``, ``sine`` and ``pulse``
+  validate their arguments in Python and do not compile; inside a compiled ``fn`` write the
+  expression itself (e.g. ``a * (t >= t0)``, ``a * np.sin(w * t)``).
 
 Examples
 --------
@@ -24,6 +30,7 @@ array([0., 0.])
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import control
 import numpy as np
@@ -31,6 +38,7 @@ from numpy.typing import ArrayLike
 
 from analysis.errors import InvalidValueError, ShapeError
 from analysis.signals import sampling_time
+from analysis.simulation.kernels import attach_kernel, lazy_kernel
 from analysis.validation import checked_signal
 
 __all__ = ["step", "sine", "pulse", "source"]
@@ -180,6 +188,8 @@ def source(
     ----------
     fn : callable
         ``fn(t) -> array_like`` of one value per output, e.g. ``lambda t: step(t, [1, 2])``.
+        If numba compiles it (e.g. ``lambda t: np.array([np.sin(t), 1.0])`` or a
+        ``numba.njit`` function), the source has a kernel for the numba engine.
     outputs : sequence of str or int
         Output signal names (or their number; then named ``y[i]``).
     dt : float, optional
@@ -211,6 +221,19 @@ def source(
     def outfcn(t, x, u, params):
         return np.asarray(fn(t), dtype=float).reshape(-1)
 
-    return control.NonlinearIOSystem(
+    sys = control.NonlinearIOSystem(
         None, outfcn, inputs=0, outputs=outputs, dt=sampling_time(dt), name=name
     )
+    return attach_kernel(sys, _once(lazy_kernel("blocks.source_kernels", "source_kernel", fn,
+                                                nout)))
+
+
+def _once(factory: Callable[[], Any]) -> Callable[[], Any]:
+    """``factory`` called at most once (compiling a source's function is not free)."""
+    made: list[Any] = []
+
+    def make() -> Any:
+        if not made:
+            made.append(factory())
+        return made[0]
+    return make

@@ -11,7 +11,13 @@ the numba engine, so building a block never imports numba. A :class:`Kernel` hol
   ``outfcn`` and ``updfcn``, which stay the reference;
 * ``params``: the flat float64 parameter vector ``p`` that both functions receive;
 * ``feedthrough``: whether ``output`` reads ``u`` (False lets the engine evaluate the block
-  before the blocks that feed it, as for ``outfcn=None``).
+  before the blocks that feed it, as for ``outfcn=None``);
+* ``key``: text identifying code the compiled functions call that their own bytecode does not
+  show (the user function of a :func:`blocks.source`), part of the hash naming the generated
+  module, so that blocks calling different code never share compiled code.
+
+A factory may return None: this instance of the block has no kernel (e.g. a source whose
+function numba cannot compile), and the engine falls back to Python as for a block without one.
 
 Linear blocks (:class:`control.StateSpace`, including summing junctions and linear
 interconnections) need no kernel: the engine eliminates them into the matrices of the fused
@@ -50,6 +56,9 @@ class Kernel:
         Flat float64 parameter vector ``p``.
     feedthrough : bool
         Whether ``output`` reads its input ``u``.
+    key : str
+        Identity of code called by ``output``/``update`` beyond their own bytecode (default
+        empty).
 
     Examples
     --------
@@ -62,6 +71,7 @@ class Kernel:
     update: Any
     params: np.ndarray = field(default_factory=lambda: np.zeros(0))
     feedthrough: bool = True
+    key: str = ""
 
     def __post_init__(self) -> None:
         p = np.ascontiguousarray(np.asarray(self.params, dtype=float).reshape(-1))
@@ -105,7 +115,7 @@ def lazy_kernel(module: str, factory: str, *args: Any) -> Callable[[], Kernel]:
 
 
 def kernel_of(sys: Any) -> Kernel | None:
-    """The :class:`Kernel` of a block, or None if it declares none.
+    """The :class:`Kernel` of a block, or None if it declares none (or its factory gives None).
 
     Raises
     ------
@@ -123,6 +133,8 @@ def kernel_of(sys: Any) -> Kernel | None:
     if factory is None:
         return None
     kernel = factory()
+    if kernel is None:
+        return None
     name = getattr(sys, "name", "?")
     if not isinstance(kernel, Kernel):
         raise KernelError(

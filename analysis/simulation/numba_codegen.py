@@ -195,6 +195,8 @@ class NumbaSystem(CompiledSystem):
         ns: dict[str, Any] = {}
         prints = []
         for k, kernel in enumerate(kernels):
+            if kernel.key:
+                prints.append(kernel.key)
             if kernel.output is not None:
                 ns[f"_o{k}"] = kernel.output
                 prints.append(_kernel_fingerprint(kernel.output))

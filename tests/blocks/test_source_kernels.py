@@ -1,0 +1,88 @@
+"""Kernels of source systems: compiled fn(t) equals the Python output; fallback otherwise."""
+
+import warnings
+
+import control
+import numba
+import numpy as np
+import pytest
+
+import blocks
+from analysis import compile_system, simulate
+from analysis.simulation.kernels import kernel_of
+from analysis.simulation.numba_codegen import NumbaFallbackWarning, NumbaSystem
+from blocks.source_kernels import function_key
+
+EMPTY = np.zeros(0)
+
+
+@numba.njit
+def chirp(t):
+    return np.array([np.sin(t * t), 0.5 * (t >= 1.0)])
+
+
+def _make(a):
+    return lambda t: a * np.cos(3.0 * t)
+
+
+SOURCES = {
+    "njit": blocks.source(chirp, ["r[0]", "r[1]"]),
+    "lambda": blocks.source(lambda t: np.array([np.sin(2 * t) + 1.0, t * t]), 2),
+    "scalar closure": blocks.source(_make(2.5), ["d"]),
+    "tuple": blocks.source(lambda t: (t, -t, 1.0), 3, dt=0.1),
+}
+
+
+@pytest.mark.parametrize("key", sorted(SOURCES))
+def test_kernel_equals_python_output(key):
+    src = SOURCES[key]
+    kernel = kernel_of(src)
+    assert kernel is not None and not kernel.feedthrough and kernel.update is None
+    for t in (0.0, 0.3, 1.0, 2.7, -1.5):
+        got = kernel.output(t, EMPTY, EMPTY, kernel.params)
+        np.testing.assert_allclose(got, src.outfcn(t, EMPTY, EMPTY, {}), rtol=1e-15, atol=0)
+    assert kernel_of(src) is kernel                    # compiled once per source
+
+
+def test_a_function_numba_cannot_compile_has_no_kernel_and_falls_back():
+    src = blocks.source(lambda t: blocks.step(t, amplitude=[1.0, 2.0]), ["u[0]", "u[1]"])
+    assert kernel_of(src) is None
+    plant = control.ss(-np.eye(2), np.eye(2), np.eye(2), 0, inputs=["u[0]", "u[1]"],
+                       outputs=["y[0]", "y[1]"], name="plant")
+    loop = control.interconnect([src, plant], inplist=[], outlist=["y[0]", "y[1]"])
+    with pytest.warns(NumbaFallbackWarning, match="source"):
+        fast = compile_system(loop, engine="numba")
+    assert not isinstance(fast, NumbaSystem)
+
+
+def test_keys_tell_captured_constants_apart():
+    assert function_key(_make(1.0)) == function_key(_make(1.0))
+    assert function_key(_make(1.0)) != function_key(_make(2.0))
+    assert function_key(chirp) != function_key(_make(1.0))
+    w = np.array([1.0, 2.0])
+    assert function_key(lambda t: w * t) == function_key(lambda t: w * t)
+
+
+@pytest.mark.slow
+def test_loop_with_a_compiled_source_matches_python():
+    """A first-order plant driven by compiled sources, on both engines (slow: compiles a loop).
+
+    Two sources with the same code and different functions get different compiled code.
+    """
+    a = 1.5
+    src = blocks.source(lambda t: np.array([a * np.sin(t)]), ["u"], name="ref")
+    plant = control.ss(-2.0, 1.0, 1.0, 0.0, inputs="u", outputs="y", name="plant")
+    loop = control.interconnect([src, plant], inplist=[], outlist=["y"], name="driven")
+    T = np.linspace(0.0, 2.0, 41)
+    kw = dict(solve_ivp_kwargs=dict(rtol=1e-10, atol=1e-12))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", NumbaFallbackWarning)
+        got = simulate(loop, T, 0.0, [0.0], engine="numba", **kw)
+    ref = simulate(loop, T, 0.0, [0.0], engine="python-control", **kw)
+    exact = a * (2 * np.sin(T) - np.cos(T) + np.exp(-2 * T)) / 5
+    np.testing.assert_allclose(ref.outputs[0], exact, atol=1e-8)
+    np.testing.assert_allclose(got.outputs, ref.outputs, rtol=1e-6, atol=1e-9)
+    other = blocks.source(lambda t: np.array([a * np.sin(t)]) * 0 + 1.0, ["u"], name="ref")
+    loop2 = control.interconnect([other, plant], inplist=[], outlist=["y"], name="driven")
+    got2 = simulate(loop2, T, 0.0, [0.0], engine="numba", **kw)
+    np.testing.assert_allclose(got2.outputs[0], (1 - np.exp(-2 * T)) / 2, atol=1e-8)
