@@ -146,7 +146,7 @@ class StateTrackingLaw:
         self._x = slice(n, 2 * n)
         self._r = slice(2 * n, 2 * n + M)
         self._o = slice(2 * n + M, 2 * n + M + M * p)
-        self._a = slice(2 * n + M + M * p, 3 * M + 2 * n + M * p)
+        self._a = slice(2 * n + M + M * p, 2 * n + 2 * M + M * p)
         self._tn_idx = structure.theta_n_index()
         # with an inverse every regressor entry is one input times +-1: a gather, the signs in
         # the matrices (u_d) and gains (the law) that use it
