@@ -9,6 +9,10 @@ Python functions of :mod:`blocks.deadzone_model` (``_characteristic_values``,
 * fixed inverse (eqs. (7)-(8)): ``p = [m_min, theta]`` with ``theta`` channel-major, 4 per
   channel ``[m_r, m_r b_r, m_l, m_l b_l]``;
 * adaptive inverse (eqs. (7)-(9)): ``p = [m_min]``, the estimates are the inputs ``thetaN``.
+
+Each output function ``*_output`` has an in-place form ``*_output_into`` (the optional
+``output_into`` of the kernel protocol) that writes into the engine's signal vector and
+allocates nothing.
 """
 
 from __future__ import annotations
@@ -22,25 +26,30 @@ __all__ = ["adaptive_deadzone_inverse_kernel", "deadzone_inverse_kernel", "deadz
 
 
 @njit(cache=True)
-def deadzone_output(t, x, u, p):
-    """Dead-zone characteristic channel by channel (eq. (5))."""
-    y = np.empty(u.size)
+def deadzone_output_into(t, x, u, p, out, work):
+    """Dead-zone characteristic channel by channel (eq. (5)), written into ``out``."""
     for i in range(u.size):
         v = u[i]
         m_r, m_l, b_r, b_l = p[4 * i], p[4 * i + 1], p[4 * i + 2], p[4 * i + 3]
         if v >= b_r:
-            y[i] = m_r * (v - b_r)
+            out[i] = m_r * (v - b_r)
         elif v <= b_l:
-            y[i] = m_l * (v - b_l)
+            out[i] = m_l * (v - b_l)
         else:
-            y[i] = 0.0
+            out[i] = 0.0
+
+
+@njit(cache=True)
+def deadzone_output(t, x, u, p):
+    """Dead-zone characteristic channel by channel (eq. (5))."""
+    y = np.empty(u.size)
+    deadzone_output_into(t, x, u, p, y, y)
     return y
 
 
 @njit(cache=True)
-def _inverse(ud, theta, m_min, full):
+def _inverse_into(ud, theta, m_min, full, out):
     M = ud.size
-    out = np.empty(6 * M if full else M)
     for i in range(M):
         u = ud[i]
         th0, th1, th2, th3 = theta[4 * i], theta[4 * i + 1], theta[4 * i + 2], theta[4 * i + 3]
@@ -57,20 +66,37 @@ def _inverse(ud, theta, m_min, full):
             out[M + 4 * i + 2] = w2
             out[M + 4 * i + 3] = -chi_l
             out[5 * M + i] = (t1 - th0) * w0 + (t3 - th2) * w2
-    return out
+
+
+@njit(cache=True)
+def deadzone_inverse_output_into(t, x, u, p, out, work):
+    """Fixed dead-zone inverse ``v`` (eqs. (7)-(8)) with ``theta = p[1:]``, into ``out``."""
+    _inverse_into(u, p[1:], p[0], False, out)
 
 
 @njit(cache=True)
 def deadzone_inverse_output(t, x, u, p):
     """Fixed dead-zone inverse ``v`` (eqs. (7)-(8)) with ``theta = p[1:]``."""
-    return _inverse(u, p[1:], p[0], False)
+    out = np.empty(u.size)
+    _inverse_into(u, p[1:], p[0], False, out)
+    return out
+
+
+@njit(cache=True)
+def adaptive_deadzone_inverse_output_into(t, x, u, p, out, work):
+    """Adaptive inverse outputs ``[v, omegaN, aN]`` from ``u = [ud, thetaN]`` (eqs. (7)-(9)),
+    written into ``out``."""
+    M = u.size // 5
+    _inverse_into(u[:M], u[M:], p[0], True, out)
 
 
 @njit(cache=True)
 def adaptive_deadzone_inverse_output(t, x, u, p):
     """Adaptive inverse outputs ``[v, omegaN, aN]`` from ``u = [ud, thetaN]`` (eqs. (7)-(9))."""
     M = u.size // 5
-    return _inverse(u[:M], u[M:], p[0], True)
+    out = np.empty(6 * M)
+    _inverse_into(u[:M], u[M:], p[0], True, out)
+    return out
 
 
 def deadzone_kernel(mr, ml, br, bl) -> Kernel:
@@ -83,7 +109,7 @@ def deadzone_kernel(mr, ml, br, bl) -> Kernel:
     array([1.])
     """
     p = np.column_stack([mr, ml, br, bl]).reshape(-1)
-    return Kernel(deadzone_output, None, p)
+    return Kernel(deadzone_output, None, p, output_into=deadzone_output_into)
 
 
 def deadzone_inverse_kernel(theta, m_min: float) -> Kernel:
@@ -96,7 +122,8 @@ def deadzone_inverse_kernel(theta, m_min: float) -> Kernel:
     array([1.])
     """
     return Kernel(deadzone_inverse_output, None,
-                  np.concatenate([[m_min], np.asarray(theta, dtype=float).reshape(-1)]))
+                  np.concatenate([[m_min], np.asarray(theta, dtype=float).reshape(-1)]),
+                  output_into=deadzone_inverse_output_into)
 
 
 def adaptive_deadzone_inverse_kernel(m_min: float) -> Kernel:
@@ -108,4 +135,5 @@ def adaptive_deadzone_inverse_kernel(m_min: float) -> Kernel:
     >>> k.output(0.0, np.zeros(0), np.array([1.0, 2.0, 1.0, 1.0, -0.5]), k.params)
     array([ 1.,  1., -1.,  0., -0.,  0.])
     """
-    return Kernel(adaptive_deadzone_inverse_output, None, np.array([m_min], dtype=float))
+    return Kernel(adaptive_deadzone_inverse_output, None, np.array([m_min], dtype=float),
+                  output_into=adaptive_deadzone_inverse_output_into)

@@ -18,14 +18,13 @@ import numpy as np
 from numba import njit
 
 from analysis.simulation.kernels import Kernel, pack_params
-from analysis.simulation.numba_params import csr_matvec, index, matrix, scalar, vector
 
 __all__ = ["output_tracking_kernel"]
 
 # entries of the integer header (slot 0)
 (_M, _NT, _NEST, _NX, _NIN, _INV, _LDU, _DISC, _NPROJ, _CHI0, _ZZ, _M20, _M21, _ZETA0,
  _OM0, _OM1, _F0, _F1, _S0, _S1, _TAIL0, _NBUF, _X0, _X1, _R0, _R1, _O0, _O1, _A0, _A1,
- _NVALS) = range(31)
+ _NVALS, _NWORK) = range(32)
 # slots
 (_HDR, _UPD_IDX, _UPD_LO, _UPD_HI, _WIDX, _ZUPD, _BG, _NEG_LAW, _ROW_OF, _NEG_GD, _GAINS,
  _TL_I, _TL_K, _FACE_J, _FACE_LO, _FACE_HI, _PROJ_LO, _PROJ_HI, _EST_IDX, _EST_LO, _EST_HI,
@@ -61,7 +60,7 @@ def output_tracking_kernel(law) -> Kernel:
               p.w_omega.start, p.w_omega.stop, p.w_factors.start, p.w_factors.stop,
               p.sums.start, p.sums.stop, p.w_tail.start, p.nbuf, p.in_x.start, p.in_x.stop,
               p.in_r.start, p.in_r.stop, p.in_o.start, p.in_o.stop, p.in_a.start, p.in_a.stop,
-              p.n_vals]
+              p.n_vals, _work_size(law)]
     faces = np.array(p.faces, dtype=float).reshape(-1, 3)
     ptr, tk, tkl = [0], [], []
     for _, _, terms in p.eta_terms:
@@ -80,161 +79,266 @@ def output_tracking_kernel(law) -> Kernel:
         p.Gv, p.Seg, p.zeta_idx, p.tn_idx, [i for i, _, _ in p.eta_terms],
         [d for _, d, _ in p.eta_terms], ptr, tk, tkl, p.P_rows, ds, p.Wx, p.Wr, Wo, Wa,
         p.SegU, p.Wu, sparse=(5, 6, 22, 23, 24, 34, 35, 36, 37))
-    return Kernel(output_tracking_output, output_tracking_update, params)
+    return Kernel(output_tracking_output, output_tracking_update, params,
+                  output_into=output_tracking_output_into,
+                  update_into=output_tracking_update_into, work_size=header[_NWORK])
+
+
+def _work_size(law) -> int:
+    """Scratch entries the compiled functions need (the larger of update and output)."""
+    p, M = law.plan, law.M
+    assert p.sums.start >= p.w_factors.stop or p.sums.stop <= p.w_factors.start
+    update = p.upd_idx.size + p.widx.size + (p.nbuf - law.nstates) + 2 * M
+    rows = p.ZG_out.shape[0] if law.s.inverse else law.n_theta + p.Gv.shape[0]
+    return int(max(update, p.est_idx.size + rows))
 
 
 @njit(cache=True)
-def _gather(src, p, s):
-    o = int(p[1 + 3 * s])
-    n = int(p[2 + 3 * s]) * int(p[3 + 3 * s])
-    out = np.empty(n)
+def _size(p, s):
+    return int(p[2 + 3 * s]) * int(p[3 + 3 * s])
+
+
+@njit(cache=True)
+def _clip_gather(x, p, s_idx, s_lo, s_hi, w, w0):
+    """``w[w0:w0 + n] = np.minimum(np.maximum(x[idx], lo), hi)`` (index slot ``s_idx``, bounds
+    ``s_lo, s_hi``; NaN propagates); returns ``n``."""
+    oi, ol, oh = int(p[1 + 3 * s_idx]), int(p[1 + 3 * s_lo]), int(p[1 + 3 * s_hi])
+    n = int(p[2 + 3 * s_idx]) * int(p[3 + 3 * s_idx])
     for j in range(n):
-        out[j] = src[int(p[o + j])]
-    return out
+        v = x[int(p[oi + j])]
+        if v == v:
+            lo, hi = p[ol + j], p[oh + j]
+            v = v if v >= lo else lo
+            v = v if v <= hi else hi
+        w[w0 + j] = v
+    return n
 
 
 @njit(cache=True)
-def _clip(v, lo, hi):
-    return np.minimum(np.maximum(v, lo), hi)
-
-
-@njit(cache=True)
-def _regressor(theta, u, p):
-    """Regressor ``omega`` and ``u_d`` without an inverse (``OutputTrackingLaw.regressor``)."""
-    M = index(p, _HDR, _M)
-    base = (csr_matvec(p, _WX, u[index(p, _HDR, _X0):index(p, _HDR, _X1)])
-            + csr_matvec(p, _WR, u[index(p, _HDR, _R0):index(p, _HDR, _R1)]))
-    SegU = matrix(p, _SEGU)
-    Wu = matrix(p, _WU)
-    A = SegU * theta
-    b = A @ base
-    C = A @ Wu
-    ud = np.zeros(M)
+def _regressor_into(theta, t0, u, p, w, b0, ud, d0):
+    """Regressor ``omega`` into ``w[b0:b0 + nt]`` and ``u_d`` into ``ud[d0:d0 + M]`` without
+    an inverse (``OutputTrackingLaw.regressor``); ``theta = theta[t0:t0 + nt]``."""
+    hdr = int(p[1])
+    M, nt = int(p[hdr + _M]), int(p[hdr + _NT])
+    x0, r0 = int(p[hdr + _X0]), int(p[hdr + _R0])
+    for s, c0 in ((_WX, x0), (_WR, r0)):
+        op, oi, ov = int(p[1 + 3 * s]), int(p[4 + 3 * s]), int(p[7 + 3 * s])
+        for r in range(nt):
+            acc = 0.0
+            for j in range(int(p[op + r]), int(p[op + r + 1])):
+                acc += p[ov + j] * u[c0 + int(p[oi + j])]
+            if s == _WX:
+                w[b0 + r] = acc
+            else:
+                w[b0 + r] += acc
+    oseg, owu = int(p[1 + 3 * _SEGU]), int(p[1 + 3 * _WU])
     for i in range(M - 1, -1, -1):
+        b = 0.0
+        for k in range(nt):
+            b += p[oseg + i * nt + k] * theta[t0 + k] * w[b0 + k]
         acc = 0.0
         for j in range(i + 1, M):
-            acc += C[i, j] * ud[j]
-        ud[i] = b[i] + acc
-    return base + Wu @ ud, ud
+            c = 0.0
+            for k in range(nt):
+                c += p[oseg + i * nt + k] * theta[t0 + k] * p[owu + k * M + j]
+            acc += c * ud[d0 + j]
+        ud[d0 + i] = b + acc
+    for k in range(nt):
+        acc = 0.0
+        for j in range(M):
+            acc += p[owu + k * M + j] * ud[d0 + j]
+        w[b0 + k] += acc
 
 
 @njit(cache=True)
-def _eps(vals, est, p):
-    """Estimation errors (LDU eq. (83), SDU eq. (94))."""
-    M = index(p, _HDR, _M)
-    chi0 = index(p, _HDR, _CHI0)
-    eps = np.empty(M)
-    if index(p, _HDR, _LDU):
+def _eps_into(w, v0, e0, eps, q0, p):
+    """Estimation errors (LDU eq. (83), SDU eq. (94)) into ``eps[q0:q0 + M]`` from the filter
+    outputs ``vals = w[v0:]`` and the estimates ``est = w[e0:]``."""
+    hdr = int(p[1])
+    M = int(p[hdr + _M])
+    chi0 = v0 + int(p[hdr + _CHI0])
+    if int(p[hdr + _LDU]):
+        optr, otk, otkl = int(p[1 + 3 * _TPTR]), int(p[1 + 3 * _TK]), int(p[1 + 3 * _TKL])
+        oeb, odi = int(p[1 + 3 * _EBAR]), int(p[1 + 3 * _DIDX])
         for i in range(M):
             corr = 0.0
-            for j in range(index(p, _TPTR, i), index(p, _TPTR, i + 1)):
-                corr += est[index(p, _TKL, j)] * vals[index(p, _TK, j)]
-            eps[i] = vals[index(p, _EBAR, i)] + corr + est[index(p, _DIDX, i)] * vals[chi0 + i]
+            for j in range(int(p[optr + i]), int(p[optr + i + 1])):
+                corr += w[e0 + int(p[otkl + j])] * w[v0 + int(p[otk + j])]
+            eps[q0 + i] = (w[v0 + int(p[oeb + i])] + corr
+                           + w[e0 + int(p[odi + i])] * w[chi0 + i])
     else:
-        ds = vector(p, _DS)
+        ods, opr = int(p[1 + 3 * _DS]), int(p[1 + 3 * _PROWS])
         for i in range(M):
-            p0 = index(p, _PROWS, i)
+            r0 = int(p[opr + i])
             acc = 0.0
             for j in range(M):
-                acc += est[p0 + j] * vals[j]
-            eps[i] = acc + ds[i] * vals[chi0 + i]
-    return eps
+                acc += w[e0 + r0 + j] * w[v0 + j]
+            eps[q0 + i] = acc + p[ods + i] * w[chi0 + i]
+
+
+@njit(cache=True)
+def output_tracking_update_into(t, x, u, p, out, w):
+    """``OutputTrackingLaw.updfcn`` into ``out``: the adaptive laws then the filter dynamics.
+
+    ``w`` is scratch of at least ``output_tracking_kernel(law).work_size`` entries; nothing is
+    allocated.
+    """
+    hdr = int(p[1])
+    M, nt, ne, nx = (int(p[hdr + _M]), int(p[hdr + _NT]), int(p[hdr + _NEST]),
+                     int(p[hdr + _NX]))
+    n_ext = _clip_gather(x, p, _UPD_IDX, _UPD_LO, _UPD_HI, w, 0)
+    e0 = 2 * nt                                   # est = ext[2 nt:]
+    k0 = n_ext                                    # the work vector
+    nxs = x.size
+    owi = int(p[1 + 3 * _WIDX])
+    nwork = int(p[2 + 3 * _WIDX]) * int(p[3 + 3 * _WIDX])
+    for j in range(nwork):
+        c = int(p[owi + j])
+        w[k0 + j] = x[c] if c < nxs else u[c - nxs]
+    v0 = k0 + nwork                               # the filter outputs vals
+    q0 = v0 + int(p[hdr + _NBUF]) - nx            # eps
+    if not int(p[hdr + _INV]):
+        _regressor_into(w, e0, u, p, w, k0 + int(p[hdr + _OM0]), w, q0 + M)
+    kf, ks = k0 + int(p[hdr + _F0]), k0 + int(p[hdr + _S0])
+    op, oi, ov = int(p[1 + 3 * _ZUPD]), int(p[4 + 3 * _ZUPD]), int(p[7 + 3 * _ZUPD])
+    for r in range(int(p[2 + 3 * _ZUPD]) * int(p[3 + 3 * _ZUPD]) - 1):
+        acc = 0.0
+        for j in range(int(p[op + r]), int(p[op + r + 1])):
+            c = int(p[oi + j])
+            acc += p[ov + j] * (w[c] * w[kf + c])
+        w[ks + r] = acc
+    tail = k0 + int(p[hdr + _TAIL0])
+    op, oi, ov = int(p[1 + 3 * _BG]), int(p[4 + 3 * _BG]), int(p[7 + 3 * _BG])
+    for r in range(nx - ne):                      # the filter dynamics
+        acc = 0.0
+        for j in range(int(p[op + r]), int(p[op + r + 1])):
+            acc += p[ov + j] * w[tail + int(p[oi + j])]
+        out[ne + r] = acc
+    for r in range(nx - ne, int(p[2 + 3 * _BG]) * int(p[3 + 3 * _BG]) - 1):
+        acc = 0.0                                 # the filter outputs vals
+        for j in range(int(p[op + r]), int(p[op + r + 1])):
+            acc += p[ov + j] * w[tail + int(p[oi + j])]
+        w[v0 + ne + r - nx] = acc
+    _eps_into(w, v0, e0, w, q0, p)
+    chi0 = v0 + int(p[hdr + _CHI0])
+    cc = 0.0
+    for i in range(M):
+        cc += w[chi0 + i] * w[chi0 + i]
+    ee = 0.0
+    for j in range(int(p[hdr + _M20]), int(p[hdr + _M21])):
+        ee += w[v0 + j] * w[v0 + j]
+    m2 = 1.0 + w[v0 + int(p[hdr + _ZZ])] + cc + ee
+    zeta0 = k0 + int(p[hdr + _ZETA0])
+    oneg, orow = int(p[1 + 3 * _NEG_LAW]), int(p[1 + 3 * _ROW_OF])
+    for j in range(nt):
+        out[j] = p[oneg + j] * w[q0 + int(p[orow + j])] * w[zeta0 + j] / m2
+    j = nt
+    if int(p[hdr + _LDU]):
+        ogd = int(p[1 + 3 * _NEG_GD])
+        for i in range(M):
+            out[j] = p[ogd + i] * w[q0 + i] * w[chi0 + i] / m2
+            j += 1
+        g = p[int(p[1 + 3 * _GAINS])]
+        oli, olk = int(p[1 + 3 * _TL_I]), int(p[1 + 3 * _TL_K])
+        for q in range(int(p[2 + 3 * _TL_I]) * int(p[3 + 3 * _TL_I])):
+            out[j] = g * w[q0 + int(p[oli + q])] * w[v0 + int(p[olk + q])] / m2
+            j += 1
+    else:
+        g = p[int(p[1 + 3 * _GAINS]) + 1]
+        for i in range(M):
+            for k in range(M):
+                out[j] = g * (w[q0 + i] * w[v0 + k] + w[q0 + k] * w[v0 + i]) / m2
+                j += 1
+    if int(p[hdr + _DISC]):
+        for i in range(ne):
+            out[i] += w[e0 + i]
+        olo, ohi = int(p[1 + 3 * _PROJ_LO]), int(p[1 + 3 * _PROJ_HI])
+        for i in range(int(p[hdr + _NPROJ])):
+            v = out[i]
+            if v == v:
+                lo, hi = p[olo + i], p[ohi + i]
+                v = v if v >= lo else lo
+                out[i] = v if v <= hi else hi
+        return
+    oj, olo, ohi = int(p[1 + 3 * _FACE_J]), int(p[1 + 3 * _FACE_LO]), int(p[1 + 3 * _FACE_HI])
+    for q in range(int(p[2 + 3 * _FACE_LO]) * int(p[3 + 3 * _FACE_LO])):
+        jj = int(p[oj + q])
+        e, gg = w[e0 + jj], out[jj]
+        if (e <= p[olo + q] and gg < 0.0) or (e >= p[ohi + q] and gg > 0.0):
+            out[jj] = 0.0
+
+
+@njit(cache=True)
+def output_tracking_output_into(t, x, u, p, out, w):
+    """``OutputTrackingLaw.outfcn`` into ``out``: ``u_d`` (controller (66)), ``thetaN``,
+    ``eps``; ``w`` is scratch as for :func:`output_tracking_update_into`."""
+    hdr = int(p[1])
+    M, nt = int(p[hdr + _M]), int(p[hdr + _NT])
+    n_ext = _clip_gather(x, p, _EST_IDX, _EST_LO, _EST_HI, w, 0)
+    e0 = nt                                       # est = ext[nt:]
+    nxs = x.size
+    nxu = nxs + u.size
+    if int(p[hdr + _INV]):
+        v0 = n_ext
+        ogi = int(p[1 + 3 * _GIDX])
+        op, oi, ov = int(p[1 + 3 * _ZG]), int(p[4 + 3 * _ZG]), int(p[7 + 3 * _ZG])
+        for r in range(int(p[2 + 3 * _ZG]) * int(p[3 + 3 * _ZG]) - 1):
+            acc = 0.0
+            for j in range(int(p[op + r]), int(p[op + r + 1])):
+                c = int(p[oi + j])
+                if c < nxu:
+                    v = x[c] if c < nxs else u[c - nxs]
+                else:
+                    g = int(p[ogi + c - nxu])
+                    v = w[c - nxu] * (x[g] if g < nxs else u[g - nxs])
+                acc += p[ov + j] * v
+            w[v0 + r] = acc                       # [ud, vals]
+        for r in range(M):
+            out[r] = w[v0 + r]
+        v0 += M
+        otn = int(p[1 + 3 * _TN_IDX])
+        ntn = int(p[2 + 3 * _TN_IDX]) * int(p[3 + 3 * _TN_IDX])
+        for q in range(ntn):
+            out[M + q] = w[e0 + int(p[otn + q])]
+        _eps_into(w, v0, e0, out, M + ntn, p)
+        return
+    v0 = n_ext + nt
+    _regressor_into(w, e0, u, p, w, n_ext, out, 0)
+    op, oi, ov = int(p[1 + 3 * _GV]), int(p[4 + 3 * _GV]), int(p[7 + 3 * _GV])
+    for r in range(int(p[2 + 3 * _GV]) * int(p[3 + 3 * _GV]) - 1):
+        acc = 0.0
+        for j in range(int(p[op + r]), int(p[op + r + 1])):
+            c = int(p[oi + j])
+            acc += p[ov + j] * (x[c] if c < nxs else u[c - nxs])
+        w[v0 + r] = acc
+    chi0 = v0 + int(p[hdr + _CHI0])
+    ozi = int(p[1 + 3 * _ZETA_IDX])
+    op, oi, ov = int(p[1 + 3 * _SEG]), int(p[4 + 3 * _SEG]), int(p[7 + 3 * _SEG])
+    for r in range(int(p[2 + 3 * _SEG]) * int(p[3 + 3 * _SEG]) - 1):
+        acc = 0.0
+        for j in range(int(p[op + r]), int(p[op + r + 1])):
+            c = int(p[oi + j])
+            g = int(p[ozi + c])
+            acc += p[ov + j] * (w[e0 + c] * (x[g] if g < nxs else u[g - nxs]))
+        w[chi0 + r] += acc
+    _eps_into(w, v0, e0, out, M, p)
 
 
 @njit(cache=True)
 def output_tracking_update(t, x, u, p):
-    """``OutputTrackingLaw.updfcn``: the adaptive laws then the filter dynamics."""
-    M, nt, ne, nx = (index(p, _HDR, _M), index(p, _HDR, _NT), index(p, _HDR, _NEST),
-                     index(p, _HDR, _NX))
-    xu = np.concatenate((x, u))
-    ext = _clip(_gather(x, p, _UPD_IDX), vector(p, _UPD_LO), vector(p, _UPD_HI))
-    est = ext[2 * nt:]
-    work = _gather(xu, p, _WIDX)
-    if not index(p, _HDR, _INV):
-        w, _ = _regressor(est[:nt], u, p)
-        work[index(p, _HDR, _OM0):index(p, _HDR, _OM1)] = w
-    f0, f1 = index(p, _HDR, _F0), index(p, _HDR, _F1)
-    work[index(p, _HDR, _S0):index(p, _HDR, _S1)] = csr_matvec(p, _ZUPD, ext[:3 * nt]
-                                                               * work[f0:f1])
-    buf = np.empty(index(p, _HDR, _NBUF))
-    buf[ne:] = csr_matvec(p, _BG, work[index(p, _HDR, _TAIL0):])
-    vals = buf[nx:]
-    eps = _eps(vals, est, p)
-    chi0 = index(p, _HDR, _CHI0)
-    cc = 0.0
-    for i in range(M):
-        cc += vals[chi0 + i] * vals[chi0 + i]
-    ee = 0.0
-    for j in range(index(p, _HDR, _M20), index(p, _HDR, _M21)):
-        ee += vals[j] * vals[j]
-    m2 = 1.0 + vals[index(p, _HDR, _ZZ)] + cc + ee
-    zeta0 = index(p, _HDR, _ZETA0)
-    neg_law = vector(p, _NEG_LAW)
-    for j in range(nt):
-        buf[j] = neg_law[j] * eps[index(p, _ROW_OF, j)] * work[zeta0 + j] / m2
-    j = nt
-    if index(p, _HDR, _LDU):
-        neg_gd = vector(p, _NEG_GD)
-        for i in range(M):
-            buf[j] = neg_gd[i] * eps[i] * vals[chi0 + i] / m2
-            j += 1
-        g = scalar(p, _GAINS)
-        n_l = int(p[2 + 3 * _TL_I]) * int(p[3 + 3 * _TL_I])
-        for q in range(n_l):
-            buf[j] = g * eps[index(p, _TL_I, q)] * vals[index(p, _TL_K, q)] / m2
-            j += 1
-    else:
-        g = vector(p, _GAINS)[1]
-        for i in range(M):
-            for k in range(M):
-                buf[j] = g * (eps[i] * vals[k] + eps[k] * vals[i]) / m2
-                j += 1
-    out = buf[:nx].copy()
-    nproj = index(p, _HDR, _NPROJ)
-    if index(p, _HDR, _DISC):
-        out[:ne] += est
-        out[:nproj] = _clip(out[:nproj], vector(p, _PROJ_LO), vector(p, _PROJ_HI))
-        return out
-    lo, hi = vector(p, _FACE_LO), vector(p, _FACE_HI)
-    for q in range(lo.size):
-        jj = index(p, _FACE_J, q)
-        e, gg = est[jj], out[jj]
-        if (e <= lo[q] and gg < 0.0) or (e >= hi[q] and gg > 0.0):
-            out[jj] = 0.0
+    """``OutputTrackingLaw.updfcn`` (a new array; see :func:`output_tracking_update_into`)."""
+    hdr = int(p[1])
+    out = np.empty(int(p[hdr + _NX]))
+    output_tracking_update_into(t, x, u, p, out, np.empty(int(p[hdr + _NWORK])))
     return out
 
 
 @njit(cache=True)
 def output_tracking_output(t, x, u, p):
-    """``OutputTrackingLaw.outfcn``: ``u_d`` (controller (66)), ``thetaN``, ``eps``."""
-    M, nt = index(p, _HDR, _M), index(p, _HDR, _NT)
-    ext = _clip(_gather(x, p, _EST_IDX), vector(p, _EST_LO), vector(p, _EST_HI))
-    est = ext[nt:]
-    xu = np.concatenate((x, u))
-    if index(p, _HDR, _INV):
-        buf = np.zeros(xu.size + 2 * nt)
-        buf[:xu.size] = xu
-        buf[xu.size:] = ext[:2 * nt] * _gather(xu, p, _GIDX)
-        res = csr_matvec(p, _ZG, buf)
-        ud = res[:M].copy()
-        vals = res[M:].copy()
-    else:
-        _, ud = _regressor(est[:nt], u, p)
-        vals = csr_matvec(p, _GV, xu)
-        sz = csr_matvec(p, _SEG, est[:nt] * _gather(xu, p, _ZETA_IDX))
-        chi0 = index(p, _HDR, _CHI0)
-        for i in range(M):
-            vals[chi0 + i] += sz[i]
-    eps = _eps(vals, est, p)
-    if index(p, _HDR, _INV):
-        ntn = int(p[2 + 3 * _TN_IDX]) * int(p[3 + 3 * _TN_IDX])
-        y = np.empty(2 * M + ntn)
-        y[:M] = ud
-        for q in range(ntn):
-            y[M + q] = est[index(p, _TN_IDX, q)]
-        y[M + ntn:] = eps
-        return y
-    y = np.empty(2 * M)
-    y[:M] = ud
-    y[M:] = eps
-    return y
+    """``OutputTrackingLaw.outfcn`` (a new array; see :func:`output_tracking_output_into`)."""
+    hdr = int(p[1])
+    M = int(p[hdr + _M])
+    n = 2 * M + (_size(p, _TN_IDX) if int(p[hdr + _INV]) else 0)
+    out = np.empty(n)
+    output_tracking_output_into(t, x, u, p, out, np.empty(int(p[hdr + _NWORK])))
+    return out

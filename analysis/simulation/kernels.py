@@ -13,6 +13,14 @@ the numba engine, so building a block never imports numba. A :class:`Kernel` hol
 * ``feedthrough``: whether ``output`` reads ``u`` (False lets the engine evaluate the block
   before the blocks that feed it, as for ``outfcn=None``).
 
+Optionally, a kernel also gives in-place forms ``output_into(t, x, u, p, out, work)`` and
+``update_into(t, x, u, p, out, work)`` that write their result into ``out`` (a view of the
+engine's signal vector or state derivative) and use ``work``, scratch of at least
+``work_size`` float64 entries that the engine allocates once per evaluation and shares between
+the kernels (its contents on entry are arbitrary). They must give the same values as
+``output`` and ``update``, which stay required; the engine calls the in-place forms when they
+are there, so that a kernel allocates nothing per call. A kernel without them works unchanged.
+
 Linear blocks (:class:`control.StateSpace`, including summing junctions and linear
 interconnections) need no kernel: the engine eliminates them into the matrices of the fused
 right-hand side. :func:`attach_kernel` is the small hunk a factory adds.
@@ -50,6 +58,10 @@ class Kernel:
         Flat float64 parameter vector ``p``.
     feedthrough : bool
         Whether ``output`` reads its input ``u``.
+    output_into, update_into : numba dispatcher or None
+        Optional in-place forms ``f(t, x, u, p, out, work)`` of ``output`` and ``update``.
+    work_size : int
+        Scratch entries ``work`` the in-place forms need.
 
     Examples
     --------
@@ -62,10 +74,16 @@ class Kernel:
     update: Any
     params: np.ndarray = field(default_factory=lambda: np.zeros(0))
     feedthrough: bool = True
+    output_into: Any = None
+    update_into: Any = None
+    work_size: int = 0
 
     def __post_init__(self) -> None:
         p = np.ascontiguousarray(np.asarray(self.params, dtype=float).reshape(-1))
         object.__setattr__(self, "params", p)
+        if not isinstance(self.work_size, int | np.integer) or self.work_size < 0:
+            raise KernelError(f"work_size must be an integer >= 0, got {self.work_size!r}")
+        object.__setattr__(self, "work_size", int(self.work_size))
 
 
 def attach_kernel(sys: Any, factory: Callable[[], Kernel]) -> Any:

@@ -6,7 +6,9 @@ matrices of the work vector ``z = [x, u, y_N]``, nonlinear blocks in topological
 structural algebraic loops) and writes it as the source of one Python module:
 
 * ``signals_rhs`` / ``signals_all``: the outputs of the nonlinear blocks, each through its
-  :class:`~analysis.simulation.kernels.Kernel`, their inputs gathered from ``z`` by sparse
+  :class:`~analysis.simulation.kernels.Kernel` (written in place into ``z`` by the kernel's
+  ``output_into`` when it has one, with one scratch vector per evaluation shared by the
+  kernels), their inputs gathered from ``z`` by sparse
   products written out term by term (a dense product for a large, mostly non-zero matrix);
   a loop of blocks with feedthrough is settled by Gauss-Seidel passes exactly as the Python
   path does (a block is evaluated again only when its input changed; ``AlgebraicLoopError``
@@ -195,30 +197,37 @@ class NumbaSystem(CompiledSystem):
         ns: dict[str, Any] = {}
         prints = []
         for k, kernel in enumerate(kernels):
-            if kernel.output is not None:
-                ns[f"_o{k}"] = kernel.output
-                prints.append(_kernel_fingerprint(kernel.output))
-            if kernel.update is not None:
-                ns[f"_u{k}"] = kernel.update
-                prints.append(_kernel_fingerprint(kernel.update))
+            for name, fn in ((f"_o{k}", kernel.output), (f"_u{k}", kernel.update),
+                             (f"_oi{k}", kernel.output_into), (f"_ui{k}", kernel.update_into)):
+                if fn is not None:
+                    ns[name] = fn
+                    prints.append(_kernel_fingerprint(fn))
+        # one scratch vector per evaluation, shared by the in-place kernels
+        in_place = [k.work_size for k in kernels
+                    if k.output_into is not None or k.update_into is not None]
+        scratch = [f"    _wk = np.empty({max(in_place)})"] if in_place else []
 
         def xs(k: int) -> str:
             f = nonlin[k]
             return f"x[{f.x0}:{f.x0 + f.sys.nstates}]"
 
-        def output_call(k: int, u_var: str) -> str:
+        def output_line(k: int, u_var: str, indent: str) -> str:
+            """``z[slot] = output of block k`` (in place when the kernel can)."""
+            sl = slots[k]
             if kernels[k].output is None:
                 f = nonlin[k]
-                return f"x[{f.x0}:{f.x0 + f.sys.noutputs}].copy()"
-            return f"_o{k}(t, {xs(k)}, {u_var}, P[{k}])"
+                return f"{indent}z[{sl.start}:{sl.stop}] = x[{f.x0}:{f.x0 + f.sys.noutputs}]"
+            if kernels[k].output_into is not None:
+                return (f"{indent}_oi{k}(t, {xs(k)}, {u_var}, P[{k}], z[{sl.start}:{sl.stop}], "
+                        "_wk)")
+            return f"{indent}z[{sl.start}:{sl.stop}] = _o{k}(t, {xs(k)}, {u_var}, P[{k}])"
 
         def evaluate(k: int, indent: str) -> list[str]:
-            sl = slots[k]
             if funcs[k].feedthrough:
                 lines = writer.gather(f"_in{k}", W[k], indent)
             else:
                 lines = [f"{indent}_in{k} = np.zeros({nonlin[k].sys.ninputs})"]
-            return lines + [f"{indent}z[{sl.start}:{sl.stop}] = {output_call(k, f'_in{k}')}"]
+            return lines + [output_line(k, f"_in{k}", indent)]
 
         def settle(g: int, comp: list[int]) -> list[str]:
             passes = sum(nonlin[k].sys.noutputs for k in comp) + 2
@@ -226,17 +235,17 @@ class NumbaSystem(CompiledSystem):
             lines = []
             for k in comp:
                 lines.append(f"    _last{k} = np.zeros({nonlin[k].sys.ninputs})")
+                lines.append(f"    _in{k} = np.empty({nonlin[k].sys.ninputs})")
                 lines.append(f"    _fresh{k} = True")
             lines += ["    _settled = False", f"    for _pass in range({passes}):",
                       "        _changed = False"]
             for k in comp:
-                sl = slots[k]
-                lines += writer.gather(f"_in{k}", W[k], "        ")
+                lines += writer.product(f"_in{k}", W[k], "z", "        ")
                 lines += [f"        if _fresh{k} or not same(_in{k}, _last{k}):",
                           f"            _fresh{k} = False",
-                          f"            _last{k} = _in{k}",
+                          f"            _last{k}[:] = _in{k}",
                           "            _changed = True",
-                          f"            z[{sl.start}:{sl.stop}] = {output_call(k, f'_in{k}')}"]
+                          output_line(k, f"_in{k}", "            ")]
             lines += ["        if not _changed:", "            _settled = True",
                       "            break", "    if not _settled:",
                       "        raise AlgebraicLoopError(" + repr(
@@ -255,7 +264,7 @@ class NumbaSystem(CompiledSystem):
                     lines += evaluate(comp[0], "    ")
             return lines
 
-        head = [f"    z = np.zeros({nz})", f"    z[:{nx}] = x"]
+        head = scratch + [f"    z = np.zeros({nz})", f"    z[:{nx}] = x"]
         if nu:
             head.append(f"    z[{nx}:{nx + nu}] = u")
         out = ["# generated by adaptctl (analysis.simulation.numba_codegen); do not edit",
@@ -264,13 +273,19 @@ class NumbaSystem(CompiledSystem):
                            ("signals_all", plan["for_rhs"] | plan["for_out"])):
             out += ["@njit(cache=True)", f"def {name}(t, x, u, P):"] + head + body(want)
             out += ["    return z", ""]
+        stateful = plan["stateful"]
         out += ["@njit(cache=True)", "def finish(t, x, z, P):", f"    dx = np.empty({nx})"]
+        if any(kernels[k].update_into is not None for k in stateful):
+            out += scratch
         out += writer.product("dx", self._X, "z", "    ")
-        for k in plan["stateful"]:
+        for k in stateful:
             f = nonlin[k]
             out += writer.gather(f"_in{k}", W[k], "    ")
-            out.append(f"    dx[{f.x0}:{f.x0 + f.sys.nstates}] = _u{k}(t, {xs(k)}, _in{k}, "
-                       f"P[{k}])")
+            target = f"dx[{f.x0}:{f.x0 + f.sys.nstates}]"
+            if kernels[k].update_into is not None:
+                out.append(f"    _ui{k}(t, {xs(k)}, _in{k}, P[{k}], {target}, _wk)")
+            else:
+                out.append(f"    {target} = _u{k}(t, {xs(k)}, _in{k}, P[{k}])")
         out += ["    return dx", ""]
         out += ["@njit(cache=True)", "def wout(z):", f"    y = np.empty({self.noutputs})"]
         out += writer.product("y", self._Wout, "z", "    ")

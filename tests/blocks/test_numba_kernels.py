@@ -12,10 +12,15 @@ EMPTY = np.zeros(0)
 
 
 def same_output(sys, u):
+    """The kernel's output and its in-place form (into a vector of garbage) equal outfcn."""
     kernel = kernel_of(sys)
     got = kernel.output(0.0, EMPTY, np.asarray(u, dtype=float), kernel.params)
     want = sys.outfcn(0.0, EMPTY, np.asarray(u, dtype=float), {})
     np.testing.assert_array_equal(got, want)
+    out = np.full(sys.noutputs, np.nan)
+    kernel.output_into(0.0, EMPTY, np.asarray(u, dtype=float), kernel.params, out,
+                       np.full(kernel.work_size, np.nan))
+    np.testing.assert_array_equal(out, want)
 
 
 DEADZONE = blocks.deadzone([1.0, 2.5], [0.7, 1.2], [0.2, 0.0], [-0.1, -0.4])

@@ -47,7 +47,14 @@ def test_kernel_equals_python_law(key, seed, scale):
     rng = np.random.default_rng(seed)
     x = ctrl.x0 + scale * rng.normal(size=ctrl.nstates)
     u = scale * rng.normal(size=ctrl.ninputs)
-    for got, want in ((kernel.update(0.0, x, u, kernel.params), ctrl.updfcn(0.0, x, u, {})),
-                      (kernel.output(0.0, x, u, kernel.params), ctrl.outfcn(0.0, x, u, {}))):
+    for got, want, into in (
+            (kernel.update(0.0, x, u, kernel.params), ctrl.updfcn(0.0, x, u, {}),
+             kernel.update_into),
+            (kernel.output(0.0, x, u, kernel.params), ctrl.outfcn(0.0, x, u, {}),
+             kernel.output_into)):
         np.testing.assert_allclose(got, want, rtol=1e-12,
                                    atol=1e-13 * max(1.0, float(np.max(np.abs(want)))))
+        # the in-place form writes the same values, whatever its output and scratch held
+        out = rng.normal(size=got.size)
+        into(0.0, x, u, kernel.params, out, rng.normal(size=kernel.work_size) * 1e300)
+        np.testing.assert_array_equal(out, got)

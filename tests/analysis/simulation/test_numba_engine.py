@@ -8,12 +8,14 @@ inverse, dead-zone) are compiled once per module; the reference loops are in
 import warnings
 
 import control
+import numba
 import numpy as np
 import pytest
 
 import blocks
 from analysis import compile_system, rk4_options, simulate
 from analysis.simulation.engine import EngineError, pays_to_compile
+from analysis.simulation.kernels import Kernel, KernelError, attach_kernel
 from analysis.simulation.numba_codegen import NumbaFallbackWarning, NumbaSystem
 from analysis.simulation.response import _interpolator
 
@@ -139,6 +141,38 @@ def test_block_without_kernel_falls_back_with_a_warning():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert not isinstance(compile_system(sys, engine="auto"), NumbaSystem)
+
+
+@numba.njit(cache=True)
+def _saturation_output(t, x, u, p):
+    """A kernel in the allocating form only (no ``output_into``)."""
+    return p[0] * np.tanh(u / p[0])
+
+
+def test_allocating_and_in_place_kernels_work_side_by_side():
+    """A kernel without the optional in-place form is called as before, next to the
+    in-place dead-zone kernel; both give the Python blocks' values."""
+    sat = control.nlsys(None, lambda t, x, u, p: 0.8 * np.tanh(u / 0.8), inputs="e",
+                        outputs="v[0]", name="saturation")
+    attach_kernel(sat, lambda: Kernel(_saturation_output, None, [0.8]))
+    plant = control.ss(-1.0, 1.0, 1.0, 0.0, inputs="u[0]", outputs="y", name="p")
+    sys = control.interconnect(
+        [plant, sat, blocks.deadzone(1.2, 0.9, 0.2, -0.1, name="dz"),
+         control.summing_junction(["r", "-y"], "e")], inplist="r", outlist=["y", "u[0]"])
+    fast = compile_system(sys, engine="numba")
+    source = fast.source_path.read_text()
+    assert "_o0(t" in source and "_oi1(t" in source and "_oi0(t" not in source
+    python = compile_system(sys)
+    for x, u in ((np.array([0.3]), np.array([1.5])), (np.array([-0.2]), np.array([0.1]))):
+        np.testing.assert_allclose(fast.dynamics(0.0, x, u), python.dynamics(0.0, x, u),
+                                   rtol=1e-14)
+        np.testing.assert_allclose(fast.output(0.0, x, u), python.output(0.0, x, u),
+                                   rtol=1e-14)
+
+
+def test_kernel_scratch_size_must_be_a_non_negative_integer():
+    with pytest.raises(KernelError, match="-1"):
+        Kernel(None, None, work_size=-1)
 
 
 def test_auto_weighs_run_length_against_compile_time(loop):
