@@ -5,9 +5,10 @@ with adaptive dead-zone inverse, dead-zones, reference model) written as one nji
 side by hand, the signal routing spelled out (two controller/inverse passes settle the
 ``ud <-> (omegaN, aN)`` coupling, as in ``benchmarks/simulate.py``), integrated by a hand-written
 njit RK4 with the scenario's step and linear interpolation at the time points. The blocks' own
-arithmetic is the library's kernels (``mrac.kernels``, ``blocks.kernels``): what the engine adds
-on top of them (generated wiring, the generic settle loop, the generic integrators) is what
-``vs_hand`` measures.
+arithmetic is the library's kernels in their in-place forms (``mrac.kernels``,
+``blocks.kernels``); every buffer (signals, kernel scratch, RK4 stages) is allocated once per
+simulation. What the engine adds on top of the kernels (generated wiring, the generic settle
+loop, the generic integrators) is what ``vs_hand`` measures.
 """
 
 from __future__ import annotations
@@ -16,58 +17,68 @@ import numpy as np
 from numba import njit
 
 from analysis.simulation.kernels import kernel_of
-from blocks.kernels import adaptive_deadzone_inverse_output, deadzone_output
-from mrac.kernels import output_tracking_output, output_tracking_update
+from blocks.kernels import adaptive_deadzone_inverse_output_into, deadzone_output_into
+from mrac.kernels import output_tracking_output_into, output_tracking_update_into
 
-EMPTY = np.zeros(0)
+NX = 103
 
 
 @njit(cache=True)
-def _signals(t, x, rw, A, B, C, Am, Bm, Cm, cp, ip, dp):
-    xp, xc, xm = x[0:5], x[5:99], x[99:103]
-    y = C @ xp
-    e = y[0:2] - Cm @ xm
-    cin = np.zeros(19)
-    cin[0:2] = e
-    cin[2:7] = xp
+def _signals(t, x, rw, C, Cm, cp, ip, dp, cin, cy, iy, u, w):
+    """Controller inputs ``cin``, controller and inverse outputs ``cy``, ``iy``, actuator ``u``."""
+    xc = x[5:99]
+    empty = x[0:0]
+    for i in range(2):
+        a = 0.0
+        for j in range(5):
+            a += C[i, j] * x[j]
+        b = 0.0
+        for j in range(4):
+            b += Cm[i, j] * x[99 + j]
+        cin[i] = a - b
+    cin[2:7] = x[0:5]
     cin[7:9] = rw[0:2]
-    empty = np.zeros(0)
-    cy = np.empty(12)
-    iy = np.empty(12)
+    cin[9:19] = 0.0
     for _ in range(2):                      # ud <-> (omegaN, aN): two passes settle it
-        cy = output_tracking_output(t, xc, cin, cp)
-        iy = adaptive_deadzone_inverse_output(t, empty, cy[0:10], ip)
+        output_tracking_output_into(t, xc, cin, cp, cy, w)
+        adaptive_deadzone_inverse_output_into(t, empty, cy[0:10], ip, iy, w)
         cin[9:19] = iy[2:12]
-    u = deadzone_output(t, empty, iy[0:2], dp)
-    return y, e, cin, cy, iy, u
+    deadzone_output_into(t, empty, iy[0:2], dp, u, w)
 
 
 @njit(cache=True)
-def _rhs(t, x, rw, A, B, C, Am, Bm, Cm, cp, ip, dp):
-    xp, xc, xm = x[0:5], x[5:99], x[99:103]
-    _, _, cin, _, _, u = _signals(t, x, rw, A, B, C, Am, Bm, Cm, cp, ip, dp)
-    dx = np.empty(103)
-    uw = np.empty(4)
-    uw[0:2] = u
-    uw[2:4] = rw[2:4]
-    dx[0:5] = A @ xp + B @ uw
-    dx[5:99] = output_tracking_update(t, xc, cin, cp)
-    dx[99:103] = Am @ xm + Bm @ rw[0:2]
-    return dx
+def _rhs(t, x, rw, A, B, C, Am, Bm, Cm, cp, ip, dp, dx, cin, cy, iy, u, w):
+    _signals(t, x, rw, C, Cm, cp, ip, dp, cin, cy, iy, u, w)
+    for i in range(5):
+        a = 0.0
+        for j in range(5):
+            a += A[i, j] * x[j]
+        dx[i] = a + (B[i, 0] * u[0] + B[i, 1] * u[1] + B[i, 2] * rw[2] + B[i, 3] * rw[3])
+    output_tracking_update_into(t, x[5:99], cin, cp, dx[5:99], w)
+    for i in range(4):
+        a = 0.0
+        for j in range(4):
+            a += Am[i, j] * x[99 + j]
+        dx[99 + i] = a + (Bm[i, 0] * rw[0] + Bm[i, 1] * rw[1])
 
 
 @njit(cache=True)
-def _u(T, UT, t):
+def _u(T, UT, t, out):
     idx = min(max(np.searchsorted(T, t), 1), T.size - 1)
     a = (t - T[idx - 1]) / (T[idx] - T[idx - 1])
-    return UT[idx - 1] * (1.0 - a) + UT[idx] * a
+    for i in range(out.size):
+        out[i] = UT[idx - 1, i] * (1.0 - a) + UT[idx, i] * a
 
 
 @njit(cache=True)
-def simulate_hand(T, UT, x0, h, A, B, C, Am, Bm, Cm, cp, ip, dp):
+def simulate_hand(T, UT, x0, h, A, B, C, Am, Bm, Cm, cp, ip, dp, nwork):
     """States and outputs at the times ``T``; RK4 of step ``h``."""
-    X = np.empty((103, T.size))
+    X = np.empty((NX, T.size))
     Y = np.empty((22, T.size))
+    K = np.empty((4, NX))
+    ys = np.empty(NX)
+    rw = np.empty(UT.shape[1])
+    cin, cy, iy, u, w = np.empty(19), np.empty(12), np.empty(12), np.empty(2), np.empty(nwork)
     t, y = T[0], x0.copy()
     k = 0
     while k < T.size and T[k] <= t:
@@ -75,22 +86,28 @@ def simulate_hand(T, UT, x0, h, A, B, C, Am, Bm, Cm, cp, ip, dp):
         k += 1
     while t < T[-1]:
         hh = min(h, T[-1] - t)
-        k1 = _rhs(t, y, _u(T, UT, t), A, B, C, Am, Bm, Cm, cp, ip, dp)
-        k2 = _rhs(t + hh / 2, y + hh / 2 * k1, _u(T, UT, t + hh / 2), A, B, C, Am, Bm, Cm,
-                  cp, ip, dp)
-        k3 = _rhs(t + hh / 2, y + hh / 2 * k2, _u(T, UT, t + hh / 2), A, B, C, Am, Bm, Cm,
-                  cp, ip, dp)
-        k4 = _rhs(t + hh, y + hh * k3, _u(T, UT, t + hh), A, B, C, Am, Bm, Cm, cp, ip, dp)
-        y_new = y + hh / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        for s in range(4):
+            c = 0.0 if s == 0 else (hh / 2 if s < 3 else hh)
+            if s == 0:
+                ys[:] = y
+            else:
+                for i in range(NX):
+                    ys[i] = y[i] + c * K[s - 1, i]
+            _u(T, UT, t + c, rw)
+            _rhs(t + c, ys, rw, A, B, C, Am, Bm, Cm, cp, ip, dp, K[s], cin, cy, iy, u, w)
+        y_new = np.empty(NX)
+        for i in range(NX):
+            y_new[i] = y[i] + hh / 6 * (K[0, i] + 2 * K[1, i] + 2 * K[2, i] + K[3, i])
         while k < T.size and T[k] <= t + hh:
             X[:, k] = y + (T[k] - t) / hh * (y_new - y)
             k += 1
         t, y = t + hh, y_new
     for k in range(T.size):
-        yy, e, _, cy, iy, u = _signals(T[k], X[:, k], UT[k], A, B, C, Am, Bm, Cm, cp, ip, dp)
-        Y[0:2, k] = yy[0:2]
-        Y[2:4, k] = Cm @ X[99:103, k]
-        Y[4:6, k] = e
+        xk = np.ascontiguousarray(X[:, k])
+        _signals(T[k], xk, UT[k], C, Cm, cp, ip, dp, cin, cy, iy, u, w)
+        Y[0:2, k] = C[0:2] @ xk[0:5]
+        Y[2:4, k] = Cm @ xk[99:103]
+        Y[4:6, k] = cin[0:2]
         Y[6:8, k] = iy[0:2]
         Y[8:10, k] = u
         Y[10:22, k] = cy
@@ -107,13 +124,14 @@ def aircraft_mrac_hand(problem, step):
     mats = [np.ascontiguousarray(m, dtype=float) for m in
             (plant.A, plant.B, plant.C, ref.A, ref.B, ref.C)]
     mats[2] = np.ascontiguousarray(mats[2][:2])          # y = C x (the x outputs are x)
-    cp = kernel_of(ctrl).params
+    kc = kernel_of(ctrl)
+    cp = kc.params
     ip = kernel_of(blk["adaptive_deadzone_inverse"]).params
-    dp = kernel_of(blk["deadzone"]).params
+    dp = kernel_of(blk["actuator"]).params
     T = np.ascontiguousarray(problem["timepts"], dtype=float)
     UT = np.ascontiguousarray(np.asarray(problem["inputs"], dtype=float).T)
     x0 = np.ascontiguousarray(problem["X0"], dtype=float)
 
     def run(dp=dp):
-        return simulate_hand(T, UT, x0, step, *mats, cp, ip, dp)
+        return simulate_hand(T, UT, x0, step, *mats, cp, ip, dp, max(kc.work_size, 1))
     return run

@@ -17,8 +17,11 @@ caches it with the rest of the module. They reproduce, operation for operation, 
 
 Each run returns a status (0 success, 1 a state became NaN/inf, 2 the step size became too
 small), the time at which it stopped and the number of requested times it filled.
-The helpers ``interp`` (python-control's linear input interpolation) and ``same`` are compiled
-here once.
+The helpers ``interp`` (python-control's linear input interpolation, ``interp_into`` its
+in-place form) and ``same`` are compiled here once. ``run_rk4``, ``run_outputs`` and
+``run_discrete`` allocate their buffers (the module's workspace of ``NWS`` entries, the stages)
+once per run and evaluate through ``rhs_into``, ``output_into``, ``signals_all_ws``,
+``finish_into``.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["INTEGRATOR_SOURCE", "TABLEAU", "interp", "same"]
+__all__ = ["INTEGRATOR_SOURCE", "TABLEAU", "interp", "interp_into", "same"]
 
 
 @njit(cache=True)
@@ -40,6 +43,21 @@ def interp(T, UT, t):
         idx = n - 1
     a = (t - T[idx - 1]) / (T[idx] - T[idx - 1])
     return UT[idx - 1] * (1.0 - a) + UT[idx] * a
+
+
+@njit(cache=True)
+def interp_into(T, UT, t, out):
+    """:func:`interp` written into ``out`` (the same arithmetic, entry by entry)."""
+    n = T.size
+    idx = np.searchsorted(T, t)
+    if idx < 1:
+        idx = 1
+    if idx > n - 1:
+        idx = n - 1
+    a = (t - T[idx - 1]) / (T[idx] - T[idx - 1])
+    for i in range(out.size):
+        out[i] = UT[idx - 1, i] * (1.0 - a) + UT[idx, i] * a
+    return out
 
 
 @njit(cache=True)
@@ -85,29 +103,43 @@ def run_rk4(T, UT, x0, h_abs, t_eval, P):
     n = x0.size
     ne = t_eval.size
     Y = np.empty((n, ne))
+    WS = np.empty(NWS)                              # buffers of the whole run
+    uu = np.empty(UT.shape[1])
+    f, k2, k3, k4, ys = (np.empty(n), np.empty(n), np.empty(n), np.empty(n),
+                         np.empty(n))
     t = T[0]
     t_bound = T[-1]
     y = x0.copy()
-    f = rhs(t, y, interp(T, UT, t), P)
+    rhs_into(t, y, interp_into(T, UT, t, uu), P, WS, f)
     k = 0
     while t < t_bound:
         h = min(h_abs, t_bound - t)
-        k2 = rhs(t + h / 2, y + h / 2 * f, interp(T, UT, t + h / 2), P)
-        k3 = rhs(t + h / 2, y + h / 2 * k2, interp(T, UT, t + h / 2), P)
-        k4 = rhs(t + h, y + h * k3, interp(T, UT, t + h), P)
-        y_new = y + h / 6 * (f + 2 * k2 + 2 * k3 + k4)
-        if not np.all(np.isfinite(y_new)):
+        for i in range(n):
+            ys[i] = y[i] + h / 2 * f[i]
+        rhs_into(t + h / 2, ys, interp_into(T, UT, t + h / 2, uu), P, WS, k2)
+        for i in range(n):
+            ys[i] = y[i] + h / 2 * k2[i]
+        rhs_into(t + h / 2, ys, uu, P, WS, k3)
+        for i in range(n):
+            ys[i] = y[i] + h * k3[i]
+        rhs_into(t + h, ys, interp_into(T, UT, t + h, uu), P, WS, k4)
+        y_new = np.empty(n)
+        finite = True
+        for i in range(n):
+            y_new[i] = y[i] + h / 6 * (f[i] + 2 * k2[i] + 2 * k3[i] + k4[i])
+            finite = finite and np.isfinite(y_new[i])
+        if not finite:
             return Y, 1, t + h, k
         t_new = t + h
-        dy = y_new - y
         hh = t_new - t
         while k < ne and t_eval[k] <= t_new:
             s = (t_eval[k] - t) / hh
-            Y[:, k] = y + s * dy
+            for i in range(n):
+                Y[i, k] = y[i] + s * (y_new[i] - y[i])
             k += 1
         t = t_new
         y = y_new
-        f = rhs(t, y, interp(T, UT, t), P)
+        rhs_into(t, y, interp_into(T, UT, t, uu), P, WS, f)
     return Y, 0, t, k
 
 
@@ -216,8 +248,14 @@ def run_rk45(T, UT, x0, t_eval, rtol, atol, max_step, first_step, P):
 @njit(cache=True)
 def run_outputs(T, UT, times, X, P):
     Yo = np.empty((NOUT, times.size))
+    WS = np.empty(NWS)
+    uu = np.empty(UT.shape[1])
+    xk = np.empty(X.shape[0])
+    yk = np.empty(NOUT)
     for k in range(times.size):
-        Yo[:, k] = output(times[k], X[:, k].copy(), interp(T, UT, times[k]), P)
+        xk[:] = X[:, k]
+        output_into(times[k], xk, interp_into(T, UT, times[k], uu), P, WS, yk)
+        Yo[:, k] = yk
     return Yo
 
 
@@ -225,13 +263,18 @@ def run_outputs(T, UT, times, X, P):
 def run_discrete(T, UT, x0, times, P):
     X = np.empty((x0.size, times.size))
     Yo = np.empty((NOUT, times.size))
+    WS = np.empty(NWS)
+    uu = np.empty(UT.shape[1])
+    yk = np.empty(NOUT)
     x = x0.copy()
+    x_next = np.empty(x0.size)
     for k in range(times.size):
         t = times[k]
         X[:, k] = x
-        z = signals_all(t, x, interp(T, UT, t), P)
-        Yo[:, k] = wout(z)
-        x = finish(t, x, z, P)
+        z = signals_all_ws(t, x, interp_into(T, UT, t, uu), P, WS)
+        Yo[:, k] = wout_into(z, yk)
+        finish_into(t, x, z, P, WS, x_next)
+        x, x_next = x_next, x
     return X, Yo
 '''
 
