@@ -1,9 +1,13 @@
 """Monte Carlo throughput: 200 aircraft-mrac samples as one numba batch, serial, on 2 workers.
 
-First line ``runs_per_s X``: the 200 samples (random dead-zone widths, 5-s runs) in one
-``monte_carlo(..., batch=...)`` call on the numba engine (one compiled model, a parallel loop
-over the samples; compile time printed apart, best of 3 calls), and beside it the serial
-Python-engine figure on the same loop. ``--no-python`` skips the Python-engine campaigns below.
+First line ``runs_per_s X``: the 200 samples (random dead-zone widths of the scenario's true
+dead-zone, 5-s runs) in one ``monte_carlo(..., batch=...)`` call on the numba engine (one
+compiled model, a parallel loop over the samples; compile time printed apart, best of 3 calls,
+the whole campaign timed: building the first sample's problem, loading the compiled model,
+the runs, the responses), and beside it the serial Python-engine figure on the same loop. Then
+``single_thread_runs_per_s`` (the same campaign with numba limited to one thread, for projecting
+the figure to a quiet machine) and the load average of the machine (``os.getloadavg()``).
+``--no-python`` skips the Python-engine campaigns below.
 
 Each sample is the ``aircraft-mrac`` closed loop (LDU adaptive controller with adaptive
 dead-zone inverse, ``adaptctl.scenarios.aircraft_mrac.simulation_problem``) over a short
@@ -22,6 +26,7 @@ import sys
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+import numba  # noqa: E402
 from scipy import stats  # noqa: E402
 
 from adaptctl.scenarios import aircraft_mrac  # noqa: E402
@@ -32,10 +37,19 @@ SPEC = {"deadzone": stats.uniform(0.02, 0.08),        # dead-zone half-width, ra
         "model_error": stats.uniform(0.0, 0.2)}       # relative input-gain error of the plant
 
 
+KEYS = ("sys", "timepts", "inputs", "X0", "solve_ivp_kwargs")
+
+
+def _problem(**kwargs):
+    """The simulation arguments of ``aircraft_mrac.simulation_problem`` (without the design
+    and plant it also returns)."""
+    prob = aircraft_mrac.simulation_problem(t_final=T_FINAL, **kwargs)
+    return {k: prob[k] for k in KEYS}
+
+
 def build(params):
     """The aircraft-mrac closed-loop problem with the sampled parameters."""
-    return aircraft_mrac.simulation_problem(t_final=T_FINAL, deadzone=params["deadzone"],
-                                            model_error=params["model_error"])
+    return _problem(deadzone=params["deadzone"], model_error=params["model_error"])
 
 
 def busy(n):
@@ -63,32 +77,76 @@ def machine_ratio(tasks=8, n=1_000_000):
 
 def build_width(params):
     """The aircraft-mrac problem for a sampled dead-zone width (nominal model error)."""
-    return aircraft_mrac.simulation_problem(t_final=T_FINAL, deadzone=params["deadzone"])
+    return _problem(deadzone=params["deadzone"])
 
 
 def width_kernel(params):
-    """The dead-zone block's kernel parameters of a sample (both surfaces)."""
+    """The actuator block's kernel parameters of a sample: the scenario's true dead-zone of
+    the sampled width (what ``build_width`` would build, checked in ``batch_figures``)."""
     from blocks.kernels import deadzone_kernel
-    w = params["deadzone"]
-    return {"deadzone": deadzone_kernel([1.0, 1.0], [1.0, 1.0], [w, w], [-w, -w]).params}
+    truth = aircraft_mrac._truth_params("deadzone", params["deadzone"])
+    return {"actuator": deadzone_kernel(**truth).params}
+
+
+def run_time(n):
+    """CPU seconds of the ``n`` runs alone on the current numba threads (best of 3):
+    ``simulate_batch`` on the compiled model, without building or loading it."""
+    from time import thread_time
+
+    import numpy as np
+    from scipy.stats import qmc
+
+    from analysis import compile_system
+    from analysis.simulation.batch import simulate_batch
+    prob = build_width({"deadzone": 0.05})
+    fast = compile_system(prob["sys"], engine="numba")
+    widths = 0.02 + 0.08 * qmc.Halton(1, seed=0).random(n)[:, 0]
+    over = [width_kernel({"deadzone": w}) for w in widths]
+    best = np.inf
+    for _ in range(3):
+        start = thread_time()
+        simulate_batch(fast, prob["timepts"], prob["inputs"], prob["X0"], over,
+                       solve_ivp_kwargs=prob["solve_ivp_kwargs"])
+        best = min(best, thread_time() - start)
+    return best
 
 
 def batch_figures(n, n_python):
     """runs/s of the numba batch (best of 3) and of the serial Python engine on the same loop."""
     from time import perf_counter
+
+    from analysis.simulation.kernels import kernel_of
+    block, _ = aircraft_mrac.true_nonlinearity("deadzone", 0.037)
+    assert (width_kernel({"deadzone": 0.037})["actuator"] == kernel_of(block).params).all()
     spec = {"deadzone": SPEC["deadzone"]}
     start = perf_counter()
     first = monte_carlo(build_width, spec, n_samples=n, seed=2024, batch=width_kernel,
                         keep_response=False)
     t_first = perf_counter() - start
-    best = min(monte_carlo(build_width, spec, n_samples=n, seed=2024, batch=width_kernel,
-                           keep_response=False).wall_time for _ in range(3))
+    load = os.getloadavg()
+
+    def batch_time():
+        return min(monte_carlo(build_width, spec, n_samples=n, seed=2024, batch=width_kernel,
+                               keep_response=False).wall_time for _ in range(3))
+    threads = numba.get_num_threads()
+    best = batch_time()
+    numba.set_num_threads(1)                  # the same campaign on one thread
+    single = batch_time()
+    runs = run_time(n)                        # its runs alone (simulate_batch)
+    numba.set_num_threads(threads)
     python = monte_carlo(build_width, spec, n_samples=n_python, seed=2024,
                          executor=SerialExecutor(), keep_response=False)
     print(f"runs_per_s {n / best:.1f}   (numba batch, {n} samples, {len(first.failures)} "
-          f"failed; first call with compile {t_first:.2f} s; serial Python engine "
-          f"{python.throughput:.2f} runs/s over {n_python} samples; ratio "
+          f"failed, {threads} threads; first call with compile {t_first:.2f} s; serial Python "
+          f"engine {python.throughput:.2f} runs/s over {n_python} samples; ratio "
           f"{n / best / python.throughput:.0f})")
+    fixed = max(single - runs, 0.0)
+    print(f"single_thread_runs_per_s {n / single:.1f}   ({1e3 * single / n:.2f} ms per sample "
+          f"with the campaign's overhead, {1e3 * runs / n:.2f} ms per run alone (CPU time), "
+          f"fixed overhead {fixed:.2f} s; projected on {threads} free cores "
+          f"{n / (fixed + runs / threads):.1f} runs/s)")
+    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (1/5/15 min) on "
+          f"{os.cpu_count()} cores, now {os.getloadavg()[0]:.2f}")
 
 
 def main(n=200):
