@@ -12,7 +12,9 @@ By default the numba engine is measured (:func:`engine_case`): per scenario loop
 ``speedup <loop> X`` (input_output_response / ``simulate(engine="numba")`` at the scenario's
 own solver settings) and ``vs_hand <loop> X`` (engine / hand-written numba model,
 ``benchmarks/hand_numba.py``), and last ``speedup X``, the minimum over the loops; compile
-times are printed apart. ``--python-path`` prints the Python engine's analysis below instead:
+times are printed apart. Both figures are wall-time ratios; the same ratios in CPU time of the
+calling thread (which other processes on a busy machine do not inflate) are printed beside.
+``--python-path`` prints the Python engine's analysis below instead:
 the times and ratios per loop (first a 747 + dead-zone loop of cheap blocks for reference),
 the last line ``speedup <X>`` the smaller python-control / fast-path ratio.
 Run: ``PYTHONPATH=. python benchmarks/simulate.py [--python-path]``.
@@ -29,6 +31,7 @@ by it is the speedup a right-hand side of zero cost would reach.
 
 from __future__ import annotations
 
+import os
 import time
 
 import control
@@ -404,11 +407,13 @@ def engine_case(label, problem, hand=None):
         t_hand_compile = time.perf_counter() - start
         contestants["hand-written numba"] = hand
     best = dict.fromkeys(contestants, np.inf)
+    cpu = dict.fromkeys(contestants, np.inf)              # CPU time of the (single) thread
     results = {}
     for _ in range(REPEATS):                              # interleaved repeats
         for name, fn in contestants.items():
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.thread_time()
             results[name] = fn()
+            cpu[name] = min(cpu[name], time.thread_time() - start_cpu)
             best[name] = min(best[name], time.perf_counter() - start)
     ref = results["input_output_response"]
     print(f"{label}: {sys.nstates} states, {T.size} time points, solver {opts or 'RK45'}")
@@ -424,6 +429,11 @@ def engine_case(label, problem, hand=None):
         print(f"  {name:26s} {t:9.4f} s   ratio {best['input_output_response'] / t:7.1f}   "
               f"state difference {diff:.1e}")
     speedup = best["input_output_response"] / best["simulate, numba engine"]
+    line = (f"  CPU time of the thread (insensitive to other load, {os.getloadavg()[0]:.1f} "
+            f"now): speedup {cpu['input_output_response'] / cpu['simulate, numba engine']:.1f}")
+    if hand is not None:
+        line += f", vs_hand {cpu['simulate, numba engine'] / cpu['hand-written numba']:.2f}"
+    print(line)
     print(f"speedup {label} {speedup:.1f}")
     if hand is not None:
         print(f"vs_hand {label} {best['simulate, numba engine'] / best['hand-written numba']:.2f}")
