@@ -131,10 +131,6 @@ class _Writer:
             lines.append(f"{indent}{target}[{offset + r}] = {expr}")
         return lines
 
-    def gather(self, var: str, M: np.ndarray, indent: str) -> list[str]:
-        """``var = M @ z`` as a fresh array."""
-        return [f"{indent}{var} = np.empty({M.shape[0]})"] + self.product(var, M, "z", indent)
-
 
 def _kernel_fingerprint(fn: Any) -> str:
     py = getattr(fn, "py_func", fn)
