@@ -6,13 +6,19 @@ matrices of the work vector ``z = [x, u, y_N]``, nonlinear blocks in topological
 structural algebraic loops) and writes it as the source of one Python module:
 
 * ``signals_rhs`` / ``signals_all``: the outputs of the nonlinear blocks, each through its
-  :class:`~analysis.simulation.kernels.Kernel`, their inputs gathered from ``z`` by sparse
+  :class:`~analysis.simulation.kernels.Kernel` (written in place into ``z`` by the kernel's
+  ``output_into`` when it has one, with one scratch vector per evaluation shared by the
+  kernels), their inputs gathered from ``z`` by sparse
   products written out term by term (a dense product for a large, mostly non-zero matrix);
   a loop of blocks with feedthrough is settled by Gauss-Seidel passes exactly as the Python
   path does (a block is evaluated again only when its input changed; ``AlgebraicLoopError``
   if the outputs do not settle);
 * ``finish``: the state derivative (next state in discrete time), linear rows then the
   kernels' updates; ``rhs``, ``output`` and ``wout`` (the system outputs from ``z``);
+  each has a form writing into given arrays with a given workspace ``WS`` (``NWS`` entries
+  holding ``z``, the blocks' gathered inputs and the kernels' scratch):
+  ``signals_*_ws``, ``finish_into``, ``rhs_into``, ``output_into``, ``wout_into``, so that
+  the integrators allocate their buffers once per run;
 * the integrators of :mod:`analysis.simulation.numba_integrators`.
 
 Every function is ``numba.njit(cache=True)``. The source is written to a file named by the hash
@@ -102,8 +108,9 @@ class _Writer:
         self.n_params = 0
 
     def product(self, target: str, M: np.ndarray, src: str, indent: str,
-                offset: int = 0) -> list[str]:
-        """``target[offset + r] = (M @ src)[r]`` for every row ``r``."""
+                offset: int = 0, skip: frozenset = frozenset()) -> list[str]:
+        """``target[offset + r] = (M @ src)[r]`` for every row ``r`` (but the zero rows in
+        ``skip``, which the caller writes itself)."""
         rows, cols = M.shape
         nnz = int(np.count_nonzero(M))
         if M.size > _DENSE_MIN and nnz > M.size // 4:
@@ -114,6 +121,8 @@ class _Writer:
         lines = []
         for r in range(rows):
             cols_r = np.flatnonzero(M[r])
+            if cols_r.size == 0 and r in skip:
+                continue
             if cols_r.size == 0:
                 expr = "0.0"
             else:
@@ -121,10 +130,6 @@ class _Writer:
                 expr = expr[2:] if expr.startswith("+ ") else "-" + expr[2:]
             lines.append(f"{indent}{target}[{offset + r}] = {expr}")
         return lines
-
-    def gather(self, var: str, M: np.ndarray, indent: str) -> list[str]:
-        """``var = M @ z`` as a fresh array."""
-        return [f"{indent}{var} = np.empty({M.shape[0]})"] + self.product(var, M, "z", indent)
 
 
 def _kernel_fingerprint(fn: Any) -> str:
@@ -197,48 +202,66 @@ class NumbaSystem(CompiledSystem):
         for k, kernel in enumerate(kernels):
             if kernel.key:
                 prints.append(kernel.key)
-            if kernel.output is not None:
-                ns[f"_o{k}"] = kernel.output
-                prints.append(_kernel_fingerprint(kernel.output))
-            if kernel.update is not None:
-                ns[f"_u{k}"] = kernel.update
-                prints.append(_kernel_fingerprint(kernel.update))
+            for name, fn in ((f"_o{k}", kernel.output), (f"_u{k}", kernel.update),
+                             (f"_oi{k}", kernel.output_into), (f"_ui{k}", kernel.update_into)):
+                if fn is not None:
+                    ns[name] = fn
+                    prints.append(_kernel_fingerprint(fn))
+        # the workspace WS of one evaluation: z, then per block its input and the input of
+        # its last evaluation (settle loops), then the scratch shared by in-place kernels
+        ws_in, at = {}, nz
+        for k, leaf in enumerate(nonlin):
+            ws_in[k] = (at, at + leaf.sys.ninputs, at + 2 * leaf.sys.ninputs)
+            at += 2 * leaf.sys.ninputs
+        in_place = [k.work_size for k in kernels
+                    if k.output_into is not None or k.update_into is not None]
+        n_ws = max(at + max(in_place or [0]), 1)
+        scratch = [f"    _wk = WS[{at}:{n_ws}]"] if in_place else []
+
+        def ws_input(k: int, indent: str) -> str:
+            return f"{indent}_in{k} = WS[{ws_in[k][0]}:{ws_in[k][1]}]"
 
         def xs(k: int) -> str:
             f = nonlin[k]
             return f"x[{f.x0}:{f.x0 + f.sys.nstates}]"
 
-        def output_call(k: int, u_var: str) -> str:
+        def output_line(k: int, u_var: str, indent: str) -> str:
+            """``z[slot] = output of block k`` (in place when the kernel can)."""
+            sl = slots[k]
             if kernels[k].output is None:
                 f = nonlin[k]
-                return f"x[{f.x0}:{f.x0 + f.sys.noutputs}].copy()"
-            return f"_o{k}(t, {xs(k)}, {u_var}, P[{k}])"
+                return f"{indent}z[{sl.start}:{sl.stop}] = x[{f.x0}:{f.x0 + f.sys.noutputs}]"
+            if kernels[k].output_into is not None:
+                return (f"{indent}_oi{k}(t, {xs(k)}, {u_var}, P[{k}], z[{sl.start}:{sl.stop}], "
+                        "_wk)")
+            return f"{indent}z[{sl.start}:{sl.stop}] = _o{k}(t, {xs(k)}, {u_var}, P[{k}])"
 
         def evaluate(k: int, indent: str) -> list[str]:
-            sl = slots[k]
+            lines = [ws_input(k, indent)]
             if funcs[k].feedthrough:
-                lines = writer.gather(f"_in{k}", W[k], indent)
+                lines += writer.product(f"_in{k}", W[k], "z", indent)
             else:
-                lines = [f"{indent}_in{k} = np.zeros({nonlin[k].sys.ninputs})"]
-            return lines + [f"{indent}z[{sl.start}:{sl.stop}] = {output_call(k, f'_in{k}')}"]
+                lines.append(f"{indent}_in{k}[:] = 0.0")
+            return lines + [output_line(k, f"_in{k}", indent)]
 
         def settle(g: int, comp: list[int]) -> list[str]:
             passes = sum(nonlin[k].sys.noutputs for k in comp) + 2
             names = [nonlin[k].sys.name for k in comp]
             lines = []
             for k in comp:
-                lines.append(f"    _last{k} = np.zeros({nonlin[k].sys.ninputs})")
+                lines.append(f"    _last{k} = WS[{ws_in[k][1]}:{ws_in[k][2]}]")
+                lines.append(f"    _last{k}[:] = 0.0")
+                lines.append(ws_input(k, "    "))
                 lines.append(f"    _fresh{k} = True")
             lines += ["    _settled = False", f"    for _pass in range({passes}):",
                       "        _changed = False"]
             for k in comp:
-                sl = slots[k]
-                lines += writer.gather(f"_in{k}", W[k], "        ")
+                lines += writer.product(f"_in{k}", W[k], "z", "        ")
                 lines += [f"        if _fresh{k} or not same(_in{k}, _last{k}):",
                           f"            _fresh{k} = False",
-                          f"            _last{k} = _in{k}",
+                          f"            _last{k}[:] = _in{k}",
                           "            _changed = True",
-                          f"            z[{sl.start}:{sl.stop}] = {output_call(k, f'_in{k}')}"]
+                          output_line(k, f"_in{k}", "            ")]
             lines += ["        if not _changed:", "            _settled = True",
                       "            break", "    if not _settled:",
                       "        raise AlgebraicLoopError(" + repr(
@@ -257,39 +280,62 @@ class NumbaSystem(CompiledSystem):
                     lines += evaluate(comp[0], "    ")
             return lines
 
-        head = [f"    z = np.zeros({nz})", f"    z[:{nx}] = x"]
+        head = scratch + [f"    z = WS[0:{nz}]", f"    z[{nx + nu}:] = 0.0", f"    z[:{nx}] = x"]
         if nu:
             head.append(f"    z[{nx}:{nx + nu}] = u")
         out = ["# generated by adaptctl (analysis.simulation.numba_codegen); do not edit",
                "import numpy as np", "from numba import njit, prange", ""]
         for name, want in (("signals_rhs", plan["for_rhs"]),
                            ("signals_all", plan["for_rhs"] | plan["for_out"])):
-            out += ["@njit(cache=True)", f"def {name}(t, x, u, P):"] + head + body(want)
-            out += ["    return z", ""]
-        out += ["@njit(cache=True)", "def finish(t, x, z, P):", f"    dx = np.empty({nx})"]
-        out += writer.product("dx", self._X, "z", "    ")
-        for k in plan["stateful"]:
+            out += ["@njit(cache=True)", f"def {name}_ws(t, x, u, P, WS):"] + head + body(want)
+            out += ["    return z", "",
+                    "@njit(cache=True)", f"def {name}(t, x, u, P):",
+                    f"    return {name}_ws(t, x, u, P, np.empty({n_ws}))", ""]
+        stateful = plan["stateful"]
+        out += ["@njit(cache=True)", "def finish_into(t, x, z, P, WS, dx):"]
+        if any(kernels[k].update_into is not None for k in stateful):
+            out += scratch
+        by_kernel = frozenset(j for k in stateful
+                              for j in range(nonlin[k].x0, nonlin[k].x0 + nonlin[k].sys.nstates))
+        out += writer.product("dx", self._X, "z", "    ", skip=by_kernel)
+        for k in stateful:
             f = nonlin[k]
-            out += writer.gather(f"_in{k}", W[k], "    ")
-            out.append(f"    dx[{f.x0}:{f.x0 + f.sys.nstates}] = _u{k}(t, {xs(k)}, _in{k}, "
-                       f"P[{k}])")
+            out.append(ws_input(k, "    "))
+            out += writer.product(f"_in{k}", W[k], "z", "    ")
+            target = f"dx[{f.x0}:{f.x0 + f.sys.nstates}]"
+            if kernels[k].update_into is not None:
+                out.append(f"    _ui{k}(t, {xs(k)}, _in{k}, P[{k}], {target}, _wk)")
+            else:
+                out.append(f"    {target} = _u{k}(t, {xs(k)}, _in{k}, P[{k}])")
         out += ["    return dx", ""]
-        out += ["@njit(cache=True)", "def wout(z):", f"    y = np.empty({self.noutputs})"]
+        out += ["@njit(cache=True)", "def wout_into(z, y):"]
         out += writer.product("y", self._Wout, "z", "    ")
         out += ["    return y", ""]
-        out += ["@njit(cache=True)", "def rhs(t, x, u, P):",
-                "    return finish(t, x, signals_rhs(t, x, u, P), P)", "",
+        out += ["@njit(cache=True)", "def finish(t, x, z, P):",
+                f"    return finish_into(t, x, z, P, np.empty({n_ws}), np.empty({nx}))", "",
+                "@njit(cache=True)", "def wout(z):",
+                f"    return wout_into(z, np.empty({self.noutputs}))", "",
+                "@njit(cache=True)", "def rhs_into(t, x, u, P, WS, dx):",
+                "    return finish_into(t, x, signals_rhs_ws(t, x, u, P, WS), P, WS, dx)", "",
+                "@njit(cache=True)", "def rhs(t, x, u, P):",
+                f"    return rhs_into(t, x, u, P, np.empty({n_ws}), np.empty({nx}))", "",
+                "@njit(cache=True)", "def output_into(t, x, u, P, WS, y):",
+                "    return wout_into(signals_all_ws(t, x, u, P, WS), y)", "",
                 "@njit(cache=True)", "def output(t, x, u, P):",
-                "    return wout(signals_all(t, x, u, P))", "",
+                f"    return output_into(t, x, u, P, np.empty({n_ws}), "
+                f"np.empty({self.noutputs}))", "",
                 "@njit(cache=True)", "def step(t, x, u, P):",
-                "    z = signals_all(t, x, u, P)", "    return wout(z), finish(t, x, z, P)", "",
-                f"NOUT = {self.noutputs}"]
+                f"    WS = np.empty({n_ws})",
+                "    z = signals_all_ws(t, x, u, P, WS)",
+                f"    return wout(z), finish_into(t, x, z, P, WS, np.empty({nx}))", "",
+                f"NOUT = {self.noutputs}", f"NWS = {n_ws}"]
         out.append(numba_integrators.INTEGRATOR_SOURCE)
         n_params = max(len(nonlin) + len(writer.dense), 1)
         out.append(numba_integrators.batch_source(n_params))
         source = "\n".join(out)
         # the helpers every generated module uses
         ns.update(interp=numba_integrators.interp, same=numba_integrators.same,
+                  interp_into=numba_integrators.interp_into,
                   rms=numba_integrators.rms, _matvec=_matvec,
                   AlgebraicLoopError=AlgebraicLoopError, **numba_integrators.TABLEAU)
         digest = hashlib.sha256("\n".join([source, numba.__version__, np.__version__]
