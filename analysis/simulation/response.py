@@ -88,12 +88,14 @@ def _interpolator(T: np.ndarray, U: np.ndarray) -> Callable[[float], np.ndarray]
     if (U == U[:, :1]).all():
         constant = U[:, 0].copy()
         return lambda t: constant
-    rows = [np.ascontiguousarray(U[:, k]) for k in range(U.shape[1])]
-    times = T.tolist()
-    last = len(times) - 1
+    rows: list[np.ndarray] = []
+    times: list[float] = []
 
     def ufun(t):
-        idx = min(max(bisect.bisect_left(times, t), 1), last)
+        if not rows:                  # built on first use: a compiled run never calls it
+            rows.extend(np.ascontiguousarray(U[:, k]) for k in range(U.shape[1]))
+            times.extend(T.tolist())
+        idx = min(max(bisect.bisect_left(times, t), 1), len(times) - 1)
         a = (t - times[idx - 1]) / (times[idx] - times[idx - 1])
         return rows[idx - 1] * (1.0 - a) + rows[idx] * a
     return ufun
