@@ -44,6 +44,30 @@ Bound on ``d_N = theta*^T (omega* - omega) + a* - a`` (estimates above the floor
 q_hat`` with ``q`` in the true and ``q_hat`` in the estimated memory band, so
 ``|d_N| <= |Delta| |v| + max(|theta_2 - m c_l|, |m c_r - theta_3|)``,
 ``Delta = (m - m_t) - (theta_1 - theta_4)``.  Below the floor add ``|(theta_bar - theta)^T omega|``.
+
+Anchored parametrization (used by the adaptive inverse).  The memory ``q_hat = (theta_1 -
+theta_4) v_e - theta_2`` stored on leaving a line at ``v_e`` depends on the estimates of that
+instant, so with adapting estimates ``d_N = q - q_hat`` holds a parameter error times the entry
+point, ``[(m - m_t) - (theta_1 - theta_4)] v_e - (m c_r - theta_2)``, which the regressor
+``[0, 0, 0, v]`` does not see (it biases the inner slope estimate) and which grows with ``|v|``.
+Written from the point ``v_r`` where it left the line last pushed, an inner segment is exactly
+linear in ``theta*`` with no remainder (``u = m v_r - m c_r + m_t (v - v_r)`` after the lower
+line), so the memory is kept as the signal pair ``(v_r, lambda)`` -- the anchor and the side,
+``lambda = 1`` after the lower and ``0`` after the upper line (fractions from the continuous-time
+relaxation or an initial value interpolate the two) -- which no estimate enters:
+
+``omega = [v_r, -lambda, -(1 - lambda), v - v_r]`` on an inner segment, ``[v, -1, 0, 0]`` /
+``[v, 0, -1, 0]`` on the lower/upper line, ``a = (theta_bar - theta)^T omega``; the inverse is
+the one above with ``q_hat = (theta_bar_1 - theta_bar_4) v_r - lambda theta_2 - (1 - lambda)
+theta_3``, and the memory update is ``(v_r, lambda) <- (v, 1)`` / ``(v, 0)`` on the lower/upper
+line, unchanged on an inner segment.  A true segment and the inverse's segment that left the
+same line at the same ``v`` (the true hysteresis and its inverse leave a line together, when
+``v`` reverses) then give ``d_N = 0`` for every estimate.  In general ``theta*^T omega`` is the
+true characteristic's segment anchored at ``(v_r, lambda)``, and (estimates above the floor,
+``theta_bar_1 > theta_bar_4``) ``|d_N| <= max(m (c_r - c_l), (m - m_t) w_hat)`` with ``w_hat =
+(theta_2 - theta_3)/(theta_bar_1 - theta_bar_4)`` the estimated band's width in ``v`` (on an
+inner segment ``-lambda w_hat <= v - v_r <= (1 - lambda) w_hat``), on a line ``|d_N| <= m (c_r -
+c_l)``: bounded by the parameter set, independent of ``|v|``.
 """
 
 from __future__ import annotations
@@ -70,6 +94,9 @@ __all__ = [
     "hysteresis_model_regressor",
     "hysteresis_inverse_regressor",
     "hysteresis_disturbance_bound",
+    "hysteresis_anchored_model_regressor",
+    "hysteresis_anchored_inverse_regressor",
+    "hysteresis_anchored_disturbance_bound",
     "validate_hysteresis",
 ]
 
@@ -213,6 +240,101 @@ def hysteresis_disturbance_bound(
     return np.maximum(m * (cr - cl), inner)
 
 
+def hysteresis_anchored_model_regressor(
+    v: ArrayLike, q: ArrayLike, side: ArrayLike, m, mt, cr, cl
+) -> tuple[np.ndarray, np.ndarray]:
+    """Anchored ``(omega*, a*)`` (``a* = 0``) of the true output for input ``v``, memory ``q``.
+
+    ``side`` (``lambda``) names the line an inner segment is anchored to (1 lower, 0 upper);
+    the anchor is where the segment ``u = m_t v + q`` meets that line, so the output is
+    ``theta*^T omega*`` for every ``side`` (module docstring, anchored parametrization).
+
+    Examples
+    --------
+    >>> omega, a = hysteresis_anchored_model_regressor([2.0, 0.0], [0.0, 0.2], [1.0, 1.0],
+    ...                                                1.0, 0.5, 0.5, -0.5)
+    >>> omega @ [1.0, 0.5, -0.5, 0.5] + a  # lower line; inner segment 0.5 v + 0.2
+    array([1.5, 0.2])
+    """
+    v = checked_signal(v, "v")
+    q = checked_signal(q, "q")
+    side = checked_signal(side, "side")
+    k = m - mt
+    chi_r = (q < k * v - m * cr).astype(float)
+    chi_l = (q > k * v - m * cl).astype(float)
+    chi_t = 1.0 - chi_r - chi_l
+    anchor = (q + side * m * cr + (1.0 - side) * m * cl) / k
+    omega = stack_last((chi_r + chi_l) * v + chi_t * anchor, -chi_r - chi_t * side,
+                       -chi_l - chi_t * (1.0 - side), chi_t * (v - anchor))
+    return omega, np.zeros_like(omega[..., 0])
+
+
+def hysteresis_anchored_inverse_regressor(
+    ud: ArrayLike, anchor: ArrayLike, side: ArrayLike, theta: ArrayLike,
+    m_min: float = DEFAULT_M_MIN,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Anchored hysteresis inverse: ``(v, omega, a, anchor_new, side_new)`` (module docstring).
+
+    The memory is the anchor ``v_r`` and side ``lambda`` of the inner segment (eqs. (7)-(9)
+    with the regressor ``[v_r, -lambda, -(1 - lambda), v - v_r]`` on inner segments), so
+    ``ud = theta^T omega + a`` exactly and no estimate is stored in the memory.
+
+    Examples
+    --------
+    >>> theta = [1.0, 0.5, -0.5, 0.5]
+    >>> v, omega, a, anchor, side = hysteresis_anchored_inverse_regressor(
+    ...     [1.5, 1.0], [0.0, 2.0], [1.0, 1.0], theta)
+    >>> v, anchor, side  # up the lower line; back down an inner segment anchored at v_r = 2
+    (array([2., 1.]), array([2., 2.]), array([1., 1.]))
+    >>> omega @ theta + a
+    array([1.5, 1. ])
+    """
+    ud = checked_signal(ud, "ud")
+    anchor = checked_signal(anchor, "anchor")
+    side = checked_signal(side, "side")
+    theta = checked_signal(theta, "theta")
+    t1 = np.maximum(theta[..., 0], m_min)
+    t4 = np.maximum(theta[..., 3], m_min)
+    base = t1 * anchor - side * theta[..., 1] - (1.0 - side) * theta[..., 2]  # segment at v_r
+    v_in = anchor + (ud - base) / t4
+    v_up = (ud + theta[..., 2]) / t1  # upper line: smallest admissible v
+    v_lo = (ud + theta[..., 1]) / t1  # lower line: largest admissible v
+    v_max = np.maximum(v_in, v_up)
+    on_r = v_max > v_lo
+    on_l = ~on_r & (v_up > v_in)
+    v = np.where(on_r, v_lo, v_max)
+    chi_r = on_r.astype(float)
+    chi_l = on_l.astype(float)
+    chi_t = 1.0 - chi_r - chi_l
+    first = (chi_r + chi_l) * v + chi_t * anchor
+    inner = chi_t * (v - anchor)
+    omega = stack_last(first, -chi_r - chi_t * side, -chi_l - chi_t * (1.0 - side), inner)
+    a = (t1 - theta[..., 0]) * first + (t4 - theta[..., 3]) * inner
+    return v, omega, a, np.where(on_r | on_l, v, anchor), np.where(on_r, 1.0, np.where(
+        on_l, 0.0, side))
+
+
+def hysteresis_anchored_disturbance_bound(
+    theta: ArrayLike, m, mt, cr, cl, m_min: float = DEFAULT_M_MIN
+) -> np.ndarray:
+    """Bound ``max(m (c_r - c_l), (m - m_t) w_hat)`` on ``|d_N|`` of the anchored inverse.
+
+    ``w_hat = (theta_2 - theta_3)/(theta_bar_1 - theta_bar_4)`` (``inf`` unless
+    ``theta_bar_1 > theta_bar_4``), on ``|u - theta*^T omega| = |d_N + a|``, ``a`` the
+    projection-floor term (zero for estimates above the floor; module docstring).
+
+    Examples
+    --------
+    >>> float(hysteresis_anchored_disturbance_bound([1.0, 0.5, -0.5, 0.5], 1.0, 0.5, 0.5, -0.5))
+    1.0
+    """
+    theta = checked_signal(theta, "theta")
+    k_hat = np.maximum(theta[..., 0], m_min) - np.maximum(theta[..., 3], m_min)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w_hat = np.where(k_hat > 0, (theta[..., 1] - theta[..., 2]) / k_hat, np.inf)
+    return np.maximum(m * (cr - cl), (m - mt) * w_hat)
+
+
 class Hysteresis:
     """Piecewise-linear hysteresis of one actuator channel (see the module docstring).
 
@@ -282,6 +404,19 @@ class Hysteresis:
     def model_regressor(self, v: ArrayLike, q: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """``(omega*, a*)`` with ``step(v, q) = theta*^T omega* + a*``."""
         return hysteresis_model_regressor(v, q, *self._p)
+
+    def anchored_model_regressor(
+        self, v: ArrayLike, q: ArrayLike, side: ArrayLike
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Anchored ``(omega*, a*)``, see :func:`hysteresis_anchored_model_regressor`."""
+        return hysteresis_anchored_model_regressor(v, q, side, *self._p)
+
+    def anchored_disturbance_bound(
+        self, theta: ArrayLike, m_min: float = DEFAULT_M_MIN
+    ) -> np.ndarray:
+        """Bound on ``|d_N + a|`` of the anchored inverse, see
+        :func:`hysteresis_anchored_disturbance_bound`."""
+        return hysteresis_anchored_disturbance_bound(theta, *self._p, m_min)
 
     def inverse_step(
         self, ud: ArrayLike, q_hat: ArrayLike, theta: ArrayLike | None = None,
