@@ -10,12 +10,14 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.errors import InvalidValueError
 from analysis.signals import sampling_time, vector_names
 from blocks._params import DEFAULT_M_MIN, DEFAULT_TAU, channel_array, check_m_min, check_tau
 from blocks._systems import _TINY, _inverse_signals, _memory_dynamics, _nonlinear
 from blocks.adaptive_signals import _check_channels
 from blocks.hysteresis_model import N_PARAMS as HY_PARAMS
 from blocks.hysteresis_model import (
+    hysteresis_anchored_inverse_regressor,
     hysteresis_inverse_regressor,
     hysteresis_memory,
     validate_hysteresis,
@@ -80,7 +82,7 @@ def hysteresis(
 
 
 def _hysteresis_inverse_system(channels, theta, m_min, dt, tau, name, q0):
-    """Shared body of the fixed and adaptive hysteresis inverses (see :func:`_inverse_signals`)."""
+    """Body of the fixed hysteresis inverse (see :func:`_inverse_signals`)."""
     inputs, outputs, theta_of_u, out_of = _inverse_signals(channels, HY_PARAMS, theta)
     dt = sampling_time(dt)
     tau = check_tau(tau)
@@ -139,16 +141,29 @@ def hysteresis_inverse(
     return _hysteresis_inverse_system(m.size, theta, _TINY, dt, tau, name, q0)
 
 
+def _side_array(side0, channels: int) -> np.ndarray:
+    side = channel_array("side0", side0, channels)
+    if np.any((side < 0) | (side > 1)):
+        raise InvalidValueError(f"parameter side0 (1 lower line, 0 upper line) must lie in "
+                                f"[0, 1], got side0={side.tolist()}")
+    return side
+
+
 def adaptive_hysteresis_inverse(
-    channels: int = 1, *, m_min: float = DEFAULT_M_MIN, q0: ArrayLike = 0.0, dt: float = 0,
-    tau: float = DEFAULT_TAU, name: str = "adaptive_hysteresis_inverse",
+    channels: int = 1, *, m_min: float = DEFAULT_M_MIN, anchor0: ArrayLike = 0.0,
+    side0: ArrayLike = 0.5, dt: float = 0, tau: float = DEFAULT_TAU,
+    name: str = "adaptive_hysteresis_inverse",
 ) -> control.NonlinearIOSystem:
     """Adaptive hysteresis inverse driven by estimates ``thetaN`` (eqs. (7)-(9)).
 
-    Per channel ``thetaN[4i:4i+4]`` estimates ``[m, m cr, m cl, mt]``; regressor ``omegaN`` is
-    ``[v, -1, 0, 0]`` (lower line), ``[v, 0, -1, 0]`` (upper line) or ``[0, 0, 0, v]`` (inner
-    segment) and ``aN = q_hat`` on an inner segment plus the projection-floor correction, so
-    ``ud = thetaN^T omegaN + aN``.  Both slope estimates are floored at ``m_min``.
+    Per channel ``thetaN[4i:4i+4]`` estimates ``[m, m cr, m cl, mt]``.  The memory is the
+    anchored inner segment of :mod:`blocks.hysteresis_model`: the point ``v_r`` where the last
+    line was left and its side ``lambda`` (1 lower, 0 upper), which no estimate enters, so
+    ``d_N`` stays bounded by the parameter set.  Regressor ``omegaN`` is ``[v, -1, 0, 0]``
+    (lower line), ``[v, 0, -1, 0]`` (upper line) or ``[v_r, -lambda, -(1 - lambda), v - v_r]``
+    (inner segment) and ``aN`` the projection-floor correction, so ``ud = thetaN^T omegaN + aN``.
+    Both slope estimates are floored at ``m_min``.  Continuous time: ``v_r`` and ``lambda``
+    relax with time constant ``tau`` to their update values.
 
     Parameters
     ----------
@@ -156,12 +171,13 @@ def adaptive_hysteresis_inverse(
         Number of channels ``M``.
     m_min : float, optional
         Projection floor of the slope estimates ``m`` and ``mt`` (``> 0``).
-    q0 : float or sequence of float, optional
-        Initial memory estimate (``sys.x0``), default 0.
+    anchor0, side0 : float or sequence of float, optional
+        Initial anchor ``v_r`` (default 0) and side ``lambda`` in ``[0, 1]`` (default 1/2, the
+        segment midway between the two anchored at ``v_r``; the first line reached sets both).
     dt : float, optional
         0 (continuous, default) or the sampling time.
     tau : float, optional
-        Relaxation time constant of ``q_hat`` in continuous time.
+        Relaxation time constant of the memory in continuous time.
     name : str, optional
         System name.
 
@@ -169,14 +185,38 @@ def adaptive_hysteresis_inverse(
     -------
     control.NonlinearIOSystem
         Inputs ``ud[i]``, ``thetaN[k]``; outputs ``v[i]``, ``omegaN[k]``, ``aN[i]``; states
-        ``q_hat[i]``.
+        ``v_r[i]`` then ``lambda[i]``; ``sys.x0`` holds ``anchor0`` then ``side0``.
+
+    Raises
+    ------
+    ValueError
+        Bad ``channels``, ``m_min``, ``tau`` or ``side0`` outside ``[0, 1]``.
 
     Examples
     --------
     >>> inv = adaptive_hysteresis_inverse(1, dt=1)
-    >>> inv.output(0, [0.0], [0.25, 1.0, 0.5, -0.5, 0.5])  # inner segment: v = ud/mt
-    array([ 0.5,  0. , -0. , -0. ,  0.5,  0. ])
+    >>> # anchored at v_r = 1 on the lower line: v = v_r + (ud - (m v_r - m cr))/mt
+    >>> inv.output(0, [1.0, 1.0], [0.25, 1.0, 0.5, -0.5, 0.5])
+    array([ 0.5,  1. , -1. , -0. , -0.5,  0. ])
     """
-    return _hysteresis_inverse_system(
-        _check_channels(channels), None, check_m_min(m_min), dt, tau, name, q0
+    channels = _check_channels(channels)
+    m_min = check_m_min(m_min)
+    inputs, outputs, theta_of_u, out_of = _inverse_signals(channels, HY_PARAMS)
+    dt = sampling_time(dt)
+    tau = check_tau(tau)
+
+    def inverse(x, u):
+        return hysteresis_anchored_inverse_regressor(u[:channels], x[:channels], x[channels:],
+                                                     theta_of_u(u), m_min)
+
+    def memory(x, u):
+        return np.concatenate(inverse(x, u)[3:])
+
+    def outfcn(t, x, u, params):
+        return out_of(*inverse(x, u)[:3])
+
+    x0 = np.concatenate((channel_array("anchor0", anchor0, channels), _side_array(side0, channels)))
+    return _nonlinear(
+        _memory_dynamics(memory, dt, tau), outfcn, inputs, outputs,
+        vector_names("v_r", channels) + vector_names("lambda", channels), dt, name, x0,
     )

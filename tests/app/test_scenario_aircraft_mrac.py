@@ -165,12 +165,12 @@ POINT4 = [
     pytest.param(am, "deadzone", id="continuous-deadzone"),
     pytest.param(am, "backlash", id="continuous-backlash"),
     pytest.param(am, "hysteresis", id="continuous-hysteresis",
-                 marks=_short_of("no_inverse 2.95x, fixed_nominal 7.3x")),
+                 marks=_short_of("no_inverse 4.5x, fixed_nominal 11.1x")),
     pytest.param(amd, "deadzone", id="discrete-deadzone"),
     pytest.param(amd, "backlash", id="discrete-backlash",
                  marks=_short_of("no_inverse 2.1x, fixed_nominal 2.2x")),
     pytest.param(amd, "hysteresis", id="discrete-hysteresis",
-                 marks=_short_of("no_inverse 4.1x, fixed_nominal 4.4x")),
+                 marks=_short_of("no_inverse 2.95x, fixed_nominal 3.1x")),
 ]
 
 

@@ -90,7 +90,7 @@ def test_projection_floor_is_used_and_never_raises():
         assert np.all(np.isfinite(v)) and np.all(np.isfinite(q))
         np.testing.assert_allclose(omega @ theta + a, [1e-4, -1.0], atol=1e-9)
     inv = blocks.adaptive_hysteresis_inverse(1, m_min=0.1)
-    out = inv.output(0, [0.0], [0.01, 1.0, 0.5, -0.5, 0.0])  # mt_hat = 0 -> floor 0.1
+    out = inv.output(0, [0.0, 0.5], [0.01, 1.0, 0.5, -0.5, 0.0])  # mt_hat = 0 -> floor 0.1
     np.testing.assert_allclose(out[0], 0.1)
 
 
@@ -117,8 +117,10 @@ def test_series_inverse_model_is_identity(dt):
 def test_adaptive_inverse_with_exact_estimates_is_identity(dt):
     theta = np.concatenate([blocks.Hysteresis(*p).theta for p in zip(*PARAMS.values(),
                                                                        strict=True)])
-    inv = blocks.adaptive_hysteresis_inverse(2, q0=[0.0, 0.5], dt=dt, tau=0.05, name="inv")
-    model = blocks.hysteresis(**PARAMS, q0=[0.0, 0.5], dt=dt, tau=0.05, name="hy")
+    # the model's memories q = [0, 0.1] as anchors on the lower lines: v_r = (q + m cr)/(m - mt)
+    inv = blocks.adaptive_hysteresis_inverse(2, anchor0=[0.2 / 0.7, 1.1 / 1.5], side0=1.0,
+                                             dt=dt, tau=0.05, name="inv")
+    model = blocks.hysteresis(**PARAMS, q0=[0.0, 0.1], dt=dt, tau=0.05, name="hy")
     names = blocks.adaptive_signal_names(2, 4)
     loop = control.interconnect(
         [inv, model], inplist=names["ud"] + names["thetaN"],
@@ -186,12 +188,14 @@ def test_identity_along_continuous_trajectory_with_wrong_estimates():
     t = np.linspace(0, 8, 801)
     ud = np.sin(t) + 0.3 * np.sin(4 * t)
     resp = control.input_output_response(loop, t, np.vstack([ud, np.tile(theta, (t.size, 1)).T]),
-                                         X0=[0.0, 0.0], return_x=True)
+                                         X0=np.concatenate([s.x0 for s in loop.syslist]),
+                                         return_x=True)
     u, v, omega, a = resp.outputs[0], resp.outputs[1], resp.outputs[2:6].T, resp.outputs[6]
     q_model = resp.states[loop.state_labels.index("hy_q[0]")]
-    omega_s, a_s = h.model_regressor(v, q_model)
+    side = resp.states[loop.state_labels.index("inv_lambda[0]")]
+    omega_s, a_s = h.anchored_model_regressor(v, q_model, side)
     np.testing.assert_allclose(omega @ theta + a, ud, atol=1e-12)
     d_n = (omega_s - omega) @ h.theta + a_s - a
     np.testing.assert_allclose(u - ud, -omega @ (theta - h.theta) + d_n, atol=1e-10)
-    assert np.all(np.abs(d_n) <= h.disturbance_bound(v, theta) + 1e-9)
+    assert np.all(np.abs(d_n) <= h.anchored_disturbance_bound(theta) + 1e-9)
     assert np.max(np.abs(u - ud)) > 0.05

@@ -69,7 +69,8 @@ def memory_blocks():
         "adaptive_backlash_inverse": (blocks.adaptive_backlash_inverse(2, u0=0.3), None),
         "hysteresis": (blocks.hysteresis(**hy, q0=[0.05, -0.05]), [0.05, -0.05]),
         "hysteresis_inverse": (blocks.hysteresis_inverse(**hy, q0=[0.05, -0.05]), None),
-        "adaptive_hysteresis_inverse": (blocks.adaptive_hysteresis_inverse(2, q0=0.1), None),
+        "adaptive_hysteresis_inverse": (
+            blocks.adaptive_hysteresis_inverse(2, anchor0=0.1, side0=1.0), [0.1, 0.1, 1.0, 1.0]),
         "kalman_filter": (blocks.kalman_filter(control.c2d(P, 0.1), 1e-4, 1e-4), None),
         "ldu_controller": (ldu_adaptive_controller(interactor(P, a=0.5), 5, [1.0, 1.0]), None),
     }
