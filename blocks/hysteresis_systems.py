@@ -222,7 +222,10 @@ def adaptive_hysteresis_inverse(
         return out_of(*inverse(x, u)[:3])
 
     x0 = np.concatenate((channel_array("anchor0", anchor0, channels), _side_array(side0, channels)))
-    return _nonlinear(
+    sys = _nonlinear(
         _memory_dynamics(memory, dt, tau), outfcn, inputs, outputs,
         vector_names("v_r", channels) + vector_names("lambda", channels), dt, name, x0,
     )
+    return attach_kernel(sys, lazy_kernel("blocks.hysteresis_kernels",
+                                          "adaptive_hysteresis_inverse_kernel", channels, m_min,
+                                          dt, tau))

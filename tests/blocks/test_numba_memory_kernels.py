@@ -100,8 +100,9 @@ def test_at_the_band_edges(kernels):
         key = ("adaptive_hysteresis_inverse", dt)
         sys, kernel = SYSTEMS[key], kernels[key]
         theta = [1.0, 0.5, -0.5, 0.5] * M
-        for ud, q in ((0.5, 0.0), (0.0, 0.5), (-1.0, 0.25)):   # inner segment meets a line
+        # the inner segment anchored at v_r meets a line (states: anchors, then sides)
+        for ud, anchor, side in ((0.5, 0.0, 1.0), (0.0, 0.5, 0.0), (-1.0, 0.25, 0.5)):
             u = np.array([ud, -ud] + theta)
-            x = np.array([q, -q])
+            x = np.array([anchor, -anchor, side, side])
             same(kernel.output(0.0, x, u, kernel.params), sys.outfcn(0.0, x, u, {}))
             same(kernel.update(0.0, x, u, kernel.params), sys.updfcn(0.0, x, u, {}))
