@@ -277,6 +277,8 @@ class NumbaSystem(CompiledSystem):
         out += ["    return y", ""]
         out += ["@njit(cache=True)", "def rhs(t, x, u, P):",
                 "    return finish(t, x, signals_rhs(t, x, u, P), P)", "",
+                "@njit(cache=True)", "def rhs_checked(t, x, u, P):",
+                "    dx = rhs(t, x, u, P)", "    return dx, np.all(np.isfinite(dx))", "",
                 "@njit(cache=True)", "def output(t, x, u, P):",
                 "    return wout(signals_all(t, x, u, P))", "",
                 "@njit(cache=True)", "def step(t, x, u, P):",
@@ -306,11 +308,32 @@ class NumbaSystem(CompiledSystem):
     # ----------------------------------------------------------------------------------------
     def dynamics(self, t: float, x: np.ndarray, u=()) -> np.ndarray:
         """State derivative (continuous time) or next state (discrete time), compiled."""
-        return self._module.rhs(float(t), _vec(x), _vec(u), self.params)
+        t, x, u = float(t), _vec(x), _vec(u)
+        dx, finite = self._module.rhs_checked(t, x, u, self.params)
+        if not finite:
+            self._explain(t, x, u)
+        return dx
 
     def output(self, t: float, x: np.ndarray, u=()) -> np.ndarray:
         """System outputs at time ``t``, compiled."""
-        return self._module.output(float(t), _vec(x), _vec(u), self.params)
+        t, x, u = float(t), _vec(x), _vec(u)
+        y = self._module.output(t, x, u, self.params)
+        if not np.all(np.isfinite(y)):
+            self._explain(t, x, u, output=True)
+        return y
+
+    def _explain(self, t: float, x: np.ndarray, u: np.ndarray, output: bool = False) -> None:
+        """Evaluate the blocks' Python functions where a kernel returned NaN/inf.
+
+        A kernel signals a condition its Python function raises as a named error (for
+        example a singular pose) by NaN: the Python evaluation raises that error here. If it
+        raises nothing, the NaN/inf is the model's own and the compiled value stands.
+        """
+        with np.errstate(all="ignore"):
+            if output:
+                CompiledSystem.output(self, t, x, u)
+            else:
+                CompiledSystem.dynamics(self, t, x, u)
 
     def step(self, t: float, x: np.ndarray, u=()) -> tuple[np.ndarray, np.ndarray]:
         """Outputs and right-hand side (next state) from one compiled evaluation."""
@@ -325,15 +348,24 @@ class NumbaSystem(CompiledSystem):
         U = np.ascontiguousarray(np.asarray(inputs, dtype=float).reshape(-1, times.size).T)
         for k in range(times.size):
             out[:, k] = fn(float(times[k]), X[k], U[k], P)
+        if not np.all(np.isfinite(out)):
+            for k in np.flatnonzero(~np.all(np.isfinite(out), axis=0)):
+                self._explain(float(times[k]), X[k], U[k], output=True)
         return out
 
     def rhs(self, ufun=None):
-        """``f(t, x)`` for :func:`scipy.integrate.solve_ivp` (the compiled ``rhs`` per call)."""
-        fn, P = self._module.rhs, self.params
+        """``f(t, x)`` for :func:`scipy.integrate.solve_ivp` (the compiled ``rhs`` per call;
+        where it is not finite, the Python functions are evaluated for a named error)."""
+        fn, P = self._module.rhs_checked, self.params
         zero = np.zeros(self._nu)
-        if ufun is None:
-            return lambda t, x: fn(t, x, zero, P)
-        return lambda t, x: fn(t, x, np.ascontiguousarray(ufun(t), dtype=float), P)
+
+        def f(t, x):
+            u = zero if ufun is None else np.ascontiguousarray(ufun(t), dtype=float)
+            dx, finite = fn(t, x, u, P)
+            if not finite:
+                self._explain(t, x, u)
+            return dx
+        return f
 
     @property
     def cached(self) -> bool:

@@ -3,7 +3,10 @@
 :func:`compiled_run` integrates entirely in compiled code when the solver settings are those of
 a compiled integrator (``RK45`` or :class:`analysis.FixedStepRK4` without events or dense
 output); for any other setting (``Radau``, ``BDF``, ``LSODA``, events)
-it returns None and :func:`scipy.integrate.solve_ivp` runs on the compiled right-hand side.
+it returns None and :func:`scipy.integrate.solve_ivp` runs on the compiled right-hand side, as
+it does after a compiled run that failed (NaN/inf, which a kernel may return where its block's
+Python function raises a named error, or a step size underflow: the checked right-hand side
+raises that error then, or solve_ivp reports the failure).
 :func:`expected_evaluations` is the estimate of the run length that ``engine="auto"`` weighs
 against the compile time.
 """
@@ -62,10 +65,9 @@ def compiled_run(fast, T: np.ndarray, U: np.ndarray, x0: np.ndarray, options: Ma
             or np.any(np.diff(times) < 0):
         return None                                      # solve_ivp's own step points
     states, outputs, status, t_stop, k = fast.integrate(kind, T, U, x0, times, options)
-    message = None
-    if status == 1:
-        message = f"solve_ivp failed: state became NaN/inf at t = {t_stop}"
-    elif status == 2:
-        message = ("solve_ivp failed: Required step size is less than spacing between "
-                   "numbers.")
-    return times[:k], states, outputs, status == 0, message
+    if status != 0:
+        # NaN/inf, or the step shrunk away from one: a kernel may signal a named error of its
+        # Python function (a singular pose) by NaN; solve_ivp on the checked right-hand side
+        # raises that error, or reports the failure as the Python engine does
+        return None
+    return times[:k], states, outputs, True, None

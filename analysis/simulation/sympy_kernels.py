@@ -7,7 +7,9 @@ function returning them as a float64 array: the expressions go through
 natively) into the source of a small module, written to a file named by the hash of its text
 in the numba cache directory (:func:`analysis.simulation.numba_codegen.cache_directory`,
 ``$ADAPTCTL_NUMBA_CACHE``), imported from there and compiled, so that numba's on-disk cache
-finds the machine code again in the next process. :func:`cached_module` does the same for any
+finds the machine code again in the next process. :func:`keyed_sympy_function` skips the
+symbolic derivation as well when the module of a given key is on disk (deriving large models
+costs seconds), and :func:`cached_module` does the same as :func:`sympy_function` for any
 generated source (a template completed by the caller, with compiled helpers in its globals).
 
 Why not ``numba.njit(sympy.lambdify(args, exprs, modules="math"))``: numba compiles such a
@@ -20,7 +22,7 @@ from __future__ import annotations
 
 import hashlib
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numba
@@ -31,7 +33,7 @@ from sympy.printing.pycode import PythonCodePrinter
 from analysis.errors import InvalidValueError
 from analysis.simulation.numba_codegen import _load, cache_directory
 
-__all__ = ["cached_module", "sympy_function", "sympy_source"]
+__all__ = ["cached_module", "keyed_sympy_function", "sympy_function", "sympy_source"]
 
 
 def _identifier(name: str) -> str:
@@ -100,13 +102,25 @@ def sympy_source(args: Sequence[Any], exprs: Sequence[sp.Expr], name: str = "f")
     return "\n".join(lines)
 
 
+def _digest(*parts: str) -> str:
+    text = "\n".join([*parts, numba.__version__, np.__version__, sp.__version__])
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+def _write(path, source: str) -> None:
+    if not path.exists() or path.read_text() != source:
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(source)
+        os.replace(tmp, path)
+
+
 def cached_module(source: str, namespace: Mapping[str, Any] | None = None,
                   prefix: str = "adaptctl_gen", fingerprint: str = ""):
     """Import generated ``source`` from a stable file in the numba cache directory.
 
     The file is named ``<prefix>_<hash>.py``, the hash of ``source``, ``fingerprint`` (for
     example the versions of the compiled helpers the source calls) and the numba and NumPy
-    versions: the same source maps to the same file in every process, so that its
+    (and sympy) versions: the same source maps to the same file in every process, so that its
     ``njit(cache=True)`` functions are compiled once and loaded from numba's cache afterwards.
     ``namespace`` (compiled helpers, constants) is put in the module's globals before it runs.
 
@@ -118,13 +132,9 @@ def cached_module(source: str, namespace: Mapping[str, Any] | None = None,
     (3.0, True)
     """
     _identifier(prefix)
-    digest = hashlib.sha256("\n".join([source, fingerprint, numba.__version__,
-                                       np.__version__]).encode()).hexdigest()[:24]
+    digest = _digest(source, fingerprint)
     path = cache_directory() / f"{prefix}_{digest}.py"
-    if not path.exists() or path.read_text() != source:
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(source)
-        os.replace(tmp, path)
+    _write(path, source)
     return _load(path, f"{prefix}_{digest}", dict(namespace or {}))
 
 
@@ -162,3 +172,29 @@ def sympy_function(args: Sequence[Any], exprs: Sequence[sp.Expr], name: str = "f
     """
     module = cached_module(sympy_source(args, exprs, name), prefix=f"adaptctl_sympy_{name}")
     return getattr(module, name)
+
+
+def keyed_sympy_function(build: Callable[[], tuple[Sequence[Any], Sequence[sp.Expr]]],
+                         name: str, key: str):
+    """:func:`sympy_function` of ``build()``, derived only when the cache lacks ``key``'s module.
+
+    The module is named by the hash of ``key`` (which must determine the expressions, e.g. the
+    source text of the code that derives them) and of the numba, NumPy and sympy versions;
+    when it is on disk, ``build`` is not called, so a process that finds it pays neither the
+    symbolic derivation nor the compilation.
+
+    Examples
+    --------
+    >>> x = sp.Symbol("x")
+    >>> f = keyed_sympy_function(lambda: ([x], [sp.sinh(x)]), "sinh", key="sinh v1")
+    >>> np.round(f(1.0), 6)
+    array([1.175201])
+    """
+    _identifier(name)
+    prefix = f"adaptctl_sympy_{name}"
+    digest = _digest(key)
+    path = cache_directory() / f"{prefix}_{digest}.py"
+    if not path.exists():
+        args, exprs = build()
+        _write(path, sympy_source(args, exprs, name))
+    return getattr(_load(path, f"{prefix}_{digest}", {}), name)

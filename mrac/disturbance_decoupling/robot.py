@@ -87,6 +87,7 @@ from numpy.typing import ArrayLike
 from analysis.errors import GammaRangeError
 from analysis.signals import vector_names
 from analysis.simulation import AdaptiveIOSystem, JointIOSystem, joint_nlsys
+from analysis.simulation.kernels import attach_kernel, lazy_kernel
 from analysis.validation import checked_vector
 
 __all__ = [
@@ -442,10 +443,19 @@ def _controller(model, q_d, gains, theta0, name, disturbance="active"):
         values = robot_backstepping_law(model, u[:na], u[na:], x, q_d, gains, None, B)
         return values.theta_hat_rate, values.tau
 
-    return joint_nlsys(
+    sys = joint_nlsys(
         law, name=name, states=vector_names("theta_hat", npar),
         inputs=q_names[:na] + dq_names, outputs=tau_names, x0=theta0,
     )
+    return _with_kernel(sys, model, "controller_kernel", model, q_d, gains, B)
+
+
+def _with_kernel(sys, model, factory: str, *args):
+    """``sys`` with the numba kernel ``factory`` when the model has compiled terms
+    (:mod:`mrac.disturbance_decoupling.kernels`)."""
+    if callable(getattr(model, "numba_terms", None)):
+        attach_kernel(sys, lazy_kernel("mrac.disturbance_decoupling.kernels", factory, *args))
+    return sys
 
 
 def robot_add_controller(
@@ -621,12 +631,13 @@ def robot_closed_loop(
         law = robot_backstepping_law(model, x[:na], dqa, x[2 * na:], q_d, gains, None, B)
         return np.concatenate([law.terms.q, dqa, law.tau, law.z1])
 
-    return AdaptiveIOSystem(
+    sys = AdaptiveIOSystem(
         updfcn, outfcn, x0=x0, name=name or f"robot_{design}",
         states=q_names[:na] + dq_names + vector_names("theta_hat", npar),
         inputs=[f"d{k + 1}" for k in range(B.shape[1])],
         outputs=q_names + dq_names + tau_names + [f"z1_{k + 1}" for k in range(na)],
     )
+    return _with_kernel(sys, model, "closed_loop_kernel", model, theta, q_d, gains, B)
 
 
 def robot_storage(

@@ -65,6 +65,17 @@ class FiveBarModel:
         """``(M_r, C_r, G_r, W)`` at the true parameters ``theta``."""
         return reduced_dynamics(q, dqa, theta, self.params)
 
+    def numba_terms(self):
+        """The compiled :meth:`terms` for the numba kernels of the robot controllers.
+
+        Returns ``(fn, p)``: ``fn(qa, dqa, a, b, theta, p)`` (numba-compiled, ``theta`` zeros
+        when the true parameters are not needed) gives ``(q, W, Y, M_r, C_r, G_r)`` as arrays,
+        all NaN at a pose where :meth:`terms` raises (:func:`plants.five_bar.kernels.model_terms`).
+        """
+        from plants.five_bar.kernels import model_terms, model_terms_params
+
+        return model_terms, model_terms_params(self.params, self.branch)
+
     def terms(
         self, qa: ArrayLike, dqa: ArrayLike, a: ArrayLike, b: ArrayLike,
         theta: ArrayLike | None = None,

@@ -6,6 +6,7 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
+from analysis.simulation.kernels import attach_kernel, lazy_kernel
 from plants.five_bar.kinematics import _passive
 from plants.five_bar.parameters import FiveBarParameters, _branch, _params
 from plants.five_bar.symbolic import _TERMS, _terms_function, _velocity_function
@@ -97,11 +98,13 @@ def five_bar_robot(
         return np.array([q1, q2, q3, q4, w1, w2, wp[0] * w1 + wp[1] * w2,
                          wp[2] * w1 + wp[3] * w2])
 
-    return control.nlsys(
+    sys = control.nlsys(
         updfcn, outfcn, name=name, states=list(FIVE_BAR_STATES),
         inputs=["tau1", "tau2"] + [f"d{k + 1}" for k in range(B.shape[1])],
         outputs=list(FIVE_BAR_OUTPUTS),
     )
+    return attach_kernel(sys, lazy_kernel("plants.five_bar.kernels", "five_bar_kernel", p,
+                                          branch, B))
 
 
 def _disturbance_matrix(disturbance: str | ArrayLike) -> np.ndarray:

@@ -1,0 +1,157 @@
+"""numba kernels of the robot controllers (4-36)/(4-38) and of :func:`robot_closed_loop`.
+
+The laws of :func:`mrac.disturbance_decoupling.robot.robot_backstepping_law` written for numba
+over a robot model's compiled terms: a model joins by a method ``numba_terms()`` returning
+``(fn, p)``, ``fn(qa, dqa, a, b, theta, p) -> (q, W, Y, M_r, C_r, G_r)`` a numba-compiled
+function (``theta`` zeros when the true parameters are not needed; NaN where the model's
+Python ``terms`` raises), for example :meth:`plants.five_bar.FiveBarModel.numba_terms`.  This
+package does not import the plant library: the model's function is put in the globals of a
+module generated from :data:`SOURCE` (:func:`analysis.simulation.sympy_kernels.cached_module`,
+one file per model function, cached on disk).
+
+Parameter vector of every kernel here (:func:`analysis.simulation.kernels.pack_params`):
+``q_d, c1, c2, Gamma, [add, gamma], B, theta, p_model`` (``add`` 1 for (4-36), 0 for (4-38);
+``theta`` the true parameters of the simulated robot, zeros for a controller alone).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from analysis.simulation.kernels import Kernel, pack_params
+from analysis.simulation.numba_codegen import _kernel_fingerprint
+from analysis.simulation.numba_params import matrix, scalar, vector
+from analysis.simulation.sympy_kernels import cached_module
+
+__all__ = ["SOURCE", "closed_loop_kernel", "controller_kernel", "has_numba_terms"]
+
+#: The laws, over the global ``model_terms`` (the model's compiled terms).
+SOURCE = '''
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def law(x, qa, dqa, p, with_theta):
+    """tau, Theta^' (4-36)/(4-38), z1 and the model's terms at (qa, dqa), estimate x."""
+    q_d, c1, c2, gain = vector(p, 0), vector(p, 1), vector(p, 2), vector(p, 3)
+    add, gamma, B = vector(p, 4)[0], vector(p, 4)[1], matrix(p, 5)
+    theta = vector(p, 6) if with_theta else np.zeros(vector(p, 6).size)
+    z1 = qa - q_d
+    alpha = -c1 * z1
+    alpha_dot = -c1 * dqa
+    z2 = dqa - alpha
+    q, W, Y, Mr, Cr, Gr = model_terms(qa, dqa, alpha_dot, alpha, theta, vector(p, 7))
+    tau = Y @ x - z1 - c2 * z2
+    if add != 0.0:
+        BtW = B.T @ W
+        tau = tau - (BtW.T @ (BtW @ z2)) / (4.0 * gamma**2)
+    rate = -gain * (Y.T @ z2)
+    return tau, rate, z1, q, W, Mr, Cr, Gr
+
+
+@njit(cache=True)
+def controller_update(t, x, u, p):
+    na = u.size // 2
+    return law(x, u[:na], u[na:], p, False)[1]
+
+
+@njit(cache=True)
+def controller_output(t, x, u, p):
+    na = u.size // 2
+    return law(x, u[:na], u[na:], p, False)[0]
+
+
+@njit(cache=True)
+def loop_update(t, x, u, p):
+    na = vector(p, 0).size
+    dqa = x[na:2 * na]
+    tau, rate, z1, q, W, Mr, Cr, Gr = law(x[2 * na:], x[:na], dqa, p, True)
+    B = matrix(p, 5)
+    dx = np.empty(x.size)
+    rhs = tau + W.T @ (B @ u) - Cr @ dqa - Gr
+    if not (np.all(np.isfinite(Mr)) and np.all(np.isfinite(rhs))):
+        dx[:] = np.nan                      # a pose the model refuses (terms are NaN)
+        return dx
+    acc = np.linalg.solve(Mr, rhs)
+    dx[:na] = dqa
+    dx[na:2 * na] = acc
+    dx[2 * na:] = rate
+    return dx
+
+
+@njit(cache=True)
+def loop_output(t, x, u, p):
+    na = vector(p, 0).size
+    dqa = x[na:2 * na]
+    tau, rate, z1, q, W, Mr, Cr, Gr = law(x[2 * na:], x[:na], dqa, p, False)
+    nj = q.size
+    y = np.empty(nj + 3 * na)
+    y[:nj] = q
+    y[nj:nj + na] = dqa
+    y[nj + na:nj + 2 * na] = tau
+    y[nj + 2 * na:] = z1
+    return y
+'''
+
+
+def has_numba_terms(model: Any) -> bool:
+    """Whether a robot model offers compiled terms (a ``numba_terms`` method)."""
+    return callable(getattr(model, "numba_terms", None))
+
+
+def _module(model: Any):
+    fn, p_model = model.numba_terms()
+    ns = {"model_terms": fn, "vector": vector, "matrix": matrix, "scalar": scalar}
+    return cached_module(SOURCE, ns, "adaptctl_robot_law", _kernel_fingerprint(fn)), p_model
+
+
+def _params(gains: Any, q_d: np.ndarray, B: np.ndarray, theta: np.ndarray,
+            p_model: np.ndarray) -> np.ndarray:
+    add = gains.gamma is not None
+    return pack_params(q_d, gains.c1, gains.c2, gains.adaptation_gain,
+                       [1.0 if add else 0.0, gains.gamma if add else 1.0], B, theta, p_model)
+
+
+def controller_kernel(model: Any, q_d: np.ndarray, gains: Any, B: np.ndarray) -> Kernel:
+    """Kernel of :func:`robot_add_controller` / :func:`robot_plain_controller` (its
+    :class:`~mrac.disturbance_decoupling.RobotGains` decide (4-36) or (4-38)).
+
+    Examples
+    --------
+    >>> from plants.five_bar import QD_THESIS, FiveBarModel
+    >>> from mrac.disturbance_decoupling import RobotGains, robot_add_controller
+    >>> model = FiveBarModel()
+    >>> k = controller_kernel(model, QD_THESIS[:2], RobotGains.build(2, 10), np.eye(4, 2))
+    >>> u, x = np.array([0.1, 0.2, 0.3, 0.4]), model.theta0
+    >>> ctrl = robot_add_controller(model, QD_THESIS[:2])
+    >>> bool(np.allclose(k.output(0.0, x, u, k.params), ctrl.output(0.0, x, u)))
+    True
+    """
+    module, p_model = _module(model)
+    params = _params(gains, q_d, B, np.zeros(model.n_params), p_model)
+    return Kernel(module.controller_output, module.controller_update, params,
+                  feedthrough=True)
+
+
+def closed_loop_kernel(model: Any, theta: np.ndarray, q_d: np.ndarray, gains: Any,
+                       B: np.ndarray) -> Kernel:
+    """Kernel of :func:`robot_closed_loop` (the robot with true parameters ``theta``).
+
+    Examples
+    --------
+    >>> from plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters
+    >>> from mrac.disturbance_decoupling import RobotGains, robot_closed_loop
+    >>> model, theta = FiveBarModel(), FiveBarParameters().theta
+    >>> k = closed_loop_kernel(model, theta, QD_THESIS[:2], RobotGains.build(2, 10),
+    ...                        np.eye(4, 2))
+    >>> loop = robot_closed_loop(model, theta, QD_THESIS[:2])
+    >>> x, u = loop.x0 + 0.01, np.array([0.5, -0.5])
+    >>> bool(np.allclose(k.update(0.0, x, u, k.params), loop.dynamics(0.0, x, u)))
+    True
+    """
+    module, p_model = _module(model)
+    return Kernel(module.loop_output, module.loop_update,
+                  _params(gains, q_d, B, theta, p_model), feedthrough=False)

@@ -1,0 +1,106 @@
+"""numba kernels of the robot controllers (4-36)/(4-38) and of robot_closed_loop against the
+Python laws.
+
+Slow: compiling the five-bar terms and the laws takes tens of seconds on a cold numba cache.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from analysis import compile_system, simulate
+from analysis.errors import SingularConfigurationError
+from analysis.simulation.kernels import kernel_of
+from mrac.disturbance_decoupling import (
+    SingleLinkModel,
+    robot_add_controller,
+    robot_closed_loop,
+    robot_plain_controller,
+)
+from plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters
+
+pytestmark = pytest.mark.slow
+
+MODEL, THETA, QD = FiveBarModel(), FiveBarParameters().theta, QD_THESIS[:2]
+B3 = [[1.0, 0.0, 0.5], [0.0, 1.0, 0.0], [0.2, 0.0, 1.0], [0.0, -1.0, 0.0]]
+CONTROLLERS = {
+    "add": robot_add_controller(MODEL, QD), "add-all": robot_add_controller(
+        MODEL, QD, gamma=0.01, disturbance="all"),
+    "add-matrix": robot_add_controller(MODEL, QD, gamma=0.05, disturbance=B3),
+    "plain": robot_plain_controller(MODEL, QD)}
+LOOPS = {"add": robot_closed_loop(MODEL, THETA, QD),
+         "add-all": robot_closed_loop(MODEL, THETA, QD, gamma=0.02, disturbance="all"),
+         "add-matrix": robot_closed_loop(MODEL, THETA, QD, gamma=0.05, disturbance=B3),
+         "plain": robot_closed_loop(MODEL, THETA, QD, design="plain", disturbance="all")}
+angle = st.floats(-0.5, 2.5, allow_nan=False)
+small = st.floats(-3.0, 3.0, allow_nan=False)
+
+
+def python_or_none(fn, *args):
+    try:
+        return fn(*args)
+    except SingularConfigurationError:
+        return None
+
+
+def close(got, ref):
+    scale = max(np.abs(ref).max(), 1.0)
+    np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-10 * scale)
+
+
+@settings(max_examples=120, deadline=None)
+@given(st.sampled_from(sorted(CONTROLLERS)), angle, angle, small, small,
+       st.lists(small, min_size=10, max_size=10))
+def test_controller_kernels_equal_the_python_laws(which, q1, q2, w1, w2, dtheta):
+    ctrl = CONTROLLERS[which]
+    k = kernel_of(ctrl)
+    u, x = np.array([q1, q2, w1, w2]), MODEL.theta0 + np.array(dtheta)
+    ref_y = python_or_none(ctrl.output, 0.0, x, u)
+    got_y, got_dx = k.output(0.0, x, u, k.params), k.update(0.0, x, u, k.params)
+    if ref_y is None:
+        assert np.isnan(got_y).all() and np.isnan(got_dx).all()
+        return
+    close(got_y, ref_y)
+    close(got_dx, ctrl.dynamics(0.0, x, u))
+
+
+@settings(max_examples=120, deadline=None)
+@given(st.sampled_from(sorted(LOOPS)), angle, angle, small, small,
+       st.lists(small, min_size=10, max_size=10), st.lists(small, min_size=4, max_size=4))
+def test_closed_loop_kernels_equal_the_python_loop(which, q1, q2, w1, w2, dtheta, d):
+    loop = LOOPS[which]
+    k = kernel_of(loop)
+    x = np.concatenate([[q1, q2, w1, w2], MODEL.theta0 + np.array(dtheta)])
+    u = np.array(d[:loop.ninputs])
+    ref = python_or_none(loop.dynamics, 0.0, x, u)
+    got = k.update(0.0, x, u, k.params)
+    if ref is None:
+        assert np.isnan(got).all()
+        return
+    close(got, ref)
+    close(k.output(0.0, x, u, k.params), loop.output(0.0, x, u))
+    assert not k.feedthrough
+
+
+def test_a_model_without_compiled_terms_has_no_kernel():
+    model = SingleLinkModel()
+    assert kernel_of(robot_add_controller(model, [0.5], adaptation_gain=1.0)) is None
+    assert kernel_of(robot_closed_loop(model, model.theta_nominal, [0.5],
+                                       adaptation_gain=1.0)) is None
+
+
+def test_composed_loop_on_the_numba_engine_equals_python_control():
+    import control
+
+    from plants.five_bar import five_bar_robot
+    plant, ctrl = five_bar_robot(disturbance="active"), CONTROLLERS["add"]
+    loop = control.interconnect([plant, ctrl], inplist=["d1", "d2"],
+                                outlist=list(plant.output_labels) + ["tau1", "tau2"])
+    T = np.linspace(0.0, 0.3, 31)
+    U = np.vstack([np.sin(3 * T), np.cos(2 * T)])
+    x0 = np.concatenate([[0.1, 0.2, 0.0, 0.0], MODEL.theta0])
+    tight = dict(rtol=1e-10, atol=1e-12)
+    ref = simulate(loop, T, U, x0, engine="python-control", solve_ivp_kwargs=tight)
+    res = simulate(compile_system(loop, engine="numba"), T, U, x0, solve_ivp_kwargs=tight)
+    assert np.abs(res.outputs - ref.outputs).max() <= 1e-6 * np.abs(ref.outputs).max()
