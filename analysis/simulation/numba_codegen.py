@@ -13,7 +13,8 @@ structural algebraic loops) and writes it as the source of one Python module:
   if the outputs do not settle);
 * ``finish``: the state derivative (next state in discrete time), linear rows then the
   kernels' updates; ``rhs``, ``output`` and ``wout`` (the system outputs from ``z``);
-* the integrators of :mod:`analysis.simulation.numba_integrators`.
+* the integrators of :mod:`analysis.simulation.numba_integrators` and the compiled Radau of
+  :mod:`analysis.simulation.numba_radau`.
 
 Every function is ``numba.njit(cache=True)``. The source is written to a file named by the hash
 of its text and of the kernels' code, in the cache directory (:func:`cache_directory`), so that
@@ -36,7 +37,7 @@ import numba
 import numpy as np
 
 from analysis.errors import AlgebraicLoopError
-from analysis.simulation import numba_integrators
+from analysis.simulation import numba_integrators, numba_radau
 from analysis.simulation.compiled import CompiledSystem
 from analysis.simulation.kernels import Kernel, KernelError, kernel_of
 
@@ -285,13 +286,15 @@ class NumbaSystem(CompiledSystem):
                 "    z = signals_all(t, x, u, P)", "    return wout(z), finish(t, x, z, P)", "",
                 f"NOUT = {self.noutputs}"]
         out.append(numba_integrators.INTEGRATOR_SOURCE)
+        out.append(numba_radau.RADAU_SOURCE)
         n_params = max(len(nonlin) + len(writer.dense), 1)
         out.append(numba_integrators.batch_source(n_params))
         source = "\n".join(out)
         # the helpers every generated module uses
         ns.update(interp=numba_integrators.interp, same=numba_integrators.same,
                   rms=numba_integrators.rms, _matvec=_matvec,
-                  AlgebraicLoopError=AlgebraicLoopError, **numba_integrators.TABLEAU)
+                  AlgebraicLoopError=AlgebraicLoopError, **numba_integrators.TABLEAU,
+                  **numba_radau.RADAU_CONSTANTS)
         digest = hashlib.sha256("\n".join([source, numba.__version__, np.__version__]
                                           + prints).encode()).hexdigest()[:24]
         path = cache_directory() / f"adaptctl_{digest}.py"
@@ -387,8 +390,9 @@ class NumbaSystem(CompiledSystem):
 
         Discrete time returns ``(states, outputs)`` (one sample per time of ``t_eval``).
 
-        ``method`` is ``"rk4"`` (``options["step"]``), ``"rk45"`` (``rtol``, ``atol``,
-        ``max_step``, ``first_step``) or ``"discrete"``; ``U`` holds the inputs at the times
+        ``method`` is ``"rk4"`` (``options["step"]``), ``"rk45"`` or ``"radau"`` (``rtol``,
+        ``atol``, ``max_step``, ``first_step``; :mod:`analysis.simulation.numba_radau`) or
+        ``"discrete"``; ``U`` holds the inputs at the times
         ``T`` (one column each); ``P`` replaces the parameter vectors (same shapes).
         """
         P = self.params if P is None else P
@@ -401,17 +405,19 @@ class NumbaSystem(CompiledSystem):
             return m.run_discrete(T, UT, x0, t_eval, P)
         if method == "rk4":
             X, status, t_stop, k = m.run_rk4(T, UT, x0, float(options["step"]), t_eval, P)
-        elif method == "rk45":
+        elif method in ("rk45", "radau"):
             atol = np.broadcast_to(np.asarray(options.get("atol", 1e-6), dtype=float),
                                    x0.shape).copy()
             rtol = float(options.get("rtol", 1e-3))
             rtol = max(rtol, 100 * np.finfo(float).eps)
             first = options.get("first_step")
-            X, status, t_stop, k = m.run_rk45(
+            run = m.run_rk45 if method == "rk45" else m.run_radau
+            X, status, t_stop, k = run(
                 T, UT, x0, t_eval, rtol, atol, float(options.get("max_step", np.inf)),
                 0.0 if first is None else float(first), P)
         else:
-            raise ValueError(f"method must be 'rk4', 'rk45' or 'discrete', got {method!r}")
+            raise ValueError(f"method must be 'rk4', 'rk45', 'radau' or 'discrete', got "
+                             f"{method!r}")
         X = X[:, :k]
         Y = m.run_outputs(T, UT, t_eval[:k], np.ascontiguousarray(X), P)
         return X, Y, status, t_stop, k

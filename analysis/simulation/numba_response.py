@@ -1,8 +1,8 @@
 """How :func:`analysis.simulate` runs a :class:`~analysis.simulation.numba_codegen.NumbaSystem`.
 
 :func:`compiled_run` integrates entirely in compiled code when the solver settings are those of
-a compiled integrator (``RK45`` or :class:`analysis.FixedStepRK4` without events or dense
-output); for any other setting (``Radau``, ``BDF``, ``LSODA``, events)
+a compiled integrator (``RK45``, ``Radau`` or :class:`analysis.FixedStepRK4` without events,
+a Jacobian or dense output); for any other setting (``BDF``, ``LSODA``, events)
 it returns None and :func:`scipy.integrate.solve_ivp` runs on the compiled right-hand side, as
 it does after a compiled run that failed (NaN/inf, which a kernel may return where its block's
 Python function raises a named error, or a step size underflow: the checked right-hand side
@@ -57,8 +57,8 @@ def compiled_run(fast, T: np.ndarray, U: np.ndarray, x0: np.ndarray, options: Ma
     method = options.get("method", "RK45")
     if method is FixedStepRK4 and set(options) <= _RK4_KEYS:
         kind = "rk4"
-    elif method == "RK45" and set(options) <= _RK45_KEYS:
-        kind = "rk45"
+    elif method in ("RK45", "Radau") and set(options) <= _RK45_KEYS:
+        kind = method.lower()
     else:
         return None
     if t_eval is None or times.size == 0 or times[0] < T[0] or times[-1] > T[-1] \

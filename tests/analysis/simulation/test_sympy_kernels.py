@@ -109,3 +109,19 @@ def test_a_second_process_finds_the_compiled_code(tmp_path):
     assert second["hits"] == 1 and second["misses"] == 0
     assert first["v"] == second["v"] == [np.cos(0.5) * 2.0 + np.sin(0.5) ** 2]
     assert len(list(tmp_path.glob("adaptctl_sympy_cache_probe_*.py"))) == 1
+
+
+def test_keyed_function_skips_the_derivation_when_cached(tmp_path, monkeypatch):
+    monkeypatch.setenv("ADAPTCTL_NUMBA_CACHE", str(tmp_path))
+    from analysis.simulation.sympy_kernels import keyed_sympy_function
+    calls = []
+
+    def build():
+        calls.append(1)
+        return [k], [sp.cosh(k) - 1]
+    first = keyed_sympy_function(build, "keyed_probe", key="cosh v1")
+    second = keyed_sympy_function(build, "keyed_probe", key="cosh v1")
+    assert calls == [1] and first is second
+    assert first(0.5)[0] == pytest.approx(np.cosh(0.5) - 1, rel=1e-15)
+    keyed_sympy_function(build, "keyed_probe", key="cosh v2")       # another key: derived
+    assert calls == [1, 1]

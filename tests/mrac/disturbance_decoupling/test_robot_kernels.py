@@ -104,3 +104,34 @@ def test_composed_loop_on_the_numba_engine_equals_python_control():
     ref = simulate(loop, T, U, x0, engine="python-control", solve_ivp_kwargs=tight)
     res = simulate(compile_system(loop, engine="numba"), T, U, x0, solve_ivp_kwargs=tight)
     assert np.abs(res.outputs - ref.outputs).max() <= 1e-6 * np.abs(ref.outputs).max()
+
+
+@pytest.mark.parametrize("gamma", [0.1, 0.01])          # RK45 and (stiff) Radau
+def test_scenario_loop_on_the_numba_engine_equals_input_output_response(gamma):
+    import control
+
+    from adaptctl.scenarios import robot_add
+    prob = robot_add.simulation_problem(t_final=0.5, gamma=gamma)
+    sys, T, U, X0 = prob["sys"], prob["timepts"], prob["inputs"], prob["X0"]
+    opts = dict(prob["solve_ivp_kwargs"], rtol=1e-10, atol=1e-12)
+    ref = control.input_output_response(sys, T, U, X0, solve_ivp_kwargs=opts,
+                                        return_states=True)
+    fast = compile_system(sys, engine="numba")
+    res = simulate(fast, T, U, X0, solve_ivp_kwargs=opts, return_states=True)
+    assert np.abs(res.states - ref.states).max() <= 1e-6 * np.abs(ref.states).max()
+    assert np.abs(res.outputs - ref.outputs).max() <= 1e-6 * np.abs(ref.outputs).max()
+
+
+def test_compiled_radau_repeats_scipy_radau_on_the_stiff_robot_loop():
+    import scipy.integrate
+
+    from adaptctl.scenarios import robot_add
+    from analysis.simulation.response import _interpolator
+    prob = robot_add.simulation_problem(t_final=1.0, gamma=0.01)
+    T, U, X0, opts = prob["timepts"], prob["inputs"], prob["X0"], prob["solve_ivp_kwargs"]
+    assert opts["method"] == "Radau"
+    fast = compile_system(prob["sys"], engine="numba")
+    ref = scipy.integrate.solve_ivp(fast.rhs(_interpolator(T, U)), (T[0], T[-1]), X0,
+                                    t_eval=T, **opts)
+    X = fast.integrate("radau", T, U, X0, T, {k: v for k, v in opts.items() if k != "method"})[0]
+    assert np.abs(X - ref.y).max() <= 1e-10 * np.abs(ref.y).max()
