@@ -11,8 +11,10 @@ python-control defaults, t_eval = timepts):
 By default the numba engine is measured (:func:`engine_case`): per scenario loop the lines
 ``speedup <loop> X`` (input_output_response / ``simulate(engine="numba")`` at the scenario's
 own solver settings) and ``vs_hand <loop> X`` (engine / hand-written numba model,
-``benchmarks/hand_numba.py``), and last ``speedup X``, the minimum over the loops; compile
-times are printed apart. ``--python-path`` prints the Python engine's analysis below instead:
+``benchmarks/hand_numba.py``, ``benchmarks/hand_robot.py``), and last ``speedup X``, the
+minimum over the loops; compile times are printed apart. robot-add runs at the scenario's
+``gamma = 0.1`` (RK45) and, as ``robot-add-stiff``, at ``gamma = 0.01`` of its sweep (Radau).
+``--python-path`` prints the Python engine's analysis below instead:
 the times and ratios per loop (first a 747 + dead-zone loop of cheap blocks for reference),
 the last line ``speedup <X>`` the smaller python-control / fast-path ratio.
 Run: ``PYTHONPATH=. python benchmarks/simulate.py [--python-path]``.
@@ -443,14 +445,17 @@ def main():
         print(f"speedup {min(ratios):.1f}")
         return
     from hand_numba import aircraft_mrac_hand
+    from hand_robot import robot_add_hand
 
     from adaptctl.scenarios import aircraft_mrac, robot_add
 
     air = aircraft_mrac.simulation_problem(t_final=10.0)
-    robot = robot_add.simulation_problem(t_final=3.0)
     ratios = [engine_case("aircraft-mrac", air,
-                          aircraft_mrac_hand(air, air["solve_ivp_kwargs"]["step"])),
-              engine_case("robot-add", robot)]
+                          aircraft_mrac_hand(air, air["solve_ivp_kwargs"]["step"]))]
+    # the scenario's gamma (0.1: RK45) and a stiff one of its sweep (0.01: Radau)
+    for label, gamma in (("robot-add", 0.1), ("robot-add-stiff", 0.01)):
+        robot = robot_add.simulation_problem(t_final=3.0, gamma=gamma)
+        ratios.append(engine_case(label, robot, robot_add_hand(robot, gamma)))
     print(f"speedup {min(ratios):.1f}")
 
 

@@ -15,8 +15,8 @@ caches it with the rest of the module. They reproduce, operation for operation, 
   at the requested times);
 * ``run_discrete``: one sample per time point, outputs and next state from one evaluation.
 
-Each run returns a status (0 success, 1 a state became NaN/inf, 2 the step size became too
-small), the time at which it stopped and the number of requested times it filled.
+Each run returns a status (0 success, 1 a state or an RK45 stage became NaN/inf, 2 the step
+size became too small), the time at which it stopped and the number of requested times it filled.
 The helpers ``interp`` (python-control's linear input interpolation) and ``same`` are compiled
 here once.
 """
@@ -190,9 +190,8 @@ def run_rk45(T, UT, x0, t_eval, rtol, atol, max_step, first_step, P):
                     factor = min(1.0, factor)
                 h_abs *= factor
                 accepted = True
-            elif error_norm != error_norm:          # NaN: scipy shrinks to the minimum step
-                h_abs *= 0.2
-                rejected = True
+            elif error_norm != error_norm:          # NaN: solve_ivp repeats the run (a kernel
+                return Y, 1, t, k                   # signals a named error by NaN)
             else:
                 h_abs *= max(0.2, 0.9 * error_norm ** -0.2)
                 rejected = True

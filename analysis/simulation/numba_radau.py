@@ -23,8 +23,11 @@ small attenuation level) run without a Python call per stage. ``run_radau`` repr
 
 LU factorisations are Gaussian elimination with partial pivoting (for the complex matrix the
 pivot is chosen by ``|re| + |im|`` as LAPACK's ``zgetrf`` does), so the run agrees with scipy's
-to round-off. Status as the other compiled integrators: 0 success, 1 NaN/inf in the state,
-2 step size too small.
+to round-off. Status as the other compiled integrators: 0 success, 1 NaN/inf in the state or in a
+stage (where scipy's Radau would shrink the step, the run stops: a kernel returns NaN where
+its block's Python function raises a named error, and :func:`analysis.simulate` repeats the
+run with :func:`scipy.integrate.solve_ivp` on the checked right-hand side, which raises it or
+shrinks the step as scipy does), 2 step size too small.
 """
 
 from __future__ import annotations
@@ -226,7 +229,7 @@ def _radau_newton(T, UT, t, y, h, Z0, scale, tol, LUr, pivr, LUc, pivc, P):
             if not np.all(np.isfinite(F[i])):
                 finite = False
         if not finite:
-            break
+            return False, -1, Z, rate              # NaN/inf: the run stops (status 1)
         f_real = np.empty(n)
         f_complex = np.empty(n, dtype=np.complex128)
         for j in range(n):
@@ -347,6 +350,8 @@ def run_radau(T, UT, x0, t_eval, rtol, atol, max_step, first_step, P):
                     have_lu = True
                 converged, n_iter, Z, rate = _radau_newton(
                     T, UT, t, y, h, Z0, scale, newton_tol, LUr, pivr, LUc, pivc, P)
+                if n_iter < 0:
+                    return Y, 1, t, k
                 if not converged:
                     if current_jac:
                         break

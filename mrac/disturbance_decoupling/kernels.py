@@ -34,6 +34,58 @@ from numba import njit
 
 
 @njit(cache=True)
+def _mv(A, x):
+    """A @ x by loops (the products here are small: a BLAS call costs more than them)."""
+    out = np.zeros(A.shape[0])
+    for i in range(A.shape[0]):
+        acc = 0.0
+        for j in range(A.shape[1]):
+            acc += A[i, j] * x[j]
+        out[i] = acc
+    return out
+
+
+@njit(cache=True)
+def _mtv(A, x):
+    """A.T @ x by loops."""
+    out = np.zeros(A.shape[1])
+    for j in range(A.shape[1]):
+        acc = 0.0
+        for i in range(A.shape[0]):
+            acc += A[i, j] * x[i]
+        out[j] = acc
+    return out
+
+
+@njit(cache=True)
+def _solve(A, b):
+    """A x = b by Gaussian elimination with partial pivoting (A small and regular)."""
+    n = b.size
+    M = A.copy()
+    x = b.copy()
+    for k in range(n):
+        p = k
+        for i in range(k + 1, n):
+            if abs(M[i, k]) > abs(M[p, k]):
+                p = i
+        if p != k:
+            for j in range(n):
+                M[k, j], M[p, j] = M[p, j], M[k, j]
+            x[k], x[p] = x[p], x[k]
+        for i in range(k + 1, n):
+            r = M[i, k] / M[k, k]
+            for j in range(k + 1, n):
+                M[i, j] -= r * M[k, j]
+            x[i] -= r * x[k]
+    for i in range(n - 1, -1, -1):
+        acc = x[i]
+        for j in range(i + 1, n):
+            acc -= M[i, j] * x[j]
+        x[i] = acc / M[i, i]
+    return x
+
+
+@njit(cache=True)
 def law(x, qa, dqa, p, with_theta):
     """tau, Theta^' (4-36)/(4-38), z1 and the model's terms at (qa, dqa), estimate x."""
     q_d, c1, c2, gain = vector(p, 0), vector(p, 1), vector(p, 2), vector(p, 3)
@@ -44,11 +96,11 @@ def law(x, qa, dqa, p, with_theta):
     alpha_dot = -c1 * dqa
     z2 = dqa - alpha
     q, W, Y, Mr, Cr, Gr = model_terms(qa, dqa, alpha_dot, alpha, theta, vector(p, 7))
-    tau = Y @ x - z1 - c2 * z2
+    tau = _mv(Y, x) - z1 - c2 * z2
     if add != 0.0:
-        BtW = B.T @ W
-        tau = tau - (BtW.T @ (BtW @ z2)) / (4.0 * gamma**2)
-    rate = -gain * (Y.T @ z2)
+        BtWz = _mtv(B, _mv(W, z2))                 # B^T W z2
+        tau = tau - _mtv(W, _mv(B, BtWz)) / (4.0 * gamma**2)
+    rate = -gain * _mtv(Y, z2)
     return tau, rate, z1, q, W, Mr, Cr, Gr
 
 
@@ -69,13 +121,12 @@ def loop_update(t, x, u, p):
     na = vector(p, 0).size
     dqa = x[na:2 * na]
     tau, rate, z1, q, W, Mr, Cr, Gr = law(x[2 * na:], x[:na], dqa, p, True)
-    B = matrix(p, 5)
     dx = np.empty(x.size)
-    rhs = tau + W.T @ (B @ u) - Cr @ dqa - Gr
+    rhs = tau + _mtv(W, _mv(matrix(p, 5), u)) - _mv(Cr, dqa) - Gr
     if not (np.all(np.isfinite(Mr)) and np.all(np.isfinite(rhs))):
         dx[:] = np.nan                      # a pose the model refuses (terms are NaN)
         return dx
-    acc = np.linalg.solve(Mr, rhs)
+    acc = _solve(Mr, rhs)
     dx[:na] = dqa
     dx[na:2 * na] = acc
     dx[2 * na:] = rate

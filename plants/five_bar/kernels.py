@@ -178,11 +178,8 @@ def model_terms(qa, dqa, a, b, theta, p):
     W[2, 0], W[2, 1], W[3, 0], W[3, 1] = f[0], f[1], f[2], f[3]
     if q3 != q3:
         W[:] = np.nan
-    Y = f[8:28].copy().reshape((2, 10))
-    Mr = f[28:32].copy().reshape((2, 2))
-    Cr = f[32:36].copy().reshape((2, 2))
-    Gr = f[36:38].copy()
-    return q, W, Y, Mr, Cr, Gr
+    return q, W, f[8:28].reshape((2, 10)), f[28:32].reshape((2, 2)), \
+        f[32:36].reshape((2, 2)), f[36:38]
 
 
 def model_terms_params(params: FiveBarParameters, branch: int) -> np.ndarray:
