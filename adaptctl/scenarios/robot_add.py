@@ -67,13 +67,17 @@ robot_closed_loop`) whose right-hand side is the robot's lambdified closed-form 
 integrated by :func:`plants.five_bar.simulate_five_bar` (which stops at a singular pose); the
 ADD term makes it stiff for small ``gamma``, so the implicit ``Radau`` method is used for
 ``add`` (``RK45`` for ``plain``).  The time grid holds the window's edges, so the window metrics
-are defined for any horizon past its start.
+are defined for any horizon past its start.  Each loop is compiled once for its runs on the
+engine of ``$ADAPTCTL_ENGINE`` (:func:`analysis.compile_system`; ``numba``, or ``auto`` when
+the runs repay the compilation, integrates with the compiled RK45 and Radau over the kernels of
+:mod:`mrac.disturbance_decoupling.kernels`).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -83,8 +87,9 @@ from numpy.typing import ArrayLike
 from scipy.integrate import trapezoid
 
 from adaptctl.scenarios import Scenario, ScenarioResult
-from analysis import hinf_bound, l2_gain
+from analysis import compile_system, hinf_bound, l2_gain
 from analysis.errors import SingularConfigurationError
+from analysis.simulation.numba_response import expected_evaluations
 from mrac.disturbance_decoupling import (
     THESIS_ROBOT_GAINS,
     GammaRangeError,
@@ -291,8 +296,21 @@ def simulation_problem(
             "solve_ivp_kwargs": {"method": method, **SOLVE_IVP_KWARGS}}
 
 
+def _compiled(prob: dict[str, Any], runs: int = 1):
+    """The problem's loop compiled once, on the engine of ``$ADAPTCTL_ENGINE`` as
+    :func:`analysis.simulate` chooses it.  ``runs > 1`` (the scenario simulates loops of this
+    structure again and again, and they share one compiled module) counts as a long run for
+    ``auto``; one run is weighed by its expected evaluations."""
+    if "compiled" not in prob:
+        engine = os.environ.get("ADAPTCTL_ENGINE", "compiled")
+        calls = None if runs > 1 else expected_evaluations(prob["timepts"],
+                                                             prob["solve_ivp_kwargs"], False)
+        prob["compiled"] = compile_system(prob["sys"], engine=engine, evaluations=calls)
+    return prob["compiled"]
+
+
 def _solve(prob: dict[str, Any], inputs: np.ndarray | None = None) -> control.TimeResponseData:
-    return simulate_five_bar(prob["sys"], prob["timepts"],
+    return simulate_five_bar(_compiled(prob), prob["timepts"],
                              prob["inputs"] if inputs is None else inputs, prob["X0"],
                              states=(0, 1), return_states=True,
                              solve_ivp_kwargs=prob["solve_ivp_kwargs"])
@@ -364,6 +382,7 @@ def l2_evidence(
     amp = np.abs(np.asarray(sines_amplitude(options, sines.shape[0]), dtype=float))
     family = {"sines": sines, **disturbance_family(t, amp, seed=NOISE_SEED),
               "worst_direction": worst_direction_signal(lin, omega, t, float(amp.max()))}
+    _compiled(prob, runs=len(family))
     ratios = {}
     for name, d in family.items():
         if not np.any(d):
@@ -446,8 +465,10 @@ def _main_metrics(main: control.TimeResponseData, design: str, gamma: float,
 def _design_metrics(design: str, gamma: float, t_final: float, disturbance: str,
                     initial_pose: ArrayLike | None, options: dict[str, Any]) -> dict[str, Any]:
     window = tuple(options.get("window", WINDOW))
-    main = simulate(t_final, design, gamma, disturbance=disturbance, initial_pose=initial_pose,
-                    **options)
+    prob = simulation_problem(t_final, design, gamma, disturbance=disturbance,
+                              initial_pose=initial_pose, **dict(options))
+    _compiled(prob, runs=2)                   # the evidence below runs the same structure
+    main = _solve(prob)
     metrics = _main_metrics(main, design, gamma, window, disturbance)
     metrics.update(l2_evidence(design, gamma, t_final, disturbance=disturbance, **options))
     return {"metrics": metrics, "main": main}

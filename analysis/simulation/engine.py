@@ -45,14 +45,17 @@ def _python_rhs_seconds(python: CompiledSystem, repeats: int = 20) -> float:
     return (time.perf_counter() - start) / repeats
 
 
-def pays_to_compile(python: CompiledSystem, evaluations: float | None, cached: bool) -> bool:
+def pays_to_compile(python: CompiledSystem, evaluations: float | None, cached: bool,
+                    loaded: bool = False) -> bool:
     """Whether ``evaluations`` right-hand sides in Python cost more than compiling the model.
 
     ``evaluations=None`` (unknown, e.g. a system compiled for reuse) counts as long. The
     Python cost is measured on ``python``; the numba engine's cost is taken as its compile
-    (or cache load) time, its own evaluations being 1-2 orders of magnitude cheaper.
+    (or cache load) time, its own evaluations being 1-2 orders of magnitude cheaper, and as
+    nothing when its code is ``loaded`` in this process already (another system of the same
+    structure was compiled before).
     """
-    if evaluations is None:
+    if evaluations is None or loaded:
         return True
     cost = LOAD_SECONDS if cached else COMPILE_SECONDS
     return evaluations * _python_rhs_seconds(python) > 2.0 * cost
@@ -79,7 +82,8 @@ def compile_with(sys, params: Mapping | None, engine: str,
                           NumbaFallbackWarning, stacklevel=3)
         return python
     fast = NumbaSystem(sys, params)
-    if engine == "auto" and not pays_to_compile(python, evaluations, fast.cached):
+    if engine == "auto" and not pays_to_compile(python, evaluations, fast.cached,
+                                                fast.loaded):
         return python
     return fast
 

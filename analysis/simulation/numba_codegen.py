@@ -378,6 +378,12 @@ class NumbaSystem(CompiledSystem):
         return pycache.is_dir() and any(p.name.startswith(stem) and p.suffix == ".nbi"
                                         for p in pycache.iterdir())
 
+    @property
+    def loaded(self) -> bool:
+        """Whether this process has compiled (or loaded) the evaluation functions already."""
+        m = self._module
+        return any(getattr(m, name).signatures for name in ("rhs_checked", "rhs", "step"))
+
     def warm_up(self) -> None:
         """Compile (or load from the cache) the evaluation functions now."""
         x, u = np.zeros(self._nx), np.zeros(self._nu)

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from analysis.errors import SingularConfigurationError
-from analysis.simulation import simulate
+from analysis.simulation import check_response, simulate
 from plants.five_bar.kinematics import SINGULAR_TOL
 from plants.five_bar.parameters import FiveBarParameters, _branch, _params
 
@@ -32,6 +32,10 @@ __all__ = ["SINGULARITY_EVENT_TOL", "singularity_measure", "singularity_event",
 #: about 0.6 degrees of alignment, where the passive velocities are ~100 times the active ones
 #: (at the thesis's poses the measure is 0.82).
 SINGULARITY_EVENT_TOL = 1e-2
+#: On the numba engine a run is first made without the event, by the compiled integrators; it
+#: stands if the measure stays above ``EVENT_MARGIN * tol`` at every time point (the event
+#: could not have fired between them), else the run is repeated with the event.
+EVENT_MARGIN = 5.0
 
 
 def singularity_measure(qa: ArrayLike, params: FiveBarParameters | None = None) -> float:
@@ -102,11 +106,12 @@ def singularity_event(
     event.direction = -1
     event.last = None
     event.tol = tol
+    event.states = (i, j)
     return event
 
 
 def _state_positions(sys: control.InputOutputSystem, states: Sequence[int | str] | None):
-    labels = list(sys.state_labels)
+    labels = list(getattr(sys, "sys", sys).state_labels)     # a CompiledSystem: its system
     if states is None:
         found = []
         for name in ("q1", "q2"):
@@ -142,9 +147,12 @@ def simulate_five_bar(
 
     Parameters
     ----------
-    sys : control.InputOutputSystem
+    sys : control.InputOutputSystem or CompiledSystem
         The robot (:func:`~plants.five_bar.five_bar_robot`), a loop containing it or a fused
-        closed loop; its states must include ``q1`` and ``q2``.
+        closed loop, or its :func:`~analysis.compile_system`; its states must include ``q1``
+        and ``q2``.  On the numba engine the run is made by the compiled integrators without
+        the event first, and repeated with it only if the measure came within
+        ``EVENT_MARGIN * tol`` (or the run failed).
     timepts, inputs, X0, **kwargs
         As for :func:`analysis.simulation.simulate` (``events`` must not be given).
     states : pair of int or str, optional
@@ -184,6 +192,11 @@ def simulate_five_bar(
     options = dict(kwargs.pop("solve_ivp_kwargs", None) or {})
     options["events"] = [event]
 
+    if hasattr(sys, "integrate"):       # the numba engine: its compiled integrators, no event
+        resp = _compiled_run(sys, T, inputs, X0, options, kwargs, event, params)
+        if resp is not None:
+            return resp
+
     def singular(what: str, detail: str) -> SingularConfigurationError:
         t, q1, q2 = event.last if event.last is not None else (float(T[0]), math.nan, math.nan)
         return SingularConfigurationError(
@@ -201,3 +214,26 @@ def simulate_five_bar(
                        f"|sin(q1+q3-q2-q4)| = {event.tol:g}: links 3 and 4 aligned")
     return resp
 
+
+
+def _compiled_run(fast, T, inputs, X0, options, kwargs, event, params):
+    """The response of the compiled integrators without the event, or None (see
+    ``EVENT_MARGIN``: the measure came close to ``tol``, or the run failed)."""
+    plain = {k: v for k, v in options.items() if k != "events"}
+    try:
+        resp = simulate(fast, T, inputs, X0, solve_ivp_kwargs=plain,
+                        **dict(kwargs, ignore_errors=True))
+    except SingularConfigurationError:
+        return None
+    if not resp.success or resp.time.size != T.size:
+        return None
+    i, j = event.states
+    x = np.asarray(resp.states)
+    p = _params(params)
+    if min(_measure(float(a), float(b), p) for a, b in zip(x[i], x[j], strict=True)) \
+            < EVENT_MARGIN * event.tol:
+        return None
+    if not kwargs.get("ignore_errors"):
+        check_response(resp, getattr(fast.sys, "name", "?"), float(T[-1]),
+                       kwargs.get("divergence_bound"))
+    return resp

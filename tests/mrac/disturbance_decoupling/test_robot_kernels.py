@@ -135,3 +135,30 @@ def test_compiled_radau_repeats_scipy_radau_on_the_stiff_robot_loop():
                                     t_eval=T, **opts)
     X = fast.integrate("radau", T, U, X0, T, {k: v for k, v in opts.items() if k != "method"})[0]
     assert np.abs(X - ref.y).max() <= 1e-10 * np.abs(ref.y).max()
+
+
+def test_robot_add_scenario_on_the_numba_engine_keeps_its_numbers(monkeypatch):
+    """The engine changes the metrics only at the solvers' tolerance (a round-off difference
+    of the kernels may flip a step's acceptance): 1e-5 relative, the verdicts unchanged."""
+    from adaptctl.scenarios import robot_add
+    from analysis.simulation.numba_codegen import NumbaSystem
+
+    def metrics(engine):
+        monkeypatch.setenv("ADAPTCTL_ENGINE", engine)
+        return robot_add.run(t_final=3.0).metrics
+    python, numba = metrics("compiled"), metrics("numba")
+    prob = robot_add.simulation_problem(t_final=0.1)
+    assert isinstance(robot_add._compiled(prob), NumbaSystem)
+
+    def compare(a, b, path="$"):
+        if isinstance(b, dict):
+            for k in b:
+                compare(a[k], b[k], f"{path}.{k}")
+        elif isinstance(b, list):
+            for i, (x, y) in enumerate(zip(a, b, strict=True)):
+                compare(x, y, f"{path}[{i}]")
+        elif isinstance(b, float):
+            assert a == pytest.approx(b, rel=1e-5, abs=1e-12), path
+        else:
+            assert a == b, path
+    compare(numba, python)

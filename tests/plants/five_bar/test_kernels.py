@@ -123,3 +123,25 @@ def test_a_singular_pose_still_raises_the_named_error(method):
                                    [float(v) for v in NUMBER.findall(python)], rtol=1e-4)
     assert "the loop cannot close at qa=" in singular_message(simulate, method=method,
                                                                engine="numba")
+
+
+@pytest.mark.parametrize("method", ["RK45", "Radau"])
+def test_simulate_five_bar_of_a_numba_system_stops_as_python_does(method):
+    # the compiled run without the event fails or comes near the singular pose: it is
+    # repeated with the event, so the error names the same pose and time
+    fast = compile_system(ROBOTS["all"], engine="numba")
+    with pytest.raises(SingularConfigurationError) as info:
+        simulate_five_bar(fast, [0.0, 2.0], 0.0, [0.0] * 4, method=method)
+    python = singular_message(simulate_five_bar, method=method, engine="python")
+    assert NUMBER.sub("#", str(info.value)) == NUMBER.sub("#", python)
+
+
+def test_simulate_five_bar_of_a_numba_system_far_from_singular_poses():
+    from adaptctl.scenarios import robot_add
+    prob = robot_add.simulation_problem(t_final=0.5)
+    fast = compile_system(prob["sys"], engine="numba")
+    args = (prob["timepts"], prob["inputs"], prob["X0"])
+    kw = dict(states=(0, 1), solve_ivp_kwargs=prob["solve_ivp_kwargs"])
+    res = simulate_five_bar(fast, *args, **kw)
+    ref = simulate_five_bar(prob["sys"], *args, engine="python", **kw)
+    assert np.abs(res.outputs - ref.outputs).max() <= 1e-6 * np.abs(ref.outputs).max()
