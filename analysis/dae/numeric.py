@@ -67,7 +67,10 @@ class NumericDAE:
             resid0 = resid0 + dae.Phi * sp.Matrix(dae.theta)
         if dae.w:
             resid0 = resid0 + dae.Psi * sp.Matrix(dae.w)
-        self._H_r0 = lambdify_matrix(dae.H.row_join(sp.Matrix(resid0).xreplace(no_z)), groups)
+        #: the symbolic forms of the fused functions (for compiled kernels), over ``groups``
+        self.groups = groups
+        self.H_r0 = dae.H.row_join(sp.Matrix(resid0).xreplace(no_z))
+        self._H_r0 = lambdify_matrix(self.H_r0, groups)
         self._xdot_all = lambdify_matrix(dae.xdot, groups)
 
     @staticmethod

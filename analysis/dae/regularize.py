@@ -45,6 +45,7 @@ from analysis.dae.model import SemiExplicitDAE, check_dae
 from analysis.dae.numeric import NumericDAE, gauss_newton_project, parameter_vector
 from analysis.dae.points import as_point, sampler_for
 from analysis.errors import DAEAssumptionError, RankDropError, SimulationDivergedError
+from analysis.simulation.kernels import attach_kernel, lazy_kernel
 from analysis.validation import checked_array
 
 __all__ = ["Regularization", "HiddenChain", "ReducedSimulation", "regularize"]
@@ -357,10 +358,15 @@ class Regularization:
             def outfcn(t, x, u, params):
                 return np.concatenate([num.output(x), np.asarray(x, dtype=float)[extra_states]])
 
-        return control.nlsys(updfcn, outfcn, name=name or f"{dae.name}_reduced",
-                             states=list(dae.state_names),
-                             inputs=list(dae.input_names) + list(dae.disturbance_names),
-                             outputs=outputs, params=defaults)
+        sys = control.nlsys(updfcn, outfcn, name=name or f"{dae.name}_reduced",
+                            states=list(dae.state_names),
+                            inputs=list(dae.input_names) + list(dae.disturbance_names),
+                            outputs=outputs, params=defaults)
+        if include_algebraic:
+            return sys
+        theta_vec = np.array([float(defaults[nm]) for nm in pnames])
+        return attach_kernel(sys, lazy_kernel("analysis.dae.kernels", "reduced_kernel", num,
+                                              extra_states, theta_vec))
 
     def simulate(self, timepts, x0, inputs: Callable | np.ndarray | None = None, theta=None,
                  stabilization: str | None = None, alpha: float = 10.0,

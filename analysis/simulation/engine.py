@@ -38,7 +38,10 @@ def _python_rhs_seconds(python: CompiledSystem, repeats: int = 20) -> float:
     if fn is None:
         return 0.0
     with np.errstate(all="ignore"):
-        fn(0.0, x)
+        try:
+            fn(0.0, x)
+        except Exception:      # the origin is outside the model's domain: not measurable
+            return np.inf      # (counts as expensive)
         start = time.perf_counter()
         for _ in range(repeats):
             fn(0.0, x)

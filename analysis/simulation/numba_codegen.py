@@ -171,12 +171,21 @@ class NumbaSystem(CompiledSystem):
         plan = self._plan
         nonlin = plan["nonlin"]
         kernels: list[Kernel] = []
+        # an interconnection hands every block all the blocks' parameters: a value that is
+        # some block's own default is not a parameter given by the user
+        declared: dict[str, list] = {}
+        for leaf in nonlin:
+            for k, v in (getattr(leaf.sys, "params", None) or {}).items():
+                declared.setdefault(k, []).append(v)
         for leaf in nonlin:
             kernel = kernel_of(leaf.sys)
             if kernel is None:
                 raise KernelError(f"block {leaf.sys.name!r} has no numba kernel")
+            defaults = getattr(leaf.sys, "params", None) or {}
             user = {k: v for k, v in leaf.params.items()
-                    if k not in (getattr(leaf.sys, "params", None) or {})}
+                    if (k in defaults and not np.array_equal(v, defaults[k]))
+                    or (k not in defaults and not any(np.array_equal(v, d)
+                                                      for d in declared.get(k, [])))}
             if user:
                 raise KernelError(
                     f"block {leaf.sys.name!r}: its numba kernel has fixed parameters, got "

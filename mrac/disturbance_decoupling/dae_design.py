@@ -66,6 +66,7 @@ from analysis.errors import (
     NotStandardizableError,
 )
 from analysis.simulation import AdaptiveIOSystem, joint_nlsys
+from analysis.simulation.kernels import attach_kernel, lazy_kernel
 from analysis.validation import checked_vector
 from mrac.disturbance_decoupling.backstepping import (
     BacksteppingDesign,
@@ -269,9 +270,11 @@ def _controller_block(num, dae, std, refs, th_names, x0, name) -> AdaptiveIOSyst
         rhs[:M] += v
         return np.linalg.solve(Dr[:, :-1], rhs)[:nu]
 
-    return AdaptiveIOSystem(updfcn, outfcn, name=name, states=th_names,
-                            inputs=list(dae.state_names) + list(refs),
-                            outputs=list(dae.input_names), x0=x0, law=num["backstepping"])
+    sys = AdaptiveIOSystem(updfcn, outfcn, name=name, states=th_names,
+                           inputs=list(dae.state_names) + list(refs),
+                           outputs=list(dae.input_names), x0=x0, law=num["backstepping"])
+    return attach_kernel(sys, lazy_kernel("mrac.disturbance_decoupling.kernels",
+                                          "dae_controller_kernel", num["symbolic"], nu))
 
 
 def _tidy(expr: sp.Expr) -> sp.Expr:
@@ -523,15 +526,20 @@ def design_add(
             for k, sym in enumerate(flat)}
     update = list(gain.multiply_elementwise(design.tuning))
     R = std.dae
+    feedback = std.decoupling_matrix.row_join((-std.b).col_join(-R.F))
     num: dict[str, Any] = {
+        # the symbolic laws in x, for the compiled kernel (mrac.disturbance_decoupling.kernels)
+        "symbolic": {"args": [list(dae.x), list(design.theta_hat), list(refs)],
+                     "update_x": [e.xreplace(in_x) for e in update],
+                     "v_x": [e.xreplace(in_x) for e in design.control_laws],
+                     "feedback": feedback},
         "backstepping": design,
         "update_x": sp.lambdify((list(dae.x), design.theta_hat, refs),
                                 [e.xreplace(in_x) for e in update], modules="numpy", cse=True),
         "v_x": sp.lambdify((list(dae.x), design.theta_hat, refs),
                            [e.xreplace(in_x) for e in design.control_laws], modules="numpy",
                            cse=True),
-        "feedback": lambdify_matrix(
-            std.decoupling_matrix.row_join((-std.b).col_join(-R.F)), [list(dae.x)]),
+        "feedback": lambdify_matrix(feedback, [list(dae.x)]),
         "zeta": lambdify_matrix(std.zeta, [list(dae.x)]),
         "first": starts,
         "v": sp.lambdify(args, design.control_laws, modules="numpy", cse=True),

@@ -23,9 +23,10 @@ import numpy as np
 from analysis.simulation.kernels import Kernel, pack_params
 from analysis.simulation.numba_codegen import _kernel_fingerprint
 from analysis.simulation.numba_params import matrix, scalar, vector
-from analysis.simulation.sympy_kernels import cached_module
+from analysis.simulation.sympy_kernels import cached_module, sympy_function
 
-__all__ = ["SOURCE", "closed_loop_kernel", "controller_kernel", "has_numba_terms"]
+__all__ = ["DAE_SOURCE", "SOURCE", "closed_loop_kernel", "controller_kernel",
+           "dae_controller_kernel", "has_numba_terms"]
 
 #: The laws, over the global ``model_terms`` (the model's compiled terms).
 SOURCE = '''
@@ -206,3 +207,60 @@ def closed_loop_kernel(model: Any, theta: np.ndarray, q_d: np.ndarray, gains: An
     module, p_model = _module(model)
     return Kernel(module.loop_output, module.loop_update,
                   _params(gains, q_d, B, theta, p_model), feedthrough=False)
+
+
+#: The ADD controller of :func:`mrac.disturbance_decoupling.design_add` over the globals
+#: ``upd``, ``vx`` (the laws in the DAE's state) and ``fb`` (``[D(x) | -b; -F]`` row-major).
+DAE_SOURCE = '''
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def dae_update(t, x, u, p):
+    n = int(vector(p, 0)[0])
+    return upd(u[:n].copy(), x, u[n:].copy())
+
+
+@njit(cache=True)
+def dae_output(t, x, u, p):
+    n, nu, rows = int(vector(p, 0)[0]), int(vector(p, 0)[1]), int(vector(p, 0)[2])
+    v = vx(u[:n].copy(), x, u[n:].copy())
+    D = fb(u[:n].copy()).reshape((rows, rows + 1))
+    A = D[:, :rows].copy()
+    b = D[:, rows].copy()
+    b[:v.size] += v
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):
+        return np.full(nu, np.nan)
+    return np.linalg.solve(A, b)[:nu]
+'''
+
+
+def dae_controller_kernel(symbolic: dict, nu: int) -> Kernel:
+    """Kernel of the controller block of :func:`mrac.disturbance_decoupling.design_add`:
+    ``Theta^'`` and ``u`` (the regular feedback ``D(x) xi = [v - b(x); -F(x)]``) from the
+    laws in the DAE's state, compiled from their sympy forms.
+
+    Examples
+    --------
+    >>> from mrac.disturbance_decoupling import design_add
+    >>> from analysis.dae import cartesian_pendulum
+    >>> from analysis.simulation.kernels import kernel_of
+    >>> d = design_add(cartesian_pendulum(), gamma=0.2, point=[0.3, -0.95, 0.0, 0.0])
+    >>> k, ctrl = kernel_of(d.controller), d.controller
+    >>> xhat, inp = np.array([0.05]), np.array([0.3, -0.95, 0.1, 0.2, 0.25])
+    >>> bool(np.allclose(k.output(0.0, xhat, inp, k.params), ctrl.output(0.0, xhat, inp)))
+    True
+    >>> bool(np.allclose(k.update(0.0, xhat, inp, k.params), ctrl.dynamics(0.0, xhat, inp)))
+    True
+    """
+    args = symbolic["args"]
+    feedback = symbolic["feedback"]
+    ns = dict(upd=sympy_function(args, symbolic["update_x"], "dae_update_law"),
+              vx=sympy_function(args, symbolic["v_x"], "dae_control_law"),
+              fb=sympy_function([args[0]], list(feedback), "dae_feedback"),
+              vector=vector)
+    prints = "".join(_kernel_fingerprint(ns[k]) for k in ("upd", "vx", "fb"))
+    module = cached_module(DAE_SOURCE, ns, "adaptctl_dae_law", prints)
+    params = pack_params([len(args[0]), nu, feedback.shape[0]])
+    return Kernel(module.dae_output, module.dae_update, params, feedthrough=True)

@@ -147,7 +147,10 @@ def test_auto_weighs_run_length_against_compile_time(loop):
     assert not pays_to_compile(python, 10, cached=True)
     assert pays_to_compile(python, 1e9, cached=False)
     assert pays_to_compile(python, None, cached=False)
-    assert not isinstance(compile_system(sys, engine="auto", evaluations=10), NumbaSystem)
+    assert pays_to_compile(python, 10, cached=True, loaded=True)     # nothing left to pay
+    fast = compile_system(sys, engine="numba")
+    fast.warm_up()                        # the fixture's code is loaded: auto takes it
+    assert isinstance(compile_system(sys, engine="auto", evaluations=10), NumbaSystem)
     assert isinstance(compile_system(sys, engine="auto", evaluations=1e9), NumbaSystem)
 
 

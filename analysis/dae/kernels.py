@@ -1,0 +1,110 @@
+"""numba kernel of the index-reduced DAE model (:meth:`analysis.dae.Regularization.to_iosystem`).
+
+The fused symbolic forms of :class:`analysis.dae.numeric.NumericDAE` (``[H | F + G u + Phi
+theta + Psi w]`` at ``z = 0``, the state derivative ``x'`` and the outputs ``h``) compiled by
+:func:`analysis.simulation.sympy_kernels.sympy_function`; the update solves ``H z = -r_0`` by
+Gaussian elimination with partial pivoting. Where :meth:`NumericDAE.xdot_solved` falls back
+(``H`` singular or a value not finite) the kernel returns NaN, and the numba engine evaluates
+the Python function there (which raises its named error or returns NaN itself).
+
+Parameter vector (:func:`analysis.simulation.kernels.pack_params`): ``theta``, the sizes
+``(nu, nz, nw)`` and the positions of the states appended to the outputs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from analysis.simulation.kernels import Kernel, pack_params
+from analysis.simulation.numba_codegen import _kernel_fingerprint
+from analysis.simulation.numba_params import index, vector
+from analysis.simulation.sympy_kernels import cached_module, sympy_function
+
+__all__ = ["SOURCE", "reduced_kernel"]
+
+#: The kernel over the globals ``hr`` (``[H | r_0]`` row-major), ``xd`` (``x'``), ``ho`` (``h``).
+SOURCE = '''
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def update(t, x, u, p):
+    th, sizes = vector(p, 0), vector(p, 1)
+    nu, nz, nw = int(sizes[0]), int(sizes[1]), int(sizes[2])
+    uu = u[:nu].copy()
+    ww = u[nu:nu + nw].copy()
+    z = np.zeros(nz)
+    if nz:
+        Hr = hr(x, uu, z, th, ww)
+        M = Hr.reshape((nz, nz + 1)).copy()
+        if not np.all(np.isfinite(M)):
+            return np.full(x.size, np.nan)
+        for i in range(nz):
+            z[i] = -M[i, nz]
+        for k in range(nz):                   # elimination with partial pivoting
+            piv = k
+            for i in range(k + 1, nz):
+                if abs(M[i, k]) > abs(M[piv, k]):
+                    piv = i
+            if M[piv, k] == 0.0:
+                return np.full(x.size, np.nan)
+            if piv != k:
+                for j in range(nz):
+                    M[k, j], M[piv, j] = M[piv, j], M[k, j]
+                z[k], z[piv] = z[piv], z[k]
+            for i in range(k + 1, nz):
+                r = M[i, k] / M[k, k]
+                for j in range(k + 1, nz):
+                    M[i, j] -= r * M[k, j]
+                z[i] -= r * z[k]
+        for i in range(nz - 1, -1, -1):
+            acc = z[i]
+            for j in range(i + 1, nz):
+                acc -= M[i, j] * z[j]
+            z[i] = acc / M[i, i]
+        if not np.all(np.isfinite(z)):
+            return np.full(x.size, np.nan)
+    return xd(x, uu, z, th, ww)
+
+
+@njit(cache=True)
+def output(t, x, u, p):
+    extra = vector(p, 2)
+    y0 = ho(x)
+    y = np.empty(y0.size + extra.size)
+    y[:y0.size] = y0
+    for k in range(extra.size):
+        y[y0.size + k] = x[index(p, 2, k)]
+    return y
+'''
+
+
+def reduced_kernel(num, extra_states: Sequence[int], theta: np.ndarray) -> Kernel:
+    """Kernel of ``to_iosystem`` (without ``include_algebraic``) of a :class:`NumericDAE`.
+
+    Examples
+    --------
+    >>> import control
+    >>> from analysis.dae import cartesian_pendulum, regularize
+    >>> reg = regularize(cartesian_pendulum())
+    >>> sys = reg.to_iosystem(theta=[0.0], stabilization="baumgarte", alpha=5.0)
+    >>> from analysis.simulation.kernels import kernel_of
+    >>> k = kernel_of(sys)
+    >>> x, u = np.array([0.6, -0.8, 0.1, 0.2]), np.array([0.3, -0.1])
+    >>> bool(np.allclose(k.update(0.0, x, u, k.params), sys.dynamics(0.0, x, u)))
+    True
+    """
+    dae = num.dae
+    groups = num.groups
+    fns = dict(hr=sympy_function(groups, list(num.H_r0), "dae_hr"),
+               xd=sympy_function(groups, list(dae.xdot), "dae_xdot"),
+               ho=sympy_function([list(dae.x)], list(dae.h), "dae_h"),
+               vector=vector, index=index)
+    prints = "".join(_kernel_fingerprint(fns[k]) for k in ("hr", "xd", "ho"))
+    module = cached_module(SOURCE, fns, "adaptctl_dae_kernel", prints)
+    params = pack_params(np.asarray(theta, dtype=float).reshape(-1),
+                         [num.nu, num.nz, num.nw], np.asarray(extra_states, dtype=float))
+    return Kernel(module.output, module.update, params, feedthrough=False)

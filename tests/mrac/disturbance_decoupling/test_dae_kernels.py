@@ -1,0 +1,61 @@
+"""numba kernels of the index-reduced DAE model and of the DAE ADD controller against their
+Python functions, and the dae-add loop on the numba engine.
+
+Slow: compiling the sympy-derived laws takes tens of seconds on a cold numba cache.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from analysis import compile_system, simulate
+from analysis.dae import cartesian_pendulum
+from analysis.simulation.kernels import kernel_of
+from mrac.disturbance_decoupling import design_add
+
+pytestmark = pytest.mark.slow
+
+DESIGN = design_add(cartesian_pendulum(), gamma=0.2, point=[0.3, -0.95, 0.0, 0.0])
+PLANT = DESIGN.regularization.to_iosystem(theta=[0.5], stabilization="baumgarte", alpha=10.0,
+                                          include_states=True)
+small = st.floats(-1.0, 1.0, allow_nan=False)
+
+
+def close(got, ref):
+    np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-10 * max(np.abs(ref).max(), 1.0))
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(small, min_size=4, max_size=4), small, small)
+def test_reduced_dae_kernel_equals_the_python_model(x, u, w):
+    k = kernel_of(PLANT)
+    x = np.array([0.3, -0.95, 0.0, 0.0]) + 0.2 * np.array(x)
+    u = np.array([u, w])
+    close(k.update(0.0, x, u, k.params), PLANT.dynamics(0.0, x, u))
+    close(k.output(0.0, x, u, k.params), PLANT.output(0.0, x, u))
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(small, min_size=4, max_size=4), small, small)
+def test_dae_controller_kernel_equals_the_python_law(x, theta_hat, r):
+    ctrl = DESIGN.controller
+    k = kernel_of(ctrl)
+    inp = np.concatenate([np.array([0.3, -0.95, 0.0, 0.0]) + 0.2 * np.array(x), [0.3 + 0.1 * r]])
+    xhat = np.array([theta_hat])
+    close(k.output(0.0, xhat, inp, k.params), ctrl.output(0.0, xhat, inp))
+    close(k.update(0.0, xhat, inp, k.params), ctrl.dynamics(0.0, xhat, inp))
+
+
+def test_dae_closed_loop_on_the_numba_engine_equals_the_python_engine():
+    loop = DESIGN.closed_loop([0.5], theta_hat0=[0.1])
+    x0 = DESIGN.regularization.consistent_state([0.3, -0.95, 0.0, 0.0], fixed=["px", "vx"])
+    T = np.linspace(0.0, 1.0, 51)
+    U = np.vstack([np.full_like(T, 0.35), 0.2 * np.sin(3 * T)])
+    X0 = np.concatenate([x0, [0.1]])
+    tight = dict(rtol=1e-10, atol=1e-12)
+    # (input_output_response sweeps the controller at x = 0, where its feedback is singular)
+    ref = simulate(loop, T, U, X0, solve_ivp_kwargs=tight, engine="python")
+    fast = compile_system(loop, engine="numba")
+    res = simulate(fast, T, U, X0, solve_ivp_kwargs=tight)
+    assert np.abs(res.outputs - ref.outputs).max() <= 1e-6 * np.abs(ref.outputs).max()
