@@ -109,7 +109,7 @@ def aircraft_mrac_hand(problem, step):
     mats[2] = np.ascontiguousarray(mats[2][:2])          # y = C x (the x outputs are x)
     cp = kernel_of(ctrl).params
     ip = kernel_of(blk["adaptive_deadzone_inverse"]).params
-    dp = kernel_of(blk["deadzone"]).params
+    dp = kernel_of(blk.get("deadzone", blk.get("actuator"))).params   # the dead-zone actuator
     T = np.ascontiguousarray(problem["timepts"], dtype=float)
     UT = np.ascontiguousarray(np.asarray(problem["inputs"], dtype=float).T)
     x0 = np.ascontiguousarray(problem["X0"], dtype=float)
