@@ -30,32 +30,10 @@ __all__ = ["DAE_SOURCE", "SOURCE", "closed_loop_kernel", "controller_kernel",
 
 #: The laws, over the global ``model_terms`` (the model's compiled terms).
 SOURCE = '''
+import math
+
 import numpy as np
 from numba import njit
-
-
-@njit(cache=True)
-def _mv(A, x):
-    """A @ x by loops (the products here are small: a BLAS call costs more than them)."""
-    out = np.zeros(A.shape[0])
-    for i in range(A.shape[0]):
-        acc = 0.0
-        for j in range(A.shape[1]):
-            acc += A[i, j] * x[j]
-        out[i] = acc
-    return out
-
-
-@njit(cache=True)
-def _mtv(A, x):
-    """A.T @ x by loops."""
-    out = np.zeros(A.shape[1])
-    for j in range(A.shape[1]):
-        acc = 0.0
-        for i in range(A.shape[0]):
-            acc += A[i, j] * x[i]
-        out[j] = acc
-    return out
 
 
 @njit(cache=True)
@@ -88,20 +66,52 @@ def _solve(A, b):
 
 @njit(cache=True)
 def law(x, qa, dqa, p, with_theta):
-    """tau, Theta^' (4-36)/(4-38), z1 and the model's terms at (qa, dqa), estimate x."""
+    """tau, Theta^' (4-36)/(4-38), z1 and the model's terms at (qa, dqa), estimate x
+    (written out by loops: the vectors are short, an array per product costs more)."""
     q_d, c1, c2, gain = vector(p, 0), vector(p, 1), vector(p, 2), vector(p, 3)
     add, gamma, B = vector(p, 4)[0], vector(p, 4)[1], matrix(p, 5)
     theta = vector(p, 6) if with_theta else np.zeros(vector(p, 6).size)
-    z1 = qa - q_d
-    alpha = -c1 * z1
-    alpha_dot = -c1 * dqa
-    z2 = dqa - alpha
+    na = qa.size
+    z1, alpha, alpha_dot, z2 = np.empty(na), np.empty(na), np.empty(na), np.empty(na)
+    for i in range(na):
+        z1[i] = qa[i] - q_d[i]
+        alpha[i] = -c1[i] * z1[i]
+        alpha_dot[i] = -c1[i] * dqa[i]
+        z2[i] = dqa[i] - alpha[i]
     q, W, Y, Mr, Cr, Gr = model_terms(qa, dqa, alpha_dot, alpha, theta, vector(p, 7))
-    tau = _mv(Y, x) - z1 - c2 * z2
-    if add != 0.0:
-        BtWz = _mtv(B, _mv(W, z2))                 # B^T W z2
-        tau = tau - _mtv(W, _mv(B, BtWz)) / (4.0 * gamma**2)
-    rate = -gain * _mtv(Y, z2)
+    npar = Y.shape[1]
+    tau = np.empty(na)                       # Y_alpha Theta^ - z1 - c2 z2
+    for i in range(na):
+        acc = 0.0
+        for j in range(npar):
+            acc += Y[i, j] * x[j]
+        tau[i] = acc - z1[i] - c2[i] * z2[i]
+    if add != 0.0:                           # - W^T B B^T W z2 / (4 gamma^2)
+        nj, m = B.shape
+        Wz = np.zeros(nj)
+        for i in range(nj):
+            for j in range(na):
+                Wz[i] += W[i, j] * z2[j]
+        BtWz = np.zeros(m)
+        for k in range(m):
+            for i in range(nj):
+                BtWz[k] += B[i, k] * Wz[i]
+        BBtWz = np.zeros(nj)
+        for i in range(nj):
+            for k in range(m):
+                BBtWz[i] += B[i, k] * BtWz[k]
+        scale = 4.0 * gamma**2
+        for j in range(na):
+            acc = 0.0
+            for i in range(nj):
+                acc += W[i, j] * BBtWz[i]
+            tau[j] = tau[j] - acc / scale
+    rate = np.empty(npar)                    # -Gamma Y_alpha^T z2
+    for j in range(npar):
+        acc = 0.0
+        for i in range(na):
+            acc += Y[i, j] * z2[i]
+        rate[j] = -gain[j] * acc
     return tau, rate, z1, q, W, Mr, Cr, Gr
 
 
@@ -123,8 +133,24 @@ def loop_update(t, x, u, p):
     dqa = x[na:2 * na]
     tau, rate, z1, q, W, Mr, Cr, Gr = law(x[2 * na:], x[:na], dqa, p, True)
     dx = np.empty(x.size)
-    rhs = tau + _mtv(W, _mv(matrix(p, 5), u)) - _mv(Cr, dqa) - Gr
-    if not (np.all(np.isfinite(Mr)) and np.all(np.isfinite(rhs))):
+    B = matrix(p, 5)
+    nj = W.shape[0]
+    Bu = np.zeros(nj)                        # the joint torques B d
+    for i in range(nj):
+        for j in range(B.shape[1]):
+            Bu[i] += B[i, j] * u[j]
+    rhs = np.empty(na)                       # tau + W^T B d - C_r q_a' - G_r
+    finite = True
+    for i in range(na):
+        acc = tau[i]
+        for j in range(nj):
+            acc += W[j, i] * Bu[j]
+        for j in range(na):
+            acc -= Cr[i, j] * dqa[j]
+            finite = finite and math.isfinite(Mr[i, j])
+        rhs[i] = acc - Gr[i]
+        finite = finite and math.isfinite(rhs[i])
+    if not finite:
         dx[:] = np.nan                      # a pose the model refuses (terms are NaN)
         return dx
     acc = _solve(Mr, rhs)
