@@ -19,7 +19,8 @@ structural algebraic loops) and writes it as the source of one Python module:
   holding ``z``, the blocks' gathered inputs and the kernels' scratch):
   ``signals_*_ws``, ``finish_into``, ``rhs_into``, ``output_into``, ``wout_into``, so that
   the integrators allocate their buffers once per run;
-* the integrators of :mod:`analysis.simulation.numba_integrators`.
+* the integrators of :mod:`analysis.simulation.numba_integrators` and the compiled Radau of
+  :mod:`analysis.simulation.numba_radau`.
 
 Every function is ``numba.njit(cache=True)``. The source is written to a file named by the hash
 of its text and of the kernels' code, in the cache directory (:func:`cache_directory`), so that
@@ -42,7 +43,7 @@ import numba
 import numpy as np
 
 from analysis.errors import AlgebraicLoopError
-from analysis.simulation import numba_integrators
+from analysis.simulation import numba_integrators, numba_radau
 from analysis.simulation.compiled import CompiledSystem
 from analysis.simulation.kernels import Kernel, KernelError, kernel_of
 
@@ -175,12 +176,21 @@ class NumbaSystem(CompiledSystem):
         plan = self._plan
         nonlin = plan["nonlin"]
         kernels: list[Kernel] = []
+        # an interconnection hands every block all the blocks' parameters: a value that is
+        # some block's own default is not a parameter given by the user
+        declared: dict[str, list] = {}
+        for leaf in nonlin:
+            for k, v in (getattr(leaf.sys, "params", None) or {}).items():
+                declared.setdefault(k, []).append(v)
         for leaf in nonlin:
             kernel = kernel_of(leaf.sys)
             if kernel is None:
                 raise KernelError(f"block {leaf.sys.name!r} has no numba kernel")
+            defaults = getattr(leaf.sys, "params", None) or {}
             user = {k: v for k, v in leaf.params.items()
-                    if k not in (getattr(leaf.sys, "params", None) or {})}
+                    if (k in defaults and not np.array_equal(v, defaults[k]))
+                    or (k not in defaults and not any(np.array_equal(v, d)
+                                                      for d in declared.get(k, [])))}
             if user:
                 raise KernelError(
                     f"block {leaf.sys.name!r}: its numba kernel has fixed parameters, got "
@@ -321,6 +331,8 @@ class NumbaSystem(CompiledSystem):
                 f"    return rhs_into(t, x, u, P, np.empty({n_ws}), np.empty({nx}))", "",
                 "@njit(cache=True)", "def output_into(t, x, u, P, WS, y):",
                 "    return wout_into(signals_all_ws(t, x, u, P, WS), y)", "",
+                "@njit(cache=True)", "def rhs_checked(t, x, u, P):",
+                "    dx = rhs(t, x, u, P)", "    return dx, np.all(np.isfinite(dx))", "",
                 "@njit(cache=True)", "def output(t, x, u, P):",
                 f"    return output_into(t, x, u, P, np.empty({n_ws}), "
                 f"np.empty({self.noutputs}))", "",
@@ -330,6 +342,7 @@ class NumbaSystem(CompiledSystem):
                 f"    return wout(z), finish_into(t, x, z, P, WS, np.empty({nx}))", "",
                 f"NOUT = {self.noutputs}", f"NWS = {n_ws}"]
         out.append(numba_integrators.INTEGRATOR_SOURCE)
+        out.append(numba_radau.RADAU_SOURCE)
         n_params = max(len(nonlin) + len(writer.dense), 1)
         out.append(numba_integrators.batch_source(n_params))
         source = "\n".join(out)
@@ -337,7 +350,8 @@ class NumbaSystem(CompiledSystem):
         ns.update(interp=numba_integrators.interp, same=numba_integrators.same,
                   interp_into=numba_integrators.interp_into,
                   rms=numba_integrators.rms, _matvec=_matvec,
-                  AlgebraicLoopError=AlgebraicLoopError, **numba_integrators.TABLEAU)
+                  AlgebraicLoopError=AlgebraicLoopError, **numba_integrators.TABLEAU,
+                  **numba_radau.RADAU_CONSTANTS)
         digest = hashlib.sha256("\n".join([source, numba.__version__, np.__version__]
                                           + prints).encode()).hexdigest()[:24]
         path = cache_directory() / f"adaptctl_{digest}.py"
@@ -354,11 +368,32 @@ class NumbaSystem(CompiledSystem):
     # ----------------------------------------------------------------------------------------
     def dynamics(self, t: float, x: np.ndarray, u=()) -> np.ndarray:
         """State derivative (continuous time) or next state (discrete time), compiled."""
-        return self._module.rhs(float(t), _vec(x), _vec(u), self.params)
+        t, x, u = float(t), _vec(x), _vec(u)
+        dx, finite = self._module.rhs_checked(t, x, u, self.params)
+        if not finite:
+            self._explain(t, x, u)
+        return dx
 
     def output(self, t: float, x: np.ndarray, u=()) -> np.ndarray:
         """System outputs at time ``t``, compiled."""
-        return self._module.output(float(t), _vec(x), _vec(u), self.params)
+        t, x, u = float(t), _vec(x), _vec(u)
+        y = self._module.output(t, x, u, self.params)
+        if not np.all(np.isfinite(y)):
+            self._explain(t, x, u, output=True)
+        return y
+
+    def _explain(self, t: float, x: np.ndarray, u: np.ndarray, output: bool = False) -> None:
+        """Evaluate the blocks' Python functions where a kernel returned NaN/inf.
+
+        A kernel signals a condition its Python function raises as a named error (for
+        example a singular pose) by NaN: the Python evaluation raises that error here. If it
+        raises nothing, the NaN/inf is the model's own and the compiled value stands.
+        """
+        with np.errstate(all="ignore"):
+            if output:
+                CompiledSystem.output(self, t, x, u)
+            else:
+                CompiledSystem.dynamics(self, t, x, u)
 
     def step(self, t: float, x: np.ndarray, u=()) -> tuple[np.ndarray, np.ndarray]:
         """Outputs and right-hand side (next state) from one compiled evaluation."""
@@ -373,15 +408,24 @@ class NumbaSystem(CompiledSystem):
         U = np.ascontiguousarray(np.asarray(inputs, dtype=float).reshape(-1, times.size).T)
         for k in range(times.size):
             out[:, k] = fn(float(times[k]), X[k], U[k], P)
+        if not np.all(np.isfinite(out)):
+            for k in np.flatnonzero(~np.all(np.isfinite(out), axis=0)):
+                self._explain(float(times[k]), X[k], U[k], output=True)
         return out
 
     def rhs(self, ufun=None):
-        """``f(t, x)`` for :func:`scipy.integrate.solve_ivp` (the compiled ``rhs`` per call)."""
-        fn, P = self._module.rhs, self.params
+        """``f(t, x)`` for :func:`scipy.integrate.solve_ivp` (the compiled ``rhs`` per call;
+        where it is not finite, the Python functions are evaluated for a named error)."""
+        fn, P = self._module.rhs_checked, self.params
         zero = np.zeros(self._nu)
-        if ufun is None:
-            return lambda t, x: fn(t, x, zero, P)
-        return lambda t, x: fn(t, x, np.ascontiguousarray(ufun(t), dtype=float), P)
+
+        def f(t, x):
+            u = zero if ufun is None else np.ascontiguousarray(ufun(t), dtype=float)
+            dx, finite = fn(t, x, u, P)
+            if not finite:
+                self._explain(t, x, u)
+            return dx
+        return f
 
     @property
     def cached(self) -> bool:
@@ -390,6 +434,12 @@ class NumbaSystem(CompiledSystem):
         stem = self.source_path.stem + "."
         return pycache.is_dir() and any(p.name.startswith(stem) and p.suffix == ".nbi"
                                         for p in pycache.iterdir())
+
+    @property
+    def loaded(self) -> bool:
+        """Whether this process has compiled (or loaded) the evaluation functions already."""
+        m = self._module
+        return any(getattr(m, name).signatures for name in ("rhs_checked", "rhs", "step"))
 
     def warm_up(self) -> None:
         """Compile (or load from the cache) the evaluation functions now."""
@@ -403,8 +453,9 @@ class NumbaSystem(CompiledSystem):
 
         Discrete time returns ``(states, outputs)`` (one sample per time of ``t_eval``).
 
-        ``method`` is ``"rk4"`` (``options["step"]``), ``"rk45"`` (``rtol``, ``atol``,
-        ``max_step``, ``first_step``) or ``"discrete"``; ``U`` holds the inputs at the times
+        ``method`` is ``"rk4"`` (``options["step"]``), ``"rk45"`` or ``"radau"`` (``rtol``,
+        ``atol``, ``max_step``, ``first_step``; :mod:`analysis.simulation.numba_radau`) or
+        ``"discrete"``; ``U`` holds the inputs at the times
         ``T`` (one column each); ``P`` replaces the parameter vectors (same shapes).
         """
         P = self.params if P is None else P
@@ -417,17 +468,19 @@ class NumbaSystem(CompiledSystem):
             return m.run_discrete(T, UT, x0, t_eval, P)
         if method == "rk4":
             X, status, t_stop, k = m.run_rk4(T, UT, x0, float(options["step"]), t_eval, P)
-        elif method == "rk45":
+        elif method in ("rk45", "radau"):
             atol = np.broadcast_to(np.asarray(options.get("atol", 1e-6), dtype=float),
                                    x0.shape).copy()
             rtol = float(options.get("rtol", 1e-3))
             rtol = max(rtol, 100 * np.finfo(float).eps)
             first = options.get("first_step")
-            X, status, t_stop, k = m.run_rk45(
+            run = m.run_rk45 if method == "rk45" else m.run_radau
+            X, status, t_stop, k = run(
                 T, UT, x0, t_eval, rtol, atol, float(options.get("max_step", np.inf)),
                 0.0 if first is None else float(first), P)
         else:
-            raise ValueError(f"method must be 'rk4', 'rk45' or 'discrete', got {method!r}")
+            raise ValueError(f"method must be 'rk4', 'rk45', 'radau' or 'discrete', got "
+                             f"{method!r}")
         X = X[:, :k]
         Y = m.run_outputs(T, UT, t_eval[:k], np.ascontiguousarray(X), P)
         return X, Y, status, t_stop, k
