@@ -49,11 +49,10 @@ def _law(x, P):
 
 
 @njit(cache=True)
-def rhs(t, x, u, P):
+def rhs_into(t, x, u, P, WS, dx):
     c = P[0]
     tau1, tau2, z11, z12, z21, z22, q3, q4, f = _law(x, P)
     w1, w2 = x[2], x[3]
-    dx = np.empty(14)
     r1 = tau1 + u[0] - f[32] * w1 - f[33] * w2 - f[36]
     r2 = tau2 + u[1] - f[34] * w1 - f[35] * w2 - f[37]
     det = f[28] * f[31] - f[29] * f[30]
@@ -66,15 +65,25 @@ def rhs(t, x, u, P):
 
 
 @njit(cache=True)
-def output(t, x, u, P):
+def rhs(t, x, u, P):
+    return rhs_into(t, x, u, P, np.empty(0), np.empty(14))
+
+
+@njit(cache=True)
+def output_into(t, x, u, P, WS, y):
     tau1, tau2, z11, z12, z21, z22, q3, q4, f = _law(x, P)
-    y = np.empty(10)
     y[0], y[1], y[2], y[3], y[4], y[5] = x[0], x[1], q3, q4, x[2], x[3]
     y[6], y[7], y[8], y[9] = tau1, tau2, z11, z12
     return y
 
 
+@njit(cache=True)
+def output(t, x, u, P):
+    return output_into(t, x, u, P, np.empty(0), np.empty(10))
+
+
 NOUT = 10
+NWS = 1
 '''
 
 
@@ -83,6 +92,7 @@ def _module():
     source = "\n".join([HAND_SOURCE, numba_integrators.INTEGRATOR_SOURCE,
                         numba_radau.RADAU_SOURCE])
     ns = dict(passive=passive, terms=terms, interp=numba_integrators.interp,
+              interp_into=numba_integrators.interp_into,
               rms=numba_integrators.rms, **numba_integrators.TABLEAU,
               **numba_radau.RADAU_CONSTANTS)
     return cached_module(source, ns, "adaptctl_hand_robot")
