@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
 import sys
 from collections.abc import Sequence
@@ -69,6 +70,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+def console_main() -> int:
+    """The ``adaptctl`` command: :func:`main` with the simulation engine defaulting to ``auto``.
+
+    A command-line process simulates on ``$ADAPTCTL_ENGINE`` if set, else ``"auto"`` (the numba
+    engine where every block has a kernel and the run repays the compilation,
+    :func:`analysis.compile_system`); the library's own default, for :func:`main` called from
+    Python, stays ``"compiled"``.
+    """
+    os.environ.setdefault("ADAPTCTL_ENGINE", "auto")
+    return main()
+
+
 def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -100,4 +113,4 @@ def _one_line(exc: BaseException) -> str:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    sys.exit(console_main())

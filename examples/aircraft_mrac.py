@@ -30,7 +30,7 @@ loop = design.closed_loop(true, actuator)                    # checks degrees, s
 t = np.arange(0, 20 if os.environ.get("ADAPTCTL_EXAMPLE_SHORT") else 80, 0.05)
 r = design.a**2 * 0.08 * (1 - np.exp(-t / 3)) ** 2 * np.vstack([np.sin(0.4 * t),
                                                                 np.sin(0.3 * t)])
-res = simulate_loop(loop, t, r, step=0.02)                   # fixed-step RK4
+res = simulate_loop(loop, t, r, step=0.02, engine="auto")  # fixed-step RK4, numba if it pays
 panels = [["y[0]", "y_m[0]"], ["y[1]", "y_m[1]"], ["v[0]", "v[1]"]]  # yaw, roll, surfaces
 fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(8, 7))
 for ax, names in zip(axes, panels, strict=True):

@@ -47,7 +47,7 @@ print(f"python-control linfnorm for comparison: {control.linfnorm(G_dy)[0]:.6g}"
 t_final = 15.0 if os.environ.get("ADAPTCTL_EXAMPLE_SHORT") else 60.0
 t = np.linspace(0.0, t_final, 3001)
 d = np.vstack([0.05 * ((t > 1.0) & (t < 3.0)), np.zeros_like(t)])
-response = simulate(G_dy, t, d, rtol=1e-9, atol=1e-12)   # same input interpolation
+response = simulate(G_dy, t, d, rtol=1e-9, atol=1e-12, engine="auto")  # same interpolation
 gain = l2_gain(t, d, response.outputs)
 print(f"empirical L2 gain of the pulse over {t_final:g} s: {gain:.4g} "
       f"(below gamma: {gain <= bound.gamma})")

@@ -37,7 +37,7 @@ fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
 for name, design in (("adaptive backlash inverse", adaptive), ("no inverse", plain)):
     valves = backlash([0.85, 1.2], [0.2, 0.25], [-0.15, -0.2])
     loop = design.closed_loop(true, valves)
-    res = simulate_loop(loop, t, r, step=0.02)
+    res = simulate_loop(loop, t, r, step=0.02, engine="auto")
     e = res.outputs[[loop.output_labels.index(f"e[{i}]") for i in range(2)]]
     tail = e[:, int(0.75 * t.size):]
     print(f"{name:26s} final-quarter RMS error {np.sqrt(np.mean(np.sum(tail**2, 0))):.3g}")

@@ -52,7 +52,8 @@ for label, controller in controllers.items():
         name="robot_loop",
     )
     X0 = np.concatenate([qd, [0.0, 0.0], theta])  # robot at rest at q_d, then Theta^ = Theta
-    response = simulate(loop, t, d, X0, method="Radau", rtol=1e-6, atol=1e-8)
+    response = simulate(loop, t, d, X0, method="Radau", rtol=1e-6, atol=1e-8,
+                        engine="auto")
     z1 = response.outputs[:2] - qd[:, None]
     results[label] = (z1, response.outputs[2:4])
     gain = l2_gain(t, d, z1)

@@ -185,6 +185,7 @@ def simulate_loop(
     max_steps: int | None = DEFAULT_MAX_STEPS,
     timeout: float | None = None,
     divergence_bound: float | None = None,
+    engine: str | None = None,
 ) -> control.TimeResponseData:
     """Simulate a closed loop of :func:`closed_loop` with :func:`analysis.simulate`.
 
@@ -211,6 +212,8 @@ def simulate_loop(
     max_steps, timeout, divergence_bound : optional
         The run's step budget, wall-clock budget (s) and divergence bound, passed to
         :func:`analysis.simulate` (same defaults).
+    engine : {"compiled", "python", "numba", "auto"}, optional
+        :func:`analysis.simulate`'s engine (default ``$ADAPTCTL_ENGINE``, else ``"compiled"``).
 
     Returns
     -------
@@ -238,4 +241,5 @@ def simulate_loop(
     r = np.atleast_2d(checked_array(r, "r", allow_empty=True))
     w = np.zeros_like(r) if w is None else np.atleast_2d(checked_array(w, "w", allow_empty=True))
     return simulate(loop, timepts, np.vstack([r, w]), X0, step=step, rtol=rtol, atol=atol,
-                    max_steps=max_steps, timeout=timeout, divergence_bound=divergence_bound)
+                    max_steps=max_steps, timeout=timeout, divergence_bound=divergence_bound,
+                    engine=engine)
