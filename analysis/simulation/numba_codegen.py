@@ -70,8 +70,10 @@ def cache_directory() -> Path:
 
     Examples
     --------
-    >>> cache_directory().name
-    'numba'
+    >>> import os
+    >>> path = cache_directory()
+    >>> path.is_dir(), os.environ.get("ADAPTCTL_NUMBA_CACHE") in (None, "", str(path))
+    (True, True)
     """
     env = os.environ.get(CACHE_ENV)
     if env:
