@@ -58,7 +58,10 @@ from numpy.typing import ArrayLike
 from analysis.errors import InvalidValueError, ShapeError
 from analysis.signals import vector_names
 from analysis.simulation import AdaptiveIOSystem, JointIOSystem, joint_nlsys
+from analysis.simulation.kernels import attach_kernel, lazy_kernel
 from analysis.validation import checked_scalar, checked_vector
+
+_KERNELS = "mrac.disturbance_decoupling.kernels"
 
 __all__ = ["LowerTriangularSystem", "BacksteppingDesign", "design_add_backstepping"]
 
@@ -256,10 +259,12 @@ class LowerTriangularSystem:
         def updfcn(t, x, u, prm):
             return np.asarray(f(x, u), dtype=float).reshape(n)
 
-        return control.nlsys(updfcn, lambda t, x, u, prm: x, name=name,
-                             states=[str(s) for s in self._flat],
-                             inputs=list(self.inputs) + [str(s) for s in self.w],
-                             outputs=[str(s) for s in self._flat])
+        sys = control.nlsys(updfcn, lambda t, x, u, prm: x, name=name,
+                            states=[str(s) for s in self._flat],
+                            inputs=list(self.inputs) + [str(s) for s in self.w],
+                            outputs=[str(s) for s in self._flat])
+        return attach_kernel(sys, lazy_kernel(_KERNELS, "sympy_io_kernel", list(self._flat),
+                                              usyms + list(self.w), list(rhs), list(self._flat)))
 
 
 @dataclass(frozen=True)
@@ -404,9 +409,16 @@ class BacksteppingDesign:
             return np.concatenate([x[:n], u])
 
         names = [str(x) for x in s.state_symbols]
-        return AdaptiveIOSystem(updfcn, outfcn, law=self, name=name,
-                                states=names + [str(t) for t in self.theta_hat],
-                                inputs=[str(v) for v in s.w], outputs=names + list(s.inputs))
+        sys = AdaptiveIOSystem(updfcn, outfcn, law=self, name=name,
+                               states=names + [str(t) for t in self.theta_hat],
+                               inputs=[str(v) for v in s.w], outputs=names + list(s.inputs))
+        values = dict(zip(s.theta, map(sp.Float, theta), strict=True))
+        update = sp.Matrix(self.adaptation_gain.tolist()).multiply_elementwise(self.tuning)
+        f_x = [e.xreplace(values) for e in s.rhs(self.control_laws)]
+        laws = [sp.sympify(e).xreplace(values) for e in self.control_laws]
+        return attach_kernel(sys, lazy_kernel(
+            _KERNELS, "sympy_io_kernel", list(s.state_symbols) + list(self.theta_hat),
+            list(s.w), f_x + list(update), list(s.state_symbols) + laws))
 
 
 def design_add_backstepping(
@@ -557,6 +569,8 @@ def design_add_backstepping(
 
     ctrl = joint_nlsys(law, name=name, states=[str(t) for t in theta_hat],
                        inputs=[str(v) for v in flat], outputs=list(system.inputs))
+    attach_kernel(ctrl, lazy_kernel(_KERNELS, "sympy_io_kernel", list(theta_hat), list(flat),
+                                    update, controls))
     return BacksteppingDesign(
         system=system, gamma=gamma, steps=steps, gammas=gammas,
         c=np.array([gains[s] for s in steps]), adaptation_gain=adaptation_gain,

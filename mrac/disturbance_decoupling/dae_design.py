@@ -232,6 +232,8 @@ class ADDDesign:
         ctrl = joint_nlsys(law, name="add_law", states=self.theta_hat_names,
                            inputs=names + list(self.reference_names),
                            outputs=list(self.standardized.inputs), x0=x0)
+        attach_kernel(ctrl, lazy_kernel("mrac.disturbance_decoupling.kernels",
+                                        "sympy_io_kernel", *num["standardized_law"]))
         outs = [names[k] for k in first]
         inputs = list(self.reference_names) + list(dae.disturbance_names)
         return control.interconnect(
@@ -252,6 +254,15 @@ class ADDDesign:
         th_hat = checked_vector(np.atleast_1d(theta_hat), "theta_hat", p)
         th = checked_vector(np.atleast_1d(theta), "theta", p)
         return float(self._num["V"](s, th_hat, th, r))
+
+
+def _law_in_zeta(flat, design, update, refs, starts) -> tuple:
+    """States, inputs, update and output of the law in ``zeta`` and ``r`` (for its kernel)."""
+    zeta = [sp.Dummy(f"zeta{k}", real=True) for k in range(len(flat))]
+    shift = {sym: zeta[k] - (refs[starts.index(k)] if k in starts else 0)
+             for k, sym in enumerate(flat)}
+    return (list(design.theta_hat), zeta + list(refs), [e.xreplace(shift) for e in update],
+            [sp.sympify(e).xreplace(shift) for e in design.control_laws])
 
 
 def _controller_block(num, dae, std, refs, th_names, x0, name) -> AdaptiveIOSystem:
@@ -544,6 +555,8 @@ def design_add(
         "first": starts,
         "v": sp.lambdify(args, design.control_laws, modules="numpy", cse=True),
         "update": sp.lambdify(args, update, modules="numpy", cse=True),
+        # the same law with the inputs of standardized_closed_loop's block (zeta, r)
+        "standardized_law": _law_in_zeta(flat, design, update, refs, starts),
         "V": sp.lambdify((flat, design.theta_hat, list(dae.theta), refs), design.V,
                          modules="numpy", cse=True),
     }

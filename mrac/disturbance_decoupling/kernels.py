@@ -19,14 +19,15 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import sympy as sp
 
 from analysis.simulation.kernels import Kernel, pack_params
 from analysis.simulation.numba_codegen import _kernel_fingerprint
 from analysis.simulation.numba_params import matrix, scalar, vector
 from analysis.simulation.sympy_kernels import cached_module, sympy_function
 
-__all__ = ["DAE_SOURCE", "SOURCE", "closed_loop_kernel", "controller_kernel",
-           "dae_controller_kernel", "has_numba_terms"]
+__all__ = ["DAE_SOURCE", "SOURCE", "SYMPY_SOURCE", "closed_loop_kernel", "controller_kernel",
+           "dae_controller_kernel", "has_numba_terms", "sympy_io_kernel"]
 
 #: The laws, over the global ``model_terms`` (the model's compiled terms).
 SOURCE = '''
@@ -290,3 +291,48 @@ def dae_controller_kernel(symbolic: dict, nu: int) -> Kernel:
     module = cached_module(DAE_SOURCE, ns, "adaptctl_dae_law", prints)
     params = pack_params([len(args[0]), nu, feedback.shape[0]])
     return Kernel(module.dae_output, module.dae_update, params, feedthrough=True)
+
+
+#: A block whose update and output are sympy expressions of its state and input, over the
+#: globals ``fu`` (the update) and ``fo`` (the output), both ``f(x, u)``.
+SYMPY_SOURCE = '''
+from numba import njit
+
+
+@njit(cache=True)
+def sympy_update(t, x, u, p):
+    return fu(x, u)
+
+
+@njit(cache=True)
+def sympy_output(t, x, u, p):
+    return fo(x, u)
+'''
+
+
+def sympy_io_kernel(states: list, inputs: list, update: list, output: list) -> Kernel:
+    """Kernel of a block with ``x' = update(x, u)`` and ``y = output(x, u)`` (sympy forms in
+    the symbols ``states`` and ``inputs``), as built by
+    :meth:`~mrac.disturbance_decoupling.LowerTriangularSystem.plant`,
+    :func:`~mrac.disturbance_decoupling.design_add_backstepping` (controller and
+    :meth:`~mrac.disturbance_decoupling.BacksteppingDesign.closed_loop`) and
+    :meth:`~mrac.disturbance_decoupling.ADDDesign.standardized_closed_loop`.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> x, u = sp.symbols("x u")
+    >>> k = sympy_io_kernel([x], [u], [-x + u], [2 * x])
+    >>> k.update(0.0, np.array([1.0]), np.array([0.5]), k.params).tolist()
+    [-0.5]
+    >>> k.output(0.0, np.array([1.0]), np.array([0.5]), k.params).tolist(), k.feedthrough
+    ([2.0], False)
+    """
+    args = [list(states), list(inputs)]
+    ns = dict(fu=sympy_function(args, list(update), "io_update"),
+              fo=sympy_function(args, list(output), "io_output"))
+    prints = _kernel_fingerprint(ns["fu"]) + _kernel_fingerprint(ns["fo"])
+    module = cached_module(SYMPY_SOURCE, ns, "adaptctl_sympy_io", prints)
+    used = set().union(*(sp.sympify(e).free_symbols for e in output))
+    return Kernel(module.sympy_output, module.sympy_update, np.zeros(0),
+                  feedthrough=bool(used & set(inputs)))
