@@ -59,3 +59,32 @@ def test_dae_closed_loop_on_the_numba_engine_equals_the_python_engine():
     fast = compile_system(loop, engine="numba")
     res = simulate(fast, T, U, X0, solve_ivp_kwargs=tight)
     assert np.abs(res.outputs - ref.outputs).max() <= 1e-6 * np.abs(ref.outputs).max()
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(small, min_size=2, max_size=2), small, small)
+def test_standardized_law_kernel_equals_the_python_law(zeta, theta_hat, r):
+    loop = DESIGN.standardized_closed_loop([0.5], theta_hat0=[0.1])
+    law = loop.syslist[1]
+    k = kernel_of(law)
+    inp = np.array([0.3 + 0.3 * zeta[0], 0.3 * zeta[1], 0.3 + 0.1 * r])  # zeta, then r
+    xhat = np.array([theta_hat])
+    close(k.output(0.0, xhat, inp, k.params), law.output(0.0, xhat, inp))
+    close(k.update(0.0, xhat, inp, k.params), law.dynamics(0.0, xhat, inp))
+
+
+def test_standardized_loop_on_the_numba_engine_equals_the_python_engine():
+    import warnings
+
+    from analysis import rk4_options
+    from analysis.simulation.numba_codegen import NumbaFallbackWarning
+    loop = DESIGN.standardized_closed_loop([0.5], theta_hat0=[0.1])
+    T = np.linspace(0.0, 1.0, 51)
+    U = np.vstack([np.full_like(T, 0.35), 0.2 * np.sin(3 * T)])
+    X0 = np.concatenate([DESIGN.standardization.transform([0.3, -0.95, 0.0, 0.0]), [0.1]])
+    steps = rk4_options(0.01)
+    ref = simulate(loop, T, U, X0, solve_ivp_kwargs=steps, engine="python")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", NumbaFallbackWarning)
+        res = simulate(compile_system(loop, engine="numba"), T, U, X0, solve_ivp_kwargs=steps)
+    assert np.abs(res.outputs - ref.outputs).max() <= 1e-9
