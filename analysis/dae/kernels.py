@@ -22,7 +22,7 @@ from analysis.simulation.numba_codegen import _kernel_fingerprint
 from analysis.simulation.numba_params import index, vector
 from analysis.simulation.sympy_kernels import cached_module, sympy_function
 
-__all__ = ["SOURCE", "reduced_kernel"]
+__all__ = ["SOURCE", "STANDARD_SOURCE", "reduced_kernel", "standard_x_kernel"]
 
 #: The kernel over the globals ``hr`` (``[H | r_0]`` row-major), ``xd`` (``x'``), ``ho`` (``h``).
 SOURCE = '''
@@ -33,9 +33,13 @@ from numba import njit
 @njit(cache=True)
 def update(t, x, u, p):
     th, sizes = vector(p, 0), vector(p, 1)
-    nu, nz, nw = int(sizes[0]), int(sizes[1]), int(sizes[2])
-    uu = u[:nu].copy()
-    ww = u[nu:nu + nw].copy()
+    nu, nw = int(sizes[0]), int(sizes[2])
+    return reduced_xdot(x, u[:nu].copy(), u[nu:nu + nw].copy(), th, int(sizes[1]))
+
+
+@njit(cache=True)
+def reduced_xdot(x, uu, ww, th, nz):
+    """x' with z from H z = -r_0 (NaN where H is singular or a value is not finite)."""
     z = np.zeros(nz)
     if nz:
         Hr = hr(x, uu, z, th, ww)
@@ -108,3 +112,55 @@ def reduced_kernel(num, extra_states: Sequence[int], theta: np.ndarray) -> Kerne
     params = pack_params(np.asarray(theta, dtype=float).reshape(-1),
                          [num.nu, num.nz, num.nw], np.asarray(extra_states, dtype=float))
     return Kernel(module.output, module.update, params, feedthrough=False)
+
+
+#: :data:`SOURCE` and the regular feedback ``D(x) xi = [v - b(x); -F(x)]`` (global ``fb``,
+#: ``[D | -b; -F]`` row-major) of :meth:`analysis.dae.Standardization.to_iosystem` in ``x``.
+STANDARD_SOURCE = SOURCE + '''
+
+@njit(cache=True)
+def standard_update(t, x, u, p):
+    th, sizes = vector(p, 0), vector(p, 1)
+    nu, nz, nw, m = int(sizes[0]), int(sizes[1]), int(sizes[2]), int(sizes[3])
+    rows = nu + nz
+    D = fb(x).reshape((rows, rows + 1))
+    A = D[:, :rows].copy()
+    b = D[:, rows].copy()
+    for i in range(m):
+        b[i] += u[i]
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):
+        return np.full(x.size, np.nan)
+    uu = np.linalg.solve(A, b)[:nu].copy()
+    return reduced_xdot(x, uu, u[m:m + nw].copy(), th, nz)
+'''
+
+
+def standard_x_kernel(std, theta: np.ndarray) -> Kernel:
+    """Kernel of :meth:`~analysis.dae.Standardization.to_iosystem` with ``coordinates='x'``
+    (the regular DAE under the regular feedback, parameters ``theta``).
+
+    Examples
+    --------
+    >>> from analysis.dae import cartesian_pendulum, standardize
+    >>> std = standardize(cartesian_pendulum(), point=[0.0, -1.0, 0.0, 0.0])
+    >>> sys = std.to_iosystem(theta=[0.0], coordinates="x")
+    >>> from analysis.simulation.kernels import kernel_of
+    >>> k = kernel_of(sys)
+    >>> x, u = np.array([0.6, -0.8, 0.1, 0.2]), np.array([0.3, -0.1])
+    >>> bool(np.allclose(k.update(0.0, x, u, k.params), sys.dynamics(0.0, x, u)))
+    True
+    """
+    num = std.regularization.numeric
+    dae = num.dae
+    X = list(dae.x)
+    feedback = std.decoupling_matrix.row_join((-std.b).col_join(-dae.F))
+    fns = dict(hr=sympy_function(num.groups, list(num.H_r0), "dae_hr"),
+               xd=sympy_function(num.groups, list(dae.xdot), "dae_xdot"),
+               ho=sympy_function([X], list(dae.h), "dae_h"),
+               fb=sympy_function([X], list(feedback), "dae_feedback"),
+               vector=vector, index=index)
+    prints = "".join(_kernel_fingerprint(fns[k]) for k in ("hr", "xd", "ho", "fb"))
+    module = cached_module(STANDARD_SOURCE, fns, "adaptctl_dae_standard", prints)
+    params = pack_params(np.asarray(theta, dtype=float).reshape(-1),
+                         [num.nu, num.nz, num.nw, len(std.chains)], np.zeros(0))
+    return Kernel(module.output, module.standard_update, params, feedthrough=False)

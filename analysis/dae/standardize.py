@@ -54,6 +54,7 @@ from analysis.dae.numeric import gauss_newton_project, parameter_vector
 from analysis.dae.points import as_point, sampler_for
 from analysis.dae.regularize import Regularization, regularize
 from analysis.errors import InvalidValueError, RankDropError, SingularDecouplingError
+from analysis.simulation.kernels import attach_kernel, lazy_kernel
 
 __all__ = ["Standardization", "TriangularViolation", "standardize"]
 
@@ -389,9 +390,12 @@ class Standardization:
             def out_x(t, x, u, params):
                 return reg.output(x)
 
-            return control.nlsys(upd_x, out_x, name=name or f"{dae.name}_standard_x",
-                                 states=list(dae.state_names), inputs=inputs,
-                                 outputs=list(dae.output_names), params=defaults)
+            sys = control.nlsys(upd_x, out_x, name=name or f"{dae.name}_standard_x",
+                                states=list(dae.state_names), inputs=inputs,
+                                outputs=list(dae.output_names), params=defaults)
+            theta_vec = np.array([float(defaults[nm]) for nm in dae.parameter_names])
+            return attach_kernel(sys, lazy_kernel("analysis.dae.kernels", "standard_x_kernel",
+                                                  self, theta_vec))
         if coordinates != "zeta":
             raise ValueError(f"coordinates must be 'zeta' or 'x'; got {coordinates!r}")
 
