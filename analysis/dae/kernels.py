@@ -16,13 +16,15 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import sympy as sp
 
 from analysis.simulation.kernels import Kernel, pack_params
 from analysis.simulation.numba_codegen import _kernel_fingerprint
 from analysis.simulation.numba_params import index, vector
 from analysis.simulation.sympy_kernels import cached_module, sympy_function
 
-__all__ = ["SOURCE", "STANDARD_SOURCE", "reduced_kernel", "standard_x_kernel"]
+__all__ = ["SOURCE", "STANDARD_SOURCE", "reduced_kernel", "standard_x_kernel",
+           "standard_zeta_kernel"]
 
 #: The kernel over the globals ``hr`` (``[H | r_0]`` row-major), ``xd`` (``x'``), ``ho`` (``h``).
 SOURCE = '''
@@ -132,6 +134,74 @@ def standard_update(t, x, u, p):
         return np.full(x.size, np.nan)
     uu = np.linalg.solve(A, b)[:nu].copy()
     return reduced_xdot(x, uu, u[m:m + nw].copy(), th, nz)
+
+
+@njit(cache=True)
+def _newton_solve(J, r):
+    """J d = r by elimination with partial pivoting; NaN if J is singular."""
+    n = r.size
+    M = J.copy()
+    d = r.copy()
+    for k in range(n):
+        piv = k
+        for i in range(k + 1, n):
+            if abs(M[i, k]) > abs(M[piv, k]):
+                piv = i
+        if M[piv, k] == 0.0:
+            return np.full(n, np.nan)
+        if piv != k:
+            for j in range(n):
+                M[k, j], M[piv, j] = M[piv, j], M[k, j]
+            d[k], d[piv] = d[piv], d[k]
+        for i in range(k + 1, n):
+            q = M[i, k] / M[k, k]
+            for j in range(k + 1, n):
+                M[i, j] -= q * M[k, j]
+            d[i] -= q * d[k]
+    for i in range(n - 1, -1, -1):
+        acc = d[i]
+        for j in range(i + 1, n):
+            acc -= M[i, j] * d[j]
+        d[i] = acc / M[i, i]
+    return d
+
+
+@njit(cache=True)
+def inverse_transform(s, p):
+    """x on the manifold with coordinates s (Standardization.inverse_transform: Newton with
+    continuation from the operating point); NaN where it does not converge."""
+    x0 = vector(p, 2)
+    n = x0.size
+    target = np.zeros(n)
+    target[:s.size] = s
+    start = tt(x0)
+    steps = max(1, int(np.ceil(np.linalg.norm(target - start) / CONTINUATION)))
+    x = x0.copy()
+    for k in range(1, steps + 1):
+        goal = start + (target - start) * (k / steps)
+        tol = 1e-13 if k == steps else 1e-8
+        done = False
+        for _ in range(50):
+            r = tt(x) - goal
+            if np.max(np.abs(r)) <= tol:
+                done = True
+                break
+            x -= _newton_solve(jj(x).reshape((n, n)), r)
+        if not done and not np.max(np.abs(tt(x) - goal)) <= 1e3 * tol:
+            return np.full(n, np.nan)
+    return x
+
+
+@njit(cache=True)
+def zeta_update(t, s, u, p):
+    x = inverse_transform(s, p)
+    J = jj(x).reshape((x.size, x.size))
+    return (J @ standard_update(t, x, u, p))[:s.size]
+
+
+@njit(cache=True)
+def zeta_output(t, s, u, p):
+    return ho(inverse_transform(s, p))
 '''
 
 
@@ -164,3 +234,45 @@ def standard_x_kernel(std, theta: np.ndarray) -> Kernel:
     params = pack_params(np.asarray(theta, dtype=float).reshape(-1),
                          [num.nu, num.nz, num.nw, len(std.chains)], np.zeros(0))
     return Kernel(module.output, module.standard_update, params, feedthrough=False)
+
+
+def standard_zeta_kernel(std, theta: np.ndarray) -> Kernel:
+    """Kernel of :meth:`~analysis.dae.Standardization.to_iosystem` in ``(zeta, eta)``.
+
+    ``x`` from the coordinates by the Newton continuation of
+    :meth:`~analysis.dae.Standardization.inverse_transform`; the right-hand side is the time
+    derivative of the coordinates along the regular DAE under the regular feedback,
+    ``d(zeta, eta)/dt = J(x) x'`` (``J`` the Jacobian of ``x -> (zeta, eta, mu)``), which on the
+    manifold is the lower-triangular form (2-46) the Python system evaluates term by term.
+
+    Examples
+    --------
+    >>> from analysis.dae import cartesian_pendulum, standardize
+    >>> std = standardize(cartesian_pendulum(), point=[0.0, -1.0, 0.0, 0.0])
+    >>> sys = std.to_iosystem(theta=[0.0])
+    >>> from analysis.simulation.kernels import kernel_of
+    >>> k = kernel_of(sys)
+    >>> s, u = np.array([0.3, 0.1]), np.array([0.3, -0.1])
+    >>> bool(np.allclose(k.update(0.0, s, u, k.params), sys.dynamics(0.0, s, u)))
+    True
+    """
+    from analysis.dae.standardize import _CONTINUATION_STEP
+
+    num = std.regularization.numeric
+    dae = num.dae
+    X = list(dae.x)
+    coords = std.zeta.col_join(std.eta).col_join(std.hidden)
+    feedback = std.decoupling_matrix.row_join((-std.b).col_join(-dae.F))
+    fns = dict(hr=sympy_function(num.groups, list(num.H_r0), "dae_hr"),
+               xd=sympy_function(num.groups, list(dae.xdot), "dae_xdot"),
+               ho=sympy_function([X], list(dae.h), "dae_h"),
+               fb=sympy_function([X], list(feedback), "dae_feedback"),
+               tt=sympy_function([X], list(coords), "dae_coordinates"),
+               jj=sympy_function([X], list(coords.jacobian(sp.Matrix(X))), "dae_coordinates_jac"),
+               vector=vector, index=index, CONTINUATION=float(_CONTINUATION_STEP))
+    prints = "".join(_kernel_fingerprint(fns[k]) for k in ("hr", "xd", "ho", "fb", "tt", "jj"))
+    module = cached_module(STANDARD_SOURCE, fns, "adaptctl_dae_standard", prints)
+    params = pack_params(np.asarray(theta, dtype=float).reshape(-1),
+                         [num.nu, num.nz, num.nw, len(std.chains)],
+                         np.array([std.point[x] for x in X], dtype=float))
+    return Kernel(module.zeta_output, module.zeta_update, params, feedthrough=False)

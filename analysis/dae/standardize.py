@@ -407,9 +407,12 @@ class Standardization:
         def out(t, s, u, params):
             return reg.output(self.inverse_transform(s))
 
-        return control.nlsys(upd, out, name=name or f"{dae.name}_standard",
-                             states=self.zeta_names + self.eta_names, inputs=inputs,
-                             outputs=list(dae.output_names), params=defaults)
+        sys = control.nlsys(upd, out, name=name or f"{dae.name}_standard",
+                            states=self.zeta_names + self.eta_names, inputs=inputs,
+                            outputs=list(dae.output_names), params=defaults)
+        theta_vec = np.array([float(defaults[nm]) for nm in dae.parameter_names])
+        return attach_kernel(sys, lazy_kernel("analysis.dae.kernels", "standard_zeta_kernel",
+                                              self, theta_vec))
 
     # ------------------------------------------------------------ structure check
     def _allowed(self, i: int, j: int) -> set[str]:
