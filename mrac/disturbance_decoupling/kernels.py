@@ -10,8 +10,14 @@ module generated from :data:`SOURCE` (:func:`analysis.simulation.sympy_kernels.c
 one file per model function, cached on disk).
 
 Parameter vector of every kernel here (:func:`analysis.simulation.kernels.pack_params`):
-``q_d, c1, c2, Gamma, [add, gamma], B, theta, p_model`` (``add`` 1 for (4-36), 0 for (4-38);
-``theta`` the true parameters of the simulated robot, zeros for a controller alone).
+``q_d, c1, c2, Gamma, [add, gamma], B, theta, p_model, [nwork]`` (``add`` 1 for (4-36), 0 for
+(4-38); ``theta`` the true parameters of the simulated robot, zeros for a controller alone;
+``nwork`` the scratch of the model's in-place terms). A model may also offer
+``numba_terms_into()`` returning ``(fn, p, nwork)``, ``fn(qa, dqa, a, b, theta, p, w)`` the
+same terms with ``w`` scratch of ``nwork`` entries (no array allocated per call; for example
+:meth:`plants.five_bar.FiveBarModel.numba_terms_into`). The kernels have in-place forms
+(``output_into``/``update_into`` over the scratch of :func:`work_size` entries); their
+allocating forms are wrappers over them.
 """
 
 from __future__ import annotations
@@ -28,7 +34,18 @@ from analysis.simulation.sympy_kernels import cached_module, sympy_function
 __all__ = ["DAE_SOURCE", "SOURCE", "closed_loop_kernel", "controller_kernel",
            "dae_controller_kernel", "has_numba_terms"]
 
-#: The laws, over the global ``model_terms`` (the model's compiled terms).
+#: A model without the in-place form: ``model_terms_into`` over its ``model_terms``.
+ADAPTER_SOURCE = '''
+from numba import njit
+
+
+@njit(cache=True)
+def model_terms_into(qa, dqa, a, b, theta, p, w):
+    return model_terms(qa, dqa, a, b, theta, p)
+'''
+
+#: The laws, over the global ``model_terms_into`` (the model's compiled terms, writing into
+#: scratch of ``nwork`` entries, the last slot of the parameter vector).
 SOURCE = '''
 import math
 
@@ -37,141 +54,214 @@ from numba import njit
 
 
 @njit(cache=True)
-def _solve(A, b):
-    """A x = b by Gaussian elimination with partial pivoting (A small and regular)."""
+def _solve_into(A, b, M, x):
+    """A x = b by Gaussian elimination with partial pivoting (A small and regular): ``x``
+    (length n) receives the solution, ``M`` (n * n entries, row-major) the eliminated A."""
     n = b.size
-    M = A.copy()
-    x = b.copy()
+    for i in range(n):
+        x[i] = b[i]
+        for j in range(n):
+            M[i * n + j] = A[i, j]
     for k in range(n):
         p = k
         for i in range(k + 1, n):
-            if abs(M[i, k]) > abs(M[p, k]):
+            if abs(M[i * n + k]) > abs(M[p * n + k]):
                 p = i
         if p != k:
             for j in range(n):
-                M[k, j], M[p, j] = M[p, j], M[k, j]
+                M[k * n + j], M[p * n + j] = M[p * n + j], M[k * n + j]
             x[k], x[p] = x[p], x[k]
         for i in range(k + 1, n):
-            r = M[i, k] / M[k, k]
+            r = M[i * n + k] / M[k * n + k]
             for j in range(k + 1, n):
-                M[i, j] -= r * M[k, j]
+                M[i * n + j] -= r * M[k * n + j]
             x[i] -= r * x[k]
     for i in range(n - 1, -1, -1):
         acc = x[i]
         for j in range(i + 1, n):
-            acc -= M[i, j] * x[j]
-        x[i] = acc / M[i, i]
+            acc -= M[i * n + j] * x[j]
+        x[i] = acc / M[i * n + i]
     return x
 
 
 @njit(cache=True)
-def law(x, qa, dqa, p, with_theta):
-    """tau, Theta^' (4-36)/(4-38), z1 and the model's terms at (qa, dqa), estimate x
-    (written out by loops: the vectors are short, an array per product costs more)."""
+def sizes(p):
+    """``na, nj, m, npar, ntheta`` of the parameter vector."""
+    B = matrix(p, 5)
+    return vector(p, 0).size, B.shape[0], B.shape[1], vector(p, 3).size, vector(p, 6).size
+
+
+@njit(cache=True)
+def work_size(p):
+    """Scratch entries of :func:`law_into` and the in-place kernels."""
+    na, nj, m, npar, ntheta = sizes(p)
+    return 6 * na + npar + 3 * nj + m + ntheta + na * na + int(vector(p, 8)[0])
+
+
+@njit(cache=True)
+def law_into(x, qa, dqa, p, with_theta, w):
+    """tau, Theta^' (4-36)/(4-38), z1 and the model's terms at (qa, dqa), estimate x, into
+    the scratch ``w`` (:func:`work_size` entries, contents on entry arbitrary): ``z1`` at
+    ``w[:na]``, ``z2`` at ``w[3 na:4 na]``, ``tau`` at ``w[4 na:5 na]``, ``Theta^'`` at
+    ``w[5 na:5 na + npar]``; returns the model's ``(q, W, M_r, C_r, G_r)`` (written out by
+    loops: the vectors are short, an array per product costs more)."""
     q_d, c1, c2, gain = vector(p, 0), vector(p, 1), vector(p, 2), vector(p, 3)
     add, gamma, B = vector(p, 4)[0], vector(p, 4)[1], matrix(p, 5)
-    theta = vector(p, 6) if with_theta else np.zeros(vector(p, 6).size)
-    na = qa.size
-    z1, alpha, alpha_dot, z2 = np.empty(na), np.empty(na), np.empty(na), np.empty(na)
+    na, nj, m, npar, ntheta = sizes(p)
+    z1, alpha = w[0:na], w[na:2 * na]
+    z2, tau = w[3 * na:4 * na], w[4 * na:5 * na]
+    alpha_dot = w[2 * na:3 * na]
+    r0 = 5 * na
+    rate = w[r0:r0 + npar]
+    s0 = r0 + npar                           # Wz, BtWz, BBtWz
+    t0 = s0 + 2 * nj + m                     # theta (zeros without the true parameters)
+    if with_theta:
+        theta = vector(p, 6)
+    else:
+        theta = w[t0:t0 + ntheta]
+        for j in range(ntheta):
+            theta[j] = 0.0
     for i in range(na):
         z1[i] = qa[i] - q_d[i]
         alpha[i] = -c1[i] * z1[i]
         alpha_dot[i] = -c1[i] * dqa[i]
         z2[i] = dqa[i] - alpha[i]
-    q, W, Y, Mr, Cr, Gr = model_terms(qa, dqa, alpha_dot, alpha, theta, vector(p, 7))
-    npar = Y.shape[1]
-    tau = np.empty(na)                       # Y_alpha Theta^ - z1 - c2 z2
-    for i in range(na):
+    m0 = 6 * na + npar + 3 * nj + m + ntheta + na * na    # the model's scratch
+    q, W, Y, Mr, Cr, Gr = model_terms_into(qa, dqa, alpha_dot, alpha, theta, vector(p, 7),
+                                           w[m0:])
+    for i in range(na):                      # Y_alpha Theta^ - z1 - c2 z2
         acc = 0.0
         for j in range(npar):
             acc += Y[i, j] * x[j]
         tau[i] = acc - z1[i] - c2[i] * z2[i]
     if add != 0.0:                           # - W^T B B^T W z2 / (4 gamma^2)
-        nj, m = B.shape
-        Wz = np.zeros(nj)
         for i in range(nj):
+            acc = 0.0
             for j in range(na):
-                Wz[i] += W[i, j] * z2[j]
-        BtWz = np.zeros(m)
+                acc += W[i, j] * z2[j]
+            w[s0 + i] = acc                  # Wz
         for k in range(m):
+            acc = 0.0
             for i in range(nj):
-                BtWz[k] += B[i, k] * Wz[i]
-        BBtWz = np.zeros(nj)
+                acc += B[i, k] * w[s0 + i]
+            w[s0 + nj + k] = acc             # B^T W z2
         for i in range(nj):
+            acc = 0.0
             for k in range(m):
-                BBtWz[i] += B[i, k] * BtWz[k]
+                acc += B[i, k] * w[s0 + nj + k]
+            w[s0 + nj + m + i] = acc         # B B^T W z2
         scale = 4.0 * gamma**2
         for j in range(na):
             acc = 0.0
             for i in range(nj):
-                acc += W[i, j] * BBtWz[i]
+                acc += W[i, j] * w[s0 + nj + m + i]
             tau[j] = tau[j] - acc / scale
-    rate = np.empty(npar)                    # -Gamma Y_alpha^T z2
-    for j in range(npar):
+    for j in range(npar):                    # -Gamma Y_alpha^T z2
         acc = 0.0
         for i in range(na):
             acc += Y[i, j] * z2[i]
         rate[j] = -gain[j] * acc
-    return tau, rate, z1, q, W, Mr, Cr, Gr
+    return q, W, Mr, Cr, Gr
+
+
+@njit(cache=True)
+def law(x, qa, dqa, p, with_theta):
+    """``(tau, Theta^', z1, q, W, M_r, C_r, G_r)`` of :func:`law_into` as new arrays."""
+    na, npar = vector(p, 0).size, vector(p, 3).size
+    w = np.empty(work_size(p))
+    q, W, Mr, Cr, Gr = law_into(x, qa, dqa, p, with_theta, w)
+    return (w[4 * na:5 * na].copy(), w[5 * na:5 * na + npar].copy(), w[:na].copy(),
+            q, W, Mr, Cr, Gr)
+
+
+@njit(cache=True)
+def controller_update_into(t, x, u, p, out, w):
+    na = u.size // 2
+    law_into(x, u[:na], u[na:], p, False, w)
+    for j in range(out.size):
+        out[j] = w[5 * na + j]
+    return out
+
+
+@njit(cache=True)
+def controller_output_into(t, x, u, p, out, w):
+    na = u.size // 2
+    law_into(x, u[:na], u[na:], p, False, w)
+    for j in range(na):
+        out[j] = w[4 * na + j]
+    return out
 
 
 @njit(cache=True)
 def controller_update(t, x, u, p):
-    na = u.size // 2
-    return law(x, u[:na], u[na:], p, False)[1]
+    return controller_update_into(t, x, u, p, np.empty(vector(p, 3).size),
+                                  np.empty(work_size(p)))
 
 
 @njit(cache=True)
 def controller_output(t, x, u, p):
-    na = u.size // 2
-    return law(x, u[:na], u[na:], p, False)[0]
+    return controller_output_into(t, x, u, p, np.empty(u.size // 2), np.empty(work_size(p)))
+
+
+@njit(cache=True)
+def loop_update_into(t, x, u, p, out, w):
+    na, nj, m, npar, ntheta = sizes(p)
+    dqa = x[na:2 * na]
+    q, W, Mr, Cr, Gr = law_into(x[2 * na:], x[:na], dqa, p, True, w)
+    B = matrix(p, 5)
+    b0 = 5 * na + npar + 2 * nj + m + ntheta  # Bu (nj), rhs (na), solve's copy (na * na)
+    h0 = b0 + nj
+    for i in range(nj):                      # the joint torques B d
+        acc = 0.0
+        for j in range(m):
+            acc += B[i, j] * u[j]
+        w[b0 + i] = acc
+    finite = True
+    for i in range(na):                      # tau + W^T B d - C_r q_a' - G_r
+        acc = w[4 * na + i]
+        for j in range(nj):
+            acc += W[j, i] * w[b0 + j]
+        for j in range(na):
+            acc -= Cr[i, j] * dqa[j]
+            finite = finite and math.isfinite(Mr[i, j])
+        w[h0 + i] = acc - Gr[i]
+        finite = finite and math.isfinite(w[h0 + i])
+    if not finite:
+        out[:] = np.nan                      # a pose the model refuses (terms are NaN)
+        return out
+    for i in range(na):
+        out[i] = dqa[i]
+    _solve_into(Mr, w[h0:h0 + na], w[h0 + na:h0 + na + na * na], out[na:2 * na])
+    for j in range(npar):
+        out[2 * na + j] = w[5 * na + j]
+    return out
+
+
+@njit(cache=True)
+def loop_output_into(t, x, u, p, out, w):
+    na, npar = vector(p, 0).size, vector(p, 3).size
+    dqa = x[na:2 * na]
+    q, W, Mr, Cr, Gr = law_into(x[2 * na:], x[:na], dqa, p, False, w)
+    nj = q.size
+    for i in range(nj):
+        out[i] = q[i]
+    for i in range(na):
+        out[nj + i] = dqa[i]
+        out[nj + na + i] = w[4 * na + i]
+        out[nj + 2 * na + i] = w[i]
+    return out
 
 
 @njit(cache=True)
 def loop_update(t, x, u, p):
-    na = vector(p, 0).size
-    dqa = x[na:2 * na]
-    tau, rate, z1, q, W, Mr, Cr, Gr = law(x[2 * na:], x[:na], dqa, p, True)
-    dx = np.empty(x.size)
-    B = matrix(p, 5)
-    nj = W.shape[0]
-    Bu = np.zeros(nj)                        # the joint torques B d
-    for i in range(nj):
-        for j in range(B.shape[1]):
-            Bu[i] += B[i, j] * u[j]
-    rhs = np.empty(na)                       # tau + W^T B d - C_r q_a' - G_r
-    finite = True
-    for i in range(na):
-        acc = tau[i]
-        for j in range(nj):
-            acc += W[j, i] * Bu[j]
-        for j in range(na):
-            acc -= Cr[i, j] * dqa[j]
-            finite = finite and math.isfinite(Mr[i, j])
-        rhs[i] = acc - Gr[i]
-        finite = finite and math.isfinite(rhs[i])
-    if not finite:
-        dx[:] = np.nan                      # a pose the model refuses (terms are NaN)
-        return dx
-    acc = _solve(Mr, rhs)
-    dx[:na] = dqa
-    dx[na:2 * na] = acc
-    dx[2 * na:] = rate
-    return dx
+    return loop_update_into(t, x, u, p, np.empty(x.size), np.empty(work_size(p)))
 
 
 @njit(cache=True)
 def loop_output(t, x, u, p):
     na = vector(p, 0).size
-    dqa = x[na:2 * na]
-    tau, rate, z1, q, W, Mr, Cr, Gr = law(x[2 * na:], x[:na], dqa, p, False)
-    nj = q.size
-    y = np.empty(nj + 3 * na)
-    y[:nj] = q
-    y[nj:nj + na] = dqa
-    y[nj + na:nj + 2 * na] = tau
-    y[nj + 2 * na:] = z1
-    return y
+    return loop_output_into(t, x, u, p, np.empty(matrix(p, 5).shape[0] + 3 * na),
+                            np.empty(work_size(p)))
 '''
 
 
@@ -181,16 +271,25 @@ def has_numba_terms(model: Any) -> bool:
 
 
 def _module(model: Any):
-    fn, p_model = model.numba_terms()
-    ns = {"model_terms": fn, "vector": vector, "matrix": matrix, "scalar": scalar}
-    return cached_module(SOURCE, ns, "adaptctl_robot_law", _kernel_fingerprint(fn)), p_model
+    """The generated module over the model's terms, their parameters and scratch size."""
+    ns = {"vector": vector, "matrix": matrix, "scalar": scalar}
+    if callable(getattr(model, "numba_terms_into", None)):
+        fn, p_model, nwork = model.numba_terms_into()
+        ns["model_terms_into"], source = fn, SOURCE
+    else:
+        fn, p_model = model.numba_terms()
+        nwork = 0
+        ns["model_terms"], source = fn, ADAPTER_SOURCE + SOURCE
+    module = cached_module(source, ns, "adaptctl_robot_law", _kernel_fingerprint(fn))
+    return module, p_model, int(nwork)
 
 
 def _params(gains: Any, q_d: np.ndarray, B: np.ndarray, theta: np.ndarray,
-            p_model: np.ndarray) -> np.ndarray:
+            p_model: np.ndarray, nwork: int) -> np.ndarray:
     add = gains.gamma is not None
     return pack_params(q_d, gains.c1, gains.c2, gains.adaptation_gain,
-                       [1.0 if add else 0.0, gains.gamma if add else 1.0], B, theta, p_model)
+                       [1.0 if add else 0.0, gains.gamma if add else 1.0], B, theta, p_model,
+                       [float(nwork)])
 
 
 def controller_kernel(model: Any, q_d: np.ndarray, gains: Any, B: np.ndarray) -> Kernel:
@@ -208,10 +307,12 @@ def controller_kernel(model: Any, q_d: np.ndarray, gains: Any, B: np.ndarray) ->
     >>> bool(np.allclose(k.output(0.0, x, u, k.params), ctrl.output(0.0, x, u)))
     True
     """
-    module, p_model = _module(model)
-    params = _params(gains, q_d, B, np.zeros(model.n_params), p_model)
+    module, p_model, nwork = _module(model)
+    params = _params(gains, q_d, B, np.zeros(model.n_params), p_model, nwork)
     return Kernel(module.controller_output, module.controller_update, params,
-                  feedthrough=True)
+                  feedthrough=True, output_into=module.controller_output_into,
+                  update_into=module.controller_update_into,
+                  work_size=int(module.work_size(params)))
 
 
 def closed_loop_kernel(model: Any, theta: np.ndarray, q_d: np.ndarray, gains: Any,
@@ -230,9 +331,11 @@ def closed_loop_kernel(model: Any, theta: np.ndarray, q_d: np.ndarray, gains: An
     >>> bool(np.allclose(k.update(0.0, x, u, k.params), loop.dynamics(0.0, x, u)))
     True
     """
-    module, p_model = _module(model)
-    return Kernel(module.loop_output, module.loop_update,
-                  _params(gains, q_d, B, theta, p_model), feedthrough=False)
+    module, p_model, nwork = _module(model)
+    params = _params(gains, q_d, B, theta, p_model, nwork)
+    return Kernel(module.loop_output, module.loop_update, params, feedthrough=False,
+                  output_into=module.loop_output_into, update_into=module.loop_update_into,
+                  work_size=int(module.work_size(params)))
 
 
 #: The ADD controller of :func:`mrac.disturbance_decoupling.design_add` over the globals

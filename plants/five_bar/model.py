@@ -76,6 +76,15 @@ class FiveBarModel:
 
         return model_terms, model_terms_params(self.params, self.branch)
 
+    def numba_terms_into(self):
+        """:meth:`numba_terms` in the form writing into scratch: ``(fn, p, nwork)``,
+        ``fn(qa, dqa, a, b, theta, p, w)`` with ``w`` of at least ``nwork`` float64 entries
+        (:func:`plants.five_bar.kernels.model_terms_into`).
+        """
+        from plants.five_bar.kernels import MODEL_TERMS_WORK, model_terms_into, model_terms_params
+
+        return model_terms_into, model_terms_params(self.params, self.branch), MODEL_TERMS_WORK
+
     def terms(
         self, qa: ArrayLike, dqa: ArrayLike, a: ArrayLike, b: ArrayLike,
         theta: ArrayLike | None = None,

@@ -162,3 +162,66 @@ def test_robot_add_scenario_on_the_numba_engine_keeps_its_numbers(monkeypatch):
         else:
             assert a == b, path
     compare(numba, python)
+
+
+class _TermsOnly:
+    """The five-bar model offering only the allocating compiled terms."""
+
+    n_params = MODEL.n_params
+
+    def numba_terms(self):
+        return MODEL.numba_terms()
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(sorted(LOOPS)), angle, angle, small, small,
+       st.lists(small, min_size=10, max_size=10), st.lists(small, min_size=4, max_size=4),
+       st.floats(-1e6, 1e6))
+def test_in_place_loop_forms_equal_the_allocating_ones_exactly(which, q1, q2, w1, w2, dtheta,
+                                                                d, junk):
+    k = kernel_of(LOOPS[which])
+    x = np.concatenate([[q1, q2, w1, w2], MODEL.theta0 + np.array(dtheta)])
+    u = np.array(d[:LOOPS[which].ninputs])
+    dx, y = k.update(0.0, x, u, k.params), k.output(0.0, x, u, k.params)
+    for fill in (junk, np.nan):
+        work = np.full(k.work_size, fill)
+        out = np.full(dx.size, fill)
+        assert k.update_into(0.0, x, u, k.params, out, work) is out
+        np.testing.assert_array_equal(out, dx)
+        out = np.full(y.size, fill)
+        k.output_into(0.0, x, u, k.params, out, np.full(k.work_size, fill))
+        np.testing.assert_array_equal(out, y)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(sorted(CONTROLLERS)), angle, angle, small, small, st.floats(-1e6, 1e6))
+def test_in_place_controller_forms_equal_the_allocating_ones_exactly(which, q1, q2, w1, w2,
+                                                                      junk):
+    k = kernel_of(CONTROLLERS[which])
+    u, x = np.array([q1, q2, w1, w2]), MODEL.theta0
+    y, dx = k.output(0.0, x, u, k.params), k.update(0.0, x, u, k.params)
+    out = np.full(y.size, junk)
+    k.output_into(0.0, x, u, k.params, out, np.full(k.work_size, junk))
+    np.testing.assert_array_equal(out, y)
+    out = np.full(dx.size, junk)
+    k.update_into(0.0, x, u, k.params, out, np.full(k.work_size, junk))
+    np.testing.assert_array_equal(out, dx)
+
+
+def test_a_model_with_only_allocating_terms_gives_the_same_kernel_values():
+    from mrac.disturbance_decoupling import RobotGains
+    from mrac.disturbance_decoupling.kernels import closed_loop_kernel, controller_kernel
+    gains, B = RobotGains.build(2, 10), np.eye(4, 2)
+    x = np.concatenate([[0.3, 1.2, 0.1, -0.2], MODEL.theta0 + 0.1])
+    u = np.array([0.5, -0.5])
+    for make in (lambda m: closed_loop_kernel(m, THETA, QD, gains, B),
+                 lambda m: controller_kernel(m, QD, gains, B)):
+        k, ref = make(_TermsOnly()), make(MODEL)
+        xx, uu = (x, u) if ref.feedthrough is False else (x[4:], x[:4])
+        for f in ("update", "output"):
+            np.testing.assert_array_equal(getattr(k, f)(0.0, xx, uu, k.params),
+                                          getattr(ref, f)(0.0, xx, uu, ref.params))
+        work = np.full(k.work_size, 7.0)
+        out = np.full(ref.update(0.0, xx, uu, ref.params).size, 7.0)
+        k.update_into(0.0, xx, uu, k.params, out, work)
+        np.testing.assert_array_equal(out, ref.update(0.0, xx, uu, ref.params))

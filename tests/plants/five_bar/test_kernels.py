@@ -145,3 +145,19 @@ def test_simulate_five_bar_of_a_numba_system_far_from_singular_poses():
     res = simulate_five_bar(fast, *args, **kw)
     ref = simulate_five_bar(prob["sys"], *args, engine="python", **kw)
     assert np.abs(res.outputs - ref.outputs).max() <= 1e-6 * np.abs(ref.outputs).max()
+
+
+@settings(max_examples=60, deadline=None)
+@given(angle, angle, rate, rate, rate, rate, st.booleans(), st.floats(-1e6, 1e6))
+def test_model_terms_into_ignores_its_scratch_and_equals_model_terms(q1, q2, w1, w2, a1, b1,
+                                                                     with_theta, junk):
+    fn, p, nwork = FiveBarModel().numba_terms_into()
+    args = (np.array([q1, q2]), np.array([w1, w2]), np.array([a1, -a1]), np.array([b1, 0.5]),
+            P.theta if with_theta else np.zeros(10), p)
+    ref = FiveBarModel().numba_terms()[0](*args)
+    for fill in (junk, np.nan):
+        w = np.full(nwork + 3, fill)
+        got = fn(*args, w)
+        for g, r in zip(got, ref, strict=True):
+            np.testing.assert_array_equal(g, r)
+        np.testing.assert_array_equal(w[nwork:], fill)      # nothing beyond its scratch
