@@ -14,7 +14,8 @@ Parameter vector of every kernel here (:func:`analysis.simulation.kernels.pack_p
 (4-38); ``theta`` the true parameters of the simulated robot, zeros for a controller alone;
 ``nwork`` the scratch of the model's in-place terms). A model may also offer
 ``numba_terms_into()`` returning ``(fn, p, nwork)``, ``fn(qa, dqa, a, b, theta, p, w)`` the
-same terms with ``w`` scratch of ``nwork`` entries (no array allocated per call; for example
+same terms, the matrices flat (row-major), with ``w`` scratch of ``nwork`` entries (no array
+allocated or reshaped per call; for example
 :meth:`plants.five_bar.FiveBarModel.numba_terms_into`). The kernels have in-place forms
 (``output_into``/``update_into`` over the scratch of :func:`work_size` entries); their
 allocating forms are wrappers over them.
@@ -41,7 +42,8 @@ from numba import njit
 
 @njit(cache=True)
 def model_terms_into(qa, dqa, a, b, theta, p, w):
-    return model_terms(qa, dqa, a, b, theta, p)
+    q, W, Y, Mr, Cr, Gr = model_terms(qa, dqa, a, b, theta, p)
+    return q, W.ravel(), Y.ravel(), Mr.ravel(), Cr.ravel(), Gr
 '''
 
 #: The laws, over the global ``model_terms_into`` (the model's compiled terms, writing into
@@ -55,13 +57,14 @@ from numba import njit
 
 @njit(cache=True)
 def _solve_into(A, b, M, x):
-    """A x = b by Gaussian elimination with partial pivoting (A small and regular): ``x``
-    (length n) receives the solution, ``M`` (n * n entries, row-major) the eliminated A."""
+    """A x = b by Gaussian elimination with partial pivoting (A small and regular, n * n
+    entries row-major): ``x`` (length n) receives the solution, ``M`` (n * n) the eliminated
+    A."""
     n = b.size
     for i in range(n):
         x[i] = b[i]
         for j in range(n):
-            M[i * n + j] = A[i, j]
+            M[i * n + j] = A[i * n + j]
     for k in range(n):
         p = k
         for i in range(k + 1, n):
@@ -86,9 +89,10 @@ def _solve_into(A, b, M, x):
 
 @njit(cache=True)
 def sizes(p):
-    """``na, nj, m, npar, ntheta`` of the parameter vector."""
-    B = matrix(p, 5)
-    return vector(p, 0).size, B.shape[0], B.shape[1], vector(p, 3).size, vector(p, 6).size
+    """``na, nj, m, npar, ntheta`` of the parameter vector (read from its header: a 2-D view
+    of ``B`` costs a reshape per call)."""
+    return (int(p[2]) * int(p[3]), int(p[2 + 3 * 5]), int(p[3 + 3 * 5]),
+            int(p[2 + 3 * 3]) * int(p[3 + 3 * 3]), int(p[2 + 3 * 6]) * int(p[3 + 3 * 6]))
 
 
 @njit(cache=True)
@@ -103,10 +107,11 @@ def law_into(x, qa, dqa, p, with_theta, w):
     """tau, Theta^' (4-36)/(4-38), z1 and the model's terms at (qa, dqa), estimate x, into
     the scratch ``w`` (:func:`work_size` entries, contents on entry arbitrary): ``z1`` at
     ``w[:na]``, ``z2`` at ``w[3 na:4 na]``, ``tau`` at ``w[4 na:5 na]``, ``Theta^'`` at
-    ``w[5 na:5 na + npar]``; returns the model's ``(q, W, M_r, C_r, G_r)`` (written out by
-    loops: the vectors are short, an array per product costs more)."""
+    ``w[5 na:5 na + npar]``; returns the model's ``(q, W, M_r, C_r, G_r)`` (matrices flat,
+    row-major; written out by loops: the vectors are short, an array per product costs
+    more)."""
     q_d, c1, c2, gain = vector(p, 0), vector(p, 1), vector(p, 2), vector(p, 3)
-    add, gamma, B = vector(p, 4)[0], vector(p, 4)[1], matrix(p, 5)
+    add, gamma, B = vector(p, 4)[0], vector(p, 4)[1], vector(p, 5)    # B row-major
     na, nj, m, npar, ntheta = sizes(p)
     z1, alpha = w[0:na], w[na:2 * na]
     z2, tau = w[3 * na:4 * na], w[4 * na:5 * na]
@@ -132,34 +137,34 @@ def law_into(x, qa, dqa, p, with_theta, w):
     for i in range(na):                      # Y_alpha Theta^ - z1 - c2 z2
         acc = 0.0
         for j in range(npar):
-            acc += Y[i, j] * x[j]
+            acc += Y[i * npar + j] * x[j]
         tau[i] = acc - z1[i] - c2[i] * z2[i]
     if add != 0.0:                           # - W^T B B^T W z2 / (4 gamma^2)
         for i in range(nj):
             acc = 0.0
             for j in range(na):
-                acc += W[i, j] * z2[j]
+                acc += W[i * na + j] * z2[j]
             w[s0 + i] = acc                  # Wz
         for k in range(m):
             acc = 0.0
             for i in range(nj):
-                acc += B[i, k] * w[s0 + i]
+                acc += B[i * m + k] * w[s0 + i]
             w[s0 + nj + k] = acc             # B^T W z2
         for i in range(nj):
             acc = 0.0
             for k in range(m):
-                acc += B[i, k] * w[s0 + nj + k]
+                acc += B[i * m + k] * w[s0 + nj + k]
             w[s0 + nj + m + i] = acc         # B B^T W z2
         scale = 4.0 * gamma**2
         for j in range(na):
             acc = 0.0
             for i in range(nj):
-                acc += W[i, j] * w[s0 + nj + m + i]
+                acc += W[i * na + j] * w[s0 + nj + m + i]
             tau[j] = tau[j] - acc / scale
     for j in range(npar):                    # -Gamma Y_alpha^T z2
         acc = 0.0
         for i in range(na):
-            acc += Y[i, j] * z2[i]
+            acc += Y[i * npar + j] * z2[i]
         rate[j] = -gain[j] * acc
     return q, W, Mr, Cr, Gr
 
@@ -169,9 +174,11 @@ def law(x, qa, dqa, p, with_theta):
     """``(tau, Theta^', z1, q, W, M_r, C_r, G_r)`` of :func:`law_into` as new arrays."""
     na, npar = vector(p, 0).size, vector(p, 3).size
     w = np.empty(work_size(p))
+    nj = sizes(p)[1]
     q, W, Mr, Cr, Gr = law_into(x, qa, dqa, p, with_theta, w)
     return (w[4 * na:5 * na].copy(), w[5 * na:5 * na + npar].copy(), w[:na].copy(),
-            q, W, Mr, Cr, Gr)
+            q.copy(), W.copy().reshape((nj, na)), Mr.copy().reshape((na, na)),
+            Cr.copy().reshape((na, na)), Gr.copy())
 
 
 @njit(cache=True)
@@ -208,22 +215,22 @@ def loop_update_into(t, x, u, p, out, w):
     na, nj, m, npar, ntheta = sizes(p)
     dqa = x[na:2 * na]
     q, W, Mr, Cr, Gr = law_into(x[2 * na:], x[:na], dqa, p, True, w)
-    B = matrix(p, 5)
+    B = vector(p, 5)                         # row-major
     b0 = 5 * na + npar + 2 * nj + m + ntheta  # Bu (nj), rhs (na), solve's copy (na * na)
     h0 = b0 + nj
     for i in range(nj):                      # the joint torques B d
         acc = 0.0
         for j in range(m):
-            acc += B[i, j] * u[j]
+            acc += B[i * m + j] * u[j]
         w[b0 + i] = acc
     finite = True
     for i in range(na):                      # tau + W^T B d - C_r q_a' - G_r
         acc = w[4 * na + i]
         for j in range(nj):
-            acc += W[j, i] * w[b0 + j]
+            acc += W[j * na + i] * w[b0 + j]
         for j in range(na):
-            acc -= Cr[i, j] * dqa[j]
-            finite = finite and math.isfinite(Mr[i, j])
+            acc -= Cr[i * na + j] * dqa[j]
+            finite = finite and math.isfinite(Mr[i * na + j])
         w[h0 + i] = acc - Gr[i]
         finite = finite and math.isfinite(w[h0 + i])
     if not finite:
@@ -260,7 +267,7 @@ def loop_update(t, x, u, p):
 @njit(cache=True)
 def loop_output(t, x, u, p):
     na = vector(p, 0).size
-    return loop_output_into(t, x, u, p, np.empty(matrix(p, 5).shape[0] + 3 * na),
+    return loop_output_into(t, x, u, p, np.empty(sizes(p)[1] + 3 * na),
                             np.empty(work_size(p)))
 '''
 

@@ -168,9 +168,9 @@ MODEL_TERMS_WORK = 12
 @njit(cache=True)
 def model_terms_into(qa, dqa, a, b, theta, p, w):
     """``(q, W, Y, M_r, C_r, G_r)`` of :meth:`FiveBarModel.terms` (``theta`` zeros: ``M_r,
-    C_r, G_r`` of zero parameters); all NaN at a pose where the Python method raises. ``q``
-    and ``W`` are views of the scratch ``w[:12]`` (:data:`MODEL_TERMS_WORK`), the others
-    views of the compiled terms' array."""
+    C_r, G_r`` of zero parameters), the matrices flat (row-major); all NaN at a pose where the
+    Python method raises. ``q`` and ``W`` are views of the scratch ``w[:12]``
+    (:data:`MODEL_TERMS_WORK`), the others views of the compiled terms' array."""
     lengths = vector(p, 0)
     q3, q4 = passive(qa[0], qa[1], lengths, scalar(p, 1), scalar(p, 2))
     if q3 == q3 and abs(math.sin(qa[0] + q3 - qa[1] - q4)) < SINGULAR_TOL:
@@ -178,21 +178,21 @@ def model_terms_into(qa, dqa, a, b, theta, p, w):
     q = w[0:4]
     q[0], q[1], q[2], q[3] = qa[0], qa[1], q3, q4
     f = terms(q, dqa, a, b, theta, lengths)
-    W = w[4:12].reshape((4, 2))
+    W = w[4:12]
     if q3 != q3:
         f[:] = np.nan
         W[:] = np.nan
     else:
-        W[0, 0], W[0, 1], W[1, 0], W[1, 1] = 1.0, 0.0, 0.0, 1.0
-        W[2, 0], W[2, 1], W[3, 0], W[3, 1] = f[0], f[1], f[2], f[3]
-    return q, W, f[8:28].reshape((2, 10)), f[28:32].reshape((2, 2)), \
-        f[32:36].reshape((2, 2)), f[36:38]
+        W[0], W[1], W[2], W[3] = 1.0, 0.0, 0.0, 1.0
+        W[4], W[5], W[6], W[7] = f[0], f[1], f[2], f[3]
+    return q, W, f[8:28], f[28:32], f[32:36], f[36:38]
 
 
 @njit(cache=True)
 def model_terms(qa, dqa, a, b, theta, p):
-    """:func:`model_terms_into` over new arrays."""
-    return model_terms_into(qa, dqa, a, b, theta, p, np.empty(MODEL_TERMS_WORK))
+    """:func:`model_terms_into` over new arrays, the matrices 2-D."""
+    q, W, Y, Mr, Cr, Gr = model_terms_into(qa, dqa, a, b, theta, p, np.empty(MODEL_TERMS_WORK))
+    return q, W.reshape((4, 2)), Y.reshape((2, 10)), Mr.reshape((2, 2)), Cr.reshape((2, 2)), Gr
 
 
 def model_terms_params(params: FiveBarParameters, branch: int) -> np.ndarray:

@@ -78,7 +78,8 @@ class FiveBarModel:
 
     def numba_terms_into(self):
         """:meth:`numba_terms` in the form writing into scratch: ``(fn, p, nwork)``,
-        ``fn(qa, dqa, a, b, theta, p, w)`` with ``w`` of at least ``nwork`` float64 entries
+        ``fn(qa, dqa, a, b, theta, p, w)`` (the matrices flat, row-major) with ``w`` of at
+        least ``nwork`` float64 entries
         (:func:`plants.five_bar.kernels.model_terms_into`).
         """
         from plants.five_bar.kernels import MODEL_TERMS_WORK, model_terms_into, model_terms_params

@@ -159,5 +159,5 @@ def test_model_terms_into_ignores_its_scratch_and_equals_model_terms(q1, q2, w1,
         w = np.full(nwork + 3, fill)
         got = fn(*args, w)
         for g, r in zip(got, ref, strict=True):
-            np.testing.assert_array_equal(g, r)
+            np.testing.assert_array_equal(g, r.ravel())      # matrices flat
         np.testing.assert_array_equal(w[nwork:], fill)      # nothing beyond its scratch
