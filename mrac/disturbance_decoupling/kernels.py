@@ -87,7 +87,7 @@ def _solve_into(A, b, M, x):
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sizes(p):
     """``na, nj, m, npar, ntheta`` of the parameter vector (read from its header: a 2-D view
     of ``B`` costs a reshape per call)."""
@@ -102,7 +102,7 @@ def work_size(p):
     return 6 * na + npar + 3 * nj + m + ntheta + na * na + int(vector(p, 8)[0])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def law_into(x, qa, dqa, p, with_theta, w):
     """tau, Theta^' (4-36)/(4-38), z1 and the model's terms at (qa, dqa), estimate x, into
     the scratch ``w`` (:func:`work_size` entries, contents on entry arbitrary): ``z1`` at

@@ -165,7 +165,7 @@ def five_bar_kernel(params: FiveBarParameters, branch: int, B: np.ndarray) -> Ke
 MODEL_TERMS_WORK = 12
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def model_terms_into(qa, dqa, a, b, theta, p, w):
     """``(q, W, Y, M_r, C_r, G_r)`` of :meth:`FiveBarModel.terms` (``theta`` zeros: ``M_r,
     C_r, G_r`` of zero parameters), the matrices flat (row-major); all NaN at a pose where the
