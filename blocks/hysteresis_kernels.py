@@ -65,18 +65,24 @@ def hysteresis_update(t, x, u, p):
 
 
 @njit(cache=True)
-def _inverse(ud, q, th0, th1, th2, th3, m_min):
-    """``v``, ``chi_r``, ``chi_l``, ``t1``, ``t4`` of ``hysteresis_inverse_regressor``."""
-    t1 = th0 if th0 >= m_min else m_min
-    t4 = th3 if th3 >= m_min else m_min
-    v_in = (ud - q) / t4
-    v_up = (ud + th2) / t1
-    v_lo = (ud + th1) / t1
+def _segment(v_in, ud, th1, th2, t1):
+    """``v``, ``chi_r``, ``chi_l``: the inner segment's ``v_in`` unless a line is reached."""
+    v_up = (ud + th2) / t1                       # upper line: smallest admissible v
+    v_lo = (ud + th1) / t1                       # lower line: largest admissible v
     v_max = v_in if v_in >= v_up else v_up
     on_r = v_max > v_lo
     on_l = (not on_r) and v_up > v_in
     v = v_lo if on_r else v_max
-    return v, 1.0 if on_r else 0.0, 1.0 if on_l else 0.0, t1, t4
+    return v, 1.0 if on_r else 0.0, 1.0 if on_l else 0.0
+
+
+@njit(cache=True)
+def _inverse(ud, q, th0, th1, th2, th3, m_min):
+    """``v``, ``chi_r``, ``chi_l``, ``t1``, ``t4`` of ``hysteresis_inverse_regressor``."""
+    t1 = th0 if th0 >= m_min else m_min
+    t4 = th3 if th3 >= m_min else m_min
+    v, chi_r, chi_l = _segment((ud - q) / t4, ud, th1, th2, t1)
+    return v, chi_r, chi_l, t1, t4
 
 
 @njit(cache=True)
@@ -112,14 +118,8 @@ def _anchored(ud, anchor, side, th0, th1, th2, th3, m_min):
     t1 = th0 if th0 >= m_min else m_min
     t4 = th3 if th3 >= m_min else m_min
     base = t1 * anchor - side * th1 - (1.0 - side) * th2
-    v_in = anchor + (ud - base) / t4
-    v_up = (ud + th2) / t1
-    v_lo = (ud + th1) / t1
-    v_max = v_in if v_in >= v_up else v_up
-    on_r = v_max > v_lo
-    on_l = (not on_r) and v_up > v_in
-    v = v_lo if on_r else v_max
-    return v, 1.0 if on_r else 0.0, 1.0 if on_l else 0.0, t1, t4
+    v, chi_r, chi_l = _segment(anchor + (ud - base) / t4, ud, th1, th2, t1)
+    return v, chi_r, chi_l, t1, t4
 
 
 @njit(cache=True)

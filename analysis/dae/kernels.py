@@ -40,6 +40,36 @@ def update(t, x, u, p):
 
 
 @njit(cache=True)
+def _newton_solve(J, r):
+    """J d = r by elimination with partial pivoting; NaN if J is singular."""
+    n = r.size
+    M = J.copy()
+    d = r.copy()
+    for k in range(n):
+        piv = k
+        for i in range(k + 1, n):
+            if abs(M[i, k]) > abs(M[piv, k]):
+                piv = i
+        if M[piv, k] == 0.0:
+            return np.full(n, np.nan)
+        if piv != k:
+            for j in range(n):
+                M[k, j], M[piv, j] = M[piv, j], M[k, j]
+            d[k], d[piv] = d[piv], d[k]
+        for i in range(k + 1, n):
+            q = M[i, k] / M[k, k]
+            for j in range(k + 1, n):
+                M[i, j] -= q * M[k, j]
+            d[i] -= q * d[k]
+    for i in range(n - 1, -1, -1):
+        acc = d[i]
+        for j in range(i + 1, n):
+            acc -= M[i, j] * d[j]
+        d[i] = acc / M[i, i]
+    return d
+
+
+@njit(cache=True)
 def reduced_xdot(x, uu, ww, th, nz):
     """x' with z from H z = -r_0 (NaN where H is singular or a value is not finite)."""
     z = np.zeros(nz)
@@ -48,29 +78,7 @@ def reduced_xdot(x, uu, ww, th, nz):
         M = Hr.reshape((nz, nz + 1)).copy()
         if not np.all(np.isfinite(M)):
             return np.full(x.size, np.nan)
-        for i in range(nz):
-            z[i] = -M[i, nz]
-        for k in range(nz):                   # elimination with partial pivoting
-            piv = k
-            for i in range(k + 1, nz):
-                if abs(M[i, k]) > abs(M[piv, k]):
-                    piv = i
-            if M[piv, k] == 0.0:
-                return np.full(x.size, np.nan)
-            if piv != k:
-                for j in range(nz):
-                    M[k, j], M[piv, j] = M[piv, j], M[k, j]
-                z[k], z[piv] = z[piv], z[k]
-            for i in range(k + 1, nz):
-                r = M[i, k] / M[k, k]
-                for j in range(k + 1, nz):
-                    M[i, j] -= r * M[k, j]
-                z[i] -= r * z[k]
-        for i in range(nz - 1, -1, -1):
-            acc = z[i]
-            for j in range(i + 1, nz):
-                acc -= M[i, j] * z[j]
-            z[i] = acc / M[i, i]
+        z = _newton_solve(M[:, :nz], -M[:, nz])       # NaN where H is singular
         if not np.all(np.isfinite(z)):
             return np.full(x.size, np.nan)
     return xd(x, uu, z, th, ww)
@@ -135,35 +143,6 @@ def standard_update(t, x, u, p):
     uu = np.linalg.solve(A, b)[:nu].copy()
     return reduced_xdot(x, uu, u[m:m + nw].copy(), th, nz)
 
-
-@njit(cache=True)
-def _newton_solve(J, r):
-    """J d = r by elimination with partial pivoting; NaN if J is singular."""
-    n = r.size
-    M = J.copy()
-    d = r.copy()
-    for k in range(n):
-        piv = k
-        for i in range(k + 1, n):
-            if abs(M[i, k]) > abs(M[piv, k]):
-                piv = i
-        if M[piv, k] == 0.0:
-            return np.full(n, np.nan)
-        if piv != k:
-            for j in range(n):
-                M[k, j], M[piv, j] = M[piv, j], M[k, j]
-            d[k], d[piv] = d[piv], d[k]
-        for i in range(k + 1, n):
-            q = M[i, k] / M[k, k]
-            for j in range(k + 1, n):
-                M[i, j] -= q * M[k, j]
-            d[i] -= q * d[k]
-    for i in range(n - 1, -1, -1):
-        acc = d[i]
-        for j in range(i + 1, n):
-            acc -= M[i, j] * d[j]
-        d[i] = acc / M[i, i]
-    return d
 
 
 @njit(cache=True)
