@@ -1,7 +1,9 @@
 """numba kernels of the robot controllers (4-36)/(4-38) and of robot_closed_loop against the
 Python laws.
 
-Slow: compiling the five-bar terms and the laws takes tens of seconds on a cold numba cache.
+Compiling the five-bar terms and the laws takes tens of seconds on a cold numba cache: the
+default suite runs the scenario's loop on the engine (RK45; Radau is slow); the hypothesis
+comparisons and the longer runs are slow tests.
 """
 
 import numpy as np
@@ -19,8 +21,6 @@ from mrac.disturbance_decoupling import (
     robot_plain_controller,
 )
 from plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters
-
-pytestmark = pytest.mark.slow
 
 MODEL, THETA, QD = FiveBarModel(), FiveBarParameters().theta, QD_THESIS[:2]
 B3 = [[1.0, 0.0, 0.5], [0.0, 1.0, 0.0], [0.2, 0.0, 1.0], [0.0, -1.0, 0.0]]
@@ -52,6 +52,7 @@ def close(got, ref):
 @settings(max_examples=120, deadline=None)
 @given(st.sampled_from(sorted(CONTROLLERS)), angle, angle, small, small,
        st.lists(small, min_size=10, max_size=10))
+@pytest.mark.slow
 def test_controller_kernels_equal_the_python_laws(which, q1, q2, w1, w2, dtheta):
     ctrl = CONTROLLERS[which]
     k = kernel_of(ctrl)
@@ -68,6 +69,7 @@ def test_controller_kernels_equal_the_python_laws(which, q1, q2, w1, w2, dtheta)
 @settings(max_examples=120, deadline=None)
 @given(st.sampled_from(sorted(LOOPS)), angle, angle, small, small,
        st.lists(small, min_size=10, max_size=10), st.lists(small, min_size=4, max_size=4))
+@pytest.mark.slow
 def test_closed_loop_kernels_equal_the_python_loop(which, q1, q2, w1, w2, dtheta, d):
     loop = LOOPS[which]
     k = kernel_of(loop)
@@ -90,6 +92,7 @@ def test_a_model_without_compiled_terms_has_no_kernel():
                                        adaptation_gain=1.0)) is None
 
 
+@pytest.mark.slow
 def test_composed_loop_on_the_numba_engine_equals_python_control():
     import control
 
@@ -106,7 +109,7 @@ def test_composed_loop_on_the_numba_engine_equals_python_control():
     assert np.abs(res.outputs - ref.outputs).max() <= 1e-6 * np.abs(ref.outputs).max()
 
 
-@pytest.mark.parametrize("gamma", [0.1, 0.01])          # RK45 and (stiff) Radau
+@pytest.mark.parametrize("gamma", [0.1, pytest.param(0.01, marks=pytest.mark.slow)])  # RK45, Radau
 def test_scenario_loop_on_the_numba_engine_equals_input_output_response(gamma):
     import control
 
@@ -122,6 +125,7 @@ def test_scenario_loop_on_the_numba_engine_equals_input_output_response(gamma):
     assert np.abs(res.outputs - ref.outputs).max() <= 1e-6 * np.abs(ref.outputs).max()
 
 
+@pytest.mark.slow
 def test_compiled_radau_repeats_scipy_radau_on_the_stiff_robot_loop():
     import scipy.integrate
 
@@ -137,6 +141,7 @@ def test_compiled_radau_repeats_scipy_radau_on_the_stiff_robot_loop():
     assert np.abs(X - ref.y).max() <= 1e-10 * np.abs(ref.y).max()
 
 
+@pytest.mark.slow
 def test_robot_add_scenario_on_the_numba_engine_keeps_its_numbers(monkeypatch):
     """The engine changes the metrics only at the solvers' tolerance (a round-off difference
     of the kernels may flip a step's acceptance): 1e-5 relative, the verdicts unchanged."""
@@ -177,6 +182,7 @@ class _TermsOnly:
 @given(st.sampled_from(sorted(LOOPS)), angle, angle, small, small,
        st.lists(small, min_size=10, max_size=10), st.lists(small, min_size=4, max_size=4),
        st.floats(-1e6, 1e6))
+@pytest.mark.slow
 def test_in_place_loop_forms_equal_the_allocating_ones_exactly(which, q1, q2, w1, w2, dtheta,
                                                                 d, junk):
     k = kernel_of(LOOPS[which])
@@ -193,6 +199,7 @@ def test_in_place_loop_forms_equal_the_allocating_ones_exactly(which, q1, q2, w1
         np.testing.assert_array_equal(out, y)
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(st.sampled_from(sorted(CONTROLLERS)), angle, angle, small, small, st.floats(-1e6, 1e6))
 def test_in_place_controller_forms_equal_the_allocating_ones_exactly(which, q1, q2, w1, w2,
@@ -208,6 +215,7 @@ def test_in_place_controller_forms_equal_the_allocating_ones_exactly(which, q1, 
     np.testing.assert_array_equal(out, dx)
 
 
+@pytest.mark.slow
 def test_a_model_with_only_allocating_terms_gives_the_same_kernel_values():
     from mrac.disturbance_decoupling import RobotGains
     from mrac.disturbance_decoupling.kernels import closed_loop_kernel, controller_kernel
