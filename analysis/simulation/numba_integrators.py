@@ -35,19 +35,12 @@ __all__ = ["INTEGRATOR_SOURCE", "TABLEAU", "interp", "interp_into", "same"]
 @njit(cache=True)
 def interp(T, UT, t):
     """Inputs at ``t``: linear interpolation of the rows of ``UT`` (one per time of ``T``)."""
-    n = T.size
-    idx = np.searchsorted(T, t)
-    if idx < 1:
-        idx = 1
-    if idx > n - 1:
-        idx = n - 1
-    a = (t - T[idx - 1]) / (T[idx] - T[idx - 1])
-    return UT[idx - 1] * (1.0 - a) + UT[idx] * a
+    return interp_into(T, UT, t, np.empty(UT.shape[1]))
 
 
 @njit(cache=True)
 def interp_into(T, UT, t, out):
-    """:func:`interp` written into ``out`` (the same arithmetic, entry by entry)."""
+    """:func:`interp` written into ``out``."""
     n = T.size
     idx = np.searchsorted(T, t)
     if idx < 1:
