@@ -59,13 +59,8 @@ RADAU_CONSTANTS = dict(
         [1 / 3, -8 / 3, 10 / 3]]),
 )
 
-#: The compiled Radau, over the generated module's ``rhs`` and ``interp``.
+#: The compiled Radau, over the generated module's ``rhs``, ``interp`` and ``rms``.
 RADAU_SOURCE = '''
-@njit(cache=True)
-def _radau_norm(v):
-    return np.sqrt(np.sum(v * v) / v.size)
-
-
 @njit(cache=True)
 def _radau_lu(A, pivot_abs1):
     """In-place LU with partial pivoting (LAPACK getrf's pivots); returns the pivot rows."""
@@ -244,7 +239,7 @@ def _radau_newton(T, UT, t, y, h, Z0, scale, tol, LUr, pivr, LUc, pivc, P):
         dW[0] = dW_real
         dW[1] = dW_complex.real
         dW[2] = dW_complex.imag
-        dW_norm = _radau_norm((dW / scale).reshape(-1))
+        dW_norm = rms((dW / scale).reshape(-1))
         if dW_norm_old >= 0:
             rate = dW_norm / dW_norm_old
         if rate >= 0 and (rate >= 1 or rate ** (6 - k) / (1 - rate) * dW_norm > tol):
@@ -273,15 +268,15 @@ def run_radau(T, UT, x0, t_eval, rtol, atol, max_step, first_step, P):
     else:                                           # select_initial_step, order 3
         interval = abs(t_bound - t)
         sc = atol + np.abs(y) * rtol
-        d0 = _radau_norm(y / sc)
-        d1 = _radau_norm(f / sc)
+        d0 = rms(y / sc)
+        d1 = rms(f / sc)
         if d0 < 1e-5 or d1 < 1e-5:
             h0 = 1e-6
         else:
             h0 = 0.01 * d0 / d1
         h0 = min(h0, interval)
         f1 = _radau_f(T, UT, t + h0, y + h0 * f, P)
-        d2 = _radau_norm((f1 - f) / sc) / h0
+        d2 = rms((f1 - f) / sc) / h0
         if d1 <= 1e-15 and d2 <= 1e-15:
             h1 = max(1e-6, h0 * 1e-3)
         else:
@@ -366,11 +361,11 @@ def run_radau(T, UT, x0, t_eval, rtol, atol, max_step, first_step, P):
             ZE = (Z[0] * RADAU_E[0] + Z[1] * RADAU_E[1] + Z[2] * RADAU_E[2]) / h
             error = _radau_solve(LUr, pivr, f + ZE)
             scale = atol + np.maximum(np.abs(y), np.abs(y_new)) * rtol
-            error_norm = _radau_norm(error / scale)
+            error_norm = rms(error / scale)
             safety = 0.9 * (2 * 6 + 1) / (2 * 6 + n_iter)
             if rejected and error_norm > 1:
                 error = _radau_solve(LUr, pivr, _radau_f(T, UT, t, y + error, P) + ZE)
-                error_norm = _radau_norm(error / scale)
+                error_norm = rms(error / scale)
             if error_norm > 1:
                 factor = _radau_factor(h_abs, h_abs_old, error_norm, error_norm_old,
                                        two_step)
