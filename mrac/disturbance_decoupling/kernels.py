@@ -7,17 +7,18 @@ function (``theta`` zeros when the true parameters are not needed; NaN where the
 Python ``terms`` raises), for example :meth:`plants.five_bar.FiveBarModel.numba_terms`.  This
 package does not import the plant library: the model's function is put in the globals of a
 module generated from :data:`SOURCE` (:func:`analysis.simulation.sympy_kernels.cached_module`,
-one file per model function, cached on disk).
+one file per model function and sizes, cached on disk); the sizes (joints, disturbances,
+estimates) are constants of that module, so that the compiler unrolls the short loops.
 
 Parameter vector of every kernel here (:func:`analysis.simulation.kernels.pack_params`):
-``q_d, c1, c2, Gamma, [add, gamma], B, theta, p_model, [nwork]`` (``add`` 1 for (4-36), 0 for
-(4-38); ``theta`` the true parameters of the simulated robot, zeros for a controller alone;
-``nwork`` the scratch of the model's in-place terms). A model may also offer
+``q_d, c1, c2, Gamma, [add, gamma], B, theta, p_model`` (``add`` 1 for (4-36), 0 for
+(4-38); ``theta`` the true parameters of the simulated robot, zeros for a controller alone).
+A model may also offer
 ``numba_terms_into()`` returning ``(fn, p, nwork)``, ``fn(qa, dqa, a, b, theta, p, w)`` the
 same terms, the matrices flat (row-major), with ``w`` scratch of ``nwork`` entries (no array
 allocated or reshaped per call; for example
 :meth:`plants.five_bar.FiveBarModel.numba_terms_into`). The kernels have in-place forms
-(``output_into``/``update_into`` over the scratch of :func:`work_size` entries); their
+(``output_into``/``update_into`` over the scratch of ``WORK`` entries); their
 allocating forms are wrappers over them.
 """
 
@@ -48,229 +49,201 @@ def model_terms_into(qa, dqa, a, b, theta, p, w):
 '''
 
 #: The laws, over the global ``model_terms_into`` (the model's compiled terms, writing into
-#: scratch of ``nwork`` entries, the last slot of the parameter vector).
+#: scratch of ``NWORK`` entries) and the sizes ``NA, NJ, M, NPAR, NTHETA, NWORK`` (active
+#: joints, joints, disturbances, estimates, true parameters, the model's scratch), constants
+#: of each generated module (:data:`SIZES_SOURCE`): loops of known length are unrolled by
+#: the compiler, which halves the cost of a right-hand side against sizes read from ``p``.
 SOURCE = '''
 import math
 
 import numpy as np
 from numba import njit
 
-
-@njit(cache=True)
-def _solve_into(A, b, M, x):
-    """A x = b by Gaussian elimination with partial pivoting (A small and regular, n * n
-    entries row-major): ``x`` (length n) receives the solution, ``M`` (n * n) the eliminated
-    A."""
-    n = b.size
-    for i in range(n):
-        x[i] = b[i]
-        for j in range(n):
-            M[i * n + j] = A[i * n + j]
-    for k in range(n):
-        p = k
-        for i in range(k + 1, n):
-            if abs(M[i * n + k]) > abs(M[p * n + k]):
-                p = i
-        if p != k:
-            for j in range(n):
-                M[k * n + j], M[p * n + j] = M[p * n + j], M[k * n + j]
-            x[k], x[p] = x[p], x[k]
-        for i in range(k + 1, n):
-            r = M[i * n + k] / M[k * n + k]
-            for j in range(k + 1, n):
-                M[i * n + j] -= r * M[k * n + j]
-            x[i] -= r * x[k]
-    for i in range(n - 1, -1, -1):
-        acc = x[i]
-        for j in range(i + 1, n):
-            acc -= M[i * n + j] * x[j]
-        x[i] = acc / M[i * n + i]
-    return x
+#: scratch layout (offsets into w): z1, alpha, alpha', z2, tau (NA each), Theta^' (NPAR),
+#: W z2 (NJ), B^T W z2 (M), B B^T W z2 (NJ), zero theta (NTHETA), B d (NJ), the torque
+#: balance (NA), the eliminated M_r (NA * NA), the model's scratch (NWORK)
+_RATE = 5 * NA
+_S = _RATE + NPAR
+_THETA = _S + 2 * NJ + M
+_BD = _THETA + NTHETA
+_H = _BD + NJ
+_MR = _H + NA
+_MODEL = _MR + NA * NA
+WORK = _MODEL + NWORK
 
 
 @njit(cache=True, inline="always")
-def sizes(p):
-    """``na, nj, m, npar, ntheta`` of the parameter vector (read from its header: a 2-D view
-    of ``B`` costs a reshape per call)."""
-    return (int(p[2]) * int(p[3]), int(p[2 + 3 * 5]), int(p[3 + 3 * 5]),
-            int(p[2 + 3 * 3]) * int(p[3 + 3 * 3]), int(p[2 + 3 * 6]) * int(p[3 + 3 * 6]))
+def _at(p, s):
+    """Offset of slot ``s`` of the parameter vector."""
+    return int(p[1 + 3 * s])
 
 
-@njit(cache=True)
-def work_size(p):
-    """Scratch entries of :func:`law_into` and the in-place kernels."""
-    na, nj, m, npar, ntheta = sizes(p)
-    return 6 * na + npar + 3 * nj + m + ntheta + na * na + int(vector(p, 8)[0])
+@njit(cache=True, inline="always")
+def _solve_in_place(w, m0, x, x0):
+    """M y = x[x0:x0 + NA] by Gaussian elimination with partial pivoting, M row-major at
+    w[m0:] (overwritten), y written over the right-hand side."""
+    for k in range(NA):
+        piv = k
+        for i in range(k + 1, NA):
+            if abs(w[m0 + i * NA + k]) > abs(w[m0 + piv * NA + k]):
+                piv = i
+        if piv != k:
+            for j in range(NA):
+                w[m0 + k * NA + j], w[m0 + piv * NA + j] = (w[m0 + piv * NA + j],
+                                                            w[m0 + k * NA + j])
+            x[x0 + k], x[x0 + piv] = x[x0 + piv], x[x0 + k]
+        for i in range(k + 1, NA):
+            r = w[m0 + i * NA + k] / w[m0 + k * NA + k]
+            for j in range(k + 1, NA):
+                w[m0 + i * NA + j] -= r * w[m0 + k * NA + j]
+            x[x0 + i] -= r * x[x0 + k]
+    for i in range(NA - 1, -1, -1):
+        acc = x[x0 + i]
+        for j in range(i + 1, NA):
+            acc -= w[m0 + i * NA + j] * x[x0 + j]
+        x[x0 + i] = acc / w[m0 + i * NA + i]
 
 
 @njit(cache=True, inline="always")
 def law_into(x, qa, dqa, p, with_theta, w):
     """tau, Theta^' (4-36)/(4-38), z1 and the model's terms at (qa, dqa), estimate x, into
-    the scratch ``w`` (:func:`work_size` entries, contents on entry arbitrary): ``z1`` at
-    ``w[:na]``, ``z2`` at ``w[3 na:4 na]``, ``tau`` at ``w[4 na:5 na]``, ``Theta^'`` at
-    ``w[5 na:5 na + npar]``; returns the model's ``(q, W, M_r, C_r, G_r)`` (matrices flat,
-    row-major; written out by loops: the vectors are short, an array per product costs
-    more)."""
-    q_d, c1, c2, gain = vector(p, 0), vector(p, 1), vector(p, 2), vector(p, 3)
-    add, gamma, B = vector(p, 4)[0], vector(p, 4)[1], vector(p, 5)    # B row-major
-    na, nj, m, npar, ntheta = sizes(p)
-    z1, alpha = w[0:na], w[na:2 * na]
-    z2, tau = w[3 * na:4 * na], w[4 * na:5 * na]
-    alpha_dot = w[2 * na:3 * na]
-    r0 = 5 * na
-    rate = w[r0:r0 + npar]
-    s0 = r0 + npar                           # Wz, BtWz, BBtWz
-    t0 = s0 + 2 * nj + m                     # theta (zeros without the true parameters)
+    the scratch ``w`` (``WORK`` entries, contents on entry arbitrary): ``z1`` at
+    ``w[:NA]``, ``z2`` at ``w[3 NA:4 NA]``, ``tau`` at ``w[4 NA:5 NA]``, ``Theta^'`` at
+    ``w[5 NA:5 NA + NPAR]``; returns the model's ``(q, W, M_r, C_r, G_r)`` (matrices flat,
+    row-major). Written out by loops over the scratch: the vectors are short, an array per
+    product or a view per vector costs more."""
+    oq, o1, o2, og, o4, oB = _at(p, 0), _at(p, 1), _at(p, 2), _at(p, 3), _at(p, 4), _at(p, 5)
     if with_theta:
         theta = vector(p, 6)
     else:
-        theta = w[t0:t0 + ntheta]
-        for j in range(ntheta):
-            theta[j] = 0.0
-    for i in range(na):
-        z1[i] = qa[i] - q_d[i]
-        alpha[i] = -c1[i] * z1[i]
-        alpha_dot[i] = -c1[i] * dqa[i]
-        z2[i] = dqa[i] - alpha[i]
-    m0 = 6 * na + npar + 3 * nj + m + ntheta + na * na    # the model's scratch
-    q, W, Y, Mr, Cr, Gr = model_terms_into(qa, dqa, alpha_dot, alpha, theta, vector(p, 7),
-                                           w[m0:])
-    for i in range(na):                      # Y_alpha Theta^ - z1 - c2 z2
+        theta = w[_THETA:_THETA + NTHETA]
+        theta[:] = 0.0
+    for i in range(NA):
+        z = qa[i] - p[oq + i]
+        w[i] = z                                 # z1
+        w[NA + i] = -p[o1 + i] * z               # alpha
+        w[2 * NA + i] = -p[o1 + i] * dqa[i]      # alpha'
+        w[3 * NA + i] = dqa[i] + p[o1 + i] * z   # z2
+    q, W, Y, Mr, Cr, Gr = model_terms_into(qa, dqa, w[2 * NA:3 * NA], w[NA:2 * NA], theta,
+                                           vector(p, 7), w[_MODEL:])
+    for i in range(NA):                          # Y_alpha Theta^ - z1 - c2 z2
         acc = 0.0
-        for j in range(npar):
-            acc += Y[i * npar + j] * x[j]
-        tau[i] = acc - z1[i] - c2[i] * z2[i]
-    if add != 0.0:                           # - W^T B B^T W z2 / (4 gamma^2)
-        for i in range(nj):
+        for j in range(NPAR):
+            acc += Y[i * NPAR + j] * x[j]
+        w[4 * NA + i] = acc - w[i] - p[o2 + i] * w[3 * NA + i]
+    if p[o4] != 0.0:                             # - W^T B B^T W z2 / (4 gamma^2)
+        for i in range(NJ):
             acc = 0.0
-            for j in range(na):
-                acc += W[i * na + j] * z2[j]
-            w[s0 + i] = acc                  # Wz
-        for k in range(m):
+            for j in range(NA):
+                acc += W[i * NA + j] * w[3 * NA + j]
+            w[_S + i] = acc
+        for k in range(M):
             acc = 0.0
-            for i in range(nj):
-                acc += B[i * m + k] * w[s0 + i]
-            w[s0 + nj + k] = acc             # B^T W z2
-        for i in range(nj):
+            for i in range(NJ):
+                acc += p[oB + i * M + k] * w[_S + i]
+            w[_S + NJ + k] = acc
+        for i in range(NJ):
             acc = 0.0
-            for k in range(m):
-                acc += B[i * m + k] * w[s0 + nj + k]
-            w[s0 + nj + m + i] = acc         # B B^T W z2
-        scale = 4.0 * gamma**2
-        for j in range(na):
+            for k in range(M):
+                acc += p[oB + i * M + k] * w[_S + NJ + k]
+            w[_S + NJ + M + i] = acc
+        scale = 4.0 * p[o4 + 1] ** 2
+        for j in range(NA):
             acc = 0.0
-            for i in range(nj):
-                acc += W[i * na + j] * w[s0 + nj + m + i]
-            tau[j] = tau[j] - acc / scale
-    for j in range(npar):                    # -Gamma Y_alpha^T z2
+            for i in range(NJ):
+                acc += W[i * NA + j] * w[_S + NJ + M + i]
+            w[4 * NA + j] -= acc / scale
+    for j in range(NPAR):                        # -Gamma Y_alpha^T z2
         acc = 0.0
-        for i in range(na):
-            acc += Y[i * npar + j] * z2[i]
-        rate[j] = -gain[j] * acc
+        for i in range(NA):
+            acc += Y[i * NPAR + j] * w[3 * NA + i]
+        w[_RATE + j] = -p[og + j] * acc
     return q, W, Mr, Cr, Gr
 
 
 @njit(cache=True)
-def law(x, qa, dqa, p, with_theta):
-    """``(tau, Theta^', z1, q, W, M_r, C_r, G_r)`` of :func:`law_into` as new arrays."""
-    na, npar = vector(p, 0).size, vector(p, 3).size
-    w = np.empty(work_size(p))
-    nj = sizes(p)[1]
-    q, W, Mr, Cr, Gr = law_into(x, qa, dqa, p, with_theta, w)
-    return (w[4 * na:5 * na].copy(), w[5 * na:5 * na + npar].copy(), w[:na].copy(),
-            q.copy(), W.copy().reshape((nj, na)), Mr.copy().reshape((na, na)),
-            Cr.copy().reshape((na, na)), Gr.copy())
-
-
-@njit(cache=True)
 def controller_update_into(t, x, u, p, out, w):
-    na = u.size // 2
-    law_into(x, u[:na], u[na:], p, False, w)
-    for j in range(out.size):
-        out[j] = w[5 * na + j]
+    law_into(x, u[:NA], u[NA:], p, False, w)
+    for j in range(NPAR):
+        out[j] = w[_RATE + j]
     return out
 
 
 @njit(cache=True)
 def controller_output_into(t, x, u, p, out, w):
-    na = u.size // 2
-    law_into(x, u[:na], u[na:], p, False, w)
-    for j in range(na):
-        out[j] = w[4 * na + j]
+    law_into(x, u[:NA], u[NA:], p, False, w)
+    for j in range(NA):
+        out[j] = w[4 * NA + j]
     return out
 
 
 @njit(cache=True)
 def controller_update(t, x, u, p):
-    return controller_update_into(t, x, u, p, np.empty(vector(p, 3).size),
-                                  np.empty(work_size(p)))
+    return controller_update_into(t, x, u, p, np.empty(NPAR), np.empty(WORK))
 
 
 @njit(cache=True)
 def controller_output(t, x, u, p):
-    return controller_output_into(t, x, u, p, np.empty(u.size // 2), np.empty(work_size(p)))
+    return controller_output_into(t, x, u, p, np.empty(NA), np.empty(WORK))
 
 
 @njit(cache=True)
 def loop_update_into(t, x, u, p, out, w):
-    na, nj, m, npar, ntheta = sizes(p)
-    dqa = x[na:2 * na]
-    q, W, Mr, Cr, Gr = law_into(x[2 * na:], x[:na], dqa, p, True, w)
-    B = vector(p, 5)                         # row-major
-    b0 = 5 * na + npar + 2 * nj + m + ntheta  # Bu (nj), rhs (na), solve's copy (na * na)
-    h0 = b0 + nj
-    for i in range(nj):                      # the joint torques B d
+    q, W, Mr, Cr, Gr = law_into(x[2 * NA:], x[:NA], x[NA:2 * NA], p, True, w)
+    oB = _at(p, 5)
+    for i in range(NJ):                          # the joint torques B d
         acc = 0.0
-        for j in range(m):
-            acc += B[i * m + j] * u[j]
-        w[b0 + i] = acc
+        for j in range(M):
+            acc += p[oB + i * M + j] * u[j]
+        w[_BD + i] = acc
     finite = True
-    for i in range(na):                      # tau + W^T B d - C_r q_a' - G_r
-        acc = w[4 * na + i]
-        for j in range(nj):
-            acc += W[j * na + i] * w[b0 + j]
-        for j in range(na):
-            acc -= Cr[i * na + j] * dqa[j]
-            finite = finite and math.isfinite(Mr[i * na + j])
-        w[h0 + i] = acc - Gr[i]
-        finite = finite and math.isfinite(w[h0 + i])
+    for i in range(NA):                          # tau + W^T B d - C_r q_a' - G_r
+        acc = w[4 * NA + i]
+        for j in range(NJ):
+            acc += W[j * NA + i] * w[_BD + j]
+        for j in range(NA):
+            acc -= Cr[i * NA + j] * x[NA + j]
+        acc -= Gr[i]
+        out[NA + i] = acc
+        finite = finite and math.isfinite(acc)
+    for i in range(NA * NA):
+        w[_MR + i] = Mr[i]
+        finite = finite and math.isfinite(Mr[i])
     if not finite:
-        out[:] = np.nan                      # a pose the model refuses (terms are NaN)
+        out[:] = np.nan                          # a pose the model refuses (terms are NaN)
         return out
-    for i in range(na):
-        out[i] = dqa[i]
-    _solve_into(Mr, w[h0:h0 + na], w[h0 + na:h0 + na + na * na], out[na:2 * na])
-    for j in range(npar):
-        out[2 * na + j] = w[5 * na + j]
+    for i in range(NA):
+        out[i] = x[NA + i]
+    _solve_in_place(w, _MR, out, NA)
+    for j in range(NPAR):
+        out[2 * NA + j] = w[_RATE + j]
     return out
 
 
 @njit(cache=True)
 def loop_output_into(t, x, u, p, out, w):
-    na, npar = vector(p, 0).size, vector(p, 3).size
-    dqa = x[na:2 * na]
-    q, W, Mr, Cr, Gr = law_into(x[2 * na:], x[:na], dqa, p, False, w)
-    nj = q.size
-    for i in range(nj):
+    q, W, Mr, Cr, Gr = law_into(x[2 * NA:], x[:NA], x[NA:2 * NA], p, False, w)
+    for i in range(NJ):
         out[i] = q[i]
-    for i in range(na):
-        out[nj + i] = dqa[i]
-        out[nj + na + i] = w[4 * na + i]
-        out[nj + 2 * na + i] = w[i]
+    for i in range(NA):
+        out[NJ + i] = x[NA + i]
+        out[NJ + NA + i] = w[4 * NA + i]
+        out[NJ + 2 * NA + i] = w[i]
     return out
 
 
 @njit(cache=True)
 def loop_update(t, x, u, p):
-    return loop_update_into(t, x, u, p, np.empty(x.size), np.empty(work_size(p)))
+    return loop_update_into(t, x, u, p, np.empty(x.size), np.empty(WORK))
 
 
 @njit(cache=True)
 def loop_output(t, x, u, p):
-    na = vector(p, 0).size
-    return loop_output_into(t, x, u, p, np.empty(sizes(p)[1] + 3 * na),
-                            np.empty(work_size(p)))
+    return loop_output_into(t, x, u, p, np.empty(NJ + 3 * NA), np.empty(WORK))
 '''
+
+#: The sizes of one generated module (the head of :data:`SOURCE`).
+SIZES_SOURCE = "NA, NJ, M, NPAR, NTHETA, NWORK = {}, {}, {}, {}, {}, {}\n"
 
 
 def has_numba_terms(model: Any) -> bool:
@@ -278,8 +251,10 @@ def has_numba_terms(model: Any) -> bool:
     return callable(getattr(model, "numba_terms", None))
 
 
-def _module(model: Any):
-    """The generated module over the model's terms, their parameters and scratch size."""
+def _kernel(model: Any, q_d: np.ndarray, gains: Any, B: np.ndarray, theta: np.ndarray,
+            loop: bool) -> Kernel:
+    """The kernel of a controller (``loop`` False) or closed loop over the generated module of
+    the model's terms and these sizes (one file per model function and sizes, cached)."""
     ns = {"vector": vector, "matrix": matrix, "scalar": scalar}
     if callable(getattr(model, "numba_terms_into", None)):
         fn, p_model, nwork = model.numba_terms_into()
@@ -288,16 +263,22 @@ def _module(model: Any):
         fn, p_model = model.numba_terms()
         nwork = 0
         ns["model_terms"], source = fn, ADAPTER_SOURCE + SOURCE
-    module = cached_module(source, ns, "adaptctl_robot_law", _kernel_fingerprint(fn))
-    return module, p_model, int(nwork)
-
-
-def _params(gains: Any, q_d: np.ndarray, B: np.ndarray, theta: np.ndarray,
-            p_model: np.ndarray, nwork: int) -> np.ndarray:
+    q_d, B = np.asarray(q_d, dtype=float).reshape(-1), np.atleast_2d(np.asarray(B, dtype=float))
+    theta = np.asarray(theta, dtype=float).reshape(-1)
+    sizes = (q_d.size, B.shape[0], B.shape[1], np.size(gains.adaptation_gain), theta.size,
+             int(nwork))
+    module = cached_module(SIZES_SOURCE.format(*sizes) + source, ns, "adaptctl_robot_law",
+                           _kernel_fingerprint(fn))
     add = gains.gamma is not None
-    return pack_params(q_d, gains.c1, gains.c2, gains.adaptation_gain,
-                       [1.0 if add else 0.0, gains.gamma if add else 1.0], B, theta, p_model,
-                       [float(nwork)])
+    params = pack_params(q_d, gains.c1, gains.c2, gains.adaptation_gain,
+                         [1.0 if add else 0.0, gains.gamma if add else 1.0], B, theta, p_model)
+    if loop:
+        return Kernel(module.loop_output, module.loop_update, params, feedthrough=False,
+                      output_into=module.loop_output_into,
+                      update_into=module.loop_update_into, work_size=module.WORK)
+    return Kernel(module.controller_output, module.controller_update, params,
+                  feedthrough=True, output_into=module.controller_output_into,
+                  update_into=module.controller_update_into, work_size=module.WORK)
 
 
 def controller_kernel(model: Any, q_d: np.ndarray, gains: Any, B: np.ndarray) -> Kernel:
@@ -315,12 +296,7 @@ def controller_kernel(model: Any, q_d: np.ndarray, gains: Any, B: np.ndarray) ->
     >>> bool(np.allclose(k.output(0.0, x, u, k.params), ctrl.output(0.0, x, u)))
     True
     """
-    module, p_model, nwork = _module(model)
-    params = _params(gains, q_d, B, np.zeros(model.n_params), p_model, nwork)
-    return Kernel(module.controller_output, module.controller_update, params,
-                  feedthrough=True, output_into=module.controller_output_into,
-                  update_into=module.controller_update_into,
-                  work_size=int(module.work_size(params)))
+    return _kernel(model, q_d, gains, B, np.zeros(model.n_params), loop=False)
 
 
 def closed_loop_kernel(model: Any, theta: np.ndarray, q_d: np.ndarray, gains: Any,
@@ -339,11 +315,7 @@ def closed_loop_kernel(model: Any, theta: np.ndarray, q_d: np.ndarray, gains: An
     >>> bool(np.allclose(k.update(0.0, x, u, k.params), loop.dynamics(0.0, x, u)))
     True
     """
-    module, p_model, nwork = _module(model)
-    params = _params(gains, q_d, B, theta, p_model, nwork)
-    return Kernel(module.loop_output, module.loop_update, params, feedthrough=False,
-                  output_into=module.loop_output_into, update_into=module.loop_update_into,
-                  work_size=int(module.work_size(params)))
+    return _kernel(model, q_d, gains, B, theta, loop=True)
 
 
 #: The ADD controller of :func:`mrac.disturbance_decoupling.design_add` over the globals
