@@ -44,6 +44,8 @@ from analysis import compile_system, simulate
 from plants import aircraft_lateral
 
 REPEATS = 3
+#: Seconds of repeated runs of a fast contestant within one round of :func:`engine_case`.
+ROUND_S = 0.2
 
 
 def best_time(fn, repeats=REPEATS):
@@ -378,7 +380,8 @@ def cases():
 def engine_case(label, problem, hand=None):
     """``speedup <label>`` of the numba engine over input_output_response, ``vs_hand <label>``.
 
-    Contestants, interleaved, best of ``REPEATS``: ``control.input_output_response``,
+    Contestants, interleaved, best of ``REPEATS`` rounds (a contestant faster than
+    ``ROUND_S`` runs repeatedly within a round): ``control.input_output_response``,
     ``analysis.simulate`` with the Python engine, with the numba engine (compiled beforehand:
     the compile time is printed apart) and the hand-written numba model (``hand``, a callable
     returning states and outputs, compiled beforehand as well). Returns the speedup.
@@ -411,12 +414,21 @@ def engine_case(label, problem, hand=None):
     best = dict.fromkeys(contestants, np.inf)
     cpu = dict.fromkeys(contestants, np.inf)              # CPU time of the (single) thread
     results = {}
+    # a run of a few milliseconds is repeated within each round (as often as fills about
+    # ROUND_S seconds), so that a fast contestant's minimum is not left to three samples of a
+    # busy moment while a slow one's spans seconds
+    burst = {}
+    for name, fn in contestants.items():
+        start = time.perf_counter()
+        fn()
+        burst[name] = int(min(max(ROUND_S / max(time.perf_counter() - start, 1e-6), 1), 50))
     for _ in range(REPEATS):                              # interleaved repeats
         for name, fn in contestants.items():
-            start, start_cpu = time.perf_counter(), time.thread_time()
-            results[name] = fn()
-            cpu[name] = min(cpu[name], time.thread_time() - start_cpu)
-            best[name] = min(best[name], time.perf_counter() - start)
+            for _ in range(burst[name]):
+                start, start_cpu = time.perf_counter(), time.thread_time()
+                results[name] = fn()
+                cpu[name] = min(cpu[name], time.thread_time() - start_cpu)
+                best[name] = min(best[name], time.perf_counter() - start)
     ref = results["input_output_response"]
     print(f"{label}: {sys.nstates} states, {T.size} time points, solver {opts or 'RK45'}")
     if caught:
