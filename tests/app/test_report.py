@@ -567,7 +567,10 @@ _INTERRUPT_SCRIPT = textwrap.dedent("""
 
     def slow(t_final=1.0):
         marker.write_text("started")
-        time.sleep(600)
+        # short sleeps: a SIGINT handled just before a long sleep's system call would not
+        # end that sleep; the loop's next iteration raises the KeyboardInterrupt
+        for _ in range(6000):
+            time.sleep(0.1)
 
     registry.scenarios = lambda: {
         "quick": Scenario("quick", "writes new.png", quick, order=1),
