@@ -29,12 +29,13 @@ Defaults (continuous time; ``D`` is ``s``)
       amplitude of regressor entry ``k`` (states: the matched-loop state amplitudes; ``r``:
       ``|xi_m(s_a)| y_s``; inverse slopes and later-row ``u_d``, ``a_j``: ``0.7 u_s,j`` /
       ``u_s,j`` with ``u_s,j`` the command amplitude of channel ``j``; branch indicators:
-      ``0.7``).  Each entry then converges at about the rate ``kappa`` whatever the units:
-      ``kappa = kappa_N = 6 a`` on the inverse parameters (``gains["inverse_rate"]``) and
-      ``kappa = kappa_theta = a`` on all others (``gains["theta_rate"]``); the inverse learns
-      faster than the controller, so the controller does not absorb the actuator error.
-      ``gamma_L = gamma_d = 1`` (LDU), ``Gamma_P = 1`` (SDU).  The SDU design uses ``|d_0,i|``
-      of the nominal ``D*`` as its ``gamma_i`` (``D_s``).
+      ``0.7``; the hysteresis inner-segment entry ``v - v_r``: ``0.07 u_s,j``, since it is
+      non-zero only inside the band).  Each entry then converges at about the rate ``kappa``
+      whatever the units: ``kappa = kappa_N = 6 a`` on the inverse parameters
+      (``gains["inverse_rate"]``) and ``kappa = kappa_theta = a`` on all others
+      (``gains["theta_rate"]``); the inverse learns faster than the controller, so the controller
+      does not absorb the actuator error.  ``gamma_L = gamma_d = 1`` (LDU), ``Gamma_P = 1`` (SDU).
+      The SDU design uses ``|d_0,i|`` of the nominal ``D*`` as its ``gamma_i`` (``D_s``).
     * Bounds (the projection of eqs. (85)-(91)): each controller parameter within
       ``2 |Theta_0,k| + 0.2 max_j |Theta_0,ij|`` of its nominal value ``Theta_0,k`` (row ``i``);
       ``d_i`` of the nominal sign with ``|d_i|`` in ``[|d_0,i|/3, 3 |d_0,i|]``; ``theta_L``
@@ -438,10 +439,20 @@ def _scales(P: control.StateSpace, xi: Interactor, par, a: float, filters, signa
                 r_channels=signal_scale * np.linalg.norm(Xi, axis=1))
 
 
-#: Expected size of each inverse regressor entry relative to (u_j, 1): (uses u_j, activity).
-_OMEGA_PATTERN = {"deadzone": (True, False, True, False), "backlash": (True, False, False),
-                  "hysteresis": (True, False, False, True)}
 ACTIVITY = 0.7   # a branch indicator is on about half the time: RMS ~ 0.7
+#: The hysteresis inverse's inner-segment entry ``chi_t (v - v_r)`` is zero on the outer lines
+#: and, inside the band, at most the band's width: RMS about ``INNER_ACTIVITY u_j`` (on the
+#: 747 scenario 0.02 and 0.08 rad against commands of 0.12 and 0.10 rad RMS).
+INNER_ACTIVITY = 0.07
+#: Expected amplitude of each inverse regressor entry of a channel: ``factor u_j`` (entries
+#: proportional to the command ``v``) or ``factor`` (branch indicators), as ``(factor, uses
+#: u_j)``; the entries are those of the anchored regressors of :mod:`blocks`.
+_OMEGA_SCALES = {
+    "deadzone": ((ACTIVITY, True), (ACTIVITY, False), (ACTIVITY, True), (ACTIVITY, False)),
+    "backlash": ((ACTIVITY, True), (ACTIVITY, False), (ACTIVITY, False)),
+    "hysteresis": ((ACTIVITY, True), (ACTIVITY, False), (ACTIVITY, False),
+                   (INNER_ACTIVITY, True)),
+}
 
 
 def _regressor_scales(st, kind, sc) -> np.ndarray:
@@ -450,8 +461,7 @@ def _regressor_scales(st, kind, sc) -> np.ndarray:
     u = sc["u_channels"]
     parts = np.abs(Wx) @ sc["x_states"] + np.abs(Wr) @ sc["r_channels"] + np.abs(Wu) @ u
     if kind:
-        pat = np.array(_OMEGA_PATTERN[kind])
-        s_om = np.concatenate([np.where(pat, ACTIVITY * uj, ACTIVITY) for uj in u])
+        s_om = np.array([f * uj if by_u else f for uj in u for f, by_u in _OMEGA_SCALES[kind]])
         parts = parts + np.abs(Wo) @ s_om + np.abs(Wa) @ u
     return np.maximum(parts, 1e-12)
 

@@ -164,8 +164,7 @@ def _short_of(figures):
 POINT4 = [
     pytest.param(am, "deadzone", id="continuous-deadzone"),
     pytest.param(am, "backlash", id="continuous-backlash"),
-    pytest.param(am, "hysteresis", id="continuous-hysteresis",
-                 marks=_short_of("no_inverse 4.5x, fixed_nominal 11.1x")),
+    pytest.param(am, "hysteresis", id="continuous-hysteresis"),
     pytest.param(amd, "deadzone", id="discrete-deadzone"),
     pytest.param(amd, "backlash", id="discrete-backlash",
                  marks=_short_of("no_inverse 2.1x, fixed_nominal 2.2x")),
@@ -207,6 +206,17 @@ def test_default_gains_varied_threefold_still_meet_the_ratios(module, key, facto
     ratios = module.run(nonlinearity="deadzone", model_error=0.2,
                         gains=_varied(key, factor, dt)).metrics["ratios"]
     assert min(ratios.values()) >= TARGET_NL, (key, factor, ratios)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("factor", [1 / 3, 3.0])
+def test_hysteresis_inverse_rate_varied_threefold_still_meets_the_ratios(factor):
+    """The inner-segment entry's gain rests on its expected amplitude (``INNER_ACTIVITY``):
+    the continuous hysteresis design meets the ratios with the inverse rate 3x either way."""
+    base = am.build_designs("hysteresis", None)["adaptive_inverse"].gains
+    ratios = am.run(nonlinearity="hysteresis", model_error=0.2,
+                    gains={"inverse_rate": base["inverse_rate"] * factor}).metrics["ratios"]
+    assert min(ratios.values()) >= TARGET_NL, (factor, ratios)
 
 
 @pytest.mark.parametrize("factor", [1 / 3, 3.0])
