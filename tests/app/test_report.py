@@ -550,7 +550,8 @@ def _no_staging_left(parent: Path) -> None:
 
 
 _INTERRUPT_SCRIPT = textwrap.dedent("""
-    import pathlib, sys, time
+    import faulthandler, pathlib, signal, sys, time
+    faulthandler.register(signal.SIGUSR1, all_threads=True)   # the test's report on a hang
     import adaptctl.scenarios as registry
     from adaptctl.scenarios import Scenario, ScenarioResult
     from adaptctl.cli import main
@@ -597,7 +598,14 @@ def test_interrupt_leaves_the_previous_report(tmp_path):
             time.sleep(0.05)
         # the quick scenario of the new run has written new.png (in the staging directory)
         proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=60)
+        try:
+            out, err = proc.communicate(timeout=60)
+        except subprocess.TimeoutExpired as exc:
+            proc.send_signal(signal.SIGUSR1)        # where it hangs: every thread's stack
+            time.sleep(1.0)
+            proc.kill()
+            out, err = proc.communicate()
+            raise AssertionError(f"no exit 60 s after SIGINT; its threads:\n{err}") from exc
     finally:
         if proc.poll() is None:
             proc.kill()
