@@ -567,6 +567,13 @@ _INTERRUPT_SCRIPT = textwrap.dedent("""
         return ScenarioResult({"scenario": "quick"}, "new", plot)
 
     def slow(t_final=1.0):
+        # the interrupt a user's shell delivers: SIGINT unblocked and raising
+        # KeyboardInterrupt, whatever this process inherited or a library installed; what it
+        # found is printed for the failure message
+        found = (signal.getsignal(signal.SIGINT), signal.pthread_sigmask(signal.SIG_BLOCK, []))
+        print(f"SIGINT handler and blocked signals found: {found}", file=sys.stderr, flush=True)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
         marker.write_text("started")
         # short sleeps: a SIGINT handled just before a long sleep's system call would not
         # end that sleep; the loop's next iteration raises the KeyboardInterrupt
@@ -611,6 +618,7 @@ def test_interrupt_leaves_the_previous_report(tmp_path):
             proc.kill()
             proc.wait()
     assert proc.returncode == 130, err
+    err = err.split("\n", 1)[1]                    # after the line of what slow() found
     assert err == "adaptctl report: interrupted\n" and "Traceback" not in err
     assert _snapshot(outdir) == before              # the previous report, byte for byte
     _no_staging_left(tmp_path)
