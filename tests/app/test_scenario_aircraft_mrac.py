@@ -181,10 +181,19 @@ def test_adaptive_inverse_beats_no_inverse_and_fixed_nominal_fivefold(module, no
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("module", [am, amd], ids=["continuous", "discrete"])
+@pytest.mark.parametrize("module", [
+    pytest.param(am, id="continuous"),
+    pytest.param(amd, id="discrete", marks=_short_of(
+        "the adaptive design diverges with the fixed one (final RMS 1.8e7 rad at E = 0.3, "
+        "0.94 rad at E = 0.2): their ratio proves nothing")),
+])
 def test_adaptive_beats_fixed_nominal_threefold_without_nonlinearity(module):
-    ratios = _ratios(module, "none", 0.3)
-    assert ratios["fixed_nominal_over_adaptive"] >= TARGET_NONE, ratios
+    metrics = module.run(nonlinearity="none", model_error=0.3).metrics
+    adaptive = metrics["designs"]["adaptive"]
+    # a ratio of two diverged runs is no evidence: the adaptive design must also track
+    amplitude = am.AMPLITUDE[module is amd]
+    assert adaptive["bounded"] and adaptive["rms_error_final"] < 0.1 * amplitude, adaptive
+    assert metrics["ratios"]["fixed_nominal_over_adaptive"] >= TARGET_NONE, metrics["ratios"]
 
 
 # ---- the defaults of design_mrac sit inside a wide safe range: each default gain varied 3x
