@@ -92,6 +92,27 @@ DP_P = np.array([
 #: Integration loops over the generated module's ``rhs``, ``signals_all``, ``wout``, ``finish``.
 INTEGRATOR_SOURCE = '''
 @njit(cache=True)
+def initial_step(T, UT, t, y, f, t_bound, rtol, atol, max_step, order, P):
+    """scipy's ``select_initial_step`` for a method of error estimator order ``order``."""
+    interval = abs(t_bound - t)
+    scale = atol + np.abs(y) * rtol
+    d0 = rms(y / scale)
+    d1 = rms(f / scale)
+    if d0 < 1e-5 or d1 < 1e-5:
+        h0 = 1e-6
+    else:
+        h0 = 0.01 * d0 / d1
+    h0 = min(h0, interval)
+    f1 = rhs(t + h0, y + h0 * f, interp(T, UT, t + h0), P)
+    d2 = rms((f1 - f) / scale) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1 / (order + 1))
+    return min(100 * h0, h1, interval, max_step)
+
+
+@njit(cache=True)
 def run_rk4(T, UT, x0, h_abs, t_eval, P):
     n = x0.size
     ne = t_eval.size
@@ -164,25 +185,8 @@ def run_rk45(T, UT, x0, t_eval, rtol, atol, max_step, first_step, P):
     t_bound = T[-1]
     y = x0.copy()
     f = rhs(t, y, interp(T, UT, t), P)
-    if first_step > 0:
-        h_abs = first_step
-    else:                                           # scipy's select_initial_step
-        interval = abs(t_bound - t)
-        scale = atol + np.abs(y) * rtol
-        d0 = rms(y / scale)
-        d1 = rms(f / scale)
-        if d0 < 1e-5 or d1 < 1e-5:
-            h0 = 1e-6
-        else:
-            h0 = 0.01 * d0 / d1
-        h0 = min(h0, interval)
-        f1 = rhs(t + h0, y + h0 * f, interp(T, UT, t + h0), P)
-        d2 = rms((f1 - f) / scale) / h0
-        if d1 <= 1e-15 and d2 <= 1e-15:
-            h1 = max(1e-6, h0 * 1e-3)
-        else:
-            h1 = (0.01 / max(d1, d2)) ** (1 / 5)
-        h_abs = min(100 * h0, h1, interval, max_step)
+    h_abs = first_step if first_step > 0 else initial_step(T, UT, t, y, f, t_bound, rtol,
+                                                           atol, max_step, 4, P)
     k = 0
     while t < t_bound:
         min_step = 10 * abs(np.nextafter(t, np.inf) - t)

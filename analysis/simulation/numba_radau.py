@@ -1,10 +1,12 @@
 """Compiled Radau IIA (order 5) of the numba engine: scipy's ``Radau``, operation for operation.
 
 :data:`RADAU_SOURCE` is appended to every generated module of
-:mod:`analysis.simulation.numba_codegen` (over its ``rhs``, ``interp`` and the parameter tuple
-``P``) and compiled there, so the stiff loops (the robot loop under the ADD controller at a
-small attenuation level) run without a Python call per stage. ``run_radau`` reproduces what
-:func:`scipy.integrate.solve_ivp` does with ``method="Radau"`` and ``t_eval``
+:mod:`analysis.simulation.numba_codegen` after
+:data:`~analysis.simulation.numba_integrators.INTEGRATOR_SOURCE` (over its ``rhs``,
+``interp``, ``initial_step`` and the parameter tuple ``P``) and compiled there, so the stiff
+loops (the robot loop under the ADD controller at a small attenuation level) run without a
+Python call per stage. ``run_radau`` reproduces what :func:`scipy.integrate.solve_ivp` does
+with ``method="Radau"`` and ``t_eval``
 (Hairer & Wanner, *Solving Ordinary Differential Equations II*, Sec. IV.8, as implemented in
 ``scipy.integrate._ivp.radau``):
 
@@ -263,25 +265,8 @@ def run_radau(T, UT, x0, t_eval, rtol, atol, max_step, first_step, P):
     t_bound = T[-1]
     y = x0.copy()
     f = _radau_f(T, UT, t, y, P)
-    if first_step > 0:
-        h_abs = first_step
-    else:                                           # select_initial_step, order 3
-        interval = abs(t_bound - t)
-        sc = atol + np.abs(y) * rtol
-        d0 = rms(y / sc)
-        d1 = rms(f / sc)
-        if d0 < 1e-5 or d1 < 1e-5:
-            h0 = 1e-6
-        else:
-            h0 = 0.01 * d0 / d1
-        h0 = min(h0, interval)
-        f1 = _radau_f(T, UT, t + h0, y + h0 * f, P)
-        d2 = rms((f1 - f) / sc) / h0
-        if d1 <= 1e-15 and d2 <= 1e-15:
-            h1 = max(1e-6, h0 * 1e-3)
-        else:
-            h1 = (0.01 / max(d1, d2)) ** (1 / 4)
-        h_abs = min(100 * h0, h1, interval, max_step)
+    h_abs = first_step if first_step > 0 else initial_step(T, UT, t, y, f, t_bound, rtol,
+                                                           atol, max_step, 3, P)
     newton_tol = max(10 * eps / rtol, min(0.03, rtol ** 0.5))
     jac_factor = np.full(n, eps ** 0.5)
     J, jac_factor = _radau_num_jac(T, UT, t, y, f, atol, jac_factor, P)
