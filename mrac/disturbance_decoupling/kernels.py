@@ -31,7 +31,7 @@ import sympy as sp
 
 from analysis.simulation.kernels import Kernel, pack_params
 from analysis.simulation.numba_codegen import _kernel_fingerprint
-from analysis.simulation.numba_params import matrix, scalar, vector
+from analysis.simulation.numba_params import matrix, offset, scalar, vector
 from analysis.simulation.sympy_kernels import cached_module, sympy_function
 
 __all__ = ["DAE_SOURCE", "SOURCE", "SYMPY_SOURCE", "closed_loop_kernel", "controller_kernel",
@@ -73,12 +73,6 @@ WORK = _MODEL + NWORK
 
 
 @njit(cache=True, inline="always")
-def _at(p, s):
-    """Offset of slot ``s`` of the parameter vector."""
-    return int(p[1 + 3 * s])
-
-
-@njit(cache=True, inline="always")
 def _solve_in_place(w, m0, x, x0):
     """M y = x[x0:x0 + NA] by Gaussian elimination with partial pivoting, M row-major at
     w[m0:] (overwritten), y written over the right-hand side."""
@@ -112,7 +106,8 @@ def law_into(x, qa, dqa, p, with_theta, w):
     ``w[5 NA:5 NA + NPAR]``; returns the model's ``(q, W, M_r, C_r, G_r)`` (matrices flat,
     row-major). Written out by loops over the scratch: the vectors are short, an array per
     product or a view per vector costs more."""
-    oq, o1, o2, og, o4, oB = _at(p, 0), _at(p, 1), _at(p, 2), _at(p, 3), _at(p, 4), _at(p, 5)
+    oq, o1, o2, og, o4, oB = (offset(p, 0), offset(p, 1), offset(p, 2), offset(p, 3),
+                              offset(p, 4), offset(p, 5))
     if with_theta:
         theta = vector(p, 6)
     else:
@@ -190,7 +185,7 @@ def controller_output(t, x, u, p):
 @njit(cache=True)
 def loop_update_into(t, x, u, p, out, w):
     q, W, Mr, Cr, Gr = law_into(x[2 * NA:], x[:NA], x[NA:2 * NA], p, True, w)
-    oB = _at(p, 5)
+    oB = offset(p, 5)
     for i in range(NJ):                          # the joint torques B d
         acc = 0.0
         for j in range(M):
@@ -255,7 +250,7 @@ def _kernel(model: Any, q_d: np.ndarray, gains: Any, B: np.ndarray, theta: np.nd
             loop: bool) -> Kernel:
     """The kernel of a controller (``loop`` False) or closed loop over the generated module of
     the model's terms and these sizes (one file per model function and sizes, cached)."""
-    ns = {"vector": vector, "matrix": matrix, "scalar": scalar}
+    ns = {"vector": vector, "matrix": matrix, "scalar": scalar, "offset": offset}
     if callable(getattr(model, "numba_terms_into", None)):
         fn, p_model, nwork = model.numba_terms_into()
         ns["model_terms_into"], source = fn, SOURCE
