@@ -25,6 +25,7 @@ from mrac.disturbance_decoupling import (
 )
 from mrac.ldu_design import ldu_adaptive_controller, ldu_parameters
 from mrac.matching import matching_closed_loop, output_tracking_gains, unstable_zeros
+from mrac.normalisation import Normalisation
 from mrac.parameters import LDUParameters, SDUParameters, StateTrackingParameters
 from mrac.projection import ParameterBox, box_project, box_projection
 from mrac.sdu_design import sdu_adaptive_controller, sdu_parameters
@@ -73,6 +74,7 @@ __all__: list[str] = [
     "StateTrackingParameters",
     "ldu_adaptive_controller",
     "ldu_parameters",
+    "Normalisation",
     "sdu_adaptive_controller",
     "sdu_parameters",
     "ParameterBox",

@@ -76,12 +76,17 @@ class EvaluationPlan:
     estimator : {"ldu", "sdu"}
     theta_bounds, d_bounds : ParameterBox
         Projection boxes of ``Theta`` and (LDU) ``d``.
+    zeta_weights : ndarray, optional
+        Weight of each ``zeta`` entry in the row sums ``zz_i`` (:mod:`mrac.normalisation`);
+        default 1.
     """
 
     def __init__(self, interactor_matrix: Interactor, structure: RowStructure,
                  filters: list[np.ndarray], estimator: str, theta_bounds: ParameterBox,
-                 d_bounds: ParameterBox) -> None:
+                 d_bounds: ParameterBox, zeta_weights: np.ndarray | None = None) -> None:
         self.s = structure
+        self.zeta_weights = (np.ones(structure.total) if zeta_weights is None
+                             else np.asarray(zeta_weights, dtype=float))
         M = self.M = structure.M
         self.estimator = estimator
         self.f = filters
@@ -195,8 +200,10 @@ class EvaluationPlan:
             ``[zeta, zeta2, omega, zz, seg_tz, seg_tw, W, e]``: the filtered regressor ``zeta``
             twice (``zeta2`` is the copy multiplied by ``Theta``), the regressor ``omega`` (with
             an inverse up to the signs ``wsign``, which the matrices using it carry), the sums
-            ``zz = zeta^T zeta``, ``seg_tz = Seg (Theta zeta)``, ``seg_tw = Seg (Theta omega)``
-            (the row sums), the filter states ``W = x[n_est:]`` and the tracking error ``e``.
+            ``zz_i = sum_k w_k zeta_k^2`` over row ``i`` (the weights of
+            :mod:`mrac.normalisation`), ``seg_tz = Seg (Theta zeta)``, ``seg_tw = Seg (Theta
+            omega)`` (the row sums), the filter states ``W = x[n_est:]`` and the tracking
+            error ``e``.
         ``vals_layout``, the filter outputs
             ``[ebar, etabar, chi, zz]`` (``etabar`` empty for SDU; ``outfcn`` stops at
             ``chi``).
@@ -232,9 +239,9 @@ class EvaluationPlan:
         # ---- layouts (see the docstring)
         self.est_layout = (_consecutive(theta=nt, d=M, thetaL=self.nL) if ldu
                      else _consecutive(theta=nt, P=M * M))
-        w = self.work_layout = _consecutive(zeta=nt, zeta2=nt, omega=nt, zz=1, seg_tz=M, seg_tw=M,
+        w = self.work_layout = _consecutive(zeta=nt, zeta2=nt, omega=nt, zz=M, seg_tz=M, seg_tw=M,
                                    W=nfil, e=M)
-        v = self.vals_layout = _consecutive(ebar=M, etabar=n_eta, chi=M, zz=1)
+        v = self.vals_layout = _consecutive(ebar=M, etabar=n_eta, chi=M, zz=M)
         o = self.buffer_layout = _consecutive(xu=nx + nin, th_zeta=nt, th_omega=nt)
         self.nwork = w["e"].stop
         self.n_vals = v["chi"].stop                                   # vals without zz
@@ -244,8 +251,10 @@ class EvaluationPlan:
         self.sums = slice(w["zz"].start, w["seg_tw"].stop)            # [zz, seg_tz, seg_tw]
         self.w_tail = slice(w["omega"].start, None)                   # operand of _BG
         self.v_chi = v["chi"]
-        self.v_zz = v["zz"].start
+        self.v_zz = v["zz"]
         self.v_m2 = v["etabar"] if ldu else v["ebar"]                 # enters m^2 with chi
+        # the row of each v_m2 entry (etabar_i: row i; SDU ebar_i: row i)
+        self.m2_row_of = self.etabar_row_of if ldu else np.arange(M)
         self.o_products = slice(o["th_zeta"].start, None)
 
         def in_sums(s: slice) -> slice:
@@ -281,7 +290,8 @@ class EvaluationPlan:
             self.gidx[nt:] = nx + col
         # ---- [zz, seg_tz, seg_tw] from the products [zeta, Theta, Theta] * [zeta, zeta2, omega]
         Z = np.zeros((self.sums.stop - self.sums.start, 3 * nt))
-        Z[in_sums(w["zz"]), w["zeta"]] = 1.0
+        zz0 = w["zz"].start - self.sums.start
+        Z[zz0 + self.row_of, np.arange(nt)] = self.zeta_weights
         Z[in_sums(w["seg_tz"]), w["zeta2"]] = self.Seg
         Z[in_sums(w["seg_tw"]), w["omega"]] = self.Seg * self.wsign
         self.Z_upd = Z
@@ -321,7 +331,7 @@ class EvaluationPlan:
         Gw[:v["chi"].stop, in_tail(w["W"])] = Gv[:, self.fil]
         Gw[:v["chi"].stop, in_tail(w["e"])] = Gv[:, e_cols]
         Gw[v["chi"], in_tail(w["seg_tz"])] = np.eye(M)                 # chi = -x_c0 + seg_tz
-        Gw[v["zz"], in_tail(w["zz"])] = 1.0
+        Gw[v["zz"], in_tail(w["zz"])] = np.eye(M)
         self.BG = BG
         # ---- per-row float data
         # eps_i (LDU): (vals index of ebar_i, est index of d_i, ((vals index of etabar_k, est

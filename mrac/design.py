@@ -49,11 +49,27 @@ Defaults (continuous time; ``D`` is ``s``)
 Discrete time (``D`` the advance operator, dt from the nominal model)
     ``a`` is the continuous-time equivalent (``0.4 rho(log(eig(A_0)))/dt``) and ``xi_m`` has
     ``d_i(z) = (z - p)^l_i``, ``p = exp(-a dt)``; filters ``f_i = z^n_i``, ``s_a = exp(j a dt)``,
-    ``h_s = 1``; the gains above are multiplied by ``dt`` (a rate per step) and capped at
-    half the admissible value: ``1/d0_i`` with the known bounds ``d0_i = 2 |d_0,i|`` (LDU),
-    ``1/gamma_i^2`` (SDU) (the fractions ``gains["inverse_cap"]``, ``gains["theta_cap"]``,
-    default 0.5); ``gamma_L = gamma_d = 0.6``, ``Gamma_P = 0.5`` (admissible: below 2; 0.6 keeps
-    the whole range 3x either way, 0.2-1.8, admissible).
+    ``h_s = 1``; ``d0_i = 2 |d_0,i|`` are the known bounds on ``|d*_i|``.
+
+    *LDU*: the increments are normalised row by row with the weighted ``m_i^2`` of
+    :mod:`mrac.normalisation`.  The gains ``Gamma_ik`` are those above times ``dt`` (with
+    ``kappa_theta = a/3``, see below) and the weights are ``w_k = d0_i Gamma_ik / g``,
+    ``w^chi_i = gamma_i / g``, ``w^eta = Gamma_L / g``: every entry's normalised step is
+    ``g = gains["step"] = 1.5`` (admissible: below 2), and the gains set only how the step is
+    shared among the entries of a row.  The constant ``c_i = gains["m2_floor"] = 0.02`` times
+    the row's weighted sum at the expected signal amplitudes keeps ``m_i^2 > 0`` and sets
+    where small signals stop adapting at full step.  With the paper's common ``m^2 = 1 + ...``
+    and gains capped below ``2/d0_i``, the increments of a loop whose signals are a few
+    hundredths (rad) are ``10^-3`` of the admissible step: on the 747 at ``dt = 0.5`` s the
+    controller estimates did not move in 240 samples.  The controller share is ``kappa_theta
+    = a/3`` (18 times smaller per entry than the inverse's ``6 a``): on the 747 a ratio of 2
+    lets the controller absorb the actuator error (dead-zone ratios 4.6 instead of 6.2), and
+    ``a/3`` keeps every 3x variation of each gain at a ratio of 6 or more.
+    ``gamma_L = gamma_d = 0.6``.
+
+    *SDU*: the paper's common ``m^2`` with the gains above times ``dt`` capped at
+    ``gains["theta_cap"]`` (inverse entries ``gains["inverse_cap"]``, default 0.5) of the
+    admissible ``2/gamma_i^2``; ``Gamma_P = 0.5`` (admissible: below 2).
 
 Every default can be overridden through ``gains`` and ``bounds``; :attr:`MRACDesign.gains` and
 :attr:`MRACDesign.bounds` report the values in use.
@@ -94,6 +110,7 @@ from mrac.closed_loop import closed_loop as _closed_loop
 from mrac.decompositions import ldu
 from mrac.ldu_design import ldu_adaptive_controller, ldu_parameters
 from mrac.matching import unstable_zeros
+from mrac.normalisation import Normalisation
 from mrac.parameters import LDUParameters, SDUParameters
 from mrac.sdu_design import sdu_adaptive_controller, sdu_parameters
 
@@ -108,6 +125,7 @@ NONLINEARITIES: dict[str, tuple[int, tuple[float, ...]]] = {
 }
 KAPPA_N = 6.0        # inverse adaptation rate / a
 KAPPA_THETA = 1.0    # controller adaptation rate / a
+KAPPA_THETA_DISCRETE = 1.0 / 3.0   # discrete LDU: controller share of the normalised step / a
 A_FRACTION = 0.4     # a = A_FRACTION * spectral radius of A_0
 FILTER_FACTOR = 10.0
 D_RANGE = 3.0        # |d_i| in [|d_0i| / D_RANGE, D_RANGE |d_0i|]
@@ -115,8 +133,10 @@ D0_FACTOR = 2.0      # discrete: d0_i = D0_FACTOR |d_0i|
 DISCRETE_CAP_INVERSE = 0.5   # discrete: inverse gains <= 0.5 * admissible bound
 DISCRETE_CAP_THETA = 0.5     # discrete: controller gains <= 0.5 * admissible bound
 DISCRETE_GAMMA_DL = 0.6      # discrete gamma_d, gamma_L: 3x either way stays below 2
+DISCRETE_STEP = 1.5          # discrete LDU: normalised step g = d0_i Gamma_ik / w_k (< 2)
+DISCRETE_M2_FLOOR = 0.02     # discrete LDU: c_i = floor * expected weighted sum of row i
 GAIN_KEYS = ("inverse_rate", "theta_rate", "Gamma", "d", "L", "P", "filter_pole",
-             "inverse_cap", "theta_cap")
+             "inverse_cap", "theta_cap", "step", "m2_floor")
 BOUND_KEYS = ("inverse", "theta", "d", "thetaL", "P", "d0")
 
 
@@ -533,6 +553,24 @@ def _row_gain(value, M: int, name: str) -> np.ndarray:
     return g
 
 
+def _discrete_normalisation(row_gains, g_d, g_L, d0, sigma, st, step, floor) -> Normalisation:
+    """The weighted per-row ``m_i^2`` of the discrete LDU design (module docstring).
+
+    Weights ``w_k = d0_i Gamma_ik / g``, ``w^chi_i = gamma_i / g``, ``w^eta = Gamma_L / g``
+    make every normalised step ``g`` (admissible: ``g < 2``); ``c_i = floor sum_k w_k
+    sigma_k^2`` over row ``i`` is the given fraction of the row's weighted sum at the expected
+    signal amplitudes ``sigma``.
+    """
+    M = st.M
+    wz = np.concatenate([d0[i] * np.asarray(row_gains[i], float) for i in range(M)]) / step
+    row_of = st.row_of
+    c = np.array([floor * float(np.sum((wz * sigma**2)[row_of == i])) for i in range(M)])
+    c = np.where(c > 0, c, floor)
+    n_eta = M * (M - 1) // 2
+    return Normalisation(constant=c, zeta=wz, chi=np.asarray(g_d, float) / step,
+                         eta=np.full(n_eta, g_L / step), per_row=True)
+
+
 def _theta_bounds(par, st, inv_lo, inv_hi, thetaN_slice) -> tuple[np.ndarray, np.ndarray]:
     """Default box of the concatenated Theta (module docstring)."""
     lo, hi = [], []
@@ -586,7 +624,9 @@ def design_mrac(
         Overrides: ``inverse_rate`` and ``theta_rate`` (the ``kappa`` of the module
         docstring, 1/s), ``Gamma`` (explicit per-row gain vectors), ``d``, ``L``, ``P``,
         ``filter_pole`` (continuous filters ``(s + filter_pole)^n_i``) and, in discrete time,
-        ``inverse_cap``, ``theta_cap`` (fractions of the admissible gain bound, in (0, 1)).
+        ``step`` (normalised step of the LDU laws, in (0, 2)), ``m2_floor`` (the constant of
+        the LDU normalisation, relative), ``inverse_cap``, ``theta_cap`` (SDU: fractions of
+        the admissible gain bound, in (0, 1)).
     bounds : dict, optional
         Overrides: ``inverse`` ((lower, upper), each ``(p,)`` or ``(M, p)``), ``theta``
         ((lower, upper) of the whole concatenated ``Theta``), ``d`` ((lower, upper)),
@@ -679,8 +719,10 @@ def design_mrac(
         par = sdu_parameters(P, xi, theta_n=theta0, gammas=gam_sdu)
     st = par.structure
     # ---- gains: per-entry Gamma from the regressor scales (module docstring)
+    weighted = bool(dt) and method == "ldu"     # discrete LDU: the weighted per-row m_i^2
     k_inv = float(gains.get("inverse_rate", KAPPA_N * a))
-    k_th = float(gains.get("theta_rate", KAPPA_THETA * a))
+    k_th = float(gains.get("theta_rate", (KAPPA_THETA_DISCRETE if weighted else KAPPA_THETA)
+                           * a))
     if not (np.isfinite(k_inv) and k_inv >= 0 and np.isfinite(k_th) and k_th >= 0):
         raise AdaptctlError(f"gains['inverse_rate'] and gains['theta_rate'] must be finite and "
                             f">= 0, got {k_inv!r}, {k_th!r}")
@@ -691,6 +733,12 @@ def design_mrac(
         raise AdaptctlError(f"gains['inverse_cap'] and gains['theta_cap'] must be in (0, 1) "
                             f"(fractions of the admissible discrete gain), got {cap_inv!r}, "
                             f"{cap_th!r}")
+    step = float(gains.get("step", DISCRETE_STEP))
+    floor = float(gains.get("m2_floor", DISCRETE_M2_FLOOR))
+    if not (0 < step < 2 and np.isfinite(floor) and floor > 0):
+        raise AdaptctlError(f"gains['step'] must be in (0, 2) (the admissible normalised "
+                            f"discrete step) and gains['m2_floor'] finite and positive, got "
+                            f"{step!r}, {floor!r}")
     rate = dt if dt else 1.0
     d0 = None
     if dt:
@@ -700,8 +748,8 @@ def design_mrac(
         kap = np.full(q, k_th)
         kap[:p] = k_inv
         g = kap * sc["m2"] * rate / (np.abs(d_nom[i]) * sc["h"] ** 2 * sigma[o:o + q] ** 2)
-        if dt:
-            limit = 2.0 / d0[i] if method == "ldu" else 2.0 / gam_sdu[i] ** 2
+        if dt and not weighted:
+            limit = 2.0 / gam_sdu[i] ** 2
             frac = np.full(q, cap_th)
             frac[:p] = cap_inv
             g = np.minimum(g, frac * limit)
@@ -717,6 +765,9 @@ def design_mrac(
     g_dl = DISCRETE_GAMMA_DL if dt else 1.0
     g_d = _row_gain(gains.get("d", g_dl), M, "d")
     g_L = float(gains.get("L", g_dl))
+    normalisation = None
+    if weighted:
+        normalisation = _discrete_normalisation(row_gains, g_d, g_L, d0, sigma, st, step, floor)
     g_P = float(gains.get("P", 0.5 if dt else 1.0))
     inv_lo = inv_hi = None
     if kind:
@@ -738,7 +789,11 @@ def design_mrac(
         d_lo = np.where(signs > 0, mag_lo, -mag_hi)
         d_hi = np.where(signs > 0, mag_hi, -mag_lo)
     gains_out = {"inverse_rate": k_inv, "theta_rate": k_th, "Gamma": row_gains,
-                 "d": g_d, "L": g_L, "P": g_P,
+                 "d": g_d, "L": g_L, "P": g_P, "step": step if weighted else None,
+                 "m2_floor": floor if weighted else None,
+                 "normalisation": None if normalisation is None else {
+                     "constant": normalisation.constant, "zeta": normalisation.zeta,
+                     "chi": normalisation.chi, "eta": normalisation.eta, "per_row": True},
                  "filter_pole": None if dt else fp, "filters": [f.tolist() for f in filters],
                  "sdu_gammas": gam_sdu}
     bounds_out = {"inverse": None if inv_lo is None else (inv_lo, inv_hi),
@@ -753,7 +808,7 @@ def design_mrac(
             xi, P.nstates, signs, n_params=p or 4, inverse=bool(kind), initial=par,
             theta_n0=theta0, gamma_theta=row_gains, gamma_L=g_L, gamma_d=g_d,
             theta_bounds=(th_lo, th_hi), d_bounds=(d_lo, d_hi), d0=d0, filters=filters,
-            name="ldu_controller")
+            normalisation=normalisation, name="ldu_controller")
     else:
         Pbox = bounds.get("P")
         if Pbox is None:

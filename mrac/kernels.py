@@ -7,9 +7,9 @@ adaptive inverse, continuous or discrete time) into one flat parameter vector; t
 ``output_tracking_update`` and ``output_tracking_output`` repeat ``updfcn`` and ``outfcn`` of
 the law step by step: the estimates in use (``Theta`` clipped to its box), the work vector and
 its products, the filter dynamics and outputs, the estimation errors (eq. (83); SDU eq. (94)),
-the normalisation ``m^2`` (eq. (88)), the laws (eqs. (85)-(87); SDU eq. (94)) with the box
-projection (eq. (91)), and the controller (66). The large matrices of the plan are stored
-sparse (CSR). The Python law stays the reference.
+the normalisation ``m^2`` (eq. (88), :mod:`mrac.normalisation`), the laws (eqs. (85)-(87); SDU
+eq. (94)) with the box projection (eq. (91)), and the controller (66). The large matrices of the
+plan are stored sparse (CSR). The Python law stays the reference.
 """
 
 from __future__ import annotations
@@ -24,14 +24,14 @@ __all__ = ["output_tracking_kernel"]
 # entries of the integer header (slot 0)
 (_M, _NT, _NEST, _NX, _NIN, _INV, _LDU, _DISC, _NPROJ, _CHI0, _ZZ, _M20, _M21, _ZETA0,
  _OM0, _OM1, _F0, _F1, _S0, _S1, _TAIL0, _NBUF, _X0, _X1, _R0, _R1, _O0, _O1, _A0, _A1,
- _NVALS, _NWORK) = range(32)
+ _NVALS, _NWORK, _PERROW) = range(33)
 # slots
 (_HDR, _UPD_IDX, _UPD_LO, _UPD_HI, _WIDX, _ZUPD, _BG, _NEG_LAW, _ROW_OF, _NEG_GD, _GAINS,
  _TL_I, _TL_K, _FACE_J, _FACE_LO, _FACE_HI, _PROJ_LO, _PROJ_HI, _EST_IDX, _EST_LO, _EST_HI,
  _GIDX, _ZG, _GV, _SEG, _ZETA_IDX, _TN_IDX, _EBAR, _DIDX, _TPTR, _TK, _TKL, _PROWS, _DS,
- _WX, _WR, _WO, _WA, _SEGU, _WU) = (0, 1, 2, 3, 4, 5, 8, 11, 12, 13, 14, 15, 16, 17, 18, 19,
-                                    20, 21, 22, 23, 24, 25, 26, 29, 32, 35, 36, 37, 38, 39,
-                                    40, 41, 42, 43, 44, 47, 50, 53, 56, 57)
+ _WX, _WR, _WO, _WA, _SEGU, _WU, _NZ_C, _NZ_CHI, _NZ_ETA, _NZ_ROW) = (
+    0, 1, 2, 3, 4, 5, 8, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 29,
+    32, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 47, 50, 53, 56, 57, 58, 59, 60, 61)
 
 
 def output_tracking_kernel(law) -> Kernel:
@@ -46,21 +46,22 @@ def output_tracking_kernel(law) -> Kernel:
     >>> ctrl = ldu_adaptive_controller(interactor(P, a=0.5), P.nstates, [-1.0, 1.0])
     >>> k = output_tracking_kernel(ctrl.law)
     >>> int(k.params[0])                    # slots of the packed plan
-    58
+    62
 
     (``tests/mrac/test_numba_kernels.py`` compares ``k.update`` and ``k.output`` with the
     law's ``updfcn`` and ``outfcn``.)
     """
     p = law.plan
     s = law.s
+    nz = law.normalisation
     ldu = law.estimator == "ldu"
     nt, M = law.n_theta, law.M
     header = [M, nt, law.n_est, law.nstates, p.nin, int(s.inverse), int(ldu), int(law.discrete),
-              p.nproj, p.v_chi.start, p.v_zz, p.v_m2.start, p.v_m2.stop, p.w_zeta.start,
+              p.nproj, p.v_chi.start, p.v_zz.start, p.v_m2.start, p.v_m2.stop, p.w_zeta.start,
               p.w_omega.start, p.w_omega.stop, p.w_factors.start, p.w_factors.stop,
               p.sums.start, p.sums.stop, p.w_tail.start, p.nbuf, p.in_x.start, p.in_x.stop,
               p.in_r.start, p.in_r.stop, p.in_o.start, p.in_o.stop, p.in_a.start, p.in_a.stop,
-              p.n_vals, _work_size(law)]
+              p.n_vals, _work_size(law), int(law.normalisation.per_row)]
     faces = np.array(p.faces, dtype=float).reshape(-1, 3)
     ptr, tk, tkl = [0], [], []
     for _, _, terms in p.eta_terms:
@@ -78,7 +79,8 @@ def output_tracking_kernel(law) -> Kernel:
         faces[:, 2], p.proj_lo, p.proj_hi, p.est_idx, p.est_lo, p.est_hi, p.gidx, p.ZG_out,
         p.Gv, p.Seg, p.zeta_idx, p.tn_idx, [i for i, _, _ in p.eta_terms],
         [d for _, d, _ in p.eta_terms], ptr, tk, tkl, p.P_rows, ds, p.Wx, p.Wr, Wo, Wa,
-        p.SegU, p.Wu, sparse=(5, 6, 22, 23, 24, 34, 35, 36, 37))
+        p.SegU, p.Wu, nz.constant, nz.chi, nz.eta, p.m2_row_of,
+        sparse=(5, 6, 22, 23, 24, 34, 35, 36, 37))
     return Kernel(output_tracking_output, output_tracking_update, params,
                   output_into=output_tracking_output_into,
                   update_into=output_tracking_update_into, work_size=header[_NWORK])
@@ -88,7 +90,7 @@ def _work_size(law) -> int:
     """Scratch entries the compiled functions need (the larger of update and output)."""
     p, M = law.plan, law.M
     assert p.sums.start >= p.w_factors.stop or p.sums.stop <= p.w_factors.start
-    update = p.upd_idx.size + p.widx.size + (p.nbuf - law.nstates) + 2 * M
+    update = p.upd_idx.size + p.widx.size + (p.nbuf - law.nstates) + 3 * M
     rows = p.ZG_out.shape[0] if law.s.inverse else law.n_theta + p.Gv.shape[0]
     return int(max(update, p.est_idx.size + rows))
 
@@ -221,30 +223,43 @@ def output_tracking_update_into(t, x, u, p, out, w):
         w[v0 + ne + r - nx] = acc
     _eps_into(w, v0, e0, w, q0, p)
     chi0 = v0 + int(p[hdr + _CHI0])
-    cc = 0.0
+    m0 = q0 + 2 * M                               # m^2 of each row (mrac.normalisation)
+    ozz, oc, och = v0 + int(p[hdr + _ZZ]), int(p[1 + 3 * _NZ_C]), int(p[1 + 3 * _NZ_CHI])
     for i in range(M):
-        cc += w[chi0 + i] * w[chi0 + i]
-    ee = 0.0
-    for j in range(int(p[hdr + _M20]), int(p[hdr + _M21])):
-        ee += w[v0 + j] * w[v0 + j]
-    m2 = 1.0 + w[v0 + int(p[hdr + _ZZ])] + cc + ee
+        w[m0 + i] = w[ozz + i] + p[och + i] * w[chi0 + i] * w[chi0 + i]
+    oe, oer = int(p[1 + 3 * _NZ_ETA]), int(p[1 + 3 * _NZ_ROW])
+    j0 = int(p[hdr + _M20])
+    for j in range(j0, int(p[hdr + _M21])):
+        w[m0 + int(p[oer + j - j0])] += p[oe + j - j0] * w[v0 + j] * w[v0 + j]
+    if int(p[hdr + _PERROW]):
+        for i in range(M):
+            w[m0 + i] += p[oc + i]
+    else:
+        tot = p[oc]
+        for i in range(M):
+            tot += w[m0 + i]
+        for i in range(M):
+            w[m0 + i] = tot
     zeta0 = k0 + int(p[hdr + _ZETA0])
     oneg, orow = int(p[1 + 3 * _NEG_LAW]), int(p[1 + 3 * _ROW_OF])
     for j in range(nt):
-        out[j] = p[oneg + j] * w[q0 + int(p[orow + j])] * w[zeta0 + j] / m2
+        r = int(p[orow + j])
+        out[j] = p[oneg + j] * w[q0 + r] * w[zeta0 + j] / w[m0 + r]
     j = nt
     if int(p[hdr + _LDU]):
         ogd = int(p[1 + 3 * _NEG_GD])
         for i in range(M):
-            out[j] = p[ogd + i] * w[q0 + i] * w[chi0 + i] / m2
+            out[j] = p[ogd + i] * w[q0 + i] * w[chi0 + i] / w[m0 + i]
             j += 1
         g = p[int(p[1 + 3 * _GAINS])]
         oli, olk = int(p[1 + 3 * _TL_I]), int(p[1 + 3 * _TL_K])
         for q in range(int(p[2 + 3 * _TL_I]) * int(p[3 + 3 * _TL_I])):
-            out[j] = g * w[q0 + int(p[oli + q])] * w[v0 + int(p[olk + q])] / m2
+            r = int(p[oli + q])
+            out[j] = g * w[q0 + r] * w[v0 + int(p[olk + q])] / w[m0 + r]
             j += 1
     else:
         g = p[int(p[1 + 3 * _GAINS]) + 1]
+        m2 = w[m0]
         for i in range(M):
             for k in range(M):
                 out[j] = g * (w[q0 + i] * w[v0 + k] + w[q0 + k] * w[v0 + i]) / m2

@@ -25,6 +25,7 @@ from analysis.interactor import as_square_strictly_proper
 from analysis.validation import checked_array
 from mrac.decompositions import ldu
 from mrac.matching import output_tracking_gains
+from mrac.normalisation import Normalisation
 from mrac.output_tracking import OutputTrackingLaw, make_controller
 from mrac.parameters import LDUParameters
 from mrac.projection import ParameterBox
@@ -153,6 +154,7 @@ def ldu_adaptive_controller(
     d0: Sequence[float] | None = None,
     theta_bounds: tuple | None = None,
     filters: Sequence[Sequence[float]] | None = None,
+    normalisation: Normalisation | None = None,
     name: str = "ldu_controller",
 ) -> control.NonlinearIOSystem:
     """LDU-based adaptive state-feedback output-tracking controller (eqs. (66), (75)-(93)).
@@ -194,6 +196,9 @@ def ldu_adaptive_controller(
     filters : list of polynomials, optional
         ``f_i`` (monic, stable, degree >= largest row degree of ``xi_m`` in rows ``1..i``);
         default ``d_i (D + 1)^k`` (continuous), ``D^(n_i)`` (discrete).
+    normalisation : mrac.Normalisation, optional
+        Weights, constants and form of ``m^2`` (:mod:`mrac.normalisation`); default the
+        paper's eq. (88).
     name : str
 
     Returns
@@ -208,7 +213,9 @@ def ldu_adaptive_controller(
     ------
     ValueError
         Missing/invalid signs, unstable or too-low-degree filters, negative gains, discrete gains
-        outside ``0 < gamma_L < 2``, ``0 < gamma_d < 2``, ``0 < gamma_theta < 2/d0_i``.
+        outside ``0 < gamma_L < 2``, ``0 < gamma_d < 2``, ``0 < gamma_theta < 2/d0_i`` (with a
+        weighted ``normalisation``: ``gamma_L < 2 w^eta``, ``gamma_i < 2 c_i^chi``,
+        ``Gamma_ik < 2 w_k / d0_i``).
 
     Examples
     --------
@@ -235,6 +242,7 @@ def ldu_adaptive_controller(
     law = OutputTrackingLaw(
         xi, st, estimator="ldu", signs=sg, filters=filters, gamma_theta=gamma_theta,
         gamma_L=gamma_L, gamma_d=gamma_d, gamma_P=0.0, theta_bounds=tbox, d_bounds=dbox, Ds=None,
+        normalisation=normalisation,
     )
     if law.discrete:
         _check_discrete_gains(law, d0)
@@ -267,21 +275,31 @@ def _theta_box(st: RowStructure, theta_n_bounds, theta_bounds=None) -> Parameter
 
 
 def _check_discrete_gains(law: OutputTrackingLaw, d0) -> None:
+    """The discrete-time admissibility of the gains (:mod:`mrac.normalisation`)."""
     M = law.M
     if d0 is None:
         raise InvalidValueError("discrete-time design needs d0 (known bounds |d*_i| <= d0_i)")
     d0 = np.asarray(d0, dtype=float).reshape(-1)
     if d0.size != M or np.any(d0 <= 0):
         raise InvalidValueError(f"d0 must be {M} positive bounds, got {d0.tolist()}")
-    if not 0 <= law.gL < 2:
+    nz = law.normalisation
+    w_eta = nz.eta.min() if nz.eta.size else 1.0
+    if law.gL < 0 or (law.gL > 0 and law.gL >= 2 * w_eta):
         raise InvalidValueError(
-            f"discrete gamma_L must satisfy 0 < gamma_L < 2, got {law.gL}")
-    if np.any(law.gd >= 2):
+            f"discrete gamma_L must satisfy 0 < gamma_L < 2 w_eta = {2 * w_eta:.4g} (the "
+            f"normalisation weight of etabar), got {law.gL}")
+    if np.any((law.gd > 0) & (law.gd >= 2 * nz.chi)):
         raise InvalidValueError(
-            f"discrete gamma_d must satisfy 0 < gamma_d < 2, got {law.gd.tolist()}")
+            f"discrete gamma_d must satisfy 0 < gamma_d < 2 w_chi = {(2 * nz.chi).tolist()} (the "
+            f"normalisation weights of chi), got {law.gd.tolist()}")
+    wz = np.split(nz.zeta, np.cumsum(law.s.sizes)[:-1])
     for i in range(M):
-        if np.any(law.gT[i] * d0[i] >= 2):
+        bad = (law.gT[i] > 0) & (law.gT[i] * d0[i] >= 2 * wz[i])
+        if np.any(bad):
+            k = int(np.flatnonzero(bad)[0])
             raise InvalidValueError(
-                f"discrete gamma_theta of row {i} must satisfy 0 < Gamma_i < 2/d0_i = "
-                f"{2 / d0[i]:.4g}, got max {law.gT[i].max():.4g}"
+                f"discrete gamma_theta of row {i} must satisfy 0 < Gamma_ik < 2 w_k/d0_i "
+                f"(w_k the normalisation weight of zeta_k; the paper's 2/d0_i = "
+                f"{2 / d0[i]:.4g} with unit weights), got Gamma_i{k} = {law.gT[i][k]:.4g} "
+                f"against 2 w_k/d0_i = {2 * wz[i][k] / d0[i]:.4g}"
             )

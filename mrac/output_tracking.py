@@ -53,6 +53,7 @@ from analysis.simulation.kernels import attach_kernel, lazy_kernel
 from analysis.validation import checked_scalar
 from mrac._output_tracking_plan import EvaluationPlan, checked_point, row_gains
 from mrac.filters import default_filters, monic_stable
+from mrac.normalisation import Normalisation
 from mrac.parameters import LDUParameters, SDUParameters
 from mrac.projection import ParameterBox
 from mrac.structure import RowStructure
@@ -93,6 +94,9 @@ class OutputTrackingLaw:
         ``P``, are removed; discrete time: the eigenvalues of the updated ``P`` are clipped),
         the analogue for ``P`` of the box projection (91).  ``lower > 0`` keeps ``P`` away from
         the invariant set ``P = 0`` of the unprojected law.
+    normalisation : Normalisation, optional
+        Weights, constants and form (common or per row) of ``m^2``
+        (:mod:`mrac.normalisation`); default the paper's eq. (88).
     """
 
     def __init__(
@@ -100,6 +104,7 @@ class OutputTrackingLaw:
         signs: np.ndarray, filters: Sequence[Sequence[float]] | None, gamma_theta, gamma_L,
         gamma_d, gamma_P, theta_bounds: ParameterBox, d_bounds: ParameterBox,
         Ds: np.ndarray | None, P_bounds: tuple[float, float] | None = None,
+        normalisation: Normalisation | None = None,
     ) -> None:
         xi = interactor_matrix
         if xi.M != structure.M:
@@ -149,7 +154,12 @@ class OutputTrackingLaw:
         self.Ds = None if Ds is None else np.asarray(Ds, dtype=float)
         self.P_bounds = None if P_bounds is None else (float(P_bounds[0]), float(P_bounds[1]))
         # ---- the evaluation plan and the sizes of the state
-        p = self.plan = EvaluationPlan(xi, structure, self.f, estimator, theta_bounds, d_bounds)
+        n_eta = structure.M * (structure.M - 1) // 2 if estimator == "ldu" else structure.M
+        nz = (Normalisation.paper(M, structure.total, n_eta) if normalisation is None
+              else normalisation)
+        self.normalisation = nz.checked(M, structure.total, n_eta, estimator)
+        p = self.plan = EvaluationPlan(xi, structure, self.f, estimator, theta_bounds, d_bounds,
+                                       zeta_weights=self.normalisation.zeta)
         self.n_theta, self.n_est, self.nL, self.nstates = p.n_theta, p.n_est, p.nL, p.nstates
         self.state_names, self.inputs, self.outputs = p.state_names, p.inputs, p.outputs
         row_gain = self.signs if estimator == "ldu" else self.Ds
@@ -160,6 +170,12 @@ class OutputTrackingLaw:
         self._neg_gL = -self.gL
         self._neg_half_gP = -self.gP * 0.5
         self._Ds = None if self.Ds is None else self.Ds.tolist()
+        nz = self.normalisation
+        self._per_row = nz.per_row
+        self._m2_const = nz.constant.tolist() if nz.per_row else float(nz.constant[0])
+        self._m2_chi = nz.chi.tolist()
+        self._m2_eta = list(zip(range(p.v_m2.start, p.v_m2.stop), p.m2_row_of.tolist(),
+                                nz.eta.tolist(), strict=True))
 
     # -- signal computation ----------------------------------------------------------------
     def regressor(self, theta: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -228,14 +244,23 @@ class OutputTrackingLaw:
         estl = est.tolist()
         eps = self._estimation_error(vals, estl)
         chi = vals[plan.v_chi]
-        cc = 0.0
-        for c in chi:
-            cc += c * c
-        ee = 0.0
-        for e in vals[plan.v_m2]:
-            ee += e * e
-        m2 = 1.0 + vals[plan.v_zz] + cc + ee
+        m2 = self._m2(vals, chi)
         return work, est, estl, ud, vals, chi, eps, m2
+
+    def _m2(self, vals: list, chi: list) -> float | list:
+        """The normalisation (eq. (88); :mod:`mrac.normalisation`): one float (common form)
+        or one per row."""
+        s = vals[self.plan.v_zz]
+        for i, (c, w) in enumerate(zip(chi, self._m2_chi, strict=True)):
+            s[i] += w * c * c
+        for k, i, w in self._m2_eta:
+            s[i] += w * vals[k] * vals[k]
+        if self._per_row:
+            return [c + si for c, si in zip(self._m2_const, s, strict=True)]
+        total = self._m2_const
+        for si in s:
+            total += si
+        return total
 
     def signals(self, x: np.ndarray, u: np.ndarray) -> dict:
         """Every internal signal of the estimator at state ``x`` and input ``u``."""
@@ -257,7 +282,7 @@ class OutputTrackingLaw:
                        etabar=np.array(vals[plan.vals_layout["etabar"]]))
         else:
             sig.update(P=est[plan.est_layout["P"]].reshape(self.M, self.M))
-        sig.update(eps=np.array(eps), m2=m2)
+        sig.update(eps=np.array(eps), m2=np.array(m2) if self._per_row else m2)
         return sig
 
     def updfcn(self, t, x, u, params=None):
@@ -277,15 +302,16 @@ class OutputTrackingLaw:
         out = buf[:self.nstates]
         dtheta = self._neg_law_gain * np.array(eps)[plan.row_of]
         dtheta *= zeta
-        np.divide(dtheta, m2, out=out[:nt])
+        mr = m2 if self._per_row else [m2] * self.M       # m^2 of each row
+        np.divide(dtheta, np.array(mr)[plan.row_of] if self._per_row else m2, out=out[:nt])
         j = nt                                  # the d, theta_L (LDU) or P (SDU) laws follow
         if self.estimator == "ldu":
-            for g, e, c in zip(self._neg_gd, eps, chi, strict=True):
-                out[j] = g * e * c / m2
+            for g, e, c, mi in zip(self._neg_gd, eps, chi, mr, strict=True):
+                out[j] = g * e * c / mi
                 j += 1
             g = self._neg_gL
             for i, k in plan.thetaL_terms:
-                out[j] = g * eps[i] * vals[k] / m2
+                out[j] = g * eps[i] * vals[k] / mr[i]
                 j += 1
         else:
             g = self._neg_half_gP

@@ -74,7 +74,7 @@ class SimpleCaseLaw(OutputTrackingLaw):
 
     def _m2(self, vals: list, chi: list) -> float:
         """``m^2 = 1 + sum zeta_i^T zeta_i + sum chi_i^2`` (eq. (45))."""
-        return 1.0 + vals[self.plan.v_zz] + sum(c * c for c in chi)
+        return 1.0 + sum(vals[self.plan.v_zz]) + sum(c * c for c in chi)
 
     def signals(self, x: np.ndarray, u: np.ndarray) -> dict:
         """As :meth:`OutputTrackingLaw.signals`, with ``Kp`` (the estimate) and ``m2`` (45)."""

@@ -166,10 +166,10 @@ POINT4 = [
     pytest.param(am, "backlash", id="continuous-backlash"),
     pytest.param(am, "hysteresis", id="continuous-hysteresis"),
     pytest.param(amd, "deadzone", id="discrete-deadzone"),
-    pytest.param(amd, "backlash", id="discrete-backlash",
-                 marks=_short_of("no_inverse 2.1x, fixed_nominal 2.2x")),
-    pytest.param(amd, "hysteresis", id="discrete-hysteresis",
-                 marks=_short_of("no_inverse 2.95x, fixed_nominal 3.1x")),
+    pytest.param(amd, "backlash", id="discrete-backlash", marks=_short_of(
+        "no_inverse 4.98x, fixed_nominal 7.7x; the figure is chaotic: the theta rate changed "
+        "by 1e-6 (relative) gives 3.2x or 5.9x")),
+    pytest.param(amd, "hysteresis", id="discrete-hysteresis"),
 ]
 
 
@@ -183,9 +183,7 @@ def test_adaptive_inverse_beats_no_inverse_and_fixed_nominal_fivefold(module, no
 @pytest.mark.slow
 @pytest.mark.parametrize("module", [
     pytest.param(am, id="continuous"),
-    pytest.param(amd, id="discrete", marks=_short_of(
-        "the adaptive design diverges with the fixed one (final RMS 1.8e7 rad at E = 0.3, "
-        "0.94 rad at E = 0.2): their ratio proves nothing")),
+    pytest.param(amd, id="discrete"),
 ])
 def test_adaptive_beats_fixed_nominal_threefold_without_nonlinearity(module):
     metrics = module.run(nonlinearity="none", model_error=0.3).metrics

@@ -98,11 +98,18 @@ def test_every_method_nonlinearity_and_time_domain_builds(dt):
             p = NONLINEARITIES[kind][0] if kind else 0
             assert des.controller.law.s.p == p
             assert (des.inverse is None) == (kind is None)
-            if dt:                                # admissible discrete gains, row by row
-                bound = (des.bounds["d0"] if method == "ldu"
-                         else np.asarray(des.gains["sdu_gammas"]) ** 2)
+            if dt and method == "sdu":            # admissible discrete gains, row by row
+                bound = np.asarray(des.gains["sdu_gammas"]) ** 2
                 for g, b in zip(des.gains["Gamma"], bound, strict=True):
                     assert np.max(g) * b < 2
+            elif dt:    # LDU: normalised steps d0_i Gamma_ik / w_k, gamma_i / w_chi_i < 2
+                nz = des.controller.law.normalisation
+                assert nz.per_row
+                g = np.concatenate(des.gains["Gamma"])
+                steps = des.bounds["d0"][des.controller.law.plan.row_of] * g / nz.zeta
+                np.testing.assert_allclose(steps, des.gains["step"], rtol=1e-12)
+                np.testing.assert_allclose(des.gains["d"] / nz.chi, des.gains["step"])
+                assert des.gains["step"] < 2
     fixed = design_mrac(nominal, nonlinearity="deadzone", adaptive=False,
                         nominal_inverse=[1.0, 0.05, 1.0, -0.05])
     assert fixed.controller.nstates == 0 and fixed.inverse.name == "nominal_inverse"

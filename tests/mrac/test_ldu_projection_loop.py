@@ -106,7 +106,9 @@ def test_unprojected_law_would_leave_the_box(dt):
     u[[labels.index(f"e[{i}]") for i in range(2)]] = [0.01, -0.02]
     u[[labels.index(f"aN[{i}]") for i in range(2)]] = [BIAS, BIAS]
     sig = law.signals(x, u)
-    raw = -law.law_gain * sig["eps"][law.plan.row_of] * sig["zeta"] / sig["m2"]
+    m2 = np.asarray(sig["m2"])                 # one per row with the per-row normalisation
+    raw = -law.law_gain * sig["eps"][law.plan.row_of] * sig["zeta"] / (
+        m2[law.plan.row_of] if m2.ndim else m2)
     upper = np.arange(nt) % 2 == 0
     outward = np.where(upper, raw > 0, raw < 0) & (raw != 0)
     nxt = law.updfcn(0.0, x, u)
