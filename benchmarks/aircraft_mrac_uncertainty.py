@@ -7,6 +7,9 @@ default horizons.  Prints, per nonlinearity and time domain, the ratios
 none``: ``fixed_nominal / adaptive``) at E = 0.2 and 0.4 (none: 0.3 and 0.4).  Targets: >= 5
 (nonlinearities, E = 0.2) and >= 3 (none, E = 0.3).
 
+Then, for the discrete scenario, the same ratios at E = 0.2 over seeds 0..7 (the plant draw)
+with their median: the discrete figures scatter by tens of percent from one draw to the next.
+
 Run:  python benchmarks/aircraft_mrac_uncertainty.py   (slow: about 10 minutes)
 """
 
@@ -17,7 +20,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import numpy as np  # noqa: E402
+
 from adaptctl.scenarios import aircraft_mrac, aircraft_mrac_discrete  # noqa: E402
+
+SEEDS = 8
 
 CASES = [("deadzone", (0.2, 0.4)), ("backlash", (0.2, 0.4)), ("hysteresis", (0.2, 0.4)),
          ("none", (0.3, 0.4))]
@@ -32,6 +39,15 @@ def main() -> None:
                 res = module.run(nonlinearity=nl, model_error=E)
                 ratios = "  ".join(f"{k} = {v:6.2f}" for k, v in res.metrics["ratios"].items())
                 print(f"{name:24s} {nl:12s} {E:4.1f}  {ratios}", flush=True)
+    print(f"\naircraft-mrac-discrete, E = 0.2, seeds 0..{SEEDS - 1}: min over the two baselines")
+    worst = []
+    for nl in ("deadzone", "backlash", "hysteresis"):
+        row = [min(aircraft_mrac_discrete.run(nonlinearity=nl, model_error=0.2, seed=s)
+                   .metrics["ratios"].values()) for s in range(SEEDS)]
+        worst += row
+        print(f"{nl:12s} " + " ".join(f"{v:6.2f}" for v in row), flush=True)
+    print(f"median {np.median(worst):.2f}, at least 5 in {np.mean(np.array(worst) >= 5):.0%} "
+          f"of {len(worst)} runs")
 
 
 if __name__ == "__main__":

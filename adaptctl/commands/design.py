@@ -105,6 +105,10 @@ def design_report(design) -> str:
               f"{s['gains']['theta_rate']:.3g}/s; gamma_d {s['gains']['d']}, gamma_L "
               f"{s['gains']['L']}, Gamma_P {s['gains']['P']}",
               f"filters f_i: {s['gains']['filters']}"]
+    nz = s["gains"].get("normalisation")
+    if nz:
+        lines.append(f"normalisation: one weighted m_i^2 per row (step {s['gains']['step']:g}, "
+                     f"m2_floor {s['gains']['m2_floor']:g}); constants c_i {arr(nz['constant'])}")
     for i, g in enumerate(s["gains"]["Gamma"]):
         lines.append(f"Gamma_{i}: {arr(g)}")
     b = s["bounds"]

@@ -11,10 +11,11 @@ surface commands ring.  The true plant is the perturbed *continuous* model
 Every design is built by :func:`mrac.design_mrac` from the discretised nominal model: the
 discrete-time LDU design of Tao & Burkholder (2011), eqs. (63)-(93) with ``D`` the advance
 operator, ``xi_m = diag(z - p)`` (``p = exp(-a dt)``), filters ``h_i = z^-1`` and normalised
-gradient increments with gains capped at half the admissible ``2/d0_i`` for the known bounds
-``d0_i = 2 |d_0,i|`` of the nominal model.  Designs, nonlinearities, options, command shape
-and metrics are those of ``aircraft-mrac`` (see :mod:`adaptctl.scenarios.aircraft_mrac`);
-default horizon 120 s, command amplitude 0.06 rad, the reference scaled by ``1/W_m(1)``.
+gradient increments, each row normalised by its weighted ``m_i^2`` (:mod:`mrac.normalisation`)
+so that every entry takes the admissible step ``g = 1.5`` for the known bounds ``d0_i = 2
+|d_0,i|`` of the nominal model.  Designs, nonlinearities, options, command shape and metrics
+are those of ``aircraft-mrac`` (see :mod:`adaptctl.scenarios.aircraft_mrac`); default horizon
+120 s, command amplitude 0.06 rad, the reference scaled by ``1/W_m(1)``.
 
 The ZOH plant has sampling zeros near ``-0.94`` and ``-0.87``: inside the unit circle (the
 design is admissible) but lightly damped, so the surface commands carry a decaying alternating
