@@ -217,6 +217,17 @@ def test_default_gains_varied_threefold_still_meet_the_ratios(module, key, facto
 
 @pytest.mark.slow
 @pytest.mark.parametrize("factor", [1 / 3, 3.0])
+def test_discrete_normalisation_floor_varied_threefold_still_meets_the_ratios(factor):
+    """The constant of the discrete per-row normalisation (``m2_floor``) 3x either way.  (The
+    normalised step ``g`` is no free gain: it is admissible in (0, 2) only; on this case 1.0
+    and 1.9 give 5.9 and 4.5, 0.5 gives 3.2.)"""
+    ratios = amd.run(nonlinearity="deadzone", model_error=0.2,
+                     gains=_varied("m2_floor", factor, amd.DT)).metrics["ratios"]
+    assert min(ratios.values()) >= TARGET_NL, (factor, ratios)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("factor", [1 / 3, 3.0])
 def test_hysteresis_inverse_rate_varied_threefold_still_meets_the_ratios(factor):
     """The inner-segment entry's gain rests on its expected amplitude (``INNER_ACTIVITY``):
     the continuous hysteresis design meets the ratios with the inverse rate 3x either way."""
