@@ -15,7 +15,7 @@ paper's law after a diagonal change of the parameter coordinates (``Theta_k -> T
 sqrt(w_k)``, and the regressor the other way), so the Lyapunov function (90) and its
 decrease are those of the paper in the new coordinates.  Row ``i``'s estimation error (83)
 depends on row ``i``'s estimates only, and (90) is a sum over rows, so each row may be
-normalised by its own ``m_i^2``: the decrease ``V(t+1) - V(t) <= -(2 - g) sum_i eps_i^2 /
+normalised by its own ``m_i^2``: the decrease ``V(t+1) - V(t) <= -(1 - g/2) sum_i eps_i^2 /
 m_i^2`` holds row by row.  The SDU ``P`` law mixes the rows and keeps the common form.
 
 Discrete-time admissibility (the paper's ``0 < Gamma_i < 2/d0_i``, ``0 < gamma_i < 2``,

@@ -18,9 +18,10 @@ LDU estimator (``K_p = L D* U``, eqs. (75)-(93))
     ``dbar_i = d*_i h_i[(U d_N)_i]``.  Laws (continuous; discrete: the same increments)
     ``theta_L,i' = -Gamma_L eps_i etabar_i / m^2``, ``Theta_i' = -sign(d*_i) Gamma_i eps_i zeta_i /
     m^2``, ``d_i' = -gamma_i eps_i chi_i / m^2``, ``m^2 = 1 + sum zeta^T zeta + chi^2 + etabar^T
-    etabar``.  With ``d_N = 0`` the function
+    etabar`` (or the weighted, per-row ``m_i^2`` of :mod:`mrac.normalisation`, which the
+    discrete designs of :func:`mrac.design_mrac` use).  With ``d_N = 0`` the function
     ``V = 1/2 sum_i (theta~_L,i^T Gamma_L^-1 theta~_L,i + |d*_i| Theta~_i^T Gamma_i^-1 Theta~_i +
-    d~_i^2 / gamma_i)`` has ``V' = -sum eps_i^2 / m^2`` (discrete: ``V(t+1) - V(t) <= -(2 - g)
+    d~_i^2 / gamma_i)`` has ``V' = -sum eps_i^2 / m^2`` (discrete: ``V(t+1) - V(t) <= -(1 - g/2)
     sum eps_i^2 / m^2`` when every gain times its bound is ``g < 2``).
 
 SDU estimator (``K_p = S D_s U_s``, eq. (94))
@@ -263,7 +264,11 @@ class OutputTrackingLaw:
         return total
 
     def signals(self, x: np.ndarray, u: np.ndarray) -> dict:
-        """Every internal signal of the estimator at state ``x`` and input ``u``."""
+        """Every internal signal of the estimator at state ``x`` and input ``u``.
+
+        ``m2`` is a float for the common normalisation, an array of one ``m_i^2`` per row for
+        the per-row one (:mod:`mrac.normalisation`).
+        """
         plan = self.plan
         x, u = checked_point(x, u, self.nstates, plan.nin)
         nt = self.n_theta
