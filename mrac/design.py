@@ -62,9 +62,9 @@ Discrete time (``D`` the advance operator, dt from the nominal model)
     and gains capped below ``2/d0_i``, the increments of a loop whose signals are a few
     hundredths (rad) are ``10^-3`` of the admissible step: on the 747 at ``dt = 0.5`` s the
     controller estimates did not move in 240 samples.  The controller share is ``kappa_theta
-    = a/3`` (18 times smaller per entry than the inverse's ``6 a``): on the 747 a ratio of 2
-    lets the controller absorb the actuator error (dead-zone ratios 4.6 instead of 6.2), and
-    ``a/3`` keeps every 3x variation of each gain at a ratio of 6 or more.
+    = a/3`` (18 times smaller per entry than the inverse's ``6 a``): on the 747 a rate ratio
+    of 2 lets the controller absorb the actuator error (dead-zone RMS ratios 4.6 instead of
+    6.3), and ``a/3`` keeps the rate ratio at 6 or more under every 3x variation of a gain.
     ``gamma_L = gamma_d = 0.6``.
 
     *SDU*: the paper's common ``m^2`` with the gains above times ``dt`` capped at
