@@ -2,7 +2,8 @@
 
 Slow: compiling the controller kernels takes tens of seconds (once per machine with numba's
 cache). Every variant of the law is covered: LDU and SDU estimators, with and without an
-adaptive inverse, continuous and (LDU) discrete time, states near and beyond the projection box.
+adaptive inverse, continuous and (LDU) discrete time with the paper's and the weighted per-row
+normalisation, states near and beyond the projection box.
 """
 
 import numpy as np
@@ -12,7 +13,7 @@ from hypothesis import strategies as st
 
 from analysis import interactor
 from analysis.simulation.kernels import kernel_of
-from mrac import ldu_adaptive_controller, sdu_adaptive_controller
+from mrac import Normalisation, ldu_adaptive_controller, sdu_adaptive_controller
 from plants import aircraft_lateral
 
 pytestmark = pytest.mark.slow
@@ -28,6 +29,15 @@ def controllers():
             out[("ldu", dt, inverse)] = ldu_adaptive_controller(
                 xi, P.nstates, [-1.0, 1.0], inverse=inverse, theta_n_bounds=box,
                 **(dict(d0=(0.04, 0.05)) if dt else {}))
+            if dt:                                # the weighted per-row m_i^2 of design_mrac
+                nt = out[("ldu", dt, inverse)].law.n_theta
+                rng = np.random.default_rng(7)
+                nz = Normalisation(constant=rng.uniform(1e-3, 1e-1, 2),
+                                   zeta=rng.uniform(0.1, 10.0, nt), chi=rng.uniform(0.6, 2, 2),
+                                   eta=rng.uniform(0.6, 2, 1), per_row=True)
+                out[("ldu-per-row", dt, inverse)] = ldu_adaptive_controller(
+                    xi, P.nstates, [-1.0, 1.0], inverse=inverse, theta_n_bounds=box,
+                    d0=(0.04, 0.05), normalisation=nz)
             if not dt:                            # the SDU design is continuous-time only
                 out[("sdu", dt, inverse)] = sdu_adaptive_controller(
                     xi, P.nstates, [-1.0, 1.0], inverse=inverse, theta_n_bounds=box)
