@@ -79,7 +79,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import control
@@ -110,7 +110,7 @@ from mrac.closed_loop import closed_loop as _closed_loop
 from mrac.decompositions import ldu
 from mrac.ldu_design import ldu_adaptive_controller, ldu_parameters
 from mrac.matching import unstable_zeros
-from mrac.normalisation import Normalisation
+from mrac.normalisation import Normalisation, eta_size
 from mrac.parameters import LDUParameters, SDUParameters
 from mrac.sdu_design import sdu_adaptive_controller, sdu_parameters
 
@@ -566,9 +566,8 @@ def _discrete_normalisation(row_gains, g_d, g_L, d0, sigma, st, step, floor) -> 
     row_of = st.row_of
     c = np.array([floor * float(np.sum((wz * sigma**2)[row_of == i])) for i in range(M)])
     c = np.where(c > 0, c, floor)
-    n_eta = M * (M - 1) // 2
     return Normalisation(constant=c, zeta=wz, chi=np.asarray(g_d, float) / step,
-                         eta=np.full(n_eta, g_L / step), per_row=True)
+                         eta=np.full(eta_size(M, "ldu"), g_L / step), per_row=True)
 
 
 def _theta_bounds(par, st, inv_lo, inv_hi, thetaN_slice) -> tuple[np.ndarray, np.ndarray]:
@@ -791,9 +790,7 @@ def design_mrac(
     gains_out = {"inverse_rate": k_inv, "theta_rate": k_th, "Gamma": row_gains,
                  "d": g_d, "L": g_L, "P": g_P, "step": step if weighted else None,
                  "m2_floor": floor if weighted else None,
-                 "normalisation": None if normalisation is None else {
-                     "constant": normalisation.constant, "zeta": normalisation.zeta,
-                     "chi": normalisation.chi, "eta": normalisation.eta, "per_row": True},
+                 "normalisation": None if normalisation is None else asdict(normalisation),
                  "filter_pole": None if dt else fp, "filters": [f.tolist() for f in filters],
                  "sdu_gammas": gam_sdu}
     bounds_out = {"inverse": None if inv_lo is None else (inv_lo, inv_hi),

@@ -214,7 +214,7 @@ def ldu_adaptive_controller(
     ValueError
         Missing/invalid signs, unstable or too-low-degree filters, negative gains, discrete gains
         outside ``0 < gamma_L < 2``, ``0 < gamma_d < 2``, ``0 < gamma_theta < 2/d0_i`` (with a
-        weighted ``normalisation``: ``gamma_L < 2 w^eta``, ``gamma_i < 2 c_i^chi``,
+        weighted ``normalisation``: ``gamma_L < 2 w^eta``, ``gamma_i < 2 w^chi_i``,
         ``Gamma_ik < 2 w_k / d0_i``).
 
     Examples

@@ -7,7 +7,7 @@ The paper normalises every increment by one common
 (SDU: ``ebar^T ebar`` in place of the ``etabar`` terms).  :class:`Normalisation` is that
 signal with weights, a constant and optionally one value per row:
 
-    ``s_i = sum_k w_k zeta_ik^2 + c_i^chi chi_i^2 + sum_j w_j^eta eta_ij^2``,
+    ``s_i = sum_k w_k zeta_ik^2 + w^chi_i chi_i^2 + sum_j w_j^eta eta_ij^2``,
     ``m_i^2 = c_i + s_i`` (per row) or ``m^2 = c + sum_i s_i`` (common),
 
 with ``eta_ij`` the entries of ``etabar_i`` (LDU) or ``ebar_i`` (SDU).  Weights ``w`` are the
@@ -20,7 +20,7 @@ m_i^2`` holds row by row.  The SDU ``P`` law mixes the rows and keeps the common
 
 Discrete-time admissibility (the paper's ``0 < Gamma_i < 2/d0_i``, ``0 < gamma_i < 2``,
 ``0 < Gamma_L < 2``) becomes, entry by entry, ``d0_i Gamma_ik < 2 w_k``, ``gamma_i < 2
-c_i^chi`` and ``Gamma_L < 2 w^eta``: with the paper's unit weights it is the paper's condition.
+w^chi_i`` and ``Gamma_L < 2 w^eta``: with the paper's unit weights it is the paper's condition.
 """
 
 from __future__ import annotations
@@ -31,7 +31,13 @@ import numpy as np
 
 from analysis.errors import InvalidValueError
 
-__all__ = ["Normalisation"]
+__all__ = ["Normalisation", "eta_size"]
+
+
+def eta_size(M: int, estimator: str) -> int:
+    """Entries of the ``eta`` terms of ``m^2``: the ``etabar`` entries (one per ``theta_L``
+    entry, ``M (M - 1) / 2``) for LDU, the ``ebar_i`` (``M``) for SDU."""
+    return M * (M - 1) // 2 if estimator == "ldu" else M
 
 
 @dataclass(frozen=True)

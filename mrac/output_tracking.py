@@ -54,7 +54,7 @@ from analysis.simulation.kernels import attach_kernel, lazy_kernel
 from analysis.validation import checked_scalar
 from mrac._output_tracking_plan import EvaluationPlan, checked_point, row_gains
 from mrac.filters import default_filters, monic_stable
-from mrac.normalisation import Normalisation
+from mrac.normalisation import Normalisation, eta_size
 from mrac.parameters import LDUParameters, SDUParameters
 from mrac.projection import ParameterBox
 from mrac.structure import RowStructure
@@ -155,7 +155,7 @@ class OutputTrackingLaw:
         self.Ds = None if Ds is None else np.asarray(Ds, dtype=float)
         self.P_bounds = None if P_bounds is None else (float(P_bounds[0]), float(P_bounds[1]))
         # ---- the evaluation plan and the sizes of the state
-        n_eta = structure.M * (structure.M - 1) // 2 if estimator == "ldu" else structure.M
+        n_eta = eta_size(M, estimator)
         nz = (Normalisation.paper(M, structure.total, n_eta) if normalisation is None
               else normalisation)
         self.normalisation = nz.checked(M, structure.total, n_eta, estimator)

@@ -35,18 +35,16 @@ def plant():
     return Pd, xi, true, 2 * np.abs(true.d)
 
 
-def _weighted(true, d0, gains, rng):
+def _weighted(d0, gains, rng):
     """A per-row normalisation whose every normalised step is STEP for these gains."""
-    sizes = [t.size for t in true.Theta]
     wz = np.concatenate([d0[i] * g for i, g in enumerate(gains)]) / STEP
     return Normalisation(constant=rng.uniform(1e-5, 1e-4, 2), zeta=wz,
-                         chi=np.full(2, 1.0 / STEP), eta=np.full(1, 1.0 / STEP),
-                         per_row=True), sizes
+                         chi=np.full(2, 1.0 / STEP), eta=np.full(1, 1.0 / STEP), per_row=True)
 
 
 def _controller(xi, true, d0, rng, **kw):
     gains = [rng.uniform(1e4, 1e5, t.size) for t in true.Theta]   # above 2/d0_i = 870, 1330
-    nz, _ = _weighted(true, d0, gains, rng)
+    nz = _weighted(d0, gains, rng)
     return ldu_adaptive_controller(xi, 5, np.sign(true.d), gamma_theta=gains, gamma_L=1.0,
                                    gamma_d=1.0, d0=d0, normalisation=nz, **kw), gains, nz
 
@@ -113,7 +111,7 @@ def test_discrete_weighted_lyapunov_decrease(plant):
     rng = np.random.default_rng(4)
     gains = [rng.uniform(1e4, 1e5, t.size) for t in true.Theta]
     assert all(np.all(g * d0[i] > 2) for i, g in enumerate(gains))   # the paper would refuse
-    nz, _ = _weighted(true, d0, gains, rng)
+    nz = _weighted(d0, gains, rng)
     init = ldu_parameters(Pd, xi, theta_n=np.array([[1.0, 0.01, 1.0, -0.01]] * 2))
     init = replace(init, d=true.d * 1.5)
     ctrl = ldu_adaptive_controller(xi, 5, np.sign(true.d), initial=init, theta_n0=None,
@@ -167,7 +165,7 @@ def test_bad_normalisations(plant):
                                     normalisation=bad)
     # weights that make a normalised step 2 or more are refused, naming the entry
     gains = [np.full(t.size, 100.0) for t in true.Theta]
-    nz, _ = _weighted(true, d0, gains, np.random.default_rng(0))
+    nz = _weighted(d0, gains, np.random.default_rng(0))
     with pytest.raises(InvalidValueError, match=r"Gamma_i0 = 100 .* 2 w_k/d0_i"):
         ldu_adaptive_controller(xi, 5, np.sign(true.d), d0=d0, gamma_theta=gains,
                                 normalisation=replace(nz, zeta=nz.zeta * STEP / 2.5))
