@@ -24,6 +24,7 @@ from mrac.disturbance_decoupling import (
     robot_plain_controller,
 )
 from mrac.ldu_design import ldu_adaptive_controller, ldu_parameters
+from mrac.least_squares import LeastSquares
 from mrac.matching import matching_closed_loop, output_tracking_gains, unstable_zeros
 from mrac.normalisation import Normalisation
 from mrac.parameters import LDUParameters, SDUParameters, StateTrackingParameters
@@ -75,6 +76,7 @@ __all__: list[str] = [
     "ldu_adaptive_controller",
     "ldu_parameters",
     "Normalisation",
+    "LeastSquares",
     "sdu_adaptive_controller",
     "sdu_parameters",
     "ParameterBox",

@@ -79,12 +79,17 @@ class EvaluationPlan:
     zeta_weights : ndarray, optional
         Weight of each ``zeta`` entry in the row sums ``zz_i`` (:mod:`mrac.normalisation`);
         default 1.
+    least_squares : bool, default False
+        LDU only: the estimates also hold the gain matrices ``G_i`` (row-major, row by row)
+        and the accumulated information ``tau_i`` of :mod:`mrac.least_squares`.
     """
 
     def __init__(self, interactor_matrix: Interactor, structure: RowStructure,
                  filters: list[np.ndarray], estimator: str, theta_bounds: ParameterBox,
-                 d_bounds: ParameterBox, zeta_weights: np.ndarray | None = None) -> None:
+                 d_bounds: ParameterBox, zeta_weights: np.ndarray | None = None,
+                 least_squares: bool = False) -> None:
         self.s = structure
+        self.least_squares = bool(least_squares)
         self.zeta_weights = (np.ones(structure.total) if zeta_weights is None
                              else np.asarray(zeta_weights, dtype=float))
         M = self.M = structure.M
@@ -103,6 +108,10 @@ class EvaluationPlan:
             names += vector_names("d", M)
             self.nL = M * (M - 1) // 2
             names += vector_names("thetaL", self.nL)
+            if self.least_squares:
+                names += [f"G{i}[{j},{k}]" for i, q in enumerate(sizes) for j in range(q)
+                          for k in range(q)]
+                names += vector_names("tau", M)
         else:
             self.nL = 0
             names += [f"P[{i},{j}]" for i in range(M) for j in range(M)]
@@ -237,8 +246,13 @@ class EvaluationPlan:
         n_eta = self.etabar_rows.size
         e_cols = slice(nx + self.in_e.start, nx + self.in_e.stop)     # e in xu = [x, u]
         # ---- layouts (see the docstring)
-        self.est_layout = (_consecutive(theta=nt, d=M, thetaL=self.nL) if ldu
-                     else _consecutive(theta=nt, P=M * M))
+        ls = self.least_squares
+        nG = sum(q * q for q in self.s.sizes) if ls else 0
+        self.est_layout = (_consecutive(theta=nt, d=M, thetaL=self.nL, G=nG, tau=M if ls else 0)
+                           if ldu else _consecutive(theta=nt, P=M * M))
+        # least squares: start of G_i in the estimates, row by row
+        self.G_rows = (np.concatenate([[0], np.cumsum([q * q for q in self.s.sizes])[:-1]])
+                       + self.est_layout["G"].start).astype(int) if ls else np.zeros(0, int)
         w = self.work_layout = _consecutive(zeta=nt, zeta2=nt, omega=nt, zz=M, seg_tz=M, seg_tw=M,
                                    W=nfil, e=M)
         v = self.vals_layout = _consecutive(ebar=M, etabar=n_eta, chi=M, zz=M)

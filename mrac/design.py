@@ -79,7 +79,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import control
@@ -109,6 +109,7 @@ from mrac.basic import nominal_controller
 from mrac.closed_loop import closed_loop as _closed_loop
 from mrac.decompositions import ldu
 from mrac.ldu_design import ldu_adaptive_controller, ldu_parameters
+from mrac.least_squares import LeastSquares
 from mrac.matching import unstable_zeros
 from mrac.normalisation import Normalisation, eta_size
 from mrac.parameters import LDUParameters, SDUParameters
@@ -135,8 +136,12 @@ DISCRETE_CAP_THETA = 0.5     # discrete: controller gains <= 0.5 * admissible bo
 DISCRETE_GAMMA_DL = 0.6      # discrete gamma_d, gamma_L: 3x either way stays below 2
 DISCRETE_STEP = 1.5          # discrete LDU: normalised step g = d0_i Gamma_ik / w_k (< 2)
 DISCRETE_M2_FLOOR = 0.02     # discrete LDU: c_i = floor * expected weighted sum of row i
+LS_M2_FLOOR = 0.002          # discrete LDU least squares: the m2_floor default
+INFORMATION_RATE = 1.0 / 3.0  # discrete LDU least squares: lambda_i = rate * d0_i / g
+INFORMATION_CAP = 3e4        # discrete LDU least squares: bound of the information tau_i
 GAIN_KEYS = ("inverse_rate", "theta_rate", "Gamma", "d", "L", "P", "filter_pole",
-             "inverse_cap", "theta_cap", "step", "m2_floor")
+             "inverse_cap", "theta_cap", "step", "m2_floor", "adaptation", "information_rate",
+             "information_cap")
 BOUND_KEYS = ("inverse", "theta", "d", "thetaL", "P", "d0")
 
 
@@ -733,7 +738,11 @@ def design_mrac(
                             f"(fractions of the admissible discrete gain), got {cap_inv!r}, "
                             f"{cap_th!r}")
     step = float(gains.get("step", DISCRETE_STEP))
-    floor = float(gains.get("m2_floor", DISCRETE_M2_FLOOR))
+    adaptation = gains.get("adaptation", "least_squares" if weighted else "gradient")
+    _check_choice(adaptation, "gains['adaptation']",
+                  ("least_squares", "gradient") if weighted else ("gradient",))
+    floor = float(gains.get("m2_floor", LS_M2_FLOOR if adaptation == "least_squares"
+                            else DISCRETE_M2_FLOOR))
     if not (0 < step < 2 and np.isfinite(floor) and floor > 0):
         raise AdaptctlError(f"gains['step'] must be in (0, 2) (the admissible normalised "
                             f"discrete step) and gains['m2_floor'] finite and positive, got "
@@ -764,9 +773,20 @@ def design_mrac(
     g_dl = DISCRETE_GAMMA_DL if dt else 1.0
     g_d = _row_gain(gains.get("d", g_dl), M, "d")
     g_L = float(gains.get("L", g_dl))
-    normalisation = None
+    normalisation = least_squares = None
+    info_rate = float(gains.get("information_rate", INFORMATION_RATE))
+    info_cap = float(gains.get("information_cap", INFORMATION_CAP))
+    if not (np.isfinite(info_rate) and info_rate >= 0 and np.isfinite(info_cap)
+            and info_cap > 0):
+        raise AdaptctlError(f"gains['information_rate'] must be finite and >= 0 and "
+                            f"gains['information_cap'] finite and positive, got "
+                            f"{info_rate!r}, {info_cap!r}")
     if weighted:
         normalisation = _discrete_normalisation(row_gains, g_d, g_L, d0, sigma, st, step, floor)
+        if adaptation == "least_squares":      # the G_i metric replaces the zeta weights
+            normalisation = replace(normalisation, zeta=np.zeros_like(normalisation.zeta))
+            least_squares = LeastSquares(weight=d0 / step, rate=info_rate * d0 / step,
+                                         cap=info_cap)
     g_P = float(gains.get("P", 0.5 if dt else 1.0))
     inv_lo = inv_hi = None
     if kind:
@@ -789,7 +809,9 @@ def design_mrac(
         d_hi = np.where(signs > 0, mag_hi, -mag_lo)
     gains_out = {"inverse_rate": k_inv, "theta_rate": k_th, "Gamma": row_gains,
                  "d": g_d, "L": g_L, "P": g_P, "step": step if weighted else None,
-                 "m2_floor": floor if weighted else None,
+                 "m2_floor": floor if weighted else None, "adaptation": adaptation,
+                 "information_rate": info_rate if least_squares else None,
+                 "information_cap": info_cap if least_squares else None,
                  "normalisation": None if normalisation is None else asdict(normalisation),
                  "filter_pole": None if dt else fp, "filters": [f.tolist() for f in filters],
                  "sdu_gammas": gam_sdu}
@@ -805,7 +827,7 @@ def design_mrac(
             xi, P.nstates, signs, n_params=p or 4, inverse=bool(kind), initial=par,
             theta_n0=theta0, gamma_theta=row_gains, gamma_L=g_L, gamma_d=g_d,
             theta_bounds=(th_lo, th_hi), d_bounds=(d_lo, d_hi), d0=d0, filters=filters,
-            normalisation=normalisation, name="ldu_controller")
+            normalisation=normalisation, least_squares=least_squares, name="ldu_controller")
     else:
         Pbox = bounds.get("P")
         if Pbox is None:

@@ -18,20 +18,25 @@ import numpy as np
 from numba import njit
 
 from analysis.simulation.kernels import Kernel, pack_params
+from mrac.least_squares import information_update, metric_projection
 
 __all__ = ["output_tracking_kernel"]
 
 # entries of the integer header (slot 0)
 (_M, _NT, _NEST, _NX, _NIN, _INV, _LDU, _DISC, _NPROJ, _CHI0, _ZZ, _M20, _M21, _ZETA0,
  _OM0, _OM1, _F0, _F1, _S0, _S1, _TAIL0, _NBUF, _X0, _X1, _R0, _R1, _O0, _O1, _A0, _A1,
- _NVALS, _NWORK, _PERROW) = range(33)
+ _NVALS, _NWORK, _PERROW, _LS, _TAU0) = range(35)
 # slots
 (_HDR, _UPD_IDX, _UPD_LO, _UPD_HI, _WIDX, _ZUPD, _BG, _NEG_LAW, _ROW_OF, _NEG_GD, _GAINS,
  _TL_I, _TL_K, _FACE_J, _FACE_LO, _FACE_HI, _PROJ_LO, _PROJ_HI, _EST_IDX, _EST_LO, _EST_HI,
  _GIDX, _ZG, _GV, _SEG, _ZETA_IDX, _TN_IDX, _EBAR, _DIDX, _TPTR, _TK, _TKL, _PROWS, _DS,
- _WX, _WR, _WO, _WA, _SEGU, _WU, _NZ_C, _NZ_CHI, _NZ_ETA, _NZ_ROW) = (
+ _WX, _WR, _WO, _WA, _SEGU, _WU, _NZ_C, _NZ_CHI, _NZ_ETA, _NZ_ROW, _LS_W, _LS_RATE, _LS_CAP,
+ _GT, _OFFS, _SIZES, _GROWS, _SIGNS) = (
     0, 1, 2, 3, 4, 5, 8, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 29,
-    32, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 47, 50, 53, 56, 57, 58, 59, 60, 61)
+    32, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 47, 50, 53, 56, 57, 58, 59, 60, 61, 62, 63,
+    64, 65, 66, 67, 68, 69)
+_metric_projection = njit(cache=True)(metric_projection)
+_information_update = njit(cache=True)(information_update)
 
 
 def output_tracking_kernel(law) -> Kernel:
@@ -46,7 +51,7 @@ def output_tracking_kernel(law) -> Kernel:
     >>> ctrl = ldu_adaptive_controller(interactor(P, a=0.5), P.nstates, [-1.0, 1.0])
     >>> k = output_tracking_kernel(ctrl.law)
     >>> int(k.params[0])                    # slots of the packed plan
-    62
+    70
 
     (``tests/mrac/test_numba_kernels.py`` compares ``k.update`` and ``k.output`` with the
     law's ``updfcn`` and ``outfcn``.)
@@ -54,6 +59,7 @@ def output_tracking_kernel(law) -> Kernel:
     p = law.plan
     s = law.s
     nz = law.normalisation
+    ls = law.ls
     ldu = law.estimator == "ldu"
     nt, M = law.n_theta, law.M
     header = [M, nt, law.n_est, law.nstates, p.nin, int(s.inverse), int(ldu), int(law.discrete),
@@ -61,7 +67,8 @@ def output_tracking_kernel(law) -> Kernel:
               p.w_omega.start, p.w_omega.stop, p.w_factors.start, p.w_factors.stop,
               p.sums.start, p.sums.stop, p.w_tail.start, p.nbuf, p.in_x.start, p.in_x.stop,
               p.in_r.start, p.in_r.stop, p.in_o.start, p.in_o.stop, p.in_a.start, p.in_a.stop,
-              p.n_vals, _work_size(law), int(law.normalisation.per_row)]
+              p.n_vals, _work_size(law), int(law.normalisation.per_row), int(law.ls is not None),
+              p.est_layout["tau"].start if ldu else 0]
     faces = np.array(p.faces, dtype=float).reshape(-1, 3)
     ptr, tk, tkl = [0], [], []
     for _, _, terms in p.eta_terms:
@@ -80,6 +87,8 @@ def output_tracking_kernel(law) -> Kernel:
         p.Gv, p.Seg, p.zeta_idx, p.tn_idx, [i for i, _, _ in p.eta_terms],
         [d for _, d, _ in p.eta_terms], ptr, tk, tkl, p.P_rows, ds, p.Wx, p.Wr, Wo, Wa,
         p.SegU, p.Wu, nz.constant, nz.chi, nz.eta, p.m2_row_of,
+        ls.weight if ls else [], ls.rate if ls else [], ls.cap if ls else 0.0, law.gT_cat,
+        s.offsets, s.sizes, p.G_rows, law.signs,
         sparse=(5, 6, 22, 23, 24, 34, 35, 36, 37))
     return Kernel(output_tracking_output, output_tracking_update, params,
                   output_into=output_tracking_output_into,
@@ -90,7 +99,8 @@ def _work_size(law) -> int:
     """Scratch entries the compiled functions need (the larger of update and output)."""
     p, M = law.plan, law.M
     assert p.sums.start >= p.w_factors.stop or p.sums.stop <= p.w_factors.start
-    update = p.upd_idx.size + p.widx.size + (p.nbuf - law.nstates) + 3 * M
+    update = (p.upd_idx.size + p.widx.size + (p.nbuf - law.nstates) + 3 * M
+              + (law.n_theta if law.ls is not None else 0))
     rows = p.ZG_out.shape[0] if law.s.inverse else law.n_theta + p.Gv.shape[0]
     return int(max(update, p.est_idx.size + rows))
 
@@ -241,10 +251,30 @@ def output_tracking_update_into(t, x, u, p, out, w):
         for i in range(M):
             w[m0 + i] = tot
     zeta0 = k0 + int(p[hdr + _ZETA0])
-    oneg, orow = int(p[1 + 3 * _NEG_LAW]), int(p[1 + 3 * _ROW_OF])
-    for j in range(nt):
-        r = int(p[orow + j])
-        out[j] = p[oneg + j] * w[q0 + r] * w[zeta0 + j] / w[m0 + r]
+    ls = int(p[hdr + _LS])
+    if ls:                      # least squares (mrac.least_squares): G_i zeta_i, then m_i^2
+        gv0 = m0 + M
+        for i in range(M):
+            off, q, g0 = _row(p, i)
+            acc = 0.0
+            for a in range(q):
+                va = 0.0
+                for b in range(q):
+                    va += w[e0 + g0 + a * q + b] * w[zeta0 + off + b]
+                w[gv0 + off + a] = va
+                acc += w[zeta0 + off + a] * va
+            w[m0 + i] += p[int(p[1 + 3 * _LS_W]) + i] * acc
+        osg = int(p[1 + 3 * _SIGNS])
+        for i in range(M):
+            off, q, g0 = _row(p, i)
+            c = -p[osg + i] * w[q0 + i] / w[m0 + i]
+            for a in range(q):
+                out[off + a] = c * w[gv0 + off + a]
+    else:
+        oneg, orow = int(p[1 + 3 * _NEG_LAW]), int(p[1 + 3 * _ROW_OF])
+        for j in range(nt):
+            r = int(p[orow + j])
+            out[j] = p[oneg + j] * w[q0 + r] * w[zeta0 + j] / w[m0 + r]
     j = nt
     if int(p[hdr + _LDU]):
         ogd = int(p[1 + 3 * _NEG_GD])
@@ -257,6 +287,8 @@ def output_tracking_update_into(t, x, u, p, out, w):
             r = int(p[oli + q])
             out[j] = g * w[q0 + r] * w[v0 + int(p[olk + q])] / w[m0 + r]
             j += 1
+        for q in range(j, ne):                    # least squares: G, tau follow below
+            out[q] = 0.0
     else:
         g = p[int(p[1 + 3 * _GAINS]) + 1]
         m2 = w[m0]
@@ -268,12 +300,14 @@ def output_tracking_update_into(t, x, u, p, out, w):
         for i in range(ne):
             out[i] += w[e0 + i]
         olo, ohi = int(p[1 + 3 * _PROJ_LO]), int(p[1 + 3 * _PROJ_HI])
-        for i in range(int(p[hdr + _NPROJ])):
+        for i in range(nt if ls else 0, int(p[hdr + _NPROJ])):
             v = out[i]
             if v == v:
                 lo, hi = p[olo + i], p[ohi + i]
                 v = v if v >= lo else lo
                 out[i] = v if v <= hi else hi
+        if ls:
+            _least_squares_step(p, w, e0, zeta0, m0, out, olo, ohi)
         return
     oj, olo, ohi = int(p[1 + 3 * _FACE_J]), int(p[1 + 3 * _FACE_LO]), int(p[1 + 3 * _FACE_HI])
     for q in range(int(p[2 + 3 * _FACE_LO]) * int(p[3 + 3 * _FACE_LO])):
@@ -281,6 +315,37 @@ def output_tracking_update_into(t, x, u, p, out, w):
         e, gg = w[e0 + jj], out[jj]
         if (e <= p[olo + q] and gg < 0.0) or (e >= p[ohi + q] and gg > 0.0):
             out[jj] = 0.0
+
+
+@njit(cache=True)
+def _row(p, i):
+    """Least squares: start of ``Theta_i``, its length and the start of ``G_i`` in ``est``."""
+    return (int(p[int(p[1 + 3 * _OFFS]) + i]), int(p[int(p[1 + 3 * _SIZES]) + i]),
+            int(p[int(p[1 + 3 * _GROWS]) + i]))
+
+
+@njit(cache=True)
+def _least_squares_step(p, w, e0, zeta0, m0, out, olo, ohi):
+    """``OutputTrackingLaw._least_squares_step``: each row of ``Theta`` projected in the
+    ``G_i^-1`` metric, then ``G_i(t+1)`` and ``tau_i(t+1)`` (:mod:`mrac.least_squares`)."""
+    hdr = int(p[1])
+    M = int(p[hdr + _M])
+    t0 = int(p[hdr + _TAU0])
+    ogt, orate, cap = int(p[1 + 3 * _GT]), int(p[1 + 3 * _LS_RATE]), p[int(p[1 + 3 * _LS_CAP])]
+    for i in range(M):
+        off, q, g0 = _row(p, i)
+        G = w[e0 + g0:e0 + g0 + q * q].reshape(q, q)
+        lo, hi = p[olo + off:olo + off + q], p[ohi + off:ohi + off + q]
+        outside = False
+        for a in range(q):
+            if out[off + a] < lo[a] or out[off + a] > hi[a]:
+                outside = True
+        if outside:
+            x = out[off:off + q].copy()
+            _metric_projection(x, G, lo, hi, out[off:off + q])
+        out[t0 + i] = _information_update(
+            G, w[zeta0 + off:zeta0 + off + q], p[ogt + off:ogt + off + q], p[orate + i],
+            w[m0 + i], w[e0 + t0 + i], cap, out[g0:g0 + q * q].reshape(q, q))
 
 
 @njit(cache=True)

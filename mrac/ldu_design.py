@@ -24,6 +24,7 @@ from analysis.errors import InvalidValueError, ShapeError
 from analysis.interactor import as_square_strictly_proper
 from analysis.validation import checked_array
 from mrac.decompositions import ldu
+from mrac.least_squares import LeastSquares
 from mrac.matching import output_tracking_gains
 from mrac.normalisation import Normalisation
 from mrac.output_tracking import OutputTrackingLaw, make_controller
@@ -133,7 +134,9 @@ def _initial_state(law: OutputTrackingLaw, initial: LDUParameters | None, theta_
         d0 = signs.copy() if initial is None else np.asarray(initial.d, float)
         x0[law.n_theta:law.n_theta + s.M] = d0
         if initial is not None and law.nL:
-            x0[law.n_theta + s.M:law.n_est] = np.concatenate(initial.thetaL)
+            x0[law.plan.est_layout["thetaL"]] = np.concatenate(initial.thetaL)
+        if law.ls is not None:
+            x0[law.plan.est_layout["G"].start:law.n_est] = law.initial_gains()
     return x0
 
 
@@ -155,6 +158,7 @@ def ldu_adaptive_controller(
     theta_bounds: tuple | None = None,
     filters: Sequence[Sequence[float]] | None = None,
     normalisation: Normalisation | None = None,
+    least_squares: LeastSquares | None = None,
     name: str = "ldu_controller",
 ) -> control.NonlinearIOSystem:
     """LDU-based adaptive state-feedback output-tracking controller (eqs. (66), (75)-(93)).
@@ -199,6 +203,10 @@ def ldu_adaptive_controller(
     normalisation : mrac.Normalisation, optional
         Weights, constants and form of ``m^2`` (:mod:`mrac.normalisation`); default the
         paper's eq. (88).
+    least_squares : mrac.LeastSquares, optional
+        Discrete time, per-row ``normalisation`` with zero ``zeta`` weights: the rows of
+        ``Theta`` adapt by normalised least squares (:mod:`mrac.least_squares`) from
+        ``G_i(0) = diag(Gamma_i)``; admissible when ``d0_i < 2 w^G_i``.
     name : str
 
     Returns
@@ -242,7 +250,7 @@ def ldu_adaptive_controller(
     law = OutputTrackingLaw(
         xi, st, estimator="ldu", signs=sg, filters=filters, gamma_theta=gamma_theta,
         gamma_L=gamma_L, gamma_d=gamma_d, gamma_P=0.0, theta_bounds=tbox, d_bounds=dbox, Ds=None,
-        normalisation=normalisation,
+        normalisation=normalisation, least_squares=least_squares,
     )
     if law.discrete:
         _check_discrete_gains(law, d0)
@@ -292,6 +300,15 @@ def _check_discrete_gains(law: OutputTrackingLaw, d0) -> None:
         raise InvalidValueError(
             f"discrete gamma_d must satisfy 0 < gamma_d < 2 w_chi = {(2 * nz.chi).tolist()} (the "
             f"normalisation weights of chi), got {law.gd.tolist()}")
+    if law.ls is not None:
+        bad = np.flatnonzero(d0 >= 2 * law.ls.weight)
+        if bad.size:
+            i = int(bad[0])
+            raise InvalidValueError(
+                f"least-squares row {i} needs d0_i < 2 w^G_i (w^G_i the weight of zeta^T G "
+                f"zeta in m_i^2), got d0_{i} = {d0[i]:.4g} against 2 w^G_{i} = "
+                f"{2 * law.ls.weight[i]:.4g}")
+        return
     wz = np.split(nz.zeta, np.cumsum(law.s.sizes)[:-1])
     for i in range(M):
         bad = (law.gT[i] > 0) & (law.gT[i] * d0[i] >= 2 * wz[i])

@@ -49,11 +49,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from analysis import Interactor
+from analysis.errors import InvalidValueError
 from analysis.simulation import AdaptiveIOSystem
 from analysis.simulation.kernels import attach_kernel, lazy_kernel
 from analysis.validation import checked_scalar
 from mrac._output_tracking_plan import EvaluationPlan, checked_point, row_gains
 from mrac.filters import default_filters, monic_stable
+from mrac.least_squares import LeastSquares, information_update, metric_projection
 from mrac.normalisation import Normalisation, eta_size
 from mrac.parameters import LDUParameters, SDUParameters
 from mrac.projection import ParameterBox
@@ -98,6 +100,11 @@ class OutputTrackingLaw:
     normalisation : Normalisation, optional
         Weights, constants and form (common or per row) of ``m^2``
         (:mod:`mrac.normalisation`); default the paper's eq. (88).
+    least_squares : LeastSquares, optional
+        Discrete-time LDU with a per-row normalisation: the rows of ``Theta`` adapt by the
+        normalised least-squares law of :mod:`mrac.least_squares` (gain matrices ``G_i`` with
+        ``G_i(0) = diag(Gamma_i)``); the normalisation's ``zeta`` weights must then be 0 (the
+        ``G_i`` metric takes their place).
     """
 
     def __init__(
@@ -106,6 +113,7 @@ class OutputTrackingLaw:
         gamma_d, gamma_P, theta_bounds: ParameterBox, d_bounds: ParameterBox,
         Ds: np.ndarray | None, P_bounds: tuple[float, float] | None = None,
         normalisation: Normalisation | None = None,
+        least_squares: LeastSquares | None = None,
     ) -> None:
         xi = interactor_matrix
         if xi.M != structure.M:
@@ -159,8 +167,10 @@ class OutputTrackingLaw:
         nz = (Normalisation.paper(M, structure.total, n_eta) if normalisation is None
               else normalisation)
         self.normalisation = nz.checked(M, structure.total, n_eta, estimator)
+        self.ls = None if least_squares is None else self._checked_ls(least_squares)
         p = self.plan = EvaluationPlan(xi, structure, self.f, estimator, theta_bounds, d_bounds,
-                                       zeta_weights=self.normalisation.zeta)
+                                       zeta_weights=self.normalisation.zeta,
+                                       least_squares=self.ls is not None)
         self.n_theta, self.n_est, self.nL, self.nstates = p.n_theta, p.n_est, p.nL, p.nstates
         self.state_names, self.inputs, self.outputs = p.state_names, p.inputs, p.outputs
         row_gain = self.signs if estimator == "ldu" else self.Ds
@@ -177,6 +187,26 @@ class OutputTrackingLaw:
         self._m2_chi = nz.chi.tolist()
         self._m2_eta = list(zip(range(p.v_m2.start, p.v_m2.stop), p.m2_row_of.tolist(),
                                 nz.eta.tolist(), strict=True))
+
+    def _checked_ls(self, ls: LeastSquares) -> LeastSquares:
+        if not (self.discrete and self.estimator == "ldu" and self.normalisation.per_row):
+            raise InvalidValueError("least-squares adaptation needs a discrete-time LDU law "
+                                    "with a per-row normalisation")
+        if np.any(self.normalisation.zeta != 0):
+            raise InvalidValueError("with least-squares adaptation the normalisation's zeta "
+                                    "weights must be 0 (the G_i metric takes their place)")
+        return ls.checked(self.M)
+
+    def initial_gains(self) -> np.ndarray:
+        """Least squares: ``[G_1(0), ..., G_M(0)]`` row-major (``diag(Gamma_i)``), then
+        ``tau_i(0) = 0`` -- the initial values of the estimates after ``theta_L``."""
+        return np.concatenate([np.diag(g).ravel() for g in self.gT] + [np.zeros(self.M)])
+
+    def _rows(self):
+        """``(i, slice of Theta_i, G_i as a view of est)`` for each row (least squares)."""
+        s = self.s
+        return [(i, slice(o, o + q), g) for i, (o, q, g) in
+                enumerate(zip(s.offsets, s.sizes, self.plan.G_rows.tolist(), strict=True))]
 
     # -- signal computation ----------------------------------------------------------------
     def regressor(self, theta: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -246,6 +276,11 @@ class OutputTrackingLaw:
         eps = self._estimation_error(vals, estl)
         chi = vals[plan.v_chi]
         m2 = self._m2(vals, chi)
+        if self.ls is not None:
+            zeta = work[plan.w_zeta]
+            for (i, sl, g0), w in zip(self._rows(), self.ls.weight.tolist(), strict=True):
+                q = sl.stop - sl.start
+                m2[i] += w * float(zeta[sl] @ est[g0:g0 + q * q].reshape(q, q) @ zeta[sl])
         return work, est, estl, ud, vals, chi, eps, m2
 
     def _m2(self, vals: list, chi: list) -> float | list:
@@ -305,10 +340,17 @@ class OutputTrackingLaw:
         work, est, estl, _, vals, chi, eps, m2 = self._core(x, u, buf)
         zeta = work[plan.w_zeta]
         out = buf[:self.nstates]
-        dtheta = self._neg_law_gain * np.array(eps)[plan.row_of]
-        dtheta *= zeta
         mr = m2 if self._per_row else [m2] * self.M       # m^2 of each row
-        np.divide(dtheta, np.array(mr)[plan.row_of] if self._per_row else m2, out=out[:nt])
+        if self.ls is None:
+            dtheta = self._neg_law_gain * np.array(eps)[plan.row_of]
+            dtheta *= zeta
+            np.divide(dtheta, np.array(mr)[plan.row_of] if self._per_row else m2,
+                      out=out[:nt])
+        else:                                   # Theta_i increment -s_i G_i zeta_i eps_i / m_i^2
+            for i, sl, g0 in self._rows():
+                q = sl.stop - sl.start
+                G = est[g0:g0 + q * q].reshape(q, q)
+                out[sl] = (-self.signs[i] * eps[i] / mr[i]) * (G @ zeta[sl])
         j = nt                                  # the d, theta_L (LDU) or P (SDU) laws follow
         if self.estimator == "ldu":
             for g, e, c, mi in zip(self._neg_gd, eps, chi, mr, strict=True):
@@ -318,6 +360,7 @@ class OutputTrackingLaw:
             for i, k in plan.thetaL_terms:
                 out[j] = g * eps[i] * vals[k] / mr[i]
                 j += 1
+            out[j:ne] = 0.0                     # least squares: G, tau follow below
         else:
             g = self._neg_half_gP
             M = self.M
@@ -328,7 +371,10 @@ class OutputTrackingLaw:
         k = plan.nproj
         if self.discrete:
             out[:ne] += est
-            out[:k] = np.minimum(np.maximum(out[:k], plan.proj_lo), plan.proj_hi)
+            k0 = 0 if self.ls is None else nt       # least squares: Theta in the G^-1 metric
+            out[k0:k] = np.minimum(np.maximum(out[k0:k], plan.proj_lo[k0:]), plan.proj_hi[k0:])
+            if self.ls is not None:
+                self._least_squares_step(est, zeta, mr, out)
             if self.P_bounds is not None:
                 out[nt:ne] = self._project_P(out[nt:ne])
             return out
@@ -341,6 +387,23 @@ class OutputTrackingLaw:
             if (p <= lo and g < 0.0) or (p >= hi and g > 0.0):
                 out[j] = 0.0
         return out
+
+    def _least_squares_step(self, est: np.ndarray, zeta: np.ndarray, m2: list,
+                            out: np.ndarray) -> None:
+        """Least squares (:mod:`mrac.least_squares`): project each row of ``Theta`` in the
+        ``G_i^-1`` metric, then ``G_i(t+1)`` and ``tau_i(t+1)``, into ``out``."""
+        plan, ls = self.plan, self.ls
+        t0 = plan.est_layout["tau"].start
+        for i, sl, g0 in self._rows():
+            q = sl.stop - sl.start
+            G = est[g0:g0 + q * q].reshape(q, q)
+            lo, hi = plan.proj_lo[sl], plan.proj_hi[sl]
+            x = out[sl].copy()
+            if np.any(x < lo) or np.any(x > hi):
+                metric_projection(x, G, lo, hi, out[sl])
+            Gn = out[g0:g0 + q * q].reshape(q, q)
+            out[t0 + i] = information_update(G, zeta[sl], self.gT[i], float(ls.rate[i]),
+                                             m2[i], float(est[t0 + i]), ls.cap, Gn)
 
     def _project_P(self, P: np.ndarray) -> np.ndarray:
         """Nearest (Frobenius) symmetric matrix with eigenvalues in ``P_bounds``."""
@@ -409,12 +472,22 @@ class OutputTrackingLaw:
         else:
             weight = inv
         V = 0.5 * np.sum(weight[:, None] * tt**2, axis=0)
+        if self.ls is not None:                 # Theta~_i^T G_i^-1 Theta~_i on adapting entries
+            V = np.zeros(xs.shape[1])
+            for i, sl, g0 in self._rows():
+                q = sl.stop - sl.start
+                on = np.flatnonzero(self.gT[i] > 0)
+                for t in range(xs.shape[1]):
+                    G = xs[g0:g0 + q * q, t].reshape(q, q)[np.ix_(on, on)]
+                    v = tt[sl][on, t]
+                    V[t] += 0.5 * abs(float(true.d[i])) * float(v @ np.linalg.solve(G, v))
         if self.estimator == "ldu":
             dd = xs[self.n_theta:self.n_theta + M] - np.asarray(true.d, float)[:, None]
             gi = np.where(self.gd > 0, 1.0 / np.where(self.gd > 0, self.gd, 1.0), 0.0)
             V += 0.5 * np.sum(gi[:, None] * dd**2, axis=0)
             if self.nL and self.gL > 0:
-                tl = xs[self.n_theta + M:self.n_est] - np.concatenate(true.thetaL)[:, None]
+                tl = (xs[plan.est_layout["thetaL"]]
+                      - np.concatenate(true.thetaL)[:, None])
                 V += 0.5 * np.sum(tl**2, axis=0) / self.gL
         elif self.gP > 0:
             Pt = xs[self.n_theta:self.n_est] - np.asarray(true.P, float).ravel()[:, None]

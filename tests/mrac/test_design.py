@@ -102,14 +102,26 @@ def test_every_method_nonlinearity_and_time_domain_builds(dt):
                 bound = np.asarray(des.gains["sdu_gammas"]) ** 2
                 for g, b in zip(des.gains["Gamma"], bound, strict=True):
                     assert np.max(g) * b < 2
-            elif dt:    # LDU: normalised steps d0_i Gamma_ik / w_k, gamma_i / w_chi_i < 2
-                nz = des.controller.law.normalisation
-                assert nz.per_row
-                g = np.concatenate(des.gains["Gamma"])
-                steps = des.bounds["d0"][des.controller.law.plan.row_of] * g / nz.zeta
-                np.testing.assert_allclose(steps, des.gains["step"], rtol=1e-12)
-                np.testing.assert_allclose(des.gains["d"] / nz.chi, des.gains["step"])
+            elif dt:    # LDU least squares: normalised steps d0_i / w^G_i, gamma_i / w_chi_i
+                law = des.controller.law
+                assert law.normalisation.per_row and des.gains["adaptation"] == "least_squares"
+                assert np.all(law.normalisation.zeta == 0)     # the G_i metric replaces them
+                np.testing.assert_allclose(des.bounds["d0"] / law.ls.weight, des.gains["step"],
+                                           rtol=1e-12)
+                np.testing.assert_allclose(des.gains["d"] / law.normalisation.chi,
+                                           des.gains["step"])
                 assert des.gains["step"] < 2
+                # G_i(0) = diag(Gamma_i): at t = 0 the metric is the gradient law's
+                G0 = des.controller.x0[law.plan.est_layout["G"]]
+                np.testing.assert_array_equal(G0, np.concatenate(
+                    [np.diag(g).ravel() for g in des.gains["Gamma"]]))
+                grad = design_mrac(nominal, method=method, nonlinearity=kind,
+                                   signal_scale=0.08, gains={"adaptation": "gradient"})
+                nz = grad.controller.law.normalisation
+                g = np.concatenate(grad.gains["Gamma"])
+                steps = grad.bounds["d0"][grad.controller.law.plan.row_of] * g / nz.zeta
+                np.testing.assert_allclose(steps, grad.gains["step"], rtol=1e-12)
+                assert grad.controller.law.ls is None
     fixed = design_mrac(nominal, nonlinearity="deadzone", adaptive=False,
                         nominal_inverse=[1.0, 0.05, 1.0, -0.05])
     assert fixed.controller.nstates == 0 and fixed.inverse.name == "nominal_inverse"
