@@ -121,7 +121,7 @@ def information_update(G: np.ndarray, zeta: np.ndarray, g0: np.ndarray, rate: fl
         for j in range(n):
             for k in range(n):
                 out[j, k] = G[j, k]
-        return tau
+        return float(tau)
     v = np.zeros(n)
     q = 0.0
     for j in range(n):
@@ -136,17 +136,20 @@ def information_update(G: np.ndarray, zeta: np.ndarray, g0: np.ndarray, rate: fl
             val = G[j, k] - c * v[j] * v[k]
             out[j, k] = val
             out[k, j] = val
-    return tau + inc
+    return float(tau + inc)
 
 
 def metric_projection(x: np.ndarray, G: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                       out: np.ndarray) -> None:
     """Projection of ``x`` onto the box ``[lo, hi]`` in the metric ``G^-1`` into ``out``.
 
-    ``argmin (theta - x)^T G^-1 (theta - x)`` over the box, by a primal-dual active set:
-    the minimiser is ``theta = x + G mu`` with ``mu_j >= 0`` at a lower bound, ``<= 0`` at an
-    upper bound and 0 elsewhere.  Entries with ``G_jj = 0`` (frozen) are left as they are
-    (they never leave the box).  ``G`` symmetric positive definite on the other entries.
+    ``argmin (theta - x)^T G^-1 (theta - x)`` over the box, by the primal active-set method
+    for a strictly convex quadratic programme (Nocedal & Wright, *Numerical Optimization*,
+    Algorithm 16.3) from the clipped ``x``: every iterate is in the box, and the method ends
+    when the minimiser over the free entries has every bound multiplier of the right sign.
+    Entries with ``G_jj = 0`` (frozen) are left as they are (they never leave the box).  ``G``
+    symmetric positive definite on the other entries.  Plain loops, so that the compiled
+    kernel (:mod:`mrac.kernels`) runs the same arithmetic.
 
     Examples
     --------
@@ -157,55 +160,85 @@ def metric_projection(x: np.ndarray, G: np.ndarray, lo: np.ndarray, hi: np.ndarr
     [1.0, 0.0]
     """
     n = x.shape[0]
-    state = np.zeros(n, dtype=np.int64)          # -1 at lo, +1 at hi, 0 free
+    na, outside = 0, False
     for j in range(n):
         out[j] = x[j]
         if G[j, j] > 0.0:
-            if x[j] < lo[j]:
-                state[j] = -1
-            elif x[j] > hi[j]:
-                state[j] = 1
-    for _ in range(4 * n + 4):
-        nc = 0
-        for j in range(n):
-            if state[j] != 0:
-                nc += 1
-        idx = np.zeros(nc, dtype=np.int64)
+            na += 1
+            if x[j] < lo[j] or x[j] > hi[j]:
+                outside = True
+    if not outside:
+        return
+    idx = np.zeros(na, dtype=np.int64)            # the entries that adapt
+    c = 0
+    for j in range(n):
+        if G[j, j] > 0.0:
+            idx[c] = j
+            c += 1
+    Ga = np.empty((na, na))
+    for a in range(na):
+        for b in range(na):
+            Ga[a, b] = G[idx[a], idx[b]]
+    H = np.linalg.inv(Ga)
+    xa, la, ha = np.empty(na), np.empty(na), np.empty(na)
+    th = np.empty(na)
+    state = np.zeros(na, dtype=np.int64)          # -1 at lo, +1 at hi, 0 free
+    for a in range(na):
+        xa[a], la[a], ha[a] = x[idx[a]], lo[idx[a]], hi[idx[a]]
+        th[a] = min(max(xa[a], la[a]), ha[a])
+        if xa[a] < la[a]:
+            state[a] = -1
+        elif xa[a] > ha[a]:
+            state[a] = 1
+    g = np.empty(na)
+    for _ in range(10 * na + 10):
+        for a in range(na):                        # gradient H (theta - x)
+            acc = 0.0
+            for b in range(na):
+                acc += H[a, b] * (th[b] - xa[b])
+            g[a] = acc
+        nf = 0
+        for a in range(na):
+            if state[a] == 0:
+                nf += 1
+        free = np.zeros(nf, dtype=np.int64)
         c = 0
-        for j in range(n):
-            if state[j] != 0:
-                idx[c] = j
+        for a in range(na):
+            if state[a] == 0:
+                free[c] = a
                 c += 1
-        mu = np.zeros(nc)
-        if nc:
-            A = np.empty((nc, nc))
-            b = np.empty(nc)
-            for a in range(nc):
-                ja = idx[a]
-                b[a] = (lo[ja] if state[ja] < 0 else hi[ja]) - x[ja]
-                for bb in range(nc):
-                    A[a, bb] = G[ja, idx[bb]]
-            mu = np.linalg.solve(A, b)
-        for j in range(n):
-            acc = x[j]
-            for a in range(nc):
-                acc += G[j, idx[a]] * mu[a]
-            out[j] = acc
-        # the worst violation: a multiplier of the wrong sign, else a free entry outside
-        worst, jw, act = 0.0, -1, 0
-        for a in range(nc):
-            ja = idx[a]
-            s = -mu[a] if state[ja] < 0 else mu[a]
+        if nf:                                     # step to the minimiser over the free set
+            Hf, rhs = np.empty((nf, nf)), np.empty(nf)
+            for a in range(nf):
+                rhs[a] = -g[free[a]]
+                for b in range(nf):
+                    Hf[a, b] = H[free[a], free[b]]
+            step = np.linalg.solve(Hf, rhs)
+            alpha, block, side = 1.0, -1, 0
+            for a in range(nf):
+                f, s = free[a], step[a]
+                if s < 0.0 and th[f] + alpha * s < la[f]:
+                    alpha, block, side = (la[f] - th[f]) / s, f, -1
+                elif s > 0.0 and th[f] + alpha * s > ha[f]:
+                    alpha, block, side = (ha[f] - th[f]) / s, f, 1
+            for a in range(nf):
+                th[free[a]] += alpha * step[a]
+            if block >= 0:                         # a bound blocks: it joins the working set
+                th[block] = la[block] if side < 0 else ha[block]
+                state[block] = side
+                continue
+            for a in range(na):
+                acc = 0.0
+                for b in range(na):
+                    acc += H[a, b] * (th[b] - xa[b])
+                g[a] = acc
+        worst, jw = 0.0, -1                        # multipliers: g >= 0 at lo, <= 0 at hi
+        for a in range(na):
+            s = -g[a] if state[a] < 0 else (g[a] if state[a] > 0 else 0.0)
             if s > worst:
-                worst, jw, act = s, ja, 0
-        if jw < 0:
-            for j in range(n):
-                if state[j] == 0 and G[j, j] > 0.0:
-                    s = max(lo[j] - out[j], out[j] - hi[j])
-                    if s > worst:
-                        worst, jw, act = s, j, (-1 if out[j] < lo[j] else 1)
+                worst, jw = s, a
         if jw < 0:
             break
-        state[jw] = act
-    for j in range(n):                            # round-off at the faces
-        out[j] = min(max(out[j], lo[j]), hi[j])
+        state[jw] = 0
+    for a in range(na):
+        out[idx[a]] = th[a]

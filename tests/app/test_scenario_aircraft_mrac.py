@@ -146,8 +146,7 @@ def test_discrete_nominal_matching_feedback_is_fragile_to_the_model_error():
     assert _nominal_feedback_radius(None, 0.2) < 0.0
 
 
-# ---- point-4 targets at the default horizons (slow).  Cases whose target is not reached are
-# marked xfail with the reached figure, so the suite reports them instead of hiding them.
+# ---- point-4 targets at the default horizons (slow)
 TARGET_NL = 5.0
 TARGET_NONE = 3.0
 
@@ -156,19 +155,12 @@ def _ratios(module, nonlinearity, model_error):
     return module.run(nonlinearity=nonlinearity, model_error=model_error).metrics["ratios"]
 
 
-def _short_of(figures):
-    return pytest.mark.xfail(reason=f"target not reached with the defaults: {figures}",
-                             strict=False)
-
-
 POINT4 = [
     pytest.param(am, "deadzone", id="continuous-deadzone"),
     pytest.param(am, "backlash", id="continuous-backlash"),
     pytest.param(am, "hysteresis", id="continuous-hysteresis"),
     pytest.param(amd, "deadzone", id="discrete-deadzone"),
-    pytest.param(amd, "backlash", id="discrete-backlash", marks=_short_of(
-        "no_inverse 4.98x, fixed_nominal 7.7x; the figure is chaotic: the theta rate changed "
-        "by 1e-6 (relative) gives 3.2x or 5.9x")),
+    pytest.param(amd, "backlash", id="discrete-backlash"),
     pytest.param(amd, "hysteresis", id="discrete-hysteresis"),
 ]
 
@@ -216,14 +208,35 @@ def test_default_gains_varied_threefold_still_meet_the_ratios(module, key, facto
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("factor", [1 / 3, 3.0])
-def test_discrete_normalisation_floor_varied_threefold_still_meets_the_ratios(factor):
-    """The constant of the discrete per-row normalisation (``m2_floor``) 3x either way.  (The
-    normalised step ``g`` is no free gain: it is admissible in (0, 2) only; on this case 1.0
-    and 1.9 give 5.9 and 4.5, 0.5 gives 3.2.)"""
-    ratios = amd.run(nonlinearity="deadzone", model_error=0.2,
-                     gains=_varied("m2_floor", factor, amd.DT)).metrics["ratios"]
-    assert min(ratios.values()) >= TARGET_NL, (factor, ratios)
+@pytest.mark.parametrize("nonlinearity", ["deadzone", "backlash", "hysteresis"])
+@pytest.mark.parametrize("key, factor", [(key, f) for key in (
+    "m2_floor", "information_rate", "information_cap") for f in (1 / 3, 3.0)])
+def test_discrete_least_squares_gains_varied_threefold_still_meet_the_ratios(
+        nonlinearity, key, factor):
+    """The discrete design's own defaults (the constant of the per-row normalisation and the
+    least-squares information rate and cap) 3x either way, on every nonlinearity.  (The
+    normalised step ``g`` is no free gain: it is admissible in (0, 2) only.)"""
+    ratios = amd.run(nonlinearity=nonlinearity, model_error=0.2,
+                     gains=_varied(key, factor, amd.DT)).metrics["ratios"]
+    assert min(ratios.values()) >= TARGET_NL, (key, factor, ratios)
+
+
+def test_discrete_least_squares_learns_what_the_gradient_law_creeps_towards():
+    """Without nonlinearity, model error 0.2: the discrete gradient law (86) ends with the
+    controller parameter error hardly reduced (0.107 -> 0.093) and a tracking error of about
+    4e-4 rad; least squares, from the same initial gains, learns the correlation of the
+    regressor: it ends about twice as close to the true plant's matching parameters (0.051)
+    and tracks four times better (1e-4 rad)."""
+    runs = {a: amd.run(nonlinearity="none", model_error=0.2, t_final=120.0,
+                       gains={"adaptation": a}).metrics["designs"]["adaptive"]
+            for a in ("gradient", "least_squares")}
+    ls, grad = runs["least_squares"], runs["gradient"]
+    assert ls["bounded"] and grad["bounded"]
+    assert grad["controller_parameter_error"]["end"] > 0.8 * grad["controller_parameter_error"][
+        "start"]
+    assert ls["controller_parameter_error"]["end"] < 0.6 * grad["controller_parameter_error"][
+        "end"], runs
+    assert ls["rms_error_final"] < grad["rms_error_final"] / 3, runs
 
 
 @pytest.mark.slow

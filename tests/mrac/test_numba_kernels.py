@@ -3,8 +3,10 @@
 Slow: compiling the controller kernels takes tens of seconds (once per machine with numba's
 cache). Every variant of the law is covered: LDU and SDU estimators, with and without an
 adaptive inverse, continuous and (LDU) discrete time with the paper's and the weighted per-row
-normalisation, states near and beyond the projection box.
+normalisation and with least-squares adaptation, states near and beyond the projection box.
 """
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -13,7 +15,7 @@ from hypothesis import strategies as st
 
 from analysis import interactor
 from analysis.simulation.kernels import kernel_of
-from mrac import Normalisation, ldu_adaptive_controller, sdu_adaptive_controller
+from mrac import LeastSquares, Normalisation, ldu_adaptive_controller, sdu_adaptive_controller
 from plants import aircraft_lateral
 
 pytestmark = pytest.mark.slow
@@ -38,6 +40,11 @@ def controllers():
                 out[("ldu-per-row", dt, inverse)] = ldu_adaptive_controller(
                     xi, P.nstates, [-1.0, 1.0], inverse=inverse, theta_n_bounds=box,
                     d0=(0.04, 0.05), normalisation=nz)
+                out[("ldu-least-squares", dt, inverse)] = ldu_adaptive_controller(
+                    xi, P.nstates, [-1.0, 1.0], inverse=inverse, theta_n_bounds=box,
+                    d0=(0.04, 0.05), normalisation=replace(nz, zeta=np.zeros(nt)),
+                    least_squares=LeastSquares(weight=[0.03, 0.04], rate=[0.02, 0.05],
+                                               cap=1e3))
             if not dt:                            # the SDU design is continuous-time only
                 out[("sdu", dt, inverse)] = sdu_adaptive_controller(
                     xi, P.nstates, [-1.0, 1.0], inverse=inverse, theta_n_bounds=box)
@@ -56,6 +63,11 @@ def test_kernel_equals_python_law(key, seed, scale):
     kernel = kernel_of(ctrl)
     rng = np.random.default_rng(seed)
     x = ctrl.x0 + scale * rng.normal(size=ctrl.nstates)
+    law = ctrl.law
+    if law.ls is not None:                # a learned metric: symmetric positive definite G_i
+        for i, q in enumerate(law.s.sizes):
+            A = rng.normal(size=(q, q))
+            x[law.plan.G_rows[i]:law.plan.G_rows[i] + q * q] = (A @ A.T + 0.1 * np.eye(q)).ravel()
     u = scale * rng.normal(size=ctrl.ninputs)
     for got, want, into in (
             (kernel.update(0.0, x, u, kernel.params), ctrl.updfcn(0.0, x, u, {}),
