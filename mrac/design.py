@@ -51,21 +51,27 @@ Discrete time (``D`` the advance operator, dt from the nominal model)
     ``d_i(z) = (z - p)^l_i``, ``p = exp(-a dt)``; filters ``f_i = z^n_i``, ``s_a = exp(j a dt)``,
     ``h_s = 1``; ``d0_i = 2 |d_0,i|`` are the known bounds on ``|d*_i|``.
 
-    *LDU*: the increments are normalised row by row with the weighted ``m_i^2`` of
-    :mod:`mrac.normalisation`.  The gains ``Gamma_ik`` are those above times ``dt`` (with
-    ``kappa_theta = a/3``, see below) and the weights are ``w_k = d0_i Gamma_ik / g``,
-    ``w^chi_i = gamma_i / g``, ``w^eta = Gamma_L / g``: every entry's normalised step is
-    ``g = gains["step"] = 1.5`` (admissible: below 2), and the gains set only how the step is
-    shared among the entries of a row.  The constant ``c_i = gains["m2_floor"] = 0.02`` times
-    the row's weighted sum at the expected signal amplitudes keeps ``m_i^2 > 0`` and sets
-    where small signals stop adapting at full step.  With the paper's common ``m^2 = 1 + ...``
-    and gains capped below ``2/d0_i``, the increments of a loop whose signals are a few
-    hundredths (rad) are ``10^-3`` of the admissible step: on the 747 at ``dt = 0.5`` s the
-    controller estimates did not move in 240 samples.  The controller share is ``kappa_theta
-    = a/3`` (18 times smaller per entry than the inverse's ``6 a``): on the 747 a rate ratio
-    of 2 lets the controller absorb the actuator error (dead-zone RMS ratios 4.6 instead of
-    6.3), and ``a/3`` keeps the rate ratio at 6 or more under every 3x variation of a gain.
-    ``gamma_L = gamma_d = 0.6``.
+    *LDU*: each row is normalised by its own ``m_i^2`` (:mod:`mrac.normalisation`) and adapts
+    by normalised least squares (:mod:`mrac.least_squares`; ``gains["adaptation"] =
+    "least_squares"``).  The gains ``Gamma_ik`` are those above times ``dt`` (with
+    ``kappa_theta = a/3``, see below); they are the initial gain matrices ``G_i(0) =
+    diag(Gamma_i)``.  The weights are ``w^G_i = d0_i / g``, ``w^chi_i = gamma_i / g``, ``w^eta
+    = Gamma_L / g``, so every normalised step is ``g = gains["step"] = 1.5`` (admissible:
+    below 2); the information rate is ``lambda_i = gains["information_rate"] w^G_i`` with
+    ``information_rate = 1/3``, up to the information ``gains["information_cap"] = 3e4``.  The
+    constant ``c_i = gains["m2_floor"] = 0.002`` times the row's weighted sum at the expected
+    signal amplitudes keeps ``m_i^2 > 0`` and, once ``G_i`` has shrunk, sets the noise level
+    of the least-squares fit.  Why least squares: the gradient law (86) moves each entry along
+    its own filtered regressor, and the entries of a row are strongly correlated in a loop
+    driven by a few sinusoids; on the 747 at ``dt = 0.5`` s the controller parameter error
+    creeps from 0.107 to 0.094 in 1200 samples and the tracking error stays at a few 1e-4 rad
+    (``gains["adaptation"] = "gradient"`` keeps that law, with the weights ``w_k = d0_i
+    Gamma_ik / g`` and ``m2_floor = 0.02``).  With the paper's common ``m^2 = 1 + ...`` and
+    gains capped below ``2/d0_i``, the increments of a loop whose signals are a few hundredths
+    (rad) are ``10^-3`` of the admissible step and the estimates do not move at all.  The
+    controller share ``kappa_theta = a/3`` (18 times smaller per entry than the inverse's
+    ``6 a``) was chosen with the gradient law, where a rate ratio of 2 let the controller absorb
+    the actuator error; ``gamma_L = gamma_d = 0.6``.
 
     *SDU*: the paper's common ``m^2`` with the gains above times ``dt`` capped at
     ``gains["theta_cap"]`` (inverse entries ``gains["inverse_cap"]``, default 0.5) of the

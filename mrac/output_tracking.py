@@ -22,7 +22,9 @@ LDU estimator (``K_p = L D* U``, eqs. (75)-(93))
     discrete designs of :func:`mrac.design_mrac` use).  With ``d_N = 0`` the function
     ``V = 1/2 sum_i (theta~_L,i^T Gamma_L^-1 theta~_L,i + |d*_i| Theta~_i^T Gamma_i^-1 Theta~_i +
     d~_i^2 / gamma_i)`` has ``V' = -sum eps_i^2 / m^2`` (discrete: ``V(t+1) - V(t) <= -(1 - g/2)
-    sum eps_i^2 / m^2`` when every gain times its bound is ``g < 2``).
+    sum eps_i^2 / m^2`` when every gain times its bound is ``g < 2``).  Discrete time may
+    replace the diagonal ``Gamma_i`` by a learned gain matrix ``G_i`` (normalised least
+    squares, :mod:`mrac.least_squares`), which the discrete LDU design uses.
 
 SDU estimator (``K_p = S D_s U_s``, eq. (94))
     ``S`` mixes the rows, so one common filter ``h = 1/f`` (degree = the largest row degree of

@@ -109,6 +109,10 @@ def design_report(design) -> str:
     if nz:
         lines.append(f"normalisation: one weighted m_i^2 per row (step {s['gains']['step']:g}, "
                      f"m2_floor {s['gains']['m2_floor']:g}); constants c_i {arr(nz['constant'])}")
+    if s["gains"].get("adaptation") == "least_squares":
+        lines.append(f"adaptation: least squares per row, G_i(0) = diag(Gamma_i), information "
+                     f"rate {s['gains']['information_rate']:.3g} w^G_i up to "
+                     f"{s['gains']['information_cap']:g}")
     for i, g in enumerate(s["gains"]["Gamma"]):
         lines.append(f"Gamma_{i}: {arr(g)}")
     b = s["bounds"]

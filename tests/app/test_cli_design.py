@@ -37,6 +37,15 @@ def test_design_json_and_simulation(tmp_path):
     assert len(list(tmp_path.glob("*.png"))) == 2
 
 
+def test_design_text_of_a_discrete_plant_names_its_adaptation(tmp_path):
+    path = tmp_path / "plant.json"
+    path.write_text(json.dumps(PLANT))
+    status, out, _ = _run(["design", str(path), "--t-final", "0"])
+    assert status == 0
+    assert "normalisation: one weighted m_i^2 per row (step 1.5, m2_floor 0.002)" in out
+    assert "adaptation: least squares per row, G_i(0) = diag(Gamma_i)" in out
+
+
 def test_design_text_for_the_aircraft_with_sdu():
     status, out, _ = _run(["design", "aircraft", "--method", "sdu", "--signal-scale", "0.08",
                            "--t-final", "0"])
