@@ -17,21 +17,16 @@ from scipy.optimize import lsq_linear
 from analysis import interactor
 from analysis.errors import InvalidValueError
 from analysis.simulation.kernels import kernel_of
-from blocks import adaptive_deadzone_inverse, deadzone
 from mrac import (
     LeastSquares,
     Normalisation,
-    closed_loop,
     design_mrac,
     ldu_adaptive_controller,
     ldu_parameters,
 )
-from mrac.closed_loop import simulate_loop
 from mrac.least_squares import information_update, metric_projection
 from plants import aircraft_lateral
 
-DT = 0.1
-MR, ML = np.array([0.8, 1.1]), np.array([1.2, 0.9])
 STEP = 1.5
 
 
@@ -41,13 +36,6 @@ def _spd(rng, n, cond=1e3):
     return 0.5 * (A + A.T)
 
 
-@pytest.fixture(scope="module")
-def plant():
-    Pd = aircraft_lateral(outputs=("psi", "phi"), dt=DT)
-    xi = interactor(Pd)
-    th = np.array([[MR[i], 0.0, ML[i], 0.0] for i in range(2)])
-    true = ldu_parameters(Pd, xi, theta_n=th)
-    return Pd, xi, true, 2 * np.abs(true.d)
 
 
 def _controller(xi, true, d0, rng, *, rate=1.0, cap=1e6, constant=1e-4, **kw):
@@ -158,7 +146,7 @@ def test_kernel_equals_the_least_squares_law(plant):
                                        rtol=1e-12, atol=1e-15)
 
 
-def test_discrete_least_squares_lyapunov_inequality(plant):
+def test_discrete_least_squares_lyapunov_inequality(plant, deadzone_loop_run):
     """d_N = 0, estimates away from the truth: along the loop ``V(t+1) - V(t) <= -(1 - g/2)
     sum eps_i^2 / m_i^2 + 1/2 sum |d*_i| lambda_i (Theta~_i(t+1)^T zeta_i)^2 / m_i^2`` with
     ``V`` in the metric ``G_i(t)^-1``; ``G_i`` stays symmetric positive definite, ``tau_i``
@@ -170,18 +158,11 @@ def test_discrete_least_squares_lyapunov_inequality(plant):
     cap = 300.0
     ctrl = _controller(xi, true, d0, rng, cap=cap, initial=init, theta_n0=None)
     law = ctrl.law
-    loop = closed_loop(Pd, ctrl, xi.reference_model(), nonlinearity=deadzone(MR, ML, 0, 0, dt=DT),
-                       inverse=adaptive_deadzone_inverse(2, dt=DT))
-    T = np.arange(0, 300) * DT
-    r = 0.0025 * np.vstack([np.sin(0.3 * T) + 0.4 * np.sin(0.7 * T), np.sin(0.2 * T + 1)])
-    resp = simulate_loop(loop, T, r)
-    off = sum(s.nstates for s in loop.syslist[:loop.syslist.index(ctrl)])
-    xs = resp.states[off:off + ctrl.nstates]
+    xs, u_ctrl = deadzone_loop_run(ctrl)
     V = law.lyapunov(xs, true)
-    u_ctrl = _controller_inputs(loop, resp, r)
     star = np.concatenate(true.Theta)
-    bound, extra = np.empty(T.size - 1), np.empty(T.size - 1)
-    for k in range(T.size - 1):
+    bound, extra = np.empty(xs.shape[1] - 1), np.empty(xs.shape[1] - 1)
+    for k in range(xs.shape[1] - 1):
         s = law.signals(xs[:, k], u_ctrl[:, k])
         bound[k] = (1 - STEP / 2) * np.sum(s["eps"] ** 2 / s["m2"])
         extra[k] = 0.0
@@ -204,18 +185,6 @@ def test_discrete_least_squares_lyapunov_inequality(plant):
     # neither term is vacuous against the Theta part of V
     assert bound.sum() > 0.1 * V0[0] and extra.sum() > 0.01 * V0[0]
     assert np.all(dV <= -bound + extra + 1e-12 * V[0])
-
-
-def _controller_inputs(loop, resp, r):
-    """``[e, x, r, omegaN, aN]`` of the controller along a response of ``mrac.closed_loop``."""
-    out = {lab: resp.outputs[i] for i, lab in enumerate(loop.output_labels)}
-    blocks = {s.name: s for s in loop.syslist}
-    n = blocks["plant"].nstates
-    e = np.array([out["e[0]"], out["e[1]"]])
-    inv = blocks["adaptive_deadzone_inverse"]
-    inv_in = np.array([out[lab] for lab in inv.input_labels])
-    inv_out = np.array([inv.output(0.0, [], inv_in[:, k]) for k in range(r.shape[1])]).T
-    return np.vstack([e, resp.states[:n], r, inv_out[2:]])
 
 
 def test_bad_least_squares(plant):

@@ -12,27 +12,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from analysis import interactor
 from analysis.errors import InvalidValueError
 from analysis.simulation.kernels import kernel_of
-from blocks import adaptive_deadzone_inverse, deadzone
-from mrac import Normalisation, closed_loop, ldu_adaptive_controller, ldu_parameters
-from mrac.closed_loop import simulate_loop
+from mrac import Normalisation, ldu_adaptive_controller, ldu_parameters
 from mrac.output_tracking import OutputTrackingLaw
-from plants import aircraft_lateral
 
-DT = 0.1
-MR, ML = np.array([0.8, 1.1]), np.array([1.2, 0.9])
 STEP = 1.5
 
 
-@pytest.fixture(scope="module")
-def plant():
-    Pd = aircraft_lateral(outputs=("psi", "phi"), dt=DT)
-    xi = interactor(Pd)
-    th = np.array([[MR[i], 0.0, ML[i], 0.0] for i in range(2)])
-    true = ldu_parameters(Pd, xi, theta_n=th)
-    return Pd, xi, true, 2 * np.abs(true.d)
 
 
 def _weighted(d0, gains, rng):
@@ -104,7 +91,7 @@ def test_kernel_equals_the_weighted_law(plant):
                                        atol=1e-13 * max(1.0, float(np.abs(want).max())))
 
 
-def test_discrete_weighted_lyapunov_decrease(plant):
+def test_discrete_weighted_lyapunov_decrease(plant, deadzone_loop_run):
     """d_N = 0 (no break points), estimates away from the truth: V(t+1) - V(t) <= -(1 - g/2)
     sum eps_i^2 / m_i^2 along the loop, with gains up to 100 times the paper's bound."""
     Pd, xi, true, d0 = plant
@@ -117,17 +104,10 @@ def test_discrete_weighted_lyapunov_decrease(plant):
     ctrl = ldu_adaptive_controller(xi, 5, np.sign(true.d), initial=init, theta_n0=None,
                                    gamma_theta=gains, gamma_L=1.0, gamma_d=1.0, d0=d0,
                                    normalisation=nz)
-    loop = closed_loop(Pd, ctrl, xi.reference_model(), nonlinearity=deadzone(MR, ML, 0, 0, dt=DT),
-                       inverse=adaptive_deadzone_inverse(2, dt=DT))
-    T = np.arange(0, 300) * DT
-    r = 0.0025 * np.vstack([np.sin(0.3 * T) + 0.4 * np.sin(0.7 * T), np.sin(0.2 * T + 1)])
-    resp = simulate_loop(loop, T, r)
-    off = sum(s.nstates for s in loop.syslist[:loop.syslist.index(ctrl)])
-    xs = resp.states[off:off + ctrl.nstates]
+    xs, u_ctrl = deadzone_loop_run(ctrl)
     V = ctrl.law.lyapunov(xs, true)
-    u_ctrl = _controller_inputs(loop, resp, r)
-    bound = np.empty(T.size - 1)
-    for k in range(T.size - 1):
+    bound = np.empty(xs.shape[1] - 1)
+    for k in range(xs.shape[1] - 1):
         s = ctrl.law.signals(xs[:, k], u_ctrl[:, k])
         bound[k] = (1 - STEP / 2) * np.sum(s["eps"] ** 2 / s["m2"])
     dV = np.diff(V)
@@ -138,18 +118,6 @@ def test_discrete_weighted_lyapunov_decrease(plant):
     assert V_theta[-1] < 0.7 * V_theta[0]          # the controller and inverse adapt
     assert bound.sum() > 0.1 * (V[0] - V[-1])      # the bound is not vacuous
     assert np.all(dV <= -bound + 1e-12 * V[0])
-
-
-def _controller_inputs(loop, resp, r):
-    """``[e, x, r, omegaN, aN]`` of the controller along a response of ``mrac.closed_loop``."""
-    out = {lab: resp.outputs[i] for i, lab in enumerate(loop.output_labels)}
-    blocks = {s.name: s for s in loop.syslist}
-    n = blocks["plant"].nstates
-    e = np.array([out["e[0]"], out["e[1]"]])
-    inv = blocks["adaptive_deadzone_inverse"]
-    inv_in = np.array([out[lab] for lab in inv.input_labels])
-    inv_out = np.array([inv.output(0.0, [], inv_in[:, k]) for k in range(r.shape[1])]).T
-    return np.vstack([e, resp.states[:n], r, inv_out[2:]])
 
 
 def test_bad_normalisations(plant):
