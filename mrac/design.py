@@ -635,7 +635,9 @@ def design_mrac(
         docstring, 1/s), ``Gamma`` (explicit per-row gain vectors), ``d``, ``L``, ``P``,
         ``filter_pole`` (continuous filters ``(s + filter_pole)^n_i``) and, in discrete time,
         ``step`` (normalised step of the LDU laws, in (0, 2)), ``m2_floor`` (the constant of
-        the LDU normalisation, relative), ``inverse_cap``, ``theta_cap`` (SDU: fractions of
+        the LDU normalisation, relative), ``adaptation`` (LDU: ``"least_squares"``, the
+        default, or ``"gradient"``), ``information_rate`` and ``information_cap`` (LDU least
+        squares, :mod:`mrac.least_squares`), ``inverse_cap``, ``theta_cap`` (SDU: fractions of
         the admissible gain bound, in (0, 1)).
     bounds : dict, optional
         Overrides: ``inverse`` ((lower, upper), each ``(p,)`` or ``(M, p)``), ``theta``
