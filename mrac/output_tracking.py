@@ -205,7 +205,8 @@ class OutputTrackingLaw:
         return np.concatenate([np.diag(g).ravel() for g in self.gT] + [np.zeros(self.M)])
 
     def _rows(self):
-        """``(i, slice of Theta_i, G_i as a view of est)`` for each row (least squares)."""
+        """``(i, slice of Theta_i, start of G_i in the estimates)`` for each row (least
+        squares)."""
         s = self.s
         return [(i, slice(o, o + q), g) for i, (o, q, g) in
                 enumerate(zip(s.offsets, s.sizes, self.plan.G_rows.tolist(), strict=True))]
@@ -460,7 +461,8 @@ class OutputTrackingLaw:
 
         ``xs`` has shape ``(nstates, N)``; ``true`` holds the true parameters: ``Theta``, ``d``
         and ``thetaL`` (LDU) or ``P`` (SDU).  Parameters with zero gain (frozen) do not enter
-        ``V``.
+        ``V``.  With least squares the ``Theta`` part is taken in the metric ``G_i(t)^-1`` of
+        the states (:mod:`mrac.least_squares`).
         """
         plan = self.plan
         M = self.M
