@@ -8,7 +8,8 @@ none``: ``fixed_nominal / adaptive``) at E = 0.2 and 0.4 (none: 0.3 and 0.4).  T
 (nonlinearities, E = 0.2) and >= 3 (none, E = 0.3).
 
 Then, for the discrete scenario, the same ratios at E = 0.2 over seeds 0..7 (the plant draw)
-with their median: the discrete figures scatter by tens of percent from one draw to the next.
+with their median, for the default least-squares rows and, as the baseline run in the same
+process, for the gradient law (86) (``gains={"adaptation": "gradient"}``).
 
 Run:  python benchmarks/aircraft_mrac_uncertainty.py   (slow: about 10 minutes)
 """
@@ -39,16 +40,18 @@ def main() -> None:
                 res = module.run(nonlinearity=nl, model_error=E)
                 ratios = "  ".join(f"{k} = {v:6.2f}" for k, v in res.metrics["ratios"].items())
                 print(f"{name:24s} {nl:12s} {E:4.1f}  {ratios}", flush=True)
-    print(f"\naircraft-mrac-discrete, E = 0.2, seeds 0..{SEEDS - 1}: min over the two baselines")
-    worst = []
-    for nl in ("deadzone", "backlash", "hysteresis"):
-        row = [min(aircraft_mrac_discrete.run(nonlinearity=nl, model_error=0.2, seed=s)
-                   .metrics["ratios"].values()) for s in range(SEEDS)]
-        worst += row
-        print(f"{nl:12s} " + " ".join(f"{v:6.2f}" for v in row), flush=True)
-    print(f"median {np.median(worst):.2f}, at least 5 in {np.mean(np.array(worst) >= 5):.0%} "
-          f"of {len(worst)} runs")
-
+    for adaptation in ("least_squares", "gradient"):
+        print(f"\naircraft-mrac-discrete, E = 0.2, seeds 0..{SEEDS - 1}, adaptation "
+              f"{adaptation}: min over the two baselines")
+        worst = []
+        for nl in ("deadzone", "backlash", "hysteresis"):
+            row = [min(aircraft_mrac_discrete.run(nonlinearity=nl, model_error=0.2, seed=s,
+                                                  gains={"adaptation": adaptation})
+                       .metrics["ratios"].values()) for s in range(SEEDS)]
+            worst += row
+            print(f"{nl:12s} " + " ".join(f"{v:6.2f}" for v in row), flush=True)
+        print(f"median {np.median(worst):.2f}, at least 5 in "
+              f"{np.mean(np.array(worst) >= 5):.0%} of {len(worst)} runs")
 
 if __name__ == "__main__":
     main()
