@@ -14,11 +14,12 @@ horizon 120 s), drawn independently per sample:
 Each sample runs the three designs (``adaptive_inverse``, ``no_inverse``, ``fixed_nominal``,
 all from :func:`mrac.design_mrac` on the nominal model) through :func:`analysis.monte_carlo`
 (one task per design and sample), and its improvement ratios are the final-window RMS of
-``no_inverse`` and of ``fixed_nominal`` over that of ``adaptive_inverse``.  Reported: median,
-5th percentile and worst ratio (with the worst sample's parameters), the fraction of samples
-at or above 5, and every failed sample (a simulation error, a diverged or unbounded run) with
-its parameters; the plot shows the ratios against the model error, per nonlinearity.
-"""
+``no_inverse`` and of ``fixed_nominal`` over that of ``adaptive_inverse``. Reported: median,
+5th percentile and worst ratio (with the worst sample's parameters), the fraction of samples at
+or above 5, the number of samples whose baseline is unbounded (its ratio is then a measure of
+the baseline's divergence, not of the inverse), and every failed sample (a simulation error, a
+diverged or unbounded ``adaptive_inverse``) with its parameters; the plot shows the ratios
+against the model error, per nonlinearity. """
 
 from __future__ import annotations
 
@@ -96,6 +97,7 @@ def run(t_final: float | None = None, samples: int = N_SAMPLES, seed: int = 0,
     res = monte_carlo(build, tasks, seed=seed, metric=_metric, keep_response=False, **kw)
     per: dict[int, dict[str, Any]] = {i: {} for i in range(n)}
     errors: dict[int, list[str]] = {i: [] for i in range(n)}
+    unbounded: dict[str, set[int]] = {k: set() for k in RATIOS}   # diverged baselines
     for sr in res.samples:
         i, des = sr.params["sample"], sr.params["design"]
         if not sr.success:
@@ -104,6 +106,8 @@ def run(t_final: float | None = None, samples: int = N_SAMPLES, seed: int = 0,
             errors[i].append(f"{des}: unbounded")
         else:
             per[i][des] = sr.metrics["rms_error_final"]
+            if not sr.metrics["bounded"]:
+                unbounded[des].add(i)
     ratios = {k: [] for k in RATIOS}
     ok, failures = [], []
     for i in range(n):
@@ -123,7 +127,8 @@ def run(t_final: float | None = None, samples: int = N_SAMPLES, seed: int = 0,
         summary_stats[k] = {
             "median": float(np.median(v)), "p5": float(np.percentile(v, 5)),
             "worst": float(v[worst]), "worst_params": drawn[ok[worst]],
-            "fraction_at_least_5": float(np.mean(v >= 5.0))}
+            "fraction_at_least_5": float(np.mean(v >= 5.0)),
+            "baseline_unbounded": sum(1 for i in ok if i in unbounded[k])}
     metrics = {"scenario": "aircraft-mrac-campaign", "samples": n, "seed": int(seed),
                "t_final": tf, "succeeded": len(ok), "ratios": summary_stats,
                "failures": failures}
@@ -136,7 +141,8 @@ def run(t_final: float | None = None, samples: int = N_SAMPLES, seed: int = 0,
         lines.append(f"{k}/adaptive_inverse: median {st['median']:.2f}, 5th percentile "
                      f"{st['p5']:.2f}, worst {st['worst']:.2f} ({wp['nonlinearity']}, "
                      f"E = {wp['model_error']:.2f}), >= 5 in "
-                     f"{100 * st['fraction_at_least_5']:.0f} %")
+                     f"{100 * st['fraction_at_least_5']:.0f} %; {k} unbounded in "
+                     f"{st['baseline_unbounded']} samples")
     for f in failures:
         lines.append(f"failed: {f['params']['nonlinearity']} E = "
                      f"{f['params']['model_error']:.2f}: {'; '.join(f['errors'])}")

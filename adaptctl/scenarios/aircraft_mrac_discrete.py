@@ -12,11 +12,12 @@ Every design is built by :func:`mrac.design_mrac` from the discretised nominal m
 discrete-time LDU design of Tao & Burkholder (2011), eqs. (63)-(93) with ``D`` the advance
 operator, ``xi_m = diag(z - p)`` (``p = exp(-a dt)``), filters ``h_i = z^-1``, each row
 normalised by its own ``m_i^2`` (:mod:`mrac.normalisation`) with the admissible step ``g =
-1.5`` for the known bounds ``d0_i = 2 |d_0,i|`` of the nominal model, and each row of
-``Theta`` adapted by normalised least squares (:mod:`mrac.least_squares`; the design's
-``gains={"adaptation": "gradient"}`` gives the gradient law (86) instead).  Designs, nonlinearities, options, command shape and metrics
-are those of ``aircraft-mrac`` (see :mod:`adaptctl.scenarios.aircraft_mrac`); default horizon
-120 s, command amplitude 0.06 rad, the reference scaled by ``1/W_m(1)``.
+1.5`` for the known bounds ``d0_i = 2 |d_0,i|`` of the nominal model, and each row of ``Theta``
+adapted by normalised least squares (:mod:`mrac.least_squares`; the design's
+``gains={"adaptation": "gradient"}`` gives the gradient law (86) instead). Designs,
+nonlinearities, options, command shape and metrics are those of ``aircraft-mrac`` (see
+:mod:`adaptctl.scenarios.aircraft_mrac`); default horizon 120 s, command amplitude 0.06 rad,
+the reference scaled by ``1/W_m(1)``.
 
 The ZOH plant has sampling zeros near ``-0.94`` and ``-0.87``: inside the unit circle (the
 design is admissible) but lightly damped, so the surface commands carry a decaying alternating

@@ -51,6 +51,23 @@ def test_failed_samples_keep_their_parameters(monkeypatch):
     assert m["failures"][0]["params"]["nonlinearity"] in camp.KINDS
 
 
+def test_a_diverged_baseline_is_counted(monkeypatch):
+    """Dead-zone at model error 0.4, plant seed 0: the fixed nominal design diverges (its
+    ratio then measures the divergence); the campaign counts it, the adaptive designs stay
+    bounded."""
+    def diverging(rng):
+        return {"model_error": 0.4, "plant_seed": 0, "nonlinearity": "deadzone",
+                "width": 0.05, "truth": {}, "amplitude": 0.06, "frequency_scale": 1.0}
+
+    monkeypatch.setattr(camp, "draw", diverging)
+    res = camp.run(t_final=120.0, samples=1, seed=0)
+    m = res.metrics
+    assert m["succeeded"] == 1
+    assert m["ratios"]["fixed_nominal"]["baseline_unbounded"] == 1
+    assert m["ratios"]["no_inverse"]["baseline_unbounded"] == 0
+    assert "fixed_nominal unbounded in 1 samples" in res.summary
+
+
 def test_bad_sample_count():
     with pytest.raises(ValueError, match="samples must be a positive integer"):
         camp.run(samples=0)
