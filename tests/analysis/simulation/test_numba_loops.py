@@ -64,7 +64,7 @@ SCRIPT = textwrap.dedent("""
     start = time.perf_counter()
     dx = fast.dynamics(0.0, np.array([0.5]), np.array([2.0]))
     print(json.dumps(dict(cached=before, seconds=time.perf_counter() - start,
-                          hits=sum(fast._module.rhs.stats.cache_hits.values()),
+                          hits=sum(fast._module.rhs_checked.stats.cache_hits.values()),
                           dx=dx.tolist(), path=str(fast.source_path))))
 """)
 
