@@ -148,8 +148,9 @@ def metric_projection(x: np.ndarray, G: np.ndarray, lo: np.ndarray, hi: np.ndarr
     Algorithm 16.3) from the clipped ``x``: every iterate is in the box, and the method ends
     when the minimiser over the free entries has every bound multiplier of the right sign.
     Entries with ``G_jj = 0`` (frozen) are left as they are (they never leave the box).  ``G``
-    symmetric positive definite on the other entries.  Plain loops, so that the compiled
-    kernel (:mod:`mrac.kernels`) runs the same arithmetic.
+    symmetric positive definite on the other entries.  ``out`` may be ``x`` (in place): ``x``
+    is copied before ``out`` changes, and a point inside the box is returned as it is.  Plain
+    loops, so that the compiled kernel (:mod:`mrac.kernels`) runs the same arithmetic.
 
     Examples
     --------

@@ -189,6 +189,10 @@ class OutputTrackingLaw:
         self._m2_chi = nz.chi.tolist()
         self._m2_eta = list(zip(range(p.v_m2.start, p.v_m2.stop), p.m2_row_of.tolist(),
                                 nz.eta.tolist(), strict=True))
+        # least squares: (i, slice of Theta_i, G_i's slice of the estimates, shape of G_i)
+        self._ls_rows = [(i, slice(o, o + q), slice(g, g + q * q), (q, q)) for i, (o, q, g) in
+                         enumerate(zip(structure.offsets, structure.sizes, p.G_rows.tolist(),
+                                       strict=True))] if self.ls is not None else []
 
     def _checked_ls(self, ls: LeastSquares) -> LeastSquares:
         if not (self.discrete and self.estimator == "ldu" and self.normalisation.per_row):
@@ -204,12 +208,6 @@ class OutputTrackingLaw:
         ``tau_i(0) = 0`` -- the initial values of the estimates after ``theta_L``."""
         return np.concatenate([np.diag(g).ravel() for g in self.gT] + [np.zeros(self.M)])
 
-    def _rows(self):
-        """``(i, slice of Theta_i, start of G_i in the estimates)`` for each row (least
-        squares)."""
-        s = self.s
-        return [(i, slice(o, o + q), g) for i, (o, q, g) in
-                enumerate(zip(s.offsets, s.sizes, self.plan.G_rows.tolist(), strict=True))]
 
     # -- signal computation ----------------------------------------------------------------
     def regressor(self, theta: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -260,7 +258,8 @@ class OutputTrackingLaw:
         eps, m2)``: the work vector (``plan.work_layout``; ``omega`` up to the signs
         ``plan.wsign`` with an inverse), the estimates in use (``Theta`` clipped to its box;
         also as a list), ``u_d`` without an inverse (else None) and the per-row signals as
-        floats, with the normalisation ``m2 = m^2`` of eq. (88).
+        floats, with the normalisation ``m2 = m^2`` of eq. (88), and with least squares the
+        products ``G_i zeta_i`` (else an empty list).
         """
         plan = self.plan
         nt = self.n_theta
@@ -279,12 +278,15 @@ class OutputTrackingLaw:
         eps = self._estimation_error(vals, estl)
         chi = vals[plan.v_chi]
         m2 = self._m2(vals, chi)
+        gz = []                                 # least squares: G_i zeta_i, row by row
         if self.ls is not None:
             zeta = work[plan.w_zeta]
-            for (i, sl, g0), w in zip(self._rows(), self.ls.weight.tolist(), strict=True):
-                q = sl.stop - sl.start
-                m2[i] += w * float(zeta[sl] @ est[g0:g0 + q * q].reshape(q, q) @ zeta[sl])
-        return work, est, estl, ud, vals, chi, eps, m2
+            for (i, sl, gs, shape), w in zip(self._ls_rows, self.ls.weight.tolist(),
+                                             strict=True):
+                G = est[gs].reshape(shape)
+                gz.append(G @ zeta[sl])
+                m2[i] += w * float(zeta[sl] @ G @ zeta[sl])
+        return work, est, estl, ud, vals, chi, eps, m2, gz
 
     def _m2(self, vals: list, chi: list) -> float | list:
         """The normalisation (eq. (88); :mod:`mrac.normalisation`): one float (common form)
@@ -310,8 +312,7 @@ class OutputTrackingLaw:
         plan = self.plan
         x, u = checked_point(x, u, self.nstates, plan.nin)
         nt = self.n_theta
-        work, est, _, ud, vals, chi, eps, m2 = self._core(
-            x, u, np.empty(plan.nbuf))
+        work, est, _, ud, vals, chi, eps, m2, _ = self._core(x, u, np.empty(plan.nbuf))
         theta = est[:nt]
         zeta, w = work[plan.w_zeta], work[plan.w_omega]
         if self.s.inverse:
@@ -340,7 +341,7 @@ class OutputTrackingLaw:
         nt, ne = self.n_theta, self.n_est
         # the filter outputs vals land after the state derivative; ``out`` is the derivative
         buf = np.empty(plan.nbuf)
-        work, est, estl, _, vals, chi, eps, m2 = self._core(x, u, buf)
+        work, est, estl, _, vals, chi, eps, m2, gz = self._core(x, u, buf)
         zeta = work[plan.w_zeta]
         out = buf[:self.nstates]
         mr = m2 if self._per_row else [m2] * self.M       # m^2 of each row
@@ -350,10 +351,8 @@ class OutputTrackingLaw:
             np.divide(dtheta, np.array(mr)[plan.row_of] if self._per_row else m2,
                       out=out[:nt])
         else:                                   # Theta_i increment -s_i G_i zeta_i eps_i / m_i^2
-            for i, sl, g0 in self._rows():
-                q = sl.stop - sl.start
-                G = est[g0:g0 + q * q].reshape(q, q)
-                out[sl] = (-self.signs[i] * eps[i] / mr[i]) * (G @ zeta[sl])
+            for i, sl, _, _ in self._ls_rows:
+                out[sl] = (-self.signs[i] * eps[i] / mr[i]) * gz[i]
         j = nt                                  # the d, theta_L (LDU) or P (SDU) laws follow
         if self.estimator == "ldu":
             for g, e, c, mi in zip(self._neg_gd, eps, chi, mr, strict=True):
@@ -397,16 +396,12 @@ class OutputTrackingLaw:
         ``G_i^-1`` metric, then ``G_i(t+1)`` and ``tau_i(t+1)``, into ``out``."""
         plan, ls = self.plan, self.ls
         t0 = plan.est_layout["tau"].start
-        for i, sl, g0 in self._rows():
-            q = sl.stop - sl.start
-            G = est[g0:g0 + q * q].reshape(q, q)
-            lo, hi = plan.proj_lo[sl], plan.proj_hi[sl]
-            x = out[sl].copy()
-            if np.any(x < lo) or np.any(x > hi):
-                metric_projection(x, G, lo, hi, out[sl])
-            Gn = out[g0:g0 + q * q].reshape(q, q)
+        for i, sl, gs, shape in self._ls_rows:
+            G = est[gs].reshape(shape)
+            metric_projection(out[sl], G, plan.proj_lo[sl], plan.proj_hi[sl], out[sl])
             out[t0 + i] = information_update(G, zeta[sl], self.gT[i], float(ls.rate[i]),
-                                             m2[i], float(est[t0 + i]), ls.cap, Gn)
+                                             m2[i], float(est[t0 + i]), ls.cap,
+                                             out[gs].reshape(shape))
 
     def _project_P(self, P: np.ndarray) -> np.ndarray:
         """Nearest (Frobenius) symmetric matrix with eigenvalues in ``P_bounds``."""
@@ -475,14 +470,14 @@ class OutputTrackingLaw:
             weight = np.abs(np.asarray(true.d, dtype=float))[plan.row_of] * inv
         else:
             weight = inv
-        V = 0.5 * np.sum(weight[:, None] * tt**2, axis=0)
-        if self.ls is not None:                 # Theta~_i^T G_i^-1 Theta~_i on adapting entries
+        if self.ls is None:
+            V = 0.5 * np.sum(weight[:, None] * tt**2, axis=0)
+        else:                                   # Theta~_i^T G_i^-1 Theta~_i on adapting entries
             V = np.zeros(xs.shape[1])
-            for i, sl, g0 in self._rows():
-                q = sl.stop - sl.start
+            for i, sl, gs, shape in self._ls_rows:
                 on = np.flatnonzero(self.gT[i] > 0)
                 for t in range(xs.shape[1]):
-                    G = xs[g0:g0 + q * q, t].reshape(q, q)[np.ix_(on, on)]
+                    G = xs[gs, t].reshape(shape)[np.ix_(on, on)]
                     v = tt[sl][on, t]
                     V[t] += 0.5 * abs(float(true.d[i])) * float(v @ np.linalg.solve(G, v))
         if self.estimator == "ldu":

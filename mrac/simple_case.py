@@ -89,7 +89,7 @@ class SimpleCaseLaw(OutputTrackingLaw):
         x, u = checked_point(x, u, self.nstates, plan.nin)
         nt = self.n_theta
         buf = np.empty(plan.nbuf)
-        work, est, estl, _, vals, chi, eps, _ = self._core(x, u, buf)
+        work, est, estl, _, vals, chi, eps, _, _ = self._core(x, u, buf)
         m2 = self._m2(vals, chi)
         zeta = work[plan.w_zeta]
         out = buf[:self.nstates]
