@@ -18,6 +18,7 @@ import numpy as np
 from numba import njit
 
 from analysis.simulation.kernels import Kernel, pack_params
+from analysis.simulation.numba_params import index, offset, scalar
 from mrac.least_squares import information_update, metric_projection
 
 __all__ = ["output_tracking_kernel"]
@@ -105,8 +106,9 @@ def _work_size(law) -> int:
     return int(max(update, p.est_idx.size + rows))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _size(p, s):
+    """Number of entries of slot ``s``."""
     return int(p[2 + 3 * s]) * int(p[3 + 3 * s])
 
 
@@ -114,8 +116,8 @@ def _size(p, s):
 def _clip_gather(x, p, s_idx, s_lo, s_hi, w, w0):
     """``w[w0:w0 + n] = np.minimum(np.maximum(x[idx], lo), hi)`` (index slot ``s_idx``, bounds
     ``s_lo, s_hi``; NaN propagates); returns ``n``."""
-    oi, ol, oh = int(p[1 + 3 * s_idx]), int(p[1 + 3 * s_lo]), int(p[1 + 3 * s_hi])
-    n = int(p[2 + 3 * s_idx]) * int(p[3 + 3 * s_idx])
+    oi, ol, oh = offset(p, s_idx), offset(p, s_lo), offset(p, s_hi)
+    n = _size(p, s_idx)
     for j in range(n):
         v = x[int(p[oi + j])]
         if v == v:
@@ -134,7 +136,7 @@ def _regressor_into(theta, t0, u, p, w, b0, ud, d0):
     M, nt = int(p[hdr + _M]), int(p[hdr + _NT])
     x0, r0 = int(p[hdr + _X0]), int(p[hdr + _R0])
     for s, c0 in ((_WX, x0), (_WR, r0)):
-        op, oi, ov = int(p[1 + 3 * s]), int(p[4 + 3 * s]), int(p[7 + 3 * s])
+        op, oi, ov = offset(p, s), offset(p, s + 1), offset(p, s + 2)
         for r in range(nt):
             acc = 0.0
             for j in range(int(p[op + r]), int(p[op + r + 1])):
@@ -143,7 +145,7 @@ def _regressor_into(theta, t0, u, p, w, b0, ud, d0):
                 w[b0 + r] = acc
             else:
                 w[b0 + r] += acc
-    oseg, owu = int(p[1 + 3 * _SEGU]), int(p[1 + 3 * _WU])
+    oseg, owu = offset(p, _SEGU), offset(p, _WU)
     for i in range(M - 1, -1, -1):
         b = 0.0
         for k in range(nt):
@@ -170,8 +172,8 @@ def _eps_into(w, v0, e0, eps, q0, p):
     M = int(p[hdr + _M])
     chi0 = v0 + int(p[hdr + _CHI0])
     if int(p[hdr + _LDU]):
-        optr, otk, otkl = int(p[1 + 3 * _TPTR]), int(p[1 + 3 * _TK]), int(p[1 + 3 * _TKL])
-        oeb, odi = int(p[1 + 3 * _EBAR]), int(p[1 + 3 * _DIDX])
+        optr, otk, otkl = offset(p, _TPTR), offset(p, _TK), offset(p, _TKL)
+        oeb, odi = offset(p, _EBAR), offset(p, _DIDX)
         for i in range(M):
             corr = 0.0
             for j in range(int(p[optr + i]), int(p[optr + i + 1])):
@@ -179,7 +181,7 @@ def _eps_into(w, v0, e0, eps, q0, p):
             eps[q0 + i] = (w[v0 + int(p[oeb + i])] + corr
                            + w[e0 + int(p[odi + i])] * w[chi0 + i])
     else:
-        ods, opr = int(p[1 + 3 * _DS]), int(p[1 + 3 * _PROWS])
+        ods, opr = offset(p, _DS), offset(p, _PROWS)
         for i in range(M):
             r0 = int(p[opr + i])
             acc = 0.0
@@ -202,8 +204,8 @@ def output_tracking_update_into(t, x, u, p, out, w):
     e0 = 2 * nt                                   # est = ext[2 nt:]
     k0 = n_ext                                    # the work vector
     nxs = x.size
-    owi = int(p[1 + 3 * _WIDX])
-    nwork = int(p[2 + 3 * _WIDX]) * int(p[3 + 3 * _WIDX])
+    owi = offset(p, _WIDX)
+    nwork = _size(p, _WIDX)
     for j in range(nwork):
         c = int(p[owi + j])
         w[k0 + j] = x[c] if c < nxs else u[c - nxs]
@@ -212,21 +214,21 @@ def output_tracking_update_into(t, x, u, p, out, w):
     if not int(p[hdr + _INV]):
         _regressor_into(w, e0, u, p, w, k0 + int(p[hdr + _OM0]), w, q0 + M)
     kf, ks = k0 + int(p[hdr + _F0]), k0 + int(p[hdr + _S0])
-    op, oi, ov = int(p[1 + 3 * _ZUPD]), int(p[4 + 3 * _ZUPD]), int(p[7 + 3 * _ZUPD])
-    for r in range(int(p[2 + 3 * _ZUPD]) * int(p[3 + 3 * _ZUPD]) - 1):
+    op, oi, ov = offset(p, _ZUPD), offset(p, _ZUPD + 1), offset(p, _ZUPD + 2)
+    for r in range(_size(p, _ZUPD) - 1):
         acc = 0.0
         for j in range(int(p[op + r]), int(p[op + r + 1])):
             c = int(p[oi + j])
             acc += p[ov + j] * (w[c] * w[kf + c])
         w[ks + r] = acc
     tail = k0 + int(p[hdr + _TAIL0])
-    op, oi, ov = int(p[1 + 3 * _BG]), int(p[4 + 3 * _BG]), int(p[7 + 3 * _BG])
+    op, oi, ov = offset(p, _BG), offset(p, _BG + 1), offset(p, _BG + 2)
     for r in range(nx - ne):                      # the filter dynamics
         acc = 0.0
         for j in range(int(p[op + r]), int(p[op + r + 1])):
             acc += p[ov + j] * w[tail + int(p[oi + j])]
         out[ne + r] = acc
-    for r in range(nx - ne, int(p[2 + 3 * _BG]) * int(p[3 + 3 * _BG]) - 1):
+    for r in range(nx - ne, _size(p, _BG) - 1):
         acc = 0.0                                 # the filter outputs vals
         for j in range(int(p[op + r]), int(p[op + r + 1])):
             acc += p[ov + j] * w[tail + int(p[oi + j])]
@@ -234,10 +236,10 @@ def output_tracking_update_into(t, x, u, p, out, w):
     _eps_into(w, v0, e0, w, q0, p)
     chi0 = v0 + int(p[hdr + _CHI0])
     m0 = q0 + 2 * M                               # m^2 of each row (mrac.normalisation)
-    ozz, oc, och = v0 + int(p[hdr + _ZZ]), int(p[1 + 3 * _NZ_C]), int(p[1 + 3 * _NZ_CHI])
+    ozz, oc, och = v0 + int(p[hdr + _ZZ]), offset(p, _NZ_C), offset(p, _NZ_CHI)
     for i in range(M):
         w[m0 + i] = w[ozz + i] + p[och + i] * w[chi0 + i] * w[chi0 + i]
-    oe, oer = int(p[1 + 3 * _NZ_ETA]), int(p[1 + 3 * _NZ_ROW])
+    oe, oer = offset(p, _NZ_ETA), offset(p, _NZ_ROW)
     j0 = int(p[hdr + _M20])
     for j in range(j0, int(p[hdr + _M21])):
         w[m0 + int(p[oer + j - j0])] += p[oe + j - j0] * w[v0 + j] * w[v0 + j]
@@ -263,34 +265,34 @@ def output_tracking_update_into(t, x, u, p, out, w):
                     va += w[e0 + g0 + a * q + b] * w[zeta0 + off + b]
                 w[gv0 + off + a] = va
                 acc += w[zeta0 + off + a] * va
-            w[m0 + i] += p[int(p[1 + 3 * _LS_W]) + i] * acc
-        osg = int(p[1 + 3 * _SIGNS])
+            w[m0 + i] += p[offset(p, _LS_W) + i] * acc
+        osg = offset(p, _SIGNS)
         for i in range(M):
             off, q, g0 = _row(p, i)
             c = -p[osg + i] * w[q0 + i] / w[m0 + i]
             for a in range(q):
                 out[off + a] = c * w[gv0 + off + a]
     else:
-        oneg, orow = int(p[1 + 3 * _NEG_LAW]), int(p[1 + 3 * _ROW_OF])
+        oneg, orow = offset(p, _NEG_LAW), offset(p, _ROW_OF)
         for j in range(nt):
             r = int(p[orow + j])
             out[j] = p[oneg + j] * w[q0 + r] * w[zeta0 + j] / w[m0 + r]
     j = nt
     if int(p[hdr + _LDU]):
-        ogd = int(p[1 + 3 * _NEG_GD])
+        ogd = offset(p, _NEG_GD)
         for i in range(M):
             out[j] = p[ogd + i] * w[q0 + i] * w[chi0 + i] / w[m0 + i]
             j += 1
-        g = p[int(p[1 + 3 * _GAINS])]
-        oli, olk = int(p[1 + 3 * _TL_I]), int(p[1 + 3 * _TL_K])
-        for q in range(int(p[2 + 3 * _TL_I]) * int(p[3 + 3 * _TL_I])):
+        g = p[offset(p, _GAINS)]
+        oli, olk = offset(p, _TL_I), offset(p, _TL_K)
+        for q in range(_size(p, _TL_I)):
             r = int(p[oli + q])
             out[j] = g * w[q0 + r] * w[v0 + int(p[olk + q])] / w[m0 + r]
             j += 1
         for q in range(j, ne):                    # least squares: G, tau follow below
             out[q] = 0.0
     else:
-        g = p[int(p[1 + 3 * _GAINS]) + 1]
+        g = p[offset(p, _GAINS) + 1]
         m2 = w[m0]
         for i in range(M):
             for k in range(M):
@@ -299,7 +301,7 @@ def output_tracking_update_into(t, x, u, p, out, w):
     if int(p[hdr + _DISC]):
         for i in range(ne):
             out[i] += w[e0 + i]
-        olo, ohi = int(p[1 + 3 * _PROJ_LO]), int(p[1 + 3 * _PROJ_HI])
+        olo, ohi = offset(p, _PROJ_LO), offset(p, _PROJ_HI)
         for i in range(nt if ls else 0, int(p[hdr + _NPROJ])):
             v = out[i]
             if v == v:
@@ -309,8 +311,8 @@ def output_tracking_update_into(t, x, u, p, out, w):
         if ls:
             _least_squares_step(p, w, e0, zeta0, m0, out, olo, ohi)
         return
-    oj, olo, ohi = int(p[1 + 3 * _FACE_J]), int(p[1 + 3 * _FACE_LO]), int(p[1 + 3 * _FACE_HI])
-    for q in range(int(p[2 + 3 * _FACE_LO]) * int(p[3 + 3 * _FACE_LO])):
+    oj, olo, ohi = offset(p, _FACE_J), offset(p, _FACE_LO), offset(p, _FACE_HI)
+    for q in range(_size(p, _FACE_LO)):
         jj = int(p[oj + q])
         e, gg = w[e0 + jj], out[jj]
         if (e <= p[olo + q] and gg < 0.0) or (e >= p[ohi + q] and gg > 0.0):
@@ -320,8 +322,7 @@ def output_tracking_update_into(t, x, u, p, out, w):
 @njit(cache=True)
 def _row(p, i):
     """Least squares: start of ``Theta_i``, its length and the start of ``G_i`` in ``est``."""
-    return (int(p[int(p[1 + 3 * _OFFS]) + i]), int(p[int(p[1 + 3 * _SIZES]) + i]),
-            int(p[int(p[1 + 3 * _GROWS]) + i]))
+    return index(p, _OFFS, i), index(p, _SIZES, i), index(p, _GROWS, i)
 
 
 @njit(cache=True)
@@ -331,18 +332,13 @@ def _least_squares_step(p, w, e0, zeta0, m0, out, olo, ohi):
     hdr = int(p[1])
     M = int(p[hdr + _M])
     t0 = int(p[hdr + _TAU0])
-    ogt, orate, cap = int(p[1 + 3 * _GT]), int(p[1 + 3 * _LS_RATE]), p[int(p[1 + 3 * _LS_CAP])]
+    ogt, orate, cap = offset(p, _GT), offset(p, _LS_RATE), scalar(p, _LS_CAP)
     for i in range(M):
         off, q, g0 = _row(p, i)
         G = w[e0 + g0:e0 + g0 + q * q].reshape(q, q)
-        lo, hi = p[olo + off:olo + off + q], p[ohi + off:ohi + off + q]
-        outside = False
-        for a in range(q):
-            if out[off + a] < lo[a] or out[off + a] > hi[a]:
-                outside = True
-        if outside:
-            x = out[off:off + q].copy()
-            _metric_projection(x, G, lo, hi, out[off:off + q])
+        theta = out[off:off + q]                  # projected in place
+        _metric_projection(theta, G, p[olo + off:olo + off + q], p[ohi + off:ohi + off + q],
+                           theta)
         out[t0 + i] = _information_update(
             G, w[zeta0 + off:zeta0 + off + q], p[ogt + off:ogt + off + q], p[orate + i],
             w[m0 + i], w[e0 + t0 + i], cap, out[g0:g0 + q * q].reshape(q, q))
@@ -360,9 +356,9 @@ def output_tracking_output_into(t, x, u, p, out, w):
     nxu = nxs + u.size
     if int(p[hdr + _INV]):
         v0 = n_ext
-        ogi = int(p[1 + 3 * _GIDX])
-        op, oi, ov = int(p[1 + 3 * _ZG]), int(p[4 + 3 * _ZG]), int(p[7 + 3 * _ZG])
-        for r in range(int(p[2 + 3 * _ZG]) * int(p[3 + 3 * _ZG]) - 1):
+        ogi = offset(p, _GIDX)
+        op, oi, ov = offset(p, _ZG), offset(p, _ZG + 1), offset(p, _ZG + 2)
+        for r in range(_size(p, _ZG) - 1):
             acc = 0.0
             for j in range(int(p[op + r]), int(p[op + r + 1])):
                 c = int(p[oi + j])
@@ -376,25 +372,25 @@ def output_tracking_output_into(t, x, u, p, out, w):
         for r in range(M):
             out[r] = w[v0 + r]
         v0 += M
-        otn = int(p[1 + 3 * _TN_IDX])
-        ntn = int(p[2 + 3 * _TN_IDX]) * int(p[3 + 3 * _TN_IDX])
+        otn = offset(p, _TN_IDX)
+        ntn = _size(p, _TN_IDX)
         for q in range(ntn):
             out[M + q] = w[e0 + int(p[otn + q])]
         _eps_into(w, v0, e0, out, M + ntn, p)
         return
     v0 = n_ext + nt
     _regressor_into(w, e0, u, p, w, n_ext, out, 0)
-    op, oi, ov = int(p[1 + 3 * _GV]), int(p[4 + 3 * _GV]), int(p[7 + 3 * _GV])
-    for r in range(int(p[2 + 3 * _GV]) * int(p[3 + 3 * _GV]) - 1):
+    op, oi, ov = offset(p, _GV), offset(p, _GV + 1), offset(p, _GV + 2)
+    for r in range(_size(p, _GV) - 1):
         acc = 0.0
         for j in range(int(p[op + r]), int(p[op + r + 1])):
             c = int(p[oi + j])
             acc += p[ov + j] * (x[c] if c < nxs else u[c - nxs])
         w[v0 + r] = acc
     chi0 = v0 + int(p[hdr + _CHI0])
-    ozi = int(p[1 + 3 * _ZETA_IDX])
-    op, oi, ov = int(p[1 + 3 * _SEG]), int(p[4 + 3 * _SEG]), int(p[7 + 3 * _SEG])
-    for r in range(int(p[2 + 3 * _SEG]) * int(p[3 + 3 * _SEG]) - 1):
+    ozi = offset(p, _ZETA_IDX)
+    op, oi, ov = offset(p, _SEG), offset(p, _SEG + 1), offset(p, _SEG + 2)
+    for r in range(_size(p, _SEG) - 1):
         acc = 0.0
         for j in range(int(p[op + r]), int(p[op + r + 1])):
             c = int(p[oi + j])
