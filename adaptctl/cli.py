@@ -4,9 +4,9 @@ Every module in :mod:`adaptctl.commands` that defines ``register(subparsers)`` c
 subcommand, so adding a command never touches this file.
 
 Exit status: 0 on success; 2 with one line on stderr for bad input (any
-:class:`analysis.errors.AdaptctlError` or other :class:`ValueError`, :class:`CLIError`, an
+:class:`adaptctl.analysis.errors.AdaptctlError` or other :class:`ValueError`, :class:`CLIError`, an
 unreadable file); 1 with one line for a computation that fails on good input (a diverged
-simulation, :class:`analysis.errors.SimulationDivergedError`, or any other error); 130 on
+simulation, :class:`adaptctl.analysis.errors.SimulationDivergedError`, or any other error); 130 on
 Ctrl-C. ``--debug`` shows the traceback instead.
 """
 
@@ -20,7 +20,7 @@ import sys
 from collections.abc import Sequence
 
 import adaptctl.commands
-from analysis.errors import AdaptctlError
+from adaptctl.analysis.errors import AdaptctlError
 
 
 class CLIError(AdaptctlError):
@@ -75,8 +75,8 @@ def console_main() -> int:
 
     A command-line process simulates on ``$ADAPTCTL_ENGINE`` if set, else ``"auto"`` (the numba
     engine where every block has a kernel and the run repays the compilation,
-    :func:`analysis.compile_system`); the library's own default, for :func:`main` called from
-    Python, stays ``"compiled"``.
+    :func:`adaptctl.analysis.compile_system`); the library's own default, for :func:`main` called
+    from Python, stays ``"compiled"``.
     """
     os.environ.setdefault("ADAPTCTL_ENGINE", "auto")
     return main()

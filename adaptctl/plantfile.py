@@ -4,10 +4,11 @@ A plant file holds ``{"A": [[...]], "B": [[...]], "C": [[...]], "D": [[...]] (op
 "dt": 0 or a sampling period (optional)}``, UTF-8 encoded.
 
 Everything in the file is checked before it is used: a file above :data:`MAX_FILE_BYTES`, or
-matrices above :data:`analysis.validation.MAX_STATES` states (or a command's own smaller limit)
-are refused before the file is read or any array is allocated; ``NaN``, ``Infinity``, ``null``,
-strings, booleans, ragged or empty matrices and a non-finite or negative ``dt`` are refused with
-:class:`~analysis.errors.PlantFileError` naming the file, the entry and the value.
+matrices above :data:`adaptctl.analysis.validation.MAX_STATES` states (or a command's own smaller
+limit) are refused before the file is read or any array is allocated; ``NaN``, ``Infinity``,
+``null``, strings, booleans, ragged or empty matrices and a non-finite or negative ``dt`` are
+refused with
+:class:`~adaptctl.analysis.errors.PlantFileError` naming the file, the entry and the value.
 
 ``dt`` (the ``--dt`` option) means the same for every plant source: *the sampling period of a
 zero-order-hold discretisation of a continuous plant*.  The continuous ``aircraft`` and a
@@ -25,9 +26,15 @@ from pathlib import Path
 import control
 import numpy as np
 
-from analysis.errors import AdaptctlError, PlantFileError
-from analysis.validation import MAX_CHANNELS, MAX_STATES, check_size, checked_array, checked_dt
-from plants import aircraft_lateral
+from adaptctl.analysis.errors import AdaptctlError, PlantFileError
+from adaptctl.analysis.validation import (
+    MAX_CHANNELS,
+    MAX_STATES,
+    check_size,
+    checked_array,
+    checked_dt,
+)
+from adaptctl.plants import aircraft_lateral
 
 __all__ = ["MAX_FILE_BYTES", "load_plant"]
 
@@ -119,7 +126,7 @@ def load_plant(spec: str, dt: float | None = None, *,
         every plant source; a discrete plant file only accepts its own period.
     max_states : int, optional
         Largest accepted number of states (default
-        :data:`analysis.validation.MAX_STATES`); a command may pass a smaller limit.
+        :data:`adaptctl.analysis.validation.MAX_STATES`); a command may pass a smaller limit.
 
     Raises
     ------

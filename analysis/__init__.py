@@ -5,14 +5,14 @@ empirical L2 gains and DAE structure algorithms, and the simulation entry point
 :func:`simulate`.
 """
 
-from analysis import dae, errors, signals
-from analysis.certificates import (
+from adaptctl.analysis import dae, errors, signals
+from adaptctl.analysis.certificates import (
     HinfBound,
     LyapunovCertificate,
     hinf_bound,
     lyapunov_certificate,
 )
-from analysis.frequency import (
+from adaptctl.analysis.frequency import (
     LoopMargins,
     SingularValues,
     linearize_loop,
@@ -22,15 +22,15 @@ from analysis.frequency import (
     singular_values,
     state_feedback_loop,
 )
-from analysis.gains import dissipation_margin, dissipation_rate, l2_gain, signal_energy
-from analysis.interactor import (
+from adaptctl.analysis.gains import dissipation_margin, dissipation_rate, l2_gain, signal_energy
+from adaptctl.analysis.interactor import (
     Interactor,
     as_square_strictly_proper,
     high_frequency_gain,
     interactor,
     relative_degrees,
 )
-from analysis.simulation import (
+from adaptctl.analysis.simulation import (
     AdaptiveIOSystem,
     CompiledSystem,
     FixedStepRK4,

@@ -9,7 +9,7 @@ computation failed.
 
 Examples
 --------
->>> from analysis.errors import AdaptctlError, ZeroMinorError
+>>> from adaptctl.analysis.errors import AdaptctlError, ZeroMinorError
 >>> issubclass(ZeroMinorError, AdaptctlError) and issubclass(AdaptctlError, ValueError)
 True
 """
@@ -166,5 +166,5 @@ class _SampleTimeout(BaseException):
     """Raised in a Monte Carlo sample by its per-sample alarm; never leaves the sample.
 
     A :class:`BaseException`, so that an ``except Exception`` in the user's code does not
-    swallow it (see :func:`analysis.simulation.monte_carlo`).
+    swallow it (see :func:`adaptctl.analysis.simulation.monte_carlo`).
     """

@@ -25,9 +25,9 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.errors import InvalidValueError, ShapeError
-from analysis.signals import vector_names
-from analysis.validation import checked_array, checked_signal, checked_statespace
+from adaptctl.analysis.errors import InvalidValueError, ShapeError
+from adaptctl.analysis.signals import vector_names
+from adaptctl.analysis.validation import checked_array, checked_signal, checked_statespace
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure

@@ -20,8 +20,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.integrate import trapezoid
 
-from analysis.errors import InvalidValueError, ShapeError
-from analysis.validation import checked_scalar, checked_signal
+from adaptctl.analysis.errors import InvalidValueError, ShapeError
+from adaptctl.analysis.validation import checked_scalar, checked_signal
 
 __all__ = ["l2_gain", "signal_energy", "dissipation_rate", "dissipation_margin"]
 

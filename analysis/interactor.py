@@ -52,9 +52,9 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
-from analysis.errors import InvalidValueError, RankDropError, ShapeError
-from analysis.signals import is_discrete, vector_names
-from analysis.validation import checked_signal, checked_statespace
+from adaptctl.analysis.errors import InvalidValueError, RankDropError, ShapeError
+from adaptctl.analysis.signals import is_discrete, vector_names
+from adaptctl.analysis.validation import checked_signal, checked_statespace
 
 __all__ = [
     "Interactor",
@@ -87,7 +87,7 @@ def as_square_strictly_proper(sys: control.LTI) -> control.StateSpace:
     ShapeError
         If it is not square.
     SizeLimitError
-        Above :data:`analysis.validation.MAX_STATES` states.
+        Above :data:`adaptctl.analysis.validation.MAX_STATES` states.
 
     Examples
     --------
@@ -558,7 +558,7 @@ def relative_degrees(sys: control.LTI, rtol: float = DEFAULT_RTOL) -> list[int]:
 
     Examples
     --------
-    >>> from plants import aircraft_lateral
+    >>> from adaptctl.plants import aircraft_lateral
     >>> relative_degrees(aircraft_lateral())
     [2, 2]
     """
@@ -625,7 +625,7 @@ def interactor(
 
     The 747 with roll and yaw angle outputs has a diagonal interactor and ``K_p = C A B``:
 
-    >>> from plants import aircraft_lateral
+    >>> from adaptctl.plants import aircraft_lateral
     >>> P = aircraft_lateral()
     >>> xi = interactor(P)
     >>> xi.degrees, xi.is_diagonal
@@ -717,7 +717,7 @@ def high_frequency_gain(
 
     Examples
     --------
-    >>> from plants import aircraft_lateral
+    >>> from adaptctl.plants import aircraft_lateral
     >>> high_frequency_gain(aircraft_lateral()).round(4)
     array([[ 0.041 ,  0.231 ],
            [-0.151 ,  0.0264]])

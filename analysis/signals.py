@@ -14,7 +14,7 @@ from typing import Any
 import control
 import numpy as np
 
-from analysis.errors import InvalidValueError
+from adaptctl.analysis.errors import InvalidValueError
 
 __all__ = ["common_timebase", "is_discrete", "sampling_time", "vector_names"]
 
@@ -102,7 +102,7 @@ def common_timebase(*systems: Any) -> float | bool | None:
     >>> common_timebase(control.ss(0.5, 1, 1, 0, dt=0.1, name="plant"), 0)
     Traceback (most recent call last):
     ...
-    analysis.errors.InvalidValueError: time bases differ: plant has dt=0.1, dt=0 given
+    adaptctl.analysis.errors.InvalidValueError: time bases differ: plant has dt=0.1, dt=0 given
     """
     dt: Any = None
     seen: list[str] = []

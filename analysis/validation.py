@@ -2,12 +2,13 @@
 
 Every public entry point of the library passes its numeric arguments through these checks, so
 bad input (NaN/inf, ``None``/JSON ``null``, complex numbers, strings, ragged or empty arrays,
-wrong shapes, models above :data:`MAX_STATES`) ends in an :class:`~analysis.errors.AdaptctlError`
+wrong shapes, models above :data:`MAX_STATES`) ends in an
+:class:`~adaptctl.analysis.errors.AdaptctlError`
 subclass that names the condition and the value:
 
-* :class:`~analysis.errors.InvalidValueError`: not a real finite number, or out of range;
-* :class:`~analysis.errors.ShapeError`: ragged, empty or wrongly shaped;
-* :class:`~analysis.errors.SizeLimitError`: a state-space model with more than
+* :class:`~adaptctl.analysis.errors.InvalidValueError`: not a real finite number, or out of range;
+* :class:`~adaptctl.analysis.errors.ShapeError`: ragged, empty or wrongly shaped;
+* :class:`~adaptctl.analysis.errors.SizeLimitError`: a state-space model with more than
   :data:`MAX_STATES` states or :data:`MAX_CHANNELS` inputs/outputs.
 """
 
@@ -20,7 +21,7 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.errors import InvalidValueError, ShapeError, SizeLimitError
+from adaptctl.analysis.errors import InvalidValueError, ShapeError, SizeLimitError
 
 __all__ = [
     "MAX_CHANNELS",
@@ -85,11 +86,13 @@ def checked_array(value: ArrayLike, name: str, *, ndim: int | None = None,
     >>> checked_array([[1.0, None]], "A")
     Traceback (most recent call last):
     ...
-    analysis.errors.InvalidValueError: A must hold numbers, got a null/None entry in [[1.0, None]]
+    adaptctl.analysis.errors.InvalidValueError: A must hold numbers, got a null/None entry in [[1.0,
+    None]]
     >>> checked_array([[1.0, 2.0], [3.0]], "A")
     Traceback (most recent call last):
     ...
-    analysis.errors.ShapeError: A is ragged (rows of different lengths): [[1.0, 2.0], [3.0]]
+    adaptctl.analysis.errors.ShapeError: A is ragged (rows of different lengths): [[1.0, 2.0],
+    [3.0]]
     """
     if isinstance(value, str | bytes):
         raise InvalidValueError(f"{name} must be numeric, got the string {_preview(value)}")
@@ -141,7 +144,7 @@ def checked_signal(value: ArrayLike, name: str) -> np.ndarray:
     Unlike :func:`checked_array` the values need not be finite: a non-finite sample is how a
     diverging simulation shows, and the blocks propagate it so that the divergence detection
     sees it (never mapping it to a finite value).  ``None``, strings, booleans and complex
-    numbers are refused with :class:`~analysis.errors.InvalidValueError` (numpy would raise
+    numbers are refused with :class:`~adaptctl.analysis.errors.InvalidValueError` (numpy would raise
     ``TypeError`` or silently drop the imaginary part).
 
     Examples
@@ -151,7 +154,7 @@ def checked_signal(value: ArrayLike, name: str) -> np.ndarray:
     >>> checked_signal(1 + 2j, "v")
     Traceback (most recent call last):
     ...
-    analysis.errors.InvalidValueError: v must be real, got complex (1+2j)
+    adaptctl.analysis.errors.InvalidValueError: v must be real, got complex (1+2j)
     """
     if isinstance(value, np.ndarray) and value.dtype.kind == "f":
         return value.astype(float, copy=False)
@@ -179,18 +182,18 @@ def checked_signal(value: ArrayLike, name: str) -> np.ndarray:
 def checked_scalar(value, name: str, *, positive: bool = False, nonnegative: bool = False,
                    upper: float | None = None) -> float:
     """A real finite number (``> 0`` if ``positive``, ``>= 0`` if ``nonnegative``, at most
-    ``upper``), or :class:`~analysis.errors.InvalidValueError`.
+    ``upper``), or :class:`~adaptctl.analysis.errors.InvalidValueError`.
 
     Examples
     --------
     >>> checked_scalar("2", "t_final")
     Traceback (most recent call last):
     ...
-    analysis.errors.InvalidValueError: t_final must be a real number, got '2'
+    adaptctl.analysis.errors.InvalidValueError: t_final must be a real number, got '2'
     >>> checked_scalar(float("nan"), "gain", positive=True)
     Traceback (most recent call last):
     ...
-    analysis.errors.InvalidValueError: gain must be finite and positive, got nan
+    adaptctl.analysis.errors.InvalidValueError: gain must be finite and positive, got nan
     """
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InvalidValueError(f"{name} must be a real number, got {_preview(value)}")
@@ -208,7 +211,7 @@ def checked_scalar(value, name: str, *, positive: bool = False, nonnegative: boo
 
 def checked_dt(dt, name: str = "dt") -> float | bool | None:
     """A sampling period: ``None``/``0`` (continuous), ``True`` (unspecified) or a finite
-    positive number; :class:`~analysis.errors.InvalidValueError` otherwise.
+    positive number; :class:`~adaptctl.analysis.errors.InvalidValueError` otherwise.
 
     Examples
     --------
@@ -217,7 +220,8 @@ def checked_dt(dt, name: str = "dt") -> float | bool | None:
     >>> checked_dt(-0.5)
     Traceback (most recent call last):
     ...
-    analysis.errors.InvalidValueError: dt must be None, 0, True or a finite period > 0, got -0.5
+    adaptctl.analysis.errors.InvalidValueError: dt must be None, 0, True or a finite period > 0, got
+    -0.5
     """
     if dt is None or dt is True:
         return dt
@@ -235,14 +239,14 @@ def checked_dt(dt, name: str = "dt") -> float | bool | None:
 
 def check_size(nstates: int, nchannels: int, name: str = "plant",
                max_states: int = MAX_STATES) -> None:
-    """Raise :class:`~analysis.errors.SizeLimitError` for a model above the limits.
+    """Raise :class:`~adaptctl.analysis.errors.SizeLimitError` for a model above the limits.
 
     Examples
     --------
     >>> check_size(5000, 2)
     Traceback (most recent call last):
     ...
-    analysis.errors.SizeLimitError: plant has 5000 states, above the limit of 1000 states
+    adaptctl.analysis.errors.SizeLimitError: plant has 5000 states, above the limit of 1000 states
     """
     if nstates > max_states:
         raise SizeLimitError(
@@ -272,7 +276,7 @@ def checked_statespace(sys, name: str = "plant", *,
     >>> checked_statespace(control.ss([[np.nan]], [[1.0]], [[1.0]], 0))
     Traceback (most recent call last):
     ...
-    analysis.errors.InvalidValueError: plant.A must be finite, got [[nan]]
+    adaptctl.analysis.errors.InvalidValueError: plant.A must be finite, got [[nan]]
     """
     if isinstance(sys, control.TransferFunction):
         check_size(0, max(sys.ninputs, sys.noutputs), name, max_states)
@@ -309,7 +313,7 @@ def checked_state_data(A: ArrayLike, B: ArrayLike, Am: ArrayLike, Bm: ArrayLike
     >>> checked_state_data([[0.0]], [[1.0]], [[-1.0]], [[1.0, 2.0]])
     Traceback (most recent call last):
     ...
-    analysis.errors.ShapeError: Bm must have shape (1, 1), got shape (1, 2)
+    adaptctl.analysis.errors.ShapeError: Bm must have shape (1, 1), got shape (1, 2)
     """
     A = checked_array(A, "A", ndim=2)
     n = A.shape[0]
@@ -355,7 +359,7 @@ def checked_vector(value: ArrayLike, name: str, length: int, *, positive: bool =
     >>> checked_vector([1.0, -1.0], "gain", 2, positive=True)
     Traceback (most recent call last):
     ...
-    analysis.errors.InvalidValueError: gain must be finite and positive, got [1.0, -1.0]
+    adaptctl.analysis.errors.InvalidValueError: gain must be finite and positive, got [1.0, -1.0]
     """
     if isinstance(value, str | bytes) or value is None:
         raise InvalidValueError(f"{name} must be numeric, got {_preview(value)}")

@@ -2,7 +2,7 @@
 
 For ``aircraft-mrac``, ``aircraft-mrac-discrete`` and ``aircraft-state-tracking`` with every
 ``--nonlinearity`` (deadzone, backlash, hysteresis, none), all the designs of the scenario
-are simulated with ``analysis.simulate`` on the Python engine and on the numba engine
+are simulated with ``adaptctl.analysis.simulate`` on the Python engine and on the numba engine
 (compiled beforehand, so a warm cache; the compile or cache-load time is printed apart), same
 solver settings, best of ``REPEATS``, interleaved. Per scenario and nonlinearity the line
 ``speedup <scenario>/<nonlinearity> X`` is the Python time over the numba time summed over the
@@ -19,9 +19,9 @@ import warnings
 
 import numpy as np
 
+from adaptctl.analysis import compile_system, simulate
+from adaptctl.analysis.simulation.numba_codegen import NumbaSystem
 from adaptctl.scenarios import aircraft_mrac, aircraft_mrac_discrete, aircraft_state_tracking
-from analysis import compile_system, simulate
-from analysis.simulation.numba_codegen import NumbaSystem
 
 REPEATS = 2
 SCENARIOS = {"aircraft-mrac": (aircraft_mrac, aircraft_mrac.designs_for),

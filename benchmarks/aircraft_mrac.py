@@ -1,10 +1,10 @@
 """Time the ``aircraft-mrac`` closed loops simulated with ``control.input_output_response``.
 
 The baseline for the performance work: the python-control ``InterconnectedSystem`` of
-:func:`mrac.closed_loop` (plant, dead-zones, adaptive dead-zone inverse, LDU adaptive controller,
-reference model, error junction) integrated with the scenario's fixed-step RK4 (20 ms), and the
-discrete-time loop stepped by python-control.  Prints the wall time per simulated second for each
-design; asserts nothing (run it with ``make bench``).
+:func:`adaptctl.mrac.closed_loop` (plant, dead-zones, adaptive dead-zone inverse, LDU adaptive
+controller, reference model, error junction) integrated with the scenario's fixed-step RK4 (20 ms),
+and the discrete-time loop stepped by python-control.  Prints the wall time per simulated second for
+each design; asserts nothing (run it with ``make bench``).
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """Final-window RMS ratios of ``aircraft-mrac`` and ``aircraft-mrac-discrete`` on perturbed plants.
 
-Every design is built from the nominal 747 model (:func:`mrac.design_mrac`) and run on a true
-plant with relative model error E (:func:`plants.perturbed_plant`, seed 0), at the scenarios'
-default horizons.  Prints, per nonlinearity and time domain, the ratios
+Every design is built from the nominal 747 model (:func:`adaptctl.mrac.design_mrac`) and run on a
+true plant with relative model error E (:func:`adaptctl.plants.perturbed_plant`, seed 0), at the
+scenarios' default horizons.  Prints, per nonlinearity and time domain, the ratios
 ``no_inverse / adaptive_inverse`` and ``fixed_nominal / adaptive_inverse`` (``--nonlinearity
 none``: ``fixed_nominal / adaptive``) at E = 0.2 and 0.4 (none: 0.3 and 0.4).  Targets: >= 5
 (nonlinearities, E = 0.2) and >= 3 (none, E = 0.3).

@@ -11,8 +11,8 @@ import time
 
 import numpy as np
 
-from analysis.dae import differential_index, regularize, standardize
-from plants.five_bar import Q0_THESIS, five_bar_dae
+from adaptctl.analysis.dae import differential_index, regularize, standardize
+from adaptctl.plants.five_bar import Q0_THESIS, five_bar_dae
 
 BUDGET_S = 30.0
 

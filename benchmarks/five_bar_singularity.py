@@ -1,8 +1,8 @@
 """Wall time to a singular pose: the terminal event of simulate_five_bar vs the bare solver.
 
 The plain adaptive backstepping loop of the five-bar robot (thesis gains) is driven towards a
-set point where links 3 and 4 are aligned.  :func:`plants.five_bar.simulate_five_bar` stops at
-the singularity event and raises; :func:`analysis.simulation.simulate` without the event
+set point where links 3 and 4 are aligned.  :func:`adaptctl.plants.five_bar.simulate_five_bar` stops
+at the singularity event and raises; :func:`adaptctl.analysis.simulation.simulate` without the event
 crawls on as the velocity map grows, so it is given the same solver settings and a wall-time
 budget (a terminal event on the wall clock) and the line reports how far it got.  The last
 line is ``ratio <X>``: simulated seconds per wall second of the bare solver near the singular
@@ -17,10 +17,15 @@ import time
 
 import numpy as np
 
-from analysis.errors import SingularConfigurationError
-from analysis.simulation import simulate
-from mrac.disturbance_decoupling import robot_closed_loop
-from plants.five_bar import THETA0_THESIS, FiveBarModel, FiveBarParameters, simulate_five_bar
+from adaptctl.analysis.errors import SingularConfigurationError
+from adaptctl.analysis.simulation import simulate
+from adaptctl.mrac.disturbance_decoupling import robot_closed_loop
+from adaptctl.plants.five_bar import (
+    THETA0_THESIS,
+    FiveBarModel,
+    FiveBarParameters,
+    simulate_five_bar,
+)
 
 ALIGNED = np.array([-1.0918212587096674, -2.049770306769485])  # |sin(q1+q3-q2-q4)| ~ 7e-7
 BUDGET = 20.0  # wall seconds given to the bare solver
@@ -59,7 +64,8 @@ def main() -> None:
     except SingularConfigurationError as exc:
         reached, note = float("nan"), f" (the model refused a pose: {exc})"
     bare = time.perf_counter() - start
-    print(f"analysis.simulate without the event: {bare:.3f} s wall, reached t = {reached:.4f} s "
+    print(f"adaptctl.analysis.simulate without the event: {bare:.3f} s wall, "
+          f"reached t = {reached:.4f} s "
           f"of {T[-1]:g} s{note}")
     rate_event = t_event / with_event
     rate_bare = reached / bare if np.isfinite(reached) else float("nan")

@@ -5,19 +5,19 @@ disturbance on the actuated joints) written as one njit right-hand side by hand:
 throughout, the ADD term ``W^T B B^T W z_2 / (4 gamma^2)`` reduced to ``z_2 / (4 gamma^2)``
 (``W^T B = I`` for ``B = [I; 0]``), ``M_r`` inverted by Cramer's rule, the regressor product
 and the update law written out. The model's arithmetic is the library's: the closed-form terms
-(``plants.five_bar.kernels.terms``, compiled from the sympy model) and the passive angles
-(``plants.five_bar.kernels.passive``). The integrators are the engine's own templates
-(``RK45`` of :mod:`analysis.simulation.numba_integrators`, ``Radau`` of
-:mod:`analysis.simulation.numba_radau`) over this right-hand side, so ``vs_hand`` measures what
-the engine's generated wiring and generic kernels cost on top of a hand-fused model.
+(``adaptctl.plants.five_bar.kernels.terms``, compiled from the sympy model) and the passive angles
+(``adaptctl.plants.five_bar.kernels.passive``). The integrators are the engine's own templates
+(``RK45`` of :mod:`adaptctl.analysis.simulation.numba_integrators`, ``Radau`` of
+:mod:`adaptctl.analysis.simulation.numba_radau`) over this right-hand side, so ``vs_hand`` measures
+what the engine's generated wiring and generic kernels cost on top of a hand-fused model.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from analysis.simulation import numba_integrators, numba_radau
-from analysis.simulation.sympy_kernels import cached_module
+from adaptctl.analysis.simulation import numba_integrators, numba_radau
+from adaptctl.analysis.simulation.sympy_kernels import cached_module
 
 HAND_SOURCE = '''
 import math
@@ -88,7 +88,7 @@ NWS = 1
 
 
 def _module():
-    from plants.five_bar.kernels import passive, terms
+    from adaptctl.plants.five_bar.kernels import passive, terms
     source = "\n".join([HAND_SOURCE, numba_integrators.INTEGRATOR_SOURCE,
                         numba_radau.RADAU_SOURCE])
     ns = dict(passive=passive, terms=terms, interp=numba_integrators.interp,
@@ -102,8 +102,8 @@ def robot_add_hand(problem, gamma):
     """``run()`` of the hand model of ``problem`` (a ``simulation_problem`` of robot-add with
     the ADD design on the actuated joints, attenuation ``gamma``): ``(states, outputs)`` at its
     time points, with the problem's solver (RK45 or Radau) and tolerances."""
-    from mrac.disturbance_decoupling import THESIS_ROBOT_GAINS
-    from plants.five_bar import QD_THESIS, FiveBarParameters
+    from adaptctl.mrac.disturbance_decoupling import THESIS_ROBOT_GAINS
+    from adaptctl.plants.five_bar import QD_THESIS, FiveBarParameters
 
     p = FiveBarParameters()
     g = THESIS_ROBOT_GAINS

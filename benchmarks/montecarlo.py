@@ -29,8 +29,8 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import numba  # noqa: E402
 from scipy import stats  # noqa: E402
 
+from adaptctl.analysis import SerialExecutor, monte_carlo  # noqa: E402
 from adaptctl.scenarios import aircraft_mrac  # noqa: E402
-from analysis import SerialExecutor, monte_carlo  # noqa: E402
 
 T_FINAL = 5.0
 SPEC = {"deadzone": stats.uniform(0.02, 0.08),        # dead-zone half-width, rad
@@ -83,7 +83,7 @@ def build_width(params):
 def width_kernel(params):
     """The actuator block's kernel parameters of a sample: the scenario's true dead-zone of
     the sampled width (what ``build_width`` would build, checked in ``batch_figures``)."""
-    from blocks.kernels import deadzone_kernel
+    from adaptctl.blocks.kernels import deadzone_kernel
     truth = aircraft_mrac._truth_params("deadzone", params["deadzone"])
     return {"actuator": deadzone_kernel(**truth).params}
 
@@ -96,8 +96,8 @@ def run_time(n):
     import numpy as np
     from scipy.stats import qmc
 
-    from analysis import compile_system
-    from analysis.simulation.batch import simulate_batch
+    from adaptctl.analysis import compile_system
+    from adaptctl.analysis.simulation.batch import simulate_batch
     prob = build_width({"deadzone": 0.05})
     fast = compile_system(prob["sys"], engine="numba")
     widths = 0.02 + 0.08 * qmc.Halton(1, seed=0).random(n)[:, 0]
@@ -115,7 +115,7 @@ def batch_figures(n, n_python):
     """runs/s of the numba batch (best of 3) and of the serial Python engine on the same loop."""
     from time import perf_counter
 
-    from analysis.simulation.kernels import kernel_of
+    from adaptctl.analysis.simulation.kernels import kernel_of
     block, _ = aircraft_mrac.true_nonlinearity("deadzone", 0.037)
     assert (width_kernel({"deadzone": 0.037})["actuator"] == kernel_of(block).params).all()
     spec = {"deadzone": SPEC["deadzone"]}

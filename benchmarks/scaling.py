@@ -1,12 +1,12 @@
 """Scaling of the interactor matrix and of the H-infinity certificate with system size.
 
-* ``analysis.interactor`` on random square plants with M inputs/outputs and n = 3 M states,
+* ``adaptctl.analysis.interactor`` on random square plants with M inputs/outputs and n = 3 M states,
   M = 2 .. 20; half of the inputs enter through the kernel of C (so C B is rank deficient and
   the interactor is non-diagonal, with row degrees 1 and 2).
-* ``analysis.hinf_bound`` (bounded-real lemma in cvxpy) on random stable 2x2 plants with
+* ``adaptctl.analysis.hinf_bound`` (bounded-real lemma in cvxpy) on random stable 2x2 plants with
   n = 4 .. 40 states.
 
-* ``analysis.simulate`` of a chain of N first-order LTI blocks each followed by a dead-zone
+* ``adaptctl.analysis.simulate`` of a chain of N first-order LTI blocks each followed by a dead-zone
   (N = 1 .. 64; N states, 2 N blocks), fixed-step RK4, with the Python and the numba engine
   (compile time printed apart, interleaved repeats).
 
@@ -23,8 +23,8 @@ import time
 import control
 import numpy as np
 
-import analysis
-from analysis import hinf_bound
+from adaptctl import analysis
+from adaptctl.analysis import hinf_bound
 
 
 def best_time(fn, repeats=3):
@@ -58,7 +58,7 @@ def growth_exponent(sizes, times):
 
 def chain(N):
     """r -> (1/(s+1) -> dead-zone) x N -> y."""
-    import blocks
+    from adaptctl import blocks
     parts, connections = [], []
     for k in range(N):
         parts += [control.ss(-1.0, 1.0, 1.0, 0.0, inputs="a", outputs="b", name=f"lti{k}"),
@@ -71,7 +71,7 @@ def chain(N):
 
 
 def simulation_scaling():
-    from analysis import compile_system, rk4_options, simulate
+    from adaptctl.analysis import compile_system, rk4_options, simulate
 
     print("simulate: chain of N (LTI 1/(s+1) + dead-zone) blocks, RK4 h = 0.01, 5 s")
     print(f"{'N':>4} {'python [s]':>11} {'numba [s]':>10} {'ratio':>7} {'compile [s]':>12}")

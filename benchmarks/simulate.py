@@ -4,7 +4,7 @@ Each closed loop is simulated three ways with the same solve_ivp settings (RK45,
 python-control defaults, t_eval = timepts):
 
 * ``control.input_output_response`` on the python-control interconnection;
-* ``analysis.simulate`` (the compiled interconnection);
+* ``adaptctl.analysis.simulate`` (the compiled interconnection);
 * a hand-fused single right-hand-side function of the same model, written out here (plus
   its outputs at the time points, vectorised, so that both produce the same response).
 
@@ -40,8 +40,8 @@ import control
 import numpy as np
 import scipy.integrate
 
-from analysis import compile_system, simulate
-from plants import aircraft_lateral
+from adaptctl.analysis import compile_system, simulate
+from adaptctl.plants import aircraft_lateral
 
 REPEATS = 3
 #: Seconds of repeated runs of a fast contestant within one round of :func:`engine_case`.
@@ -118,13 +118,13 @@ def robot_add_problem(t_final=3.0):
     """The scenario's problem, its loop composed from the plant and controller blocks.
 
     ``simulation_problem()`` returns the loop already fused by hand into one
-    ``NonlinearIOSystem`` (``mrac.disturbance_decoupling.robot_closed_loop``); it is the hand-fused
-    baseline here. The python-control composition of the same model is
+    ``NonlinearIOSystem`` (``adaptctl.mrac.disturbance_decoupling.robot_closed_loop``); it is the
+    hand-fused baseline here. The python-control composition of the same model is
     ``interconnect(five_bar_robot(), robot_add_controller(...))``, with the same states.
     """
+    from adaptctl.mrac.disturbance_decoupling import robot_add_controller
+    from adaptctl.plants.five_bar import QD_THESIS, FiveBarModel, five_bar_robot
     from adaptctl.scenarios import robot_add
-    from mrac.disturbance_decoupling import robot_add_controller
-    from plants.five_bar import QD_THESIS, FiveBarModel, five_bar_robot
 
     problem = robot_add.simulation_problem(t_final=t_final)
     fused = problem["sys"]
@@ -229,7 +229,7 @@ def solver_own_time(sys, T, U, x0, params, solver):
     The right-hand side is timed from inside a wrapper; the wrapper's own cost per call
     (calibrated on a no-op) is taken off, so that it does not count as the solver's work.
     """
-    from analysis.simulation.response import _interpolator
+    from adaptctl.analysis.simulation.response import _interpolator
 
     rhs = compile_system(sys, params).rhs(_interpolator(T, U))
     clock = time.perf_counter
@@ -273,7 +273,7 @@ def _block_functions(sys, codes=None):
     Nested interconnections are walked down to their leaves. Blocks whose functions share one
     code object (built by the same factory) are counted together, under all their names.
     """
-    from analysis import JointIOSystem
+    from adaptctl.analysis import JointIOSystem
 
     codes = {} if codes is None else codes
     for block in getattr(sys, "syslist", [sys]):
@@ -369,7 +369,7 @@ def run_case(name, problem, hand_fused, single=None):
             s_sys, T, U, x0, solve_ivp_kwargs=opts))
         t_fast1, _ = best_time(lambda: simulate(s_sys, T, U, x0, solve_ivp_kwargs=opts))
         print(f"  (scenario's one-block system: input_output_response {t_pc1:.3f} s, "
-              f"analysis.simulate {t_fast1:.3f} s, ratio {t_pc1 / t_fast1:.2f})")
+              f"adaptctl.analysis.simulate {t_fast1:.3f} s, ratio {t_pc1 / t_fast1:.2f})")
     return t_pc / t_fast
 
 
@@ -382,9 +382,9 @@ def engine_case(label, problem, hand=None):
 
     Contestants, interleaved, best of ``REPEATS`` rounds (a contestant faster than
     ``ROUND_S`` runs repeatedly within a round): ``control.input_output_response``,
-    ``analysis.simulate`` with the Python engine, with the numba engine (compiled beforehand:
-    the compile time is printed apart) and the hand-written numba model (``hand``, a callable
-    returning states and outputs, compiled beforehand as well). Returns the speedup.
+    ``adaptctl.analysis.simulate`` with the Python engine, with the numba engine (compiled
+    beforehand: the compile time is printed apart) and the hand-written numba model (``hand``, a
+    callable returning states and outputs, compiled beforehand as well). Returns the speedup.
     """
     import warnings
 

@@ -1,7 +1,7 @@
 """Time and peak memory of ``adaptctl interactor`` and ``adaptctl analyze`` up to their limits.
 
 The command line refuses plants above a documented size before converting the file's matrices:
-``interactor`` above :data:`analysis.validation.MAX_STATES` states, ``analyze`` above
+``interactor`` above :data:`adaptctl.analysis.validation.MAX_STATES` states, ``analyze`` above
 :data:`adaptctl.commands.analyze.MAX_STATES` (its bounded-real LMI grows steeply).  This script
 runs each command in a fresh process on random stable plant files of increasing size up to the
 limit, and one just above it, and prints the time of the command itself (reading the file
@@ -30,8 +30,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from adaptctl.analysis.validation import MAX_STATES as INTERACTOR_LIMIT  # noqa: E402
 from adaptctl.commands.analyze import MAX_STATES as ANALYZE_LIMIT  # noqa: E402
-from analysis.validation import MAX_STATES as INTERACTOR_LIMIT  # noqa: E402
 
 
 def plant_file(n: int, directory: Path, seed: int = 0) -> Path:

@@ -3,15 +3,23 @@
 Actuator nonlinearities and their (adaptive) inverses, estimators and signal sources.
 """
 
-from blocks.adaptive_signals import adaptive_signal_names, channel_parameters, stacked_theta
-from blocks.backlash_model import Backlash
-from blocks.backlash_systems import adaptive_backlash_inverse, backlash, backlash_inverse
-from blocks.deadzone_model import DeadZone
-from blocks.deadzone_systems import adaptive_deadzone_inverse, deadzone, deadzone_inverse
-from blocks.hysteresis_model import Hysteresis
-from blocks.hysteresis_systems import adaptive_hysteresis_inverse, hysteresis, hysteresis_inverse
-from blocks.kalman import kalman_filter
-from blocks.sources import pulse, sine, source, step
+from adaptctl.blocks.adaptive_signals import (
+    adaptive_signal_names,
+    channel_parameters,
+    stacked_theta,
+)
+from adaptctl.blocks.backlash_model import Backlash
+from adaptctl.blocks.backlash_systems import adaptive_backlash_inverse, backlash, backlash_inverse
+from adaptctl.blocks.deadzone_model import DeadZone
+from adaptctl.blocks.deadzone_systems import adaptive_deadzone_inverse, deadzone, deadzone_inverse
+from adaptctl.blocks.hysteresis_model import Hysteresis
+from adaptctl.blocks.hysteresis_systems import (
+    adaptive_hysteresis_inverse,
+    hysteresis,
+    hysteresis_inverse,
+)
+from adaptctl.blocks.kalman import kalman_filter
+from adaptctl.blocks.sources import pulse, sine, source, step
 
 __all__ = [
     "Backlash",

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from analysis.errors import InvalidValueError, ShapeError
-from analysis.validation import checked_signal
+from adaptctl.analysis.errors import InvalidValueError, ShapeError
+from adaptctl.analysis.validation import checked_signal
 
 __all__ = [
     "DEFAULT_M_MIN",

@@ -11,11 +11,11 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from analysis.errors import ShapeError
-from analysis.signals import sampling_time, vector_names
-from analysis.simulation import AdaptiveIOSystem
-from analysis.validation import checked_signal
-from blocks.adaptive_signals import adaptive_signal_names
+from adaptctl.analysis.errors import ShapeError
+from adaptctl.analysis.signals import sampling_time, vector_names
+from adaptctl.analysis.simulation import AdaptiveIOSystem
+from adaptctl.analysis.validation import checked_signal
+from adaptctl.blocks.adaptive_signals import adaptive_signal_names
 
 _TINY = float(np.finfo(float).tiny)
 

@@ -1,9 +1,10 @@
-"""Numba kernels of the backlash blocks (see :mod:`analysis.simulation.kernels`).
+"""Numba kernels of the backlash blocks (see :mod:`adaptctl.analysis.simulation.kernels`).
 
-Each ``*_kernel`` function returns the :class:`~analysis.simulation.kernels.Kernel` of one block
-built by :mod:`blocks.backlash_systems`; the compiled functions repeat, channel by channel, the
-arithmetic of :func:`blocks.backlash_model.play` and
-:func:`blocks.backlash_model.backlash_inverse_regressor`, which stay the reference. Parameter
+Each ``*_kernel`` function returns the :class:`~adaptctl.analysis.simulation.kernels.Kernel` of one
+block built by :mod:`adaptctl.blocks.backlash_systems`; the compiled functions repeat, channel by
+channel, the arithmetic of :func:`adaptctl.blocks.backlash_model.play` and
+:func:`adaptctl.blocks.backlash_model.backlash_inverse_regressor`, which stay the reference.
+Parameter
 vectors (header first):
 
 * backlash (play operator, eqs. (5)-(6)): ``p = [M, discrete, tau, m_i, cr_i, cl_i ...]``, the
@@ -19,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from analysis.simulation.kernels import Kernel
+from adaptctl.analysis.simulation.kernels import Kernel
 
 __all__ = ["backlash_inverse_kernel", "backlash_kernel"]
 
@@ -29,7 +30,7 @@ _INV_HEAD = 5      # M, discrete, tau, m_min, adaptive
 
 @njit(cache=True)
 def _play(x, v, m, cr, cl):
-    """``min(max(x, m (v - cr)), m (v - cl))`` as :func:`blocks.backlash_model.play`."""
+    """``min(max(x, m (v - cr)), m (v - cl))`` as :func:`adaptctl.blocks.backlash_model.play`."""
     lo = m * (v - cr)
     hi = m * (v - cl)
     y = x if x >= lo else lo
@@ -119,7 +120,7 @@ def backlash_inverse_update(t, x, u, p):
 
 
 def backlash_kernel(m, cr, cl, dt: float, tau: float) -> Kernel:
-    """Kernel of :func:`blocks.backlash` (per-channel arrays of shape (M,)).
+    """Kernel of :func:`adaptctl.blocks.backlash` (per-channel arrays of shape (M,)).
 
     Examples
     --------
@@ -135,8 +136,8 @@ def backlash_kernel(m, cr, cl, dt: float, tau: float) -> Kernel:
 
 def backlash_inverse_kernel(channels: int, theta, m_min: float, dt: float,
                             tau: float) -> Kernel:
-    """Kernel of :func:`blocks.backlash_inverse` (``theta`` of shape (M, 3)) or, with
-    ``theta=None``, of :func:`blocks.adaptive_backlash_inverse`.
+    """Kernel of :func:`adaptctl.blocks.backlash_inverse` (``theta`` of shape (M, 3)) or, with
+    ``theta=None``, of :func:`adaptctl.blocks.adaptive_backlash_inverse`.
 
     Examples
     --------

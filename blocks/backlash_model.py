@@ -52,8 +52,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.validation import checked_signal
-from blocks._params import (
+from adaptctl.analysis.validation import checked_signal
+from adaptctl.blocks._params import (
     DEFAULT_M_MIN,
     channel_arrays,
     check_crossings,
@@ -227,7 +227,7 @@ class Backlash:
 
     @property
     def params(self) -> dict[str, float]:
-        """Keyword parameters, e.g. ``blocks.backlash(**bl.params)``."""
+        """Keyword parameters, e.g. ``adaptctl.blocks.backlash(**bl.params)``."""
         return {"m": self.m, "cr": self.cr, "cl": self.cl}
 
     @property

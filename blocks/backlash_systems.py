@@ -1,7 +1,7 @@
 """python-control systems for backlash actuators (play operator), their fixed and adaptive inverses.
 
-Systems with memory states and the signal names of :mod:`blocks.adaptive_signals` (see
-:mod:`blocks.backlash_model`).
+Systems with memory states and the signal names of :mod:`adaptctl.blocks.adaptive_signals` (see
+:mod:`adaptctl.blocks.backlash_model`).
 """
 
 from __future__ import annotations
@@ -10,13 +10,19 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.signals import sampling_time, vector_names
-from analysis.simulation.kernels import attach_kernel, lazy_kernel
-from blocks._params import DEFAULT_M_MIN, DEFAULT_TAU, channel_array, check_m_min, check_tau
-from blocks._systems import _TINY, _inverse_signals, _memory_dynamics, _nonlinear
-from blocks.adaptive_signals import _check_channels
-from blocks.backlash_model import N_PARAMS as BL_PARAMS
-from blocks.backlash_model import backlash_inverse_regressor, play, validate_backlash
+from adaptctl.analysis.signals import sampling_time, vector_names
+from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
+from adaptctl.blocks._params import (
+    DEFAULT_M_MIN,
+    DEFAULT_TAU,
+    channel_array,
+    check_m_min,
+    check_tau,
+)
+from adaptctl.blocks._systems import _TINY, _inverse_signals, _memory_dynamics, _nonlinear
+from adaptctl.blocks.adaptive_signals import _check_channels
+from adaptctl.blocks.backlash_model import N_PARAMS as BL_PARAMS
+from adaptctl.blocks.backlash_model import backlash_inverse_regressor, play, validate_backlash
 
 __all__ = ["backlash", "backlash_inverse", "adaptive_backlash_inverse"]
 
@@ -30,8 +36,8 @@ def backlash(
     Discrete time: state ``u_mem[i] = u[k-1]``, ``u[k] = clip(u[k-1], m (v - cr), m (v - cl))``
     (exact).  Continuous time: ``d u_mem/dt = (clip(u_mem, ...) - u_mem)/tau``, output
     ``clip(u_mem, m (v - cr), m (v - cl))`` -- the play operator as ``tau -> 0``
-    (see :mod:`blocks.backlash_model`).  The initial state is the output held before ``t = 0``,
-    ``u0``; it is stored as the attribute ``sys.x0``.
+    (see :mod:`adaptctl.blocks.backlash_model`).  The initial state is the output held before ``t =
+    0``, ``u0``; it is stored as the attribute ``sys.x0``.
 
     Parameters
     ----------
@@ -74,7 +80,8 @@ def backlash(
         vector_names("u", channels), vector_names("u_mem", channels), dt, name,
         channel_array("u0", u0, channels),
     )
-    return attach_kernel(sys, lazy_kernel("blocks.backlash_kernels", "backlash_kernel", m, cr,
+    return attach_kernel(sys, lazy_kernel("adaptctl.blocks.backlash_kernels",
+                                          "backlash_kernel", m, cr,
                                           cl, dt, tau))
 
 
@@ -109,7 +116,8 @@ def _backlash_inverse_system(channels, theta, m_min, dt, tau, name, u0):
         x0 = np.concatenate((u0, np.zeros(channels)))
     return attach_kernel(
         _nonlinear(updfcn, outfcn, inputs, outputs, states, dt, name, x0),
-        lazy_kernel("blocks.backlash_kernels", "backlash_inverse_kernel", channels, theta, m_min,
+        lazy_kernel("adaptctl.blocks.backlash_kernels",
+                    "backlash_inverse_kernel", channels, theta, m_min,
                     dt, tau))
 
 

@@ -45,9 +45,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.errors import InvalidValueError
-from analysis.validation import checked_signal
-from blocks._params import (
+from adaptctl.analysis.errors import InvalidValueError
+from adaptctl.analysis.validation import checked_signal
+from adaptctl.blocks._params import (
     DEFAULT_M_MIN,
     channel_arrays,
     check_m_min,
@@ -85,7 +85,8 @@ def validate_deadzone(mr, ml, br, bl, channels: int | None = None):
     >>> validate_deadzone(1.0, 1.0, -0.1, -0.1)
     Traceback (most recent call last):
     ...
-    analysis.errors.InvalidValueError: parameter br (right break point) must be >= 0, got [-0.1]
+    adaptctl.analysis.errors.InvalidValueError: parameter br (right break point) must be >= 0, got
+    [-0.1]
     """
     mr_a, ml_a, br_a, bl_a = channel_arrays(channels, mr=mr, ml=ml, br=br, bl=bl)
     check_positive("mr", mr_a)
@@ -178,9 +179,9 @@ def _inverse_values(ud: list[float], theta: list[float], m_min: float, full: boo
     """:func:`deadzone_inverse_regressor` of one input vector, channel by channel on floats.
 
     ``theta`` is the channel-major flat estimate (4 per channel; the systems of
-    :mod:`blocks.deadzone_systems` check the lengths before the call).  Returns ``v`` (``full``
-    False) or ``v`` followed by ``omega`` (channel-major) and ``a``, the outputs of the adaptive
-    inverse system, with the same arithmetic as the vectorised function.
+    :mod:`adaptctl.blocks.deadzone_systems` check the lengths before the call).  Returns ``v``
+    (``full`` False) or ``v`` followed by ``omega`` (channel-major) and ``a``, the outputs of the
+    adaptive inverse system, with the same arithmetic as the vectorised function.
     """
     vs, omega, a = [], [], []
     for i, u in enumerate(ud):
@@ -270,7 +271,7 @@ class DeadZone:
 
     @property
     def params(self) -> dict[str, float]:
-        """Keyword parameters, e.g. ``blocks.deadzone(**dz.params)``."""
+        """Keyword parameters, e.g. ``adaptctl.blocks.deadzone(**dz.params)``."""
         return {"mr": self.mr, "ml": self.ml, "br": self.br, "bl": self.bl}
 
     @property

@@ -1,7 +1,7 @@
 """python-control systems for dead-zone actuators, their fixed and adaptive inverses.
 
-Memoryless blocks with the signal names of :mod:`blocks.adaptive_signals`, evaluated channel by
-channel on plain floats (see :mod:`blocks.deadzone_model`).
+Memoryless blocks with the signal names of :mod:`adaptctl.blocks.adaptive_signals`, evaluated
+channel by channel on plain floats (see :mod:`adaptctl.blocks.deadzone_model`).
 """
 
 from __future__ import annotations
@@ -10,13 +10,17 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.signals import vector_names
-from analysis.simulation.kernels import attach_kernel, lazy_kernel
-from blocks._params import DEFAULT_M_MIN, check_m_min
-from blocks._systems import _TINY, _input_values, _inverse_signals, _static
-from blocks.adaptive_signals import _check_channels
-from blocks.deadzone_model import N_PARAMS as DZ_PARAMS
-from blocks.deadzone_model import _characteristic_values, _inverse_values, validate_deadzone
+from adaptctl.analysis.signals import vector_names
+from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
+from adaptctl.blocks._params import DEFAULT_M_MIN, check_m_min
+from adaptctl.blocks._systems import _TINY, _input_values, _inverse_signals, _static
+from adaptctl.blocks.adaptive_signals import _check_channels
+from adaptctl.blocks.deadzone_model import N_PARAMS as DZ_PARAMS
+from adaptctl.blocks.deadzone_model import (
+    _characteristic_values,
+    _inverse_values,
+    validate_deadzone,
+)
 
 __all__ = ["deadzone", "deadzone_inverse", "adaptive_deadzone_inverse"]
 
@@ -64,7 +68,7 @@ def deadzone(
 
     return attach_kernel(
         _static(outfcn, vector_names("v", channels), vector_names("u", channels), dt, name),
-        lazy_kernel("blocks.kernels", "deadzone_kernel", mr, ml, br, bl))
+        lazy_kernel("adaptctl.blocks.kernels", "deadzone_kernel", mr, ml, br, bl))
 
 
 def _deadzone_inverse_system(channels, theta, m_min, dt, name) -> control.NonlinearIOSystem:
@@ -82,9 +86,9 @@ def _deadzone_inverse_system(channels, theta, m_min, dt, name) -> control.Nonlin
             return np.array(_inverse_values(_input_values(u, ninputs, name), fixed, m_min,
                                             False))
 
-    kernel = (lazy_kernel("blocks.kernels", "adaptive_deadzone_inverse_kernel", m_min)
+    kernel = (lazy_kernel("adaptctl.blocks.kernels", "adaptive_deadzone_inverse_kernel", m_min)
               if theta is None else
-              lazy_kernel("blocks.kernels", "deadzone_inverse_kernel", theta, m_min))
+              lazy_kernel("adaptctl.blocks.kernels", "deadzone_inverse_kernel", theta, m_min))
     return attach_kernel(_static(outfcn, inputs, outputs, dt, name), kernel)
 
 
@@ -130,7 +134,7 @@ def adaptive_deadzone_inverse(
 
     Per channel ``i`` the estimate is ``thetaN[4i:4i+4] = [m_r, m_r b_r, m_l, m_l b_l]`` (hat);
     the regressor is ``omegaN = [chi_r v, -chi_r, chi_l v, -chi_l]`` with ``chi_r = 1`` iff
-    ``ud > 0`` and ``chi_l = 1`` iff ``ud < 0`` (see :mod:`blocks.deadzone_model`).
+    ``ud > 0`` and ``chi_l = 1`` iff ``ud < 0`` (see :mod:`adaptctl.blocks.deadzone_model`).
 
     Parameters
     ----------

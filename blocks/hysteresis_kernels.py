@@ -1,11 +1,11 @@
-"""Numba kernels of the hysteresis blocks (see :mod:`analysis.simulation.kernels`).
+"""Numba kernels of the hysteresis blocks (see :mod:`adaptctl.analysis.simulation.kernels`).
 
-Each ``*_kernel`` function returns the :class:`~analysis.simulation.kernels.Kernel` of one block
-built by :mod:`blocks.hysteresis_systems`; the compiled functions repeat, channel by channel,
-the arithmetic of :func:`blocks.hysteresis_model.hysteresis_memory`,
-:func:`blocks.hysteresis_model.hysteresis_inverse_regressor` and
-:func:`blocks.hysteresis_model.hysteresis_anchored_inverse_regressor`, which stay the reference.
-Parameter vectors (header first):
+Each ``*_kernel`` function returns the :class:`~adaptctl.analysis.simulation.kernels.Kernel` of one
+block built by :mod:`adaptctl.blocks.hysteresis_systems`; the compiled functions repeat, channel by
+channel, the arithmetic of :func:`adaptctl.blocks.hysteresis_model.hysteresis_memory`,
+:func:`adaptctl.blocks.hysteresis_model.hysteresis_inverse_regressor` and
+:func:`adaptctl.blocks.hysteresis_model.hysteresis_anchored_inverse_regressor`, which stay the
+reference. Parameter vectors (header first):
 
 * hysteresis (eqs. (5)-(6)): ``p = [M, discrete, tau, m_i, mt_i, cr_i, cl_i ...]``, the state
   is the memory ``q``;
@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from analysis.simulation.kernels import Kernel
+from adaptctl.analysis.simulation.kernels import Kernel
 
 __all__ = ["adaptive_hysteresis_inverse_kernel", "hysteresis_inverse_kernel",
            "hysteresis_kernel"]
@@ -167,7 +167,7 @@ def anchored_inverse_update(t, x, u, p):
 
 
 def hysteresis_kernel(m, mt, cr, cl, dt: float, tau: float) -> Kernel:
-    """Kernel of :func:`blocks.hysteresis` (per-channel arrays of shape (M,)).
+    """Kernel of :func:`adaptctl.blocks.hysteresis` (per-channel arrays of shape (M,)).
 
     Examples
     --------
@@ -184,7 +184,7 @@ def hysteresis_kernel(m, mt, cr, cl, dt: float, tau: float) -> Kernel:
 
 def hysteresis_inverse_kernel(channels: int, theta, m_min: float, dt: float,
                               tau: float) -> Kernel:
-    """Kernel of :func:`blocks.hysteresis_inverse` (``theta`` of shape (M, 4)).
+    """Kernel of :func:`adaptctl.blocks.hysteresis_inverse` (``theta`` of shape (M, 4)).
 
     Examples
     --------
@@ -199,7 +199,7 @@ def hysteresis_inverse_kernel(channels: int, theta, m_min: float, dt: float,
 
 def adaptive_hysteresis_inverse_kernel(channels: int, m_min: float, dt: float,
                                        tau: float) -> Kernel:
-    """Kernel of :func:`blocks.adaptive_hysteresis_inverse` (the anchored inverse).
+    """Kernel of :func:`adaptctl.blocks.adaptive_hysteresis_inverse` (the anchored inverse).
 
     Examples
     --------

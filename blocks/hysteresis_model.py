@@ -11,8 +11,8 @@ inner slope ``0 < m_t < m``, crossings ``c_r > c_l``.
 
 Reversing inside the band therefore gives a minor loop along inner segments, and the outer
 loop is the parallelogram with sides on the two lines.  ``m_t -> 0`` is the backlash of
-:mod:`blocks.backlash_model`.  Equivalently ``u = m_t v + P(v; q)``, ``P`` a play operator of
-slope ``m - m_t`` on the memory ``q = u - m_t v``:
+:mod:`adaptctl.blocks.backlash_model`.  Equivalently ``u = m_t v + P(v; q)``, ``P`` a play operator
+of slope ``m - m_t`` on the memory ``q = u - m_t v``:
 
 ``q <- clip(q, (m - m_t) v - m c_r, (m - m_t) v - m c_l)``, ``u = m_t v + q``.
 
@@ -75,9 +75,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.errors import InvalidValueError
-from analysis.validation import checked_signal
-from blocks._params import (
+from adaptctl.analysis.errors import InvalidValueError
+from adaptctl.analysis.validation import checked_signal
+from adaptctl.blocks._params import (
     DEFAULT_M_MIN,
     channel_arrays,
     check_crossings,
@@ -377,7 +377,7 @@ class Hysteresis:
 
     @property
     def params(self) -> dict[str, float]:
-        """Keyword parameters, e.g. ``blocks.hysteresis(**h.params)``."""
+        """Keyword parameters, e.g. ``adaptctl.blocks.hysteresis(**h.params)``."""
         return {"m": self.m, "mt": self.mt, "cr": self.cr, "cl": self.cl}
 
     @property

@@ -1,7 +1,7 @@
 """python-control systems for hysteresis actuators, their fixed and adaptive inverses.
 
-Systems with memory states and the signal names of :mod:`blocks.adaptive_signals` (see
-:mod:`blocks.hysteresis_model`).
+Systems with memory states and the signal names of :mod:`adaptctl.blocks.adaptive_signals` (see
+:mod:`adaptctl.blocks.hysteresis_model`).
 """
 
 from __future__ import annotations
@@ -10,14 +10,20 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.errors import InvalidValueError
-from analysis.signals import sampling_time, vector_names
-from analysis.simulation.kernels import attach_kernel, lazy_kernel
-from blocks._params import DEFAULT_M_MIN, DEFAULT_TAU, channel_array, check_m_min, check_tau
-from blocks._systems import _TINY, _inverse_signals, _memory_dynamics, _nonlinear
-from blocks.adaptive_signals import _check_channels
-from blocks.hysteresis_model import N_PARAMS as HY_PARAMS
-from blocks.hysteresis_model import (
+from adaptctl.analysis.errors import InvalidValueError
+from adaptctl.analysis.signals import sampling_time, vector_names
+from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
+from adaptctl.blocks._params import (
+    DEFAULT_M_MIN,
+    DEFAULT_TAU,
+    channel_array,
+    check_m_min,
+    check_tau,
+)
+from adaptctl.blocks._systems import _TINY, _inverse_signals, _memory_dynamics, _nonlinear
+from adaptctl.blocks.adaptive_signals import _check_channels
+from adaptctl.blocks.hysteresis_model import N_PARAMS as HY_PARAMS
+from adaptctl.blocks.hysteresis_model import (
     hysteresis_anchored_inverse_regressor,
     hysteresis_inverse_regressor,
     hysteresis_memory,
@@ -31,7 +37,8 @@ def hysteresis(
     m: ArrayLike, mt: ArrayLike, cr: ArrayLike, cl: ArrayLike, *, q0: ArrayLike = 0.0,
     dt: float = 0, tau: float = DEFAULT_TAU, name: str = "hysteresis",
 ) -> control.NonlinearIOSystem:
-    """Piecewise-linear hysteresis actuator with memory state (see :mod:`blocks.hysteresis_model`).
+    """Piecewise-linear hysteresis actuator with memory state (see
+    :mod:`adaptctl.blocks.hysteresis_model`).
 
     State ``q[i]`` (memory, ``u = mt v + q`` on an inner segment).  Discrete time: exact,
     ``q[k] = clip(q[k-1], (m - mt) v - m cr, (m - mt) v - m cl)``, ``u = mt v + q[k]``.
@@ -80,7 +87,8 @@ def hysteresis(
         vector_names("u", channels), vector_names("q", channels), dt, name,
         channel_array("q0", q0, channels),
     )
-    return attach_kernel(sys, lazy_kernel("blocks.hysteresis_kernels", "hysteresis_kernel", m,
+    return attach_kernel(sys, lazy_kernel("adaptctl.blocks.hysteresis_kernels",
+                                          "hysteresis_kernel", m,
                                           mt, cr, cl, dt, tau))
 
 
@@ -100,7 +108,7 @@ def _hysteresis_inverse_system(channels, theta, m_min, dt, tau, name, q0):
         _memory_dynamics(memory, dt, tau), outfcn, inputs, outputs,
         vector_names("q_hat", channels), dt, name, channel_array("q0", q0, channels),
     )
-    return attach_kernel(sys, lazy_kernel("blocks.hysteresis_kernels",
+    return attach_kernel(sys, lazy_kernel("adaptctl.blocks.hysteresis_kernels",
                                           "hysteresis_inverse_kernel", channels, theta, m_min,
                                           dt, tau))
 
@@ -163,8 +171,8 @@ def adaptive_hysteresis_inverse(
     """Adaptive hysteresis inverse driven by estimates ``thetaN`` (eqs. (7)-(9)).
 
     Per channel ``thetaN[4i:4i+4]`` estimates ``[m, m cr, m cl, mt]``.  The memory is the
-    anchored inner segment of :mod:`blocks.hysteresis_model`: the point ``v_r`` where the last
-    line was left and its side ``lambda`` (1 lower, 0 upper), which no estimate enters, so
+    anchored inner segment of :mod:`adaptctl.blocks.hysteresis_model`: the point ``v_r`` where the
+    last line was left and its side ``lambda`` (1 lower, 0 upper), which no estimate enters, so
     ``d_N`` stays bounded by the parameter set.  Regressor ``omegaN`` is ``[v, -1, 0, 0]``
     (lower line), ``[v, 0, -1, 0]`` (upper line) or ``[v_r, -lambda, -(1 - lambda), v - v_r]``
     (inner segment) and ``aN`` the projection-floor correction, so ``ud = thetaN^T omegaN + aN``.
@@ -226,6 +234,6 @@ def adaptive_hysteresis_inverse(
         _memory_dynamics(memory, dt, tau), outfcn, inputs, outputs,
         vector_names("v_r", channels) + vector_names("lambda", channels), dt, name, x0,
     )
-    return attach_kernel(sys, lazy_kernel("blocks.hysteresis_kernels",
+    return attach_kernel(sys, lazy_kernel("adaptctl.blocks.hysteresis_kernels",
                                           "adaptive_hysteresis_inverse_kernel", channels, m_min,
                                           dt, tau))

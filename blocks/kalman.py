@@ -22,11 +22,11 @@ import numpy as np
 from filterpy.kalman import predict, update
 from numpy.typing import ArrayLike
 
-from analysis.errors import InvalidValueError, ShapeError
-from analysis.signals import vector_names
-from analysis.simulation import AdaptiveIOSystem
-from analysis.simulation.kernels import attach_kernel, lazy_kernel
-from analysis.validation import checked_signal
+from adaptctl.analysis.errors import InvalidValueError, ShapeError
+from adaptctl.analysis.signals import vector_names
+from adaptctl.analysis.simulation import AdaptiveIOSystem
+from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
+from adaptctl.analysis.validation import checked_signal
 
 __all__ = ["kalman_filter"]
 
@@ -149,5 +149,6 @@ def kalman_filter(
         dt=sys_d.dt,
         name=name,
     )
-    return attach_kernel(kf, lazy_kernel("blocks.kalman_kernels", "kalman_kernel", A, B, C, D,
+    return attach_kernel(kf, lazy_kernel("adaptctl.blocks.kalman_kernels",
+                                         "kalman_kernel", A, B, C, D,
                                          Q, R))

@@ -1,8 +1,9 @@
-"""Numba kernel of :func:`blocks.kalman_filter` (see :mod:`analysis.simulation.kernels`).
+"""Numba kernel of :func:`adaptctl.blocks.kalman_filter` (see
+:mod:`adaptctl.analysis.simulation.kernels`).
 
 The compiled functions repeat filterpy's functional ``update`` (Joseph form) and ``predict``
-as :func:`blocks.kalman_filter` calls them, which stays the reference. Parameter vector
-(:func:`~analysis.simulation.kernels.pack_params` slots): ``[n, m, p]``, then ``A``, ``B``,
+as :func:`adaptctl.blocks.kalman_filter` calls them, which stays the reference. Parameter vector
+(:func:`~adaptctl.analysis.simulation.kernels.pack_params` slots): ``[n, m, p]``, then ``A``, ``B``,
 ``C``, ``D``, ``Q``, ``R``.
 """
 
@@ -11,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from analysis.simulation.kernels import Kernel, pack_params
-from analysis.simulation.numba_params import index, matrix
+from adaptctl.analysis.simulation.kernels import Kernel, pack_params
+from adaptctl.analysis.simulation.numba_params import index, matrix
 
 __all__ = ["kalman_kernel", "kalman_output", "kalman_update"]
 
@@ -62,7 +63,8 @@ def kalman_update(t, x, u, p):
 
 
 def kalman_kernel(A, B, C, D, Q, R) -> Kernel:
-    """Kernel of :func:`blocks.kalman_filter` for the plant ``(A, B, C, D)`` and covariances.
+    """Kernel of :func:`adaptctl.blocks.kalman_filter` for the plant ``(A, B, C, D)`` and
+    covariances.
 
     Examples
     --------

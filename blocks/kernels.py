@@ -1,8 +1,8 @@
-"""Numba kernels of the actuator blocks (see :mod:`analysis.simulation.kernels`).
+"""Numba kernels of the actuator blocks (see :mod:`adaptctl.analysis.simulation.kernels`).
 
-Each ``*_kernel`` function returns the :class:`~analysis.simulation.kernels.Kernel` of one block
-built by :mod:`blocks.deadzone_systems`; the compiled functions repeat the arithmetic of the
-Python functions of :mod:`blocks.deadzone_model` (``_characteristic_values``,
+Each ``*_kernel`` function returns the :class:`~adaptctl.analysis.simulation.kernels.Kernel` of one
+block built by :mod:`adaptctl.blocks.deadzone_systems`; the compiled functions repeat the arithmetic
+of the Python functions of :mod:`adaptctl.blocks.deadzone_model` (``_characteristic_values``,
 ``_inverse_values``), which stay the reference. Parameter vectors:
 
 * dead-zone ``N(v)`` (eq. (5)): ``p = [m_r, m_l, b_r, b_l]`` per channel;
@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from analysis.simulation.kernels import Kernel
+from adaptctl.analysis.simulation.kernels import Kernel
 
 __all__ = ["adaptive_deadzone_inverse_kernel", "deadzone_inverse_kernel", "deadzone_kernel"]
 
@@ -100,7 +100,8 @@ def adaptive_deadzone_inverse_output(t, x, u, p):
 
 
 def deadzone_kernel(mr, ml, br, bl) -> Kernel:
-    """Kernel of :func:`blocks.deadzone` with per-channel parameters (arrays of shape (M,)).
+    """Kernel of :func:`adaptctl.blocks.deadzone` with per-channel parameters (arrays of shape
+    (M,)).
 
     Examples
     --------
@@ -113,7 +114,7 @@ def deadzone_kernel(mr, ml, br, bl) -> Kernel:
 
 
 def deadzone_inverse_kernel(theta, m_min: float) -> Kernel:
-    """Kernel of :func:`blocks.deadzone_inverse` (``theta`` of shape (M, 4)).
+    """Kernel of :func:`adaptctl.blocks.deadzone_inverse` (``theta`` of shape (M, 4)).
 
     Examples
     --------
@@ -127,7 +128,7 @@ def deadzone_inverse_kernel(theta, m_min: float) -> Kernel:
 
 
 def adaptive_deadzone_inverse_kernel(m_min: float) -> Kernel:
-    """Kernel of :func:`blocks.adaptive_deadzone_inverse`.
+    """Kernel of :func:`adaptctl.blocks.adaptive_deadzone_inverse`.
 
     Examples
     --------

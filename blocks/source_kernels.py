@@ -1,13 +1,14 @@
-"""Numba kernel of a :func:`blocks.source` system (see :mod:`analysis.simulation.kernels`).
+"""Numba kernel of a :func:`adaptctl.blocks.source` system (see
+:mod:`adaptctl.analysis.simulation.kernels`).
 
 The outputs of ``source(fn, outputs)`` are ``fn(t)``, an arbitrary Python callable; the numba
 engine can fuse it only if numba compiles it. :func:`source_kernel` takes ``fn`` itself when it
 is already a numba dispatcher (``numba.njit``) and otherwise tries ``numba.njit(fn)``; if that
 fails (or the compiled function does not return one number per output) the source has no kernel
-and :func:`analysis.compile_system` falls back to the Python engine with a
-:class:`~analysis.simulation.numba_codegen.NumbaFallbackWarning` naming it. The kernel's ``key``
-(:func:`function_key`) identifies the code and the constants ``fn`` captures, so sources with
-different functions never share compiled code.
+and :func:`adaptctl.analysis.compile_system` falls back to the Python engine with a
+:class:`~adaptctl.analysis.simulation.numba_codegen.NumbaFallbackWarning` naming it. The kernel's
+``key`` (:func:`function_key`) identifies the code and the constants ``fn`` captures, so sources
+with different functions never share compiled code.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import numba
 import numpy as np
 from numba.core.registry import CPUDispatcher
 
-from analysis.simulation.kernels import Kernel
+from adaptctl.analysis.simulation.kernels import Kernel
 
 __all__ = ["function_key", "source_kernel"]
 
@@ -42,8 +43,8 @@ def _output_of(fn, nout: int):
 
 
 def source_kernel(fn: Callable[[float], Any], nout: int) -> Kernel | None:
-    """Kernel of ``blocks.source(fn, outputs)`` with ``nout`` outputs, or None if numba cannot
-    compile ``fn``.
+    """Kernel of ``adaptctl.blocks.source(fn, outputs)`` with ``nout`` outputs, or None if numba
+    cannot compile ``fn``.
 
     Examples
     --------

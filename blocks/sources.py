@@ -11,7 +11,7 @@ Two ways to use them:
   through ``control.interconnect`` and are evaluated at the integrator's own time points.
   With ``engine="numba"`` a source whose ``fn`` numba compiles (an ``numba.njit`` function,
   or plain arithmetic on ``t`` and numpy calls numba supports) is fused into the compiled
-  right-hand side (:mod:`blocks.source_kernels`); otherwise the loop runs on the Python
+  right-hand side (:mod:`adaptctl.blocks.source_kernels`); otherwise the loop runs on the Python
   engine with a ``NumbaFallbackWarning`` naming the source.  ``step``, ``sine`` and ``pulse``
   validate their arguments in Python and do not compile; inside a compiled ``fn`` write the
   expression itself (e.g. ``a * (t >= t0)``, ``a * np.sin(w * t)``).
@@ -36,10 +36,10 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.errors import InvalidValueError, ShapeError
-from analysis.signals import sampling_time
-from analysis.simulation.kernels import attach_kernel, lazy_kernel
-from analysis.validation import checked_signal
+from adaptctl.analysis.errors import InvalidValueError, ShapeError
+from adaptctl.analysis.signals import sampling_time
+from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
+from adaptctl.analysis.validation import checked_signal
 
 __all__ = ["step", "sine", "pulse", "source"]
 
@@ -224,7 +224,8 @@ def source(
     sys = control.NonlinearIOSystem(
         None, outfcn, inputs=0, outputs=outputs, dt=sampling_time(dt), name=name
     )
-    return attach_kernel(sys, _once(lazy_kernel("blocks.source_kernels", "source_kernel", fn,
+    return attach_kernel(sys, _once(lazy_kernel("adaptctl.blocks.source_kernels",
+                                                "source_kernel", fn,
                                                 nout)))
 
 

@@ -1,10 +1,10 @@
 """747 lateral MRAC designed from a nominal model, run on a different (perturbed) aircraft.
 ========================================================================================
 
-:func:`mrac.design_mrac` builds the LDU adaptive controller (Tao & Burkholder (2011), eqs. (66),
-(75)-(93)), the adaptive dead-zone inverse (eqs. (7)-(9)), reference model ``W_m = xi_m^-1``,
+:func:`adaptctl.mrac.design_mrac` builds the LDU adaptive controller (Tao & Burkholder (2011), eqs.
+(66), (75)-(93)), the adaptive dead-zone inverse (eqs. (7)-(9)), reference model ``W_m = xi_m^-1``,
 gains, filters and projection bounds from the nominal model only; the true plant (20 % model
-error, :func:`plants.perturbed_plant`) and the true asymmetric dead-zones enter in
+error, :func:`adaptctl.plants.perturbed_plant`) and the true asymmetric dead-zones enter in
 ``design.closed_loop``.  Python-control systems wired by signal name.
 
 Run:  python examples/aircraft_mrac.py   (ADAPTCTL_EXAMPLE_SHORT=1: 20 s instead of 80 s; the
@@ -17,9 +17,9 @@ import tempfile
 import matplotlib.pyplot as plt
 import numpy as np
 
-from blocks import deadzone
-from mrac import design_mrac, simulate_loop
-from plants import aircraft_lateral, perturbed_plant
+from adaptctl.blocks import deadzone
+from adaptctl.mrac import design_mrac, simulate_loop
+from adaptctl.plants import aircraft_lateral, perturbed_plant
 
 nominal = aircraft_lateral(outputs=("phi", "psi"))           # the designer's model
 design = design_mrac(nominal, nonlinearity="deadzone", output_order="auto",  # -> [psi, phi]

@@ -4,9 +4,9 @@
 Design: the 747 lateral dynamics (``y = [phi, psi]``) under the nominal output-tracking state
 feedback ``u = K1^T x + K2 r`` that makes ``y = W_m r`` (Tao & Burkholder (2011), eqs. (56)-(57)).
 Question: how much does a disturbance ``d`` added to the two actuator commands move the
-outputs?  ``analysis.hinf_bound`` certifies ``||G_dy||_inf < gamma`` with a cvxpy witness ``P``
-(bounded-real lemma), ``analysis.lyapunov_certificate`` certifies the loop stable, and a
-simulation with a disturbance pulse gives an empirical L2 gain that must stay below ``gamma``.
+outputs?  ``adaptctl.analysis.hinf_bound`` certifies ``||G_dy||_inf < gamma`` with a cvxpy witness
+``P`` (bounded-real lemma), ``adaptctl.analysis.lyapunov_certificate`` certifies the loop stable,
+and a simulation with a disturbance pulse gives an empirical L2 gain that must stay below ``gamma``.
 
 Run:  python examples/certificate.py
 Set ADAPTCTL_EXAMPLE_SHORT=1 for a short simulation horizon; the figure goes to a temporary
@@ -24,9 +24,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from analysis import hinf_bound, l2_gain, lyapunov_certificate, simulate  # noqa: E402
-from mrac import output_tracking_gains  # noqa: E402
-from plants import aircraft_lateral  # noqa: E402
+from adaptctl.analysis import hinf_bound, l2_gain, lyapunov_certificate, simulate  # noqa: E402
+from adaptctl.mrac import output_tracking_gains  # noqa: E402
+from adaptctl.plants import aircraft_lateral  # noqa: E402
 
 plant = aircraft_lateral(outputs=("phi", "psi"))
 K1, K2 = output_tracking_gains(plant)            # W_m = diag(1/(s+1)^2)

@@ -23,8 +23,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from analysis import interactor, relative_degrees  # noqa: E402
-from mrac import kp_conditioning, ldu, sdu  # noqa: E402
+from adaptctl.analysis import interactor, relative_degrees  # noqa: E402
+from adaptctl.mrac import kp_conditioning, ldu, sdu  # noqa: E402
 
 np.set_printoptions(precision=4, suppress=True)
 np.polynomial.set_default_printstyle("ascii")

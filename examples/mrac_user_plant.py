@@ -4,7 +4,7 @@
 A coupled two-tank-like model ``x' = A x + B u``, ``y = x`` with backlash in both valves.  The
 design (reference model, LDU adaptive controller, adaptive backlash inverse, gains, filters and
 projection bounds) comes from the nominal model only; it is then run on a plant with 20 % model
-error (:func:`plants.perturbed_plant`) and asymmetric backlash, next to the same adaptive
+error (:func:`adaptctl.plants.perturbed_plant`) and asymmetric backlash, next to the same adaptive
 controller without inverse.  ``adaptctl design plant.json --nonlinearity backlash`` does the
 same from the command line.
 
@@ -19,10 +19,10 @@ import control
 import matplotlib.pyplot as plt
 import numpy as np
 
+from adaptctl.blocks import backlash
 from adaptctl.commands.design import design_report
-from blocks import backlash
-from mrac import design_mrac, simulate_loop
-from plants import perturbed_plant
+from adaptctl.mrac import design_mrac, simulate_loop
+from adaptctl.plants import perturbed_plant
 
 nominal = control.ss([[-1.0, 0.3], [0.2, -2.0]], [[1.0, 0.4], [0.2, 1.5]], np.eye(2), 0,
                      states=["h1", "h2"], inputs=["q1", "q2"], outputs=["h1", "h2"])

@@ -1,8 +1,8 @@
 """Five-bar parallel robot: adaptive almost disturbance decoupling vs plain adaptive backstepping.
 ===============================================================================================
 
-The robot (``plants.five_bar.five_bar_robot``, Abareghi (2015), Ch. 4) and each controller (the ADD
-controller (4-36) with attenuation ``gamma`` and the plain adaptive backstepping controller
+The robot (``adaptctl.plants.five_bar.five_bar_robot``, Abareghi (2015), Ch. 4) and each controller
+(the ADD controller (4-36) with attenuation ``gamma`` and the plain adaptive backstepping controller
 (4-38)) are separate python-control systems; ``control.interconnect`` wires them by signal name
 (``q1, q2, dq1, dq2`` to the controller, ``tau1, tau2`` back to the robot).  Both loops start at
 rest at the set point with the exact parameter estimate (zero storage, as the L2-gain definition
@@ -11,8 +11,8 @@ requires) and receive the same disturbance torque on the actuated joints (the th
 ADD term is ``z_2 / (4 gamma^2)``); the empirical L2 gain from the disturbance to the joint error
 ``z_1 = q_a - q_d`` must stay below ``gamma`` for ADD (Abareghi (2015), eq. (4-37)).  One signal
 only bounds the gain from below: ``adaptctl run robot-add`` reports the worst case over a family
-of disturbances and the H-infinity norm of the linearisation.  ``analysis.simulate`` integrates
-each interconnection.
+of disturbances and the H-infinity norm of the linearisation.  ``adaptctl.analysis.simulate``
+integrates each interconnection.
 
 Run:  python examples/robot_add.py
 Set ADAPTCTL_EXAMPLE_SHORT=1 for a short simulation horizon; the figure goes to a temporary
@@ -27,9 +27,9 @@ import control
 import numpy as np
 from matplotlib.figure import Figure
 
-from analysis import l2_gain, simulate
-from mrac.disturbance_decoupling import robot_add_controller, robot_plain_controller
-from plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters, five_bar_robot
+from adaptctl.analysis import l2_gain, simulate
+from adaptctl.mrac.disturbance_decoupling import robot_add_controller, robot_plain_controller
+from adaptctl.plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters, five_bar_robot
 
 GAMMA = 0.1
 short = bool(os.environ.get("ADAPTCTL_EXAMPLE_SHORT"))

@@ -1,7 +1,7 @@
 """Evaluation plan of the output-tracking laws: state layout, filter realisation, index maps.
 
-:class:`mrac.output_tracking.OutputTrackingLaw` evaluates the laws of Tao & Burkholder (2011),
-eqs. (66)-(94), with a few gathers and stacked matrix products per call.  This module builds
+:class:`adaptctl.mrac.output_tracking.OutputTrackingLaw` evaluates the laws of Tao & Burkholder
+(2011), eqs. (66)-(94), with a few gathers and stacked matrix products per call.  This module builds
 what those calls use: the layout of the controller state (estimates, then one filter chain per
 filtered signal), the companion-form realisation of the filters ``h_i = 1/f_i`` and of
 ``h_i[xi_m[e]]``, the input slices, and the index arrays and stacked matrices of the per-call
@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from analysis import Interactor
-from analysis.signals import vector_names
-from mrac.filters import proper_filter_output
-from mrac.projection import ParameterBox
-from mrac.structure import RowStructure
+from adaptctl.analysis import Interactor
+from adaptctl.analysis.signals import vector_names
+from adaptctl.mrac.filters import proper_filter_output
+from adaptctl.mrac.projection import ParameterBox
+from adaptctl.mrac.structure import RowStructure
 
 __all__ = ["EvaluationPlan", "checked_point", "row_gains"]
 
@@ -77,11 +77,11 @@ class EvaluationPlan:
     theta_bounds, d_bounds : ParameterBox
         Projection boxes of ``Theta`` and (LDU) ``d``.
     zeta_weights : ndarray, optional
-        Weight of each ``zeta`` entry in the row sums ``zz_i`` (:mod:`mrac.normalisation`);
+        Weight of each ``zeta`` entry in the row sums ``zz_i`` (:mod:`adaptctl.mrac.normalisation`);
         default 1.
     least_squares : bool, default False
         LDU only: the estimates also hold the gain matrices ``G_i`` (row-major, row by row)
-        and the accumulated information ``tau_i`` of :mod:`mrac.least_squares`.
+        and the accumulated information ``tau_i`` of :mod:`adaptctl.mrac.least_squares`.
     """
 
     def __init__(self, interactor_matrix: Interactor, structure: RowStructure,
@@ -197,7 +197,7 @@ class EvaluationPlan:
     def _setup_evaluation(self) -> None:
         """Named layouts, index arrays and stacked matrices of the per-call evaluation.
 
-        The per-call functions are those of :class:`mrac.output_tracking.OutputTrackingLaw`
+        The per-call functions are those of :class:`adaptctl.mrac.output_tracking.OutputTrackingLaw`
         (``updfcn``, ``outfcn``, ``signals`` and their shared part ``_core``).
 
         Layouts (each a dict of consecutive slices; the per-call functions use the slices)
@@ -210,8 +210,8 @@ class EvaluationPlan:
             twice (``zeta2`` is the copy multiplied by ``Theta``), the regressor ``omega`` (with
             an inverse up to the signs ``wsign``, which the matrices using it carry), the sums
             ``zz_i = sum_k w_k zeta_k^2`` over row ``i`` (the weights of
-            :mod:`mrac.normalisation`), ``seg_tz = Seg (Theta zeta)``, ``seg_tw = Seg (Theta
-            omega)`` (the row sums), the filter states ``W = x[n_est:]`` and the tracking
+            :mod:`adaptctl.mrac.normalisation`), ``seg_tz = Seg (Theta zeta)``, ``seg_tw = Seg
+            (Theta omega)`` (the row sums), the filter states ``W = x[n_est:]`` and the tracking
             error ``e``.
         ``vals_layout``, the filter outputs
             ``[ebar, etabar, chi, zz]`` (``etabar`` empty for SDU; ``outfcn`` stops at

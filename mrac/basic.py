@@ -2,17 +2,17 @@
 
 (a) ``(A, B, C)`` known, no actuator nonlinearity: the fixed state feedback
 ``u_d = K_1*^T x + K_2* r`` (eq. (56)) with the matching gains (57)
-(:func:`mrac.output_tracking_gains`); :func:`nominal_controller`.
+(:func:`adaptctl.mrac.output_tracking_gains`); :func:`nominal_controller`.
 
 (b) ``(A, B, C)`` unknown, no nonlinearity: adaptive ``u_d = K_1(t)^T x + K_2(t) r`` (eq. (58)),
-realised as the LDU design without inverse, ``mrac.ldu_adaptive_controller(..., inverse=False)``
-(:func:`adaptive_state_feedback`).
+realised as the LDU design without inverse, ``adaptctl.mrac.ldu_adaptive_controller(...,
+inverse=False)`` (:func:`adaptive_state_feedback`).
 
 (c) ``(A, B, C)`` known, unknown nonlinearity: fixed ``K_1*, K_2*`` and an adaptive inverse
 driven by ``e = W_m(D) K_p [-theta~_N^T omega_N] + d`` (eq. (60)),
 :func:`known_plant_inverse_controller`.
 Since ``K_p`` is known, ``K_p^-1 h[xi_m[e]] = -h[theta~_N^T omega_N]`` row by row; with the swapping
-signal this is the SDU estimator of :mod:`mrac.output_tracking` with ``S D_s = K_p`` frozen
+signal this is the SDU estimator of :mod:`adaptctl.mrac.output_tracking` with ``S D_s = K_p`` frozen
 (``P = K_p^-1``, ``D_s = I``) and only the ``theta_N`` entries of the row parameters adapted.
 """
 
@@ -23,10 +23,10 @@ from collections.abc import Sequence
 import control
 import numpy as np
 
-from analysis import Interactor
-from analysis.errors import ShapeError
-from analysis.signals import vector_names
-from analysis.validation import checked_array
+from adaptctl.analysis import Interactor
+from adaptctl.analysis.errors import ShapeError
+from adaptctl.analysis.signals import vector_names
+from adaptctl.analysis.validation import checked_array
 
 __all__ = ["nominal_controller", "adaptive_state_feedback", "known_plant_inverse_controller"]
 
@@ -70,17 +70,17 @@ def adaptive_state_feedback(interactor_matrix: Interactor, n_states: int, signs:
     """Basic design (b): adaptive state feedback (eq. (58)) without actuator compensation.
 
     The LDU-based adaptive controller with ``inverse=False``; keyword arguments as for
-    :func:`mrac.ldu_adaptive_controller`.
+    :func:`adaptctl.mrac.ldu_adaptive_controller`.
 
     Examples
     --------
-    >>> from plants import aircraft_lateral
-    >>> from analysis import interactor
+    >>> from adaptctl.plants import aircraft_lateral
+    >>> from adaptctl.analysis import interactor
     >>> c = adaptive_state_feedback(interactor(aircraft_lateral()), 5, [1, 1])
     >>> c.output_labels
     ['ud[0]', 'ud[1]', 'eps[0]', 'eps[1]']
     """
-    from mrac.ldu_design import ldu_adaptive_controller
+    from adaptctl.mrac.ldu_design import ldu_adaptive_controller
 
     kwargs.setdefault("name", "adaptive_state_feedback")
     return ldu_adaptive_controller(interactor_matrix, n_states, signs, inverse=False, **kwargs)
@@ -117,18 +117,18 @@ def known_plant_inverse_controller(
 
     Examples
     --------
-    >>> from plants import aircraft_lateral
-    >>> from analysis import interactor
-    >>> from mrac import output_tracking_gains
+    >>> from adaptctl.plants import aircraft_lateral
+    >>> from adaptctl.analysis import interactor
+    >>> from adaptctl.mrac import output_tracking_gains
     >>> P = aircraft_lateral(); K1, K2 = output_tracking_gains(P)
     >>> c = known_plant_inverse_controller(interactor(P), K1, K2)
     >>> c.nstates > 0
     True
     """
-    from mrac.ldu_design import _theta_box
-    from mrac.output_tracking import OutputTrackingLaw, make_controller
-    from mrac.projection import ParameterBox
-    from mrac.structure import RowStructure, structured_parameters
+    from adaptctl.mrac.ldu_design import _theta_box
+    from adaptctl.mrac.output_tracking import OutputTrackingLaw, make_controller
+    from adaptctl.mrac.projection import ParameterBox
+    from adaptctl.mrac.structure import RowStructure, structured_parameters
 
     xi = interactor_matrix
     M = xi.M

@@ -11,7 +11,7 @@ into one ``InterconnectedSystem`` whose external inputs are ``r[i]`` and the inp
 estimates ``thetaN`` and the estimation errors ``eps``.  Missing blocks are replaced by
 identities (``v = ud`` without an inverse, ``u = v`` without a nonlinearity), so the same helper
 builds every design of Tao & Burkholder (2011), Section III.  :func:`simulate_loop` runs it with
-:func:`analysis.simulate`, which refuses diverged results.
+:func:`adaptctl.analysis.simulate`, which refuses diverged results.
 """
 
 from __future__ import annotations
@@ -19,11 +19,11 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from analysis.errors import InvalidValueError, NonMinimumPhaseError, ShapeError
-from analysis.signals import common_timebase, vector_names
-from analysis.simulation import simulate
-from analysis.simulation.budget import DEFAULT_MAX_STEPS
-from analysis.validation import checked_array, checked_statespace
+from adaptctl.analysis.errors import InvalidValueError, NonMinimumPhaseError, ShapeError
+from adaptctl.analysis.signals import common_timebase, vector_names
+from adaptctl.analysis.simulation import simulate
+from adaptctl.analysis.simulation.budget import DEFAULT_MAX_STEPS
+from adaptctl.analysis.validation import checked_array, checked_statespace
 
 __all__ = ["closed_loop", "simulate_loop", "labelled_plant"]
 
@@ -34,7 +34,7 @@ def labelled_plant(plant: control.StateSpace, name: str = "plant",
 
     Examples
     --------
-    >>> from plants import aircraft_lateral
+    >>> from adaptctl.plants import aircraft_lateral
     >>> P = labelled_plant(aircraft_lateral())
     >>> P.input_labels, P.output_labels[:3]
     (['u[0]', 'u[1]', 'w[0]', 'w[1]'], ['y[0]', 'y[1]', 'x[0]'])
@@ -74,16 +74,16 @@ def closed_loop(
     plant : control.StateSpace
         Square plant ``D[x] = A x + B u``, ``y = C x`` (continuous or discrete).
     controller : control.InputOutputSystem
-        A design of :mod:`mrac` (inputs among ``e``/``ex``, ``x``, ``r``, ``omegaN``, ``aN``;
-        outputs ``ud`` (+ ``thetaN``, ``eps``)), or any system with those names.
+        A design of :mod:`adaptctl.mrac` (inputs among ``e``/``ex``, ``x``, ``r``, ``omegaN``,
+        ``aN``; outputs ``ud`` (+ ``thetaN``, ``eps``)), or any system with those names.
     reference_model : control.StateSpace
         Inputs ``r[i]``; outputs ``y_m[i]`` (output tracking) or ``x_m[j]`` and ``y_m[i]``
         (state tracking).
     nonlinearity : control.InputOutputSystem, optional
-        Actuator ``v -> u`` (e.g. ``blocks.deadzone``); default ``u = v``.
+        Actuator ``v -> u`` (e.g. ``adaptctl.blocks.deadzone``); default ``u = v``.
     inverse : control.InputOutputSystem, optional
         ``ud -> v`` (fixed inverse) or ``ud, thetaN -> v, omegaN, aN`` (adaptive inverse,
-        e.g. ``blocks.adaptive_deadzone_inverse``); default ``v = ud``.
+        e.g. ``adaptctl.blocks.adaptive_deadzone_inverse``); default ``v = ud``.
     allow_nonminimum_phase : bool, default False
         Output-tracking controllers (inputs ``e[i]``) cancel the plant zeros; a plant with
         unstable transmission zeros is refused unless this is True.
@@ -94,7 +94,8 @@ def closed_loop(
     control.InterconnectedSystem
         Inputs ``r[i]``, ``w[i]``; outputs ``y``, ``y_m``, the error signals, ``v``, ``u``,
         ``ud`` and (when present) ``thetaN``, ``eps``.  Its initial state is
-        :func:`analysis.initial_state` of the loop: the parts' ``x0`` (zero where they have none).
+        :func:`adaptctl.analysis.initial_state` of the loop: the parts' ``x0`` (zero where they have
+        none).
 
     Raises
     ------
@@ -105,9 +106,9 @@ def closed_loop(
     Examples
     --------
     >>> import control
-    >>> from plants import aircraft_lateral
-    >>> from analysis import interactor
-    >>> from mrac import output_tracking_gains, nominal_controller
+    >>> from adaptctl.plants import aircraft_lateral
+    >>> from adaptctl.analysis import interactor
+    >>> from adaptctl.mrac import output_tracking_gains, nominal_controller
     >>> P = aircraft_lateral()
     >>> K1, K2 = output_tracking_gains(P)
     >>> loop = closed_loop(P, nominal_controller(K1, K2), interactor(P).reference_model())
@@ -130,7 +131,7 @@ def closed_loop(
     for blk in (controller, reference_model, nonlinearity, inverse):
         common_timebase(plant, blk)
     if any(lab.startswith("e[") for lab in controller.input_labels) and not allow_nonminimum_phase:
-        from mrac.matching import unstable_zeros
+        from adaptctl.mrac.matching import unstable_zeros
 
         bad = unstable_zeros(plant)
         if bad.size:
@@ -187,10 +188,10 @@ def simulate_loop(
     divergence_bound: float | None = None,
     engine: str | None = None,
 ) -> control.TimeResponseData:
-    """Simulate a closed loop of :func:`closed_loop` with :func:`analysis.simulate`.
+    """Simulate a closed loop of :func:`closed_loop` with :func:`adaptctl.analysis.simulate`.
 
     The reference ``r`` and the disturbance ``w`` are stacked into the loop's inputs; everything
-    else is :func:`analysis.simulate`'s.
+    else is :func:`adaptctl.analysis.simulate`'s.
 
     Parameters
     ----------
@@ -202,18 +203,19 @@ def simulate_loop(
     w : ndarray (M, N), optional
         Input disturbance (default zero).
     X0 : ndarray, optional
-        Initial state (default :func:`analysis.initial_state` of the loop).
+        Initial state (default :func:`adaptctl.analysis.initial_state` of the loop).
     step : float, optional
-        Continuous time: integrate with :class:`analysis.FixedStepRK4` of this step
+        Continuous time: integrate with :class:`adaptctl.analysis.FixedStepRK4` of this step
         (recommended with adaptive dead-zone inverses); default ``RK45`` with ``rtol``,
         ``atol``.
     rtol, atol : float
         Tolerances of the variable-step solver.
     max_steps, timeout, divergence_bound : optional
         The run's step budget, wall-clock budget (s) and divergence bound, passed to
-        :func:`analysis.simulate` (same defaults).
+        :func:`adaptctl.analysis.simulate` (same defaults).
     engine : {"compiled", "python", "numba", "auto"}, optional
-        :func:`analysis.simulate`'s engine (default ``$ADAPTCTL_ENGINE``, else ``"compiled"``).
+        :func:`adaptctl.analysis.simulate`'s engine (default ``$ADAPTCTL_ENGINE``, else
+        ``"compiled"``).
 
     Returns
     -------
@@ -221,7 +223,7 @@ def simulate_loop(
 
     Raises
     ------
-    analysis.errors.SimulationDivergedError
+    adaptctl.analysis.errors.SimulationDivergedError
         If the solver fails, the response stops early, any state or output becomes NaN/inf or
         leaves ``divergence_bound``, or a budget is exhausted.
 

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.errors import InvalidValueError, ShapeError, ZeroMinorError
-from analysis.validation import checked_array, checked_signal
+from adaptctl.analysis.errors import InvalidValueError, ShapeError, ZeroMinorError
+from adaptctl.analysis.validation import checked_array, checked_signal
 
 __all__ = ["leading_minors", "ldu", "sdu", "KpConditioning", "kp_conditioning"]
 

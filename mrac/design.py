@@ -51,8 +51,8 @@ Discrete time (``D`` the advance operator, dt from the nominal model)
     ``d_i(z) = (z - p)^l_i``, ``p = exp(-a dt)``; filters ``f_i = z^n_i``, ``s_a = exp(j a dt)``,
     ``h_s = 1``; ``d0_i = 2 |d_0,i|`` are the known bounds on ``|d*_i|``.
 
-    *LDU*: each row is normalised by its own ``m_i^2`` (:mod:`mrac.normalisation`) and adapts
-    by normalised least squares (:mod:`mrac.least_squares`; ``gains["adaptation"] =
+    *LDU*: each row is normalised by its own ``m_i^2`` (:mod:`adaptctl.mrac.normalisation`) and
+    adapts by normalised least squares (:mod:`adaptctl.mrac.least_squares`; ``gains["adaptation"] =
     "least_squares"``).  The gains ``Gamma_ik`` are those above times ``dt`` (with
     ``kappa_theta = a/3``, see below); they are the initial gain matrices ``G_i(0) =
     diag(Gamma_i)``.  The weights are ``w^G_i = d0_i / g``, ``w^chi_i = gamma_i / g``, ``w^eta
@@ -92,8 +92,8 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis import Interactor, interactor
-from analysis.errors import (
+from adaptctl.analysis import Interactor, interactor
+from adaptctl.analysis.errors import (
     AdaptctlError,
     DesignAssumptionError,
     InvalidValueError,
@@ -101,9 +101,9 @@ from analysis.errors import (
     ShapeError,
     ZeroMinorError,
 )
-from analysis.interactor import as_square_strictly_proper
-from analysis.validation import checked_scalar, checked_vector
-from blocks import (
+from adaptctl.analysis.interactor import as_square_strictly_proper
+from adaptctl.analysis.validation import checked_scalar, checked_vector
+from adaptctl.blocks import (
     adaptive_backlash_inverse,
     adaptive_deadzone_inverse,
     adaptive_hysteresis_inverse,
@@ -111,15 +111,15 @@ from blocks import (
     deadzone_inverse,
     hysteresis_inverse,
 )
-from mrac.basic import nominal_controller
-from mrac.closed_loop import closed_loop as _closed_loop
-from mrac.decompositions import ldu
-from mrac.ldu_design import ldu_adaptive_controller, ldu_parameters
-from mrac.least_squares import LeastSquares
-from mrac.matching import unstable_zeros
-from mrac.normalisation import Normalisation, eta_size
-from mrac.parameters import LDUParameters, SDUParameters
-from mrac.sdu_design import sdu_adaptive_controller, sdu_parameters
+from adaptctl.mrac.basic import nominal_controller
+from adaptctl.mrac.closed_loop import closed_loop as _closed_loop
+from adaptctl.mrac.decompositions import ldu
+from adaptctl.mrac.ldu_design import ldu_adaptive_controller, ldu_parameters
+from adaptctl.mrac.least_squares import LeastSquares
+from adaptctl.mrac.matching import unstable_zeros
+from adaptctl.mrac.normalisation import Normalisation, eta_size
+from adaptctl.mrac.parameters import LDUParameters, SDUParameters
+from adaptctl.mrac.sdu_design import sdu_adaptive_controller, sdu_parameters
 
 __all__ = ["MRACDesign", "DesignAssumptionError", "design_mrac", "NONLINEARITIES",
            "choose_output_order"]
@@ -223,7 +223,7 @@ class MRACDesign:
         DesignAssumptionError
             Different state or channel dimensions, sampling time, interactor degrees or
             structure, or signs of ``d*_i``.
-        analysis.errors.NonMinimumPhaseError
+        adaptctl.analysis.errors.NonMinimumPhaseError
             Unstable transmission zeros.
         """
         if not isinstance(plant, control.StateSpace):
@@ -289,19 +289,19 @@ class MRACDesign:
             by name in the design's order when the names match, else by index).
         nonlinearity_block : control.InputOutputSystem, optional
             The true actuator (inputs ``v[i]``, outputs ``u[i]``), e.g.
-            :func:`blocks.deadzone`; default none (``u = v``).
+            :func:`adaptctl.blocks.deadzone`; default none (``u = v``).
         name : str
 
         Returns
         -------
         control.InterconnectedSystem
-            :func:`mrac.closed_loop` of plant, controller, reference model, nonlinearity and
-            inverse: inputs ``r[i]``, ``w[i]``; outputs ``y``, ``y_m``, ``e``, ``v``, ``u``,
+            :func:`adaptctl.mrac.closed_loop` of plant, controller, reference model, nonlinearity
+            and inverse: inputs ``r[i]``, ``w[i]``; outputs ``y``, ``y_m``, ``e``, ``v``, ``u``,
             ``ud`` (+ ``thetaN``, ``eps``).
 
         Raises
         ------
-        DesignAssumptionError, analysis.errors.NonMinimumPhaseError
+        DesignAssumptionError, adaptctl.analysis.errors.NonMinimumPhaseError
             See :meth:`check_plant`.
         """
         true = self.check_plant(plant)
@@ -423,7 +423,7 @@ def choose_output_order(nominal: control.StateSpace, a: float | None = None
 
     Examples
     --------
-    >>> from plants import aircraft_lateral
+    >>> from adaptctl.plants import aircraft_lateral
     >>> order, scores = choose_output_order(aircraft_lateral(outputs=("phi", "psi")), a=0.5)
     >>> order, {k: round(v, 3) for k, v in scores.items()}
     ((1, 0), {('phi', 'psi'): 0.175, ('psi', 'phi'): 0.644})
@@ -477,7 +477,7 @@ ACTIVITY = 0.7   # a branch indicator is on about half the time: RMS ~ 0.7
 INNER_ACTIVITY = 0.07
 #: Expected amplitude of each inverse regressor entry of a channel: ``factor u_j`` (entries
 #: proportional to the command ``v``) or ``factor`` (branch indicators), as ``(factor, uses
-#: u_j)``; the entries are those of the anchored regressors of :mod:`blocks`.
+#: u_j)``; the entries are those of the anchored regressors of :mod:`adaptctl.blocks`.
 _OMEGA_SCALES = {
     "deadzone": ((ACTIVITY, True), (ACTIVITY, False), (ACTIVITY, True), (ACTIVITY, False)),
     "backlash": ((ACTIVITY, True), (ACTIVITY, False), (ACTIVITY, False)),
@@ -614,7 +614,7 @@ def design_mrac(
 
     Tao & Burkholder (2011), Section III: controller (66) with the LDU (eqs. (75)-(93)) or SDU
     (eq. (94)) estimator, adaptive inverse (eqs. (7)-(9)), projection (eqs. (85)-(91)).  The
-    defaults are described in the module docstring (:mod:`mrac.design`).
+    defaults are described in the module docstring (:mod:`adaptctl.mrac.design`).
 
     Parameters
     ----------
@@ -637,8 +637,8 @@ def design_mrac(
         ``step`` (normalised step of the LDU laws, in (0, 2)), ``m2_floor`` (the constant of
         the LDU normalisation, relative), ``adaptation`` (LDU: ``"least_squares"``, the
         default, or ``"gradient"``), ``information_rate`` and ``information_cap`` (LDU least
-        squares, :mod:`mrac.least_squares`), ``inverse_cap``, ``theta_cap`` (SDU: fractions of
-        the admissible gain bound, in (0, 1)).
+        squares, :mod:`adaptctl.mrac.least_squares`), ``inverse_cap``, ``theta_cap`` (SDU: fractions
+        of the admissible gain bound, in (0, 1)).
     bounds : dict, optional
         Overrides: ``inverse`` ((lower, upper), each ``(p,)`` or ``(M, p)``), ``theta``
         ((lower, upper) of the whole concatenated ``Theta``), ``d`` ((lower, upper)),
@@ -658,13 +658,13 @@ def design_mrac(
 
     Raises
     ------
-    analysis.errors.AdaptctlError
+    adaptctl.analysis.errors.AdaptctlError
         Bad options, a non-square, improper or non-minimum-phase nominal model, a zero leading
         minor of ``K_p``.
 
     Examples
     --------
-    >>> from plants import aircraft_lateral
+    >>> from adaptctl.plants import aircraft_lateral
     >>> des = design_mrac(aircraft_lateral(outputs=("phi", "psi")), nonlinearity="deadzone",
     ...                   output_order="auto", signal_scale=0.08)
     >>> des.output_names, des.signs.tolist(), round(des.a, 3)

@@ -1,14 +1,14 @@
 """Numba kernels of the output-tracking adaptive controllers (see
-:mod:`analysis.simulation.kernels`).
+:mod:`adaptctl.analysis.simulation.kernels`).
 
 :func:`output_tracking_kernel` packs the evaluation plan of an
-:class:`mrac.output_tracking.OutputTrackingLaw` (LDU or SDU estimator, with or without an
+:class:`adaptctl.mrac.output_tracking.OutputTrackingLaw` (LDU or SDU estimator, with or without an
 adaptive inverse, continuous or discrete time) into one flat parameter vector; the compiled
 ``output_tracking_update`` and ``output_tracking_output`` repeat ``updfcn`` and ``outfcn`` of
 the law step by step: the estimates in use (``Theta`` clipped to its box), the work vector and
 its products, the filter dynamics and outputs, the estimation errors (eq. (83); SDU eq. (94)),
-the normalisation ``m^2`` (eq. (88), :mod:`mrac.normalisation`), the laws (eqs. (85)-(87); SDU
-eq. (94)) with the box projection (eq. (91)), and the controller (66). The large matrices of the
+the normalisation ``m^2`` (eq. (88), :mod:`adaptctl.mrac.normalisation`), the laws (eqs. (85)-(87);
+SDU eq. (94)) with the box projection (eq. (91)), and the controller (66). The large matrices of the
 plan are stored sparse (CSR). The Python law stays the reference.
 """
 
@@ -17,9 +17,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from analysis.simulation.kernels import Kernel, pack_params
-from analysis.simulation.numba_params import index, offset, scalar
-from mrac.least_squares import information_update, metric_projection
+from adaptctl.analysis.simulation.kernels import Kernel, pack_params
+from adaptctl.analysis.simulation.numba_params import index, offset, scalar
+from adaptctl.mrac.least_squares import information_update, metric_projection
 
 __all__ = ["output_tracking_kernel"]
 
@@ -41,13 +41,13 @@ _information_update = njit(cache=True)(information_update)
 
 
 def output_tracking_kernel(law) -> Kernel:
-    """Kernel of a controller made by :func:`mrac.output_tracking.make_controller`.
+    """Kernel of a controller made by :func:`adaptctl.mrac.output_tracking.make_controller`.
 
     Examples
     --------
-    >>> from analysis import interactor
-    >>> from mrac import ldu_adaptive_controller
-    >>> from plants import aircraft_lateral
+    >>> from adaptctl.analysis import interactor
+    >>> from adaptctl.mrac import ldu_adaptive_controller
+    >>> from adaptctl.plants import aircraft_lateral
     >>> P = aircraft_lateral(outputs=("psi", "phi"))
     >>> ctrl = ldu_adaptive_controller(interactor(P, a=0.5), P.nstates, [-1.0, 1.0])
     >>> k = output_tracking_kernel(ctrl.law)
@@ -328,7 +328,7 @@ def _row(p, i):
 @njit(cache=True)
 def _least_squares_step(p, w, e0, zeta0, m0, out, olo, ohi):
     """``OutputTrackingLaw._least_squares_step``: each row of ``Theta`` projected in the
-    ``G_i^-1`` metric, then ``G_i(t+1)`` and ``tau_i(t+1)`` (:mod:`mrac.least_squares`)."""
+    ``G_i^-1`` metric, then ``G_i(t+1)`` and ``tau_i(t+1)`` (:mod:`adaptctl.mrac.least_squares`)."""
     hdr = int(p[1])
     M = int(p[hdr + _M])
     t0 = int(p[hdr + _TAU0])

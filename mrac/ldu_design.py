@@ -4,12 +4,13 @@ Tao & Burkholder (2011), Section III, eqs. (54)-(93): plant ``D[x] = A x + B u``
 ``y = C x`` with ``A, B, C`` **and** the parameters of ``N`` unknown; adaptive inverse
 ``v = NI(u_d)``; reference model ``y_m = W_m(D)[r]``, ``W_m = xi_m^-1`` (modified left
 interactor); high-frequency gain ``K_p = L D* U`` (eq. (24)).  The controller is the structure
-(66) (see :mod:`mrac.structure`) with the gradient laws of the LDU estimator (see
-:mod:`mrac.output_tracking`), in continuous or discrete time.
+(66) (see :mod:`adaptctl.mrac.structure`) with the gradient laws of the LDU estimator (see
+:mod:`adaptctl.mrac.output_tracking`), in continuous or discrete time.
 
 What the controller must know (the paper's assumptions): the interactor ``xi_m`` (hence the
 reference model), the signs of ``d*_i`` and, in discrete time, upper bounds ``d0_i >= |d*_i|``;
-the plant must be minimum phase (checked by :func:`ldu_parameters` and :func:`mrac.closed_loop`).
+the plant must be minimum phase (checked by :func:`ldu_parameters` and
+:func:`adaptctl.mrac.closed_loop`).
 """
 
 from __future__ import annotations
@@ -19,18 +20,18 @@ from collections.abc import Sequence
 import control
 import numpy as np
 
-from analysis import Interactor, interactor
-from analysis.errors import InvalidValueError, ShapeError
-from analysis.interactor import as_square_strictly_proper
-from analysis.validation import checked_array
-from mrac.decompositions import ldu
-from mrac.least_squares import LeastSquares
-from mrac.matching import output_tracking_gains
-from mrac.normalisation import Normalisation
-from mrac.output_tracking import OutputTrackingLaw, make_controller
-from mrac.parameters import LDUParameters
-from mrac.projection import ParameterBox
-from mrac.structure import RowStructure, structured_parameters
+from adaptctl.analysis import Interactor, interactor
+from adaptctl.analysis.errors import InvalidValueError, ShapeError
+from adaptctl.analysis.interactor import as_square_strictly_proper
+from adaptctl.analysis.validation import checked_array
+from adaptctl.mrac.decompositions import ldu
+from adaptctl.mrac.least_squares import LeastSquares
+from adaptctl.mrac.matching import output_tracking_gains
+from adaptctl.mrac.normalisation import Normalisation
+from adaptctl.mrac.output_tracking import OutputTrackingLaw, make_controller
+from adaptctl.mrac.parameters import LDUParameters
+from adaptctl.mrac.projection import ParameterBox
+from adaptctl.mrac.structure import RowStructure, structured_parameters
 
 __all__ = ["ldu_adaptive_controller", "ldu_parameters", "check_signs"]
 
@@ -73,9 +74,10 @@ def ldu_parameters(
     plant : control.StateSpace
         Square, strictly proper, minimum-phase plant (continuous or discrete).
     interactor_matrix : Interactor, optional
-        Default ``analysis.interactor(plant)``.
+        Default ``adaptctl.analysis.interactor(plant)``.
     theta_n : array_like (M, p), optional
-        Per-channel actuator parameters ``theta*_Ni`` (e.g. ``blocks.DeadZone(...).theta``);
+        Per-channel actuator parameters ``theta*_Ni`` (e.g.
+        ``adaptctl.blocks.DeadZone(...).theta``);
         omit for the design without inverse.
     triangular : bool, default True
         Include the ``Theta_0`` terms.
@@ -91,7 +93,7 @@ def ldu_parameters(
 
     Examples
     --------
-    >>> from plants import aircraft_lateral
+    >>> from adaptctl.plants import aircraft_lateral
     >>> par = ldu_parameters(aircraft_lateral(), theta_n=[[1, .02, 1, -.02]] * 2)
     >>> [t.size for t in par.Theta], bool(np.all(par.d > 0))
     ([16, 11], True)
@@ -201,11 +203,11 @@ def ldu_adaptive_controller(
         ``f_i`` (monic, stable, degree >= largest row degree of ``xi_m`` in rows ``1..i``);
         default ``d_i (D + 1)^k`` (continuous), ``D^(n_i)`` (discrete).
     normalisation : mrac.Normalisation, optional
-        Weights, constants and form of ``m^2`` (:mod:`mrac.normalisation`); default the
+        Weights, constants and form of ``m^2`` (:mod:`adaptctl.mrac.normalisation`); default the
         paper's eq. (88).
     least_squares : mrac.LeastSquares, optional
         Discrete time, per-row ``normalisation`` with zero ``zeta`` weights: the rows of
-        ``Theta`` adapt by normalised least squares (:mod:`mrac.least_squares`) from
+        ``Theta`` adapt by normalised least squares (:mod:`adaptctl.mrac.least_squares`) from
         ``G_i(0) = diag(Gamma_i)``; admissible when ``d0_i < 2 w^G_i``.
     name : str
 
@@ -227,8 +229,8 @@ def ldu_adaptive_controller(
 
     Examples
     --------
-    >>> from plants import aircraft_lateral
-    >>> from analysis import interactor
+    >>> from adaptctl.plants import aircraft_lateral
+    >>> from adaptctl.analysis import interactor
     >>> ctrl = ldu_adaptive_controller(interactor(aircraft_lateral()), 5, signs=[1, 1])
     >>> ctrl.ninputs, ctrl.noutputs, ctrl.output_labels[:2]
     (19, 12, ['ud[0]', 'ud[1]'])
@@ -283,7 +285,7 @@ def _theta_box(st: RowStructure, theta_n_bounds, theta_bounds=None) -> Parameter
 
 
 def _check_discrete_gains(law: OutputTrackingLaw, d0) -> None:
-    """The discrete-time admissibility of the gains (:mod:`mrac.normalisation`)."""
+    """The discrete-time admissibility of the gains (:mod:`adaptctl.mrac.normalisation`)."""
     M = law.M
     if d0 is None:
         raise InvalidValueError("discrete-time design needs d0 (known bounds |d*_i| <= d0_i)")

@@ -9,7 +9,7 @@ stays at a few 1e-4 rad.  The least-squares form gives each row a gain *matrix* 
 state of the controller, which learns the correlation of ``zeta_i``:
 
 * normalisation: ``m_i^2 = c_i + w^G_i zeta_i^T G_i zeta_i + w^chi_i chi_i^2 + sum w^eta
-  etabar^2`` (the zeta part of :class:`mrac.Normalisation` replaced by the ``G_i`` metric);
+  etabar^2`` (the zeta part of :class:`adaptctl.mrac.Normalisation` replaced by the ``G_i`` metric);
 * increment: ``Theta_i(t+1) = Pi_i[Theta_i(t) - sign(d*_i) G_i zeta_i eps_i / m_i^2]`` with
   ``Pi_i`` the projection onto the box (91) in the metric ``G_i^-1``
   (:func:`metric_projection`);
@@ -23,7 +23,7 @@ state of the controller, which learns the correlation of ``zeta_i``:
 frozen.  With ``V = 1/2 sum_i (|d*_i| Theta~_i^T G_i^-1 Theta~_i + d~_i^2 / gamma_i +
 theta~_L,i^T Gamma_L^-1 theta~_L,i)`` (eq. (90) with ``G_i`` for ``Gamma_i``; ``G_i^-1`` on the
 entries that adapt) and ``d0_i <= g w^G_i`` (``g < 2``, and the ``chi``, ``etabar`` weights as
-in :mod:`mrac.normalisation`):
+in :mod:`adaptctl.mrac.normalisation`):
 
     ``V(t+1) - V(t) <= -(1 - g/2) sum_i eps_i^2 / m_i^2
     + 1/2 sum_i |d*_i| lambda_i (Theta~_i(t+1)^T zeta_i)^2 / m_i^2``
@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.errors import InvalidValueError
+from adaptctl.analysis.errors import InvalidValueError
 
 __all__ = ["LeastSquares", "metric_projection", "information_update"]
 
@@ -74,7 +74,7 @@ class LeastSquares:
 
         Raises
         ------
-        analysis.errors.InvalidValueError
+        adaptctl.analysis.errors.InvalidValueError
             Wrong sizes, a weight that is not finite and positive, a negative or non-finite
             rate, or a cap that is not finite and positive.
         """
@@ -101,7 +101,7 @@ def information_update(G: np.ndarray, zeta: np.ndarray, g0: np.ndarray, rate: fl
 
     ``G`` is ``(n, n)`` symmetric, ``g0`` the diagonal of ``G(0)``.  The update is skipped
     (``out = G``) when it would take ``tau`` beyond ``cap``.  Plain loops, so that the compiled
-    kernel (:mod:`mrac.kernels`) runs the same arithmetic.
+    kernel (:mod:`adaptctl.mrac.kernels`) runs the same arithmetic.
 
     Examples
     --------
@@ -150,7 +150,7 @@ def metric_projection(x: np.ndarray, G: np.ndarray, lo: np.ndarray, hi: np.ndarr
     Entries with ``G_jj = 0`` (frozen) are left as they are (they never leave the box).  ``G``
     symmetric positive definite on the other entries.  ``out`` may be ``x`` (in place): ``x``
     is copied before ``out`` changes, and a point inside the box is returned as it is.  Plain
-    loops, so that the compiled kernel (:mod:`mrac.kernels`) runs the same arithmetic.
+    loops, so that the compiled kernel (:mod:`adaptctl.mrac.kernels`) runs the same arithmetic.
 
     Examples
     --------

@@ -19,10 +19,10 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from analysis.errors import NonMinimumPhaseError
-from analysis.interactor import Interactor, as_square_strictly_proper, interactor
-from analysis.signals import vector_names
-from analysis.validation import checked_array, checked_statespace
+from adaptctl.analysis.errors import NonMinimumPhaseError
+from adaptctl.analysis.interactor import Interactor, as_square_strictly_proper, interactor
+from adaptctl.analysis.signals import vector_names
+from adaptctl.analysis.validation import checked_array, checked_statespace
 
 __all__ = ["output_tracking_gains", "unstable_zeros", "matching_closed_loop"]
 
@@ -37,7 +37,7 @@ def unstable_zeros(plant: control.LTI) -> np.ndarray:
 
     Examples
     --------
-    >>> from plants import aircraft_lateral
+    >>> from adaptctl.plants import aircraft_lateral
     >>> unstable_zeros(aircraft_lateral(outputs=("phi", "psi")))
     array([], dtype=complex128)
     >>> unstable_zeros(aircraft_lateral(outputs=("p", "r"))).round(6)
@@ -71,7 +71,7 @@ def output_tracking_gains(
     plant : control.StateSpace
         Square, strictly proper, full-rank plant (continuous or discrete).
     interactor_matrix : Interactor, optional
-        Interactor defining ``W_m = xi_m^-1``; default ``analysis.interactor(plant)``.
+        Interactor defining ``W_m = xi_m^-1``; default ``adaptctl.analysis.interactor(plant)``.
     allow_nonminimum_phase : bool, default False
         Return the gains even when the plant has unstable zeros (the matched loop is then
         internally unstable: the zeros become closed-loop poles).
@@ -90,8 +90,8 @@ def output_tracking_gains(
     Examples
     --------
     >>> import numpy as np, control
-    >>> from plants import aircraft_lateral
-    >>> from analysis import interactor
+    >>> from adaptctl.plants import aircraft_lateral
+    >>> from adaptctl.analysis import interactor
     >>> P = aircraft_lateral()
     >>> K1, K2 = output_tracking_gains(P)
     >>> K1.shape, K2.shape
@@ -133,7 +133,7 @@ def matching_closed_loop(
 
     Examples
     --------
-    >>> from plants import aircraft_lateral
+    >>> from adaptctl.plants import aircraft_lateral
     >>> P = aircraft_lateral()
     >>> loop = matching_closed_loop(P, *output_tracking_gains(P))
     >>> loop.input_labels

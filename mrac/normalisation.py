@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.errors import InvalidValueError
+from adaptctl.analysis.errors import InvalidValueError
 
 __all__ = ["Normalisation", "eta_size"]
 
@@ -87,7 +87,7 @@ class Normalisation:
 
         Raises
         ------
-        analysis.errors.InvalidValueError
+        adaptctl.analysis.errors.InvalidValueError
             Wrong sizes, a constant that is not finite and positive, a negative or non-finite
             weight, or the per-row form for the SDU estimator.
         """

@@ -1,8 +1,9 @@
 """Gradient adaptive laws of the output-tracking designs (Tao & Burkholder (2011), eqs. (66)-(94)).
 
-The engine behind :func:`mrac.ldu_adaptive_controller`, :func:`mrac.sdu_adaptive_controller` and
-the simple-case designs.  With the row parametrisation of :mod:`mrac.structure` the tracking-error
-identity is ``xi_m(D)[e] = K_p rho``, ``rho_i = Theta~_i^T omega_i + (U d_N)_i``.
+The engine behind :func:`adaptctl.mrac.ldu_adaptive_controller`,
+:func:`adaptctl.mrac.sdu_adaptive_controller` and
+the simple-case designs.  With the row parametrisation of :mod:`adaptctl.mrac.structure` the
+tracking-error identity is ``xi_m(D)[e] = K_p rho``, ``rho_i = Theta~_i^T omega_i + (U d_N)_i``.
 
 LDU estimator (``K_p = L D* U``, eqs. (75)-(93))
     Write ``L^-1 = I + Theta_L`` (strictly lower, row ``i`` = ``theta_L,i^T``).  Row ``i`` of
@@ -18,13 +19,13 @@ LDU estimator (``K_p = L D* U``, eqs. (75)-(93))
     ``dbar_i = d*_i h_i[(U d_N)_i]``.  Laws (continuous; discrete: the same increments)
     ``theta_L,i' = -Gamma_L eps_i etabar_i / m^2``, ``Theta_i' = -sign(d*_i) Gamma_i eps_i zeta_i /
     m^2``, ``d_i' = -gamma_i eps_i chi_i / m^2``, ``m^2 = 1 + sum zeta^T zeta + chi^2 + etabar^T
-    etabar`` (or the weighted, per-row ``m_i^2`` of :mod:`mrac.normalisation`, which the
-    discrete designs of :func:`mrac.design_mrac` use).  With ``d_N = 0`` the function
+    etabar`` (or the weighted, per-row ``m_i^2`` of :mod:`adaptctl.mrac.normalisation`, which the
+    discrete designs of :func:`adaptctl.mrac.design_mrac` use).  With ``d_N = 0`` the function
     ``V = 1/2 sum_i (theta~_L,i^T Gamma_L^-1 theta~_L,i + |d*_i| Theta~_i^T Gamma_i^-1 Theta~_i +
     d~_i^2 / gamma_i)`` has ``V' = -sum eps_i^2 / m^2`` (discrete: ``V(t+1) - V(t) <= -(1 - g/2)
     sum eps_i^2 / m^2`` when every gain times its bound is ``g < 2``).  Discrete time may
     replace the diagonal ``Gamma_i`` by a learned gain matrix ``G_i`` (normalised least
-    squares, :mod:`mrac.least_squares`), which the discrete LDU design uses.
+    squares, :mod:`adaptctl.mrac.least_squares`), which the discrete LDU design uses.
 
 SDU estimator (``K_p = S D_s U_s``, eq. (94))
     ``S`` mixes the rows, so one common filter ``h = 1/f`` (degree = the largest row degree of
@@ -50,18 +51,18 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from analysis import Interactor
-from analysis.errors import InvalidValueError
-from analysis.simulation import AdaptiveIOSystem
-from analysis.simulation.kernels import attach_kernel, lazy_kernel
-from analysis.validation import checked_scalar
-from mrac._output_tracking_plan import EvaluationPlan, checked_point, row_gains
-from mrac.filters import default_filters, monic_stable
-from mrac.least_squares import LeastSquares, information_update, metric_projection
-from mrac.normalisation import Normalisation, eta_size
-from mrac.parameters import LDUParameters, SDUParameters
-from mrac.projection import ParameterBox
-from mrac.structure import RowStructure
+from adaptctl.analysis import Interactor
+from adaptctl.analysis.errors import InvalidValueError
+from adaptctl.analysis.simulation import AdaptiveIOSystem
+from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
+from adaptctl.analysis.validation import checked_scalar
+from adaptctl.mrac._output_tracking_plan import EvaluationPlan, checked_point, row_gains
+from adaptctl.mrac.filters import default_filters, monic_stable
+from adaptctl.mrac.least_squares import LeastSquares, information_update, metric_projection
+from adaptctl.mrac.normalisation import Normalisation, eta_size
+from adaptctl.mrac.parameters import LDUParameters, SDUParameters
+from adaptctl.mrac.projection import ParameterBox
+from adaptctl.mrac.structure import RowStructure
 
 __all__ = ["OutputTrackingLaw", "make_controller"]
 
@@ -85,7 +86,7 @@ class OutputTrackingLaw:
         ``sign(d*_i)``.
     filters : list of polynomials or None
         LDU: one ``f_i`` per row; SDU: one common ``f`` (a list of one).  Default
-        :func:`mrac.filters.default_filters`.
+        :func:`adaptctl.mrac.filters.default_filters`.
     gamma_theta, gamma_L, gamma_d, gamma_P : float or per-row sequences
         Adaptation gains ``Gamma_i``, ``Gamma_L``, ``gamma_i``, ``Gamma_P`` (0 freezes).
     theta_bounds, d_bounds : ParameterBox
@@ -101,11 +102,11 @@ class OutputTrackingLaw:
         the invariant set ``P = 0`` of the unprojected law.
     normalisation : Normalisation, optional
         Weights, constants and form (common or per row) of ``m^2``
-        (:mod:`mrac.normalisation`); default the paper's eq. (88).
+        (:mod:`adaptctl.mrac.normalisation`); default the paper's eq. (88).
     least_squares : LeastSquares, optional
         Discrete-time LDU with a per-row normalisation: the rows of ``Theta`` adapt by the
-        normalised least-squares law of :mod:`mrac.least_squares` (gain matrices ``G_i`` with
-        ``G_i(0) = diag(Gamma_i)``); the normalisation's ``zeta`` weights must then be 0 (the
+        normalised least-squares law of :mod:`adaptctl.mrac.least_squares` (gain matrices ``G_i``
+        with ``G_i(0) = diag(Gamma_i)``); the normalisation's ``zeta`` weights must then be 0 (the
         ``G_i`` metric takes their place).
     """
 
@@ -289,7 +290,7 @@ class OutputTrackingLaw:
         return work, est, estl, ud, vals, chi, eps, m2, gz
 
     def _m2(self, vals: list, chi: list) -> float | list:
-        """The normalisation (eq. (88); :mod:`mrac.normalisation`): one float (common form)
+        """The normalisation (eq. (88); :mod:`adaptctl.mrac.normalisation`): one float (common form)
         or one per row."""
         s = vals[self.plan.v_zz]
         for i, (c, w) in enumerate(zip(chi, self._m2_chi, strict=True)):
@@ -307,7 +308,7 @@ class OutputTrackingLaw:
         """Every internal signal of the estimator at state ``x`` and input ``u``.
 
         ``m2`` is a float for the common normalisation, an array of one ``m_i^2`` per row for
-        the per-row one (:mod:`mrac.normalisation`).
+        the per-row one (:mod:`adaptctl.mrac.normalisation`).
         """
         plan = self.plan
         x, u = checked_point(x, u, self.nstates, plan.nin)
@@ -392,7 +393,7 @@ class OutputTrackingLaw:
 
     def _least_squares_step(self, est: np.ndarray, zeta: np.ndarray, m2: list,
                             out: np.ndarray) -> None:
-        """Least squares (:mod:`mrac.least_squares`): project each row of ``Theta`` in the
+        """Least squares (:mod:`adaptctl.mrac.least_squares`): project each row of ``Theta`` in the
         ``G_i^-1`` metric, then ``G_i(t+1)`` and ``tau_i(t+1)``, into ``out``."""
         plan, ls = self.plan, self.ls
         t0 = plan.est_layout["tau"].start
@@ -457,7 +458,7 @@ class OutputTrackingLaw:
         ``xs`` has shape ``(nstates, N)``; ``true`` holds the true parameters: ``Theta``, ``d``
         and ``thetaL`` (LDU) or ``P`` (SDU).  Parameters with zero gain (frozen) do not enter
         ``V``.  With least squares the ``Theta`` part is taken in the metric ``G_i(t)^-1`` of
-        the states (:mod:`mrac.least_squares`).
+        the states (:mod:`adaptctl.mrac.least_squares`).
         """
         plan = self.plan
         M = self.M
@@ -495,9 +496,9 @@ class OutputTrackingLaw:
 
 
 def make_controller(law: OutputTrackingLaw, x0: np.ndarray, name: str) -> AdaptiveIOSystem:
-    """Wrap a law as an :class:`~analysis.simulation.AdaptiveIOSystem` with named signals."""
+    """Wrap a law as an :class:`~adaptctl.analysis.simulation.AdaptiveIOSystem`, signals named."""
     sys = AdaptiveIOSystem(
         law.updfcn, law.outfcn, x0=x0, law=law, inputs=law.inputs, outputs=law.outputs,
         states=law.state_names, dt=law.dt if law.discrete else 0, name=name,
     )
-    return attach_kernel(sys, lazy_kernel("mrac.kernels", "output_tracking_kernel", law))
+    return attach_kernel(sys, lazy_kernel("adaptctl.mrac.kernels", "output_tracking_kernel", law))

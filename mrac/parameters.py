@@ -2,7 +2,7 @@
 
 Each holds the true parameters of a design for a given plant (or, applied to a nominal model,
 the initial estimates of the adaptive controller) in the row parametrisation of the controller
-structure (66) of Tao & Burkholder (2011) (:mod:`mrac.structure`).
+structure (66) of Tao & Burkholder (2011) (:mod:`adaptctl.mrac.structure`).
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mrac.structure import RowStructure
+from adaptctl.mrac.structure import RowStructure
 
 __all__ = ["LDUParameters", "SDUParameters", "StateTrackingParameters"]
 
@@ -20,8 +20,8 @@ __all__ = ["LDUParameters", "SDUParameters", "StateTrackingParameters"]
 class LDUParameters:
     """Controller parameters of the LDU design (true values, or initial estimates).
 
-    Returned by :func:`mrac.ldu_parameters`; :func:`mrac.ldu_adaptive_controller` takes one as its
-    initial estimates.  Tao & Burkholder (2011), Section III.
+    Returned by :func:`adaptctl.mrac.ldu_parameters`; :func:`adaptctl.mrac.ldu_adaptive_controller`
+    takes one as its initial estimates.  Tao & Burkholder (2011), Section III.
 
     Attributes
     ----------
@@ -60,8 +60,8 @@ class LDUParameters:
 class SDUParameters:
     """Controller parameters of the SDU design (true values, or initial estimates).
 
-    Returned by :func:`mrac.sdu_parameters`; :func:`mrac.sdu_adaptive_controller` takes one as its
-    initial estimates.  Tao & Burkholder (2011), eqs. (26)-(27) and (94).
+    Returned by :func:`adaptctl.mrac.sdu_parameters`; :func:`adaptctl.mrac.sdu_adaptive_controller`
+    takes one as its initial estimates.  Tao & Burkholder (2011), eqs. (26)-(27) and (94).
 
     Attributes
     ----------
@@ -99,8 +99,8 @@ class SDUParameters:
 class StateTrackingParameters:
     """Controller parameters of state-tracking design (b) (true values, or initial estimates).
 
-    Returned by :func:`mrac.state_tracking_parameters`;
-    :func:`mrac.state_tracking_adaptive_controller` takes one as its initial estimates.
+    Returned by :func:`adaptctl.mrac.state_tracking_parameters`;
+    :func:`adaptctl.mrac.state_tracking_adaptive_controller` takes one as its initial estimates.
     Tao & Burkholder (2011), eqs. (105)-(111).
 
     Attributes

@@ -20,8 +20,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.errors import InvalidValueError, ShapeError
-from analysis.validation import checked_array, checked_signal
+from adaptctl.analysis.errors import InvalidValueError, ShapeError
+from adaptctl.analysis.validation import checked_array, checked_signal
 
 __all__ = ["ParameterBox", "box_projection", "box_project"]
 
@@ -38,9 +38,9 @@ class ParameterBox:
 
     Raises
     ------
-    analysis.errors.InvalidValueError
+    adaptctl.analysis.errors.InvalidValueError
         If a bound is NaN or not a real number, or some ``lower_k > upper_k``.
-    analysis.errors.ShapeError
+    adaptctl.analysis.errors.ShapeError
         If a bound has the wrong length.
 
     Examples

@@ -2,7 +2,8 @@
 
 ``K_p = S D_s U_s`` (eqs. (26)-(27)) with ``S = S^T > 0`` unknown, ``D_s = diag(sign(d*_i)
 gamma_i)`` known and ``U_s`` unit upper triangular.  The controller is the structure (66) with
-``Theta_0* = I - U_s`` (:mod:`mrac.structure`); the estimator (see :mod:`mrac.output_tracking`)
+``Theta_0* = I - U_s`` (:mod:`adaptctl.mrac.structure`); the estimator (see
+:mod:`adaptctl.mrac.output_tracking`)
 uses one common filter ``h = 1/f``, an estimate ``P`` of the symmetric ``S^-1`` and
 ``eps = P ebar + D_s chi``, with ``Theta_i' = -s_i Gamma_i eps_i zeta_i / m^2`` and
 ``P' = -Gamma_P sym(eps ebar^T) / m^2``, continuous or discrete time (the same increments;
@@ -23,16 +24,16 @@ from collections.abc import Sequence
 import control
 import numpy as np
 
-from analysis import Interactor, interactor
-from analysis.interactor import as_square_strictly_proper
-from analysis.validation import checked_array
-from mrac.decompositions import sdu
-from mrac.ldu_design import _theta_box, check_signs
-from mrac.matching import output_tracking_gains
-from mrac.output_tracking import OutputTrackingLaw, make_controller
-from mrac.parameters import SDUParameters
-from mrac.projection import ParameterBox
-from mrac.structure import RowStructure, structured_parameters
+from adaptctl.analysis import Interactor, interactor
+from adaptctl.analysis.interactor import as_square_strictly_proper
+from adaptctl.analysis.validation import checked_array
+from adaptctl.mrac.decompositions import sdu
+from adaptctl.mrac.ldu_design import _theta_box, check_signs
+from adaptctl.mrac.matching import output_tracking_gains
+from adaptctl.mrac.output_tracking import OutputTrackingLaw, make_controller
+from adaptctl.mrac.parameters import SDUParameters
+from adaptctl.mrac.projection import ParameterBox
+from adaptctl.mrac.structure import RowStructure, structured_parameters
 
 __all__ = ["sdu_adaptive_controller", "sdu_parameters"]
 
@@ -47,7 +48,7 @@ def sdu_parameters(plant: control.StateSpace, interactor_matrix: Interactor | No
     plant : control.StateSpace
         Square, strictly proper, minimum-phase plant (continuous or discrete).
     interactor_matrix : Interactor, optional
-        Default ``analysis.interactor(plant)``.
+        Default ``adaptctl.analysis.interactor(plant)``.
     theta_n : array_like (M, p), optional
         Per-channel actuator parameters ``theta*_Ni``; omit for the design without inverse.
     gammas : float or sequence, optional
@@ -59,7 +60,7 @@ def sdu_parameters(plant: control.StateSpace, interactor_matrix: Interactor | No
 
     Examples
     --------
-    >>> from plants import aircraft_lateral
+    >>> from adaptctl.plants import aircraft_lateral
     >>> par = sdu_parameters(aircraft_lateral(outputs=("psi", "phi")))
     >>> bool(np.allclose(par.S @ par.Ds @ par.Us, par.Kp))
     True
@@ -101,7 +102,7 @@ def sdu_adaptive_controller(
     gammas : float or sequence, optional
         The ``gamma_i > 0`` of ``D_s`` (default 1).
     n_params, inverse, theta_n0, theta_n_bounds
-        As for :func:`mrac.ldu_adaptive_controller`.
+        As for :func:`adaptctl.mrac.ldu_adaptive_controller`.
     initial : SDUParameters, optional
         Initial estimates ``Theta`` and ``P`` (e.g. :func:`sdu_parameters` of a nominal model);
         default ``Theta = 0``, ``P = I``.
@@ -115,18 +116,18 @@ def sdu_adaptive_controller(
         Eigenvalue bounds ``0 < lower <= lambda(P) <= upper`` of the projection of ``P``
         (default: no projection of ``P``).
     d0 : ignored
-        Accepted for symmetry with :func:`mrac.ldu_adaptive_controller` (the SDU law needs no
-        bound on ``|d*_i|``: its gains are checked against the known ``gamma_i``).
+        Accepted for symmetry with :func:`adaptctl.mrac.ldu_adaptive_controller` (the SDU law needs
+        no bound on ``|d*_i|``: its gains are checked against the known ``gamma_i``).
 
     Returns
     -------
     control.NonlinearIOSystem
-        Same signals as :func:`mrac.ldu_adaptive_controller`; states ``Theta[k]``, ``P[i,j]``
-        and filter states.
+        Same signals as :func:`adaptctl.mrac.ldu_adaptive_controller`; states ``Theta[k]``,
+        ``P[i,j]`` and filter states.
 
     Examples
     --------
-    >>> from plants import aircraft_lateral
+    >>> from adaptctl.plants import aircraft_lateral
     >>> c = sdu_adaptive_controller(interactor(aircraft_lateral()), 5, [1, 1])
     >>> c.output_labels[-2:]
     ['eps[0]', 'eps[1]']

@@ -32,15 +32,15 @@ from collections.abc import Sequence
 import control
 import numpy as np
 
-from analysis import Interactor
-from analysis.errors import InvalidValueError, ShapeError
-from analysis.signals import vector_names
-from analysis.validation import checked_array, checked_vector
-from mrac._output_tracking_plan import checked_point
-from mrac.ldu_design import _theta_box, check_signs
-from mrac.output_tracking import OutputTrackingLaw, make_controller
-from mrac.projection import ParameterBox
-from mrac.structure import RowStructure
+from adaptctl.analysis import Interactor
+from adaptctl.analysis.errors import InvalidValueError, ShapeError
+from adaptctl.analysis.signals import vector_names
+from adaptctl.analysis.validation import checked_array, checked_vector
+from adaptctl.mrac._output_tracking_plan import checked_point
+from adaptctl.mrac.ldu_design import _theta_box, check_signs
+from adaptctl.mrac.output_tracking import OutputTrackingLaw, make_controller
+from adaptctl.mrac.projection import ParameterBox
+from adaptctl.mrac.structure import RowStructure
 
 __all__ = ["simple_case_controller", "simple_case_plant", "SimpleCaseLaw"]
 
@@ -127,7 +127,7 @@ def simple_case_plant(interactor_matrix: Interactor, Kp: np.ndarray,
 
     Examples
     --------
-    >>> from analysis import interactor
+    >>> from adaptctl.analysis import interactor
     >>> xi = interactor(control.tf([[[1], [0]], [[0], [1]]], [[[1, 1], [1]], [[1], [1, 1]]]))
     >>> G = simple_case_plant(xi, [[2.0, 1.0], [1.0, 3.0]])
     >>> bool(np.allclose(G(10j) * (10j + 1), [[2, 1], [1, 3]]))
@@ -164,7 +164,7 @@ def simple_case_controller(
     theta3_0 : ndarray (M, M), optional
         Initial ``Theta_3`` (default identity).
     theta_n0, theta_n_bounds, n_params
-        Adaptive inverse (as in :func:`mrac.ldu_adaptive_controller`).
+        Adaptive inverse (as in :func:`adaptctl.mrac.ldu_adaptive_controller`).
     gamma_theta, gamma_P, gamma_d : adaptation gains.
         ``kind="SDs"``: ``gamma_i`` of law (43) and ``gamma`` of law (44) (``gamma_P``);
         ``kind="diagonal"``: laws (49)-(51).
@@ -182,7 +182,7 @@ def simple_case_controller(
 
     Examples
     --------
-    >>> from analysis import interactor
+    >>> from adaptctl.analysis import interactor
     >>> xi = interactor(control.tf([[[1], [0]], [[0], [1]]], [[[1, 1], [1]], [[1], [1, 1]]]))
     >>> simple_case_controller(xi, [1, 1]).input_labels[:4]
     ['e[0]', 'e[1]', 'r[0]', 'r[1]']

@@ -14,7 +14,7 @@ writes ``-Gamma_i ebar_i omega_Ni`` with the opposite sign convention for ``thet
 (b) ``(A, B)`` unknown, ``K_p = K_2*^-1 = L_0 D* U`` with ``L_0`` known (eqs. (105)-(118)).
 ``B = B_m K_2*^-1 = B_m L_0 D* U``, so ``e_x' = A_m e_x + B_m L_0 D* rho`` with the row errors
 ``rho_i = Theta~_i^T omega_i + (U d_N)_i`` of controller (111) = the structure (66) of
-:mod:`mrac.structure`.  With ``ebar = (B_m L_0)^T P e_x`` and
+:mod:`adaptctl.mrac.structure`.  With ``ebar = (B_m L_0)^T P e_x`` and
 ``V = e_x^T P e_x + sum |d*_i| Theta~_i^T Gamma_i^-1 Theta~_i``, the law
 ``Theta_i' = -sign(d*_i) Gamma_i ebar_i omega_i`` gives ``V' = -e_x^T Q e_x`` when ``d_N = 0``.
 
@@ -30,17 +30,17 @@ from collections.abc import Sequence
 import control
 import numpy as np
 
-from analysis.errors import InvalidValueError
-from analysis.signals import vector_names
-from analysis.simulation import AdaptiveIOSystem
-from analysis.simulation.kernels import attach_kernel, lazy_kernel
-from analysis.validation import checked_array, checked_state_data
-from mrac._output_tracking_plan import checked_point, row_gains
-from mrac.decompositions import ldu
-from mrac.ldu_design import _theta_box, check_signs
-from mrac.parameters import StateTrackingParameters
-from mrac.projection import ParameterBox
-from mrac.structure import RowStructure, structured_parameters
+from adaptctl.analysis.errors import InvalidValueError
+from adaptctl.analysis.signals import vector_names
+from adaptctl.analysis.simulation import AdaptiveIOSystem
+from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
+from adaptctl.analysis.validation import checked_array, checked_state_data
+from adaptctl.mrac._output_tracking_plan import checked_point, row_gains
+from adaptctl.mrac.decompositions import ldu
+from adaptctl.mrac.ldu_design import _theta_box, check_signs
+from adaptctl.mrac.parameters import StateTrackingParameters
+from adaptctl.mrac.projection import ParameterBox
+from adaptctl.mrac.structure import RowStructure, structured_parameters
 
 __all__ = ["StateTrackingLaw", "state_tracking_known_controller",
            "state_tracking_adaptive_controller", "state_tracking_parameters",
@@ -48,7 +48,7 @@ __all__ = ["StateTrackingLaw", "state_tracking_known_controller",
 
 
 def _P_matrix(Am: np.ndarray, Q: np.ndarray | None) -> np.ndarray:
-    from analysis import lyapunov_certificate
+    from adaptctl.analysis import lyapunov_certificate
 
     return lyapunov_certificate(Am, Q).P
 
@@ -224,7 +224,8 @@ def _make(law: StateTrackingLaw, x0: np.ndarray, name: str) -> AdaptiveIOSystem:
     law.box.check(x0, "initial Theta")
     sys = AdaptiveIOSystem(law.updfcn, law.outfcn, x0=x0, law=law, inputs=law.inputs,
                            outputs=law.outputs, states=law.state_names, name=name)
-    return attach_kernel(sys, lazy_kernel("mrac.state_tracking_kernels", "state_tracking_kernel",
+    return attach_kernel(sys, lazy_kernel("adaptctl.mrac.state_tracking_kernels",
+                                          "state_tracking_kernel",
                                           law))
 
 
@@ -244,7 +245,7 @@ def state_tracking_known_controller(
         Reference model (must be matchable: :func:`state_tracking_matching`).
     Q : ndarray, optional
         Right-hand side of ``P A_m + A_m^T P = -Q`` (identity); ``P`` from
-        :func:`analysis.lyapunov_certificate`.
+        :func:`adaptctl.analysis.lyapunov_certificate`.
     n_params, theta_n0, gamma, theta_n_bounds
         Inverse parameters per channel, their initial values, adaptation gain and box (the
         dead-zone default keeps slopes >= 0.05 and the break points on their sides).
@@ -339,7 +340,7 @@ def state_tracking_adaptive_controller(
     Q : ndarray, optional
         Lyapunov right-hand side (identity).
     n_params, inverse, theta_n0, theta_n_bounds
-        As for :func:`mrac.ldu_adaptive_controller`.
+        As for :func:`adaptctl.mrac.ldu_adaptive_controller`.
     initial : StateTrackingParameters, optional
         Initial estimates ``Theta`` (e.g. :func:`state_tracking_parameters` of a nominal
         model); default zero.

@@ -54,8 +54,8 @@ the input matching ``B K_2* = B_m`` has an exact solution, ``K_p = K_2*^-1`` has
 ``L_0`` (the paper's "``L_0`` known") and the signs of ``d*_i``, and the part of ``A_m - A``
 outside the range of ``B`` (which no state feedback can match) is at most
 ``unmatched_tolerance`` (default 0.05) of ``|A|`` (Frobenius norms).  A perturbation of the
-rows of ``A`` that ``B`` does not span, as :func:`plants.perturbed_plant` draws, leaves such
-an unmatched part: the adaptive controller then matches the least-squares part, and the state
+rows of ``A`` that ``B`` does not span, as :func:`adaptctl.plants.perturbed_plant` draws, leaves
+such an unmatched part: the adaptive controller then matches the least-squares part, and the state
 error keeps a residual that the scenario reports.
 """
 
@@ -68,13 +68,13 @@ from typing import Any
 import control
 import numpy as np
 
-from analysis.errors import AdaptctlError, ShapeError, StateTrackingAssumptionError
-from analysis.validation import checked_array, checked_statespace
-from mrac.closed_loop import closed_loop as _closed_loop
-from mrac.decompositions import ldu
-from mrac.parameters import StateTrackingParameters
-from mrac.projection import ParameterBox
-from mrac.state_tracking import (
+from adaptctl.analysis.errors import AdaptctlError, ShapeError, StateTrackingAssumptionError
+from adaptctl.analysis.validation import checked_array, checked_statespace
+from adaptctl.mrac.closed_loop import closed_loop as _closed_loop
+from adaptctl.mrac.decompositions import ldu
+from adaptctl.mrac.parameters import StateTrackingParameters
+from adaptctl.mrac.projection import ParameterBox
+from adaptctl.mrac.state_tracking import (
     state_reference_model,
     state_tracking_adaptive_controller,
     state_tracking_parameters,
@@ -217,7 +217,7 @@ class StateTrackingDesign:
                     nonlinearity_block: control.InputOutputSystem | None = None, *,
                     unmatched_tolerance: float = 0.05,
                     name: str = "state_tracking_loop") -> control.InterconnectedSystem:
-        """The design around a true plant (and actuator), via :func:`mrac.closed_loop`.
+        """The design around a true plant (and actuator), via :func:`adaptctl.mrac.closed_loop`.
 
         Signals: inputs ``r[i]``, ``w[i]``; outputs ``y``, ``y_m``, ``e``, ``ex``, ``v``,
         ``u``, ``ud``, ``thetaN`` (with an inverse), ``ebar``.  Raises
@@ -247,7 +247,7 @@ def _default_reference(A, B, C, s):
 
 
 def _inverse_block(kind: str | None, M: int, m_min: float):
-    from blocks import (
+    from adaptctl.blocks import (
         adaptive_backlash_inverse,
         adaptive_deadzone_inverse,
         adaptive_hysteresis_inverse,
@@ -311,13 +311,13 @@ def design_state_tracking(
 
     Raises
     ------
-    analysis.errors.AdaptctlError
+    adaptctl.analysis.errors.AdaptctlError
         A malformed nominal model or option, or a reference model the nominal model cannot
         match.
 
     Examples
     --------
-    >>> from plants import aircraft_lateral
+    >>> from adaptctl.plants import aircraft_lateral
     >>> G = aircraft_lateral(outputs=("psi", "phi"))
     >>> des = design_state_tracking(G, nonlinearity="deadzone", signal_scale=0.02)
     >>> des.signs.tolist(), des.inverse.name
@@ -371,7 +371,7 @@ def design_state_tracking(
     su = s.mean() * _frequency_peak(Am, Bm, init.K1.T, init.K2)
     sx = np.maximum(sx, 1e-6 * sx.max())
     su = np.maximum(su, 1e-6 * su.max())
-    from analysis import lyapunov_certificate
+    from adaptctl.analysis import lyapunov_certificate
 
     cert = lyapunov_certificate(Am, np.diag(1.0 / sx**2))
     P = cert.P

@@ -1,8 +1,8 @@
 """Numba kernel of the state-tracking adaptive controllers (see
-:mod:`analysis.simulation.kernels`).
+:mod:`adaptctl.analysis.simulation.kernels`).
 
-:func:`state_tracking_kernel` packs a :class:`mrac.state_tracking.StateTrackingLaw` (design (a)
-with ``(A, B)`` known, eqs. (95)-(104), or design (b), eqs. (105)-(118), with or without an
+:func:`state_tracking_kernel` packs a :class:`adaptctl.mrac.state_tracking.StateTrackingLaw` (design
+(a) with ``(A, B)`` known, eqs. (95)-(104), or design (b), eqs. (105)-(118), with or without an
 adaptive inverse) into one flat parameter vector; the compiled ``state_tracking_update`` and
 ``state_tracking_output`` repeat the law's ``updfcn`` and ``outfcn``: the estimates in use
 (``Theta`` clipped to its box), the regressor of controller (111) (a sparse gather of the inputs
@@ -11,8 +11,8 @@ and, without an inverse, of the later rows' ``u_d``, solved row by row from the 
 projection. The loops work on a few small arrays per call (no concatenation, no matrix
 products). The Python law stays the reference.
 
-Parameter slots (:func:`analysis.simulation.kernels.pack_params`): header ``[M, n_theta, n, p,
-inverse]``, box ``lower``, ``upper``, ``G`` (``M x n``), ``-s Gamma`` per entry, row offsets
+Parameter slots (:func:`adaptctl.analysis.simulation.kernels.pack_params`): header ``[M, n_theta, n,
+p, inverse]``, box ``lower``, ``upper``, ``G`` (``M x n``), ``-s Gamma`` per entry, row offsets
 (``M + 1``), the indices of ``theta_N`` and the regressor map ``W`` (CSR) over the extended
 vector ``[u, u_d]``.
 """
@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from analysis.simulation.kernels import Kernel, pack_params
+from adaptctl.analysis.simulation.kernels import Kernel, pack_params
 
 __all__ = ["state_tracking_kernel"]
 
@@ -31,12 +31,12 @@ _M, _NT, _N, _P, _INV = range(5)
 
 
 def state_tracking_kernel(law) -> Kernel:
-    """Kernel of a controller of :func:`mrac.state_tracking_adaptive_controller` or
-    :func:`mrac.state_tracking_known_controller` (its ``sys.law``).
+    """Kernel of a controller of :func:`adaptctl.mrac.state_tracking_adaptive_controller` or
+    :func:`adaptctl.mrac.state_tracking_known_controller` (its ``sys.law``).
 
     Examples
     --------
-    >>> from mrac import state_tracking_adaptive_controller
+    >>> from adaptctl.mrac import state_tracking_adaptive_controller
     >>> c = state_tracking_adaptive_controller(-np.eye(2), np.eye(2), np.eye(2), [1, 1])
     >>> k = state_tracking_kernel(c.law)
     >>> u = np.arange(c.ninputs, dtype=float)

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.signals import vector_names
+from adaptctl.analysis.signals import vector_names
 
 __all__ = ["RowStructure", "structured_parameters"]
 

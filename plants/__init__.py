@@ -1,8 +1,8 @@
 """Plant models: LTI aircraft lateral dynamics and the five-bar parallel robot."""
 
-from plants.aircraft import AIRCRAFT_INPUTS, AIRCRAFT_STATES, aircraft_lateral
-from plants.five_bar import FiveBarModel, FiveBarParameters, five_bar_dae, five_bar_robot
-from plants.uncertainty import perturbed_plant
+from adaptctl.plants.aircraft import AIRCRAFT_INPUTS, AIRCRAFT_STATES, aircraft_lateral
+from adaptctl.plants.five_bar import FiveBarModel, FiveBarParameters, five_bar_dae, five_bar_robot
+from adaptctl.plants.uncertainty import perturbed_plant
 
 __all__ = [
     "aircraft_lateral",

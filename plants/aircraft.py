@@ -26,7 +26,7 @@ from collections.abc import Sequence
 import control
 import numpy as np
 
-from analysis.errors import InvalidValueError
+from adaptctl.analysis.errors import InvalidValueError
 
 __all__ = ["aircraft_lateral", "AIRCRAFT_STATES", "AIRCRAFT_INPUTS"]
 
@@ -90,7 +90,7 @@ def aircraft_lateral(
     Examples
     --------
     >>> import numpy as np
-    >>> from plants import aircraft_lateral
+    >>> from adaptctl.plants import aircraft_lateral
     >>> G = aircraft_lateral()
     >>> G.output_labels, G.input_labels
     (['phi', 'psi'], ['delta_r', 'delta_a'])

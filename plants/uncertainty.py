@@ -24,8 +24,8 @@ from collections.abc import Sequence
 import control
 import numpy as np
 
-from analysis.errors import AdaptctlError, InvalidValueError
-from analysis.validation import checked_statespace
+from adaptctl.analysis.errors import AdaptctlError, InvalidValueError
+from adaptctl.analysis.validation import checked_statespace
 
 __all__ = ["perturbed_plant"]
 
@@ -60,14 +60,14 @@ def perturbed_plant(
 
     Raises
     ------
-    analysis.errors.AdaptctlError
+    adaptctl.analysis.errors.AdaptctlError
         ``model_error`` outside ``[0, 1)`` or not finite, a discrete-time plant, or an unknown
         state name in ``fixed_states``.
 
     Examples
     --------
     >>> import numpy as np
-    >>> from plants import aircraft_lateral, perturbed_plant
+    >>> from adaptctl.plants import aircraft_lateral, perturbed_plant
     >>> G = aircraft_lateral(outputs=("psi", "phi"))
     >>> T = perturbed_plant(G, 0.2, seed=1, fixed_states=("phi", "psi"))
     >>> T.output_labels, bool(np.allclose(T.A[3:], G.A[3:]))

@@ -1,11 +1,13 @@
 """The package layering holds and no module imports itself through others.
 
-Floors, from the ground up: ``analysis`` and ``blocks``; ``plants`` and ``mrac``; the
-``adaptctl`` application. A module may import from its own floor or below, never above; and the
-graph of imports between the library's modules (every import statement, at module level or in a
-function) has no cycle. ``from package import name`` counts as an import of the submodule
-``package.name`` when that is a module, else of the package itself; a package's submodules do
-not count as importing their own package's ``__init__``.
+Floors, from the ground up: ``adaptctl.analysis``; ``adaptctl.blocks``; ``adaptctl.plants`` and
+``adaptctl.mrac``; then the application inside ``adaptctl``: its value types and plant files
+(``adaptctl.argtypes``, ``adaptctl.plantfile``), the scenarios, the report, the subcommands and
+the command line.  A module may import from its own floor or below, never above; and the graph of
+imports between the library's modules (every import statement, at module level or in a function,
+and every compiled kernel a module attaches by name) has no cycle.  ``from package import name``
+counts as an import of the submodule ``package.name`` when that is a module, else of the package
+itself; a package's submodules do not count as importing their own package's ``__init__``.
 """
 
 from __future__ import annotations
@@ -16,18 +18,28 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-FLOORS = {"analysis": 0, "blocks": 0, "plants": 1, "mrac": 1, "adaptctl": 2}
+#: Installed package -> its folder in the repository (pyproject's ``package-dir``).
+FOLDERS = {"adaptctl.analysis": "analysis", "adaptctl.blocks": "blocks",
+           "adaptctl.plants": "plants", "adaptctl.mrac": "mrac", "adaptctl": "adaptctl"}
+#: The floors, most specific prefix first wins (see :func:`floor`).
+FLOORS = {"adaptctl.analysis": 0, "adaptctl.blocks": 1, "adaptctl.plants": 2, "adaptctl.mrac": 2,
+          "adaptctl": 3, "adaptctl.argtypes": 3, "adaptctl.plantfile": 3,
+          "adaptctl.scenarios": 4, "adaptctl.report": 5, "adaptctl.commands": 6,
+          "adaptctl.cli": 7}
 
 
 def module_files() -> dict[str, Path]:
-    """Every module of the library packages, by dotted name."""
+    """Every module of the library packages, by installed dotted name."""
     found = {}
-    for top in FLOORS:
-        for path in sorted((ROOT / top).rglob("*.py")):
-            parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    for package, folder in FOLDERS.items():
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            parts = list(path.relative_to(ROOT / folder).with_suffix("").parts)
             if parts[-1] == "__init__":
                 parts.pop()
-            found[".".join(parts)] = path
+            name = ".".join([package, *parts])
+            if package == "adaptctl" and parts and f"adaptctl.{parts[0]}" in FOLDERS:
+                continue
+            found[name] = path
     return found
 
 
@@ -49,6 +61,8 @@ def imports_of(name: str, path: Path) -> set[str]:
                 base = ".".join([*anchor, base] if base else anchor)
             targets = [f"{base}.{alias.name}" if f"{base}.{alias.name}" in MODULES else base
                        for alias in node.names]
+        elif isinstance(node, ast.Constant) and node.value in MODULES:
+            targets = [node.value]          # a module loaded by name (a lazily compiled kernel)
         else:
             continue
         for target in targets:
@@ -63,7 +77,12 @@ GRAPH = {name: imports_of(name, path) for name, path in MODULES.items()}
 
 
 def floor(name: str) -> int:
-    return FLOORS[name.split(".")[0]]
+    """The floor of a module: that of the longest prefix of its name in :data:`FLOORS`."""
+    parts = name.split(".")
+    for k in range(len(parts), 0, -1):
+        if ".".join(parts[:k]) in FLOORS:
+            return FLOORS[".".join(parts[:k])]
+    raise KeyError(name)
 
 
 @pytest.mark.parametrize("name", sorted(MODULES))
@@ -102,8 +121,10 @@ def test_no_import_cycle():
 def test_checks_can_fail():
     assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert find_cycle({"a": {"b"}, "b": set()}) is None
-    assert "analysis.interactor" in GRAPH["mrac.matching"]
-    assert floor("adaptctl.cli") > floor("mrac.matching") > floor("analysis.interactor")
+    assert "adaptctl.analysis.interactor" in GRAPH["adaptctl.mrac.matching"]
+    assert "adaptctl.mrac.kernels" in GRAPH["adaptctl.mrac.output_tracking"]   # a kernel tie
+    assert (floor("adaptctl.cli") > floor("adaptctl.mrac.matching")
+            > floor("adaptctl.analysis.interactor"))
 
 
 INITS = sorted(name for name, path in MODULES.items() if path.name == "__init__.py")

@@ -18,18 +18,18 @@ from pathlib import Path
 import control
 import numpy as np
 
-from adaptctl.argtypes import sampling_period
-from adaptctl.plantfile import load_plant
-from analysis import (
+from adaptctl.analysis import (
     hinf_bound,
     loop_margins,
     plot_singular_values,
     singular_values,
     state_feedback_loop,
 )
-from analysis.errors import CertificateError
-from analysis.signals import vector_names
-from mrac import output_tracking_gains
+from adaptctl.analysis.errors import CertificateError
+from adaptctl.analysis.signals import vector_names
+from adaptctl.argtypes import sampling_period
+from adaptctl.mrac import output_tracking_gains
+from adaptctl.plantfile import load_plant
 
 #: Largest plant ``adaptctl analyze`` accepts: the bounded-real LMI has ``n (n + 1) / 2``
 #: unknowns, and its time and memory grow steeply (``benchmarks/size_limits.py``: about 10 s at
@@ -51,7 +51,7 @@ def nominal_closed_loop(
 
     Examples
     --------
-    >>> from plants import aircraft_lateral
+    >>> from adaptctl.plants import aircraft_lateral
     >>> closed, K1, K2 = nominal_closed_loop(aircraft_lateral())
     >>> closed.input_labels, closed.output_labels, K1.shape
     (['r[0]', 'r[1]'], ['phi', 'psi'], (5, 2))

@@ -1,6 +1,6 @@
 """``adaptctl design PLANT``: an output-tracking MRAC design for a user's nominal model.
 
-Builds :func:`mrac.design_mrac` from the nominal model in ``PLANT`` (a JSON plant file, or
+Builds :func:`adaptctl.mrac.design_mrac` from the nominal model in ``PLANT`` (a JSON plant file, or
 ``aircraft``), prints the design (output order, interactor degrees, ``W_m``, ``K_p``, signs of
 ``d*_i``, gains, bounds, scales) and simulates it on the nominal model with the chosen actuator
 nonlinearity, next to the same adaptive controller without inverse.
@@ -20,11 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
+from adaptctl.analysis.errors import AdaptctlError
 from adaptctl.argtypes import nonnegative_float, positive_float, sampling_period
+from adaptctl.blocks import backlash, deadzone, hysteresis
+from adaptctl.mrac import design_mrac, simulate_loop
 from adaptctl.plantfile import load_plant
-from analysis.errors import AdaptctlError
-from blocks import backlash, deadzone, hysteresis
-from mrac import design_mrac, simulate_loop
 
 __all__ = ["register", "design_report", "simulate_design"]
 
@@ -82,7 +82,7 @@ def simulate_design(plant, design, kind: str, *, t_final: float, width: float):
 
 
 def design_report(design) -> str:
-    """Plain-text rendering of :meth:`mrac.MRACDesign.summary`."""
+    """Plain-text rendering of :meth:`adaptctl.mrac.MRACDesign.summary`."""
     s = design.summary()
 
     def arr(v) -> str:

@@ -7,31 +7,11 @@ import json
 
 import numpy as np
 
+from adaptctl.analysis.errors import AdaptctlError
+from adaptctl.analysis.validation import MAX_STATES
 from adaptctl.argtypes import finite_float, sampling_period
 from adaptctl.plantfile import load_plant
-from analysis import interactor, relative_degrees
-from analysis.errors import AdaptctlError
-from analysis.validation import MAX_STATES
-from mrac import kp_conditioning, ldu, sdu
-
-
-def interactor_report(plant, a=None) -> dict:
-    """Everything ``adaptctl interactor`` prints, as a JSON-serialisable dict."""
-    xi = interactor(plant, a=a)
-    out = {"relative_degrees": relative_degrees(plant), **xi.to_dict()}
-    try:
-        L, D, U = ldu(xi.Kp)
-        S, Ds, Us = sdu(xi.Kp)
-        cond = kp_conditioning(xi.Kp)
-    except ValueError as exc:  # zero leading minor: no LDU/SDU, say why
-        out["ldu"] = out["sdu"] = None
-        out["decomposition_error"] = str(exc)
-        return out
-    out["ldu"] = {"L": L.tolist(), "D": np.diag(D).tolist(), "U": U.tolist()}
-    out["sdu"] = {"S": S.tolist(), "Ds": np.diag(Ds).tolist(), "Us": Us.tolist()}
-    out["leading_minors"] = cond.minors.tolist()
-    out["cond_S"] = cond.cond_S
-    return out
+from adaptctl.scenarios.interactor import interactor_report
 
 
 def format_report(report: dict) -> str:

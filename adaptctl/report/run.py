@@ -122,7 +122,7 @@ def run_scenario(scenario: Scenario, outdir: Path, options: Mapping[str, Any]) -
 
     Raises
     ------
-    analysis.errors.ReportError
+    adaptctl.analysis.errors.ReportError
         If the scenario's name is not usable as a folder name (``"../x"``).
 
     Examples
@@ -236,7 +236,7 @@ def render_report(
     ValueError
         For an unknown scenario name, an override for a scenario not run, or a non-positive
         ``t_final``.
-    analysis.errors.ReportError
+    adaptctl.analysis.errors.ReportError
         If a scenario's name is not usable as a folder name, or ``outdir`` cannot be written
         or holds files that are not part of a report -- checked before any scenario runs.
 

@@ -23,8 +23,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from adaptctl.analysis.errors import ReportError
 from adaptctl.report.records import INDEX_FILE, METRICS_FILE
-from analysis.errors import ReportError
 
 __all__ = ["check_scenario_name", "staged_directory"]
 
@@ -41,7 +41,7 @@ def check_scenario_name(name: object) -> str:
     >>> check_scenario_name("../x")
     Traceback (most recent call last):
     ...
-    analysis.errors.ReportError: scenario name '../x' is not usable as a folder name ...
+    adaptctl.analysis.errors.ReportError: scenario name '../x' is not usable as a folder name ...
     """
     if not isinstance(name, str) or not _SAFE_NAME.fullmatch(name) or ".." in name:
         raise ReportError(
@@ -101,7 +101,7 @@ def staged_directory(outdir: Path) -> Iterator[Path]:
 
     Raises
     ------
-    analysis.errors.ReportError
+    adaptctl.analysis.errors.ReportError
         If ``outdir`` exists and is not a directory, holds files that are not part of a
         report, or its parent directory is not writable (checked by creating the staging
         directory, before anything else happens).

@@ -3,10 +3,11 @@
 The central result of Tao & Burkholder (2011), Section III (eqs. (54)-(93)): an adaptive actuator
 inverse plus an adaptive state-feedback controller built on the LDU decomposition of ``K_p``,
 for a MIMO plant whose ``A, B, C`` and actuator parameters are unknown.  Every design is built by
-:func:`mrac.design_mrac` from the *nominal* 747 model (:func:`plants.aircraft_lateral`) and
+:func:`adaptctl.mrac.design_mrac` from the *nominal* 747 model
+(:func:`adaptctl.plants.aircraft_lateral`) and
 simulated on a *true* plant it never sees:
 
-* true plant: :func:`plants.perturbed_plant` of the nominal model with relative error
+* true plant: :func:`adaptctl.plants.perturbed_plant` of the nominal model with relative error
   ``--model-error E`` (default 0.2; rows of ``A`` except the kinematic ``phi``, ``psi`` rows and
   the actuator columns of ``B``, drawn from ``--seed``, default 0); the discrete scenario perturbs
   the continuous model and then discretises it;
@@ -19,8 +20,8 @@ simulated on a *true* plant it never sees:
   - ``hysteresis``: ``m = (0.9, 1.15)``, ``m_t = (0.3, 0.25)``, ``c_r = W (1.0, 0.8)``,
     ``c_l = -W (0.7, 1.0)``;
 
-  (override with ``--truth JSON``, the keyword arguments of :func:`blocks.deadzone`,
-  :func:`blocks.backlash` or :func:`blocks.hysteresis`);
+  (override with ``--truth JSON``, the keyword arguments of :func:`adaptctl.blocks.deadzone`,
+  :func:`adaptctl.blocks.backlash` or :func:`adaptctl.blocks.hysteresis`);
 * the designer knows the form of the nonlinearity, not its values (Tao & Burkholder's
   assumption): the nominal inverse is the identity (unit slopes, no dead band or play), so the
   fixed nominal design does not compensate the actuator at all and the adaptive inverse starts
@@ -31,8 +32,8 @@ Designs: ``adaptive_inverse`` (adaptive LDU controller and adaptive inverse), ``
 of eq. (57) and the fixed nominal inverse); with ``--nonlinearity none``: ``adaptive`` and
 ``fixed_nominal``.  All use the outputs in the order chosen by ``output_order="auto"``
 (``y = [psi, phi]``: with ``[phi, psi]`` ``d*_1 = 0.041`` and the rudder's nonlinearity is not
-learned, see :func:`mrac.design.choose_output_order`), the default ``a``, gains, filters and
-bounds of :func:`mrac.design_mrac` for ``signal_scale = 0.08`` rad.
+learned, see :func:`adaptctl.mrac.design.choose_output_order`), the default ``a``, gains, filters
+and bounds of :func:`adaptctl.mrac.design_mrac` for ``signal_scale = 0.08`` rad.
 
 Reference: two sinusoids per axis (periods 12-27 s, zero mean, smooth onset
 ``(1 - exp(-t/3))^2``) with model output ``y_m`` peaking near 0.08 rad (continuous; 0.06 rad
@@ -57,16 +58,16 @@ from typing import Any
 import control
 import numpy as np
 
+from adaptctl.analysis import initial_state, rk4_options
+from adaptctl.analysis import simulate as fast_simulate
+from adaptctl.analysis.errors import AdaptctlError
 from adaptctl.argtypes import positive_float_up_to
 from adaptctl.argtypes import seed as seed_arg
+from adaptctl.blocks import Backlash, DeadZone, Hysteresis, backlash, deadzone, hysteresis
+from adaptctl.mrac.design import MRACDesign, design_mrac
+from adaptctl.plants import aircraft_lateral, perturbed_plant
 from adaptctl.scenarios import Scenario, ScenarioResult
 from adaptctl.scenarios._aircraft_plots import channel_panels, signal_rows
-from analysis import initial_state, rk4_options
-from analysis import simulate as fast_simulate
-from analysis.errors import AdaptctlError
-from blocks import Backlash, DeadZone, Hysteresis, backlash, deadzone, hysteresis
-from mrac.design import MRACDesign, design_mrac
-from plants import aircraft_lateral, perturbed_plant
 
 __all__ = ["SCENARIO", "DESIGNS", "NONLINEARITY_DESIGNS", "simulation_problem", "simulate",
            "run", "metrics", "add_arguments", "add_mrac_arguments", "reference", "designs_for",
@@ -167,7 +168,7 @@ def true_nonlinearity(kind: str, width: float = WIDTH, truth: dict | None = None
 
 
 def true_plant(model_error: float = MODEL_ERROR, seed: int = 0, dt: float | None = None):
-    """The true 747: the nominal model perturbed by :func:`plants.perturbed_plant`."""
+    """The true 747: the nominal model perturbed by :func:`adaptctl.plants.perturbed_plant`."""
     T = perturbed_plant(aircraft_lateral(outputs=("phi", "psi")), model_error, seed=seed,
                         fixed_states=("phi", "psi"), name="aircraft_true")
     return control.c2d(T, dt, method="zoh", name="aircraft_true") if dt else T
@@ -216,7 +217,7 @@ def simulation_problem(t_final: float | None = None, design: str = "adaptive_inv
         See the module docstring.
     method : {"ldu", "sdu"}
     gains : dict, optional
-        Overrides of the design gains (:func:`mrac.design_mrac`).
+        Overrides of the design gains (:func:`adaptctl.mrac.design_mrac`).
     amplitude : float, optional
         Peak of the desired outputs (default 0.08 rad continuous, 0.06 rad discrete).
     frequency_scale : float, default 1
@@ -227,7 +228,7 @@ def simulation_problem(t_final: float | None = None, design: str = "adaptive_inv
     dict
         ``sys``, ``timepts``, ``inputs`` (``r`` then the zero input disturbance ``w``), ``X0``,
         for continuous time ``solve_ivp_kwargs`` (fixed-step RK4), and ``design`` (the
-        :class:`mrac.MRACDesign`), ``plant`` (the true plant), ``theta_true``.
+        :class:`adaptctl.mrac.MRACDesign`), ``plant`` (the true plant), ``theta_true``.
 
     Examples
     --------
@@ -266,11 +267,12 @@ def _solve(prob: dict[str, Any]) -> control.TimeResponseData:
 def simulate(t_final: float | None = None, design: str = "adaptive_inverse",
              deadzone: float | None = None, dt: float | None = None,
              **options: Any) -> control.TimeResponseData:
-    """Simulate one design (the loop of :func:`simulation_problem`, :func:`analysis.simulate`).
+    """Simulate one design (the loop of :func:`simulation_problem`,
+    :func:`adaptctl.analysis.simulate`).
 
     Raises
     ------
-    analysis.errors.SimulationDivergedError
+    adaptctl.analysis.errors.SimulationDivergedError
         If the simulation fails or diverges (NaN/inf), naming the loop and the time.
     """
     return _solve(simulation_problem(t_final, design, deadzone, dt, **options))

@@ -4,7 +4,7 @@
 ``aircraft-mrac-discrete`` comparison (:mod:`adaptctl.scenarios.aircraft_mrac`, ``dt = 0.5`` s,
 horizon 120 s), drawn independently per sample:
 
-* model error ``E ~ U(0, 0.4)`` and the seed of :func:`plants.perturbed_plant`;
+* model error ``E ~ U(0, 0.4)`` and the seed of :func:`adaptctl.plants.perturbed_plant`;
 * nonlinearity type uniformly among dead-zone, backlash, hysteresis, with half-width scale
   ``W ~ U(0.02, 0.08)`` rad and every slope of the scenario's default truth multiplied by an
   independent ``U(0.8, 1.25)`` factor (hysteresis inner slopes by ``U(0.7, 1.3)``, kept below
@@ -12,7 +12,8 @@ horizon 120 s), drawn independently per sample:
 * reference: peak ``U(0.04, 0.08)`` rad, all frequencies scaled by ``U(0.7, 1.3)``.
 
 Each sample runs the three designs (``adaptive_inverse``, ``no_inverse``, ``fixed_nominal``,
-all from :func:`mrac.design_mrac` on the nominal model) through :func:`analysis.monte_carlo`
+all from :func:`adaptctl.mrac.design_mrac` on the nominal model) through
+:func:`adaptctl.analysis.monte_carlo`
 (one task per design and sample), and its improvement ratios are the final-window RMS of
 ``no_inverse`` and of ``fixed_nominal`` over that of ``adaptive_inverse``. Reported: median,
 5th percentile and worst ratio (with the worst sample's parameters), the fraction of samples at
@@ -29,10 +30,10 @@ from typing import Any
 
 import numpy as np
 
+from adaptctl.analysis import SerialExecutor, monte_carlo
 from adaptctl.argtypes import seed as seed_arg
 from adaptctl.scenarios import Scenario, ScenarioResult
 from adaptctl.scenarios import aircraft_mrac as am
-from analysis import SerialExecutor, monte_carlo
 
 __all__ = ["SCENARIO", "N_SAMPLES", "T_FINAL", "draw", "build", "run"]
 
@@ -63,7 +64,10 @@ def draw(rng: np.random.Generator) -> dict[str, Any]:
 
 
 def build(params: dict[str, Any]) -> dict[str, Any]:
-    """The closed-loop problem of one (sample, design) pair for :func:`analysis.monte_carlo`."""
+    """The closed-loop problem of one (sample, design) pair.
+
+    For :func:`adaptctl.analysis.monte_carlo`.
+    """
     p = dict(params)
     design, t_final = p.pop("design"), p.pop("t_final")
     p.pop("sample")

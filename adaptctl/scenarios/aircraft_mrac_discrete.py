@@ -1,19 +1,19 @@
 """``aircraft-mrac-discrete``: the ``aircraft-mrac`` comparison in discrete time.
 
 The 747 lateral model with ``y = [psi, phi]`` is discretised by zero-order hold with
-``dt = 0.5`` s (:func:`plants.aircraft_lateral`); its relative degrees become 1 and
+``dt = 0.5`` s (:func:`adaptctl.plants.aircraft_lateral`); its relative degrees become 1 and
 ``K_p = C B_d`` (``d* = (-0.018, 0.025)``).  A faster sampling makes ``K_p`` tiny (1e-3 at
 0.1 s), the matching gains ``K_p^-1`` huge and pushes the sampling zeros towards -1, so the
 surface commands ring.  The true plant is the perturbed *continuous* model
-(:func:`plants.perturbed_plant`, ``--model-error``, ``--seed``) discretised with the same
+(:func:`adaptctl.plants.perturbed_plant`, ``--model-error``, ``--seed``) discretised with the same
 ``dt``, so the model error keeps its meaning of a relative error of physical coefficients.
 
-Every design is built by :func:`mrac.design_mrac` from the discretised nominal model: the
+Every design is built by :func:`adaptctl.mrac.design_mrac` from the discretised nominal model: the
 discrete-time LDU design of Tao & Burkholder (2011), eqs. (63)-(93) with ``D`` the advance
 operator, ``xi_m = diag(z - p)`` (``p = exp(-a dt)``), filters ``h_i = z^-1``, each row
-normalised by its own ``m_i^2`` (:mod:`mrac.normalisation`) with the admissible step ``g =
+normalised by its own ``m_i^2`` (:mod:`adaptctl.mrac.normalisation`) with the admissible step ``g =
 1.5`` for the known bounds ``d0_i = 2 |d_0,i|`` of the nominal model, and each row of ``Theta``
-adapted by normalised least squares (:mod:`mrac.least_squares`; the design's
+adapted by normalised least squares (:mod:`adaptctl.mrac.least_squares`; the design's
 ``gains={"adaptation": "gradient"}`` gives the gradient law (86) instead). Designs,
 nonlinearities, options, command shape and metrics are those of ``aircraft-mrac`` (see
 :mod:`adaptctl.scenarios.aircraft_mrac`); default horizon 120 s, command amplitude 0.06 rad,

@@ -1,11 +1,11 @@
 """``aircraft-state-tracking``: 747 state tracking designed from a nominal model, run on another.
 
 Tao & Burkholder (2011), eqs. (105)-(118): every design is built by
-:func:`mrac.design_state_tracking` from the nominal 747 lateral model
-(:func:`plants.aircraft_lateral`, ``y = [psi, phi]``) and simulated on a *different* true plant,
-``plants.perturbed_plant(nominal, model_error, seed=seed, fixed_states=("phi", "psi"))`` (a
-seeded relative error of the dynamic rows of ``A`` and of the actuator columns of ``B``; the
-kinematic rows are exact).  The design never sees the true plant nor the true actuator.
+:func:`adaptctl.mrac.design_state_tracking` from the nominal 747 lateral model
+(:func:`adaptctl.plants.aircraft_lateral`, ``y = [psi, phi]``) and simulated on a *different* true
+plant, ``adaptctl.plants.perturbed_plant(nominal, model_error, seed=seed, fixed_states=("phi",
+"psi"))`` (a seeded relative error of the dynamic rows of ``A`` and of the actuator columns of
+``B``; the kinematic rows are exact).  The design never sees the true plant nor the true actuator.
 
 Designs (``--nonlinearity deadzone|backlash|hysteresis``, default ``deadzone``)
 
@@ -51,14 +51,14 @@ from typing import Any
 import control
 import numpy as np
 
+from adaptctl.analysis import initial_state, rk4_options
+from adaptctl.analysis import simulate as fast_simulate
 from adaptctl.argtypes import seed as seed_arg
+from adaptctl.blocks import backlash, deadzone, hysteresis
+from adaptctl.mrac import closed_loop, design_state_tracking, nominal_controller
+from adaptctl.plants import aircraft_lateral, perturbed_plant
 from adaptctl.scenarios import Scenario, ScenarioResult
 from adaptctl.scenarios._aircraft_plots import channel_panels, signal_rows
-from analysis import initial_state, rk4_options
-from analysis import simulate as fast_simulate
-from blocks import backlash, deadzone, hysteresis
-from mrac import closed_loop, design_state_tracking, nominal_controller
-from plants import aircraft_lateral, perturbed_plant
 
 __all__ = ["SCENARIO", "SETTINGS", "ACTUATORS", "designs", "simulation_problem", "simulate",
            "run", "add_arguments", "reference"]
@@ -177,7 +177,7 @@ def simulation_problem(t_final: float | None = None, design: str = "adaptive_inv
 
 def simulate(t_final: float | None = None, design: str = "adaptive_inverse", *,
              step: float = STEP, **options: Any) -> control.TimeResponseData:
-    """Simulate one design with :func:`analysis.simulate` (fixed-step RK4 of ``step``)."""
+    """Simulate one design with :func:`adaptctl.analysis.simulate` (fixed-step RK4 of ``step``)."""
     prob = simulation_problem(t_final, design, **options)
     resp = fast_simulate(prob["sys"], prob["timepts"], prob["inputs"], prob["X0"],
                          solve_ivp_kwargs=rk4_options(step))

@@ -1,6 +1,6 @@
 r"""``dae-add``: a Cartesian pendulum (index-3 DAE) taken from its equations to an ADD controller.
 
-The plant is written as equations and handed to :func:`mrac.design_add`; nothing else is
+The plant is written as equations and handed to :func:`adaptctl.mrac.design_add`; nothing else is
 derived by hand.  A point mass (unit mass) on a massless rod of length ``L = LENGTH`` moves in
 the vertical plane; its position ``(px, py)`` and velocity ``(vx, vy)`` are the differential
 variables, the rod force per unit length ``lam`` the algebraic variable::
@@ -22,7 +22,7 @@ operating point).  The controller drives ``px`` to the set point ``REFERENCE`` (
 hanging at rest, ``px = 0``).
 
 Runs (horizon ``t_final``, grid ``DT``; the index-reduced DAE with Baumgarte stabilisation,
-rate ``BAUMGARTE``, integrated by :func:`analysis.simulation.simulate`):
+rate ``BAUMGARTE``, integrated by :func:`adaptctl.analysis.simulation.simulate`):
 
 * ``main``: from the hanging pose with ``THETA_HAT0``, under the disturbance ``w`` of
   :func:`burst` (a sine on ``WINDOW``).  It gives the convergence (``final_error`` ``|y - r|``
@@ -35,7 +35,8 @@ rate ``BAUMGARTE``, integrated by :func:`analysis.simulation.simulate`):
   ``>= 0``; the running slack is 0 at ``t = 0`` by construction).  The adaptation gain
   ``ADAPTATION_GAIN`` is large on ``g`` so that the estimate of gravity, 8 % low at the start,
   is learnt within the horizon (the friction estimate need not converge: one output does not
-  excite both parameter directions).  The same run on the standardized ODE (:meth:`mrac.ADDDesign.
+  excite both parameter directions).  The same run on the standardized ODE
+  (:meth:`adaptctl.mrac.ADDDesign.
   standardized_closed_loop`) gives ``max_output_difference_ode`` (largest ``|y_DAE - y_ODE|``).
 * ``l2``: from zero storage (at rest at the set point, ``theta_hat(0) = theta``) under each
   signal of :func:`disturbance_family`: sines of ``0.5`` and ``3`` rad/s, a sine at the peak
@@ -45,8 +46,8 @@ rate ``BAUMGARTE``, integrated by :func:`analysis.simulation.simulate`):
   4th-order Butterworth low-pass at 5 rad/s), each scaled to amplitude (or RMS) ``D_AMPLITUDE``.
   ``l2_gain`` is the largest ``|z|_2 / |d|_2``, ``l2_gains`` every ratio; the theory guarantees
   ``l2_gain <= gamma``.  ``l2_gain_linearized`` is the certified H-infinity norm
-  (:func:`analysis.hinf_bound`) of the standardized loop linearised at the set point with the
-  estimate frozen at the truth.
+  (:func:`adaptctl.analysis.hinf_bound`) of the standardized loop linearised at the set point with
+  the estimate frozen at the truth.
 """
 
 from __future__ import annotations
@@ -61,12 +62,12 @@ import numpy as np
 import scipy.signal
 from scipy.integrate import cumulative_trapezoid, trapezoid
 
+from adaptctl.analysis import hinf_bound, l2_gain
+from adaptctl.analysis.dae import SemiExplicitDAE
+from adaptctl.analysis.simulation import simulate
 from adaptctl.argtypes import positive_float
+from adaptctl.mrac import ADDDesign, design_add
 from adaptctl.scenarios import Scenario, ScenarioResult
-from analysis import hinf_bound, l2_gain
-from analysis.dae import SemiExplicitDAE
-from analysis.simulation import simulate
-from mrac import ADDDesign, design_add
 
 __all__ = ["SCENARIO", "pendulum_dae", "design", "burst", "disturbance_family", "run"]
 
@@ -97,7 +98,7 @@ def pendulum_dae(length: float = LENGTH) -> SemiExplicitDAE:
 
     Examples
     --------
-    >>> from analysis.dae import differential_index
+    >>> from adaptctl.analysis.dae import differential_index
     >>> dae = pendulum_dae()
     >>> dae.parameter_names, differential_index(dae)
     (('b', 'g'), 3)
@@ -114,7 +115,7 @@ def pendulum_dae(length: float = LENGTH) -> SemiExplicitDAE:
 
 @lru_cache(maxsize=8)
 def design(gamma: float = GAMMA) -> ADDDesign:
-    """:func:`mrac.design_add` for :func:`pendulum_dae` at the hanging set point.
+    """:func:`adaptctl.mrac.design_add` for :func:`pendulum_dae` at the hanging set point.
 
     Examples
     --------

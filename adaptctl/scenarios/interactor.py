@@ -14,11 +14,29 @@ from pathlib import Path
 import control
 import numpy as np
 
-from adaptctl.commands.interactor import interactor_report
+from adaptctl.analysis import as_square_strictly_proper, interactor, relative_degrees
+from adaptctl.mrac import kp_conditioning, ldu, sdu
+from adaptctl.plants import aircraft_lateral
 from adaptctl.scenarios import Scenario, ScenarioResult
-from analysis import as_square_strictly_proper, interactor
-from mrac import ldu, sdu
-from plants import aircraft_lateral
+
+
+def interactor_report(plant, a=None) -> dict:
+    """Everything ``adaptctl interactor`` prints, as a JSON-serialisable dict."""
+    xi = interactor(plant, a=a)
+    out = {"relative_degrees": relative_degrees(plant), **xi.to_dict()}
+    try:
+        L, D, U = ldu(xi.Kp)
+        S, Ds, Us = sdu(xi.Kp)
+        cond = kp_conditioning(xi.Kp)
+    except ValueError as exc:  # zero leading minor: no LDU/SDU, say why
+        out["ldu"] = out["sdu"] = None
+        out["decomposition_error"] = str(exc)
+        return out
+    out["ldu"] = {"L": L.tolist(), "D": np.diag(D).tolist(), "U": U.tolist()}
+    out["sdu"] = {"S": S.tolist(), "Ds": np.diag(Ds).tolist(), "Us": Us.tolist()}
+    out["leading_minors"] = cond.minors.tolist()
+    out["cond_S"] = cond.cond_S
+    return out
 
 
 def nondiagonal_example() -> control.StateSpace:

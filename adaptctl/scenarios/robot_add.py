@@ -8,7 +8,7 @@ driven to the set point ``QD_THESIS`` (active joints, a quarter turn from the st
   and
 * ``plain``: the adaptive backstepping controller (4-38) (no attenuation term),
 
-both with the thesis's gains (:data:`mrac.disturbance_decoupling.THESIS_ROBOT_GAINS`).  The
+both with the thesis's gains (:data:`adaptctl.mrac.disturbance_decoupling.THESIS_ROBOT_GAINS`).  The
 initial error is large, so is ``z_2(0) = c_1 z_1(0)``, and the first instant asks for a large
 torque (about ``c_2 |z_2(0)|`` for ``plain``, several times more for ``add`` whose extra term
 ``W^T W z_2 / (4 gamma^2)`` grows as ``gamma`` shrinks); ``max_abs_tau`` reports it as it is,
@@ -25,7 +25,8 @@ continuous at both ends).  ``--disturbance active`` (the default) puts it on the
 ``tau = [tau1, tau2, 0, 0]`` and shows two disturbance signals; the ADD term is then
 ``z_2 / (4 gamma^2)``.  ``--disturbance all`` puts a torque on all four joints (on the passive
 joints it enters the reduced model through ``W^T``) and the ADD law is derived for it, with the
-term ``W^T W z_2 / (4 gamma^2)`` (:func:`mrac.disturbance_decoupling.disturbance_matrix`).  All
+term ``W^T W z_2 / (4 gamma^2)`` (:func:`adaptctl.mrac.disturbance_decoupling.disturbance_matrix`).
+All
 of it is a parameter of :func:`disturbance_torque`.
 
 Metrics (per design)
@@ -41,11 +42,11 @@ dissipation inequality that (4-37) guarantees for ADD (``c_1 >= 1``).
 
 Worst-case L2 evidence, from zero storage (at rest at the set point, ``Theta^ = Theta``, as
 Definition 3.1 requires): ``l2_gain`` is the largest ``|z_1|_2 / |d|_2`` over the family of
-:mod:`mrac.disturbance_decoupling.evidence` -- the scenario's sines, a chirp over 0.1-20 rad/s,
-steps, seeded band-limited noise and the worst input direction at the peak frequency of the loop
-linearised at the set point -- with the ratio of each member in ``l2_gain_by_signal``;
+:mod:`adaptctl.mrac.disturbance_decoupling.evidence` -- the scenario's sines, a chirp over 0.1-20
+rad/s, steps, seeded band-limited noise and the worst input direction at the peak frequency of the
+loop linearised at the set point -- with the ratio of each member in ``l2_gain_by_signal``;
 ``l2_gain_linearized`` is the certified H-infinity norm of that linearisation
-(:func:`analysis.hinf_bound`), at ``omega_peak``.  ADD guarantees ``l2_gain <= gamma`` and
+(:func:`adaptctl.analysis.hinf_bound`), at ``omega_peak``.  ADD guarantees ``l2_gain <= gamma`` and
 ``l2_gain_linearized <= gamma`` (in fact ``gamma / sqrt(min c_1)``); the plain design does not
 depend on ``gamma`` at all, so its gain is one number, and a small enough ``gamma`` is below it.
 ``checks`` holds the verdicts; a run that is not ``bounded`` never passes.
@@ -62,15 +63,15 @@ linearisation peaks (``omega_peak = 0``) and why the worst member of the family 
 the plain design's once, and the plots show both gains against ``gamma`` on log-log axes with
 the line ``gain = gamma``, and the peak and first-instant torques against ``gamma``.
 
-Simulation: the closed loop is one system (:func:`mrac.disturbance_decoupling.
+Simulation: the closed loop is one system (:func:`adaptctl.mrac.disturbance_decoupling.
 robot_closed_loop`) whose right-hand side is the robot's lambdified closed-form terms,
-integrated by :func:`plants.five_bar.simulate_five_bar` (which stops at a singular pose); the
-ADD term makes it stiff for small ``gamma``, so the implicit ``Radau`` method is used for
+integrated by :func:`adaptctl.plants.five_bar.simulate_five_bar` (which stops at a singular pose);
+the ADD term makes it stiff for small ``gamma``, so the implicit ``Radau`` method is used for
 ``add`` (``RK45`` for ``plain``).  The time grid holds the window's edges, so the window metrics
 are defined for any horizon past its start.  Each loop is compiled once for its runs on the
-engine of ``$ADAPTCTL_ENGINE`` (:func:`analysis.compile_system`; ``numba``, or ``auto`` when
-the runs repay the compilation, integrates with the compiled RK45 and Radau over the kernels of
-:mod:`mrac.disturbance_decoupling.kernels`).
+engine of ``$ADAPTCTL_ENGINE`` (:func:`adaptctl.analysis.compile_system`; ``numba``, or ``auto``
+when the runs repay the compilation, integrates with the compiled RK45 and Radau over the kernels of
+:mod:`adaptctl.mrac.disturbance_decoupling.kernels`).
 """
 
 from __future__ import annotations
@@ -86,23 +87,22 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.integrate import trapezoid
 
-from adaptctl.scenarios import Scenario, ScenarioResult
-from analysis import compile_system, hinf_bound, l2_gain
-from analysis.errors import SingularConfigurationError
-from analysis.simulation.numba_response import expected_evaluations
-from mrac.disturbance_decoupling import (
+from adaptctl.analysis import compile_system, hinf_bound, l2_gain
+from adaptctl.analysis.errors import SingularConfigurationError
+from adaptctl.analysis.simulation.numba_response import expected_evaluations
+from adaptctl.mrac.disturbance_decoupling import (
     THESIS_ROBOT_GAINS,
     GammaRangeError,
     robot_closed_loop,
     robot_storage,
 )
-from mrac.disturbance_decoupling.evidence import (
+from adaptctl.mrac.disturbance_decoupling.evidence import (
     CHIRP_BAND,
     disturbance_family,
     reduced_linearization,
     worst_direction_signal,
 )
-from plants.five_bar import (
+from adaptctl.plants.five_bar import (
     Q0_THESIS,
     QD_THESIS,
     THETA0_THESIS,
@@ -111,6 +111,7 @@ from plants.five_bar import (
     passive_angles,
     simulate_five_bar,
 )
+from adaptctl.scenarios import Scenario, ScenarioResult
 
 __all__ = ["SCENARIO", "GAMMA_SWEEP", "disturbance_torque", "simulate", "simulation_problem",
            "l2_evidence", "sweep_gammas", "is_bounded", "verdicts", "run"]
@@ -226,7 +227,8 @@ def simulation_problem(
     initial_pose: ArrayLike | None = None,
     **options: Any,
 ) -> dict[str, Any]:
-    """Arguments of :func:`plants.five_bar.simulate_five_bar` for one closed loop of the scenario.
+    """Arguments of :func:`adaptctl.plants.five_bar.simulate_five_bar` for one closed loop of the
+    scenario.
 
     Parameters
     ----------
@@ -298,8 +300,8 @@ def simulation_problem(
 
 def _compiled(prob: dict[str, Any], runs: int = 1):
     """The problem's loop compiled once, on the engine of ``$ADAPTCTL_ENGINE`` as
-    :func:`analysis.simulate` chooses it.  ``runs > 1`` (the scenario simulates loops of this
-    structure again and again, and they share one compiled module) counts as a long run for
+    :func:`adaptctl.analysis.simulate` chooses it.  ``runs > 1`` (the scenario simulates loops of
+    this structure again and again, and they share one compiled module) counts as a long run for
     ``auto``; one run is weighed by its expected evaluations."""
     if "compiled" not in prob:
         engine = os.environ.get("ADAPTCTL_ENGINE", "compiled")
@@ -322,7 +324,7 @@ def simulate(t_final: float | None = None, design: str = "add",
     """Simulate one closed loop of the scenario (see :func:`simulation_problem`).
 
     Outputs ``q1..q4, dq1, dq2, tau1, tau2, z1_1, z1_2``; a singular pose raises
-    :class:`~analysis.errors.SingularConfigurationError` (:func:`plants.five_bar.
+    :class:`~adaptctl.analysis.errors.SingularConfigurationError` (:func:`adaptctl.plants.five_bar.
     simulate_five_bar`).
 
     Examples

@@ -14,9 +14,9 @@ Both refuse unstable matrices and any solver status other than optimal, raising
 :class:`CertificateError` (a :class:`ValueError`) whose message names the condition.
 """
 
-from analysis.certificates._checks import check_stable
-from analysis.certificates.hinf import HinfBound, brl_matrix, hinf_bound
-from analysis.certificates.lyapunov import (
+from adaptctl.analysis.certificates._checks import check_stable
+from adaptctl.analysis.certificates.hinf import HinfBound, brl_matrix, hinf_bound
+from adaptctl.analysis.certificates.lyapunov import (
     LyapunovCertificate,
     lyapunov_certificate,
     lyapunov_residual,

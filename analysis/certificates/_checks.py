@@ -10,8 +10,8 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
-from analysis.errors import CertificateError, InvalidValueError, ShapeError
-from analysis.validation import checked_signal
+from adaptctl.analysis.errors import CertificateError, InvalidValueError, ShapeError
+from adaptctl.analysis.validation import checked_signal
 
 __all__ = ["check_stable"]
 
@@ -80,7 +80,7 @@ def check_stable(A: ArrayLike, discrete: bool) -> None:
     >>> check_stable([[0.0, 1.0], [0.0, 0.0]], discrete=False)
     Traceback (most recent call last):
     ...
-    analysis.errors.CertificateError: A is not Hurwitz: ... real part is 0 >= 0 ...
+    adaptctl.analysis.errors.CertificateError: A is not Hurwitz: ... real part is 0 >= 0 ...
     """
     a = _square(A)
     eig, tol = _eigenvalues_with_tolerance(a)

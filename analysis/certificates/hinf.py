@@ -13,10 +13,10 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg as sl
 
-from analysis.certificates._checks import _solver_name, _stein, check_stable
-from analysis.errors import CertificateError, InvalidValueError, ShapeError
-from analysis.signals import is_discrete
-from analysis.validation import checked_statespace
+from adaptctl.analysis.certificates._checks import _solver_name, _stein, check_stable
+from adaptctl.analysis.errors import CertificateError, InvalidValueError, ShapeError
+from adaptctl.analysis.signals import is_discrete
+from adaptctl.analysis.validation import checked_statespace
 
 __all__ = ["HinfBound", "hinf_bound", "brl_matrix"]
 

@@ -13,16 +13,16 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.certificates._checks import (
+from adaptctl.analysis.certificates._checks import (
     _check_status,
     _solver_name,
     _square,
     _stein,
     check_stable,
 )
-from analysis.errors import CertificateError, InvalidValueError, ShapeError
-from analysis.signals import is_discrete
-from analysis.validation import checked_signal
+from adaptctl.analysis.errors import CertificateError, InvalidValueError, ShapeError
+from adaptctl.analysis.signals import is_discrete
+from adaptctl.analysis.validation import checked_signal
 
 __all__ = ["LyapunovCertificate", "lyapunov_certificate", "lyapunov_residual"]
 

@@ -12,16 +12,21 @@
   :meth:`Standardization.check_triangular`, :meth:`Standardization.to_iosystem`.
 """
 
-from analysis.dae.characteristic import (
+from adaptctl.analysis.dae.characteristic import (
     CharacteristicNumber,
     characteristic_number,
 )
-from analysis.dae.examples import cartesian_pendulum
-from analysis.dae.index import differential_index
-from analysis.dae.model import ALLOWED_FUNCTIONS, SemiExplicitDAE, parse_expression
-from analysis.dae.numeric import NumericDAE
-from analysis.dae.regularize import HiddenChain, ReducedSimulation, Regularization, regularize
-from analysis.dae.standardize import Standardization, TriangularViolation, standardize
+from adaptctl.analysis.dae.examples import cartesian_pendulum
+from adaptctl.analysis.dae.index import differential_index
+from adaptctl.analysis.dae.model import ALLOWED_FUNCTIONS, SemiExplicitDAE, parse_expression
+from adaptctl.analysis.dae.numeric import NumericDAE
+from adaptctl.analysis.dae.regularize import (
+    HiddenChain,
+    ReducedSimulation,
+    Regularization,
+    regularize,
+)
+from adaptctl.analysis.dae.standardize import Standardization, TriangularViolation, standardize
 
 __all__ = [
     "SemiExplicitDAE",

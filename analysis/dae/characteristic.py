@@ -33,10 +33,10 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from analysis.dae.linalg import Sampler, lambdify_matrix
-from analysis.dae.model import SemiExplicitDAE
-from analysis.dae.points import as_point, sampler_for
-from analysis.errors import DAEAssumptionError, InfiniteCharacteristicNumber
+from adaptctl.analysis.dae.linalg import Sampler, lambdify_matrix
+from adaptctl.analysis.dae.model import SemiExplicitDAE
+from adaptctl.analysis.dae.points import as_point, sampler_for
+from adaptctl.analysis.errors import DAEAssumptionError, InfiniteCharacteristicNumber
 
 __all__ = ["CharacteristicNumber", "characteristic_number"]
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from analysis.dae.model import SemiExplicitDAE
+from adaptctl.analysis.dae.model import SemiExplicitDAE
 
 __all__ = ["cartesian_pendulum"]
 
@@ -27,7 +27,7 @@ def cartesian_pendulum(length: float = 1.0, gravity: float = 9.81, *, actuated: 
 
     Examples
     --------
-    >>> from analysis.dae import differential_index
+    >>> from adaptctl.analysis.dae import differential_index
     >>> dae = cartesian_pendulum()
     >>> dae
     SemiExplicitDAE(name='pendulum', n=4, nz=1, m=1, nu=1, ntheta=1, nw=1, ny=1)

@@ -11,8 +11,8 @@ Otherwise split the rows into a generically independent set (in ``z``) and the d
 eliminate ``z`` from the dependent rows with the combination coefficients (these are the hidden
 constraints, free of ``z``) and differentiate them, substituting ``x'``.
 
-Note the difference with :func:`analysis.dae.regularize`, which treats ``u`` as an unknown to be
-designed (feedback regularization): the index here is the classical one with ``u(t)`` given.
+Note the difference with :func:`adaptctl.analysis.dae.regularize`, which treats ``u`` as an unknown
+to be designed (feedback regularization): the index here is the classical one with ``u(t)`` given.
 """
 
 from __future__ import annotations
@@ -21,10 +21,10 @@ from collections.abc import Mapping
 
 import sympy as sp
 
-from analysis.dae.linalg import Sampler
-from analysis.dae.model import SemiExplicitDAE, check_dae
-from analysis.dae.points import as_point, sampler_for
-from analysis.errors import IndexUndefinedError
+from adaptctl.analysis.dae.linalg import Sampler
+from adaptctl.analysis.dae.model import SemiExplicitDAE, check_dae
+from adaptctl.analysis.dae.points import as_point, sampler_for
+from adaptctl.analysis.errors import IndexUndefinedError
 
 __all__ = ["differential_index"]
 

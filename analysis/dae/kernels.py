@@ -1,13 +1,14 @@
-"""numba kernel of the index-reduced DAE model (:meth:`analysis.dae.Regularization.to_iosystem`).
+"""numba kernel of the index-reduced DAE model
+(:meth:`adaptctl.analysis.dae.Regularization.to_iosystem`).
 
-The fused symbolic forms of :class:`analysis.dae.numeric.NumericDAE` (``[H | F + G u + Phi
+The fused symbolic forms of :class:`adaptctl.analysis.dae.numeric.NumericDAE` (``[H | F + G u + Phi
 theta + Psi w]`` at ``z = 0``, the state derivative ``x'`` and the outputs ``h``) compiled by
-:func:`analysis.simulation.sympy_kernels.sympy_function`; the update solves ``H z = -r_0`` by
-Gaussian elimination with partial pivoting. Where :meth:`NumericDAE.xdot_solved` falls back
+:func:`adaptctl.analysis.simulation.sympy_kernels.sympy_function`; the update solves ``H z = -r_0``
+by Gaussian elimination with partial pivoting. Where :meth:`NumericDAE.xdot_solved` falls back
 (``H`` singular or a value not finite) the kernel returns NaN, and the numba engine evaluates
 the Python function there (which raises its named error or returns NaN itself).
 
-Parameter vector (:func:`analysis.simulation.kernels.pack_params`): ``theta``, the sizes
+Parameter vector (:func:`adaptctl.analysis.simulation.kernels.pack_params`): ``theta``, the sizes
 ``(nu, nz, nw)`` and the positions of the states appended to the outputs.
 """
 
@@ -18,10 +19,10 @@ from collections.abc import Sequence
 import numpy as np
 import sympy as sp
 
-from analysis.simulation.kernels import Kernel, pack_params
-from analysis.simulation.numba_codegen import _kernel_fingerprint
-from analysis.simulation.numba_params import index, vector
-from analysis.simulation.sympy_kernels import cached_module, sympy_function
+from adaptctl.analysis.simulation.kernels import Kernel, pack_params
+from adaptctl.analysis.simulation.numba_codegen import _kernel_fingerprint
+from adaptctl.analysis.simulation.numba_params import index, vector
+from adaptctl.analysis.simulation.sympy_kernels import cached_module, sympy_function
 
 __all__ = ["SOURCE", "STANDARD_SOURCE", "reduced_kernel", "standard_x_kernel",
            "standard_zeta_kernel"]
@@ -102,10 +103,10 @@ def reduced_kernel(num, extra_states: Sequence[int], theta: np.ndarray) -> Kerne
     Examples
     --------
     >>> import control
-    >>> from analysis.dae import cartesian_pendulum, regularize
+    >>> from adaptctl.analysis.dae import cartesian_pendulum, regularize
     >>> reg = regularize(cartesian_pendulum())
     >>> sys = reg.to_iosystem(theta=[0.0], stabilization="baumgarte", alpha=5.0)
-    >>> from analysis.simulation.kernels import kernel_of
+    >>> from adaptctl.analysis.simulation.kernels import kernel_of
     >>> k = kernel_of(sys)
     >>> x, u = np.array([0.6, -0.8, 0.1, 0.2]), np.array([0.3, -0.1])
     >>> bool(np.allclose(k.update(0.0, x, u, k.params), sys.dynamics(0.0, x, u)))
@@ -125,7 +126,8 @@ def reduced_kernel(num, extra_states: Sequence[int], theta: np.ndarray) -> Kerne
 
 
 #: :data:`SOURCE` and the regular feedback ``D(x) xi = [v - b(x); -F(x)]`` (global ``fb``,
-#: ``[D | -b; -F]`` row-major) of :meth:`analysis.dae.Standardization.to_iosystem` in ``x``.
+#: ``[D | -b; -F]`` row-major) of :meth:`adaptctl.analysis.dae.Standardization.to_iosystem` in
+# ``x``.
 STANDARD_SOURCE = SOURCE + '''
 
 @njit(cache=True)
@@ -185,15 +187,15 @@ def zeta_output(t, s, u, p):
 
 
 def standard_x_kernel(std, theta: np.ndarray) -> Kernel:
-    """Kernel of :meth:`~analysis.dae.Standardization.to_iosystem` with ``coordinates='x'``
+    """Kernel of :meth:`~adaptctl.analysis.dae.Standardization.to_iosystem` with ``coordinates='x'``
     (the regular DAE under the regular feedback, parameters ``theta``).
 
     Examples
     --------
-    >>> from analysis.dae import cartesian_pendulum, standardize
+    >>> from adaptctl.analysis.dae import cartesian_pendulum, standardize
     >>> std = standardize(cartesian_pendulum(), point=[0.0, -1.0, 0.0, 0.0])
     >>> sys = std.to_iosystem(theta=[0.0], coordinates="x")
-    >>> from analysis.simulation.kernels import kernel_of
+    >>> from adaptctl.analysis.simulation.kernels import kernel_of
     >>> k = kernel_of(sys)
     >>> x, u = np.array([0.6, -0.8, 0.1, 0.2]), np.array([0.3, -0.1])
     >>> bool(np.allclose(k.update(0.0, x, u, k.params), sys.dynamics(0.0, x, u)))
@@ -216,26 +218,26 @@ def standard_x_kernel(std, theta: np.ndarray) -> Kernel:
 
 
 def standard_zeta_kernel(std, theta: np.ndarray) -> Kernel:
-    """Kernel of :meth:`~analysis.dae.Standardization.to_iosystem` in ``(zeta, eta)``.
+    """Kernel of :meth:`~adaptctl.analysis.dae.Standardization.to_iosystem` in ``(zeta, eta)``.
 
     ``x`` from the coordinates by the Newton continuation of
-    :meth:`~analysis.dae.Standardization.inverse_transform`; the right-hand side is the time
-    derivative of the coordinates along the regular DAE under the regular feedback,
+    :meth:`~adaptctl.analysis.dae.Standardization.inverse_transform`; the right-hand side is the
+    time derivative of the coordinates along the regular DAE under the regular feedback,
     ``d(zeta, eta)/dt = J(x) x'`` (``J`` the Jacobian of ``x -> (zeta, eta, mu)``), which on the
     manifold is the lower-triangular form (2-46) the Python system evaluates term by term.
 
     Examples
     --------
-    >>> from analysis.dae import cartesian_pendulum, standardize
+    >>> from adaptctl.analysis.dae import cartesian_pendulum, standardize
     >>> std = standardize(cartesian_pendulum(), point=[0.0, -1.0, 0.0, 0.0])
     >>> sys = std.to_iosystem(theta=[0.0])
-    >>> from analysis.simulation.kernels import kernel_of
+    >>> from adaptctl.analysis.simulation.kernels import kernel_of
     >>> k = kernel_of(sys)
     >>> s, u = np.array([0.3, 0.1]), np.array([0.3, -0.1])
     >>> bool(np.allclose(k.update(0.0, s, u, k.params), sys.dynamics(0.0, s, u)))
     True
     """
-    from analysis.dae.standardize import _CONTINUATION_STEP
+    from adaptctl.analysis.dae.numeric import CONTINUATION_STEP
 
     num = std.regularization.numeric
     dae = num.dae
@@ -248,7 +250,7 @@ def standard_zeta_kernel(std, theta: np.ndarray) -> Kernel:
                fb=sympy_function([X], list(feedback), "dae_feedback"),
                tt=sympy_function([X], list(coords), "dae_coordinates"),
                jj=sympy_function([X], list(coords.jacobian(sp.Matrix(X))), "dae_coordinates_jac"),
-               vector=vector, index=index, CONTINUATION=float(_CONTINUATION_STEP))
+               vector=vector, index=index, CONTINUATION=float(CONTINUATION_STEP))
     prints = "".join(_kernel_fingerprint(fns[k]) for k in ("hr", "xd", "ho", "fb", "tt", "jj"))
     module = cached_module(STANDARD_SOURCE, fns, "adaptctl_dae_standard", prints)
     params = pack_params(np.asarray(theta, dtype=float).reshape(-1),

@@ -19,9 +19,9 @@ input or time changes nothing:
 The samples are drawn near the operating point when one is given (within ``radius`` times
 its scale), inside the DAE's ``domain`` when it has one, else in ``[low, high]``.  A decision
 that differs between samples (a rank, a zero test, the row-space membership behind a
-characteristic number) is not generic: :class:`~analysis.errors.StructureVariesError` reports
-it instead of returning one of the answers.  An expression that does not evaluate to a finite
-number at a sample raises :class:`~analysis.errors.SampleEvaluationError` naming it.
+characteristic number) is not generic: :class:`~adaptctl.analysis.errors.StructureVariesError`
+reports it instead of returning one of the answers.  An expression that does not evaluate to a
+finite number at a sample raises :class:`~adaptctl.analysis.errors.SampleEvaluationError` naming it.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import sympy as sp
 
-from analysis.errors import RankDropError, SampleEvaluationError, StructureVariesError
+from adaptctl.analysis.errors import RankDropError, SampleEvaluationError, StructureVariesError
 
 __all__ = ["Sampler", "lambdify_matrix", "numeric_rank", "format_point", "equilibrate"]
 

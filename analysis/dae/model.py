@@ -13,7 +13,7 @@ constant parameters ``theta`` and disturbances ``w``.  The thesis writes the alg
 appended by the regularization (Abareghi (2015), eqs. (2-23), (2-37)) generally carries them (for
 the five-bar robot the multipliers react to the joint disturbance).  Hidden constraints are
 still required to be free of ``theta`` and ``w`` (the thesis's Assumption 1, checked by
-:func:`analysis.dae.regularize`).
+:func:`adaptctl.analysis.dae.regularize`).
 
 The affine structure is extracted by differentiation: an expression is affine in the unknowns
 ``(u, z, theta, w)`` exactly when every partial derivative with respect to an unknown is free of
@@ -33,7 +33,7 @@ from io import StringIO
 import numpy as np
 import sympy as sp
 
-from analysis.errors import InvalidValueError, NonAffineError, UnsafeExpressionError
+from adaptctl.analysis.errors import InvalidValueError, NonAffineError, UnsafeExpressionError
 
 __all__ = ["SemiExplicitDAE", "parse_expression", "ALLOWED_FUNCTIONS"]
 
@@ -129,7 +129,7 @@ def _brief(expr: sp.Basic, limit: int = 200) -> str:
 
 
 def check_dae(dae, what: str = "a SemiExplicitDAE") -> None:
-    """Raise :class:`~analysis.errors.InvalidValueError` unless ``dae`` is a
+    """Raise :class:`~adaptctl.analysis.errors.InvalidValueError` unless ``dae`` is a
     :class:`SemiExplicitDAE`.
 
     Examples
@@ -137,7 +137,7 @@ def check_dae(dae, what: str = "a SemiExplicitDAE") -> None:
     >>> check_dae(42)
     Traceback (most recent call last):
     ...
-    analysis.errors.InvalidValueError: dae must be a SemiExplicitDAE, got int 42
+    adaptctl.analysis.errors.InvalidValueError: dae must be a SemiExplicitDAE, got int 42
     """
     if not isinstance(dae, SemiExplicitDAE):
         raise InvalidValueError(f"dae must be {what}, got {type(dae).__name__} "
@@ -189,7 +189,7 @@ class SemiExplicitDAE:
     ------
     NonAffineError
         If an expression is not affine in ``(u, z, theta, w)`` (a
-        :class:`analysis.errors.DAEAssumptionError`; the message names the equation and the
+        :class:`adaptctl.analysis.errors.DAEAssumptionError`; the message names the equation and the
         offending term, found without expanding the expression, and the parameters when they
         are the cause).
     ValueError
@@ -210,7 +210,7 @@ class SemiExplicitDAE:
     >>> SemiExplicitDAE([px], [lam], [lam**2], [px])
     Traceback (most recent call last):
     ...
-    analysis.errors.NonAffineError: xdot[0] = lam**2 is not affine in (u, z, theta, w): ...
+    adaptctl.analysis.errors.NonAffineError: xdot[0] = lam**2 is not affine in (u, z, theta, w): ...
     """
 
     def __init__(
@@ -394,11 +394,11 @@ class SemiExplicitDAE:
 
         Raises
         ------
-        analysis.errors.UnsafeExpressionError
+        adaptctl.analysis.errors.UnsafeExpressionError
             If an expression contains a name or construct outside the whitelist or beyond the
             limits of :func:`parse_expression`, a variable name is unusable, or a constant is
             not a finite real number.
-        analysis.errors.DAEAssumptionError
+        adaptctl.analysis.errors.DAEAssumptionError
             If an equation is not affine in the unknowns.
 
         Examples
@@ -411,7 +411,8 @@ class SemiExplicitDAE:
         >>> SemiExplicitDAE.from_strings(["x"], [], ["__import__('os').system('ls')"], [])
         Traceback (most recent call last):
         ...
-        analysis.errors.UnsafeExpressionError: xdot[0]: name '__import__' is not allowed ...
+        adaptctl.analysis.errors.UnsafeExpressionError: xdot[0]: name '__import__' is not allowed
+        ...
         """
         groups = {"x": x, "z": z, "u": u, "theta": theta, "w": w}
         syms: dict[str, sp.Symbol] = {}
@@ -714,7 +715,7 @@ def parse_expression(text: str, namespace: Mapping[str, sp.Basic], label: str = 
 
     Raises
     ------
-    analysis.errors.UnsafeExpressionError
+    adaptctl.analysis.errors.UnsafeExpressionError
         For any name, token or construct outside the whitelist, a text beyond the limits, a
         malformed expression, or a non-finite number (``1e999``, ``1/0``).
 
@@ -729,7 +730,7 @@ def parse_expression(text: str, namespace: Mapping[str, sp.Basic], label: str = 
     >>> parse_expression("a.__class__", {"a": a})
     Traceback (most recent call last):
     ...
-    analysis.errors.UnsafeExpressionError: expression: operator '.' is not allowed
+    adaptctl.analysis.errors.UnsafeExpressionError: expression: operator '.' is not allowed
     """
     if not isinstance(text, str):
         raise _refuse(label, f"expected a string, got {type(text).__name__}")

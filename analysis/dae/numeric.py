@@ -7,8 +7,12 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import sympy as sp
 
-from analysis.dae.linalg import lambdify_matrix
-from analysis.dae.model import SemiExplicitDAE
+from adaptctl.analysis.dae.linalg import lambdify_matrix
+from adaptctl.analysis.dae.model import SemiExplicitDAE
+
+#: Largest step, in the standard coordinates, of the continuation that carries a consistent
+#: point to new coordinates (the Python law and the compiled kernel take the same steps).
+CONTINUATION_STEP = 0.5
 
 __all__ = ["NumericDAE", "parameter_vector", "gauss_newton_project"]
 

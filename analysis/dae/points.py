@@ -7,7 +7,7 @@ from collections.abc import Mapping
 import numpy as np
 import sympy as sp
 
-from analysis.dae.linalg import Sampler
+from adaptctl.analysis.dae.linalg import Sampler
 
 __all__ = ["as_point", "sampler_for"]
 

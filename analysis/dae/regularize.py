@@ -34,19 +34,19 @@ import numpy as np
 import scipy.integrate
 import sympy as sp
 
-from analysis.dae.characteristic import (
+from adaptctl.analysis.dae.characteristic import (
     CharacteristicNumber,
     InfiniteCharacteristicNumber,
     characteristic_number,
 )
-from analysis.dae.index import differential_index
-from analysis.dae.linalg import Sampler, format_point, lambdify_matrix
-from analysis.dae.model import SemiExplicitDAE, check_dae
-from analysis.dae.numeric import NumericDAE, gauss_newton_project, parameter_vector
-from analysis.dae.points import as_point, sampler_for
-from analysis.errors import DAEAssumptionError, RankDropError, SimulationDivergedError
-from analysis.simulation.kernels import attach_kernel, lazy_kernel
-from analysis.validation import checked_array
+from adaptctl.analysis.dae.index import differential_index
+from adaptctl.analysis.dae.linalg import Sampler, format_point, lambdify_matrix
+from adaptctl.analysis.dae.model import SemiExplicitDAE, check_dae
+from adaptctl.analysis.dae.numeric import NumericDAE, gauss_newton_project, parameter_vector
+from adaptctl.analysis.dae.points import as_point, sampler_for
+from adaptctl.analysis.errors import DAEAssumptionError, RankDropError, SimulationDivergedError
+from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
+from adaptctl.analysis.validation import checked_array
 
 __all__ = ["Regularization", "HiddenChain", "ReducedSimulation", "regularize"]
 
@@ -229,7 +229,7 @@ class Regularization:
 
         Examples
         --------
-        >>> from analysis.dae import cartesian_pendulum, regularize
+        >>> from adaptctl.analysis.dae import cartesian_pendulum, regularize
         >>> reg = regularize(cartesian_pendulum())
         >>> x = reg.consistent_state([0.6, -0.9, 1.0, 0.0], fixed=["px", "vx"])
         >>> np.round(x, 6).tolist()
@@ -260,7 +260,7 @@ class Regularization:
 
         Examples
         --------
-        >>> from analysis.dae import cartesian_pendulum, regularize
+        >>> from adaptctl.analysis.dae import cartesian_pendulum, regularize
         >>> reg = regularize(cartesian_pendulum(actuated=False, damping=False,
         ...                                     disturbance=False))
         >>> sp.expand(reg.stabilized_F(1.0)[0] - reg.regular.F[0])  # (s + 1)^2 = s^2 + 2 s + 1
@@ -308,7 +308,7 @@ class Regularization:
 
         Examples
         --------
-        >>> from analysis.dae import cartesian_pendulum, regularize
+        >>> from adaptctl.analysis.dae import cartesian_pendulum, regularize
         >>> reg = regularize(cartesian_pendulum())
         >>> sys = reg.to_iosystem(theta=[0.0], stabilization="baumgarte", alpha=5.0)
         >>> sys.input_labels, sys.output_labels, sys.nstates
@@ -365,7 +365,8 @@ class Regularization:
         if include_algebraic:
             return sys
         theta_vec = np.array([float(defaults[nm]) for nm in pnames])
-        return attach_kernel(sys, lazy_kernel("analysis.dae.kernels", "reduced_kernel", num,
+        return attach_kernel(sys, lazy_kernel("adaptctl.analysis.dae.kernels",
+                                              "reduced_kernel", num,
                                               extra_states, theta_vec))
 
     def simulate(self, timepts, x0, inputs: Callable | np.ndarray | None = None, theta=None,
@@ -389,7 +390,7 @@ class Regularization:
 
         Examples
         --------
-        >>> from analysis.dae import cartesian_pendulum, regularize
+        >>> from adaptctl.analysis.dae import cartesian_pendulum, regularize
         >>> reg = regularize(cartesian_pendulum())
         >>> sim = reg.simulate(np.linspace(0.0, 1.0, 11), [0.6, -0.8, 0.0, 0.0], theta=[0.1])
         >>> sim.states.shape, bool(sim.max_drift < 1e-8)

@@ -47,19 +47,18 @@ import numpy as np
 import scipy.linalg
 import sympy as sp
 
-from analysis.dae.characteristic import CharacteristicNumber, characteristic_number
-from analysis.dae.linalg import format_point, lambdify_matrix, numeric_rank
-from analysis.dae.model import SemiExplicitDAE, check_dae
-from analysis.dae.numeric import gauss_newton_project, parameter_vector
-from analysis.dae.points import as_point, sampler_for
-from analysis.dae.regularize import Regularization, regularize
-from analysis.errors import InvalidValueError, RankDropError, SingularDecouplingError
-from analysis.simulation.kernels import attach_kernel, lazy_kernel
+from adaptctl.analysis.dae.characteristic import CharacteristicNumber, characteristic_number
+from adaptctl.analysis.dae.linalg import format_point, lambdify_matrix, numeric_rank
+from adaptctl.analysis.dae.model import SemiExplicitDAE, check_dae
+from adaptctl.analysis.dae.numeric import CONTINUATION_STEP, gauss_newton_project, parameter_vector
+from adaptctl.analysis.dae.points import as_point, sampler_for
+from adaptctl.analysis.dae.regularize import Regularization, regularize
+from adaptctl.analysis.errors import InvalidValueError, RankDropError, SingularDecouplingError
+from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
 
 __all__ = ["Standardization", "TriangularViolation", "standardize"]
 
 _STRUCTURES = ("level", "sequential", "decoupled")
-_CONTINUATION_STEP = 0.5
 
 
 @dataclass(frozen=True)
@@ -177,7 +176,7 @@ class Standardization:
         Examples
         --------
         >>> import sympy as sp
-        >>> from analysis.dae import SemiExplicitDAE, standardize
+        >>> from adaptctl.analysis.dae import SemiExplicitDAE, standardize
         >>> a, b, u, th = sp.symbols("a b u th")
         >>> dae = SemiExplicitDAE([a, b], [], [b + th * sp.sin(a), u], [], u=[u], y=[a],
         ...                       theta=[th])
@@ -245,7 +244,7 @@ class Standardization:
 
         Examples
         --------
-        >>> from analysis.dae import cartesian_pendulum, standardize
+        >>> from adaptctl.analysis.dae import cartesian_pendulum, standardize
         >>> std = standardize(cartesian_pendulum(), point=[0.0, -1.0, 0.0, 0.0])
         >>> float(np.round(std.feedback([0.0, -1.0, 0.0, 0.0], [2.0])[0], 12))
         2.0
@@ -292,7 +291,7 @@ class Standardization:
 
         Examples
         --------
-        >>> from analysis.dae import cartesian_pendulum, standardize
+        >>> from adaptctl.analysis.dae import cartesian_pendulum, standardize
         >>> std = standardize(cartesian_pendulum(), point=[0.0, -1.0, 0.0, 0.0])
         >>> std.transform([0.6, -0.8, 0.8, 0.6]).tolist()
         [0.6, 0.8]
@@ -310,7 +309,7 @@ class Standardization:
 
         Examples
         --------
-        >>> from analysis.dae import cartesian_pendulum, standardize
+        >>> from adaptctl.analysis.dae import cartesian_pendulum, standardize
         >>> std = standardize(cartesian_pendulum(), point=[0.0, -1.0, 0.0, 0.0])
         >>> np.round(std.inverse_transform([0.6, 0.8]), 6).tolist()
         [0.6, -0.8, 0.8, 0.6]
@@ -322,7 +321,7 @@ class Standardization:
         if target.size != start.size:
             raise ValueError(f"expected {start.size - self.hidden.shape[0]} coordinates "
                              f"({self.zeta_names + self.eta_names}); got {target.size}")
-        steps = max(1, int(np.ceil(np.linalg.norm(target - start) / _CONTINUATION_STEP)))
+        steps = max(1, int(np.ceil(np.linalg.norm(target - start) / CONTINUATION_STEP)))
         x = self._x0
         for k in range(1, steps + 1):
             goal = start + (target - start) * (k / steps)
@@ -359,7 +358,7 @@ class Standardization:
 
         Examples
         --------
-        >>> from analysis.dae import cartesian_pendulum, standardize
+        >>> from adaptctl.analysis.dae import cartesian_pendulum, standardize
         >>> std = standardize(cartesian_pendulum(), point=[0.0, -1.0, 0.0, 0.0])
         >>> sys = std.to_iosystem(theta=[0.0])
         >>> sys.state_labels, sys.input_labels
@@ -394,7 +393,8 @@ class Standardization:
                                 states=list(dae.state_names), inputs=inputs,
                                 outputs=list(dae.output_names), params=defaults)
             theta_vec = np.array([float(defaults[nm]) for nm in dae.parameter_names])
-            return attach_kernel(sys, lazy_kernel("analysis.dae.kernels", "standard_x_kernel",
+            return attach_kernel(sys, lazy_kernel("adaptctl.analysis.dae.kernels",
+                                                  "standard_x_kernel",
                                                   self, theta_vec))
         if coordinates != "zeta":
             raise ValueError(f"coordinates must be 'zeta' or 'x'; got {coordinates!r}")
@@ -411,7 +411,8 @@ class Standardization:
                             states=self.zeta_names + self.eta_names, inputs=inputs,
                             outputs=list(dae.output_names), params=defaults)
         theta_vec = np.array([float(defaults[nm]) for nm in dae.parameter_names])
-        return attach_kernel(sys, lazy_kernel("analysis.dae.kernels", "standard_zeta_kernel",
+        return attach_kernel(sys, lazy_kernel("adaptctl.analysis.dae.kernels",
+                                              "standard_zeta_kernel",
                                               self, theta_vec))
 
     # ------------------------------------------------------------ structure check
@@ -449,7 +450,7 @@ class Standardization:
         Examples
         --------
         >>> import sympy as sp
-        >>> from analysis.dae import SemiExplicitDAE, standardize
+        >>> from adaptctl.analysis.dae import SemiExplicitDAE, standardize
         >>> a, b, u, th = sp.symbols("a b u th")
         >>> std = standardize(SemiExplicitDAE([a, b], [], [b + th * b, u], [], u=[u], y=[a],
         ...                                   theta=[th]), point=[0.0, 0.0])

@@ -12,17 +12,22 @@
 * :func:`monte_carlo` — seeded campaigns on any executor.
 """
 
-from analysis.simulation.compiled import CompiledSystem
-from analysis.simulation.engine import compile_system
-from analysis.simulation.fixed_step import FixedStepRK4, rk4_options
-from analysis.simulation.montecarlo import (
+from adaptctl.analysis.simulation.compiled import CompiledSystem
+from adaptctl.analysis.simulation.engine import compile_system
+from adaptctl.analysis.simulation.fixed_step import FixedStepRK4, rk4_options
+from adaptctl.analysis.simulation.montecarlo import (
     MonteCarloResult,
     SampleResult,
     SerialExecutor,
     monte_carlo,
 )
-from analysis.simulation.response import check_response, simulate
-from analysis.simulation.systems import AdaptiveIOSystem, JointIOSystem, initial_state, joint_nlsys
+from adaptctl.analysis.simulation.response import check_response, simulate
+from adaptctl.analysis.simulation.systems import (
+    AdaptiveIOSystem,
+    JointIOSystem,
+    initial_state,
+    joint_nlsys,
+)
 
 __all__ = [
     "AdaptiveIOSystem",

@@ -2,12 +2,12 @@
 
 A Monte Carlo campaign over block parameters (a dead-zone width, a gain) simulates one block
 diagram many times; only the blocks' parameter vectors change. :func:`simulate_batch` runs a
-:class:`~analysis.simulation.numba_codegen.NumbaSystem` for N samples in one call of the
+:class:`~adaptctl.analysis.simulation.numba_codegen.NumbaSystem` for N samples in one call of the
 generated ``run_*_batch`` functions (a ``numba.prange`` loop over the samples, on all cores):
 each sample's parameter vectors replace those of the named blocks, and each sample runs the
-same compiled integrator as :func:`analysis.simulate` would one by one, so the results are
+same compiled integrator as :func:`adaptctl.analysis.simulate` would one by one, so the results are
 identical to running the samples one at a time. :func:`batch_campaign` is the
-``monte_carlo(..., batch=...)`` path of :func:`analysis.monte_carlo`.
+``monte_carlo(..., batch=...)`` path of :func:`adaptctl.analysis.monte_carlo`.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ from typing import Any
 import control
 import numpy as np
 
-from analysis.errors import BatchError
-from analysis.simulation.fixed_step import FixedStepRK4
+from adaptctl.analysis.errors import BatchError
+from adaptctl.analysis.simulation.fixed_step import FixedStepRK4
 
 __all__ = ["BatchError", "batch_campaign", "simulate_batch"]
 
@@ -59,10 +59,10 @@ def simulate_batch(fast, timepts, inputs, X0, overrides: Sequence[Mapping[str, A
         Initial state shared by all samples, or one row per sample ``(N, nstates)``.
     overrides : sequence of dict
         Per sample, ``{block name: kernel parameter vector}`` (e.g.
-        ``blocks.kernels.deadzone_kernel(...).params``) replacing the compiled blocks' own.
+        ``adaptctl.blocks.kernels.deadzone_kernel(...).params``) replacing the compiled blocks' own.
     solve_ivp_kwargs : dict, optional
         ``method="RK45"`` (default; ``rtol``, ``atol``, ``max_step``, ``first_step``) or
-        :func:`analysis.rk4_options`; a discrete-time system is stepped.
+        :func:`adaptctl.analysis.rk4_options`; a discrete-time system is stepped.
 
     Returns
     -------
@@ -80,13 +80,13 @@ def simulate_batch(fast, timepts, inputs, X0, overrides: Sequence[Mapping[str, A
     Examples
     --------
     >>> import control, numpy as np, blocks
-    >>> from analysis import compile_system
+    >>> from adaptctl.analysis import compile_system
     >>> plant = control.ss(-1.0, 1.0, 1.0, 0.0, inputs="u[0]", outputs="y", name="plant")
     >>> loop = control.interconnect(
     ...     [plant, blocks.deadzone(1.0, 1.0, 0.1, -0.1, name="dz"),
     ...      control.summing_junction(["r", "-y"], "v[0]")], inplist="r", outlist="y")
     >>> fast = compile_system(loop, engine="numba")
-    >>> from blocks.kernels import deadzone_kernel
+    >>> from adaptctl.blocks.kernels import deadzone_kernel
     >>> widths = [0.1, 0.5]
     >>> over = [{"dz": deadzone_kernel([1.0], [1.0], [w], [-w]).params} for w in widths]
     >>> res = simulate_batch(fast, np.linspace(0, 20, 5), np.ones((1, 5)), [0.0], over)
@@ -138,16 +138,16 @@ def simulate_batch(fast, timepts, inputs, X0, overrides: Sequence[Mapping[str, A
 def batch_campaign(problem: Mapping, draws: list[dict], batch: Callable,
                    metric: Callable | None, keep_response: bool,
                    bound: float | None) -> list[tuple]:
-    """The samples of :func:`analysis.monte_carlo` with ``batch=``: one model, one call.
+    """The samples of :func:`adaptctl.analysis.monte_carlo` with ``batch=``: one model, one call.
 
     ``problem`` (built from the first sample) gives the model, compiled by numba;
     ``batch(params)`` gives each sample's ``{block name: kernel parameter vector}``. Returns
     per sample ``(success, response, metrics, error, elapsed)``, checked as
-    :func:`analysis.monte_carlo` checks a sample (solver failure, non-finite values,
+    :func:`adaptctl.analysis.monte_carlo` checks a sample (solver failure, non-finite values,
     ``bound``); ``elapsed`` is the campaign's time per sample.
     """
-    from analysis.simulation.engine import compile_system
-    from analysis.simulation.numba_codegen import NumbaSystem
+    from adaptctl.analysis.simulation.engine import compile_system
+    from adaptctl.analysis.simulation.numba_codegen import NumbaSystem
 
     start = time.perf_counter()
     fast = compile_system(problem["sys"], problem.get("params"), engine="numba")

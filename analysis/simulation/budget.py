@@ -6,8 +6,8 @@ exceeds ``max_steps`` solver steps or ``timeout`` seconds, or whose state become
 leaves ``max|x_i| <= bound``, ends as a solver failure (``solve_ivp`` returns
 ``success=False``), with a :class:`Verdict` that names the time and the offending state.  A
 single right-hand-side evaluation that never returns cannot be interrupted this way (the
-per-sample timeout of :func:`analysis.simulation.monte_carlo` runs samples in processes that
-can be ended).
+per-sample timeout of :func:`adaptctl.analysis.simulation.monte_carlo` runs samples in processes
+that can be ended).
 """
 
 from __future__ import annotations
@@ -21,11 +21,11 @@ import numpy as np
 import scipy.integrate
 import scipy.optimize
 
-from analysis.errors import InvalidValueError
+from adaptctl.analysis.errors import InvalidValueError
 
 __all__ = ["DEFAULT_MAX_STEPS", "Verdict", "budgeted_solver", "check_budget"]
 
-#: Default step budget of :func:`analysis.simulate` (solver steps, or samples in discrete
+#: Default step budget of :func:`adaptctl.analysis.simulate` (solver steps, or samples in discrete
 #: time): far above the reference scenarios (an 80 s loop at ``h = 0.02`` takes 4000 steps),
 #: yet a run that stalls (an adaptive step shrinking towards zero) ends within minutes.
 DEFAULT_MAX_STEPS = 1_000_000
@@ -76,7 +76,7 @@ def check_budget(max_steps: int | None, timeout: float | None,
     >>> check_budget(0, None, None)
     Traceback (most recent call last):
     ...
-    analysis.errors.InvalidValueError: max_steps must be a positive integer or None, got 0
+    adaptctl.analysis.errors.InvalidValueError: max_steps must be a positive integer or None, got 0
     """
     if max_steps is not None and (isinstance(max_steps, bool)
                                   or not isinstance(max_steps, numbers.Real)
@@ -106,7 +106,7 @@ def budgeted_solver(method, *, max_steps: int | None = DEFAULT_MAX_STEPS,
     ----------
     method : str or OdeSolver subclass
         The solver to wrap (``"RK45"``, ..., or a class such as
-        :class:`analysis.simulation.FixedStepRK4`).
+        :class:`adaptctl.analysis.simulation.FixedStepRK4`).
     max_steps : int, optional
         Most solver steps (accepted or rejected); None for no limit.
     timeout : float, optional

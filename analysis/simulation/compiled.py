@@ -15,8 +15,8 @@ What the speedup over :func:`control.input_output_response` is made of: python-c
 evaluates every block's output function once per sweep, several sweeps per right-hand side
 (until the signals repeat), and evaluates the update functions after that; the compiled path
 evaluates each needed output once (a block in an algebraic-looking loop as often as the loop
-needs to settle) and each update once, and a :func:`analysis.joint_nlsys` block's shared law
-once for both. The ratio is therefore large for diagrams of many cheap blocks, and approaches
+needs to settle) and each update once, and a :func:`adaptctl.analysis.joint_nlsys` block's shared
+law once for both. The ratio is therefore large for diagrams of many cheap blocks, and approaches
 the ratio of block-function calls (``benchmarks/simulate.py`` prints both) when the blocks' own
 functions dominate; the solver's own work is common to both paths.
 """
@@ -32,8 +32,8 @@ import control
 import numpy as np
 from control.nlsys import InterconnectedSystem, NonlinearIOSystem
 
-from analysis.errors import AlgebraicLoopError, InvalidValueError
-from analysis.simulation.systems import JointIOSystem
+from adaptctl.analysis.errors import AlgebraicLoopError, InvalidValueError
+from adaptctl.analysis.simulation.systems import JointIOSystem
 
 __all__ = ["CompiledSystem"]
 

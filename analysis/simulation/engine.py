@@ -1,11 +1,12 @@
 """Choice of the simulation engine: the Python fast path or the numba engine.
 
 ``engine="python"`` (also spelled ``"compiled"``, its historical name) is
-:class:`analysis.simulation.CompiledSystem`, a right-hand side of Python calls of the blocks'
-own functions; ``engine="numba"`` is :class:`analysis.simulation.numba_codegen.NumbaSystem`,
+:class:`adaptctl.analysis.simulation.CompiledSystem`, a right-hand side of Python calls of the
+blocks' own functions; ``engine="numba"`` is
+:class:`adaptctl.analysis.simulation.numba_codegen.NumbaSystem`,
 one fused compiled right-hand side built from the blocks' kernels (Python, with a
-:class:`~analysis.simulation.numba_codegen.NumbaFallbackWarning` naming the blocks, when some
-have none); ``engine="auto"`` takes numba when every block has a kernel and the run is long
+:class:`~adaptctl.analysis.simulation.numba_codegen.NumbaFallbackWarning` naming the blocks, when
+some have none); ``engine="auto"`` takes numba when every block has a kernel and the run is long
 enough to repay the compilation (:func:`pays_to_compile`), Python otherwise.
 """
 
@@ -17,12 +18,12 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from analysis.errors import EngineError
-from analysis.simulation.compiled import CompiledSystem
+from adaptctl.analysis.errors import EngineError
+from adaptctl.analysis.simulation.compiled import CompiledSystem
 
 __all__ = ["ENGINES", "EngineError", "compile_system", "compile_with", "pays_to_compile"]
 
-#: Engines of :func:`analysis.compile_system` ("compiled" is an alias of "python").
+#: Engines of :func:`adaptctl.analysis.compile_system` ("compiled" is an alias of "python").
 ENGINES = ("python", "compiled", "numba", "auto")
 
 #: Estimated seconds to compile a fused model with its integrator that numba's cache does not
@@ -71,7 +72,7 @@ def compile_with(sys, params: Mapping | None, engine: str,
         raise EngineError(f"engine must be one of {ENGINES}, got {engine!r}")
     if engine in ("python", "compiled"):
         return CompiledSystem(sys, params)
-    from analysis.simulation.numba_codegen import (
+    from adaptctl.analysis.simulation.numba_codegen import (
         NumbaFallbackWarning,
         NumbaSystem,
         missing_kernels,
@@ -106,8 +107,8 @@ def compile_system(sys, params: Mapping | None = None, engine: str = "python",
     engine : {"python", "compiled", "numba", "auto"}, default "python"
         ``"python"`` (alias ``"compiled"``): the right-hand side calls the blocks' Python
         functions. ``"numba"``: one fused right-hand side compiled by numba from the blocks'
-        kernels (:mod:`analysis.simulation.kernels`), with compiled integrators; if a block
-        has no kernel, a :class:`~analysis.simulation.numba_codegen.NumbaFallbackWarning`
+        kernels (:mod:`adaptctl.analysis.simulation.kernels`), with compiled integrators; if a block
+        has no kernel, a :class:`~adaptctl.analysis.simulation.numba_codegen.NumbaFallbackWarning`
         names it and the Python engine is used. ``"auto"``: numba when every block has a
         kernel and ``evaluations`` right-hand sides in Python would cost more than compiling
         (see :func:`pays_to_compile`), Python otherwise, silently.
@@ -119,7 +120,7 @@ def compile_system(sys, params: Mapping | None = None, engine: str = "python",
     -------
     CompiledSystem
         With ``dynamics(t, x, u)``, ``output(t, x, u)`` and ``rhs(ufun)``; for the numba
-        engine a :class:`~analysis.simulation.numba_codegen.NumbaSystem`.
+        engine a :class:`~adaptctl.analysis.simulation.numba_codegen.NumbaSystem`.
 
     Raises
     ------
@@ -138,7 +139,7 @@ def compile_system(sys, params: Mapping | None = None, engine: str = "python",
     from another of its outputs) is evaluated by Gauss-Seidel fixed-point passes, re-evaluating
     only blocks whose input changed, until every signal is exactly settled as in
     python-control's sweeps; it raises :class:`AlgebraicLoopError` if they do not settle. A
-    block built by :func:`analysis.joint_nlsys` (one law for its state derivative and its
+    block built by :func:`adaptctl.analysis.joint_nlsys` (one law for its state derivative and its
     outputs) is evaluated once per solver right-hand side when it is outside such a loop; in
     a loop, and in ``dynamics``/``output``/discrete-time steps, its two parts are evaluated
     apart, like any other block.
@@ -146,7 +147,7 @@ def compile_system(sys, params: Mapping | None = None, engine: str = "python",
     Examples
     --------
     >>> import control, numpy as np
-    >>> from analysis import compile_system
+    >>> from adaptctl.analysis import compile_system
     >>> plant = control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], inputs="u", outputs="y")
     >>> sat = control.nlsys(None, lambda t, x, u, p: np.clip(u, -1, 1), inputs="e",
     ...                     outputs="u", name="sat")

@@ -6,7 +6,7 @@ inverse acts like a relay).  Adaptive step-size solvers then shrink the step tow
 simulation of a minute can take hours.  A fixed-step method integrates through the switching
 with a chattering of the order of the step, like a sampled-data implementation would.
 
-:class:`FixedStepRK4` is a :class:`scipy.integrate.OdeSolver`: :func:`analysis.simulate`
+:class:`FixedStepRK4` is a :class:`scipy.integrate.OdeSolver`: :func:`adaptctl.analysis.simulate`
 selects it with ``step=h``, and ``control.input_output_response`` takes it as
 ``solve_ivp_kwargs={"method": FixedStepRK4, "step": h}`` (:func:`rk4_options`).
 """
@@ -19,7 +19,7 @@ import numbers
 import numpy as np
 from scipy.integrate import DenseOutput, OdeSolver
 
-from analysis.errors import InvalidValueError
+from adaptctl.analysis.errors import InvalidValueError
 
 __all__ = ["FixedStepRK4", "rk4_options"]
 

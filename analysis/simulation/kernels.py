@@ -1,9 +1,9 @@
 """The kernel protocol: how a block hands the numba engine compilable update and output functions.
 
 A block (any :class:`control.NonlinearIOSystem`) opts into the numba engine of
-:func:`analysis.compile_system` by carrying an attribute ``numba_kernel``: a callable without
-arguments that returns a :class:`Kernel`. The call is made only when a system is compiled with
-the numba engine, so building a block never imports numba. A :class:`Kernel` holds
+:func:`adaptctl.analysis.compile_system` by carrying an attribute ``numba_kernel``: a callable
+without arguments that returns a :class:`Kernel`. The call is made only when a system is compiled
+with the numba engine, so building a block never imports numba. A :class:`Kernel` holds
 
 * ``output(t, x, u, p) -> y`` and (for a block with states) ``update(t, x, u, p) -> dx``
   (the next state in discrete time): numba-compiled functions (``numba.njit`` dispatchers,
@@ -13,8 +13,8 @@ the numba engine, so building a block never imports numba. A :class:`Kernel` hol
 * ``feedthrough``: whether ``output`` reads ``u`` (False lets the engine evaluate the block
   before the blocks that feed it, as for ``outfcn=None``);
 * ``key``: text identifying code the compiled functions call that their own bytecode does not
-  show (the user function of a :func:`blocks.source`), part of the hash naming the generated
-  module, so that blocks calling different code never share compiled code.
+  show (the user function of a :func:`adaptctl.blocks.source`), part of the hash naming the
+  generated module, so that blocks calling different code never share compiled code.
 
 A factory may return None: this instance of the block has no kernel (e.g. a source whose
 function numba cannot compile), and the engine falls back to Python as for a block without one.
@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from analysis.errors import KernelError
+from adaptctl.analysis.errors import KernelError
 
 __all__ = ["KERNEL_ATTRIBUTE", "Kernel", "KernelError", "attach_kernel", "kernel_of",
            "lazy_kernel"]
@@ -117,13 +117,13 @@ def attach_kernel(sys: Any, factory: Callable[[], Kernel]) -> Any:
 def lazy_kernel(module: str, factory: str, *args: Any) -> Callable[[], Kernel]:
     """A kernel factory that imports ``module`` (and numba) only when it is called.
 
-    ``lazy_kernel("blocks.kernels", "deadzone_kernel", mr, ml, br, bl)`` returns a callable
-    giving ``blocks.kernels.deadzone_kernel(mr, ml, br, bl)``: the hunk a block factory adds
-    with :func:`attach_kernel`.
+    ``lazy_kernel("adaptctl.blocks.kernels", "deadzone_kernel", mr, ml, br, bl)`` returns a callable
+    giving ``adaptctl.blocks.kernels.deadzone_kernel(mr, ml, br, bl)``: the hunk a block factory
+    adds with :func:`attach_kernel`.
 
     Examples
     --------
-    >>> make = lazy_kernel("blocks.kernels", "adaptive_deadzone_inverse_kernel", 1e-3)
+    >>> make = lazy_kernel("adaptctl.blocks.kernels", "adaptive_deadzone_inverse_kernel", 1e-3)
     >>> make().params
     array([0.001])
     """
@@ -173,7 +173,7 @@ def pack_params(*arrays: Any, sparse: tuple[int, ...] = ()) -> np.ndarray:
     (offset), ``p[2 + 3 s]`` (rows) and ``p[3 + 3 s]`` (columns), its entries row-major at the
     offset. The arrays at the positions ``sparse`` are stored as three slots each, the CSR
     ``indptr``, ``indices`` and ``data`` (a matrix with mostly zero entries). The compiled
-    accessors are in :mod:`analysis.simulation.numba_params`. Integers are stored as floats
+    accessors are in :mod:`adaptctl.analysis.simulation.numba_params`. Integers are stored as floats
     (exact up to ``2**53``).
 
     Examples

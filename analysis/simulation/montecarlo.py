@@ -31,8 +31,8 @@ from typing import Any
 import control
 import numpy as np
 
-from analysis.errors import InvalidValueError, _SampleTimeout
-from analysis.simulation.response import simulate
+from adaptctl.analysis.errors import InvalidValueError, _SampleTimeout
+from adaptctl.analysis.simulation.response import simulate
 
 __all__ = ["MonteCarloResult", "SampleResult", "SerialExecutor", "monte_carlo"]
 
@@ -435,7 +435,7 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
         (a frozen :mod:`scipy.stats` distribution, a callable ``rng -> value`` or a constant);
         or a callable ``rng -> mapping``. The last two need ``n_samples``.
     timepts, inputs, X0 : optional
-        Simulation arguments shared by all samples (see :func:`analysis.simulate`).
+        Simulation arguments shared by all samples (see :func:`adaptctl.analysis.simulate`).
     n_samples : int, optional
         Number of samples to draw from a distribution specification.
     executor : concurrent.futures.Executor, optional
@@ -462,21 +462,22 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
         Solver keywords shared by all samples.
     simulator : callable, optional
         ``simulator(sys, timepts, inputs, X0, params=, solve_ivp_kwargs=, ignore_errors=True)``;
-        default :func:`analysis.simulate` (:func:`control.input_output_response` also fits).
-        Its own budgets apply to every sample (:func:`analysis.simulate`'s step budget).
+        default :func:`adaptctl.analysis.simulate` (:func:`control.input_output_response` also
+        fits). Its own budgets apply to every sample (:func:`adaptctl.analysis.simulate`'s step
+        budget).
     timeout : float, optional
         Per-sample wall-clock limit in seconds (default None: none).  A sample that exceeds
         it is reported as failed, ``"timed out ..."``, with its parameters
         (:attr:`MonteCarloResult.timed_out`), and the campaign goes on.  It is enforced in
         the sample by an alarm signal where one can be delivered (local processes, the main
         thread), by the simulator's wall-clock budget when it takes ``timeout=`` (as
-        :func:`analysis.simulate` does), and by the campaign, which waits at most
+        :func:`adaptctl.analysis.simulate` does), and by the campaign, which waits at most
         ``timeout * chunksize + 10`` s for a chunk: on its own processes it then ends the
         hung worker; on another executor it cancels the task.
     batch : callable, optional
         ``batch(params) -> {block name: kernel parameter vector}``: run every sample on the one
         numba-compiled model of ``build(first sample)`` in one parallel call
-        (:func:`analysis.simulation.batch.simulate_batch`), the samples differing only in
+        (:func:`adaptctl.analysis.simulation.batch.simulate_batch`), the samples differing only in
         those blocks' parameters; ``executor``, ``chunksize`` and ``simulator`` are not used.
 
     Returns
@@ -546,7 +547,7 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
     defaults = {"timepts": timepts, "inputs": inputs, "X0": X0,
                 "solve_ivp_kwargs": dict(solve_ivp_kwargs or {})}
     if batch is not None:                      # one compiled model, all samples in one call
-        from analysis.simulation.batch import batch_campaign
+        from adaptctl.analysis.simulation.batch import batch_campaign
         rows = batch_campaign(_problem(build(draws[0]), defaults), draws, batch, metric,
                               keep_response, divergence_bound)
         return MonteCarloResult([SampleResult(i, draws[i], *row) for i, row in enumerate(rows)],

@@ -1,12 +1,12 @@
 """Code generation of the numba engine: one fused, compiled right-hand side per interconnection.
 
 :class:`NumbaSystem` starts from the block-diagram analysis of
-:class:`analysis.simulation.CompiledSystem` (leaf blocks, linear blocks eliminated into the
+:class:`adaptctl.analysis.simulation.CompiledSystem` (leaf blocks, linear blocks eliminated into the
 matrices of the work vector ``z = [x, u, y_N]``, nonlinear blocks in topological order, the
 structural algebraic loops) and writes it as the source of one Python module:
 
 * ``signals_rhs`` / ``signals_all``: the outputs of the nonlinear blocks, each through its
-  :class:`~analysis.simulation.kernels.Kernel` (written in place into ``z`` by the kernel's
+  :class:`~adaptctl.analysis.simulation.kernels.Kernel` (written in place into ``z`` by the kernel's
   ``output_into`` when it has one, with one scratch vector per evaluation shared by the
   kernels), their inputs gathered from ``z`` by sparse
   products written out term by term (a dense product for a large, mostly non-zero matrix);
@@ -19,8 +19,8 @@ structural algebraic loops) and writes it as the source of one Python module:
   holding ``z``, the blocks' gathered inputs and the kernels' scratch):
   ``signals_*_ws``, ``finish_into``, ``rhs_into``, ``output_into``, ``wout_into``, so that
   the integrators allocate their buffers once per run;
-* the integrators of :mod:`analysis.simulation.numba_integrators` and the compiled Radau of
-  :mod:`analysis.simulation.numba_radau`.
+* the integrators of :mod:`adaptctl.analysis.simulation.numba_integrators` and the compiled Radau of
+  :mod:`adaptctl.analysis.simulation.numba_radau`.
 
 Every function is ``numba.njit(cache=True)``. The source is written to a file named by the hash
 of its text and of the kernels' code, in the cache directory (:func:`cache_directory`), so that
@@ -42,10 +42,10 @@ from typing import Any
 import numba
 import numpy as np
 
-from analysis.errors import AlgebraicLoopError
-from analysis.simulation import numba_integrators, numba_radau
-from analysis.simulation.compiled import CompiledSystem
-from analysis.simulation.kernels import Kernel, KernelError, kernel_of
+from adaptctl.analysis.errors import AlgebraicLoopError
+from adaptctl.analysis.simulation import numba_integrators, numba_radau
+from adaptctl.analysis.simulation.compiled import CompiledSystem
+from adaptctl.analysis.simulation.kernels import Kernel, KernelError, kernel_of
 
 __all__ = ["CACHE_ENV", "NumbaSystem", "NumbaFallbackWarning", "cache_directory",
            "missing_kernels"]
@@ -151,10 +151,10 @@ def _kernel_fingerprint(fn: Any) -> str:
 class NumbaSystem(CompiledSystem):
     """A system compiled by numba into one fused right-hand side (see the module docstring).
 
-    Built by :func:`analysis.compile_system` with ``engine="numba"``; same interface as
+    Built by :func:`adaptctl.analysis.compile_system` with ``engine="numba"``; same interface as
     :class:`CompiledSystem` (``dynamics``, ``output``, ``step``, ``outputs``, ``rhs``), every
     evaluation compiled, plus :meth:`integrate`, the compiled integrators used by
-    :func:`analysis.simulate`.
+    :func:`adaptctl.analysis.simulate`.
 
     Attributes
     ----------
@@ -169,8 +169,8 @@ class NumbaSystem(CompiledSystem):
     Raises
     ------
     KernelError
-        If a nonlinear block has no kernel (:func:`analysis.compile_system` falls back to the
-        Python path instead, with a warning).
+        If a nonlinear block has no kernel (:func:`adaptctl.analysis.compile_system` falls back to
+        the Python path instead, with a warning).
     """
 
     def __init__(self, sys, params: Mapping | None = None):
@@ -456,7 +456,7 @@ class NumbaSystem(CompiledSystem):
         Discrete time returns ``(states, outputs)`` (one sample per time of ``t_eval``).
 
         ``method`` is ``"rk4"`` (``options["step"]``), ``"rk45"`` or ``"radau"`` (``rtol``,
-        ``atol``, ``max_step``, ``first_step``; :mod:`analysis.simulation.numba_radau`) or
+        ``atol``, ``max_step``, ``first_step``; :mod:`adaptctl.analysis.simulation.numba_radau`) or
         ``"discrete"``; ``U`` holds the inputs at the times
         ``T`` (one column each); ``P`` replaces the parameter vectors (same shapes).
         """

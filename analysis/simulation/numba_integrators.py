@@ -2,13 +2,13 @@
 
 The loops are written as source templates over the names ``rhs``, ``signals_all``, ``wout`` and
 ``finish`` of one generated module (each taking the tuple ``P`` of the blocks' parameter
-vectors last) (:mod:`analysis.simulation.numba_codegen` appends them to
+vectors last) (:mod:`adaptctl.analysis.simulation.numba_codegen` appends them to
 the fused right-hand side), so numba compiles each loop with the right-hand side inlined and
 caches it with the rest of the module. They reproduce, operation for operation, what
 :func:`scipy.integrate.solve_ivp` does with ``t_eval``:
 
-* ``run_rk4``: :class:`analysis.FixedStepRK4` (constant step, last step shortened to the end,
-  linear interpolation between steps at the requested times);
+* ``run_rk4``: :class:`adaptctl.analysis.FixedStepRK4` (constant step, last step shortened to the
+  end, linear interpolation between steps at the requested times);
 * ``run_rk45``: scipy's ``RK45`` (Dormand & Prince (1980) coefficients, initial step of
   Hairer, Norsett & Wanner, Sec. II.4, error norm ``rms(err / (atol + max(|y|, |y_new|)
   rtol))``, step factor ``0.9 err^(-1/5)`` clipped to ``[0.2, 10]``, the quartic dense output

@@ -1,5 +1,5 @@
 """Compiled accessors of the flat parameter vectors of
-:func:`analysis.simulation.kernels.pack_params`.
+:func:`adaptctl.analysis.simulation.kernels.pack_params`.
 
 ``vector(p, s)`` and ``matrix(p, s)`` are views of slot ``s``; ``offset(p, s)`` is where its
 entries start in ``p``; ``index(p, s, k)`` is its ``k``-th entry as an integer;

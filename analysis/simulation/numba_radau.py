@@ -1,8 +1,8 @@
 """Compiled Radau IIA (order 5) of the numba engine: scipy's ``Radau``, operation for operation.
 
 :data:`RADAU_SOURCE` is appended to every generated module of
-:mod:`analysis.simulation.numba_codegen` after
-:data:`~analysis.simulation.numba_integrators.INTEGRATOR_SOURCE` (over its ``rhs``,
+:mod:`adaptctl.analysis.simulation.numba_codegen` after
+:data:`~adaptctl.analysis.simulation.numba_integrators.INTEGRATOR_SOURCE` (over its ``rhs``,
 ``interp``, ``initial_step`` and the parameter tuple ``P``) and compiled there, so the stiff
 loops (the robot loop under the ADD controller at a small attenuation level) run without a
 Python call per stage. ``run_radau`` reproduces what :func:`scipy.integrate.solve_ivp` does
@@ -27,7 +27,7 @@ LU factorisations are Gaussian elimination with partial pivoting (for the comple
 pivot is chosen by ``|re| + |im|`` as LAPACK's ``zgetrf`` does), so the run agrees with scipy's
 to round-off. Status as the other compiled integrators: 0 success, 1 NaN/inf in the state or in a
 stage (where scipy's Radau would shrink the step, the run stops: a kernel returns NaN where
-its block's Python function raises a named error, and :func:`analysis.simulate` repeats the
+its block's Python function raises a named error, and :func:`adaptctl.analysis.simulate` repeats the
 run with :func:`scipy.integrate.solve_ivp` on the checked right-hand side, which raises it or
 shrinks the step as scipy does), 2 step size too small.
 """

@@ -1,8 +1,9 @@
-"""How :func:`analysis.simulate` runs a :class:`~analysis.simulation.numba_codegen.NumbaSystem`.
+"""How :func:`adaptctl.analysis.simulate` runs a
+:class:`~adaptctl.analysis.simulation.numba_codegen.NumbaSystem`.
 
 :func:`compiled_run` integrates entirely in compiled code when the solver settings are those of
-a compiled integrator (``RK45``, ``Radau`` or :class:`analysis.FixedStepRK4` without events,
-a Jacobian or dense output); for any other setting (``BDF``, ``LSODA``, events)
+a compiled integrator (``RK45``, ``Radau`` or :class:`adaptctl.analysis.FixedStepRK4` without
+events, a Jacobian or dense output); for any other setting (``BDF``, ``LSODA``, events)
 it returns None and :func:`scipy.integrate.solve_ivp` runs on the compiled right-hand side, as
 it does after a compiled run that failed (NaN/inf, which a kernel may return where its block's
 Python function raises a named error, or a step size underflow: the checked right-hand side
@@ -17,7 +18,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from analysis.simulation.fixed_step import FixedStepRK4
+from adaptctl.analysis.simulation.fixed_step import FixedStepRK4
 
 __all__ = ["compiled_run", "expected_evaluations"]
 
@@ -48,8 +49,8 @@ def compiled_run(fast, T: np.ndarray, U: np.ndarray, x0: np.ndarray, options: Ma
     """``(times, states, outputs, success, message)`` from a compiled integrator, or None.
 
     None when the settings need :func:`scipy.integrate.solve_ivp` (see the module docstring)
-    and for a discrete-time system, which :func:`analysis.simulate` checks and steps through
-    ``fast.integrate("discrete", ...)``.
+    and for a discrete-time system, which :func:`adaptctl.analysis.simulate` checks and steps
+    through ``fast.integrate("discrete", ...)``.
     """
     times = T if t_eval is None else np.asarray(t_eval, dtype=float).reshape(-1)
     if discrete:

@@ -1,7 +1,8 @@
 """The simulation entry point: :func:`simulate` integrates any python-control system.
 
 A drop-in replacement for :func:`control.input_output_response`: the system is compiled once by
-:func:`analysis.simulation.compile_system` and integrated with :func:`scipy.integrate.solve_ivp`
+:func:`adaptctl.analysis.simulation.compile_system` and integrated with
+:func:`scipy.integrate.solve_ivp`
 (or stepped exactly in discrete time). The same call selects the fixed-step solver
 (``step=``), starts from the parts' initial states (:func:`initial_state`), runs
 python-control's own engine for comparison (``engine="python-control"``) and refuses a
@@ -19,15 +20,25 @@ import control
 import numpy as np
 import scipy.integrate
 
-from analysis.errors import EngineError, InvalidValueError, ShapeError, SimulationDivergedError
-from analysis.signals import is_discrete
-from analysis.simulation.budget import DEFAULT_MAX_STEPS, Verdict, budgeted_solver, check_budget
-from analysis.simulation.compiled import CompiledSystem
-from analysis.simulation.engine import compile_system
-from analysis.simulation.fixed_step import FixedStepRK4, rk4_options
-from analysis.simulation.numba_response import compiled_run, expected_evaluations
-from analysis.simulation.systems import initial_state
-from analysis.validation import checked_array, checked_signal
+from adaptctl.analysis.errors import (
+    EngineError,
+    InvalidValueError,
+    ShapeError,
+    SimulationDivergedError,
+)
+from adaptctl.analysis.signals import is_discrete
+from adaptctl.analysis.simulation.budget import (
+    DEFAULT_MAX_STEPS,
+    Verdict,
+    budgeted_solver,
+    check_budget,
+)
+from adaptctl.analysis.simulation.compiled import CompiledSystem
+from adaptctl.analysis.simulation.engine import compile_system
+from adaptctl.analysis.simulation.fixed_step import FixedStepRK4, rk4_options
+from adaptctl.analysis.simulation.numba_response import compiled_run, expected_evaluations
+from adaptctl.analysis.simulation.systems import initial_state
+from adaptctl.analysis.validation import checked_array, checked_signal
 
 __all__ = ["check_response", "simulate"]
 
@@ -131,7 +142,7 @@ def check_response(resp: control.TimeResponseData, name: str | None = None,
 
     Raises
     ------
-    analysis.errors.SimulationDivergedError
+    adaptctl.analysis.errors.SimulationDivergedError
         Naming the system, the first time at which the response failed, became NaN/inf or left
         the bound (in a state or an output) or stopped, and the offending signal; the error's
         ``time`` and ``signal`` attributes hold them (``signal`` is None for a solver failure
@@ -145,11 +156,12 @@ def check_response(resp: control.TimeResponseData, name: str | None = None,
     >>> check_response(resp)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    analysis.errors.SimulationDivergedError: ... diverged: NaN/inf in output y from t = 2
+    adaptctl.analysis.errors.SimulationDivergedError: ... diverged: NaN/inf in output y from t = 2
     >>> check_response(resp.__class__([0.0, 1.0], [0.0, 5.0], issiso=True), "lag", bound=2.0)
     Traceback (most recent call last):
     ...
-    analysis.errors.SimulationDivergedError: ... output y[0] = 5 exceeds the bound 2 at t = 1
+    adaptctl.analysis.errors.SimulationDivergedError: ... output y[0] = 5 exceeds the bound 2 at t =
+    1
     """
     if not isinstance(resp, control.TimeResponseData):
         raise InvalidValueError(
@@ -238,10 +250,10 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
         NaN/inf or an early end are left for the caller to inspect.
     return_states, squeeze : optional
         As in :func:`control.input_output_response` (``return_x`` is accepted too).
-    max_steps : int or None, default :data:`~analysis.simulation.budget.DEFAULT_MAX_STEPS`
+    max_steps : int or None, default :data:`~adaptctl.analysis.simulation.budget.DEFAULT_MAX_STEPS`
         Step budget: the most solver steps (accepted or rejected; in discrete time, samples)
         of the run; None for no limit.  A run that stalls ends with a
-        :class:`~analysis.errors.SimulationDivergedError` instead of hanging.
+        :class:`~adaptctl.analysis.errors.SimulationDivergedError` instead of hanging.
     timeout : float or None, optional
         Wall-clock budget in seconds (default None: no limit), checked at every solver step.
     divergence_bound : float or None, optional
@@ -261,7 +273,7 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     ValueError
         On malformed time points, inputs, initial state, ``step`` or ``engine``, or a
         discrete-time system whose sampling time differs from the spacing of ``timepts``.
-    analysis.errors.SimulationDivergedError
+    adaptctl.analysis.errors.SimulationDivergedError
         Unless ``ignore_errors``: if the solver fails, a budget is exhausted, a state or
         output becomes NaN/inf or leaves ``divergence_bound``, or the response ends before the
         last time point without a terminal event (:func:`check_response`).  The message and
@@ -271,7 +283,7 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     Examples
     --------
     >>> import control, numpy as np
-    >>> from analysis import simulate
+    >>> from adaptctl.analysis import simulate
     >>> plant = control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]], inputs="u", outputs="y")
     >>> sat = control.nlsys(None, lambda t, x, u, p: np.clip(u, -1, 1), inputs="e",
     ...                     outputs="u", name="sat")
@@ -289,7 +301,8 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     >>> simulate(unstable, T, 0.0, 1.0, divergence_bound=100.0)
     Traceback (most recent call last):
     ...
-    analysis.errors.SimulationDivergedError: ... state q left the divergence bound 100 at t = 4.6...
+    adaptctl.analysis.errors.SimulationDivergedError: ... state q left the divergence bound 100 at t
+    = 4.6...
     """
     if not isinstance(sys, control.InputOutputSystem | CompiledSystem):
         raise InvalidValueError(f"sys must be a python-control system or a CompiledSystem, "

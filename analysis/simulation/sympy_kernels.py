@@ -5,7 +5,7 @@ function returning them as a float64 array: the expressions go through
 :func:`sympy.cse` (common subexpressions computed once) and sympy's
 :class:`~sympy.printing.pycode.PythonCodePrinter` (``math`` functions, which numba compiles
 natively) into the source of a small module, written to a file named by the hash of its text
-in the numba cache directory (:func:`analysis.simulation.numba_codegen.cache_directory`,
+in the numba cache directory (:func:`adaptctl.analysis.simulation.numba_codegen.cache_directory`,
 ``$ADAPTCTL_NUMBA_CACHE``), imported from there and compiled, so that numba's on-disk cache
 finds the machine code again in the next process. :func:`keyed_sympy_function` skips the
 symbolic derivation as well when the module of a given key is on disk (deriving large models
@@ -30,8 +30,8 @@ import numpy as np
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
-from analysis.errors import InvalidValueError
-from analysis.simulation.numba_codegen import _load, cache_directory
+from adaptctl.analysis.errors import InvalidValueError
+from adaptctl.analysis.simulation.numba_codegen import _load, cache_directory
 
 __all__ = ["cached_module", "keyed_sympy_function", "sympy_function", "sympy_source"]
 

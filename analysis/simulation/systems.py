@@ -4,15 +4,17 @@
 state ``x0`` and the ``law`` object that defines it (an adaptive law with its estimates, filters
 and Lyapunov function, an actuator model, an estimator). Every block with memory that the library
 builds is one, and :func:`initial_state` gathers the initial state of any interconnection from its
-parts, so :func:`analysis.simulate` starts a closed loop where its designer meant it to start.
+parts, so :func:`adaptctl.analysis.simulate` starts a closed loop where its designer meant it to
+start.
 
 Many adaptive laws compute their control signal and their parameter update from the same
 intermediate quantities (errors, regressors, model terms). Written as two python-control
 functions, ``updfcn`` and ``outfcn``, that work is done twice per right-hand side.
 :func:`joint_nlsys` builds the block from one function ``law(t, x, u, params) -> (dxdt, y)``:
 python-control still sees an ordinary :class:`control.NonlinearIOSystem` (its update and output
-functions each take their part of ``law``), while :func:`analysis.compile_system` recognises the
-block and evaluates ``law`` once wherever the block's input is final when its output is needed.
+functions each take their part of ``law``), while :func:`adaptctl.analysis.compile_system`
+recognises the block and evaluates ``law`` once wherever the block's input is final when its output
+is needed.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import control
 import numpy as np
 from control.nlsys import InterconnectedSystem, NonlinearIOSystem
 
-from analysis.errors import InvalidValueError
+from adaptctl.analysis.errors import InvalidValueError
 
 __all__ = ["AdaptiveIOSystem", "JointIOSystem", "initial_state", "joint_nlsys"]
 
@@ -50,7 +52,7 @@ class AdaptiveIOSystem(NonlinearIOSystem):
     Attributes
     ----------
     x0 : ndarray
-        Initial state (read by :func:`initial_state` and :func:`analysis.simulate`).
+        Initial state (read by :func:`initial_state` and :func:`adaptctl.analysis.simulate`).
     law : object or None
         The law object.
 
@@ -175,7 +177,8 @@ def joint_nlsys(
     Returns
     -------
     JointIOSystem
-        An ordinary ``NonlinearIOSystem`` for python-control; :func:`analysis.compile_system`
+        An ordinary ``NonlinearIOSystem`` for python-control;
+        :func:`adaptctl.analysis.compile_system`
         evaluates ``law`` once per right-hand side where it can.
 
     Raises

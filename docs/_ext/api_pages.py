@@ -2,8 +2,9 @@
 
 :func:`write_api_pages` writes one page per namespace of :data:`NAMESPACES` with an autosummary
 table per kind of object, so a name added to a package's ``__all__`` is documented without an
-edit of the docs.  An object re-exported by a less specific namespace (``analysis.simulate``,
-defined in ``analysis.simulation``) is documented once, in the most specific namespace that
+edit of the docs.  An object re-exported by a less specific namespace
+(``adaptctl.analysis.simulate``,
+defined in ``adaptctl.analysis.simulation``) is documented once, in the most specific namespace that
 exports it; :func:`resolve_alias` makes references to the re-exported name resolve there.
 """
 
@@ -14,17 +15,18 @@ import inspect
 from pathlib import Path
 
 #: The documented namespaces, one page each; an object re-exported by a less specific one
-#: (``analysis.simulate`` from ``analysis.simulation``) is documented once, where it is defined.
+#: (``adaptctl.analysis.simulate`` from ``adaptctl.analysis.simulation``) is documented once, where
+# it is defined.
 NAMESPACES = {
-    "blocks": "Blocks: actuator nonlinearities, inverses, estimators, sources",
-    "plants": "Plants: the 747 lateral dynamics and the five-bar robot",
-    "mrac": "MRAC: decompositions, matching, adaptive designs, closed loops",
-    "mrac.disturbance_decoupling": "Adaptive almost disturbance decoupling",
-    "analysis": "Analysis: interactors, certificates, gains, frequency",
-    "analysis.simulation": "Simulation engine and Monte Carlo",
-    "analysis.dae": "DAE structure algorithms",
-    "analysis.errors": "Errors",
-    "analysis.signals": "Signal names and sampling times",
+    "adaptctl.blocks": "Blocks: actuator nonlinearities, inverses, estimators, sources",
+    "adaptctl.plants": "Plants: the 747 lateral dynamics and the five-bar robot",
+    "adaptctl.mrac": "MRAC: decompositions, matching, adaptive designs, closed loops",
+    "adaptctl.mrac.disturbance_decoupling": "Adaptive almost disturbance decoupling",
+    "adaptctl.analysis": "Analysis: interactors, certificates, gains, frequency",
+    "adaptctl.analysis.simulation": "Simulation engine and Monte Carlo",
+    "adaptctl.analysis.dae": "DAE structure algorithms",
+    "adaptctl.analysis.errors": "Errors",
+    "adaptctl.analysis.signals": "Signal names and sampling times",
 }
 _KINDS = [("Classes", "class"), ("Exceptions", "exception"), ("Functions", "function"),
           ("Constants", "data")]
@@ -86,7 +88,7 @@ def api_page(namespace: str) -> str:
 
 
 def aliases() -> dict[str, str]:
-    """``{re-exported name: documented name}``, e.g. ``analysis.simulate`` to its home."""
+    """``{re-exported name: documented name}``, e.g. ``adaptctl.analysis.simulate`` to its home."""
     found = {}
     for namespace in NAMESPACES:
         module = importlib.import_module(namespace)
@@ -101,7 +103,7 @@ def aliases() -> dict[str, str]:
 
 
 def resolve_alias(app, env, node, contnode):
-    """``missing-reference`` hook: resolve ``analysis.simulate`` where it is documented."""
+    """``missing-reference`` hook: resolve ``adaptctl.analysis.simulate`` where it is documented."""
     if node.get("refdomain") != "py":
         return None
     target = node["reftarget"]

@@ -1,24 +1,24 @@
 """Adaptive almost disturbance decoupling (ADD) by backstepping, Abareghi (2015), Chs. 3-4.
 
-* :mod:`~mrac.disturbance_decoupling.backstepping` — the symbolic designer for MIMO
+* :mod:`~adaptctl.mrac.disturbance_decoupling.backstepping` — the symbolic designer for MIMO
   lower-triangular systems with unknown parameters (eq. (3-15) and its recursion):
   :class:`LowerTriangularSystem`, :func:`design_add_backstepping`, :class:`BacksteppingDesign`.
-* :mod:`~mrac.disturbance_decoupling.dae_design` — :func:`design_add`, a semi-explicit DAE
+* :mod:`~adaptctl.mrac.disturbance_decoupling.dae_design` — :func:`design_add`, a semi-explicit DAE
   taken through the index, Algorithms 2 and 3 and the backstepping design to a controller
   (:class:`ADDDesign`).
-* :mod:`~mrac.disturbance_decoupling.robot` — the robot controllers (4-36) (ADD) and (4-38)
+* :mod:`~adaptctl.mrac.disturbance_decoupling.robot` — the robot controllers (4-36) (ADD) and (4-38)
   (plain adaptive backstepping) for a chosen disturbance input matrix
   (:func:`disturbance_matrix`), the fused closed loop, the storage function (4-32) and the
   dissipation identity (4-37).
 """
 
-from mrac.disturbance_decoupling.backstepping import (
+from adaptctl.mrac.disturbance_decoupling.backstepping import (
     BacksteppingDesign,
     LowerTriangularSystem,
     design_add_backstepping,
 )
-from mrac.disturbance_decoupling.dae_design import ADDDesign, design_add
-from mrac.disturbance_decoupling.robot import (
+from adaptctl.mrac.disturbance_decoupling.dae_design import ADDDesign, design_add
+from adaptctl.mrac.disturbance_decoupling.robot import (
     THESIS_ROBOT_GAINS,
     GammaRangeError,
     ModelTerms,

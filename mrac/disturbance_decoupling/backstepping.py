@@ -55,13 +55,13 @@ import numpy as np
 import sympy as sp
 from numpy.typing import ArrayLike
 
-from analysis.errors import InvalidValueError, ShapeError
-from analysis.signals import vector_names
-from analysis.simulation import AdaptiveIOSystem, JointIOSystem, joint_nlsys
-from analysis.simulation.kernels import attach_kernel, lazy_kernel
-from analysis.validation import checked_scalar, checked_vector
+from adaptctl.analysis.errors import InvalidValueError, ShapeError
+from adaptctl.analysis.signals import vector_names
+from adaptctl.analysis.simulation import AdaptiveIOSystem, JointIOSystem, joint_nlsys
+from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
+from adaptctl.analysis.validation import checked_scalar, checked_vector
 
-_KERNELS = "mrac.disturbance_decoupling.kernels"
+_KERNELS = "adaptctl.mrac.disturbance_decoupling.kernels"
 
 __all__ = ["LowerTriangularSystem", "BacksteppingDesign", "design_add_backstepping"]
 

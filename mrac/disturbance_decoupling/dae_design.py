@@ -1,13 +1,13 @@
 r"""From a semi-explicit DAE to an adaptive ADD controller: Abareghi (2015), Chapters 2 and 3.
 
-:func:`design_add` connects the structure algorithms of :mod:`analysis.dae` with the
-tuning-function backstepping designer of :mod:`~mrac.disturbance_decoupling.backstepping`:
+:func:`design_add` connects the structure algorithms of :mod:`adaptctl.analysis.dae` with the
+tuning-function backstepping designer of :mod:`~adaptctl.mrac.disturbance_decoupling.backstepping`:
 
 1. **Index** (Section 2.1.2): the differential index of the DAE must be defined
-   (:func:`analysis.dae.differential_index`).
+   (:func:`adaptctl.analysis.dae.differential_index`).
 2. **Regularization** (Algorithm 2): hidden constraints ``mu(x) = 0`` and a full-row-rank
-   algebraic equation (:func:`analysis.dae.regularize`); the hidden constraints must be free of
-   ``theta`` and ``w`` (Assumption 1).
+   algebraic equation (:func:`adaptctl.analysis.dae.regularize`); the hidden constraints must be
+   free of ``theta`` and ``w`` (Assumption 1).
 3. **Standardization** (Algorithm 3): output coordinates ``zeta_i^j = h_i^(j-1)``,
    complementary coordinates ``eta``, the regular feedback ``u = alpha(x) + beta(x) v`` and the
    lower-triangular form (eq. (2-46))::
@@ -19,13 +19,13 @@ tuning-function backstepping designer of :mod:`~mrac.disturbance_decoupling.back
    inverted in closed form on the consistent manifold ``mu = 0`` (``sympy.solve``, the branch
    through the operating point), the entries are composed with the inverse and checked
    numerically against their values in ``x`` at consistent states near the point.  They must
-   not depend on ``eta`` (:meth:`analysis.dae.Standardization.check_triangular`).
+   not depend on ``eta`` (:meth:`adaptctl.analysis.dae.Standardization.check_triangular`).
 4. **Backstepping** (eq. (3-15) and the recursion (3-19)-(3-40)): the tracking errors
    ``e_i = zeta_i^1 - r_i`` for constant references ``r_i`` replace ``zeta_i^1``; the system in
    ``(e, zeta_i^2, ...)`` keeps the lower-triangular form (``r`` is a constant that enters the
    entries through ``zeta_i^1 = e_i + r_i``), and
-   :func:`~mrac.disturbance_decoupling.design_add_backstepping` designs ``v`` and the update law
-   ``theta_hat' = Gamma tau_N`` for it.
+   :func:`~adaptctl.mrac.disturbance_decoupling.design_add_backstepping` designs ``v`` and the
+   update law ``theta_hat' = Gamma tau_N`` for it.
 
 The controller measures the DAE's differential variables ``x`` and the references ``r``,
 computes ``zeta(x)``, the law ``v`` and the regular feedback ``u = alpha(x) + beta(x) v``.  With
@@ -49,7 +49,7 @@ import numpy as np
 import sympy as sp
 from numpy.typing import ArrayLike
 
-from analysis.dae import (
+from adaptctl.analysis.dae import (
     Regularization,
     SemiExplicitDAE,
     Standardization,
@@ -57,18 +57,18 @@ from analysis.dae import (
     regularize,
     standardize,
 )
-from analysis.dae.linalg import lambdify_matrix
-from analysis.errors import (
+from adaptctl.analysis.dae.linalg import lambdify_matrix
+from adaptctl.analysis.errors import (
     AdaptctlError,
     DAEAssumptionError,
     IndexUndefinedError,
     InvalidValueError,
     NotStandardizableError,
 )
-from analysis.simulation import AdaptiveIOSystem, joint_nlsys
-from analysis.simulation.kernels import attach_kernel, lazy_kernel
-from analysis.validation import checked_vector
-from mrac.disturbance_decoupling.backstepping import (
+from adaptctl.analysis.simulation import AdaptiveIOSystem, joint_nlsys
+from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
+from adaptctl.analysis.validation import checked_vector
+from adaptctl.mrac.disturbance_decoupling.backstepping import (
     BacksteppingDesign,
     LowerTriangularSystem,
     design_add_backstepping,
@@ -171,7 +171,7 @@ class ADDDesign:
     def closed_loop(self, theta: ArrayLike, theta_hat0: ArrayLike | None = None, *,
                     stabilization: str | None = "baumgarte", alpha: float = 10.0,
                     name: str = "dae_add_loop") -> control.InterconnectedSystem:
-        """The DAE (index-reduced, :meth:`analysis.dae.Regularization.to_iosystem`) and the
+        """The DAE (index-reduced, :meth:`adaptctl.analysis.dae.Regularization.to_iosystem`) and the
         controller, interconnected by signal names.
 
         Parameters
@@ -189,7 +189,7 @@ class ADDDesign:
             States: the DAE's ``x`` then ``theta_hat``; inputs: the references then the
             disturbances ``w``; outputs: the DAE's outputs ``y`` then its inputs ``u``.  The DAE
             part starts from zero: give a consistent ``x0`` when simulating
-            (:meth:`analysis.dae.Regularization.consistent_state`).
+            (:meth:`adaptctl.analysis.dae.Regularization.consistent_state`).
         """
         dae = self.dae
         theta = checked_vector(np.atleast_1d(theta), "theta", len(dae.theta))
@@ -232,7 +232,7 @@ class ADDDesign:
         ctrl = joint_nlsys(law, name="add_law", states=self.theta_hat_names,
                            inputs=names + list(self.reference_names),
                            outputs=list(self.standardized.inputs), x0=x0)
-        attach_kernel(ctrl, lazy_kernel("mrac.disturbance_decoupling.kernels",
+        attach_kernel(ctrl, lazy_kernel("adaptctl.mrac.disturbance_decoupling.kernels",
                                         "sympy_io_kernel", *num["standardized_law"]))
         outs = [names[k] for k in first]
         inputs = list(self.reference_names) + list(dae.disturbance_names)
@@ -284,7 +284,7 @@ def _controller_block(num, dae, std, refs, th_names, x0, name) -> AdaptiveIOSyst
     sys = AdaptiveIOSystem(updfcn, outfcn, name=name, states=th_names,
                            inputs=list(dae.state_names) + list(refs),
                            outputs=list(dae.input_names), x0=x0, law=num["backstepping"])
-    return attach_kernel(sys, lazy_kernel("mrac.disturbance_decoupling.kernels",
+    return attach_kernel(sys, lazy_kernel("adaptctl.mrac.disturbance_decoupling.kernels",
                                           "dae_controller_kernel", num["symbolic"], nu))
 
 
@@ -432,7 +432,7 @@ def design_add(
         Step ``standardization``: singular decoupling matrix, a lower-triangular entry that
         depends on a forbidden coordinate, or no closed-form inverse of the coordinate map.
     NonAffineError
-        Raised by :class:`analysis.dae.SemiExplicitDAE` when the parameters do not enter
+        Raised by :class:`adaptctl.analysis.dae.SemiExplicitDAE` when the parameters do not enter
         affinely (the DAE cannot be built).
     ValueError
         For a DAE without parameters or disturbances, or bad gains.
@@ -441,7 +441,7 @@ def design_add(
     --------
     The Cartesian pendulum (index 3), output ``px``, unknown damping, horizontal disturbance:
 
-    >>> from analysis.dae import cartesian_pendulum
+    >>> from adaptctl.analysis.dae import cartesian_pendulum
     >>> d = design_add(cartesian_pendulum(), gamma=0.2, point=[0.3, -0.95, 0.0, 0.0])
     >>> d
     ADDDesign(dae='pendulum', index=3, rho=[2], gamma=0.2, references=['px_ref'])
@@ -455,7 +455,7 @@ def design_add(
     """
     if not isinstance(dae, SemiExplicitDAE):
         raise InvalidValueError(
-            f"dae must be an analysis.dae.SemiExplicitDAE; got {type(dae).__name__}")
+            f"dae must be an adaptctl.analysis.dae.SemiExplicitDAE; got {type(dae).__name__}")
     if not dae.theta:
         raise DAEAssumptionError(
             "design_add needs unknown parameters dae.theta (the design is adaptive)")

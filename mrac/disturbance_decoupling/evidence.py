@@ -16,8 +16,8 @@ family (:func:`disturbance_family`):
 plus any signals of the caller's own (a scenario's sines).  The linearisation at an equilibrium
 of an adaptive loop has a continuum of equilibria (estimates that leave the regressor's value
 unchanged): :func:`reduced_linearization` removes those modes, which are neither excited into nor
-seen in the output, so that the H-infinity norm of the rest (``analysis.hinf_bound``) is the
-linear gain.
+seen in the output, so that the H-infinity norm of the rest (``adaptctl.analysis.hinf_bound``) is
+the linear gain.
 """
 
 from __future__ import annotations

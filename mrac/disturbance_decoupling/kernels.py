@@ -1,23 +1,25 @@
 """numba kernels of the robot controllers (4-36)/(4-38) and of :func:`robot_closed_loop`.
 
-The laws of :func:`mrac.disturbance_decoupling.robot.robot_backstepping_law` written for numba
-over a robot model's compiled terms: a model joins by a method ``numba_terms()`` returning
+The laws of :func:`adaptctl.mrac.disturbance_decoupling.robot.robot_backstepping_law` written for
+numba over a robot model's compiled terms: a model joins by a method ``numba_terms()`` returning
 ``(fn, p)``, ``fn(qa, dqa, a, b, theta, p) -> (q, W, Y, M_r, C_r, G_r)`` a numba-compiled
 function (``theta`` zeros when the true parameters are not needed; NaN where the model's
-Python ``terms`` raises), for example :meth:`plants.five_bar.FiveBarModel.numba_terms`.  This
+Python ``terms`` raises), for example :meth:`adaptctl.plants.five_bar.FiveBarModel.numba_terms`.
+This
 package does not import the plant library: the model's function is put in the globals of a
-module generated from :data:`SOURCE` (:func:`analysis.simulation.sympy_kernels.cached_module`,
+module generated from :data:`SOURCE`
+(:func:`adaptctl.analysis.simulation.sympy_kernels.cached_module`,
 one file per model function and sizes, cached on disk); the sizes (joints, disturbances,
 estimates) are constants of that module, so that the compiler unrolls the short loops.
 
-Parameter vector of every kernel here (:func:`analysis.simulation.kernels.pack_params`):
+Parameter vector of every kernel here (:func:`adaptctl.analysis.simulation.kernels.pack_params`):
 ``q_d, c1, c2, Gamma, [add, gamma], B, theta, p_model`` (``add`` 1 for (4-36), 0 for
 (4-38); ``theta`` the true parameters of the simulated robot, zeros for a controller alone).
 A model may also offer
 ``numba_terms_into()`` returning ``(fn, p, nwork)``, ``fn(qa, dqa, a, b, theta, p, w)`` the
 same terms, the matrices flat (row-major), with ``w`` scratch of ``nwork`` entries (no array
 allocated or reshaped per call; for example
-:meth:`plants.five_bar.FiveBarModel.numba_terms_into`). The kernels have in-place forms
+:meth:`adaptctl.plants.five_bar.FiveBarModel.numba_terms_into`). The kernels have in-place forms
 (``output_into``/``update_into`` over the scratch of ``WORK`` entries); their
 allocating forms are wrappers over them.
 """
@@ -29,10 +31,10 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from analysis.simulation.kernels import Kernel, pack_params
-from analysis.simulation.numba_codegen import _kernel_fingerprint
-from analysis.simulation.numba_params import matrix, offset, scalar, vector
-from analysis.simulation.sympy_kernels import cached_module, sympy_function
+from adaptctl.analysis.simulation.kernels import Kernel, pack_params
+from adaptctl.analysis.simulation.numba_codegen import _kernel_fingerprint
+from adaptctl.analysis.simulation.numba_params import matrix, offset, scalar, vector
+from adaptctl.analysis.simulation.sympy_kernels import cached_module, sympy_function
 
 __all__ = ["DAE_SOURCE", "SOURCE", "SYMPY_SOURCE", "closed_loop_kernel", "controller_kernel",
            "dae_controller_kernel", "has_numba_terms", "sympy_io_kernel"]
@@ -278,12 +280,12 @@ def _kernel(model: Any, q_d: np.ndarray, gains: Any, B: np.ndarray, theta: np.nd
 
 def controller_kernel(model: Any, q_d: np.ndarray, gains: Any, B: np.ndarray) -> Kernel:
     """Kernel of :func:`robot_add_controller` / :func:`robot_plain_controller` (its
-    :class:`~mrac.disturbance_decoupling.RobotGains` decide (4-36) or (4-38)).
+    :class:`~adaptctl.mrac.disturbance_decoupling.RobotGains` decide (4-36) or (4-38)).
 
     Examples
     --------
-    >>> from plants.five_bar import QD_THESIS, FiveBarModel
-    >>> from mrac.disturbance_decoupling import RobotGains, robot_add_controller
+    >>> from adaptctl.plants.five_bar import QD_THESIS, FiveBarModel
+    >>> from adaptctl.mrac.disturbance_decoupling import RobotGains, robot_add_controller
     >>> model = FiveBarModel()
     >>> k = controller_kernel(model, QD_THESIS[:2], RobotGains.build(2, 10), np.eye(4, 2))
     >>> u, x = np.array([0.1, 0.2, 0.3, 0.4]), model.theta0
@@ -300,8 +302,8 @@ def closed_loop_kernel(model: Any, theta: np.ndarray, q_d: np.ndarray, gains: An
 
     Examples
     --------
-    >>> from plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters
-    >>> from mrac.disturbance_decoupling import RobotGains, robot_closed_loop
+    >>> from adaptctl.plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters
+    >>> from adaptctl.mrac.disturbance_decoupling import RobotGains, robot_closed_loop
     >>> model, theta = FiveBarModel(), FiveBarParameters().theta
     >>> k = closed_loop_kernel(model, theta, QD_THESIS[:2], RobotGains.build(2, 10),
     ...                        np.eye(4, 2))
@@ -313,7 +315,7 @@ def closed_loop_kernel(model: Any, theta: np.ndarray, q_d: np.ndarray, gains: An
     return _kernel(model, q_d, gains, B, theta, loop=True)
 
 
-#: The ADD controller of :func:`mrac.disturbance_decoupling.design_add` over the globals
+#: The ADD controller of :func:`adaptctl.mrac.disturbance_decoupling.design_add` over the globals
 #: ``upd``, ``vx`` (the laws in the DAE's state) and ``fb`` (``[D(x) | -b; -F]`` row-major).
 DAE_SOURCE = '''
 import numpy as np
@@ -341,15 +343,15 @@ def dae_output(t, x, u, p):
 
 
 def dae_controller_kernel(symbolic: dict, nu: int) -> Kernel:
-    """Kernel of the controller block of :func:`mrac.disturbance_decoupling.design_add`:
+    """Kernel of the controller block of :func:`adaptctl.mrac.disturbance_decoupling.design_add`:
     ``Theta^'`` and ``u`` (the regular feedback ``D(x) xi = [v - b(x); -F(x)]``) from the
     laws in the DAE's state, compiled from their sympy forms.
 
     Examples
     --------
-    >>> from mrac.disturbance_decoupling import design_add
-    >>> from analysis.dae import cartesian_pendulum
-    >>> from analysis.simulation.kernels import kernel_of
+    >>> from adaptctl.mrac.disturbance_decoupling import design_add
+    >>> from adaptctl.analysis.dae import cartesian_pendulum
+    >>> from adaptctl.analysis.simulation.kernels import kernel_of
     >>> d = design_add(cartesian_pendulum(), gamma=0.2, point=[0.3, -0.95, 0.0, 0.0])
     >>> k, ctrl = kernel_of(d.controller), d.controller
     >>> xhat, inp = np.array([0.05]), np.array([0.3, -0.95, 0.1, 0.2, 0.25])
@@ -390,10 +392,10 @@ def sympy_output(t, x, u, p):
 def sympy_io_kernel(states: list, inputs: list, update: list, output: list) -> Kernel:
     """Kernel of a block with ``x' = update(x, u)`` and ``y = output(x, u)`` (sympy forms in
     the symbols ``states`` and ``inputs``), as built by
-    :meth:`~mrac.disturbance_decoupling.LowerTriangularSystem.plant`,
-    :func:`~mrac.disturbance_decoupling.design_add_backstepping` (controller and
-    :meth:`~mrac.disturbance_decoupling.BacksteppingDesign.closed_loop`) and
-    :meth:`~mrac.disturbance_decoupling.ADDDesign.standardized_closed_loop`.
+    :meth:`~adaptctl.mrac.disturbance_decoupling.LowerTriangularSystem.plant`,
+    :func:`~adaptctl.mrac.disturbance_decoupling.design_add_backstepping` (controller and
+    :meth:`~adaptctl.mrac.disturbance_decoupling.BacksteppingDesign.closed_loop`) and
+    :meth:`~adaptctl.mrac.disturbance_decoupling.ADDDesign.standardized_closed_loop`.
 
     Examples
     --------

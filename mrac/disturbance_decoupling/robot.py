@@ -2,7 +2,7 @@ r"""Adaptive backstepping for constrained (parallel) robots, Abareghi (2015), Se
 
 Controllers (4-36) (adaptive almost disturbance decoupling, ADD) and (4-38) (plain adaptive
 backstepping) for a robot whose closed-chain dynamics, reduced to the active coordinates
-``q_a`` (for the five-bar robot see :mod:`plants.five_bar`), read
+``q_a`` (for the five-bar robot see :mod:`adaptctl.plants.five_bar`), read
 
     M_r(q) q_a'' + C_r(q, q_a') q_a' + G_r(q) = tau_a + W(q)^T B d,              (4-27)-(4-28)
 
@@ -70,9 +70,9 @@ attributes ``n_active``, ``n_joints``, ``n_params`` and a method ``terms(qa, dqa
 theta=None)`` returning an object with attributes ``q`` (full configuration), ``W``, ``Y`` (the
 regressor ``Y(q, q_a', a, b)``) and, when ``theta`` is given, ``Mr``, ``Cr``, ``Gr``; an
 optional attribute ``theta0`` supplies the default initial estimate.
-:class:`plants.five_bar.FiveBarModel` is one (its terms are a
-:class:`plants.five_bar.RobotTerms`); :class:`SingleLinkModel` (one link in a vertical plane,
-terms :class:`ModelTerms`) is the smallest one and serves the examples.
+:class:`adaptctl.plants.five_bar.FiveBarModel` is one (its terms are a
+:class:`adaptctl.plants.five_bar.RobotTerms`); :class:`SingleLinkModel` (one link in a vertical
+plane, terms :class:`ModelTerms`) is the smallest one and serves the examples.
 """
 
 from __future__ import annotations
@@ -84,11 +84,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.errors import GammaRangeError
-from analysis.signals import vector_names
-from analysis.simulation import AdaptiveIOSystem, JointIOSystem, joint_nlsys
-from analysis.simulation.kernels import attach_kernel, lazy_kernel
-from analysis.validation import checked_vector
+from adaptctl.analysis.errors import GammaRangeError
+from adaptctl.analysis.signals import vector_names
+from adaptctl.analysis.simulation import AdaptiveIOSystem, JointIOSystem, joint_nlsys
+from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
+from adaptctl.analysis.validation import checked_vector
 
 __all__ = [
     "THESIS_ROBOT_GAINS",
@@ -205,7 +205,7 @@ class RobotGains:
     >>> RobotGains.build(2, 10, gamma=-1.0)
     Traceback (most recent call last):
     ...
-    analysis.errors.GammaRangeError: gamma must be finite and positive, got -1.0
+    adaptctl.analysis.errors.GammaRangeError: gamma must be finite and positive, got -1.0
     """
 
     c1: np.ndarray
@@ -452,9 +452,10 @@ def _controller(model, q_d, gains, theta0, name, disturbance="active"):
 
 def _with_kernel(sys, model, factory: str, *args):
     """``sys`` with the numba kernel ``factory`` when the model has compiled terms
-    (:mod:`mrac.disturbance_decoupling.kernels`)."""
+    (:mod:`adaptctl.mrac.disturbance_decoupling.kernels`)."""
     if callable(getattr(model, "numba_terms", None)):
-        attach_kernel(sys, lazy_kernel("mrac.disturbance_decoupling.kernels", factory, *args))
+        attach_kernel(sys, lazy_kernel("adaptctl.mrac.disturbance_decoupling.kernels",
+                                       factory, *args))
     return sys
 
 
@@ -477,7 +478,7 @@ def robot_add_controller(
 
     Parameters
     ----------
-    model : robot model (module docstring), e.g. ``plants.five_bar.FiveBarModel()``
+    model : robot model (module docstring), e.g. ``adaptctl.plants.five_bar.FiveBarModel()``
     q_d : array_like, shape (n_active,)
         Set point of the active joints (rad).
     gamma : float, optional
@@ -504,8 +505,8 @@ def robot_add_controller(
 
     Examples
     --------
-    For the five-bar robot, ``robot_add_controller(plants.five_bar.FiveBarModel(), q_d)`` with
-    the thesis gains; on the single-link arm:
+    For the five-bar robot, ``robot_add_controller(adaptctl.plants.five_bar.FiveBarModel(), q_d)``
+    with the thesis gains; on the single-link arm:
 
     >>> ctrl = robot_add_controller(SingleLinkModel(), [0.5], c1=5.0, c2=15.0,
     ...                             adaptation_gain=1.0)
@@ -603,7 +604,7 @@ def robot_closed_loop(
     ...                          theta0=[0.05, 0.4])
     >>> loop.state_labels, loop.input_labels, loop.x0.tolist()
     (['q1', 'dq1', 'theta_hat[0]', 'theta_hat[1]'], ['d1'], [0.0, 0.0, 0.05, 0.4])
-    >>> from analysis.simulation import simulate
+    >>> from adaptctl.analysis.simulation import simulate
     >>> resp = simulate(loop, [0.0, 4.0], 0.0, loop.x0)
     >>> bool(abs(resp.outputs[-1, -1]) < 1e-2)   # z_1 = q - q_d -> 0
     True

@@ -3,22 +3,26 @@
 Two motors on a horizontal base drive the active joints ``q1``, ``q2``; the passive joints
 ``q3``, ``q4`` close the loop at the end effector.  The package is split by concern:
 
-- :mod:`~plants.five_bar.parameters`: the link parameters (Table 4-1), the ten base parameters
+- :mod:`~adaptctl.plants.five_bar.parameters`: the link parameters (Table 4-1), the ten base
+  parameters
   ``Theta`` and the thesis's poses and initial estimate;
-- :mod:`~plants.five_bar.kinematics`: the loop-closure constraint, the passive angles in closed
+- :mod:`~adaptctl.plants.five_bar.kinematics`: the loop-closure constraint, the passive angles in
+  closed
   form, the velocity map ``W`` and its rate (numeric fast path);
-- :mod:`~plants.five_bar.dynamics`: the four-joint model ``M, C, G``, the reduced model in the
+- :mod:`~adaptctl.plants.five_bar.dynamics`: the four-joint model ``M, C, G``, the reduced model in
+  the
   active coordinates and its regressor (linear in ``Theta``);
-- :mod:`~plants.five_bar.symbolic`: the one symbolic statement of the constraint and the
+- :mod:`~adaptctl.plants.five_bar.symbolic`: the one symbolic statement of the constraint and the
   dynamics, the DAE :func:`five_bar_dae` and the lambdified closed forms;
-- :mod:`~plants.five_bar.system`: the python-control system :func:`five_bar_robot`;
-- :mod:`~plants.five_bar.model`: :class:`FiveBarModel`, the interface of the robot controllers;
-- :mod:`~plants.five_bar.singularity`: the singularity measure, a terminal event on it and
+- :mod:`~adaptctl.plants.five_bar.system`: the python-control system :func:`five_bar_robot`;
+- :mod:`~adaptctl.plants.five_bar.model`: :class:`FiveBarModel`, the interface of the robot
+  controllers;
+- :mod:`~adaptctl.plants.five_bar.singularity`: the singularity measure, a terminal event on it and
   :func:`simulate_five_bar`, which stops at a singular pose with a
-  :class:`~analysis.errors.SingularConfigurationError` instead of stalling the solver.
+  :class:`~adaptctl.analysis.errors.SingularConfigurationError` instead of stalling the solver.
 """
 
-from plants.five_bar.dynamics import (
+from adaptctl.plants.five_bar.dynamics import (
     RobotTerms,
     coriolis_matrix,
     full_regressor,
@@ -28,7 +32,7 @@ from plants.five_bar.dynamics import (
     reduced_terms,
     regressor,
 )
-from plants.five_bar.kinematics import (
+from adaptctl.plants.five_bar.kinematics import (
     constraint,
     constraint_jacobian,
     constraint_jacobian_rate,
@@ -37,16 +41,21 @@ from plants.five_bar.kinematics import (
     velocity_map,
     velocity_map_rate,
 )
-from plants.five_bar.model import FiveBarModel
-from plants.five_bar.parameters import Q0_THESIS, QD_THESIS, THETA0_THESIS, FiveBarParameters
-from plants.five_bar.singularity import (
+from adaptctl.plants.five_bar.model import FiveBarModel
+from adaptctl.plants.five_bar.parameters import (
+    Q0_THESIS,
+    QD_THESIS,
+    THETA0_THESIS,
+    FiveBarParameters,
+)
+from adaptctl.plants.five_bar.singularity import (
     SINGULARITY_EVENT_TOL,
     simulate_five_bar,
     singularity_event,
     singularity_measure,
 )
-from plants.five_bar.symbolic import five_bar_dae
-from plants.five_bar.system import (
+from adaptctl.plants.five_bar.symbolic import five_bar_dae
+from adaptctl.plants.five_bar.system import (
     FIVE_BAR_INPUTS,
     FIVE_BAR_OUTPUTS,
     FIVE_BAR_STATES,

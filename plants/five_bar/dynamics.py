@@ -16,7 +16,7 @@ disturbance torque on every joint.  For the left arm (the right arm follows with
     G1 = T7 cos q1 + T9 cos(q1 + q3),  G3 = T9 cos(q1 + q3).
 
 ``M' - 2 C`` is skew-symmetric.  Premultiplying the dynamics by ``W^T`` (the velocity map of
-:mod:`plants.five_bar.kinematics`) eliminates the multipliers because ``Phi_q W = 0``::
+:mod:`adaptctl.plants.five_bar.kinematics`) eliminates the multipliers because ``Phi_q W = 0``::
 
     M_r q_a'' + C_r q_a' + G_r = tau_a + W^T d,
     M_r = W^T M W,  C_r = W^T (M Wdot + C W),  G_r = W^T G,
@@ -27,7 +27,7 @@ which is linear in ``Theta``: ``M_r a + C_r b + G_r = Y(q_a, q_a', a, b) Theta``
 is skew-symmetric too.  The reduced model is singular where links 3 and 4 are aligned.
 
 The functions here are the numeric reference implementation; :func:`reduced_terms` evaluates the
-same quantities from the closed form of :mod:`plants.five_bar.symbolic` (the fast path).
+same quantities from the closed form of :mod:`adaptctl.plants.five_bar.symbolic` (the fast path).
 """
 
 from __future__ import annotations
@@ -37,13 +37,13 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from plants.five_bar.kinematics import (
+from adaptctl.plants.five_bar.kinematics import (
     _check_regular,
     velocity_map,
     velocity_map_rate,
 )
-from plants.five_bar.parameters import FiveBarParameters, _params, _q4, _theta
-from plants.five_bar.symbolic import _terms_function
+from adaptctl.plants.five_bar.parameters import FiveBarParameters, _params, _q4, _theta
+from adaptctl.plants.five_bar.symbolic import _terms_function
 
 __all__ = [
     "inertia_matrix",
@@ -62,7 +62,7 @@ def inertia_matrix(q: ArrayLike, theta: ArrayLike | None = None) -> np.ndarray:
 
     Examples
     --------
-    >>> from plants.five_bar.parameters import Q0_THESIS
+    >>> from adaptctl.plants.five_bar.parameters import Q0_THESIS
     >>> bool(np.all(np.linalg.eigvalsh(inertia_matrix(Q0_THESIS)) > 0))
     True
     """
@@ -82,7 +82,7 @@ def coriolis_matrix(q: ArrayLike, dq: ArrayLike, theta: ArrayLike | None = None)
 
     Examples
     --------
-    >>> from plants.five_bar.parameters import Q0_THESIS
+    >>> from adaptctl.plants.five_bar.parameters import Q0_THESIS
     >>> float(np.abs(coriolis_matrix(Q0_THESIS, np.zeros(4))).max())
     0.0
     """
@@ -121,7 +121,7 @@ def full_regressor(q: ArrayLike, dq: ArrayLike, acc: ArrayLike, vel: ArrayLike) 
 
     Examples
     --------
-    >>> from plants.five_bar.parameters import Q0_THESIS
+    >>> from adaptctl.plants.five_bar.parameters import Q0_THESIS
     >>> q, dq, a, b = Q0_THESIS, np.ones(4), np.ones(4), np.ones(4)
     >>> lhs = inertia_matrix(q) @ a + coriolis_matrix(q, dq) @ b + gravity_vector(q)
     >>> theta = FiveBarParameters().theta
@@ -170,7 +170,7 @@ def reduced_dynamics(
 
     Examples
     --------
-    >>> from plants.five_bar.parameters import Q0_THESIS
+    >>> from adaptctl.plants.five_bar.parameters import Q0_THESIS
     >>> Mr, Cr, Gr, W = reduced_dynamics(Q0_THESIS, [0.0, 0.0])
     >>> bool(np.allclose(Mr, Mr.T)), bool(np.all(np.linalg.eigvalsh(Mr) > 0))
     (True, True)
@@ -200,7 +200,7 @@ def regressor(
 
     Examples
     --------
-    >>> from plants.five_bar.parameters import Q0_THESIS
+    >>> from adaptctl.plants.five_bar.parameters import Q0_THESIS
     >>> q = Q0_THESIS
     >>> Mr, Cr, Gr, _ = reduced_dynamics(q, [0.3, -0.2])
     >>> Y = regressor(q, [0.3, -0.2], [1.0, 2.0], [0.5, 0.1])
@@ -251,7 +251,7 @@ def reduced_terms(
 
     Examples
     --------
-    >>> from plants.five_bar.parameters import Q0_THESIS
+    >>> from adaptctl.plants.five_bar.parameters import Q0_THESIS
     >>> q = Q0_THESIS
     >>> t = reduced_terms(q, [0.3, -0.2], [1.0, 2.0], [0.5, 0.1], FiveBarParameters().theta)
     >>> bool(np.allclose(t.Y, regressor(q, [0.3, -0.2], [1.0, 2.0], [0.5, 0.1])))

@@ -1,16 +1,17 @@
 """numba kernels of the five-bar robot: :func:`five_bar_robot`'s update and output, the terms of
-:class:`~plants.five_bar.FiveBarModel` for the compiled robot controllers.
+:class:`~adaptctl.plants.five_bar.FiveBarModel` for the compiled robot controllers.
 
 The closed-form reduced terms (``W_p``, ``Wdot_p``, ``Y``, ``M_r``, ``C_r``, ``G_r`` of
-:func:`plants.five_bar.symbolic._symbolic_terms`, the expressions the Python path lambdifies)
-are compiled by :func:`analysis.simulation.sympy_kernels.keyed_sympy_function`, keyed by the
-source of :mod:`plants.five_bar.symbolic`; the passive angles (Abareghi (2015), eqs.
-(4-13)-(4-14)) are :func:`plants.five_bar.kinematics._passive` written for numba.
+:func:`adaptctl.plants.five_bar.symbolic._symbolic_terms`, the expressions the Python path
+lambdifies) are compiled by :func:`adaptctl.analysis.simulation.sympy_kernels.keyed_sympy_function`,
+keyed by the source of :mod:`adaptctl.plants.five_bar.symbolic`; the passive angles (Abareghi
+(2015), eqs. (4-13)-(4-14)) are :func:`adaptctl.plants.five_bar.kinematics._passive` written for
+numba.
 
-A kernel cannot raise :class:`~analysis.errors.SingularConfigurationError` with its message:
-where the Python functions raise it (the loop cannot close, links 3 and 4 aligned) the
+A kernel cannot raise :class:`~adaptctl.analysis.errors.SingularConfigurationError` with its
+message: where the Python functions raise it (the loop cannot close, links 3 and 4 aligned) the
 kernels return NaN, and the numba engine evaluates the block's Python function at that point
-to raise the named error (:class:`analysis.simulation.numba_codegen.NumbaSystem`).
+to raise the named error (:class:`adaptctl.analysis.simulation.numba_codegen.NumbaSystem`).
 """
 
 from __future__ import annotations
@@ -22,12 +23,12 @@ import math
 import numpy as np
 from numba import njit
 
-from analysis.simulation.kernels import Kernel, pack_params
-from analysis.simulation.numba_params import matrix, scalar, vector
-from analysis.simulation.sympy_kernels import keyed_sympy_function
-from plants.five_bar import symbolic
-from plants.five_bar.kinematics import SINGULAR_TOL
-from plants.five_bar.parameters import FiveBarParameters
+from adaptctl.analysis.simulation.kernels import Kernel, pack_params
+from adaptctl.analysis.simulation.numba_params import matrix, scalar, vector
+from adaptctl.analysis.simulation.sympy_kernels import keyed_sympy_function
+from adaptctl.plants.five_bar import symbolic
+from adaptctl.plants.five_bar.kinematics import SINGULAR_TOL
+from adaptctl.plants.five_bar.parameters import FiveBarParameters
 
 __all__ = ["MODEL_TERMS_WORK", "five_bar_kernel", "model_terms", "model_terms_into",
            "model_terms_params", "passive", "terms"]
@@ -50,7 +51,7 @@ def _build_velocities():
     return [list(args[0:4]), list(args[20:24])], out[symbolic._TERMS["W_p"]]
 
 
-#: ``terms(q, w, a, b, theta, l)``: the 38 values of :func:`plants.five_bar.symbolic.
+#: ``terms(q, w, a, b, theta, l)``: the 38 values of :func:`adaptctl.plants.five_bar.symbolic.
 #: _terms_function` (``W_p, Wdot_p, Y, M_r, C_r, G_r``, row-major), compiled.
 terms = keyed_sympy_function(_build_terms, "five_bar_terms", _terms_key())
 #: ``velocities(q, l)``: ``W_p`` (row-major), compiled.
@@ -66,7 +67,8 @@ def _wrap(angle):
 def passive(q1, q2, lengths, d, branch):
     """Passive angles ``(q3, q4)`` closing the loop, or NaN where the Python function raises.
 
-    :func:`plants.five_bar.kinematics._passive` (eqs. (4-13)-(4-14)) operation for operation.
+    :func:`adaptctl.plants.five_bar.kinematics._passive` (eqs. (4-13)-(4-14)) operation for
+    operation.
     """
     l1, l2, l3, l4 = lengths[0], lengths[1], lengths[2], lengths[3]
     ax, ay = l1 * math.cos(q1), l1 * math.sin(q1)
@@ -140,13 +142,13 @@ def robot_output(t, x, u, p):
 
 
 def five_bar_kernel(params: FiveBarParameters, branch: int, B: np.ndarray) -> Kernel:
-    """Kernel of :func:`plants.five_bar.five_bar_robot` (link parameters, branch, ``B``).
+    """Kernel of :func:`adaptctl.plants.five_bar.five_bar_robot` (link parameters, branch, ``B``).
 
     Examples
     --------
     >>> k = five_bar_kernel(FiveBarParameters(), 1, np.eye(4))
     >>> x = np.array([0.1, 0.2, 0.3, -0.4])
-    >>> from plants.five_bar import five_bar_robot
+    >>> from adaptctl.plants.five_bar import five_bar_robot
     >>> u = np.array([1.0, -1.0, 0.1, 0.2, 0.3, 0.4])
     >>> bool(np.allclose(k.update(0.0, x, u, k.params), five_bar_robot().dynamics(0.0, x, u)))
     True
@@ -203,7 +205,7 @@ def model_terms_params(params: FiveBarParameters, branch: int) -> np.ndarray:
     >>> p = model_terms_params(FiveBarParameters(), 1)
     >>> q, W, Y, Mr, Cr, Gr = model_terms(np.zeros(2), np.zeros(2), np.zeros(2), np.zeros(2),
     ...                                   FiveBarParameters().theta, p)
-    >>> from plants.five_bar import FiveBarModel
+    >>> from adaptctl.plants.five_bar import FiveBarModel
     >>> bool(np.allclose(Gr, FiveBarModel().terms([0, 0], [0, 0], [0, 0], [0, 0],
     ...                                            FiveBarParameters().theta).Gr))
     True

@@ -18,10 +18,11 @@ the left of the ray from the left to the right elbow).  Velocities follow from `
 (eqs. (4-7), (4-15)-(4-16)): ``q' = W q_a'`` with ``W = [I; -Phi_p^-1 Phi_a]``, and
 ``Wdot = [0; -Phi_p^-1 (Phi_a' + Phi_p' W_p)]``.  ``det Phi_p = l3 l4 sin(q1 + q3 - q2 - q4)``:
 the velocity map is singular where links 3 and 4 are aligned, which every function here detects
-and reports with a :class:`~analysis.errors.SingularConfigurationError`.
+and reports with a :class:`~adaptctl.analysis.errors.SingularConfigurationError`.
 
 The functions here are hand-written numeric code (the fast path); the single symbolic statement
-of ``Phi`` is :func:`plants.five_bar.symbolic.symbolic_constraint`, against which they are tested.
+of ``Phi`` is :func:`adaptctl.plants.five_bar.symbolic.symbolic_constraint`, against which they are
+tested.
 """
 
 from __future__ import annotations
@@ -31,8 +32,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.errors import InvalidValueError, SingularConfigurationError
-from plants.five_bar.parameters import FiveBarParameters, _branch, _params, _q4, _qa
+from adaptctl.analysis.errors import InvalidValueError, SingularConfigurationError
+from adaptctl.plants.five_bar.parameters import FiveBarParameters, _branch, _params, _q4, _qa
 
 __all__ = [
     "constraint",
@@ -54,7 +55,7 @@ def constraint(q: ArrayLike, params: FiveBarParameters | None = None) -> np.ndar
 
     Examples
     --------
-    >>> from plants.five_bar.parameters import Q0_THESIS
+    >>> from adaptctl.plants.five_bar.parameters import Q0_THESIS
     >>> bool(np.all(np.abs(constraint(Q0_THESIS)) < 1e-6))
     True
     """
@@ -205,7 +206,7 @@ def velocity_map(q: ArrayLike, params: FiveBarParameters | None = None) -> np.nd
 
     Examples
     --------
-    >>> from plants.five_bar.parameters import Q0_THESIS
+    >>> from adaptctl.plants.five_bar.parameters import Q0_THESIS
     >>> W = velocity_map(Q0_THESIS)
     >>> bool(np.allclose(constraint_jacobian(Q0_THESIS) @ W, 0.0))
     True
@@ -225,7 +226,7 @@ def velocity_map_rate(
 
     Examples
     --------
-    >>> from plants.five_bar.parameters import Q0_THESIS
+    >>> from adaptctl.plants.five_bar.parameters import Q0_THESIS
     >>> velocity_map_rate(Q0_THESIS, np.zeros(4)).shape
     (4, 2)
     """
@@ -246,7 +247,7 @@ def full_state(
 
     Examples
     --------
-    >>> from plants.five_bar.parameters import Q0_THESIS
+    >>> from adaptctl.plants.five_bar.parameters import Q0_THESIS
     >>> q, dq = full_state([0.0, 0.0], [0.0, 0.0])
     >>> bool(np.allclose(q, Q0_THESIS, atol=1e-5)), dq.tolist()
     (True, [0.0, 0.0, 0.0, 0.0])

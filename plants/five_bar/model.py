@@ -5,9 +5,15 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from plants.five_bar.dynamics import RobotTerms, reduced_dynamics, reduced_terms, regressor
-from plants.five_bar.kinematics import _passive, velocity_map
-from plants.five_bar.parameters import THETA0_THESIS, FiveBarParameters, _branch, _params, _qa
+from adaptctl.plants.five_bar.dynamics import RobotTerms, reduced_dynamics, reduced_terms, regressor
+from adaptctl.plants.five_bar.kinematics import _passive, velocity_map
+from adaptctl.plants.five_bar.parameters import (
+    THETA0_THESIS,
+    FiveBarParameters,
+    _branch,
+    _params,
+    _qa,
+)
 
 __all__ = ["FiveBarModel"]
 
@@ -15,8 +21,8 @@ __all__ = ["FiveBarModel"]
 class FiveBarModel:
     """The five-bar robot as a reduced constrained-robot model (known kinematics, unknown Theta).
 
-    The interface the robot controllers of :mod:`mrac.disturbance_decoupling.robot` use: the
-    kinematics are known exactly, the dynamics only through the regressor ``Y`` (linear in
+    The interface the robot controllers of :mod:`adaptctl.mrac.disturbance_decoupling.robot` use:
+    the kinematics are known exactly, the dynamics only through the regressor ``Y`` (linear in
     ``Theta``).
 
     Parameters
@@ -24,11 +30,11 @@ class FiveBarModel:
     params : FiveBarParameters, optional
         Link parameters (default: Table 4-1); only the lengths and ``d`` enter the kinematics.
     branch : {1, -1}
-        Working mode (see :func:`~plants.five_bar.kinematics.passive_angles`).
+        Working mode (see :func:`~adaptctl.plants.five_bar.kinematics.passive_angles`).
 
     Examples
     --------
-    >>> from plants.five_bar.parameters import Q0_THESIS
+    >>> from adaptctl.plants.five_bar.parameters import Q0_THESIS
     >>> model = FiveBarModel()
     >>> model.n_active, model.n_joints, model.n_params
     (2, 4, 10)
@@ -70,9 +76,10 @@ class FiveBarModel:
 
         Returns ``(fn, p)``: ``fn(qa, dqa, a, b, theta, p)`` (numba-compiled, ``theta`` zeros
         when the true parameters are not needed) gives ``(q, W, Y, M_r, C_r, G_r)`` as arrays,
-        all NaN at a pose where :meth:`terms` raises (:func:`plants.five_bar.kernels.model_terms`).
+        all NaN at a pose where :meth:`terms` raises
+        (:func:`adaptctl.plants.five_bar.kernels.model_terms`).
         """
-        from plants.five_bar.kernels import model_terms, model_terms_params
+        from adaptctl.plants.five_bar.kernels import model_terms, model_terms_params
 
         return model_terms, model_terms_params(self.params, self.branch)
 
@@ -80,9 +87,13 @@ class FiveBarModel:
         """:meth:`numba_terms` in the form writing into scratch: ``(fn, p, nwork)``,
         ``fn(qa, dqa, a, b, theta, p, w)`` (the matrices flat, row-major) with ``w`` of at
         least ``nwork`` float64 entries
-        (:func:`plants.five_bar.kernels.model_terms_into`).
+        (:func:`adaptctl.plants.five_bar.kernels.model_terms_into`).
         """
-        from plants.five_bar.kernels import MODEL_TERMS_WORK, model_terms_into, model_terms_params
+        from adaptctl.plants.five_bar.kernels import (
+            MODEL_TERMS_WORK,
+            model_terms_into,
+            model_terms_params,
+        )
 
         return model_terms_into, model_terms_params(self.params, self.branch), MODEL_TERMS_WORK
 

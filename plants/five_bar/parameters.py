@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.errors import InvalidValueError, ShapeError
-from analysis.validation import checked_signal, checked_vector
+from adaptctl.analysis.errors import InvalidValueError, ShapeError
+from adaptctl.analysis.validation import checked_signal, checked_vector
 
 __all__ = ["FiveBarParameters", "THETA0_THESIS", "Q0_THESIS", "QD_THESIS"]
 

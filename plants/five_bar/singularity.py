@@ -6,8 +6,9 @@ solver that approaches such a pose shrinks its steps without end.  :func:`singul
 is a continuous measure of the distance to it (the sine of the angle between links 3 and 4 while
 the loop closes, negative where it cannot), :func:`singularity_event` a terminal
 :func:`scipy.integrate.solve_ivp` event on that measure, and :func:`simulate_five_bar` runs
-:func:`analysis.simulation.simulate` with the event and raises
-:class:`~analysis.errors.SingularConfigurationError` with the time and the pose when it fires.
+:func:`adaptctl.analysis.simulation.simulate` with the event and raises
+:class:`~adaptctl.analysis.errors.SingularConfigurationError` with the time and the pose when it
+fires.
 """
 
 from __future__ import annotations
@@ -20,10 +21,10 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.errors import SingularConfigurationError
-from analysis.simulation import check_response, simulate
-from plants.five_bar.kinematics import SINGULAR_TOL
-from plants.five_bar.parameters import FiveBarParameters, _branch, _params
+from adaptctl.analysis.errors import SingularConfigurationError
+from adaptctl.analysis.simulation import check_response, simulate
+from adaptctl.plants.five_bar.kinematics import SINGULAR_TOL
+from adaptctl.plants.five_bar.parameters import FiveBarParameters, _branch, _params
 
 __all__ = ["SINGULARITY_EVENT_TOL", "singularity_measure", "singularity_event",
            "simulate_five_bar"]
@@ -48,7 +49,7 @@ def singularity_measure(qa: ArrayLike, params: FiveBarParameters | None = None) 
 
     Examples
     --------
-    >>> from plants.five_bar.parameters import Q0_THESIS
+    >>> from adaptctl.plants.five_bar.parameters import Q0_THESIS
     >>> round(singularity_measure(Q0_THESIS[:2]), 4)
     0.818
     """
@@ -142,19 +143,19 @@ def simulate_five_bar(
     tol: float = SINGULARITY_EVENT_TOL,
     **kwargs: Any,
 ) -> control.TimeResponseData:
-    """:func:`analysis.simulation.simulate` of a system containing the five-bar robot, stopped
-    at a singular pose.
+    """:func:`adaptctl.analysis.simulation.simulate` of a system containing the five-bar robot,
+    stopped at a singular pose.
 
     Parameters
     ----------
     sys : control.InputOutputSystem or CompiledSystem
-        The robot (:func:`~plants.five_bar.five_bar_robot`), a loop containing it or a fused
-        closed loop, or its :func:`~analysis.compile_system`; its states must include ``q1``
-        and ``q2``.  On the numba engine the run is made by the compiled integrators without
+        The robot (:func:`~adaptctl.plants.five_bar.five_bar_robot`), a loop containing it or a
+        fused closed loop, or its :func:`~adaptctl.analysis.compile_system`; its states must include
+        ``q1`` and ``q2``.  On the numba engine the run is made by the compiled integrators without
         the event first, and repeated with it only if the measure came within
         ``EVENT_MARGIN * tol`` (or the run failed).
     timepts, inputs, X0, **kwargs
-        As for :func:`analysis.simulation.simulate` (``events`` must not be given).
+        As for :func:`adaptctl.analysis.simulation.simulate` (``events`` must not be given).
     states : pair of int or str, optional
         Positions or labels of ``q1``, ``q2`` (default: the states labelled ``q1``, ``q2``, or
         ``<name>_q1``, ``<name>_q2`` in an interconnection).
@@ -177,12 +178,13 @@ def simulate_five_bar(
 
     Examples
     --------
-    >>> from plants.five_bar.system import five_bar_robot
+    >>> from adaptctl.plants.five_bar.system import five_bar_robot
     >>> robot = five_bar_robot()     # no torque: the arms fall into a singular pose
     >>> simulate_five_bar(robot, [0.0, 2.0], 0.0, [0.0, 0.0, 0.0, 0.0])
     Traceback (most recent call last):
     ...
-    analysis.errors.SingularConfigurationError: the five-bar robot ... t = 0.25... s: q1, q2 = ...
+    adaptctl.analysis.errors.SingularConfigurationError: the five-bar robot ... t = 0.25... s: q1,
+    q2 = ...
     """
     _branch(branch)
     if "events" in kwargs or "events" in (kwargs.get("solve_ivp_kwargs") or {}):

@@ -4,10 +4,11 @@
 ``Phi(q) = 0`` (Abareghi (2015), eqs. (4-2)-(4-4)) and :func:`symbolic_dynamics` the one of
 ``M(q)``, ``C(q, q')``, ``G(q)`` (eq. (4-1)); both are written for symbols or numbers alike.  From
 them come the full DAE :func:`five_bar_dae` and the closed-form reduced terms that
-:func:`plants.five_bar.dynamics.reduced_terms` and :func:`plants.five_bar.system.five_bar_robot`
+:func:`adaptctl.plants.five_bar.dynamics.reduced_terms` and
+:func:`adaptctl.plants.five_bar.system.five_bar_robot`
 evaluate (lambdified once per process).  The hand-written numeric functions of
-:mod:`plants.five_bar.kinematics` and :mod:`plants.five_bar.dynamics` state the same model and
-are tested against these expressions.
+:mod:`adaptctl.plants.five_bar.kinematics` and :mod:`adaptctl.plants.five_bar.dynamics` state the
+same model and are tested against these expressions.
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ from collections.abc import Sequence
 
 import sympy as sp
 
-from analysis.dae import SemiExplicitDAE
-from plants.five_bar.parameters import FiveBarParameters, _params
+from adaptctl.analysis.dae import SemiExplicitDAE
+from adaptctl.plants.five_bar.parameters import FiveBarParameters, _params
 
 __all__ = ["symbolic_constraint", "symbolic_dynamics", "five_bar_dae"]
 
@@ -94,7 +95,7 @@ def symbolic_dynamics(
 
 
 def five_bar_dae(params: FiveBarParameters | None = None) -> SemiExplicitDAE:
-    """The full five-bar DAE (index 3) as an ``analysis.dae.SemiExplicitDAE``.
+    """The full five-bar DAE (index 3) as an ``adaptctl.analysis.dae.SemiExplicitDAE``.
 
     Abareghi (2015), eqs. (4-1)-(4-4): differential variables ``q1..q4, dq1..dq4``, algebraic
     variables the Lagrange multipliers ``lam1, lam2``, inputs ``tau1, tau2``, disturbances

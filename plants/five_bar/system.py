@@ -6,10 +6,10 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike
 
-from analysis.simulation.kernels import attach_kernel, lazy_kernel
-from plants.five_bar.kinematics import _passive
-from plants.five_bar.parameters import FiveBarParameters, _branch, _params
-from plants.five_bar.symbolic import _TERMS, _terms_function, _velocity_function
+from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
+from adaptctl.plants.five_bar.kinematics import _passive
+from adaptctl.plants.five_bar.parameters import FiveBarParameters, _branch, _params
+from adaptctl.plants.five_bar.symbolic import _TERMS, _terms_function, _velocity_function
 
 __all__ = ["FIVE_BAR_STATES", "FIVE_BAR_INPUTS", "FIVE_BAR_OUTPUTS", "five_bar_robot"]
 
@@ -27,8 +27,8 @@ def five_bar_robot(
     """Five-bar robot as a ``NonlinearIOSystem`` in the active coordinates (Abareghi (2015), Ch. 4).
 
     The reduced model ``M_r q_a'' + C_r q_a' + G_r = tau_a + W^T B d`` (see
-    :mod:`plants.five_bar.dynamics`) with the passive angles computed in closed form at every
-    evaluation, so the position constraint holds to round-off and the velocity constraint
+    :mod:`adaptctl.plants.five_bar.dynamics`) with the passive angles computed in closed form at
+    every evaluation, so the position constraint holds to round-off and the velocity constraint
     ``Phi_q q' = 0`` by construction.
 
     Parameters
@@ -37,7 +37,8 @@ def five_bar_robot(
         Link parameters (default: Table 4-1).  The true ``Theta`` is ``params.theta``.
     name : str, default "five_bar"
     branch : {1, -1}
-        Working mode of the passive angles (see :func:`~plants.five_bar.kinematics.passive_angles`).
+        Working mode of the passive angles (see
+        :func:`~adaptctl.plants.five_bar.kinematics.passive_angles`).
     disturbance : {"all", "active"} or array_like, default "all"
         Disturbance input matrix ``B`` (4 x m): the joint torques are ``B d``.  ``"all"``
         (``B = I``, a torque on every joint), ``"active"`` (``B = [I; 0]``, the actuated joints
@@ -103,7 +104,7 @@ def five_bar_robot(
         inputs=["tau1", "tau2"] + [f"d{k + 1}" for k in range(B.shape[1])],
         outputs=list(FIVE_BAR_OUTPUTS),
     )
-    return attach_kernel(sys, lazy_kernel("plants.five_bar.kernels", "five_bar_kernel", p,
+    return attach_kernel(sys, lazy_kernel("adaptctl.plants.five_bar.kernels", "five_bar_kernel", p,
                                           branch, B))
 
 

@@ -10,9 +10,9 @@ import scipy.linalg as sl
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.certificates import hinf_bound, lyapunov_certificate, lyapunov_residual
-from analysis.errors import CertificateError
-from analysis.gains import dissipation_margin, l2_gain
+from adaptctl.analysis.certificates import hinf_bound, lyapunov_certificate, lyapunov_residual
+from adaptctl.analysis.errors import CertificateError
+from adaptctl.analysis.gains import dissipation_margin, l2_gain
 
 
 def _stable_matrix(rng: np.random.Generator, n: int, discrete: bool) -> np.ndarray:
@@ -242,7 +242,7 @@ def test_hinf_bound_on_lightly_damped_mimo_systems(zeta, dt, repeated):
 
 def test_cayley_form_witness_certifies_the_discrete_lmi(monkeypatch):
     """When the discrete LMI yields no witness, the bilinear image's P is verified on it."""
-    import analysis.certificates.hinf as certificates
+    import adaptctl.analysis.certificates.hinf as certificates
 
     original = certificates._certify
 

@@ -7,9 +7,9 @@ import control
 import numpy as np
 import pytest
 
-from analysis import hinf_bound, lyapunov_certificate
-from analysis.certificates import check_stable
-from analysis.errors import CertificateError
+from adaptctl.analysis import hinf_bound, lyapunov_certificate
+from adaptctl.analysis.certificates import check_stable
+from adaptctl.analysis.errors import CertificateError
 
 STIFF = np.diag([-1e12, -1e-3])
 

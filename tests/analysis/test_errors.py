@@ -1,4 +1,4 @@
-"""One error hierarchy: every library exception is defined in analysis.errors, and each
+"""One error hierarchy: every library exception is defined in adaptctl.analysis.errors, and each
 condition raises its own class."""
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from analysis import errors
-from analysis.errors import (
+from adaptctl.analysis import errors
+from adaptctl.analysis.errors import (
     AdaptctlError,
     CertificateError,
     NonMinimumPhaseError,
@@ -56,29 +56,29 @@ def test_exceptions_are_defined_in_one_module():
 
 
 def test_zero_leading_minor():
-    from mrac import ldu
+    from adaptctl.mrac import ldu
 
     with pytest.raises(ZeroMinorError, match="Delta_1"):
         ldu(np.array([[0.0, 1.0], [1.0, 0.0]]))
 
 
 def test_non_minimum_phase_plant():
-    from mrac import output_tracking_gains
-    from plants import aircraft_lateral
+    from adaptctl.mrac import output_tracking_gains
+    from adaptctl.plants import aircraft_lateral
 
     with pytest.raises(NonMinimumPhaseError, match="not minimum phase"):
         output_tracking_gains(aircraft_lateral(outputs=("p", "r")))
 
 
 def test_unsafe_expression():
-    from analysis.dae import parse_expression
+    from adaptctl.analysis.dae import parse_expression
 
     with pytest.raises(UnsafeExpressionError, match="operator '.'"):
         parse_expression("a.__class__", {"a": sp.Symbol("a")})
 
 
 def test_uncertifiable_matrix():
-    from analysis import lyapunov_certificate
+    from adaptctl.analysis import lyapunov_certificate
 
     with pytest.raises(CertificateError, match="not Hurwitz"):
         lyapunov_certificate(np.array([[1.0, 0.0], [0.0, -1.0]]))

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.frequency import (
+from adaptctl.analysis.frequency import (
     linearize_loop,
     loop_margins,
     loop_transfer,

@@ -9,7 +9,7 @@ import scipy.linalg as sl
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.gains import dissipation_margin, dissipation_rate, l2_gain, signal_energy
+from adaptctl.analysis.gains import dissipation_margin, dissipation_rate, l2_gain, signal_energy
 
 # A stable MIMO plant (2 inputs, 2 outputs, 3 states) used throughout.
 A = np.array([[-1.0, 2.0, 0.0], [0.0, -3.0, 1.0], [0.5, 0.0, -2.0]])

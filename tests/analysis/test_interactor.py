@@ -9,9 +9,9 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from analysis import high_frequency_gain, interactor, relative_degrees
-from mrac import leading_minors
-from plants import aircraft_lateral
+from adaptctl.analysis import high_frequency_gain, interactor, relative_degrees
+from adaptctl.mrac import leading_minors
+from adaptctl.plants import aircraft_lateral
 
 
 def example_plant() -> control.TransferFunction:

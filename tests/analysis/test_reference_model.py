@@ -15,10 +15,15 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from analysis import interactor
-from analysis.errors import RankDropError
-from analysis.interactor import _inverse_realisation
-from mrac import ldu_parameters, matching_closed_loop, output_tracking_gains, sdu_parameters
+from adaptctl.analysis import interactor
+from adaptctl.analysis.errors import RankDropError
+from adaptctl.analysis.interactor import _inverse_realisation
+from adaptctl.mrac import (
+    ldu_parameters,
+    matching_closed_loop,
+    output_tracking_gains,
+    sdu_parameters,
+)
 
 # the adjugate's transfer functions have tiny leading numerator coefficients (cancellations)
 pytestmark = pytest.mark.filterwarnings("ignore:Badly conditioned filter coefficients")

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from analysis.signals import common_timebase, is_discrete, sampling_time, vector_names
+from adaptctl.analysis.signals import common_timebase, is_discrete, sampling_time, vector_names
 
 PERIODS = st.floats(min_value=1e-6, max_value=1e6, allow_nan=False, allow_infinity=False)
 TIMEBASES = st.one_of(st.just(0), st.just(True), st.none(), PERIODS)

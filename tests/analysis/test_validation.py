@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from analysis.validation import checked_vector
+from adaptctl.analysis.validation import checked_vector
 
 values = st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=0, max_size=5)
 

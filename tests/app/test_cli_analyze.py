@@ -8,9 +8,9 @@ import control
 import numpy as np
 import pytest
 
+from adaptctl.analysis import interactor
 from adaptctl.cli import main
-from analysis import interactor
-from plants import aircraft_lateral
+from adaptctl.plants import aircraft_lateral
 
 
 def _run_json(capsys, *argv):

@@ -9,9 +9,9 @@ import json
 
 import pytest
 
+from adaptctl.analysis.errors import AdaptctlError, SimulationDivergedError
 from adaptctl.cli import CLIError, main
 from adaptctl.scenarios import scenarios
-from analysis.errors import AdaptctlError, SimulationDivergedError
 
 
 def run(capsys, *argv: str) -> tuple[int, str, str]:

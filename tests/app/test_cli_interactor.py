@@ -7,12 +7,12 @@ import json
 import numpy as np
 import pytest
 
+from adaptctl.analysis.errors import PlantFileError
 from adaptctl.cli import main
+from adaptctl.mrac import ldu, sdu
 from adaptctl.plantfile import load_plant
+from adaptctl.plants import aircraft_lateral
 from adaptctl.scenarios import scenarios
-from analysis.errors import PlantFileError
-from mrac import ldu, sdu
-from plants import aircraft_lateral
 
 
 def test_text_output_for_aircraft(capsys):

@@ -24,7 +24,7 @@ DOCS = ROOT / "docs"
 SITE = DOCS / "_build" / "html"
 
 #: The MRAC design entry point whose API page the browser check opens.
-DESIGN_ENTRY_POINT = "mrac.design_mrac"
+DESIGN_ENTRY_POINT = "adaptctl.mrac.design_mrac"
 #: The gallery example whose figure the browser check loads.
 GALLERY_EXAMPLE = "aircraft_mrac"
 
@@ -43,8 +43,9 @@ def _api_pages():
 def test_every_public_name_has_an_api_entry():
     """Each name of each documented ``__all__`` is in its page's autosummary or re-exports."""
     api = _api_pages()
-    for namespace in ("blocks", "plants", "mrac", "analysis", "analysis.dae",
-                      "analysis.simulation"):
+    for namespace in ("adaptctl.blocks", "adaptctl.plants", "adaptctl.mrac", "adaptctl.analysis",
+                      "adaptctl.analysis.dae",
+                      "adaptctl.analysis.simulation"):
         assert namespace in api.NAMESPACES
     for namespace in api.NAMESPACES:
         module = importlib.import_module(namespace)
@@ -64,11 +65,12 @@ def test_every_public_name_has_an_api_entry():
 def test_reexported_names_are_documented_once_where_defined():
     api = _api_pages()
     aliases = api.aliases()
-    assert aliases["analysis.simulate"] == "analysis.simulation.simulate"
-    assert aliases["mrac.robot_add_controller"] == \
-        "mrac.disturbance_decoupling.robot_add_controller"
-    assert "simulate" not in re.findall(r"^   (\w+)$", api.api_page("analysis"), re.M)
-    assert "simulate" in re.findall(r"^   (\w+)$", api.api_page("analysis.simulation"), re.M)
+    assert aliases["adaptctl.analysis.simulate"] == "adaptctl.analysis.simulation.simulate"
+    assert aliases["adaptctl.mrac.robot_add_controller"] == \
+        "adaptctl.mrac.disturbance_decoupling.robot_add_controller"
+    assert "simulate" not in re.findall(r"^   (\w+)$", api.api_page("adaptctl.analysis"), re.M)
+    page = api.api_page("adaptctl.analysis.simulation")
+    assert "simulate" in re.findall(r"^   (\w+)$", page, re.M)
 
 
 def test_cli_reference_comes_from_the_parser():

@@ -13,9 +13,9 @@ import warnings
 import numpy as np
 import pytest
 
+from adaptctl.analysis import compile_system, simulate
+from adaptctl.analysis.simulation.numba_codegen import NumbaFallbackWarning, NumbaSystem
 from adaptctl.scenarios import aircraft_mrac, aircraft_mrac_discrete, aircraft_state_tracking
-from analysis import compile_system, simulate
-from analysis.simulation.numba_codegen import NumbaFallbackWarning, NumbaSystem
 
 pytestmark = pytest.mark.slow
 

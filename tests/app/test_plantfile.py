@@ -9,10 +9,10 @@ import control
 import numpy as np
 import pytest
 
+from adaptctl.analysis.errors import PlantFileError
 from adaptctl.cli import main
 from adaptctl.plantfile import load_plant
-from analysis.errors import PlantFileError
-from plants import aircraft_lateral
+from adaptctl.plants import aircraft_lateral
 
 
 def write(tmp_path, **plant) -> str:

@@ -25,10 +25,10 @@ import numpy as np
 import pytest
 
 import adaptctl.scenarios as registry
+from adaptctl.analysis.errors import ReportError
 from adaptctl.cli import main
 from adaptctl.report import render_report, run_scenario, scenario_options
 from adaptctl.scenarios import Scenario, ScenarioResult
-from analysis.errors import ReportError
 
 ROOT = Path(__file__).resolve().parents[2]
 SHORT_T_FINAL = 1.0

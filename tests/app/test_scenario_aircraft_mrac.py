@@ -101,8 +101,8 @@ def test_bad_options():
 
 def test_diverging_simulation_raises():
     """A loop that blows up (unstable plant, no feedback) raises instead of returning NaN."""
-    from analysis.errors import SimulationDivergedError
-    from mrac import closed_loop, nominal_controller, simulate_loop
+    from adaptctl.analysis.errors import SimulationDivergedError
+    from adaptctl.mrac import closed_loop, nominal_controller, simulate_loop
 
     P = control.ss([[30.0]], [[1.0]], [[1.0]], [[0.0]])
     loop = closed_loop(P, nominal_controller(np.zeros((1, 1)), np.eye(1)),

@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
+from adaptctl.analysis import l2_gain
+from adaptctl.analysis.dae import differential_index, regularize
 from adaptctl.cli import main
 from adaptctl.scenarios import scenarios
 from adaptctl.scenarios.dae_add import (
@@ -25,8 +27,6 @@ from adaptctl.scenarios.dae_add import (
     pendulum_dae,
     run,
 )
-from analysis import l2_gain
-from analysis.dae import differential_index, regularize
 
 
 def test_registered():

@@ -7,7 +7,11 @@ import control
 import numpy as np
 import pytest
 
+from adaptctl.analysis import dissipation_margin, hinf_bound
 from adaptctl.cli import main
+from adaptctl.mrac.disturbance_decoupling import robot_dissipation_identity, robot_storage
+from adaptctl.mrac.disturbance_decoupling.evidence import reduced_linearization
+from adaptctl.plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters
 from adaptctl.scenarios import robot_add, scenarios
 from adaptctl.scenarios.robot_add import (
     GAMMA_SWEEP,
@@ -17,10 +21,6 @@ from adaptctl.scenarios.robot_add import (
     simulate,
     simulation_problem,
 )
-from analysis import dissipation_margin, hinf_bound
-from mrac.disturbance_decoupling import robot_dissipation_identity, robot_storage
-from mrac.disturbance_decoupling.evidence import reduced_linearization
-from plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters
 
 SHORT = {"t_final": 3.5, "window": (1.0, 2.5)}
 TINY = {"t_final": 1.0, "window": (0.2, 0.8)}

@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-import blocks
-from blocks.backlash_model import backlash_inverse_regressor, play, play_response
+from adaptctl import blocks
+from adaptctl.blocks.backlash_model import backlash_inverse_regressor, play, play_response
 
 N = 30
 slope = st.floats(0.1, 5.0)

@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-import blocks
-from blocks.deadzone_model import (
+from adaptctl import blocks
+from adaptctl.blocks.deadzone_model import (
     deadzone_characteristic,
     deadzone_disturbance_bound,
     deadzone_inverse_regressor,

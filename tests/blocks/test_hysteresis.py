@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-import blocks
-from blocks.hysteresis_model import (
+from adaptctl import blocks
+from adaptctl.blocks.hysteresis_model import (
     hysteresis_inverse_regressor,
     hysteresis_response,
     validate_hysteresis,

@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-import blocks
-import plants
+from adaptctl import blocks, plants
 
 DT = 0.1
 N = 600

@@ -7,10 +7,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import blocks
-import plants
-from analysis import simulate
-from analysis.simulation.kernels import kernel_of
+from adaptctl import blocks, plants
+from adaptctl.analysis import simulate
+from adaptctl.analysis.simulation.kernels import kernel_of
 
 DT = 0.1
 G = plants.aircraft_lateral(dt=DT, name="aircraft")

@@ -4,8 +4,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import blocks
-from analysis.simulation.kernels import kernel_of
+from adaptctl import blocks
+from adaptctl.analysis.simulation.kernels import kernel_of
 
 finite = st.floats(-5.0, 5.0, allow_nan=False)
 EMPTY = np.zeros(0)

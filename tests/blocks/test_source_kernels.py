@@ -7,11 +7,11 @@ import numba
 import numpy as np
 import pytest
 
-import blocks
-from analysis import compile_system, simulate
-from analysis.simulation.kernels import kernel_of
-from analysis.simulation.numba_codegen import NumbaFallbackWarning, NumbaSystem
-from blocks.source_kernels import function_key
+from adaptctl import blocks
+from adaptctl.analysis import compile_system, simulate
+from adaptctl.analysis.simulation.kernels import kernel_of
+from adaptctl.analysis.simulation.numba_codegen import NumbaFallbackWarning, NumbaSystem
+from adaptctl.blocks.source_kernels import function_key
 
 EMPTY = np.zeros(0)
 

@@ -4,7 +4,7 @@ import control
 import numpy as np
 import pytest
 
-import blocks
+from adaptctl import blocks
 
 
 def test_step_response_matches_python_control():

@@ -1,12 +1,12 @@
-"""Fuzz campaign over the public functions of ``analysis``, ``analysis.dae``, ``blocks``,
+"""Fuzz campaign over the public functions of ``analysis``, ``adaptctl.analysis.dae``, ``blocks``,
 ``mrac`` and ``plants``.
 
 Each case is one bad input (one parametrized item, counted by the ``fuzz`` marker, see
-``tests/conftest.py``): it must end in a documented :class:`~analysis.errors.AdaptctlError`
+``tests/conftest.py``): it must end in a documented :class:`~adaptctl.analysis.errors.AdaptctlError`
 subclass whose message names the condition or the offending value, never another exception
 type, never a result.  The cases are built from a table of hostile values (NaN, inf, ``None``,
 complex, strings, ragged, wrong shapes, out-of-range numbers) applied to each numeric
-argument of each function.  The string parser of ``analysis.dae`` is fuzzed elsewhere.
+argument of each function.  The string parser of ``adaptctl.analysis.dae`` is fuzzed elsewhere.
 """
 
 from __future__ import annotations
@@ -19,10 +19,12 @@ import control
 import numpy as np
 import pytest
 
+import adaptctl.mrac
+import adaptctl.plants
+from adaptctl.analysis import errors
 from adaptctl.cli import CLIError
-from analysis import errors
 
-#: The documented error classes: those of :mod:`analysis.errors` and the CLI's usage error.
+#: The documented error classes: those of :mod:`adaptctl.analysis.errors` and the CLI's usage error.
 DOCUMENTED = {getattr(errors, name) for name in errors.__all__} | {CLIError}
 
 NAN, INF = math.nan, math.inf
@@ -86,7 +88,7 @@ def _cases(category: str, name: str, build: Callable, args: dict, extra=(), opti
 
 
 def _plant():
-    from plants import aircraft_lateral
+    from adaptctl.plants import aircraft_lateral
     return aircraft_lateral()
 
 
@@ -107,7 +109,7 @@ def _ss(A=None, B=None, C=None, D=None, dt=0):
 
 
 def _interactor_cases():
-    from analysis.interactor import high_frequency_gain, interactor, relative_degrees
+    from adaptctl.analysis.interactor import high_frequency_gain, interactor, relative_degrees
 
     def inter(A=None, B=None, C=None, a=None, dt=0):
         return interactor(_ss(A, B, C, dt=dt), a=a)
@@ -155,7 +157,7 @@ def _interactor_cases():
 
 
 def _certificate_cases():
-    from analysis import hinf_bound, lyapunov_certificate
+    from adaptctl.analysis import hinf_bound, lyapunov_certificate
 
     def lyap(A=None, Q=None, dt=None):
         A = np.array([[-1.0, 1.0], [0.0, -2.0]]) if A is None else A
@@ -190,7 +192,7 @@ def _certificate_cases():
 
 
 def _frequency_cases():
-    from analysis import (
+    from adaptctl.analysis import (
         linearize_loop,
         loop_margins,
         loop_transfer,
@@ -231,7 +233,7 @@ def _frequency_cases():
 
 
 def _gains_cases():
-    from analysis import dissipation_margin, dissipation_rate, l2_gain, signal_energy
+    from adaptctl.analysis import dissipation_margin, dissipation_rate, l2_gain, signal_energy
 
     t = np.linspace(0.0, 1.0, 5)
 
@@ -264,7 +266,7 @@ def _gains_cases():
 
 
 def _validation_cases():
-    from analysis.validation import checked_dt, checked_scalar, checked_statespace
+    from adaptctl.analysis.validation import checked_dt, checked_scalar, checked_statespace
 
     return [
         pytest.param(lambda: checked_dt(-1.0), r"dt.*-1", id="checked_dt-negative",
@@ -279,7 +281,7 @@ def _validation_cases():
 
 
 def _simulation_and_signals_cases():
-    from analysis import (
+    from adaptctl.analysis import (
         check_response,
         compile_system,
         initial_state,
@@ -287,7 +289,7 @@ def _simulation_and_signals_cases():
         rk4_options,
         simulate,
     )
-    from analysis.signals import common_timebase, is_discrete, sampling_time
+    from adaptctl.analysis.signals import common_timebase, is_discrete, sampling_time
 
     G = control.ss(-np.eye(2), np.eye(2), np.eye(2), np.zeros((2, 2)), name="G")
     t = np.linspace(0.0, 1.0, 11)
@@ -328,7 +330,7 @@ def _simulation_and_signals_cases():
 
 
 def _interactor_methods_cases():
-    from analysis.interactor import interactor
+    from adaptctl.analysis.interactor import interactor
 
     xi = interactor(_plant())
     out = []
@@ -349,14 +351,19 @@ def _interactor_methods_cases():
 
 
 def _dae_cases():
-    from analysis.dae import cartesian_pendulum, differential_index, regularize, standardize
+    from adaptctl.analysis.dae import (
+        cartesian_pendulum,
+        differential_index,
+        regularize,
+        standardize,
+    )
 
     dae = cartesian_pendulum()
     reg = regularize(dae)
     out = []
 
     def add(cid, call, match, xfail=None):
-        marks = [pytest.mark.fuzz("analysis.dae")]
+        marks = [pytest.mark.fuzz("adaptctl.analysis.dae")]
         if xfail:
             marks.append(pytest.mark.xfail(strict=True, reason=xfail))
         out.append(pytest.param(call, match, id=f"dae-{cid}", marks=marks))
@@ -381,8 +388,8 @@ def _dae_cases():
 
 
 def _blocks_cases():
-    import blocks
-    from blocks import (
+    from adaptctl import blocks
+    from adaptctl.blocks import (
         Backlash,
         DeadZone,
         Hysteresis,
@@ -392,7 +399,7 @@ def _blocks_cases():
         sine,
         source,
     )
-    from blocks.deadzone_model import deadzone_inverse_regressor
+    from adaptctl.blocks.deadzone_model import deadzone_inverse_regressor
 
     t = np.linspace(0.0, 1.0, 5)
     out = []
@@ -488,7 +495,7 @@ def _blocks_cases():
 
 
 def _mrac_cases():
-    from mrac import (
+    from adaptctl.mrac import (
         ldu,
         ldu_parameters,
         matching_closed_loop,
@@ -560,15 +567,15 @@ def _mrac_cases():
     out += _cases("mrac", "output_tracking_gains", lambda A_=None: output_tracking_gains(
         _ss(A=A_)), {"A_": (2, 2)}, [
         ("nonminimum-phase", lambda: output_tracking_gains(
-            __import__("plants").aircraft_lateral(outputs=("p", "r"))), r"not minimum phase"),
+            adaptctl.plants.aircraft_lateral(outputs=("p", "r"))), r"not minimum phase"),
     ])
     out += _mrac_more_cases()
     return out
 
 
 def _mrac_more_cases():
-    from analysis.interactor import interactor
-    from mrac import (
+    from adaptctl.analysis.interactor import interactor
+    from adaptctl.mrac import (
         box_project,
         box_projection,
         design_add_backstepping,
@@ -582,7 +589,7 @@ def _mrac_more_cases():
         state_tracking_adaptive_controller,
         unstable_zeros,
     )
-    from mrac.closed_loop import closed_loop, simulate_loop
+    from adaptctl.mrac.closed_loop import closed_loop, simulate_loop
 
     P = _plant()
     xi = interactor(P)
@@ -614,10 +621,10 @@ def _mrac_more_cases():
         ("kp-conditioning-gammas", lambda: kp_conditioning(np.eye(2), [1.0, -1.0]),
          r"gamma"),
         ("unstable-zeros-string", lambda: unstable_zeros("P"), r"StateSpace|plant"),
-        ("closed-loop-model", lambda: closed_loop(P, nominal_controller(*__import__(
-            "mrac").output_tracking_gains(P)), "Wm"), r"reference_model|system"),
+        ("closed-loop-model", lambda: closed_loop(P, nominal_controller(
+            *adaptctl.mrac.output_tracking_gains(P)), "Wm"), r"reference_model|system"),
         ("simulate-loop-timepts", lambda: simulate_loop(closed_loop(
-            P, nominal_controller(*__import__("mrac").output_tracking_gains(P)),
+            P, nominal_controller(*adaptctl.mrac.output_tracking_gains(P)),
             xi.reference_model()), [1.0, 0.0], np.zeros((2, 2))), r"timepts|increasing"),
         ("backstepping-system", lambda: design_add_backstepping("system", 1.0),
          r"LowerTriangularSystem|system"),
@@ -631,7 +638,7 @@ def _mrac_more_cases():
 
 
 def _plants_cases():
-    from plants import FiveBarParameters, aircraft_lateral, five_bar_robot
+    from adaptctl.plants import FiveBarParameters, aircraft_lateral, five_bar_robot
 
     out = []
     out += _cases("plants", "aircraft_lateral", lambda dt=None: aircraft_lateral(dt=dt),
@@ -645,7 +652,7 @@ def _plants_cases():
                          marks=pytest.mark.fuzz("plants")),
             pytest.param(lambda: FiveBarParameters(m=(1.0, 1.0, NAN, 1.0)), r"nan|finite",
                          id="five_bar-params-nan", marks=pytest.mark.fuzz("plants"))]
-    from plants.five_bar import constraint, inertia_matrix, passive_angles
+    from adaptctl.plants.five_bar import constraint, inertia_matrix, passive_angles
 
     for cid, call, match in [
         ("constraint-nan", lambda: constraint([NAN, 0.0, 0.0, 0.0]), r"q|nan|finite"),
@@ -662,10 +669,10 @@ def _new_api_cases():
     """Public functions added after the first campaign: the design entry points, the
     closed loops of their designs, ``perturbed_plant``, the budget and engine arguments of
     ``simulate`` and ``compile_system``."""
-    from analysis import compile_system, simulate
-    from analysis.dae import cartesian_pendulum
-    from mrac import design_add, design_mrac, design_state_tracking
-    from plants import aircraft_lateral, perturbed_plant
+    from adaptctl.analysis import compile_system, simulate
+    from adaptctl.analysis.dae import cartesian_pendulum
+    from adaptctl.mrac import design_add, design_mrac, design_state_tracking
+    from adaptctl.plants import aircraft_lateral, perturbed_plant
 
     P = aircraft_lateral()
     Pst = aircraft_lateral(outputs=("p", "r"))
@@ -823,7 +830,7 @@ _json_values = st.recursive(
 @settings(max_examples=80, deadline=None)
 @given(_json_values)
 def test_checked_array_accepts_finite_real_arrays_or_names_the_problem(value):
-    from analysis.validation import checked_array
+    from adaptctl.analysis.validation import checked_array
 
     try:
         out = checked_array(value, "A")
@@ -836,7 +843,7 @@ def test_checked_array_accepts_finite_real_arrays_or_names_the_problem(value):
 @settings(max_examples=30, deadline=None)
 @given(A=_json_values, dt=_json_values)
 def test_generated_plants_reach_the_interactor_or_a_named_error(A, dt):
-    from analysis.interactor import interactor
+    from adaptctl.analysis.interactor import interactor
 
     try:
         interactor(_ss(A=A, dt=dt))

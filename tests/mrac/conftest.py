@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from analysis import interactor
-from blocks import adaptive_deadzone_inverse, deadzone
-from mrac import closed_loop, ldu_parameters
-from mrac.closed_loop import simulate_loop
-from plants import aircraft_lateral
+from adaptctl.analysis import interactor
+from adaptctl.blocks import adaptive_deadzone_inverse, deadzone
+from adaptctl.mrac import closed_loop, ldu_parameters
+from adaptctl.mrac.closed_loop import simulate_loop
+from adaptctl.plants import aircraft_lateral
 
 #: sampling time and true dead-zone slopes of the discrete 747 fixtures
 DT = 0.1
@@ -47,7 +47,10 @@ def deadzone_loop_run(plant):
 
 
 def _controller_inputs(loop, resp, r):
-    """``[e, x, r, omegaN, aN]`` of the controller along a response of ``mrac.closed_loop``."""
+    """``[e, x, r, omegaN, aN]`` of the controller along a response of a closed loop.
+
+    The loop is one built by :func:`adaptctl.mrac.closed_loop`.
+    """
     out = {lab: resp.outputs[i] for i, lab in enumerate(loop.output_labels)}
     blocks = {s.name: s for s in loop.syslist}
     n = blocks["plant"].nstates

@@ -4,17 +4,17 @@ import control
 import numpy as np
 import pytest
 
-from analysis import interactor, simulate
-from analysis.errors import InvalidValueError, SimulationDivergedError
-from blocks import adaptive_deadzone_inverse, deadzone
-from mrac import (
+from adaptctl.analysis import interactor, simulate
+from adaptctl.analysis.errors import InvalidValueError, SimulationDivergedError
+from adaptctl.blocks import adaptive_deadzone_inverse, deadzone
+from adaptctl.mrac import (
     closed_loop,
     known_plant_inverse_controller,
     nominal_controller,
     output_tracking_gains,
     simulate_loop,
 )
-from plants import aircraft_lateral
+from adaptctl.plants import aircraft_lateral
 
 
 @pytest.fixture(scope="module")
@@ -144,7 +144,7 @@ def test_closed_loop_bad_inputs(plant):
 
 
 def test_non_minimum_phase_plant_refused(plant):
-    from mrac import ldu_adaptive_controller
+    from adaptctl.mrac import ldu_adaptive_controller
 
     P, xi, K1, K2 = plant
     Pnmp = aircraft_lateral(outputs=("p", "r"))

@@ -8,7 +8,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from mrac import kp_conditioning, ldu, leading_minors, sdu
+from adaptctl.mrac import kp_conditioning, ldu, leading_minors, sdu
 
 
 @st.composite

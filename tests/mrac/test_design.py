@@ -1,20 +1,20 @@
-"""mrac.design_mrac: designs from a nominal model only, checked against true plants."""
+"""adaptctl.mrac.design_mrac: designs from a nominal model only, checked against true plants."""
 
 import control
 import numpy as np
 import pytest
 
-from analysis.errors import AdaptctlError, NonMinimumPhaseError
-from blocks import deadzone
-from mrac import (
+from adaptctl.analysis.errors import AdaptctlError, NonMinimumPhaseError
+from adaptctl.blocks import deadzone
+from adaptctl.mrac import (
     DesignAssumptionError,
     choose_output_order,
     design_mrac,
     ldu_parameters,
     simulate_loop,
 )
-from mrac.design import NONLINEARITIES
-from plants import aircraft_lateral, perturbed_plant
+from adaptctl.mrac.design import NONLINEARITIES
+from adaptctl.plants import aircraft_lateral, perturbed_plant
 
 A2 = np.array([[-1.0, 0.3], [0.2, -2.0]])
 B2 = np.array([[1.0, 0.4], [0.2, 1.5]])
@@ -197,7 +197,7 @@ def test_bad_options_are_named():
 def test_hysteresis_box_holds_only_admissible_hysteresis():
     """Every point of the default inverse box has inner slope below outer slope (m_t < m),
     and it contains asymmetric true actuators with slopes != 1."""
-    from blocks import Hysteresis
+    from adaptctl.blocks import Hysteresis
 
     des = design_mrac(small_plant(), nonlinearity="hysteresis", signal_scale=0.5)
     lo, hi = des.bounds["inverse"]

@@ -14,13 +14,18 @@ import control
 import numpy as np
 import pytest
 
-from analysis import interactor
-from blocks import adaptive_deadzone_inverse, deadzone
-from blocks.deadzone_model import deadzone_model_regressor
-from mrac import closed_loop, design_state_tracking, simulate_loop, state_tracking_parameters
-from mrac.simple_case import simple_case_controller, simple_case_plant
-from mrac.structure import structured_parameters
-from plants import aircraft_lateral
+from adaptctl.analysis import interactor
+from adaptctl.blocks import adaptive_deadzone_inverse, deadzone
+from adaptctl.blocks.deadzone_model import deadzone_model_regressor
+from adaptctl.mrac import (
+    closed_loop,
+    design_state_tracking,
+    simulate_loop,
+    state_tracking_parameters,
+)
+from adaptctl.mrac.simple_case import simple_case_controller, simple_case_plant
+from adaptctl.mrac.structure import structured_parameters
+from adaptctl.plants import aircraft_lateral
 
 MR, ML = np.array([0.85, 1.2]), np.array([1.15, 0.9])
 BR, BL = np.array([0.04, 0.05]), np.array([-0.06, -0.03])

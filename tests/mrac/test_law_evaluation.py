@@ -20,9 +20,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.linalg import solve_continuous_lyapunov
 
-from analysis import interactor
-from blocks import adaptive_deadzone_inverse, deadzone
-from mrac import (
+from adaptctl.analysis import interactor
+from adaptctl.blocks import adaptive_deadzone_inverse, deadzone
+from adaptctl.mrac import (
     closed_loop,
     ldu_adaptive_controller,
     ldu_parameters,

@@ -9,11 +9,11 @@ import control
 import numpy as np
 import pytest
 
-from analysis import interactor
-from blocks import adaptive_deadzone_inverse, deadzone
-from mrac import closed_loop, ldu_adaptive_controller, ldu_parameters
-from mrac.closed_loop import simulate_loop
-from plants import aircraft_lateral
+from adaptctl.analysis import interactor
+from adaptctl.blocks import adaptive_deadzone_inverse, deadzone
+from adaptctl.mrac import closed_loop, ldu_adaptive_controller, ldu_parameters
+from adaptctl.mrac.closed_loop import simulate_loop
+from adaptctl.plants import aircraft_lateral
 
 MR, ML = np.array([0.8, 1.1]), np.array([1.2, 0.9])
 
@@ -201,7 +201,7 @@ def test_bad_inputs(setup):
 
 def test_law_functions_refuse_wrong_lengths(setup):
     """updfcn/outfcn/signals of the laws raise on a state or input of the wrong length."""
-    from mrac import sdu_adaptive_controller, state_tracking_adaptive_controller
+    from adaptctl.mrac import sdu_adaptive_controller, state_tracking_adaptive_controller
 
     _, xi = setup
     ctrls = [ldu_adaptive_controller(xi, 5, [-1, 1]),

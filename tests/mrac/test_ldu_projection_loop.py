@@ -12,11 +12,11 @@ back in (windup), which this test shows but does not bound.
 import numpy as np
 import pytest
 
-from analysis import initial_state
-from blocks import deadzone
-from mrac import design_mrac
-from mrac.closed_loop import simulate_loop
-from plants import aircraft_lateral
+from adaptctl.analysis import initial_state
+from adaptctl.blocks import deadzone
+from adaptctl.mrac import design_mrac
+from adaptctl.mrac.closed_loop import simulate_loop
+from adaptctl.plants import aircraft_lateral
 
 TOL = 1e-9
 BIAS = -0.15            # input disturbance the adaptive inverse and controller try to absorb

@@ -14,18 +14,18 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import lsq_linear
 
-from analysis import interactor
-from analysis.errors import InvalidValueError
-from analysis.simulation.kernels import kernel_of
-from mrac import (
+from adaptctl.analysis import interactor
+from adaptctl.analysis.errors import InvalidValueError
+from adaptctl.analysis.simulation.kernels import kernel_of
+from adaptctl.mrac import (
     LeastSquares,
     Normalisation,
     design_mrac,
     ldu_adaptive_controller,
     ldu_parameters,
 )
-from mrac.least_squares import information_update, metric_projection
-from plants import aircraft_lateral
+from adaptctl.mrac.least_squares import information_update, metric_projection
+from adaptctl.plants import aircraft_lateral
 
 STEP = 1.5
 

@@ -6,9 +6,9 @@ import control
 import numpy as np
 import pytest
 
-from analysis import interactor
-from mrac import matching_closed_loop, output_tracking_gains, unstable_zeros
-from plants import aircraft_lateral
+from adaptctl.analysis import interactor
+from adaptctl.mrac import matching_closed_loop, output_tracking_gains, unstable_zeros
+from adaptctl.plants import aircraft_lateral
 
 
 def transfer_value(sys, s):

@@ -12,10 +12,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from analysis.errors import InvalidValueError
-from analysis.simulation.kernels import kernel_of
-from mrac import Normalisation, ldu_adaptive_controller, ldu_parameters
-from mrac.output_tracking import OutputTrackingLaw
+from adaptctl.analysis.errors import InvalidValueError
+from adaptctl.analysis.simulation.kernels import kernel_of
+from adaptctl.mrac import Normalisation, ldu_adaptive_controller, ldu_parameters
+from adaptctl.mrac.output_tracking import OutputTrackingLaw
 
 STEP = 1.5
 

@@ -13,10 +13,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis import interactor
-from analysis.simulation.kernels import kernel_of
-from mrac import LeastSquares, Normalisation, ldu_adaptive_controller, sdu_adaptive_controller
-from plants import aircraft_lateral
+from adaptctl.analysis import interactor
+from adaptctl.analysis.simulation.kernels import kernel_of
+from adaptctl.mrac import (
+    LeastSquares,
+    Normalisation,
+    ldu_adaptive_controller,
+    sdu_adaptive_controller,
+)
+from adaptctl.plants import aircraft_lateral
 
 pytestmark = pytest.mark.slow
 

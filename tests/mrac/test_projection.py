@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mrac.projection import ParameterBox, box_project, box_projection
+from adaptctl.mrac.projection import ParameterBox, box_project, box_projection
 
 finite = st.floats(-10, 10, allow_nan=False)
 
@@ -55,11 +55,11 @@ def test_box_validation_messages():
 
 def test_estimate_held_inside_bounds_under_disturbance():
     """Design (c) with a large input bias: the unprojected m b_r estimate leaves its bound."""
-    from analysis import interactor
-    from blocks import adaptive_deadzone_inverse, deadzone
-    from mrac import closed_loop, known_plant_inverse_controller, output_tracking_gains
-    from mrac.closed_loop import simulate_loop
-    from plants import aircraft_lateral
+    from adaptctl.analysis import interactor
+    from adaptctl.blocks import adaptive_deadzone_inverse, deadzone
+    from adaptctl.mrac import closed_loop, known_plant_inverse_controller, output_tracking_gains
+    from adaptctl.mrac.closed_loop import simulate_loop
+    from adaptctl.plants import aircraft_lateral
 
     P = aircraft_lateral(outputs=("psi", "phi"))
     xi = interactor(P, a=0.5)

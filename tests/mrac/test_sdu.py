@@ -5,10 +5,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from analysis import interactor
-from blocks import adaptive_deadzone_inverse, deadzone
-from mrac import closed_loop, sdu_adaptive_controller, sdu_parameters, simulate_loop
-from plants import aircraft_lateral
+from adaptctl.analysis import interactor
+from adaptctl.blocks import adaptive_deadzone_inverse, deadzone
+from adaptctl.mrac import closed_loop, sdu_adaptive_controller, sdu_parameters, simulate_loop
+from adaptctl.plants import aircraft_lateral
 
 MR, ML = np.array([0.8, 1.1]), np.array([1.2, 0.9])
 GAMMAS = [0.1, 0.3]

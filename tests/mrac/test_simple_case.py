@@ -4,10 +4,10 @@ import control
 import numpy as np
 import pytest
 
-from analysis import interactor
-from blocks import adaptive_deadzone_inverse, deadzone
-from mrac import closed_loop, simulate_loop
-from mrac.simple_case import simple_case_controller, simple_case_plant
+from adaptctl.analysis import interactor
+from adaptctl.blocks import adaptive_deadzone_inverse, deadzone
+from adaptctl.mrac import closed_loop, simulate_loop
+from adaptctl.mrac.simple_case import simple_case_controller, simple_case_plant
 
 
 @pytest.fixture(scope="module")

@@ -6,16 +6,16 @@ import control
 import numpy as np
 import pytest
 
-from blocks import adaptive_deadzone_inverse, deadzone
-from mrac import closed_loop, simulate_loop
-from mrac.state_tracking import (
+from adaptctl.blocks import adaptive_deadzone_inverse, deadzone
+from adaptctl.mrac import closed_loop, simulate_loop
+from adaptctl.mrac.state_tracking import (
     state_reference_model,
     state_tracking_adaptive_controller,
     state_tracking_known_controller,
     state_tracking_matching,
     state_tracking_parameters,
 )
-from plants import aircraft_lateral
+from adaptctl.plants import aircraft_lateral
 
 MR, ML = np.array([0.8, 1.1]), np.array([1.2, 0.9])
 

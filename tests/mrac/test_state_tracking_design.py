@@ -4,11 +4,11 @@ import control
 import numpy as np
 import pytest
 
-from analysis.errors import AdaptctlError
-from blocks import deadzone
-from mrac import simulate_loop
-from mrac.state_tracking_design import StateTrackingAssumptionError, design_state_tracking
-from plants import aircraft_lateral, perturbed_plant
+from adaptctl.analysis.errors import AdaptctlError
+from adaptctl.blocks import deadzone
+from adaptctl.mrac import simulate_loop
+from adaptctl.mrac.state_tracking_design import StateTrackingAssumptionError, design_state_tracking
+from adaptctl.plants import aircraft_lateral, perturbed_plant
 
 AMP = 0.02
 

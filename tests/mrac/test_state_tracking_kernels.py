@@ -11,14 +11,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.simulation.kernels import kernel_of
-from mrac.projection import ParameterBox
-from mrac.state_tracking import (
+from adaptctl.analysis.simulation.kernels import kernel_of
+from adaptctl.mrac.projection import ParameterBox
+from adaptctl.mrac.state_tracking import (
     state_tracking_adaptive_controller,
     state_tracking_known_controller,
     state_tracking_parameters,
 )
-from plants import aircraft_lateral
+from adaptctl.plants import aircraft_lateral
 
 
 def _controllers():

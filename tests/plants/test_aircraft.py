@@ -6,8 +6,8 @@ import control
 import numpy as np
 import pytest
 
-from plants import aircraft_lateral
-from plants.aircraft import A_SOURCE, B_SOURCE
+from adaptctl.plants import aircraft_lateral
+from adaptctl.plants.aircraft import A_SOURCE, B_SOURCE
 
 EIGS = np.array([0.0, -1.2234, -0.0066 + 0.6836j, -0.0066 - 0.6836j, -0.0445])
 

@@ -1,12 +1,12 @@
-"""The structured model error of ``plants.perturbed_plant``."""
+"""The structured model error of ``adaptctl.plants.perturbed_plant``."""
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.errors import AdaptctlError
-from plants import aircraft_lateral, perturbed_plant
+from adaptctl.analysis.errors import AdaptctlError
+from adaptctl.plants import aircraft_lateral, perturbed_plant
 
 KINEMATIC = ("phi", "psi")
 

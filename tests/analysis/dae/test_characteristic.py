@@ -6,8 +6,13 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.dae import SemiExplicitDAE, cartesian_pendulum, characteristic_number, regularize
-from analysis.errors import DAEAssumptionError, InfiniteCharacteristicNumber
+from adaptctl.analysis.dae import (
+    SemiExplicitDAE,
+    cartesian_pendulum,
+    characteristic_number,
+    regularize,
+)
+from adaptctl.analysis.errors import DAEAssumptionError, InfiniteCharacteristicNumber
 
 x1, x2, x3, z, u, th, w = sp.symbols("x1 x2 x3 z u th w")
 

@@ -1,10 +1,10 @@
 """The DAE toolkit on the five-bar parallel robot (Abareghi (2015), Chapter 4).
 
-The robot DAE of :func:`plants.five_bar.five_bar_dae` (states ``q, q'``, algebraic variables the
-two Lagrange multipliers, inputs the motor torques, disturbances the four joint torques) is
-compared with an independent transcription of the model equations, and the results of the
-algorithms are checked against the numeric robot functions of :mod:`plants.five_bar` (the
-reduced model in the active coordinates, an independent implementation).
+The robot DAE of :func:`adaptctl.plants.five_bar.five_bar_dae` (states ``q, q'``, algebraic
+variables the two Lagrange multipliers, inputs the motor torques, disturbances the four joint
+torques) is compared with an independent transcription of the model equations, and the results of
+the algorithms are checked against the numeric robot functions of :mod:`adaptctl.plants.five_bar`
+(the reduced model in the active coordinates, an independent implementation).
 """
 
 import control
@@ -13,8 +13,8 @@ import pytest
 import scipy.integrate
 import sympy as sp
 
-from analysis.dae import SemiExplicitDAE, differential_index, regularize, standardize
-from plants import five_bar as fb
+from adaptctl.analysis.dae import SemiExplicitDAE, differential_index, regularize, standardize
+from adaptctl.plants import five_bar as fb
 
 D_BASE, GRAV = 0.4240, 9.81
 

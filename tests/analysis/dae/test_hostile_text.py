@@ -1,7 +1,7 @@
 """Hostile text for the string-model parser: injection, deep nesting, huge numbers, long input.
 
-Every case must be refused with a named :class:`~analysis.errors.AdaptctlError` subclass whose
-message names the problem, within a generous wall-clock bound enforced by ``SIGALRM`` (a hang
+Every case must be refused with a named :class:`~adaptctl.analysis.errors.AdaptctlError` subclass
+whose message names the problem, within a generous wall-clock bound enforced by ``SIGALRM`` (a hang
 fails the test instead of blocking the suite) and with a bounded peak of Python allocations
 (``tracemalloc``).
 """
@@ -18,8 +18,8 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.dae import SemiExplicitDAE, parse_expression
-from analysis.errors import AdaptctlError, DAEAssumptionError, UnsafeExpressionError
+from adaptctl.analysis.dae import SemiExplicitDAE, parse_expression
+from adaptctl.analysis.errors import AdaptctlError, DAEAssumptionError, UnsafeExpressionError
 
 #: Wall-clock bound of one case (generous: a refusal takes milliseconds).
 BOUND_SECONDS = 10

@@ -6,7 +6,7 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.dae import SemiExplicitDAE, cartesian_pendulum, differential_index
+from adaptctl.analysis.dae import SemiExplicitDAE, cartesian_pendulum, differential_index
 
 x1, x2, x3, z, u = sp.symbols("x1 x2 x3 z u")
 

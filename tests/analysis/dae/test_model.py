@@ -3,7 +3,7 @@
 import pytest
 import sympy as sp
 
-from analysis.dae import SemiExplicitDAE, parse_expression
+from adaptctl.analysis.dae import SemiExplicitDAE, parse_expression
 
 px, py, vx, vy, lam, u, th, w = sp.symbols("px py vx vy lam u th w")
 

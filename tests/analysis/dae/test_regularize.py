@@ -6,9 +6,9 @@ import pytest
 import scipy.integrate
 import sympy as sp
 
-from analysis.dae import SemiExplicitDAE, cartesian_pendulum, regularize
-from analysis.dae.linalg import Sampler
-from analysis.errors import DAEAssumptionError, RankDropError
+from adaptctl.analysis.dae import SemiExplicitDAE, cartesian_pendulum, regularize
+from adaptctl.analysis.dae.linalg import Sampler
+from adaptctl.analysis.errors import DAEAssumptionError, RankDropError
 
 x1, x2, x3, z, u, th, w = sp.symbols("x1 x2 x3 z u th w")
 G = 9.81

@@ -10,14 +10,14 @@ from __future__ import annotations
 import pytest
 import sympy as sp
 
-from analysis.dae import (
+from adaptctl.analysis.dae import (
     SemiExplicitDAE,
     characteristic_number,
     differential_index,
     regularize,
     standardize,
 )
-from analysis.errors import SampleEvaluationError, StructureVariesError
+from adaptctl.analysis.errors import SampleEvaluationError, StructureVariesError
 
 px, py, vx, vy, lam, u, th, w = sp.symbols("px py vx vy lam u th w", real=True)
 x1, x2 = sp.symbols("x1 x2", real=True)

@@ -8,10 +8,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis import compile_system, rk4_options, simulate
-from analysis.dae import cartesian_pendulum, standardize
-from analysis.simulation.kernels import kernel_of
-from analysis.simulation.numba_codegen import NumbaFallbackWarning
+from adaptctl.analysis import compile_system, rk4_options, simulate
+from adaptctl.analysis.dae import cartesian_pendulum, standardize
+from adaptctl.analysis.simulation.kernels import kernel_of
+from adaptctl.analysis.simulation.numba_codegen import NumbaFallbackWarning
 
 POINT = np.array([0.3, -0.95, 0.0, 0.0])
 small = st.floats(-1.0, 1.0, allow_nan=False)

@@ -8,8 +8,8 @@ import sympy as sp
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from analysis.dae import SemiExplicitDAE, cartesian_pendulum, standardize
-from analysis.errors import RankDropError, SingularDecouplingError
+from adaptctl.analysis.dae import SemiExplicitDAE, cartesian_pendulum, standardize
+from adaptctl.analysis.errors import RankDropError, SingularDecouplingError
 
 x1, x2, x3, z, u, th, w = sp.symbols("x1 x2 x3 z u th w")
 G = 9.81

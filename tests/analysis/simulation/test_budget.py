@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from analysis.errors import SimulationDivergedError
-from analysis.simulation import FixedStepRK4, simulate
-from analysis.simulation.budget import DEFAULT_MAX_STEPS, budgeted_solver
+from adaptctl.analysis.errors import SimulationDivergedError
+from adaptctl.analysis.simulation import FixedStepRK4, simulate
+from adaptctl.analysis.simulation.budget import DEFAULT_MAX_STEPS, budgeted_solver
 
 
 def unstable(a: float = 1.0) -> control.StateSpace:
@@ -138,7 +138,7 @@ def test_budgeted_solver_wraps_any_ode_solver():
 
 
 def test_simulate_loop_inherits_the_budget_and_detection():
-    from mrac import simulate_loop
+    from adaptctl.mrac import simulate_loop
 
     T = np.linspace(0.0, 2.0, 21)
     with pytest.raises(SimulationDivergedError, match="largest state q") as info:

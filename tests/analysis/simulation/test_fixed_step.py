@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from analysis.simulation import FixedStepRK4, rk4_options
+from adaptctl.analysis.simulation import FixedStepRK4, rk4_options
 
 
 def test_fixed_step_rk4_order():

@@ -4,9 +4,9 @@ import control
 import numpy as np
 import pytest
 
-from analysis import JointIOSystem, compile_system, joint_nlsys, simulate
-from mrac.disturbance_decoupling import robot_add_controller
-from plants.five_bar import QD_THESIS, FiveBarModel
+from adaptctl.analysis import JointIOSystem, compile_system, joint_nlsys, simulate
+from adaptctl.mrac.disturbance_decoupling import robot_add_controller
+from adaptctl.plants.five_bar import QD_THESIS, FiveBarModel
 
 
 def adaptive_gain(calls=None, dt=0, name="gain"):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from analysis.simulation import MonteCarloResult, SerialExecutor, monte_carlo
+from adaptctl.analysis.simulation import MonteCarloResult, SerialExecutor, monte_carlo
 
 T = np.linspace(0, 2, 21)
 

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from analysis.simulation import SerialExecutor, monte_carlo, montecarlo
+from adaptctl.analysis.simulation import SerialExecutor, monte_carlo, montecarlo
 
 T = np.linspace(0.0, 1.0, 11)
 #: Dask worker address of each sample's first run, by its parameter ``a``.
@@ -189,7 +189,7 @@ def test_a_dask_worker_that_dies_costs_only_its_samples(dask_client):
 _ORPHAN_SCRIPT = textwrap.dedent("""
     import os, sys, time
     import numpy as np, control
-    from analysis.simulation import monte_carlo
+    from adaptctl.analysis.simulation import monte_carlo
 
     def build(p):
         with open(os.path.join(sys.argv[1], f"{os.getpid()}.pid"), "w") as f:

@@ -12,12 +12,12 @@ import numba
 import numpy as np
 import pytest
 
-import blocks
-from analysis import compile_system, rk4_options, simulate
-from analysis.simulation.engine import EngineError, pays_to_compile
-from analysis.simulation.kernels import Kernel, KernelError, attach_kernel
-from analysis.simulation.numba_codegen import NumbaFallbackWarning, NumbaSystem
-from analysis.simulation.response import _interpolator
+from adaptctl import blocks
+from adaptctl.analysis import compile_system, rk4_options, simulate
+from adaptctl.analysis.simulation.engine import EngineError, pays_to_compile
+from adaptctl.analysis.simulation.kernels import Kernel, KernelError, attach_kernel
+from adaptctl.analysis.simulation.numba_codegen import NumbaFallbackWarning, NumbaSystem
+from adaptctl.analysis.simulation.response import _interpolator
 
 TIGHT = dict(rtol=1e-10, atol=1e-12)
 

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from adaptctl.analysis import compile_system, simulate
+from adaptctl.analysis.simulation.numba_codegen import NumbaSystem
 from adaptctl.scenarios import aircraft_mrac
-from analysis import compile_system, simulate
-from analysis.simulation.numba_codegen import NumbaSystem
 
 pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[3]
@@ -53,8 +53,8 @@ def test_aircraft_loop_rk45_at_tight_tolerances():
 SCRIPT = textwrap.dedent("""
     import json, time
     import control, numpy as np
-    import blocks
-    from analysis import compile_system
+    from adaptctl import blocks
+    from adaptctl.analysis import compile_system
     plant = control.ss(-1.0, 1.0, 1.0, 0.0, inputs="u[0]", outputs="y", name="plant")
     dz = blocks.deadzone(1.0, 1.0, {width}, -0.1, name="dz")
     err = control.summing_junction(["r", "-y"], "v[0]")

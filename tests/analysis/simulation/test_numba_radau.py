@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-import blocks
-from analysis import compile_system, simulate
-from analysis.simulation.response import _interpolator
+from adaptctl import blocks
+from adaptctl.analysis import compile_system, simulate
+from adaptctl.analysis.simulation.response import _interpolator
 
 
 def stiff_loop():

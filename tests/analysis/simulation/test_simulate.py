@@ -9,10 +9,10 @@ import scipy.integrate
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import blocks
-from analysis import interactor
-from analysis.errors import AlgebraicLoopError, SimulationDivergedError
-from analysis.simulation import (
+from adaptctl import blocks
+from adaptctl.analysis import interactor
+from adaptctl.analysis.errors import AlgebraicLoopError, SimulationDivergedError
+from adaptctl.analysis.simulation import (
     AdaptiveIOSystem,
     check_response,
     compile_system,
@@ -20,7 +20,7 @@ from analysis.simulation import (
     rk4_options,
     simulate,
 )
-from plants import aircraft_lateral
+from adaptctl.plants import aircraft_lateral
 
 TIGHT = dict(rtol=1e-9, atol=1e-12)
 STATES = ["v", "p", "r", "phi", "psi"]
@@ -177,7 +177,7 @@ def test_library_blocks_in_a_nested_interconnection():
 
 
 def test_library_adaptive_inverse_with_estimates_as_states():
-    """blocks.adaptive_deadzone_inverse fed by an estimate integrator (output = state)."""
+    """adaptctl.blocks.adaptive_deadzone_inverse fed by an estimate integrator (output = state)."""
     inv = blocks.adaptive_deadzone_inverse(2)
     names = blocks.adaptive_signal_names(2, 4)
 
@@ -464,9 +464,9 @@ def test_scenario_closed_loops_match_input_output_response(scenario, t_final):
 
 def test_robot_plant_and_controller_blocks_match_the_fused_loop():
     """Five-bar robot + ADD controller composed with interconnect vs the fused closed loop."""
+    from adaptctl.mrac.disturbance_decoupling import robot_add_controller
+    from adaptctl.plants.five_bar import QD_THESIS, FiveBarModel, five_bar_robot
     from adaptctl.scenarios import robot_add
-    from mrac.disturbance_decoupling import robot_add_controller
-    from plants.five_bar import QD_THESIS, FiveBarModel, five_bar_robot
 
     prob = robot_add.simulation_problem(t_final=0.3)
     plant = five_bar_robot()
@@ -482,7 +482,7 @@ def test_robot_plant_and_controller_blocks_match_the_fused_loop():
 
 
 def test_library_backlash_blocks_keep_their_memory_exact():
-    """blocks.backlash (memory as a real state) and its inverse in the 747 loop."""
+    """adaptctl.blocks.backlash (memory as a real state) and its inverse in the 747 loop."""
     m, cr, cl = [1.0, 1.1], [0.02, 0.03], [-0.02, -0.01]
     loop = control.interconnect(
         [full_state_plant(), lqr_controller(), blocks.backlash_inverse(m, cr, cl),
@@ -567,7 +567,7 @@ def test_engine_is_validated():
 
 def test_default_initial_state_is_that_of_the_parts():
     """A library closed loop starts at the parts' x0 (LDU estimates, adaptive inverse)."""
-    from mrac import closed_loop, ldu_adaptive_controller
+    from adaptctl.mrac import closed_loop, ldu_adaptive_controller
 
     P = aircraft_lateral(outputs=("psi", "phi"))
     xi = interactor(P, a=0.5)

@@ -12,8 +12,8 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.errors import InvalidValueError
-from analysis.simulation.sympy_kernels import cached_module, sympy_function, sympy_source
+from adaptctl.analysis.errors import InvalidValueError
+from adaptctl.analysis.simulation.sympy_kernels import cached_module, sympy_function, sympy_source
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -87,7 +87,7 @@ def test_cached_module_is_reused_in_the_same_process():
 
 SCRIPT = """
 import json, numpy as np, sympy as sp
-from analysis.simulation.sympy_kernels import sympy_function
+from adaptctl.analysis.simulation.sympy_kernels import sympy_function
 x, y = sp.symbols("x y")
 f = sympy_function([x, [y]], [sp.cos(x) * y + sp.sin(x) ** 2], "cache_probe")
 v = f(0.5, np.array([2.0]))
@@ -113,7 +113,7 @@ def test_a_second_process_finds_the_compiled_code(tmp_path):
 
 def test_keyed_function_skips_the_derivation_when_cached(tmp_path, monkeypatch):
     monkeypatch.setenv("ADAPTCTL_NUMBA_CACHE", str(tmp_path))
-    from analysis.simulation.sympy_kernels import keyed_sympy_function
+    from adaptctl.analysis.simulation.sympy_kernels import keyed_sympy_function
     calls = []
 
     def build():

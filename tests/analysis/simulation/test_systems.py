@@ -4,11 +4,11 @@ import control
 import numpy as np
 import pytest
 
-import blocks
-from analysis import interactor
-from analysis.simulation import AdaptiveIOSystem, initial_state, simulate
-from mrac import ldu_adaptive_controller
-from plants import aircraft_lateral
+from adaptctl import blocks
+from adaptctl.analysis import interactor
+from adaptctl.analysis.simulation import AdaptiveIOSystem, initial_state, simulate
+from adaptctl.mrac import ldu_adaptive_controller
+from adaptctl.plants import aircraft_lateral
 
 
 def integrator(name, x0, inputs=None, outputs=None):

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from analysis import l2_gain
-from analysis.simulation import AdaptiveIOSystem, JointIOSystem, simulate
-from mrac.disturbance_decoupling import LowerTriangularSystem, design_add_backstepping
+from adaptctl.analysis import l2_gain
+from adaptctl.analysis.simulation import AdaptiveIOSystem, JointIOSystem, simulate
+from adaptctl.mrac.disturbance_decoupling import LowerTriangularSystem, design_add_backstepping
 
 x, x1, x2, x3, x4 = sp.symbols("x x1 x2 x3 x4")
 th, th1, th2 = sp.symbols("theta theta1 theta2")

@@ -10,12 +10,12 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.simulation import simulate
-from analysis.simulation.engine import compile_system
-from analysis.simulation.fixed_step import rk4_options
-from analysis.simulation.kernels import kernel_of
-from analysis.simulation.numba_codegen import NumbaFallbackWarning
-from mrac.disturbance_decoupling import LowerTriangularSystem, design_add_backstepping
+from adaptctl.analysis.simulation import simulate
+from adaptctl.analysis.simulation.engine import compile_system
+from adaptctl.analysis.simulation.fixed_step import rk4_options
+from adaptctl.analysis.simulation.kernels import kernel_of
+from adaptctl.analysis.simulation.numba_codegen import NumbaFallbackWarning
+from adaptctl.mrac.disturbance_decoupling import LowerTriangularSystem, design_add_backstepping
 
 x1, x2, x3, x4 = sp.symbols("x1 x2 x3 x4")
 th1, th2, w1, w2 = sp.symbols("theta1 theta2 w1 w2")

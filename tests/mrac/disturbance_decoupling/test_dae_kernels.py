@@ -9,10 +9,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis import compile_system, simulate
-from analysis.dae import cartesian_pendulum
-from analysis.simulation.kernels import kernel_of
-from mrac.disturbance_decoupling import design_add
+from adaptctl.analysis import compile_system, simulate
+from adaptctl.analysis.dae import cartesian_pendulum
+from adaptctl.analysis.simulation.kernels import kernel_of
+from adaptctl.mrac.disturbance_decoupling import design_add
 
 pytestmark = pytest.mark.slow
 
@@ -76,8 +76,8 @@ def test_standardized_law_kernel_equals_the_python_law(zeta, theta_hat, r):
 def test_standardized_loop_on_the_numba_engine_equals_the_python_engine():
     import warnings
 
-    from analysis import rk4_options
-    from analysis.simulation.numba_codegen import NumbaFallbackWarning
+    from adaptctl.analysis import rk4_options
+    from adaptctl.analysis.simulation.numba_codegen import NumbaFallbackWarning
     loop = DESIGN.standardized_closed_loop([0.5], theta_hat0=[0.1])
     T = np.linspace(0.0, 1.0, 51)
     U = np.vstack([np.full_like(T, 0.35), 0.2 * np.sin(3 * T)])

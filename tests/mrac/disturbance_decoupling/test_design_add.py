@@ -14,15 +14,15 @@ import pytest
 import sympy as sp
 from scipy.integrate import cumulative_trapezoid
 
-from analysis.dae import SemiExplicitDAE, cartesian_pendulum
-from analysis.errors import (
+from adaptctl.analysis.dae import SemiExplicitDAE, cartesian_pendulum
+from adaptctl.analysis.errors import (
     DAEAssumptionError,
     IndexUndefinedError,
     NonAffineError,
     NotStandardizableError,
 )
-from analysis.simulation import simulate
-from mrac import ADDDesign, design_add
+from adaptctl.analysis.simulation import simulate
+from adaptctl.mrac import ADDDesign, design_add
 
 POINT = [0.3, -0.95, 0.0, 0.0]
 THETA = [0.5]

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from analysis import l2_gain, simulate
-from mrac.disturbance_decoupling.evidence import (
+from adaptctl.analysis import l2_gain, simulate
+from adaptctl.mrac.disturbance_decoupling.evidence import (
     CHIRP_BAND,
     disturbance_family,
     reduced_linearization,

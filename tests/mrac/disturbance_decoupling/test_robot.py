@@ -6,8 +6,8 @@ import control
 import numpy as np
 import pytest
 
-from analysis.simulation import initial_state, simulate
-from mrac.disturbance_decoupling import (
+from adaptctl.analysis.simulation import initial_state, simulate
+from adaptctl.mrac.disturbance_decoupling import (
     THESIS_ROBOT_GAINS,
     RobotGains,
     RobotLawValues,
@@ -19,8 +19,8 @@ from mrac.disturbance_decoupling import (
     robot_plain_controller,
     robot_storage,
 )
-from mrac.disturbance_decoupling.robot import GammaRangeError, disturbance_matrix
-from plants.five_bar import (
+from adaptctl.mrac.disturbance_decoupling.robot import GammaRangeError, disturbance_matrix
+from adaptctl.plants.five_bar import (
     Q0_THESIS,
     QD_THESIS,
     THETA0_THESIS,
@@ -227,7 +227,7 @@ def test_bad_input():
 def test_single_link_model_add_dissipation_and_l2_gain():
     """The controllers are generic in the model: on one link, V' by the chain rule (V = z1^2/2
     + J z2^2/2 + ...) obeys V' + z1^2 - gamma^2 d^2 <= 0 and the L2 gain is at most gamma."""
-    from analysis import l2_gain
+    from adaptctl.analysis import l2_gain
 
     model = SingleLinkModel(inertia=0.2, gravity_torque=1.5)
     theta = np.array([0.25, 1.8])  # true values differ from the estimate's start

@@ -11,16 +11,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis import compile_system, simulate
-from analysis.errors import SingularConfigurationError
-from analysis.simulation.kernels import kernel_of
-from mrac.disturbance_decoupling import (
+from adaptctl.analysis import compile_system, simulate
+from adaptctl.analysis.errors import SingularConfigurationError
+from adaptctl.analysis.simulation.kernels import kernel_of
+from adaptctl.mrac.disturbance_decoupling import (
     SingleLinkModel,
     robot_add_controller,
     robot_closed_loop,
     robot_plain_controller,
 )
-from plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters
+from adaptctl.plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters
 
 MODEL, THETA, QD = FiveBarModel(), FiveBarParameters().theta, QD_THESIS[:2]
 B3 = [[1.0, 0.0, 0.5], [0.0, 1.0, 0.0], [0.2, 0.0, 1.0], [0.0, -1.0, 0.0]]
@@ -96,7 +96,7 @@ def test_a_model_without_compiled_terms_has_no_kernel():
 def test_composed_loop_on_the_numba_engine_equals_python_control():
     import control
 
-    from plants.five_bar import five_bar_robot
+    from adaptctl.plants.five_bar import five_bar_robot
     plant, ctrl = five_bar_robot(disturbance="active"), CONTROLLERS["add"]
     loop = control.interconnect([plant, ctrl], inplist=["d1", "d2"],
                                 outlist=list(plant.output_labels) + ["tau1", "tau2"])
@@ -129,8 +129,8 @@ def test_scenario_loop_on_the_numba_engine_equals_input_output_response(gamma):
 def test_compiled_radau_repeats_scipy_radau_on_the_stiff_robot_loop():
     import scipy.integrate
 
+    from adaptctl.analysis.simulation.response import _interpolator
     from adaptctl.scenarios import robot_add
-    from analysis.simulation.response import _interpolator
     prob = robot_add.simulation_problem(t_final=1.0, gamma=0.01)
     T, U, X0, opts = prob["timepts"], prob["inputs"], prob["X0"], prob["solve_ivp_kwargs"]
     assert opts["method"] == "Radau"
@@ -145,8 +145,8 @@ def test_compiled_radau_repeats_scipy_radau_on_the_stiff_robot_loop():
 def test_robot_add_scenario_on_the_numba_engine_keeps_its_numbers(monkeypatch):
     """The engine changes the metrics only at the solvers' tolerance (a round-off difference
     of the kernels may flip a step's acceptance): 1e-5 relative, the verdicts unchanged."""
+    from adaptctl.analysis.simulation.numba_codegen import NumbaSystem
     from adaptctl.scenarios import robot_add
-    from analysis.simulation.numba_codegen import NumbaSystem
 
     def metrics(engine):
         monkeypatch.setenv("ADAPTCTL_ENGINE", engine)
@@ -217,8 +217,8 @@ def test_in_place_controller_forms_equal_the_allocating_ones_exactly(which, q1, 
 
 @pytest.mark.slow
 def test_a_model_with_only_allocating_terms_gives_the_same_kernel_values():
-    from mrac.disturbance_decoupling import RobotGains
-    from mrac.disturbance_decoupling.kernels import closed_loop_kernel, controller_kernel
+    from adaptctl.mrac.disturbance_decoupling import RobotGains
+    from adaptctl.mrac.disturbance_decoupling.kernels import closed_loop_kernel, controller_kernel
     gains, B = RobotGains.build(2, 10), np.eye(4, 2)
     x = np.concatenate([[0.3, 1.2, 0.1, -0.2], MODEL.theta0 + 0.1])
     u = np.array([0.5, -0.5])

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from hypothesis import assume
 
-from analysis.errors import SingularConfigurationError
-from plants.five_bar import passive_angles
+from adaptctl.analysis.errors import SingularConfigurationError
+from adaptctl.plants.five_bar import passive_angles
 
 
 @pytest.fixture(scope="session")

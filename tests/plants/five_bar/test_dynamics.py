@@ -4,7 +4,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from plants.five_bar import (
+from adaptctl.plants.five_bar import (
     FiveBarParameters,
     constraint,
     constraint_jacobian,

@@ -12,12 +12,17 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from analysis import compile_system, simulate
-from analysis.errors import SingularConfigurationError
-from analysis.simulation.kernels import kernel_of
-from plants.five_bar import FiveBarModel, FiveBarParameters, five_bar_robot, simulate_five_bar
-from plants.five_bar.kernels import passive
-from plants.five_bar.kinematics import _passive
+from adaptctl.analysis import compile_system, simulate
+from adaptctl.analysis.errors import SingularConfigurationError
+from adaptctl.analysis.simulation.kernels import kernel_of
+from adaptctl.plants.five_bar import (
+    FiveBarModel,
+    FiveBarParameters,
+    five_bar_robot,
+    simulate_five_bar,
+)
+from adaptctl.plants.five_bar.kernels import passive
+from adaptctl.plants.five_bar.kinematics import _passive
 
 pytestmark = pytest.mark.slow
 

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from analysis.errors import SingularConfigurationError
-from plants.five_bar import (
+from adaptctl.analysis.errors import SingularConfigurationError
+from adaptctl.plants.five_bar import (
     Q0_THESIS,
     QD_THESIS,
     constraint,

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from plants.five_bar import (
+from adaptctl.plants.five_bar import (
     Q0_THESIS,
     FiveBarParameters,
     constraint,

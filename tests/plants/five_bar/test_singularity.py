@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from analysis.errors import SingularConfigurationError
-from mrac.disturbance_decoupling import robot_closed_loop
-from plants.five_bar import (
+from adaptctl.analysis.errors import SingularConfigurationError
+from adaptctl.mrac.disturbance_decoupling import robot_closed_loop
+from adaptctl.plants.five_bar import (
     Q0_THESIS,
     QD_THESIS,
     SINGULARITY_EVENT_TOL,

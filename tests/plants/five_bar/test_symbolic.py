@@ -1,6 +1,6 @@
 """The hand-written numeric five-bar functions against the one symbolic model.
 
-``symbolic_constraint`` of :mod:`plants.five_bar.symbolic` is the single statement of the
+``symbolic_constraint`` of :mod:`adaptctl.plants.five_bar.symbolic` is the single statement of the
 loop-closure constraint (Abareghi (2015), eqs. (4-2)-(4-4)) and ``symbolic_dynamics`` the one of
 ``M, C, G`` (eq. (4-1)); the fast numeric kinematics and dynamics, the closed-form passive angles
 and the DAE are checked against them over random poses and random geometries.
@@ -11,8 +11,8 @@ import sympy as sp
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from analysis.errors import SingularConfigurationError
-from plants.five_bar import (
+from adaptctl.analysis.errors import SingularConfigurationError
+from adaptctl.plants.five_bar import (
     FiveBarParameters,
     constraint,
     constraint_jacobian,
@@ -25,7 +25,7 @@ from plants.five_bar import (
     velocity_map,
     velocity_map_rate,
 )
-from plants.five_bar.symbolic import symbolic_constraint, symbolic_dynamics
+from adaptctl.plants.five_bar.symbolic import symbolic_constraint, symbolic_dynamics
 
 Q, DQ, TH = sp.symbols("q1:5"), sp.symbols("dq1:5"), sp.symbols("th1:11")
 L, D = sp.symbols("l1:5"), sp.Symbol("d")

@@ -4,8 +4,8 @@ import control
 import numpy as np
 import pytest
 
-from analysis.errors import SingularConfigurationError
-from plants.five_bar import (
+from adaptctl.analysis.errors import SingularConfigurationError
+from adaptctl.plants.five_bar import (
     FIVE_BAR_INPUTS,
     FIVE_BAR_OUTPUTS,
     QD_THESIS,
@@ -105,7 +105,7 @@ def test_system_signals_and_model_interface():
 def test_dae_regularizes_with_index_three_and_matches_reduced_robot(horizon):
     """Cross-check with the DAE toolkit: index 3, and the index-reduced DAE (multipliers solved
     from the twice-differentiated constraint) reproduces the closed-form reduced robot."""
-    from analysis.dae import regularize
+    from adaptctl.analysis.dae import regularize
 
     dae = five_bar_dae()
     q0, dq0 = full_state([0.1, -0.1], [0.2, -0.3])
