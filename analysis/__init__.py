@@ -45,6 +45,7 @@ from adaptctl.analysis.simulation import (
     monte_carlo,
     rk4_options,
     simulate,
+    start_state,
 )
 
 __all__ = [
@@ -70,6 +71,7 @@ __all__ = [
     "high_frequency_gain",
     "hinf_bound",
     "initial_state",
+    "start_state",
     "interactor",
     "joint_nlsys",
     "l2_gain",

@@ -6,7 +6,7 @@ side by hand, the signal routing spelled out (two controller/inverse passes sett
 ``ud <-> (omegaN, aN)`` coupling, as in ``benchmarks/simulate.py``), integrated by a hand-written
 njit RK4 with the scenario's step and linear interpolation at the time points. The blocks' own
 arithmetic is the library's kernels in their in-place forms (``adaptctl.mrac.kernels``,
-``adaptctl.blocks.kernels``); every buffer (signals, kernel scratch, RK4 stages) is allocated once
+``adaptctl.blocks.deadzone``); every buffer (signals, kernel scratch, RK4 stages) is allocated once
 per simulation. What the engine adds on top of the kernels (generated wiring, the generic settle
 loop, the generic integrators) is what ``vs_hand`` measures.
 """
@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from adaptctl.analysis.simulation.kernels import kernel_of
-from adaptctl.blocks.kernels import adaptive_deadzone_inverse_output_into, deadzone_output_into
+from adaptctl.blocks.deadzone import adaptive_deadzone_inverse_output_into, deadzone_output_into
 from adaptctl.mrac.kernels import output_tracking_output_into, output_tracking_update_into
 
 NX = 103

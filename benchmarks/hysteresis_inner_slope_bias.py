@@ -1,14 +1,14 @@
 """Open-loop identification of a hysteresis through the adaptive inverse's regressor.
 
 With the memory kept as ``q_hat``
-(:func:`adaptctl.blocks.hysteresis_model.hysteresis_inverse_regressor`)
+(:func:`adaptctl.blocks.hysteresis.hysteresis_inverse_regressor`)
 an inner segment reads ``u_d = theta_4 v + q_hat`` with regressor ``[0, 0, 0, v]``.  Entering
 the band at ``v_e``, the true output is ``u = u_e + m_t (v - v_e)``, so even with the line
 parameters exact ``u - u_d = -(theta_4 - m_t) (v - v_e)`` while the regressor claims ``-(theta_4 -
 m_t) v``: ``d_N`` holds ``(theta_4 - m_t) v_e``, a parameter error times a signal, and the
 normalised gradient on ``theta_4`` is biased.  The adaptive inverse of the library
 (:func:`adaptctl.blocks.adaptive_hysteresis_inverse`) keeps the anchored memory ``(v_r, lambda)``
-instead (:func:`adaptctl.blocks.hysteresis_model.hysteresis_anchored_inverse_regressor`), with
+instead (:func:`adaptctl.blocks.hysteresis.hysteresis_anchored_inverse_regressor`), with
 regressor ``[v_r, -lambda, -(1 - lambda), v - v_r]`` on inner segments and no estimate in the
 memory.
 
@@ -35,7 +35,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from adaptctl.blocks import Hysteresis  # noqa: E402
-from adaptctl.blocks.hysteresis_model import (  # noqa: E402
+from adaptctl.blocks.hysteresis import (  # noqa: E402
     hysteresis_anchored_inverse_regressor,
     hysteresis_inverse_regressor,
 )

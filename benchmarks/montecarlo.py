@@ -83,7 +83,7 @@ def build_width(params):
 def width_kernel(params):
     """The actuator block's kernel parameters of a sample: the scenario's true dead-zone of
     the sampled width (what ``build_width`` would build, checked in ``batch_figures``)."""
-    from adaptctl.blocks.kernels import deadzone_kernel
+    from adaptctl.blocks.deadzone import deadzone_kernel
     truth = aircraft_mrac._truth_params("deadzone", params["deadzone"])
     return {"actuator": deadzone_kernel(**truth).params}
 

@@ -8,12 +8,20 @@ from adaptctl.blocks.adaptive_signals import (
     channel_parameters,
     stacked_theta,
 )
-from adaptctl.blocks.backlash_model import Backlash
-from adaptctl.blocks.backlash_systems import adaptive_backlash_inverse, backlash, backlash_inverse
-from adaptctl.blocks.deadzone_model import DeadZone
-from adaptctl.blocks.deadzone_systems import adaptive_deadzone_inverse, deadzone, deadzone_inverse
-from adaptctl.blocks.hysteresis_model import Hysteresis
-from adaptctl.blocks.hysteresis_systems import (
+from adaptctl.blocks.backlash import (
+    Backlash,
+    adaptive_backlash_inverse,
+    backlash,
+    backlash_inverse,
+)
+from adaptctl.blocks.deadzone import (
+    DeadZone,
+    adaptive_deadzone_inverse,
+    deadzone,
+    deadzone_inverse,
+)
+from adaptctl.blocks.hysteresis import (
+    Hysteresis,
     adaptive_hysteresis_inverse,
     hysteresis,
     hysteresis_inverse,

@@ -1,9 +1,9 @@
 """Construction helpers shared by the actuator systems and their inverses.
 
-The update and output functions are pure closures over validated parameter arrays.  The
-memoryless dead-zone blocks evaluate their few channels on plain floats (the arithmetic of the
-vectorised model functions, term by term, without per-call array overhead); the memory
-nonlinearities use vectorised numpy.
+The update and output functions are pure closures over validated parameters. Each family's law
+is written once, channel by channel, as numba-compatible Python (see
+:mod:`adaptctl.blocks.deadzone`): the systems call it on plain floats (no per-call array
+overhead) and their kernels are the same functions compiled.
 """
 
 from __future__ import annotations
@@ -28,10 +28,17 @@ def _input_values(u, ninputs: int, name: str) -> list[float]:
     return u.tolist()
 
 
+def _state_values(x) -> list[float]:
+    """The state vector of a memory block as floats (NaN and inf kept)."""
+    return checked_signal(x, "x").reshape(-1).tolist()
+
+
 def _static(outfcn, inputs, outputs, dt, name) -> control.NonlinearIOSystem:
+    """A memoryless block; ``dt=None`` (the default of the static factories) is python-control's
+    unspecified time base, so the block joins a continuous or a discrete loop as it is."""
     return control.NonlinearIOSystem(
-        None, outfcn, inputs=inputs, outputs=outputs, dt=sampling_time(dt), name=name
-    )
+        None, outfcn, inputs=inputs, outputs=outputs,
+        dt=None if dt is None else sampling_time(dt), name=name)
 
 
 def _inverse_signals(channels, n_params, theta=None):
@@ -66,14 +73,3 @@ def _inverse_signals(channels, n_params, theta=None):
 def _nonlinear(updfcn, outfcn, inputs, outputs, states, dt, name, x0) -> AdaptiveIOSystem:
     return AdaptiveIOSystem(updfcn, outfcn, x0=x0, inputs=inputs, outputs=outputs,
                             states=states, dt=dt, name=name)
-
-
-def _memory_dynamics(memory_fun, dt, tau):
-    """Update function from ``memory_fun(x, u) -> new memory`` (exact or relaxation)."""
-    if dt == 0:
-        def updfcn(t, x, u, params):
-            return (memory_fun(x, u) - x) / tau
-    else:
-        def updfcn(t, x, u, params):
-            return memory_fun(x, u)
-    return updfcn

@@ -1,7 +1,7 @@
 """Signal names and stacked parameters of the actuator systems and their adaptive inverses.
 
-The systems of :mod:`adaptctl.blocks.deadzone_systems`, :mod:`adaptctl.blocks.backlash_systems` and
-:mod:`adaptctl.blocks.hysteresis_systems` follow these conventions.
+The systems of :mod:`adaptctl.blocks.deadzone`, :mod:`adaptctl.blocks.backlash` and
+:mod:`adaptctl.blocks.hysteresis` follow these conventions.
 
 Every factory returns a :class:`control.NonlinearIOSystem` for ``M`` channels (one
 nonlinearity per input channel, per-channel parameters given as scalars or length-``M``
@@ -63,8 +63,8 @@ def channel_parameters(models: Sequence) -> dict[str, list[float]]:
 
     Examples
     --------
-    >>> from adaptctl.blocks.deadzone_model import DeadZone
-    >>> from adaptctl.blocks.deadzone_systems import deadzone
+    >>> from adaptctl.blocks.deadzone import DeadZone
+    >>> from adaptctl.blocks.deadzone import deadzone
     >>> dzs = [DeadZone(1.0, 1.0, 0.1, -0.1), DeadZone(2.0, 1.5, 0.2, 0.0)]
     >>> sys = deadzone(**channel_parameters(dzs))
     >>> sys.ninputs
@@ -85,7 +85,7 @@ def stacked_theta(models: Sequence) -> np.ndarray:
 
     Examples
     --------
-    >>> from adaptctl.blocks.backlash_model import Backlash
+    >>> from adaptctl.blocks.backlash import Backlash
     >>> stacked_theta([Backlash(1.0, 0.5, -0.5), Backlash(2.0, 0.25, -0.25)])
     array([ 1. ,  0.5, -0.5,  2. ,  0.5, -0.5])
     """

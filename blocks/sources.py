@@ -11,10 +11,17 @@ Two ways to use them:
   through ``control.interconnect`` and are evaluated at the integrator's own time points.
   With ``engine="numba"`` a source whose ``fn`` numba compiles (an ``numba.njit`` function,
   or plain arithmetic on ``t`` and numpy calls numba supports) is fused into the compiled
-  right-hand side (:mod:`adaptctl.blocks.source_kernels`); otherwise the loop runs on the Python
-  engine with a ``NumbaFallbackWarning`` naming the source.  ``step``, ``sine`` and ``pulse``
+  right-hand side (:func:`source_kernel`); otherwise the loop runs on the Python engine with a
+  ``NumbaFallbackWarning`` naming the source.  ``step``, ``sine`` and ``pulse``
   validate their arguments in Python and do not compile; inside a compiled ``fn`` write the
   expression itself (e.g. ``a * (t >= t0)``, ``a * np.sin(w * t)``).
+
+Layout of the module: the array functions, then the output law of a source system, written
+once as numba-compatible Python (:func:`source_values_into`, the values of ``fn(t)`` written into
+the output vector): the Python ``outfcn`` of :func:`source` calls it around ``fn`` and the kernel
+(:func:`source_kernel`) is the same law compiled
+(:func:`adaptctl.analysis.simulation.kernels.compile_laws`) around ``fn`` compiled by numba, so
+both give the same numbers for every ``t``, NaN and infinities included.
 
 Examples
 --------
@@ -29,6 +36,10 @@ array([0., 0.])
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import types
+import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -38,10 +49,10 @@ from numpy.typing import ArrayLike
 
 from adaptctl.analysis.errors import InvalidValueError, ShapeError
 from adaptctl.analysis.signals import sampling_time
-from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
+from adaptctl.analysis.simulation.kernels import Kernel, attach_kernel, compile_laws, lazy_kernel
 from adaptctl.analysis.validation import checked_signal
 
-__all__ = ["step", "sine", "pulse", "source"]
+__all__ = ["function_key", "pulse", "sine", "source", "source_kernel", "source_values_into", "step"]
 
 
 def _prepare(timepts: ArrayLike, **params) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -218,15 +229,10 @@ def source(
     if probe.size != nout:
         raise ShapeError(f"fn(0) gives {probe.size} values but {nout} outputs are declared")
 
-    def outfcn(t, x, u, params):
-        return np.asarray(fn(t), dtype=float).reshape(-1)
-
     sys = control.NonlinearIOSystem(
-        None, outfcn, inputs=0, outputs=outputs, dt=sampling_time(dt), name=name
-    )
-    return attach_kernel(sys, _once(lazy_kernel("adaptctl.blocks.source_kernels",
-                                                "source_kernel", fn,
-                                                nout)))
+        None, _source_laws(fn, nout)[0], inputs=0, outputs=outputs, dt=sampling_time(dt),
+        name=name)
+    return attach_kernel(sys, _once(lazy_kernel(__name__, "source_kernel", fn, nout)))
 
 
 def _once(factory: Callable[[], Any]) -> Callable[[], Any]:
@@ -238,3 +244,156 @@ def _once(factory: Callable[[], Any]) -> Callable[[], Any]:
             made.append(factory())
         return made[0]
     return make
+
+
+# -- the output law of a source system, written once: numba-compatible Python ----------------
+
+
+def source_values_into(values, out) -> None:
+    """Write ``values`` (``fn(t)`` of a source) into ``out``, flattened, as floats.
+
+    ``values`` is a number, a sequence or an array of any shape (as ``np.asarray`` reads it);
+    the values are copied unchanged, NaN and infinities included.
+
+    Raises
+    ------
+    ValueError
+        If ``values`` does not hold one value per entry of ``out``.
+
+    Examples
+    --------
+    >>> out = np.empty(3)
+    >>> source_values_into((1, 2.5, True), out)
+    >>> out
+    array([1. , 2.5, 1. ])
+    """
+    flat = np.asarray(values).ravel()
+    if flat.size != len(out):
+        raise ShapeError("source: fn(t) must give one value per output")
+    for i in range(len(out)):
+        out[i] = flat[i]
+
+
+def _source_laws(fn: Callable[[float], Any], nout: int) -> tuple[Callable, Callable]:
+    """The output law of ``source(fn, outputs)``: ``(output, output_into)``, kernel signatures.
+
+    The Python system calls them with ``fn`` itself; :func:`source_kernel` compiles them made
+    with ``fn`` compiled.
+    """
+    def source_output_into(t, x, u, p, out, work):
+        source_values_into(fn(t), out)
+
+    def source_output(t, x, u, p):
+        y = np.empty(nout)
+        source_values_into(fn(t), y)
+        return y
+
+    return source_output, source_output_into
+
+
+_EMPTY = np.zeros(0)
+
+
+@functools.cache
+def _compiled() -> None:
+    """Register the shared law with numba, once per process (numba is imported here)."""
+    compile_laws(helpers=(source_values_into,))
+
+
+def source_kernel(fn: Callable[[float], Any], nout: int) -> Kernel | None:
+    """Kernel of ``source(fn, outputs)`` with ``nout`` outputs, or None if numba cannot compile
+    ``fn``.
+
+    ``fn`` is taken as it is when it is already a numba dispatcher (``numba.njit``) and
+    otherwise compiled by ``numba.njit(fn)``; if that fails (or the compiled function does not
+    give one number per output at ``t = 0``) the source has no kernel and
+    :func:`adaptctl.analysis.compile_system` falls back to the Python engine with a
+    :class:`~adaptctl.analysis.simulation.numba_codegen.NumbaFallbackWarning` naming it. The
+    kernel's ``key`` (:func:`function_key`) identifies the code and the constants ``fn``
+    captures, so sources with different functions never share compiled code.
+
+    Examples
+    --------
+    >>> k = source_kernel(lambda t: np.array([np.sin(t), 2.0 * t]), 2)
+    >>> k.output(0.5, np.zeros(0), np.zeros(0), k.params).round(6).tolist()
+    [0.479426, 1.0]
+    >>> source_kernel(lambda t: {"t": t}, 1) is None
+    True
+    """
+    import numba
+    from numba.core.registry import CPUDispatcher
+
+    _compiled()
+    nout = int(nout)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", numba.NumbaWarning)
+            jitted = fn if isinstance(fn, CPUDispatcher) else numba.njit(fn)
+            output, output_into = compile_laws(*_source_laws(jitted, nout), cache=False)
+            output(0.0, _EMPTY, _EMPTY, _EMPTY)
+            output_into(0.0, _EMPTY, _EMPTY, _EMPTY, np.empty(nout), _EMPTY)
+    except (numba.core.errors.NumbaError, TypeError, ValueError):
+        return None
+    return Kernel(output, None, _EMPTY, feedthrough=False, key=function_key(fn),
+                  output_into=output_into)
+
+
+def function_key(fn: Any, _depth: int = 0) -> str:
+    """Text identifying what numba compiles for ``fn``: its code, closure and globals used.
+
+    The bytecode and constants of ``fn`` (and of its nested code), the values of its closure
+    cells and of the globals it names (numbers, arrays by content, functions recursively,
+    modules by name). Equal keys mean equal compiled code; the key is the same in every process.
+
+    Examples
+    --------
+    >>> def make(a):
+    ...     return lambda t: a * t
+    >>> function_key(make(1.0)) == function_key(make(1.0)), function_key(make(2.0)) == \\
+    ...     function_key(make(1.0))
+    (True, False)
+    """
+    py = getattr(fn, "py_func", fn)
+    code = getattr(py, "__code__", None)
+    if code is None or _depth > 6:
+        return _value_key(fn, _depth)
+    parts = [f"{getattr(py, '__module__', '')}.{getattr(py, '__qualname__', '')}",
+             _code_key(code)]
+    for cell in py.__closure__ or ():
+        parts.append(_value_key(cell.cell_contents, _depth + 1))
+    glb = getattr(py, "__globals__", {})
+    for name in sorted(_names(code)):
+        if name in glb:
+            parts.append(f"{name}={_value_key(glb[name], _depth + 1)}")
+    return hashlib.sha256("|".join(parts).encode()).hexdigest()
+
+
+def _code_key(code: types.CodeType) -> str:
+    consts = [_code_key(c) if isinstance(c, types.CodeType) else repr(c)
+              for c in code.co_consts]
+    return code.co_code.hex() + "(" + ",".join(consts) + ")"
+
+
+def _names(code: types.CodeType) -> set[str]:
+    names = set(code.co_names)
+    for c in code.co_consts:
+        if isinstance(c, types.CodeType):
+            names |= _names(c)
+    return names
+
+
+def _value_key(value: Any, depth: int) -> str:
+    if isinstance(value, types.ModuleType):
+        return f"module:{value.__name__}"
+    if isinstance(value, (bool, int, float, complex, str, bytes, type(None))):
+        return f"{type(value).__name__}:{value!r}"
+    if isinstance(value, np.ndarray):
+        digest = hashlib.sha256(np.ascontiguousarray(value).tobytes()).hexdigest()
+        return f"array:{value.dtype}:{value.shape}:{digest}"
+    if isinstance(value, np.generic):
+        return f"{type(value).__name__}:{value!r}"
+    if isinstance(value, (tuple, list)):
+        return "(" + ",".join(_value_key(v, depth + 1) for v in value) + ")"
+    if callable(value) and hasattr(getattr(value, "py_func", value), "__code__"):
+        return function_key(value, depth + 1)
+    return f"{type(value).__module__}.{type(value).__qualname__}:{value!r}"

@@ -69,6 +69,9 @@ def test_docstring_examples(name, tmp_path, monkeypatch):
     for test in finder.find(module, name):
         runner.run(test, out=out.append)
     assert runner.failures == 0, "".join(out)
+    # an example importing a library folder by its path (``import blocks``) loads a second copy
+    assert not set(LIBRARY_FOLDERS) & set(sys.modules), f"{name}: a folder imported by its path"
+
 
 
 def test_no_module_is_loaded_twice():

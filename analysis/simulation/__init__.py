@@ -27,6 +27,7 @@ from adaptctl.analysis.simulation.systems import (
     JointIOSystem,
     initial_state,
     joint_nlsys,
+    start_state,
 )
 
 __all__ = [
@@ -40,6 +41,7 @@ __all__ = [
     "check_response",
     "compile_system",
     "initial_state",
+    "start_state",
     "joint_nlsys",
     "monte_carlo",
     "rk4_options",

@@ -21,6 +21,7 @@ import numpy as np
 
 from adaptctl.analysis.errors import BatchError
 from adaptctl.analysis.simulation.fixed_step import FixedStepRK4
+from adaptctl.analysis.simulation.systems import start_state
 
 __all__ = ["BatchError", "batch_campaign", "simulate_batch"]
 
@@ -43,8 +44,8 @@ def _stacked_params(fast, overrides: Sequence[Mapping[str, Any]]) -> list[np.nda
     return [np.ascontiguousarray(s) for s in stacks]
 
 
-def simulate_batch(fast, timepts, inputs, X0, overrides: Sequence[Mapping[str, Any]], *,
-                   solve_ivp_kwargs: Mapping | None = None) -> list[control.TimeResponseData]:
+def simulate_batch(fast, timepts, inputs, X0=None, overrides: Sequence[Mapping[str, Any]] = (),
+                   *, solve_ivp_kwargs: Mapping | None = None) -> list[control.TimeResponseData]:
     """Simulate a numba-compiled system for many parameter samples in one parallel call.
 
     Parameters
@@ -55,11 +56,14 @@ def simulate_batch(fast, timepts, inputs, X0, overrides: Sequence[Mapping[str, A
         Time points (shared).
     inputs : array_like
         ``(ninputs, len(timepts))`` shared by all samples, or ``(N, ninputs, len(timepts))``.
-    X0 : array_like
-        Initial state shared by all samples, or one row per sample ``(N, nstates)``.
+    X0 : array_like or None, optional
+        Initial state shared by all samples, or one row per sample ``(N, nstates)``; None
+        (default) is the compiled system's designed initial state
+        (:func:`~adaptctl.analysis.simulation.systems.start_state`, as for
+        :func:`adaptctl.analysis.simulate`).
     overrides : sequence of dict
         Per sample, ``{block name: kernel parameter vector}`` (e.g.
-        ``adaptctl.blocks.kernels.deadzone_kernel(...).params``) replacing the compiled blocks' own.
+        ``adaptctl.blocks.deadzone.deadzone_params(...)``) replacing the compiled blocks' own.
     solve_ivp_kwargs : dict, optional
         ``method="RK45"`` (default; ``rtol``, ``atol``, ``max_step``, ``first_step``) or
         :func:`adaptctl.analysis.rk4_options`; a discrete-time system is stepped.
@@ -79,16 +83,17 @@ def simulate_batch(fast, timepts, inputs, X0, overrides: Sequence[Mapping[str, A
 
     Examples
     --------
-    >>> import control, numpy as np, blocks
+    >>> import control, numpy as np
+    >>> from adaptctl import blocks
     >>> from adaptctl.analysis import compile_system
     >>> plant = control.ss(-1.0, 1.0, 1.0, 0.0, inputs="u[0]", outputs="y", name="plant")
     >>> loop = control.interconnect(
     ...     [plant, blocks.deadzone(1.0, 1.0, 0.1, -0.1, name="dz"),
     ...      control.summing_junction(["r", "-y"], "v[0]")], inplist="r", outlist="y")
     >>> fast = compile_system(loop, engine="numba")
-    >>> from adaptctl.blocks.kernels import deadzone_kernel
+    >>> from adaptctl.blocks.deadzone import deadzone_params
     >>> widths = [0.1, 0.5]
-    >>> over = [{"dz": deadzone_kernel([1.0], [1.0], [w], [-w]).params} for w in widths]
+    >>> over = [{"dz": deadzone_params(1.0, 1.0, w, -w)} for w in widths]
     >>> res = simulate_batch(fast, np.linspace(0, 20, 5), np.ones((1, 5)), [0.0], over)
     >>> [round(float(r.outputs[-1]), 4) for r in res]          # y = (1 - y - w) at rest
     [0.45, 0.25]
@@ -99,7 +104,7 @@ def simulate_batch(fast, timepts, inputs, X0, overrides: Sequence[Mapping[str, A
     U = np.asarray(inputs, dtype=float)
     U = np.broadcast_to(U.reshape((-1, fast.ninputs, T.size)), (N, fast.ninputs, T.size))
     UT = np.ascontiguousarray(np.transpose(U, (0, 2, 1)))
-    x0 = np.asarray(X0, dtype=float)
+    x0 = np.asarray(start_state(fast.sys, X0), dtype=float)
     x0 = np.ascontiguousarray(np.broadcast_to(x0.reshape(-1, fast.nstates), (N, fast.nstates)))
     options = dict(solve_ivp_kwargs or {})
     m = fast._module
@@ -154,7 +159,8 @@ def batch_campaign(problem: Mapping, draws: list[dict], batch: Callable,
     if not isinstance(fast, NumbaSystem):
         raise BatchError(f"batch runs need every block of {problem['sys'].name!r} to have a "
                          "numba kernel")
-    x0 = np.zeros(fast.nstates) + np.asarray(problem.get("X0", 0.0), dtype=float).reshape(-1)
+    x0 = np.zeros(fast.nstates) + np.asarray(start_state(problem["sys"], problem.get("X0")),
+                                             dtype=float).reshape(-1)
     T = np.asarray(problem["timepts"], dtype=float)
     U = np.broadcast_to(np.asarray(problem.get("inputs", 0.0), dtype=float).reshape(
         fast.ninputs, -1), (fast.ninputs, T.size))

@@ -12,14 +12,20 @@ enough to repay the compilation (:func:`pays_to_compile`), Python otherwise.
 
 from __future__ import annotations
 
+import os
 import time
 import warnings
 from collections.abc import Mapping
 
+import control
 import numpy as np
 
 from adaptctl.analysis.errors import EngineError
 from adaptctl.analysis.simulation.compiled import CompiledSystem
+from adaptctl.analysis.simulation.numba_response import expected_evaluations
+
+#: The environment variable naming the engine of ``engine=None``.
+ENGINE_ENV = "ADAPTCTL_ENGINE"
 
 __all__ = ["ENGINES", "EngineError", "compile_system", "compile_with", "pays_to_compile"]
 
@@ -92,8 +98,22 @@ def compile_with(sys, params: Mapping | None, engine: str,
     return fast
 
 
-def compile_system(sys, params: Mapping | None = None, engine: str = "python",
-                   evaluations: float | None = None) -> CompiledSystem:
+def default_engine(engine: str | None = None) -> str | None:
+    """``engine``, or for None the default engine: ``$ADAPTCTL_ENGINE`` if set, else
+    ``"compiled"``; the one place the default is chosen (:func:`compile_system`,
+    :func:`adaptctl.analysis.simulate`).
+
+    Examples
+    --------
+    >>> default_engine("numba")
+    'numba'
+    """
+    return os.environ.get(ENGINE_ENV, "compiled") if engine is None else engine
+
+
+def compile_system(sys, params: Mapping | None = None, engine: str | None = "python",
+                   evaluations: float | None = None, *, timepts=None,
+                   solve_ivp_kwargs: Mapping | None = None) -> CompiledSystem:
     """Compile a python-control system into a flat right-hand side.
 
     Parameters
@@ -104,17 +124,26 @@ def compile_system(sys, params: Mapping | None = None, engine: str = "python",
         Parameter values, resolved for every block exactly as
         :func:`control.input_output_response` does (block defaults, then the
         interconnection's parameters, then ``params``).
-    engine : {"python", "compiled", "numba", "auto"}, default "python"
+    engine : {"python", "compiled", "numba", "auto"} or None, default "python"
         ``"python"`` (alias ``"compiled"``): the right-hand side calls the blocks' Python
         functions. ``"numba"``: one fused right-hand side compiled by numba from the blocks'
         kernels (:mod:`adaptctl.analysis.simulation.kernels`), with compiled integrators; if a block
         has no kernel, a :class:`~adaptctl.analysis.simulation.numba_codegen.NumbaFallbackWarning`
         names it and the Python engine is used. ``"auto"``: numba when every block has a
         kernel and ``evaluations`` right-hand sides in Python would cost more than compiling
-        (see :func:`pays_to_compile`), Python otherwise, silently.
+        (see :func:`pays_to_compile`), Python otherwise, silently. None: the default engine of
+        :func:`adaptctl.analysis.simulate`, ``$ADAPTCTL_ENGINE`` if set, else ``"compiled"``.
     evaluations : float, optional
         Expected number of right-hand-side evaluations, for ``engine="auto"`` (unknown counts
         as many).
+    timepts : array_like, optional
+        Time points of the one run the system is compiled for: without ``evaluations``,
+        ``"auto"`` estimates them from ``timepts`` and ``solve_ivp_kwargs`` as
+        :func:`adaptctl.analysis.simulate` does.  Leave both out for a system compiled for
+        reuse (many runs: counts as long).
+    solve_ivp_kwargs : dict, optional
+        The solver settings of that run (``method``, ``step`` of
+        :class:`~adaptctl.analysis.FixedStepRK4`, ...), with ``timepts``.
 
     Returns
     -------
@@ -131,6 +160,10 @@ def compile_system(sys, params: Mapping | None = None, engine: str = "python",
 
     Notes
     -----
+    A caller (an application, a scenario) leaves the choice of engine here: it passes
+    ``engine=None`` and describes its run (``timepts``, ``solve_ivp_kwargs``) instead of reading
+    ``$ADAPTCTL_ENGINE`` or estimating the run length itself.
+
     Linear blocks (``StateSpace``, including linear interconnections) are eliminated exactly:
     a well-posed loop of linear feedthrough is solved rather than iterated. A nonlinear block
     has feedthrough unless its output function provably never reads its input argument (for
@@ -156,5 +189,14 @@ def compile_system(sys, params: Mapping | None = None, engine: str = "python",
     >>> fast = compile_system(loop)
     >>> fast.dynamics(0.0, [0.5], [3.0]), loop.dynamics(0.0, [0.5], [3.0])
     (array([0.5]), array([0.5]))
+    >>> run = compile_system(loop, engine="auto", timepts=np.linspace(0, 5, 51),
+    ...                      solve_ivp_kwargs={"method": "RK45"})
+    >>> type(run).__name__       # ``sat`` has no numba kernel (and the run is short): Python
+    'CompiledSystem'
     """
+    engine = default_engine(engine)
+    if engine == "auto" and evaluations is None and timepts is not None:
+        T = np.asarray(timepts, dtype=float).reshape(-1)
+        evaluations = expected_evaluations(T, dict(solve_ivp_kwargs or {}),
+                                           not control.isctime(sys))
     return compile_with(sys, params, engine, evaluations)

@@ -43,8 +43,8 @@ import numpy as np
 
 from adaptctl.analysis.errors import KernelError
 
-__all__ = ["KERNEL_ATTRIBUTE", "Kernel", "KernelError", "attach_kernel", "kernel_of",
-           "lazy_kernel"]
+__all__ = ["KERNEL_ATTRIBUTE", "Kernel", "KernelError", "ParamLayout", "attach_kernel",
+           "compile_laws", "kernel_of", "lazy_kernel"]
 
 #: Name of the attribute holding the kernel factory of a block.
 KERNEL_ATTRIBUTE = "numba_kernel"
@@ -117,19 +117,54 @@ def attach_kernel(sys: Any, factory: Callable[[], Kernel]) -> Any:
 def lazy_kernel(module: str, factory: str, *args: Any) -> Callable[[], Kernel]:
     """A kernel factory that imports ``module`` (and numba) only when it is called.
 
-    ``lazy_kernel("adaptctl.blocks.kernels", "deadzone_kernel", mr, ml, br, bl)`` returns a callable
-    giving ``adaptctl.blocks.kernels.deadzone_kernel(mr, ml, br, bl)``: the hunk a block factory
-    adds with :func:`attach_kernel`.
+    ``lazy_kernel("adaptctl.blocks.deadzone", "deadzone_kernel", mr, ml, br, bl)`` returns a
+    callable giving ``adaptctl.blocks.deadzone.deadzone_kernel(mr, ml, br, bl)``: the hunk a block
+    factory adds with :func:`attach_kernel`. The callable names its source in its attributes
+    ``module`` and ``factory``.
 
     Examples
     --------
-    >>> make = lazy_kernel("adaptctl.blocks.kernels", "adaptive_deadzone_inverse_kernel", 1e-3)
+    >>> make = lazy_kernel("adaptctl.blocks.deadzone", "adaptive_deadzone_inverse_kernel", 1e-3)
     >>> make().params
     array([0.001])
+    >>> make.module, make.factory
+    ('adaptctl.blocks.deadzone', 'adaptive_deadzone_inverse_kernel')
     """
     def make() -> Kernel:
         return getattr(importlib.import_module(module), factory)(*args)
+    make.module, make.factory = module, factory        # where the kernel comes from
     return make
+
+
+def compile_laws(*laws: Callable, helpers: tuple[Callable, ...] = (),
+                 cache: bool = True) -> tuple[Any, ...]:
+    """The numba-compiled forms of ``laws``, numba-compatible Python functions.
+
+    A block family writes its scalar law once, as plain Python that numba can compile; its
+    Python update and output functions call it directly and its kernel is the same function
+    compiled here. ``helpers`` are the functions the laws call (each written once too): they are
+    registered with :func:`numba.extending.register_jitable` before the laws are compiled, so
+    that compiled code calls their compiled form. Call this once per process per family (its
+    callers hold the result in a :func:`functools.cache`): it imports numba. With ``cache``
+    (default) the machine code is kept in numba's on-disk cache; functions defined outside a
+    module file (the example below) cannot be cached.
+
+    Examples
+    --------
+    >>> def twice(x):
+    ...     return 2.0 * x
+    >>> def law(t, x, u, p):
+    ...     return twice(u) + p
+    >>> (compiled,) = compile_laws(law, helpers=(twice,), cache=False)
+    >>> float(compiled(0.0, 0.0, 1.5, 1.0)) == law(0.0, 0.0, 1.5, 1.0)
+    True
+    """
+    from numba import njit
+    from numba.extending import register_jitable
+
+    for helper in helpers:
+        register_jitable(helper)
+    return tuple(njit(cache=cache)(law) for law in laws)
 
 
 def kernel_of(sys: Any) -> Kernel | None:
@@ -200,3 +235,60 @@ def pack_params(*arrays: Any, sparse: tuple[int, ...] = ()) -> np.ndarray:
         data.append(a.reshape(-1))
         offset += a.size
     return np.concatenate([np.array(meta)] + data)
+
+
+@dataclass(frozen=True)
+class ParamLayout:
+    """The one declaration of a packed parameter vector: its named arrays, in order.
+
+    :meth:`pack` lays the arrays out with :func:`pack_params` (the ``sparse`` ones as three CSR
+    slots) and :attr:`slots` gives the first slot of each name, the index the compiled code
+    passes to :func:`adaptctl.analysis.simulation.numba_params.offset` and friends; both follow
+    from ``names``, so no slot number is written by hand.
+
+    Parameters
+    ----------
+    names : tuple of str
+        The arrays, in slot order.
+    sparse : frozenset of str
+        The names stored sparse (CSR: ``indptr``, ``indices``, ``data``).
+
+    Examples
+    --------
+    >>> layout = ParamLayout(("header", "A", "gain"), sparse=frozenset({"A"}))
+    >>> layout.slots
+    (0, 1, 4)
+    >>> p = layout.pack(header=[2.0], A=[[0.0, 3.0]], gain=0.5)
+    >>> int(p[0]), layout.slot("gain")
+    (5, 4)
+    """
+
+    names: tuple[str, ...]
+    sparse: frozenset[str] = frozenset()
+
+    def __post_init__(self) -> None:
+        if len(set(self.names)) != len(self.names) or not self.sparse <= set(self.names):
+            raise KernelError(f"a layout needs distinct names and sparse names among them, got "
+                              f"{self.names} and {sorted(self.sparse)}")
+
+    @property
+    def slots(self) -> tuple[int, ...]:
+        """First slot of each name, in the order of :attr:`names`."""
+        out, k = [], 0
+        for name in self.names:
+            out.append(k)
+            k += 3 if name in self.sparse else 1
+        return tuple(out)
+
+    def slot(self, name: str) -> int:
+        """First slot of ``name``."""
+        return self.slots[self.names.index(name)]
+
+    def pack(self, **arrays: Any) -> np.ndarray:
+        """The flat parameter vector of ``arrays``, given by name (all of them, no other)."""
+        if set(arrays) != set(self.names):
+            raise KernelError(f"pack needs exactly the arrays {list(self.names)}; missing "
+                              f"{sorted(set(self.names) - set(arrays))}, unknown "
+                              f"{sorted(set(arrays) - set(self.names))}")
+        return pack_params(*(arrays[n] for n in self.names),
+                           sparse=tuple(i for i, n in enumerate(self.names) if n in self.sparse))

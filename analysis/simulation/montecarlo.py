@@ -33,6 +33,7 @@ import numpy as np
 
 from adaptctl.analysis.errors import InvalidValueError, _SampleTimeout
 from adaptctl.analysis.simulation.response import simulate
+from adaptctl.analysis.simulation.systems import start_state
 
 __all__ = ["MonteCarloResult", "SampleResult", "SerialExecutor", "monte_carlo"]
 
@@ -334,7 +335,8 @@ def _sample_body(build, index, params, seed, defaults, metric, keep_response, bo
         if timeout is not None and _accepts_timeout(simulator):   # also on threads
             extra["timeout"] = max(timeout - (time.perf_counter() - start), 1e-3)
         response = simulator(problem["sys"], T, problem.get("inputs", 0.0),
-                             problem.get("X0", 0.0), params=problem.get("params"),
+                             start_state(problem["sys"], problem.get("X0")),
+                             params=problem.get("params"),
                              solve_ivp_kwargs=options, ignore_errors=True, **extra)
     except (Exception, SystemExit) as exc:
         return failed(_failure_text(exc))
@@ -409,7 +411,7 @@ def _finished(fut: Future) -> bool:
 # Campaign
 # --------------------------------------------------------------------------------------------
 
-def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
+def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=None, *,
                 n_samples: int | None = None, executor: Executor | None = None,
                 max_workers: int | None = None, chunksize: int = 1,
                 seed: int | np.random.SeedSequence | None = None,
@@ -435,7 +437,9 @@ def monte_carlo(build: Callable, samples, timepts=None, inputs=0.0, X0=0.0, *,
         (a frozen :mod:`scipy.stats` distribution, a callable ``rng -> value`` or a constant);
         or a callable ``rng -> mapping``. The last two need ``n_samples``.
     timepts, inputs, X0 : optional
-        Simulation arguments shared by all samples (see :func:`adaptctl.analysis.simulate`).
+        Simulation arguments shared by all samples (see :func:`adaptctl.analysis.simulate`);
+        ``X0=None`` (default) starts each sample from its system's designed initial state,
+        :func:`adaptctl.analysis.simulation.systems.start_state`, as :func:`simulate` does.
     n_samples : int, optional
         Number of samples to draw from a distribution specification.
     executor : concurrent.futures.Executor, optional

@@ -12,7 +12,6 @@ diverged response (:func:`check_response`).
 from __future__ import annotations
 
 import bisect
-import os
 import time as _time
 from collections.abc import Callable, Mapping
 
@@ -34,10 +33,10 @@ from adaptctl.analysis.simulation.budget import (
     check_budget,
 )
 from adaptctl.analysis.simulation.compiled import CompiledSystem
-from adaptctl.analysis.simulation.engine import compile_system
+from adaptctl.analysis.simulation.engine import compile_system, default_engine
 from adaptctl.analysis.simulation.fixed_step import FixedStepRK4, rk4_options
 from adaptctl.analysis.simulation.numba_response import compiled_run, expected_evaluations
-from adaptctl.analysis.simulation.systems import initial_state
+from adaptctl.analysis.simulation.systems import start_state
 from adaptctl.analysis.validation import checked_array, checked_signal
 
 __all__ = ["check_response", "simulate"]
@@ -311,8 +310,7 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     if T.size < 2 or np.any(np.diff(T) <= 0):
         raise InvalidValueError(
             f"timepts must be at least two increasing finite values, got {T}")
-    if engine is None:
-        engine = os.environ.get("ADAPTCTL_ENGINE", "compiled")
+    engine = default_engine(engine)
     if not isinstance(engine, str) or engine not in _ENGINES:
         raise EngineError(f"engine must be one of {_ENGINES}, got {engine!r}")
     check_budget(max_steps, timeout, divergence_bound)
@@ -339,7 +337,7 @@ def simulate(sys, timepts, inputs=0.0, X0=None, params: Mapping | None = None, *
     t_eval = options.pop("t_eval", T)
     options.pop("vectorized", None)
     terminal = options.get("events") is not None
-    X0 = initial_state(model) if X0 is None else X0
+    X0 = start_state(model, X0)
     budget = {"max_steps": max_steps, "timeout": timeout, "bound": divergence_bound}
     plain_options = dict(options)             # before the budget wraps the solver
     if is_discrete(model):

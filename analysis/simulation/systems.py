@@ -28,7 +28,7 @@ from control.nlsys import InterconnectedSystem, NonlinearIOSystem
 
 from adaptctl.analysis.errors import InvalidValueError
 
-__all__ = ["AdaptiveIOSystem", "JointIOSystem", "initial_state", "joint_nlsys"]
+__all__ = ["AdaptiveIOSystem", "JointIOSystem", "initial_state", "joint_nlsys", "start_state"]
 
 Law = Callable[[float, np.ndarray, np.ndarray, dict], "tuple[np.ndarray, np.ndarray]"]
 
@@ -115,6 +115,25 @@ def initial_state(sys: Any) -> np.ndarray:
     if isinstance(sys, AdaptiveIOSystem):
         return sys.x0.copy()
     return np.zeros(sys.nstates)
+
+
+def start_state(sys: Any, X0: Any = None) -> Any:
+    """The initial state a simulation of ``sys`` starts from: ``X0``, or by default (``None``)
+    the designed one, :func:`initial_state`.
+
+    The one default of :func:`adaptctl.analysis.simulate`, :func:`adaptctl.analysis.monte_carlo`
+    and :func:`adaptctl.analysis.simulation.batch.simulate_batch`, so that the three start an
+    adaptive loop from the same state (python-control's own default, zeros, would start the
+    estimates at 0 instead of their designed initial values).
+
+    Examples
+    --------
+    >>> k = AdaptiveIOSystem(lambda t, x, u, p: -u, None, x0=[2.0], inputs="e", states="k",
+    ...                      outputs="k")
+    >>> start_state(k), start_state(k, [0.5])
+    (array([2.]), [0.5])
+    """
+    return initial_state(sys) if X0 is None else X0
 
 
 class JointIOSystem(AdaptiveIOSystem):

@@ -8,7 +8,15 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from adaptctl import blocks
-from adaptctl.blocks.backlash_model import backlash_inverse_regressor, play, play_response
+from adaptctl.analysis import compile_system, rk4_options, simulate
+from adaptctl.analysis.simulation.batch import simulate_batch
+from adaptctl.analysis.simulation.kernels import kernel_of
+from adaptctl.blocks.backlash import (
+    backlash_inverse_regressor,
+    backlash_params,
+    play,
+    play_response,
+)
 
 N = 30
 slope = st.floats(0.1, 5.0)
@@ -215,3 +223,35 @@ def test_identity_along_continuous_trajectory_with_wrong_estimates():
     np.testing.assert_allclose(u - ud, -omega @ (theta - bl.theta) + d_n, atol=1e-10)
     assert np.all(np.abs(d_n + a) <= bl.disturbance_bound() + 1e-12)
     assert np.max(np.abs(u - ud)) > 0.05  # the estimates really are wrong
+
+
+def test_backlash_params_are_the_kernel_parameters():
+    for dt in (0, 0.02):
+        sys = blocks.backlash(**PARAMS, dt=dt, tau=0.05)
+        np.testing.assert_array_equal(kernel_of(sys).params,
+                                      backlash_params(**PARAMS, dt=dt, tau=0.05))
+    with pytest.raises(ValueError, match=r"\bm\b"):
+        backlash_params(0.0, 0.1, -0.1)
+    with pytest.raises(ValueError, match="tau"):
+        backlash_params(1.0, 0.1, -0.1, tau=0.0)
+
+
+def test_batch_of_backlashes_from_backlash_params_equals_one_by_one():
+    t = np.linspace(0.0, 3.0, 31)
+    r = np.vstack([np.sin(2.0 * t)])
+
+    def loop(gap):
+        plant = control.ss(-1.0, 1.0, 1.0, 0.0, inputs="u[0]", outputs="y", name="plant")
+        return control.interconnect(
+            [plant, blocks.backlash(1.5, gap, -gap, name="bl"),
+             control.summing_junction(["r", "-y"], "v[0]")], inplist="r", outlist="y")
+
+    gaps = [0.05, 0.3]
+    opts = rk4_options(0.01)
+    batch = simulate_batch(compile_system(loop(0.1), engine="numba"), t, r, None,
+                           [{"bl": backlash_params(1.5, g, -g)} for g in gaps],
+                           solve_ivp_kwargs=opts)
+    for g, resp in zip(gaps, batch, strict=True):
+        one = simulate(loop(g), t, r, None, engine="numba", solve_ivp_kwargs=opts)
+        np.testing.assert_array_equal(resp.outputs, one.outputs)
+    assert not np.array_equal(batch[0].outputs, batch[1].outputs)

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from adaptctl import blocks
-from adaptctl.blocks.deadzone_model import (
+from adaptctl.blocks.deadzone import (
     deadzone_characteristic,
     deadzone_disturbance_bound,
     deadzone_inverse_regressor,

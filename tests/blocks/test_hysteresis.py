@@ -8,8 +8,12 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from adaptctl import blocks
-from adaptctl.blocks.hysteresis_model import (
+from adaptctl.analysis import compile_system, rk4_options, simulate
+from adaptctl.analysis.simulation.batch import simulate_batch
+from adaptctl.analysis.simulation.kernels import kernel_of
+from adaptctl.blocks.hysteresis import (
     hysteresis_inverse_regressor,
+    hysteresis_params,
     hysteresis_response,
     validate_hysteresis,
 )
@@ -199,3 +203,33 @@ def test_identity_along_continuous_trajectory_with_wrong_estimates():
     np.testing.assert_allclose(u - ud, -omega @ (theta - h.theta) + d_n, atol=1e-10)
     assert np.all(np.abs(d_n) <= h.anchored_disturbance_bound(theta) + 1e-9)
     assert np.max(np.abs(u - ud)) > 0.05
+
+
+def test_hysteresis_params_are_the_kernel_parameters():
+    for dt in (0, 0.02):
+        sys = blocks.hysteresis(**PARAMS, dt=dt, tau=0.05)
+        np.testing.assert_array_equal(kernel_of(sys).params,
+                                      hysteresis_params(**PARAMS, dt=dt, tau=0.05))
+    with pytest.raises(ValueError, match=r"\bmt\b"):
+        hysteresis_params(1.0, 1.5, 0.1, -0.1)
+
+
+def test_batch_of_hystereses_from_hysteresis_params_equals_one_by_one():
+    t = np.linspace(0.0, 3.0, 31)
+    r = np.vstack([np.sin(2.0 * t)])
+
+    def loop(gap):
+        plant = control.ss(-1.0, 1.0, 1.0, 0.0, inputs="u[0]", outputs="y", name="plant")
+        return control.interconnect(
+            [plant, blocks.hysteresis(1.5, 0.4, gap, -gap, name="hy"),
+             control.summing_junction(["r", "-y"], "v[0]")], inplist="r", outlist="y")
+
+    gaps = [0.05, 0.3]
+    opts = rk4_options(0.01)
+    batch = simulate_batch(compile_system(loop(0.1), engine="numba"), t, r, None,
+                           [{"hy": hysteresis_params(1.5, 0.4, g, -g)} for g in gaps],
+                           solve_ivp_kwargs=opts)
+    for g, resp in zip(gaps, batch, strict=True):
+        one = simulate(loop(g), t, r, None, engine="numba", solve_ivp_kwargs=opts)
+        np.testing.assert_array_equal(resp.outputs, one.outputs)
+    assert not np.array_equal(batch[0].outputs, batch[1].outputs)

@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from adaptctl import blocks
-from adaptctl.blocks.hysteresis_model import (
+from adaptctl.blocks.hysteresis import (
     hysteresis_anchored_inverse_regressor,
     hysteresis_inverse_regressor,
 )

@@ -9,7 +9,7 @@ import pytest
 
 from adaptctl.analysis.errors import InvalidValueError
 from adaptctl.blocks import Backlash, DeadZone, Hysteresis, deadzone
-from adaptctl.blocks.deadzone_model import deadzone_characteristic
+from adaptctl.blocks.deadzone import deadzone_characteristic
 
 
 def test_deadzone_propagates_nan_and_keeps_infinities():

@@ -53,3 +53,16 @@ def test_inputs_at_the_break_points():
     same_output(DEADZONE, [0.2, -0.4])
     same_output(DEADZONE, [-0.1, 0.0])
     same_output(ADAPTIVE, [0.0, -0.0] + [1.0, 0.1, 1.0, -0.1] * 2)
+
+
+def test_nan_stays_nan_in_the_kernel_as_in_the_python_law():
+    """Regression: the compiled dead-zone once mapped a NaN input to 0 inside its band, hiding a
+    diverging loop, while the Python law kept NaN. Both are now one function."""
+    for sys in (DEADZONE, INVERSE):
+        same_output(sys, [np.nan, 0.0])
+    same_output(ADAPTIVE, [np.nan, 1.0] + [1.0, np.nan, 1.0, -0.1] * 2)
+    kernel = kernel_of(DEADZONE)
+    assert np.isnan(kernel.output(0.0, EMPTY, np.array([np.nan, np.nan]), kernel.params)).all()
+    np.testing.assert_array_equal(
+        DEADZONE.outfcn(0.0, EMPTY, np.array([np.nan, np.inf]), {}),
+        blocks.DeadZone(1.0, 0.7, 0.2, -0.1)(np.array([np.nan, np.inf])))

@@ -6,12 +6,14 @@ import control
 import numba
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from adaptctl import blocks
 from adaptctl.analysis import compile_system, simulate
 from adaptctl.analysis.simulation.kernels import kernel_of
 from adaptctl.analysis.simulation.numba_codegen import NumbaFallbackWarning, NumbaSystem
-from adaptctl.blocks.source_kernels import function_key
+from adaptctl.blocks.sources import function_key
 
 EMPTY = np.zeros(0)
 
@@ -42,6 +44,40 @@ def test_kernel_equals_python_output(key):
         got = kernel.output(t, EMPTY, EMPTY, kernel.params)
         np.testing.assert_allclose(got, src.outfcn(t, EMPTY, EMPTY, {}), rtol=1e-15, atol=0)
     assert kernel_of(src) is kernel                    # compiled once per source
+
+
+NONFINITE = st.sampled_from([np.nan, np.inf, -np.inf])
+#: sources of plain arithmetic: the same numbers for every ``t`` (the others call ``np.sin``
+#: and ``np.cos``, which may differ from numba's by an ulp at a finite ``t``)
+ARITHMETIC = {
+    "tuple": SOURCES["tuple"],
+    "arithmetic": blocks.source(
+        lambda t: np.array([t - t, 0.0 * t, -t, max(t, 0.0), min(t, 1.0), abs(t),
+                            1.0 * (t >= 1.0), t * t]), 8),
+    "2-D": blocks.source(lambda t: np.array([[t], [2.0 * t]]), ["a", "b"]),
+}
+
+
+def _outputs(src, t):
+    """The Python output of ``src`` at ``t`` and those of its kernel's two forms."""
+    kernel = kernel_of(src)
+    assert kernel is not None and kernel.output_into is not None
+    out = np.full(src.noutputs, -1.0)
+    kernel.output_into(t, EMPTY, EMPTY, kernel.params, out, np.zeros(kernel.work_size))
+    with np.errstate(all="ignore"):
+        python = src.outfcn(t, EMPTY, EMPTY, {})
+    return python, [kernel.output(t, EMPTY, EMPTY, kernel.params), out]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.one_of(NONFINITE, st.floats()), st.sampled_from(sorted(ARITHMETIC)),
+       NONFINITE, st.sampled_from(sorted(SOURCES)))
+def test_nonfinite_time_gives_the_same_output_in_kernel_and_python(t, key, t_bad, key_bad):
+    """NaN and infinities reach the outputs alike in the kernel and in Python."""
+    for src, time in ((ARITHMETIC[key], t), (SOURCES[key_bad], t_bad)):
+        python, compiled = _outputs(src, time)
+        for got in compiled:
+            np.testing.assert_array_equal(got, python)
 
 
 def test_a_function_numba_cannot_compile_has_no_kernel_and_falls_back():

@@ -12,6 +12,7 @@ argument of each function.  The string parser of ``adaptctl.analysis.dae`` is fu
 from __future__ import annotations
 
 import math
+import os
 import re
 from collections.abc import Callable
 
@@ -48,6 +49,19 @@ def refused(call: Callable[[], object], match: str) -> None:
     exc = info.value
     assert type(exc) in DOCUMENTED, f"undocumented {type(exc).__name__}: {exc}"
     assert re.search(match, str(exc), re.IGNORECASE), f"{str(exc)!r} lacks {match!r}"
+
+
+def _with_engine_env(engine: str, call: Callable[[], object]) -> object:
+    """``call()`` with ``$ADAPTCTL_ENGINE`` set to ``engine`` (restored afterwards)."""
+    old = os.environ.get("ADAPTCTL_ENGINE")
+    os.environ["ADAPTCTL_ENGINE"] = engine
+    try:
+        return call()
+    finally:
+        if old is None:
+            del os.environ["ADAPTCTL_ENGINE"]
+        else:
+            os.environ["ADAPTCTL_ENGINE"] = old
 
 
 def _as_matrix(value, shape):
@@ -399,7 +413,7 @@ def _blocks_cases():
         sine,
         source,
     )
-    from adaptctl.blocks.deadzone_model import deadzone_inverse_regressor
+    from adaptctl.blocks.deadzone import deadzone_inverse_regressor
 
     t = np.linspace(0.0, 1.0, 5)
     out = []
@@ -790,7 +804,8 @@ def _new_api_cases():
         ("simulate-divergence_bound-complex", lambda: simulate(G, t, divergence_bound=1j),
          r"divergence_bound.*1j"),
         ("compile_system-engine", lambda: compile_system(G, engine="warp"), r"engine.*warp"),
-        ("compile_system-engine-none", lambda: compile_system(G, engine=None), r"engine.*None"),
+        ("compile_system-engine-env", lambda: _with_engine_env(
+            "warp", lambda: compile_system(G, engine=None)), r"engine.*warp"),
         ("compile_system-params", lambda: compile_system(G, params=[1.0]), r"params.*list"),
         ("compile_system-not-a-system", lambda: compile_system("G", engine="numba"),
          r"system"),

@@ -16,7 +16,7 @@ import pytest
 
 from adaptctl.analysis import interactor
 from adaptctl.blocks import adaptive_deadzone_inverse, deadzone
-from adaptctl.blocks.deadzone_model import deadzone_model_regressor
+from adaptctl.blocks.deadzone import deadzone_model_regressor
 from adaptctl.mrac import (
     closed_loop,
     design_state_tracking,

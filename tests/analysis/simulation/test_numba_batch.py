@@ -8,7 +8,7 @@ from scipy import stats
 from adaptctl import blocks
 from adaptctl.analysis import SerialExecutor, compile_system, monte_carlo, rk4_options, simulate
 from adaptctl.analysis.simulation.batch import BatchError, simulate_batch
-from adaptctl.blocks.kernels import deadzone_kernel
+from adaptctl.blocks.deadzone import deadzone_kernel
 
 T = np.linspace(0.0, 3.0, 31)
 R = np.vstack([1.0 + 0.5 * np.sin(2.0 * T)])
