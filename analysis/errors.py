@@ -151,7 +151,8 @@ class KernelError(AdaptctlError):
 
 
 class GammaRangeError(AdaptctlError):
-    """An attenuation level ``gamma`` outside the range where ``1/(4 gamma^2)`` is computable."""
+    """An attenuation level ``gamma`` outside its documented range
+    (:data:`adaptctl.mrac.disturbance_decoupling.robot.GAMMA_RANGE`)."""
 
 
 class SimulationDivergedError(RuntimeError):

@@ -61,7 +61,9 @@ is accepted as well (:func:`disturbance_matrix`).  The L2 bound holds for the ch
 was derived for: a design for ``"active"`` promises nothing about torques on the passive joints.
 
 The default gains are the thesis's, :data:`THESIS_ROBOT_GAINS` (Section 4.6); in code the
-adaptation gain ``Gamma`` is ``adaptation_gain``.
+adaptation gain ``Gamma`` is ``adaptation_gain``.  The attenuation level ``gamma`` is accepted in
+:data:`GAMMA_RANGE` (``[1e-4, 1e3]``), checked by :func:`check_gamma`, the one check every
+function here and the ``robot-add`` scenario use.
 
 Robot models
 ------------
@@ -92,7 +94,9 @@ from adaptctl.analysis.validation import checked_vector
 
 __all__ = [
     "THESIS_ROBOT_GAINS",
+    "GAMMA_RANGE",
     "GammaRangeError",
+    "check_gamma",
     "disturbance_matrix",
     "ModelTerms",
     "SingleLinkModel",
@@ -116,20 +120,55 @@ THESIS_ROBOT_GAINS: dict[str, Any] = {
 }
 
 
-#: ``gamma`` must lie strictly inside this range: ``4 gamma^2`` and ``1/(4 gamma^2)`` are then
-#: finite, positive double-precision numbers.
-GAMMA_LIMITS = (1e-150, 1e150)
+#: Accepted attenuation levels ``gamma`` of (4-36), a closed interval.  Below ``1e-4`` the ADD
+#: gain ``1/(4 gamma^2) > 2.5e7`` resolves ``z_2`` below the round-off of ``q_a' + c_1 z_1`` and
+#: the torques lose their meaning; above ``1e3`` the term ``1/(4 gamma^2) < 2.5e-7`` is
+#: negligible beside ``c_2`` and ADD is, in effect, the plain design (4-38).
+GAMMA_RANGE = (1e-4, 1e3)
 
 
-def _check_gamma(gamma: float) -> float:
-    gamma = float(gamma)
-    if not (np.isfinite(gamma) and gamma > 0):
-        raise GammaRangeError(f"gamma must be finite and positive, got {gamma}")
-    lo, hi = GAMMA_LIMITS
-    if not lo < gamma < hi:
-        raise GammaRangeError(f"gamma = {gamma:g} is out of range: the ADD term 1/(4 gamma^2) "
-                              f"is computable only for {lo:g} < gamma < {hi:g}")
-    return gamma
+def check_gamma(gamma: float) -> float:
+    """``gamma`` as a float, validated against :data:`GAMMA_RANGE`.
+
+    The one check of the attenuation level of the ADD controller (4-36) and of the dissipation
+    identity (4-37), used by the controllers, :class:`RobotGains` and the ``robot-add``
+    scenario and its ``--gamma`` option alike.
+
+    Parameters
+    ----------
+    gamma : float
+        Attenuation level, ``1e-4 <= gamma <= 1e3`` (:data:`GAMMA_RANGE`).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    GammaRangeError
+        If ``gamma`` is not a real number, not finite and positive, or outside ``GAMMA_RANGE``;
+        the message names the value.
+
+    Examples
+    --------
+    >>> check_gamma(0.1)
+    0.1
+    >>> check_gamma(1e-5)
+    Traceback (most recent call last):
+    ...
+    adaptctl.analysis.errors.GammaRangeError: gamma = 1e-05 is outside the range [0.0001, 1000] ...
+    """
+    try:
+        value = float(gamma)
+    except (TypeError, ValueError):
+        raise GammaRangeError(f"gamma must be a real number, got {gamma!r}") from None
+    if not (np.isfinite(value) and value > 0):
+        raise GammaRangeError(f"gamma must be finite and positive, got {value}")
+    lo, hi = GAMMA_RANGE
+    if not lo <= value <= hi:
+        raise GammaRangeError(f"gamma = {value:g} is outside the range [{lo:g}, {hi:g}] of the "
+                              "ADD controller (4-36)")
+    return value
 
 
 def disturbance_matrix(model: Any, disturbance: str | ArrayLike = "active") -> np.ndarray:
@@ -253,7 +292,7 @@ class RobotGains:
                                  "parameter gain)")
             adaptation_gain = thesis
         if gamma is not None:
-            gamma = _check_gamma(gamma)
+            gamma = check_gamma(gamma)
         c1 = _positive_diag(c1, "c1", n_active)
         if gamma is not None and c1.min() < 1.0:
             warnings.warn(f"c1 = {c1.tolist()} has entries below 1: the L2-gain bound from d to "

@@ -1,5 +1,6 @@
 """Scenario ``robot-add``: worst-case L2 evidence, the gamma sweep, dissipation, CLI, defects."""
 
+import argparse
 import json
 import math
 
@@ -9,10 +10,15 @@ import pytest
 
 from adaptctl.analysis import dissipation_margin, hinf_bound
 from adaptctl.cli import main
-from adaptctl.mrac.disturbance_decoupling import robot_dissipation_identity, robot_storage
+from adaptctl.mrac.disturbance_decoupling import (
+    RobotGains,
+    robot_dissipation_identity,
+    robot_storage,
+)
 from adaptctl.mrac.disturbance_decoupling.evidence import reduced_linearization
+from adaptctl.mrac.disturbance_decoupling.robot import GAMMA_RANGE, GammaRangeError, check_gamma
 from adaptctl.plants.five_bar import QD_THESIS, FiveBarModel, FiveBarParameters
-from adaptctl.scenarios import robot_add, scenarios
+from adaptctl.scenarios import robot_add, robot_add_evidence, scenarios
 from adaptctl.scenarios.robot_add import (
     GAMMA_SWEEP,
     SCENARIO,
@@ -162,7 +168,7 @@ def test_unbounded_run_never_passes(monkeypatch):
     """A run whose torques leave TORQUE_LIMIT is flagged and no verdict passes on it."""
     res = simulate(t_final=0.2, design="plain")
     assert robot_add.is_bounded(res)
-    monkeypatch.setattr(robot_add, "TORQUE_LIMIT", 1.0)
+    monkeypatch.setattr(robot_add_evidence, "TORQUE_LIMIT", 1.0)
     assert not robot_add.is_bounded(res)
     good = {"bounded": True, "l2_gain": 0.01, "l2_gain_linearized": 0.01,
             "dissipation": {"slack": 1.0}}
@@ -200,6 +206,53 @@ def test_cli_refuses_gamma_out_of_range(value, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert "gamma" in err and "Traceback" not in err
+
+
+GAMMAS = [1e-300, 1e-200, 9.99e-5, 1e-4, 1e-3, 0.1, 999.0, 1e3, 1000.5, 1e150, 1e300, 0.0,
+          -0.1, -1e-4, float("nan"), float("inf"), -float("inf")]
+
+
+def _accepts(call) -> bool:
+    """True if ``call()`` gets past the gamma check, False if it raises GammaRangeError."""
+    try:
+        call()
+    except GammaRangeError:
+        return False
+    except ValueError:                            # a later check: the gamma was accepted
+        return True
+    return True
+
+
+@pytest.mark.parametrize("gamma", GAMMAS, ids=repr)
+def test_scenario_and_library_accept_the_same_gammas(gamma):
+    """One check, :func:`check_gamma` with one range: the library's controllers, the scenario's
+    entry points and its ``--gamma`` option accept and refuse exactly the same values."""
+    lo, hi = GAMMA_RANGE
+    expected = bool(np.isfinite(gamma) and gamma > 0 and lo <= gamma <= hi)
+    assert _accepts(lambda: check_gamma(gamma)) is expected
+    assert _accepts(lambda: RobotGains.build(2, 10, gamma=gamma)) is expected
+    # past the gamma check each entry point stops at a later, cheap check
+    assert _accepts(lambda: run(t_final=1.0, gamma=gamma)) is expected
+    assert _accepts(lambda: simulation_problem(t_final=0.1, gamma=gamma,
+                                               design="bogus")) is expected
+    with pytest.raises(GammaRangeError) as refused:       # the sweep checks every gamma first
+        robot_add.sweep_gammas((gamma, -1.0))
+    assert ("got -1.0" in str(refused.value)) is expected
+    parser = argparse.ArgumentParser()
+    robot_add.add_arguments(parser)
+    try:
+        parsed = parser.parse_args(["--gamma", repr(gamma)]).gamma
+    except SystemExit:
+        parsed = None
+    assert (parsed is not None) is expected
+    if expected:
+        assert parsed == gamma
+
+
+def test_the_scenario_range_is_the_library_range():
+    assert robot_add.GAMMA_RANGE is GAMMA_RANGE
+    with pytest.raises(GammaRangeError, match=r"gamma = 1e-05 is outside the range"):
+        check_gamma(1e-5)
 
 
 def test_cli_refuses_bad_initial_pose(capsys):

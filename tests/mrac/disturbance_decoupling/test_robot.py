@@ -19,7 +19,12 @@ from adaptctl.mrac.disturbance_decoupling import (
     robot_plain_controller,
     robot_storage,
 )
-from adaptctl.mrac.disturbance_decoupling.robot import GammaRangeError, disturbance_matrix
+from adaptctl.mrac.disturbance_decoupling.robot import (
+    GAMMA_RANGE,
+    GammaRangeError,
+    check_gamma,
+    disturbance_matrix,
+)
 from adaptctl.plants.five_bar import (
     Q0_THESIS,
     QD_THESIS,
@@ -195,12 +200,26 @@ def test_thesis_channels_give_the_add_term_z2_over_4_gamma_squared():
         five_bar_robot(disturbance="some")
 
 
-def test_gamma_out_of_the_computable_range_is_refused():
-    for gamma in (1e300, 1e-200):
-        with pytest.raises(GammaRangeError, match="out of range"):
+def test_gamma_out_of_the_documented_range_is_refused():
+    for gamma in (1e300, 1e-200, 1e-5, 1.5e3):
+        with pytest.raises(GammaRangeError, match="is outside the range"):
             robot_add_controller(MODEL, QD, gamma=gamma)
-    with pytest.raises(GammaRangeError, match="out of range"):
+    with pytest.raises(GammaRangeError, match="is outside the range"):
         robot_dissipation_identity(MODEL, QD, [0.0, 0.0], [0.0, 0.0], QD, gamma=1e200)
+
+
+@pytest.mark.parametrize("gamma", [1e-4, 0.1, 1e3])
+def test_gamma_range_is_closed(gamma):
+    assert check_gamma(gamma) == gamma
+    assert RobotGains.build(2, 10, gamma=gamma).gamma == gamma
+    assert GAMMA_RANGE == (1e-4, 1e3)
+
+
+@pytest.mark.parametrize("gamma", ["small", None, 1j, float("nan"), -float("inf"), 0.0])
+def test_check_gamma_names_a_bad_value(gamma):
+    with pytest.raises(GammaRangeError, match="gamma must be") as exc:
+        check_gamma(gamma)
+    assert str(gamma) in str(exc.value) or repr(gamma) in str(exc.value)
 
 
 def test_bad_input():

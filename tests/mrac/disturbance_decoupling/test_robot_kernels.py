@@ -147,13 +147,14 @@ def test_robot_add_scenario_on_the_numba_engine_keeps_its_numbers(monkeypatch):
     of the kernels may flip a step's acceptance): 1e-5 relative, the verdicts unchanged."""
     from adaptctl.analysis.simulation.numba_codegen import NumbaSystem
     from adaptctl.scenarios import robot_add
+    from adaptctl.scenarios.robot_add_problem import compiled_loop
 
     def metrics(engine):
         monkeypatch.setenv("ADAPTCTL_ENGINE", engine)
         return robot_add.run(t_final=3.0).metrics
     python, numba = metrics("compiled"), metrics("numba")
     prob = robot_add.simulation_problem(t_final=0.1)
-    assert isinstance(robot_add._compiled(prob), NumbaSystem)
+    assert isinstance(compiled_loop(prob), NumbaSystem)
 
     def compare(a, b, path="$"):
         if isinstance(b, dict):
