@@ -13,6 +13,7 @@ from adaptctl.mrac.basic import (
 from adaptctl.mrac.closed_loop import closed_loop, simulate_loop
 from adaptctl.mrac.decompositions import KpConditioning, kp_conditioning, ldu, leading_minors, sdu
 from adaptctl.mrac.design import DesignAssumptionError, MRACDesign, choose_output_order, design_mrac
+from adaptctl.mrac.design_options import MRACGains, ProjectionBounds
 from adaptctl.mrac.disturbance_decoupling import (
     ADDDesign,
     BacksteppingDesign,
@@ -70,6 +71,8 @@ __all__: list[str] = [
     "MRACDesign",
     "choose_output_order",
     "design_mrac",
+    "MRACGains",
+    "ProjectionBounds",
     "LDUParameters",
     "SDUParameters",
     "StateTrackingParameters",

@@ -32,14 +32,14 @@ Defaults (continuous time; ``D`` is ``s``)
       ``0.7``; the hysteresis inner-segment entry ``v - v_r``: ``0.07 u_s,j``, since it is
       non-zero only inside the band).  Each entry then converges at about the rate ``kappa``
       whatever the units: ``kappa = kappa_N = 6 a`` on the inverse parameters
-      (``gains["inverse_rate"]``) and ``kappa = kappa_theta = a`` on all others
-      (``gains["theta_rate"]``); the inverse learns faster than the controller, so the controller
+      (``MRACGains.inverse_rate``) and ``kappa = kappa_theta = a`` on all others
+      (``MRACGains.theta_rate``); the inverse learns faster than the controller, so the controller
       does not absorb the actuator error.  ``gamma_L = gamma_d = 1`` (LDU), ``Gamma_P = 1`` (SDU).
       The SDU design uses ``|d_0,i|`` of the nominal ``D*`` as its ``gamma_i`` (``D_s``).
     * Bounds (the projection of eqs. (85)-(91)): each controller parameter within
       ``2 |Theta_0,k| + 0.2 max_j |Theta_0,ij|`` of its nominal value ``Theta_0,k`` (row ``i``);
-      ``d_i`` of the nominal sign with ``|d_i|`` in ``[|d_0,i|/3, 3 |d_0,i|]``; ``theta_L``
-      within ``2 |theta_L0| + 1``; inverse slopes in ``[m_0/2, 2 m_0]``, break-point products
+      ``d_i`` of the nominal sign with ``|d_i|`` in ``[|d_0,i|/3, 3 |d_0,i|]`` (``theta_L`` is
+      not projected); inverse slopes in ``[m_0/2, 2 m_0]``, break-point products
       ``m b`` (``m c``) on their sign side and at most ``B = max(4 |m_0 b_0|, u_s/2)``; the
       hysteresis inner slope ``m_t`` in ``[0.05 m_0, m_0/2]``: ``m_0/2`` is the smallest
       admissible outer slope, so every point of the box has ``m_t < m`` (a nominal ``m_t0``
@@ -52,20 +52,20 @@ Discrete time (``D`` the advance operator, dt from the nominal model)
     ``h_s = 1``; ``d0_i = 2 |d_0,i|`` are the known bounds on ``|d*_i|``.
 
     *LDU*: each row is normalised by its own ``m_i^2`` (:mod:`adaptctl.mrac.normalisation`) and
-    adapts by normalised least squares (:mod:`adaptctl.mrac.least_squares`; ``gains["adaptation"] =
+    adapts by normalised least squares (:mod:`adaptctl.mrac.least_squares`; ``MRACGains.adaptation =
     "least_squares"``).  The gains ``Gamma_ik`` are those above times ``dt`` (with
     ``kappa_theta = a/3``, see below); they are the initial gain matrices ``G_i(0) =
     diag(Gamma_i)``.  The weights are ``w^G_i = d0_i / g``, ``w^chi_i = gamma_i / g``, ``w^eta
-    = Gamma_L / g``, so every normalised step is ``g = gains["step"] = 1.5`` (admissible:
-    below 2); the information rate is ``lambda_i = gains["information_rate"] w^G_i`` with
-    ``information_rate = 1/3``, up to the information ``gains["information_cap"] = 3e4``.  The
-    constant ``c_i = gains["m2_floor"] = 0.002`` times the row's weighted sum at the expected
+    = Gamma_L / g``, so every normalised step is ``g = MRACGains.step = 1.5`` (admissible:
+    below 2); the information rate is ``lambda_i = MRACGains.information_rate w^G_i`` with
+    ``information_rate = 1/3``, up to the information ``MRACGains.information_cap = 3e4``.  The
+    constant ``c_i = MRACGains.m2_floor = 0.002`` times the row's weighted sum at the expected
     signal amplitudes keeps ``m_i^2 > 0`` and, once ``G_i`` has shrunk, sets the noise level
     of the least-squares fit.  Why least squares: the gradient law (86) moves each entry along
     its own filtered regressor, and the entries of a row are strongly correlated in a loop
     driven by a few sinusoids; on the 747 at ``dt = 0.5`` s the controller parameter error
     creeps from 0.107 to 0.094 in 1200 samples and the tracking error stays at a few 1e-4 rad
-    (``gains["adaptation"] = "gradient"`` keeps that law, with the weights ``w_k = d0_i
+    (``MRACGains.adaptation = "gradient"`` keeps that law, with the weights ``w_k = d0_i
     Gamma_ik / g`` and ``m2_floor = 0.02``).  With the paper's common ``m^2 = 1 + ...`` and
     gains capped below ``2/d0_i``, the increments of a loop whose signals are a few hundredths
     (rad) are ``10^-3`` of the admissible step and the estimates do not move at all.  The
@@ -74,18 +74,25 @@ Discrete time (``D`` the advance operator, dt from the nominal model)
     the actuator error; ``gamma_L = gamma_d = 0.6``.
 
     *SDU*: the paper's common ``m^2`` with the gains above times ``dt`` capped at
-    ``gains["theta_cap"]`` (inverse entries ``gains["inverse_cap"]``, default 0.5) of the
+    ``MRACGains.theta_cap`` (inverse entries ``MRACGains.inverse_cap``, default 0.5) of the
     admissible ``2/gamma_i^2``; ``Gamma_P = 0.5`` (admissible: below 2).
 
-Every default can be overridden through ``gains`` and ``bounds``; :attr:`MRACDesign.gains` and
-:attr:`MRACDesign.bounds` report the values in use.
+Every default can be overridden through ``gains`` (:class:`MRACGains`) and ``bounds``
+(:class:`ProjectionBounds`), each field checked once where it is built;
+:attr:`MRACDesign.gains` and :attr:`MRACDesign.bounds` report the values in use.
+
+The steps, one module each: structure (output order, ``xi_m``, ``K_p = L D* U``, signs;
+:mod:`adaptctl.mrac.design_structure`), reference-model scales (filters, signal scales;
+:mod:`adaptctl.mrac.design_scales`), inverse (:mod:`adaptctl.mrac.design_inverse`), bounds
+(:mod:`adaptctl.mrac.design_bounds`), gains (:mod:`adaptctl.mrac.design_gains`), then the
+controller.
 """
+
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import control
@@ -98,57 +105,38 @@ from adaptctl.analysis.errors import (
     DesignAssumptionError,
     InvalidValueError,
     NonMinimumPhaseError,
-    ShapeError,
     ZeroMinorError,
 )
 from adaptctl.analysis.interactor import as_square_strictly_proper
-from adaptctl.analysis.validation import checked_scalar, checked_vector
-from adaptctl.blocks import (
-    adaptive_backlash_inverse,
-    adaptive_deadzone_inverse,
-    adaptive_hysteresis_inverse,
-    backlash_inverse,
-    deadzone_inverse,
-    hysteresis_inverse,
-)
+from adaptctl.analysis.validation import checked_scalar
 from adaptctl.mrac.basic import nominal_controller
 from adaptctl.mrac.closed_loop import closed_loop as _closed_loop
 from adaptctl.mrac.decompositions import ldu
+from adaptctl.mrac.design_bounds import DesignBounds, design_bounds
+from adaptctl.mrac.design_checks import check_choice
+from adaptctl.mrac.design_gains import AdaptationGains, design_gains
+from adaptctl.mrac.design_inverse import (
+    NONLINEARITIES,
+    inverse_block,
+    nominal_inverse_parameters,
+)
+from adaptctl.mrac.design_options import MRACGains, ProjectionBounds
+from adaptctl.mrac.design_scales import estimator_filters, signal_scales
+from adaptctl.mrac.design_structure import (
+    DesignStructure,
+    choose_output_order,
+    design_structure,
+    nominal_estimates,
+)
 from adaptctl.mrac.ldu_design import ldu_adaptive_controller, ldu_parameters
-from adaptctl.mrac.least_squares import LeastSquares
 from adaptctl.mrac.matching import unstable_zeros
-from adaptctl.mrac.normalisation import Normalisation, eta_size
 from adaptctl.mrac.parameters import LDUParameters, SDUParameters
 from adaptctl.mrac.sdu_design import sdu_adaptive_controller, sdu_parameters
 
-__all__ = ["MRACDesign", "DesignAssumptionError", "design_mrac", "NONLINEARITIES",
-           "choose_output_order"]
+__all__ = ["MRACDesign", "MRACGains", "ProjectionBounds", "DesignAssumptionError", "design_mrac",
+           "NONLINEARITIES", "choose_output_order"]
 
-#: Parameters per channel and the identity-like nominal inverse of each nonlinearity form.
-NONLINEARITIES: dict[str, tuple[int, tuple[float, ...]]] = {
-    "deadzone": (4, (1.0, 0.0, 1.0, 0.0)),       # [m_r, m_r b_r, m_l, m_l b_l]
-    "backlash": (3, (1.0, 0.0, 0.0)),            # [m, m c_r, m c_l]
-    "hysteresis": (4, (1.0, 0.0, 0.0, 0.5)),     # [m, m c_r, m c_l, m_t]
-}
-KAPPA_N = 6.0        # inverse adaptation rate / a
-KAPPA_THETA = 1.0    # controller adaptation rate / a
-KAPPA_THETA_DISCRETE = 1.0 / 3.0   # discrete LDU: controller share of the normalised step / a
-A_FRACTION = 0.4     # a = A_FRACTION * spectral radius of A_0
-FILTER_FACTOR = 10.0
-D_RANGE = 3.0        # |d_i| in [|d_0i| / D_RANGE, D_RANGE |d_0i|]
-D0_FACTOR = 2.0      # discrete: d0_i = D0_FACTOR |d_0i|
-DISCRETE_CAP_INVERSE = 0.5   # discrete: inverse gains <= 0.5 * admissible bound
-DISCRETE_CAP_THETA = 0.5     # discrete: controller gains <= 0.5 * admissible bound
-DISCRETE_GAMMA_DL = 0.6      # discrete gamma_d, gamma_L: 3x either way stays below 2
-DISCRETE_STEP = 1.5          # discrete LDU: normalised step g = d0_i Gamma_ik / w_k (< 2)
-DISCRETE_M2_FLOOR = 0.02     # discrete LDU: c_i = floor * expected weighted sum of row i
-LS_M2_FLOOR = 0.002          # discrete LDU least squares: the m2_floor default
-INFORMATION_RATE = 1.0 / 3.0  # discrete LDU least squares: lambda_i = rate * d0_i / g
-INFORMATION_CAP = 3e4        # discrete LDU least squares: bound of the information tau_i
-GAIN_KEYS = ("inverse_rate", "theta_rate", "Gamma", "d", "L", "P", "filter_pole",
-             "inverse_cap", "theta_cap", "step", "m2_floor", "adaptation", "information_rate",
-             "information_cap")
-BOUND_KEYS = ("inverse", "theta", "d", "thetaL", "P", "d0")
+METHODS = ("ldu", "sdu")
 
 
 @dataclass(frozen=True)
@@ -185,7 +173,8 @@ class MRACDesign:
     a : float
         Reference-model shift (continuous-time equivalent).
     gains, bounds : dict
-        The gains, filters and projection bounds in use (see the module docstring).
+        The gains, filters and projection bounds in use (see the module docstring); the
+        options they were built from are :class:`MRACGains` and :class:`ProjectionBounds`.
     scales : dict
         ``y``, ``u``, ``x``, ``h``, ``m2``: the signal scales the defaults were chosen from.
     order_scores : dict
@@ -382,221 +371,6 @@ def _same_structure(xi: Interactor, ref: Interactor) -> bool:
     return a.shape == b.shape and bool(np.allclose(a, b, rtol=1e-6, atol=1e-9))
 
 
-def _permuted(plant: control.StateSpace, order: Sequence[int]) -> control.StateSpace:
-    names = list(plant.output_labels)
-    rows = list(order)
-    return control.ss(plant.A, plant.B, np.asarray(plant.C)[rows], np.asarray(plant.D)[rows],
-                      dt=plant.dt, name=plant.name, states=list(plant.state_labels),
-                      inputs=list(plant.input_labels), outputs=[names[i] for i in rows])
-
-
-def _default_a(plant: control.StateSpace) -> float:
-    eig = np.linalg.eigvals(np.asarray(plant.A, dtype=float))
-    if plant.dt:
-        eig = np.log(eig[np.abs(eig) > 0].astype(complex)) / plant.dt
-    rho = float(np.max(np.abs(eig))) if eig.size else 0.0
-    return A_FRACTION * rho if rho > 1e-9 else 1.0
-
-
-def _interactor_for(plant: control.StateSpace, a: float) -> Interactor:
-    if plant.dt:
-        return interactor(plant, a=-float(np.exp(-a * plant.dt)))
-    return interactor(plant, a=a)
-
-
-def choose_output_order(nominal: control.StateSpace, a: float | None = None
-                        ) -> tuple[tuple[int, ...], dict[tuple[str, ...], float]]:
-    """Output permutation whose LDU factor ``D*`` has the largest ``min_i |d*_i| / ||K_p||``.
-
-    Row ``i`` of the LDU error model (eqs. (75)-(83)) excites the parameters of the channels
-    ``j >= i`` only through ``d*_i``; a tiny ``|d*_i|`` makes row ``i``'s estimator blind, so
-    the nonlinearity of the channel it pairs with is not learned.  With the 747, ``[phi, psi]``
-    gives ``d*_1 = 0.041`` (the rudder barely rolls the aircraft) and leaves the rudder
-    dead-zone unlearned; ``[psi, phi]`` gives ``|d*| = (0.151, 0.238)``.
-
-    Returns
-    -------
-    order : tuple of int
-    scores : dict
-        Score of every admissible permutation (keyed by output names); permutations with a
-        zero leading minor are left out.
-
-    Examples
-    --------
-    >>> from adaptctl.plants import aircraft_lateral
-    >>> order, scores = choose_output_order(aircraft_lateral(outputs=("phi", "psi")), a=0.5)
-    >>> order, {k: round(v, 3) for k, v in scores.items()}
-    ((1, 0), {('phi', 'psi'): 0.175, ('psi', 'phi'): 0.644})
-    """
-    nominal = as_square_strictly_proper(nominal)
-    a = _default_a(nominal) if a is None else float(a)
-    names = list(nominal.output_labels)
-    best, best_score, scores = None, -np.inf, {}
-    for perm in itertools.permutations(range(nominal.noutputs)):
-        try:
-            xi = _interactor_for(_permuted(nominal, perm), a)
-            d = np.diag(ldu(xi.Kp)[1])
-        except (ValueError, np.linalg.LinAlgError):
-            continue
-        score = float(np.min(np.abs(d)) / np.linalg.norm(xi.Kp, 2))
-        scores[tuple(names[i] for i in perm)] = score
-        if score > best_score * (1 + 1e-12):
-            best, best_score = perm, score
-    if best is None:
-        raise ZeroMinorError("no output order gives K_p an LDU decomposition (a leading "
-                             "principal minor is zero for every permutation)")
-    return tuple(best), scores
-
-
-def _check_choice(value, name: str, allowed: Sequence) -> None:
-    if value not in allowed:
-        raise AdaptctlError(f"{name} must be one of {list(allowed)}, got {value!r}")
-
-
-def _scales(P: control.StateSpace, xi: Interactor, par, a: float, filters, signal_scale):
-    dt = P.dt
-    sa = np.exp(1j * a * dt) if dt else 1j * a
-    G = np.asarray(P(sa), dtype=complex).reshape(P.noutputs, P.ninputs)
-    u_s = signal_scale * float(np.linalg.svd(np.linalg.inv(G), compute_uv=False)[0])
-    Ac = np.asarray(P.A) + np.asarray(P.B) @ par.K1.T
-    X = np.linalg.solve(sa * np.eye(P.nstates) - Ac, np.asarray(P.B) @ par.K2 @ xi(sa))
-    x_s = signal_scale * float(np.linalg.norm(X))
-    h_s = 1.0 if dt else max(1.0 / abs(np.polyval(f, sa)) for f in filters)
-    m2 = 1.0 + h_s**2 * (x_s**2 + u_s**2)
-    Xi = np.asarray(xi(sa), dtype=complex)
-    return dict(y=float(signal_scale), u=u_s, x=x_s, h=h_s, m2=m2,
-                u_channels=signal_scale * np.linalg.norm(np.linalg.inv(G), axis=1),
-                x_states=signal_scale * np.linalg.norm(X, axis=1),
-                r_channels=signal_scale * np.linalg.norm(Xi, axis=1))
-
-
-ACTIVITY = 0.7   # a branch indicator is on about half the time: RMS ~ 0.7
-#: The hysteresis inverse's inner-segment entry ``chi_t (v - v_r)`` is zero on the outer lines
-#: and, inside the band, at most the band's width: RMS about ``INNER_ACTIVITY u_j`` (on the
-#: 747 scenario 0.02 and 0.08 rad against commands of 0.12 and 0.10 rad RMS).
-INNER_ACTIVITY = 0.07
-#: Expected amplitude of each inverse regressor entry of a channel: ``factor u_j`` (entries
-#: proportional to the command ``v``) or ``factor`` (branch indicators), as ``(factor, uses
-#: u_j)``; the entries are those of the anchored regressors of :mod:`adaptctl.blocks`.
-_OMEGA_SCALES = {
-    "deadzone": ((ACTIVITY, True), (ACTIVITY, False), (ACTIVITY, True), (ACTIVITY, False)),
-    "backlash": ((ACTIVITY, True), (ACTIVITY, False), (ACTIVITY, False)),
-    "hysteresis": ((ACTIVITY, True), (ACTIVITY, False), (ACTIVITY, False),
-                   (INNER_ACTIVITY, True)),
-}
-
-
-def _regressor_scales(st, kind, sc) -> np.ndarray:
-    """Expected amplitude of every entry of the concatenated regressor ``omega``."""
-    Wo, Wa, Wx, Wr, Wu = st.regressor_maps()
-    u = sc["u_channels"]
-    parts = np.abs(Wx) @ sc["x_states"] + np.abs(Wr) @ sc["r_channels"] + np.abs(Wu) @ u
-    if kind:
-        s_om = np.array([f * uj if by_u else f for uj in u for f, by_u in _OMEGA_SCALES[kind]])
-        parts = parts + np.abs(Wo) @ s_om + np.abs(Wa) @ u
-    return np.maximum(parts, 1e-12)
-
-
-def _inverse_box(kind: str, theta0: np.ndarray, u_s: float):
-    """Default (lower, upper) of each channel's inverse parameters, shape (M, p) each."""
-    M, p = theta0.shape
-    lo, hi = np.empty((M, p)), np.empty((M, p))
-    for i in range(M):
-        t = theta0[i]
-        if kind == "deadzone":
-            B = max(4 * abs(t[1]), 4 * abs(t[3]), u_s / 2)
-            lo[i] = [t[0] / 2, 0.0, t[2] / 2, -B]
-            hi[i] = [2 * t[0], B, 2 * t[2], 0.0]
-        elif kind == "backlash":
-            B = max(4 * abs(t[1]), 4 * abs(t[2]), u_s / 2)
-            lo[i] = [t[0] / 2, 0.0, -B]
-            hi[i] = [2 * t[0], B, 0.0]
-        else:
-            B = max(4 * abs(t[1]), 4 * abs(t[2]), u_s / 2)
-            # inner slope below the smallest admissible outer slope: every point of the box
-            # is a hysteresis (m_t < m), and the estimate cannot turn the inner segment into
-            # a line steeper than the outer ones
-            lo[i] = [t[0] / 2, 0.0, -B, min(0.05 * t[0], t[3])]
-            hi[i] = [2 * t[0], B, 0.0, max(t[0] / 2, t[3])]
-    return lo, hi
-
-
-def _theta0(kind: str, M: int, nominal_inverse) -> np.ndarray:
-    p, ident = NONLINEARITIES[kind]
-    if nominal_inverse is None:
-        return np.tile(np.asarray(ident, float), (M, 1))
-    t = np.asarray(nominal_inverse, dtype=float)
-    if t.ndim == 1:
-        t = np.tile(t, (M, 1))
-    if t.shape != (M, p) or not np.all(np.isfinite(t)):
-        raise AdaptctlError(f"nominal_inverse for a {kind} must have shape ({p},) or ({M}, {p}) "
-                            f"and be finite, got {np.asarray(nominal_inverse).tolist()}")
-    slopes = t[:, [0, 3]] if kind == "hysteresis" else t[:, [0, 2]] if kind == "deadzone" \
-        else t[:, [0]]
-    if np.any(slopes <= 0):
-        raise AdaptctlError(f"nominal_inverse slopes must be positive, got {t.tolist()}")
-    return t
-
-
-def _fixed_inverse(kind: str, t: np.ndarray, dt):
-    """Fixed inverse of the nominal parameters; None when they describe the identity."""
-    ident = np.asarray(NONLINEARITIES[kind][1])
-    if np.allclose(t, ident):
-        return None
-    if kind == "deadzone":
-        return deadzone_inverse(t[:, 0], t[:, 2], t[:, 1] / t[:, 0], t[:, 3] / t[:, 2],
-                                dt=dt, name="nominal_inverse")
-    if kind == "backlash":
-        return backlash_inverse(t[:, 0], t[:, 1] / t[:, 0], t[:, 2] / t[:, 0], dt=dt,
-                                name="nominal_inverse")
-    return hysteresis_inverse(t[:, 0], t[:, 3], t[:, 1] / t[:, 0], t[:, 2] / t[:, 0], dt=dt,
-                              name="nominal_inverse")
-
-
-_ADAPTIVE_INVERSES = {"deadzone": adaptive_deadzone_inverse, "backlash": adaptive_backlash_inverse,
-                      "hysteresis": adaptive_hysteresis_inverse}
-
-
-def _row_gain(value, M: int, name: str) -> np.ndarray:
-    g = np.broadcast_to(np.asarray(value, dtype=float), (M,)).copy()
-    if not np.all(np.isfinite(g)) or np.any(g < 0):
-        raise AdaptctlError(f"gains[{name!r}] must be finite and >= 0, got {np.asarray(value)}")
-    return g
-
-
-def _discrete_normalisation(row_gains, g_d, g_L, d0, sigma, st, step, floor) -> Normalisation:
-    """The weighted per-row ``m_i^2`` of the discrete LDU design (module docstring).
-
-    Weights ``w_k = d0_i Gamma_ik / g``, ``w^chi_i = gamma_i / g``, ``w^eta = Gamma_L / g``
-    make every normalised step ``g`` (admissible: ``g < 2``); ``c_i = floor sum_k w_k
-    sigma_k^2`` over row ``i`` is the given fraction of the row's weighted sum at the expected
-    signal amplitudes ``sigma``.
-    """
-    M = st.M
-    wz = np.concatenate([d0[i] * np.asarray(row_gains[i], float) for i in range(M)]) / step
-    row_of = st.row_of
-    c = np.array([floor * float(np.sum((wz * sigma**2)[row_of == i])) for i in range(M)])
-    c = np.where(c > 0, c, floor)
-    return Normalisation(constant=c, zeta=wz, chi=np.asarray(g_d, float) / step,
-                         eta=np.full(eta_size(M, "ldu"), g_L / step), per_row=True)
-
-
-def _theta_bounds(par, st, inv_lo, inv_hi, thetaN_slice) -> tuple[np.ndarray, np.ndarray]:
-    """Default box of the concatenated Theta (module docstring)."""
-    lo, hi = [], []
-    for th in par.Theta:
-        th = np.asarray(th, dtype=float)
-        w = 2 * np.abs(th) + 0.2 * (np.max(np.abs(th)) if th.size else 0.0)
-        w = np.where(w > 0, w, 1.0)
-        lo.append(th - w)
-        hi.append(th + w)
-    lo, hi = np.concatenate(lo), np.concatenate(hi)
-    if st.inverse:
-        idx = st.theta_n_index().reshape(st.M, st.p)
-        lo[idx], hi[idx] = inv_lo, inv_hi
-    return lo, hi
-
-
 def design_mrac(
     nominal: control.StateSpace,
     *,
@@ -604,8 +378,8 @@ def design_mrac(
     nonlinearity: str | None = None,
     a: float | None = None,
     output_order: str | Sequence[int] | None = None,
-    gains: Mapping[str, Any] | None = None,
-    bounds: Mapping[str, Any] | None = None,
+    gains: MRACGains | Mapping[str, Any] | None = None,
+    bounds: ProjectionBounds | Mapping[str, Any] | None = None,
     signal_scale: float | None = None,
     nominal_inverse: ArrayLike | None = None,
     adaptive: bool = True,
@@ -630,19 +404,15 @@ def design_mrac(
     output_order : None, "auto" or sequence of int
         Order of the outputs (``y[i]`` = nominal output ``output_order[i]``); "auto" takes
         :func:`choose_output_order`.
-    gains : dict, optional
-        Overrides: ``inverse_rate`` and ``theta_rate`` (the ``kappa`` of the module
-        docstring, 1/s), ``Gamma`` (explicit per-row gain vectors), ``d``, ``L``, ``P``,
-        ``filter_pole`` (continuous filters ``(s + filter_pole)^n_i``) and, in discrete time,
-        ``step`` (normalised step of the LDU laws, in (0, 2)), ``m2_floor`` (the constant of
-        the LDU normalisation, relative), ``adaptation`` (LDU: ``"least_squares"``, the
-        default, or ``"gradient"``), ``information_rate`` and ``information_cap`` (LDU least
-        squares, :mod:`adaptctl.mrac.least_squares`), ``inverse_cap``, ``theta_cap`` (SDU: fractions
-        of the admissible gain bound, in (0, 1)).
-    bounds : dict, optional
-        Overrides: ``inverse`` ((lower, upper), each ``(p,)`` or ``(M, p)``), ``theta``
-        ((lower, upper) of the whole concatenated ``Theta``), ``d`` ((lower, upper)),
-        ``thetaL`` (half-width), ``P`` ((lower, upper) eigenvalue bounds), ``d0`` (discrete).
+    gains : MRACGains or mapping, optional
+        Adaptation gains, filters and discrete step (:class:`MRACGains`: ``inverse_rate``,
+        ``theta_rate``, ``Gamma``, ``d``, ``L``, ``P``, ``filter_pole``, ``inverse_cap``,
+        ``theta_cap``, ``step``, ``m2_floor``, ``adaptation``, ``information_rate``,
+        ``information_cap``), or a mapping of those field names; unset fields take the
+        defaults of the module docstring.
+    bounds : ProjectionBounds or mapping, optional
+        Projection bounds (:class:`ProjectionBounds`: ``inverse``, ``theta``, ``d``,
+        ``thetaL``, ``P``, ``d0``), or a mapping of those field names.
     signal_scale : float, optional
         Expected output amplitude (default 1 in the model's units).
     nominal_inverse : array_like, optional
@@ -659,8 +429,9 @@ def design_mrac(
     Raises
     ------
     adaptctl.analysis.errors.AdaptctlError
-        Bad options, a non-square, improper or non-minimum-phase nominal model, a zero leading
-        minor of ``K_p``.
+        Bad options (an option outside its range: :class:`MRACGains`,
+        :class:`ProjectionBounds`), a non-square, improper or non-minimum-phase nominal model,
+        a zero leading minor of ``K_p``.
 
     Examples
     --------
@@ -671,191 +442,65 @@ def design_mrac(
     (('psi', 'phi'), [-1.0, 1.0], 0.489)
     >>> des.controller.name, des.inverse.name
     ('ldu_controller', 'adaptive_deadzone_inverse')
+    >>> slow = design_mrac(aircraft_lateral(outputs=("psi", "phi")), nonlinearity="deadzone",
+    ...                    gains=MRACGains(theta_rate=0.1), signal_scale=0.08)
+    >>> slow.gains["theta_rate"], slow.gains["inverse_rate"] == 6 * slow.a
+    (0.1, True)
     """
-    _check_choice(method, "method", ("ldu", "sdu"))
-    _check_choice(nonlinearity, "nonlinearity", (None, *NONLINEARITIES))
-    if not isinstance(nominal, control.StateSpace):
-        raise AdaptctlError(f"nominal must be a control.StateSpace, got {type(nominal).__name__}")
-    nominal = as_square_strictly_proper(nominal)
-    gains = dict(gains or {})
-    bounds = dict(bounds or {})
-    for d, keys, what in ((gains, GAIN_KEYS, "gains"), (bounds, BOUND_KEYS, "bounds")):
-        unknown = sorted(set(d) - set(keys))
-        if unknown:
-            raise AdaptctlError(f"unknown {what} keys {unknown}; known: {list(keys)}")
+    check_choice("method", method, METHODS)
+    check_choice("nonlinearity", nonlinearity, (None, *NONLINEARITIES))
+    gain_options = MRACGains.coerce(gains)
+    bound_options = ProjectionBounds.coerce(bounds)
     ys = 1.0 if signal_scale is None else checked_scalar(signal_scale, "signal_scale",
                                                          positive=True)
-    a = _default_a(nominal) if a is None else checked_scalar(a, "a", positive=True)
-    M = nominal.noutputs
-    scores: dict = {}
-    if output_order is None:
-        order = tuple(range(M))
-    elif isinstance(output_order, str):
-        if output_order != "auto":
-            raise AdaptctlError(f"output_order must be None, 'auto' or a permutation, got "
-                                f"{output_order!r}")
-        order, scores = choose_output_order(nominal, a)
-    else:
-        order = tuple(int(i) for i in output_order)
-        if sorted(order) != list(range(M)):
-            raise AdaptctlError(f"output_order must be a permutation of 0..{M - 1}, got "
-                                f"{list(output_order)}")
-    P = _permuted(nominal, order)
-    bad = unstable_zeros(P)
-    if bad.size:
-        raise NonMinimumPhaseError(f"the nominal model is not minimum phase: transmission "
-                                   f"zeros {bad.tolist()}")
-    dt = P.dt if control.isdtime(P, strict=True) else 0
-    xi = _interactor_for(P, a)
-    kind = nonlinearity
-    p = NONLINEARITIES[kind][0] if kind else 0
-    theta0 = _theta0(kind, M, nominal_inverse) if kind else None
-    par_ldu = ldu_parameters(P, xi)
-    d_nom = np.asarray(par_ldu.d, dtype=float)
-    signs = np.sign(d_nom)
-    # ---- filters and scales
-    fp = float(gains.get("filter_pole", FILTER_FACTOR * a))
-    if not (np.isfinite(fp) and fp > 0):
-        raise AdaptctlError(f"gains['filter_pole'] must be finite and positive, got {fp!r}")
-    degrees = list(xi.degrees)
-    if dt:
-        filters = [np.eye(1, max(degrees[:i + 1]) + 1)[0] for i in range(M)]
-    else:
-        filters = [np.poly(np.full(max(degrees[:i + 1]), -fp)) for i in range(M)]
-    sc = _scales(P, xi, par_ldu, a, filters, ys)
-    gam_sdu = np.abs(d_nom)
-    # ---- initial (nominal) parameters and bounds
-    if method == "ldu":
-        par = ldu_parameters(P, xi, theta_n=theta0)
-    else:
-        par = sdu_parameters(P, xi, theta_n=theta0, gammas=gam_sdu)
-    st = par.structure
-    # ---- gains: per-entry Gamma from the regressor scales (module docstring)
-    weighted = bool(dt) and method == "ldu"     # discrete LDU: the weighted per-row m_i^2
-    k_inv = float(gains.get("inverse_rate", KAPPA_N * a))
-    k_th = float(gains.get("theta_rate", (KAPPA_THETA_DISCRETE if weighted else KAPPA_THETA)
-                           * a))
-    if not (np.isfinite(k_inv) and k_inv >= 0 and np.isfinite(k_th) and k_th >= 0):
-        raise AdaptctlError(f"gains['inverse_rate'] and gains['theta_rate'] must be finite and "
-                            f">= 0, got {k_inv!r}, {k_th!r}")
-    sigma = _regressor_scales(st, kind, sc)
-    cap_inv = float(gains.get("inverse_cap", DISCRETE_CAP_INVERSE))
-    cap_th = float(gains.get("theta_cap", DISCRETE_CAP_THETA))
-    if not (0 < cap_inv < 1 and 0 < cap_th < 1):
-        raise AdaptctlError(f"gains['inverse_cap'] and gains['theta_cap'] must be in (0, 1) "
-                            f"(fractions of the admissible discrete gain), got {cap_inv!r}, "
-                            f"{cap_th!r}")
-    step = float(gains.get("step", DISCRETE_STEP))
-    adaptation = gains.get("adaptation", "least_squares" if weighted else "gradient")
-    _check_choice(adaptation, "gains['adaptation']",
-                  ("least_squares", "gradient") if weighted else ("gradient",))
-    floor = float(gains.get("m2_floor", LS_M2_FLOOR if adaptation == "least_squares"
-                            else DISCRETE_M2_FLOOR))
-    if not (0 < step < 2 and np.isfinite(floor) and floor > 0):
-        raise AdaptctlError(f"gains['step'] must be in (0, 2) (the admissible normalised "
-                            f"discrete step) and gains['m2_floor'] finite and positive, got "
-                            f"{step!r}, {floor!r}")
-    rate = dt if dt else 1.0
-    d0 = None
-    if dt:
-        d0 = np.asarray(bounds.get("d0", D0_FACTOR * np.abs(d_nom)), dtype=float).reshape(-1)
-    row_gains = []
-    for i, (o, q) in enumerate(zip(st.offsets, st.sizes, strict=True)):
-        kap = np.full(q, k_th)
-        kap[:p] = k_inv
-        g = kap * sc["m2"] * rate / (np.abs(d_nom[i]) * sc["h"] ** 2 * sigma[o:o + q] ** 2)
-        if dt and not weighted:
-            limit = 2.0 / gam_sdu[i] ** 2
-            frac = np.full(q, cap_th)
-            frac[:p] = cap_inv
-            g = np.minimum(g, frac * limit)
-        row_gains.append(g)
-    if "Gamma" in gains:
-        rows = gains["Gamma"]
-        if isinstance(rows, str | bytes) or not hasattr(rows, "__len__") or len(rows) != M:
-            raise ShapeError(f"gains['Gamma'] must hold one gain vector per row ({M}), got "
-                             f"{rows!r}")
-        row_gains = [checked_vector(g, f"gains['Gamma'][{i}]", q, positive=True,
-                                    broadcast=True)
-                     for i, (g, q) in enumerate(zip(rows, st.sizes, strict=True))]
-    g_dl = DISCRETE_GAMMA_DL if dt else 1.0
-    g_d = _row_gain(gains.get("d", g_dl), M, "d")
-    g_L = float(gains.get("L", g_dl))
-    normalisation = least_squares = None
-    info_rate = float(gains.get("information_rate", INFORMATION_RATE))
-    info_cap = float(gains.get("information_cap", INFORMATION_CAP))
-    if not (np.isfinite(info_rate) and info_rate >= 0 and np.isfinite(info_cap)
-            and info_cap > 0):
-        raise AdaptctlError(f"gains['information_rate'] must be finite and >= 0 and "
-                            f"gains['information_cap'] finite and positive, got "
-                            f"{info_rate!r}, {info_cap!r}")
-    if weighted:
-        normalisation = _discrete_normalisation(row_gains, g_d, g_L, d0, sigma, st, step, floor)
-        if adaptation == "least_squares":      # the G_i metric replaces the zeta weights
-            normalisation = replace(normalisation, zeta=np.zeros_like(normalisation.zeta))
-            least_squares = LeastSquares(weight=d0 / step, rate=info_rate * d0 / step,
-                                         cap=info_cap)
-    g_P = float(gains.get("P", 0.5 if dt else 1.0))
-    inv_lo = inv_hi = None
-    if kind:
-        if "inverse" in bounds:
-            inv_lo = np.broadcast_to(np.asarray(bounds["inverse"][0], float), (M, p))
-            inv_hi = np.broadcast_to(np.asarray(bounds["inverse"][1], float), (M, p))
-        else:
-            inv_lo, inv_hi = _inverse_box(kind, theta0, sc["u"])
-    if "theta" in bounds:
-        th_lo, th_hi = (np.asarray(b, float) for b in bounds["theta"])
-    else:
-        th_lo, th_hi = _theta_bounds(par, st, inv_lo, inv_hi, None)
-    if "d" in bounds:
-        d_lo, d_hi = (np.asarray(b, float) for b in bounds["d"])
-    else:
-        mag_lo, mag_hi = np.abs(d_nom) / D_RANGE, D_RANGE * np.abs(d_nom)
-        if dt:
-            mag_hi = np.minimum(mag_hi, d0)
-        d_lo = np.where(signs > 0, mag_lo, -mag_hi)
-        d_hi = np.where(signs > 0, mag_hi, -mag_lo)
-    gains_out = {"inverse_rate": k_inv, "theta_rate": k_th, "Gamma": row_gains,
-                 "d": g_d, "L": g_L, "P": g_P, "step": step if weighted else None,
-                 "m2_floor": floor if weighted else None, "adaptation": adaptation,
-                 "information_rate": info_rate if least_squares else None,
-                 "information_cap": info_cap if least_squares else None,
-                 "normalisation": None if normalisation is None else asdict(normalisation),
-                 "filter_pole": None if dt else fp, "filters": [f.tolist() for f in filters],
-                 "sdu_gammas": gam_sdu}
-    bounds_out = {"inverse": None if inv_lo is None else (inv_lo, inv_hi),
-                  "theta": (th_lo, th_hi), "d": (d_lo, d_hi), "d0": d0}
-    inverse = None
-    if not adaptive:
-        ctrl = nominal_controller(par_ldu.K1, par_ldu.K2, dt=dt or None)
-        if kind:
-            inverse = _fixed_inverse(kind, theta0, dt)
-    elif method == "ldu":
-        ctrl = ldu_adaptive_controller(
-            xi, P.nstates, signs, n_params=p or 4, inverse=bool(kind), initial=par,
-            theta_n0=theta0, gamma_theta=row_gains, gamma_L=g_L, gamma_d=g_d,
-            theta_bounds=(th_lo, th_hi), d_bounds=(d_lo, d_hi), d0=d0, filters=filters,
-            normalisation=normalisation, least_squares=least_squares, name="ldu_controller")
-    else:
-        Pbox = bounds.get("P")
-        if Pbox is None:
-            ev = np.linalg.eigvalsh(par.S)
-            Pbox = (1.0 / (D_RANGE * ev.max()), D_RANGE / ev.min())
-        bounds_out["P"] = tuple(float(v) for v in Pbox)
-        ctrl = sdu_adaptive_controller(
-            xi, P.nstates, signs, gammas=gam_sdu, n_params=p or 4, inverse=bool(kind),
-            initial=par, theta_n0=theta0, gamma_theta=row_gains, gamma_P=g_P,
-            theta_bounds=(th_lo, th_hi), P_bounds=Pbox, common_filter=filters[-1], d0=None,
-            name="sdu_controller")
-    if adaptive and kind:
-        inverse = _ADAPTIVE_INVERSES[kind](M, dt=dt)
-    names = tuple(P.output_labels)
+    # 1. structure: output order, xi_m (so W_m), K_p = L D* U and the signs of d*_i
+    structure = design_structure(nominal, a, output_order)
+    # 2. reference model: W_m = xi_m^-1; its bandwidth sets the filters and signal scales
+    reference_model = structure.interactor.reference_model()
+    filters, pole = estimator_filters(structure, gain_options.filter_pole)
+    scales = signal_scales(structure, filters, ys)
+    # 3. inverse: nominal actuator parameters; with them the initial estimates (eq. (57))
+    theta0 = nominal_inverse_parameters(nonlinearity, structure.M, nominal_inverse)
+    initial = nominal_estimates(structure, method, theta0)
+    # 4. bounds of the projection (85)-(91); the known d0_i also scale the discrete gains
+    box = design_bounds(bound_options, structure, initial, nonlinearity, theta0, scales["u"],
+                        with_P=bool(adaptive) and method == "sdu")
+    # 5. gains of the adaptive laws (86)-(94)
+    adapt = design_gains(gain_options, structure, initial.structure, nonlinearity, scales,
+                         method, box.d0)
+    controller = _controller(structure, method, nonlinearity, adaptive, initial, theta0, adapt,
+                             box, filters)
+    gains_out = {**adapt.report(), "filter_pole": None if structure.dt else pole,
+                 "filters": [f.tolist() for f in filters], "sdu_gammas": np.abs(structure.d)}
     return MRACDesign(
-        method=method, nonlinearity=kind, adaptive=bool(adaptive), nominal=P,
-        output_order=order, output_names=names, interactor=xi,
-        reference_model=xi.reference_model(), controller=ctrl, inverse=inverse, signs=signs,
-        initial={"matching": par, "inverse": theta0}, a=a, gains=gains_out, bounds=bounds_out,
-        scales=sc, order_scores=scores)
+        method=method, nonlinearity=nonlinearity, adaptive=bool(adaptive), nominal=structure.plant,
+        output_order=structure.order, output_names=tuple(structure.plant.output_labels),
+        interactor=structure.interactor, reference_model=reference_model,
+        controller=controller,
+        inverse=inverse_block(nonlinearity, theta0, structure.dt, adaptive=bool(adaptive)),
+        signs=structure.signs, initial={"matching": initial, "inverse": theta0}, a=structure.a,
+        gains=gains_out, bounds=box.report(), scales=scales, order_scores=structure.scores)
 
 
-
+def _controller(structure: DesignStructure, method: str, kind: str | None, adaptive: bool,
+                initial: LDUParameters | SDUParameters, theta0: np.ndarray | None,
+                gains: AdaptationGains, box: DesignBounds,
+                filters: list[np.ndarray]) -> control.InputOutputSystem:
+    """The fixed nominal matching controller, or the adaptive LDU (eqs. (75)-(93)) or SDU
+    (eq. (94)) controller with the design's gains and bounds."""
+    xi, n, dt = structure.interactor, structure.plant.nstates, structure.dt
+    p = NONLINEARITIES[kind][0] if kind else 0
+    if not adaptive:
+        return nominal_controller(structure.matching.K1, structure.matching.K2, dt=dt or None)
+    if method == "ldu":
+        return ldu_adaptive_controller(
+            xi, n, structure.signs, n_params=p or 4, inverse=bool(kind), initial=initial,
+            theta_n0=theta0, gamma_theta=gains.Gamma, gamma_L=gains.L, gamma_d=gains.d,
+            theta_bounds=box.theta, d_bounds=box.d, d0=box.d0, filters=filters,
+            normalisation=gains.normalisation, least_squares=gains.least_squares,
+            name="ldu_controller")
+    return sdu_adaptive_controller(
+        xi, n, structure.signs, gammas=np.abs(structure.d), n_params=p or 4,
+        inverse=bool(kind), initial=initial, theta_n0=theta0, gamma_theta=gains.Gamma,
+        gamma_P=gains.P, theta_bounds=box.theta, P_bounds=box.P, common_filter=filters[-1],
+        d0=None, name="sdu_controller")

@@ -25,6 +25,7 @@ from adaptctl.analysis.errors import InvalidValueError, ShapeError
 from adaptctl.analysis.interactor import as_square_strictly_proper
 from adaptctl.analysis.validation import checked_array
 from adaptctl.mrac.decompositions import ldu
+from adaptctl.mrac.design_checks import as_array, positive_rows
 from adaptctl.mrac.least_squares import LeastSquares
 from adaptctl.mrac.matching import output_tracking_gains
 from adaptctl.mrac.normalisation import Normalisation
@@ -193,9 +194,9 @@ def ldu_adaptive_controller(
         (dead-zone): slopes ``>= 0.05``, ``m b_r >= 0``, ``m b_l <= 0``.
     d_bounds : (lower, upper), optional
         Box for the ``d_i``; default keeps each ``d_i`` on its known sign side (``|d_i| >= 1e-6``).
-    d0 : sequence of float, optional
-        Discrete time: known bounds ``|d*_i| <= d0_i``; required there to check
-        ``0 < gamma_theta < 2 / d0_i``.
+    d0 : float or sequence of float, optional
+        Discrete time: known bounds ``|d*_i| <= d0_i`` (each finite and positive; one number
+        for all rows or one per row); required there to check ``0 < gamma_theta < 2 / d0_i``.
     theta_bounds : (lower, upper), optional
         Box of the whole concatenated ``Theta`` (arrays of its total length, inverse parameters
         included); overrides ``theta_n_bounds``.  Default: only the inverse parameters bounded.
@@ -289,9 +290,7 @@ def _check_discrete_gains(law: OutputTrackingLaw, d0) -> None:
     M = law.M
     if d0 is None:
         raise InvalidValueError("discrete-time design needs d0 (known bounds |d*_i| <= d0_i)")
-    d0 = np.asarray(d0, dtype=float).reshape(-1)
-    if d0.size != M or np.any(d0 <= 0):
-        raise InvalidValueError(f"d0 must be {M} positive bounds, got {d0.tolist()}")
+    d0 = as_array("d0", positive_rows("d0", d0), (M,))
     nz = law.normalisation
     w_eta = nz.eta.min() if nz.eta.size else 1.0
     if law.gL < 0 or (law.gL > 0 and law.gL >= 2 * w_eta):

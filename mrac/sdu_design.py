@@ -27,7 +27,9 @@ import numpy as np
 from adaptctl.analysis import Interactor, interactor
 from adaptctl.analysis.interactor import as_square_strictly_proper
 from adaptctl.analysis.validation import checked_array
+from adaptctl.mrac.decompositions import _gammas as checked_gammas
 from adaptctl.mrac.decompositions import sdu
+from adaptctl.mrac.design_checks import eigenvalue_bounds
 from adaptctl.mrac.ldu_design import _theta_box, check_signs
 from adaptctl.mrac.matching import output_tracking_gains
 from adaptctl.mrac.output_tracking import OutputTrackingLaw, make_controller
@@ -100,7 +102,7 @@ def sdu_adaptive_controller(
     signs : sequence of +1/-1
         ``sign(d*_i)`` (required).
     gammas : float or sequence, optional
-        The ``gamma_i > 0`` of ``D_s`` (default 1).
+        The ``gamma_i > 0`` of ``D_s`` (default 1; checked as by :func:`adaptctl.mrac.sdu`).
     n_params, inverse, theta_n0, theta_n_bounds
         As for :func:`adaptctl.mrac.ldu_adaptive_controller`.
     initial : SDUParameters, optional
@@ -135,15 +137,10 @@ def sdu_adaptive_controller(
     xi = interactor_matrix
     M = xi.M
     sg = check_signs(signs, M)
-    g = np.ones(M) if gammas is None else np.broadcast_to(np.asarray(gammas, float), (M,))
-    if np.any(~np.isfinite(g)) or np.any(g <= 0):
-        raise ValueError(f"gammas must be positive, got {np.asarray(gammas).tolist()}")
+    g = checked_gammas(gammas, M)
     Ds = sg * g
     if P_bounds is not None:
-        lo, hi = (float(v) for v in P_bounds)
-        if not (np.isfinite(lo) and lo > 0 and hi >= lo):
-            raise ValueError(f"P_bounds must satisfy 0 < lower <= upper, got {list(P_bounds)}")
-        P_bounds = (lo, hi)
+        P_bounds = eigenvalue_bounds("P_bounds", P_bounds)
     st = RowStructure(M=M, n=int(n_states), p=int(n_params) if inverse else 0, triangular=True)
     law = OutputTrackingLaw(
         xi, st, estimator="sdu", signs=sg,

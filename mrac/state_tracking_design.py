@@ -72,6 +72,7 @@ from adaptctl.analysis.errors import AdaptctlError, ShapeError, StateTrackingAss
 from adaptctl.analysis.validation import checked_array, checked_statespace
 from adaptctl.mrac.closed_loop import closed_loop as _closed_loop
 from adaptctl.mrac.decompositions import ldu
+from adaptctl.mrac.design_checks import check_choice, check_known_keys, nonnegative
 from adaptctl.mrac.parameters import StateTrackingParameters
 from adaptctl.mrac.projection import ParameterBox
 from adaptctl.mrac.state_tracking import (
@@ -332,20 +333,12 @@ def design_state_tracking(
     if C.shape[0] != M or np.any(np.asarray(nominal.D) != 0):
         raise AdaptctlError(f"nominal must be square ({M} inputs, got {C.shape[0]} outputs) "
                             "and strictly proper (D = 0)")
-    if nonlinearity not in (None, "deadzone", "backlash", "hysteresis"):
-        raise AdaptctlError(f"nonlinearity must be None, 'deadzone', 'backlash' or "
-                            f"'hysteresis', got {nonlinearity!r}")
-    g = dict(_GAINS)
-    g.update(gains or {})
-    bd = dict(_BOUNDS)
-    bd.update(bounds or {})
-    unknown = (set(g) - set(_GAINS)) | (set(bd) - set(_BOUNDS))
-    if unknown:
-        raise AdaptctlError(f"unknown gains/bounds keys {sorted(unknown)}; known: "
-                            f"{sorted(_GAINS)} and {sorted(_BOUNDS)}")
-    for key in _GAINS:
-        if not (np.isfinite(g[key]) and g[key] >= 0):
-            raise AdaptctlError(f"gains[{key!r}] must be finite and >= 0, got {g[key]}")
+    check_choice("nonlinearity", nonlinearity, (None, *NOMINAL_INVERSE_PARAMETERS))
+    for given, known, what in ((gains, _GAINS, "gains"), (bounds, _BOUNDS, "bounds")):
+        check_known_keys(what, given or {}, list(known))
+    g = {**_GAINS, **{key: nonnegative(f"gains[{key!r}]", value)
+                      for key, value in (gains or {}).items()}}
+    bd = {**_BOUNDS, **(bounds or {})}
     s = _scales(signal_scale, M)
     if reference is None:
         Am, Bm = _default_reference(A, B, C, s)
