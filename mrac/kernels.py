@@ -17,25 +17,34 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from adaptctl.analysis.simulation.kernels import Kernel, pack_params
+from adaptctl.analysis.simulation.kernels import Kernel, ParamLayout
 from adaptctl.analysis.simulation.numba_params import index, offset, scalar
 from adaptctl.mrac.least_squares import information_update, metric_projection
 
 __all__ = ["output_tracking_kernel"]
 
-# entries of the integer header (slot 0)
-(_M, _NT, _NEST, _NX, _NIN, _INV, _LDU, _DISC, _NPROJ, _CHI0, _ZZ, _M20, _M21, _ZETA0,
- _OM0, _OM1, _F0, _F1, _S0, _S1, _TAIL0, _NBUF, _X0, _X1, _R0, _R1, _O0, _O1, _A0, _A1,
- _NVALS, _NWORK, _PERROW, _LS, _TAU0) = range(35)
-# slots
-(_HDR, _UPD_IDX, _UPD_LO, _UPD_HI, _WIDX, _ZUPD, _BG, _NEG_LAW, _ROW_OF, _NEG_GD, _GAINS,
- _TL_I, _TL_K, _FACE_J, _FACE_LO, _FACE_HI, _PROJ_LO, _PROJ_HI, _EST_IDX, _EST_LO, _EST_HI,
- _GIDX, _ZG, _GV, _SEG, _ZETA_IDX, _TN_IDX, _EBAR, _DIDX, _TPTR, _TK, _TKL, _PROWS, _DS,
- _WX, _WR, _WO, _WA, _SEGU, _WU, _NZ_C, _NZ_CHI, _NZ_ETA, _NZ_ROW, _LS_W, _LS_RATE, _LS_CAP,
- _GT, _OFFS, _SIZES, _GROWS, _SIGNS) = (
-    0, 1, 2, 3, 4, 5, 8, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 29,
-    32, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 47, 50, 53, 56, 57, 58, 59, 60, 61, 62, 63,
-    64, 65, 66, 67, 68, 69)
+# the integer header (slot 0), by name: ``header[_NAME]``
+_HEADER = (
+    "M", "NT", "NEST", "NX", "NIN", "INV", "LDU", "DISC", "NPROJ", "CHI0", "ZZ", "M20", "M21",
+    "ZETA0", "OM0", "OM1", "F0", "F1", "S0", "S1", "TAIL0", "NBUF", "X0", "X1", "R0", "R1", "O0",
+    "O1", "A0", "A1", "NVALS", "NWORK", "PERROW", "LS", "TAU0",
+)
+(_M, _NT, _NEST, _NX, _NIN, _INV, _LDU, _DISC, _NPROJ, _CHI0, _ZZ, _M20, _M21, _ZETA0, _OM0, _OM1,
+ _F0, _F1, _S0, _S1, _TAIL0, _NBUF, _X0, _X1, _R0, _R1, _O0, _O1, _A0, _A1, _NVALS, _NWORK,
+ _PERROW, _LS, _TAU0) = range(len(_HEADER))
+# the slots of the packed plan, declared once; the constants are their first slots
+_LAYOUT = ParamLayout((
+    "hdr", "upd_idx", "upd_lo", "upd_hi", "widx", "zupd", "bg", "neg_law", "row_of", "neg_gd",
+    "gains", "tl_i", "tl_k", "face_j", "face_lo", "face_hi", "proj_lo", "proj_hi", "est_idx",
+    "est_lo", "est_hi", "gidx", "zg", "gv", "seg", "zeta_idx", "tn_idx", "ebar", "didx", "tptr",
+    "tk", "tkl", "prows", "ds", "wx", "wr", "wo", "wa", "segu", "wu", "nz_c", "nz_chi", "nz_eta",
+    "nz_row", "ls_w", "ls_rate", "ls_cap", "gt", "offs", "sizes", "grows", "signs",
+), sparse=frozenset({"zupd", "bg", "zg", "gv", "seg", "wx", "wr", "wo", "wa"}))
+(_HDR, _UPD_IDX, _UPD_LO, _UPD_HI, _WIDX, _ZUPD, _BG, _NEG_LAW, _ROW_OF, _NEG_GD, _GAINS, _TL_I,
+ _TL_K, _FACE_J, _FACE_LO, _FACE_HI, _PROJ_LO, _PROJ_HI, _EST_IDX, _EST_LO, _EST_HI, _GIDX, _ZG,
+ _GV, _SEG, _ZETA_IDX, _TN_IDX, _EBAR, _DIDX, _TPTR, _TK, _TKL, _PROWS, _DS, _WX, _WR, _WO, _WA,
+ _SEGU, _WU, _NZ_C, _NZ_CHI, _NZ_ETA, _NZ_ROW, _LS_W, _LS_RATE, _LS_CAP, _GT, _OFFS, _SIZES,
+ _GROWS, _SIGNS) = _LAYOUT.slots
 _metric_projection = njit(cache=True)(metric_projection)
 _information_update = njit(cache=True)(information_update)
 
@@ -63,13 +72,17 @@ def output_tracking_kernel(law) -> Kernel:
     ls = law.ls
     ldu = law.estimator == "ldu"
     nt, M = law.n_theta, law.M
-    header = [M, nt, law.n_est, law.nstates, p.nin, int(s.inverse), int(ldu), int(law.discrete),
-              p.nproj, p.v_chi.start, p.v_zz.start, p.v_m2.start, p.v_m2.stop, p.w_zeta.start,
-              p.w_omega.start, p.w_omega.stop, p.w_factors.start, p.w_factors.stop,
-              p.sums.start, p.sums.stop, p.w_tail.start, p.nbuf, p.in_x.start, p.in_x.stop,
-              p.in_r.start, p.in_r.stop, p.in_o.start, p.in_o.stop, p.in_a.start, p.in_a.stop,
-              p.n_vals, _work_size(law), int(law.normalisation.per_row), int(law.ls is not None),
-              p.est_layout["tau"].start if ldu else 0]
+    values = dict(
+        M=M, NT=nt, NEST=law.n_est, NX=law.nstates, NIN=p.nin, INV=int(s.inverse), LDU=int(ldu),
+        DISC=int(law.discrete), NPROJ=p.nproj, CHI0=p.v_chi.start, ZZ=p.v_zz.start,
+        M20=p.v_m2.start, M21=p.v_m2.stop, ZETA0=p.w_zeta.start, OM0=p.w_omega.start,
+        OM1=p.w_omega.stop, F0=p.w_factors.start, F1=p.w_factors.stop, S0=p.sums.start,
+        S1=p.sums.stop, TAIL0=p.w_tail.start, NBUF=p.nbuf, X0=p.in_x.start, X1=p.in_x.stop,
+        R0=p.in_r.start, R1=p.in_r.stop, O0=p.in_o.start, O1=p.in_o.stop, A0=p.in_a.start,
+        A1=p.in_a.stop, NVALS=p.n_vals, NWORK=_work_size(law),
+        PERROW=int(law.normalisation.per_row), LS=int(law.ls is not None),
+        TAU0=p.est_layout["tau"].start if ldu else 0)
+    header = [values[name] for name in _HEADER]
     faces = np.array(p.faces, dtype=float).reshape(-1, 3)
     ptr, tk, tkl = [0], [], []
     for _, _, terms in p.eta_terms:
@@ -81,16 +94,18 @@ def output_tracking_kernel(law) -> Kernel:
     gains = [law._neg_gL, law._neg_half_gP]
     ds = np.zeros(M) if law.Ds is None else law.Ds
     Wo, Wa = (p.Wo, p.Wa) if s.inverse else (np.zeros((nt, 0)), np.zeros((nt, 0)))
-    params = pack_params(
-        header, p.upd_idx, p.upd_lo, p.upd_hi, p.widx, p.Z_upd, p.BG, law._neg_law_gain,
-        p.row_of, law._neg_gd, gains, tl[:, 0], tl[:, 1], faces[:, 0], faces[:, 1],
-        faces[:, 2], p.proj_lo, p.proj_hi, p.est_idx, p.est_lo, p.est_hi, p.gidx, p.ZG_out,
-        p.Gv, p.Seg, p.zeta_idx, p.tn_idx, [i for i, _, _ in p.eta_terms],
-        [d for _, d, _ in p.eta_terms], ptr, tk, tkl, p.P_rows, ds, p.Wx, p.Wr, Wo, Wa,
-        p.SegU, p.Wu, nz.constant, nz.chi, nz.eta, p.m2_row_of,
-        ls.weight if ls else [], ls.rate if ls else [], ls.cap if ls else 0.0, law.gT_cat,
-        s.offsets, s.sizes, p.G_rows, law.signs,
-        sparse=(5, 6, 22, 23, 24, 34, 35, 36, 37))
+    params = _LAYOUT.pack(
+        hdr=header, upd_idx=p.upd_idx, upd_lo=p.upd_lo, upd_hi=p.upd_hi, widx=p.widx,
+        zupd=p.Z_upd, bg=p.BG, neg_law=law._neg_law_gain, row_of=p.row_of, neg_gd=law._neg_gd,
+        gains=gains, tl_i=tl[:, 0], tl_k=tl[:, 1], face_j=faces[:, 0], face_lo=faces[:, 1],
+        face_hi=faces[:, 2], proj_lo=p.proj_lo, proj_hi=p.proj_hi, est_idx=p.est_idx,
+        est_lo=p.est_lo, est_hi=p.est_hi, gidx=p.gidx, zg=p.ZG_out, gv=p.Gv, seg=p.Seg,
+        zeta_idx=p.zeta_idx, tn_idx=p.tn_idx, ebar=[i for i, _, _ in p.eta_terms],
+        didx=[d for _, d, _ in p.eta_terms], tptr=ptr, tk=tk, tkl=tkl, prows=p.P_rows, ds=ds,
+        wx=p.Wx, wr=p.Wr, wo=Wo, wa=Wa, segu=p.SegU, wu=p.Wu, nz_c=nz.constant, nz_chi=nz.chi,
+        nz_eta=nz.eta, nz_row=p.m2_row_of, ls_w=ls.weight if ls else [],
+        ls_rate=ls.rate if ls else [], ls_cap=ls.cap if ls else 0.0, gt=law.gT_cat,
+        offs=s.offsets, sizes=s.sizes, grows=p.G_rows, signs=law.signs)
     return Kernel(output_tracking_output, output_tracking_update, params,
                   output_into=output_tracking_output_into,
                   update_into=output_tracking_update_into, work_size=header[_NWORK])
