@@ -236,13 +236,16 @@ def source(
 
 
 def _once(factory: Callable[[], Any]) -> Callable[[], Any]:
-    """``factory`` called at most once (compiling a source's function is not free)."""
+    """``factory`` called at most once (compiling a source's function is not free); the result
+    names the same kernel source (``module``, ``factory``) as ``factory``."""
     made: list[Any] = []
 
     def make() -> Any:
         if not made:
             made.append(factory())
         return made[0]
+    make.module = getattr(factory, "module", None)
+    make.factory = getattr(factory, "factory", None)
     return make
 
 
