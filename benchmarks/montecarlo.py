@@ -30,6 +30,7 @@ import numba  # noqa: E402
 from scipy import stats  # noqa: E402
 
 from adaptctl.analysis import SerialExecutor, monte_carlo  # noqa: E402
+from adaptctl.blocks import family  # noqa: E402
 from adaptctl.scenarios import aircraft_mrac  # noqa: E402
 
 T_FINAL = 5.0
@@ -83,9 +84,8 @@ def build_width(params):
 def width_kernel(params):
     """The actuator block's kernel parameters of a sample: the scenario's true dead-zone of
     the sampled width (what ``build_width`` would build, checked in ``batch_figures``)."""
-    from adaptctl.blocks.deadzone import deadzone_kernel
-    truth = aircraft_mrac._truth_params("deadzone", params["deadzone"])
-    return {"actuator": deadzone_kernel(**truth).params}
+    truth = aircraft_mrac.truth_parameters("deadzone", params["deadzone"])
+    return {"actuator": family("deadzone").batch_params(truth)}
 
 
 def run_time(n):

@@ -1,6 +1,8 @@
 """Reusable block-diagram elements, all python-control systems.
 
-Actuator nonlinearities and their (adaptive) inverses, estimators and signal sources.
+Actuator nonlinearities and their (adaptive) inverses, estimators and signal sources; the
+registry of the nonlinearity families (:data:`FAMILIES`, :func:`family`), each a typed
+:class:`NonlinearityFamily`.
 """
 
 from adaptctl.blocks.adaptive_signals import (
@@ -20,6 +22,7 @@ from adaptctl.blocks.deadzone import (
     deadzone,
     deadzone_inverse,
 )
+from adaptctl.blocks.family import NonlinearityFamily, Parameter, ThetaEntry
 from adaptctl.blocks.hysteresis import (
     Hysteresis,
     adaptive_hysteresis_inverse,
@@ -27,12 +30,17 @@ from adaptctl.blocks.hysteresis import (
     hysteresis_inverse,
 )
 from adaptctl.blocks.kalman import kalman_filter
+from adaptctl.blocks.registry import FAMILIES, family
 from adaptctl.blocks.sources import pulse, sine, source, step
 
 __all__ = [
     "Backlash",
     "DeadZone",
+    "FAMILIES",
     "Hysteresis",
+    "NonlinearityFamily",
+    "Parameter",
+    "ThetaEntry",
     "adaptive_backlash_inverse",
     "adaptive_deadzone_inverse",
     "adaptive_hysteresis_inverse",
@@ -42,6 +50,7 @@ __all__ = [
     "channel_parameters",
     "deadzone",
     "deadzone_inverse",
+    "family",
     "hysteresis",
     "hysteresis_inverse",
     "kalman_filter",

@@ -65,6 +65,9 @@ Kernel parameter vectors (header first):
   channel-major ``[m, m cr, m cl]`` for the fixed inverse (the adaptive inverse reads the
   estimates ``thetaN`` from its inputs); the states are ``ud_mem`` (and ``side`` in discrete
   time).
+
+The family's description, :data:`FAMILY` (:class:`adaptctl.blocks.NonlinearityFamily`), is what
+the designs, the ``design`` command and the scenarios use (:mod:`adaptctl.blocks.registry`).
 """
 
 from __future__ import annotations
@@ -98,8 +101,18 @@ from adaptctl.blocks._systems import (
     _state_values,
 )
 from adaptctl.blocks.adaptive_signals import _check_channels
+from adaptctl.blocks.family import (
+    BREAK,
+    NEGATIVE,
+    POSITIVE,
+    SLOPE,
+    NonlinearityFamily,
+    Parameter,
+    ThetaEntry,
+)
 
 __all__ = [
+    "FAMILY",
     "Backlash",
     "adaptive_backlash_inverse",
     "backlash",
@@ -695,3 +708,33 @@ def adaptive_backlash_inverse(
     return _backlash_inverse_system(
         _check_channels(channels), None, check_m_min(m_min), dt, tau, name, u0
     )
+
+
+# -- the family's description (collected by adaptctl.blocks.registry) ------------------------
+
+
+def _from_theta(theta: np.ndarray) -> dict[str, np.ndarray]:
+    """Parameters of ``theta = [m, m c_r, m c_l]`` per channel (rows)."""
+    t = np.asarray(theta, dtype=float)
+    return dict(m=t[:, 0], cr=t[:, 1] / t[:, 0], cl=t[:, 2] / t[:, 0])
+
+
+def _example(width: float) -> dict[str, float]:
+    """A representative backlash of crossings ``W`` and ``-0.8 W``."""
+    return dict(m=0.9, cr=width, cl=-0.8 * width)
+
+
+#: The backlash family: ``theta* = [m, m c_r, m c_l]``, regressor ``omega = [v, -chi_r,
+#: -chi_l]``, the identity as nominal inverse.
+FAMILY = NonlinearityFamily(
+    name="backlash",
+    parameters=(Parameter("m", SLOPE, "slope"), Parameter("cr", BREAK, "right crossing"),
+                Parameter("cl", BREAK, "left crossing, below cr")),
+    theta_entries=(ThetaEntry("m", SLOPE, proportional=True), ThetaEntry("m c_r", POSITIVE),
+                   ThetaEntry("m c_l", NEGATIVE)),
+    nominal_theta=(1.0, 0.0, 0.0),
+    model=Backlash, system=backlash, inverse=backlash_inverse,
+    adaptive_inverse=adaptive_backlash_inverse, kernel_params=backlash_params,
+    parameters_of=_from_theta, example=_example, memory=True,
+    description="backlash (play operator): slope m, crossings c_r > c_l",
+)

@@ -51,6 +51,9 @@ floats and their numba kernels are the same functions compiled
 * fixed inverse (eqs. (7)-(8)): ``p = [m_min, theta]`` with ``theta`` channel-major, 4 per
   channel ``[m_r, m_r b_r, m_l, m_l b_l]``;
 * adaptive inverse (eqs. (7)-(9)): ``p = [m_min]``, the estimates are the inputs ``thetaN``.
+
+The family's description, :data:`FAMILY` (:class:`adaptctl.blocks.NonlinearityFamily`), is what
+the designs, the ``design`` command and the scenarios use (:mod:`adaptctl.blocks.registry`).
 """
 
 from __future__ import annotations
@@ -75,8 +78,18 @@ from adaptctl.blocks._params import (
 )
 from adaptctl.blocks._systems import _TINY, _input_values, _inverse_signals, _static
 from adaptctl.blocks.adaptive_signals import _check_channels
+from adaptctl.blocks.family import (
+    BREAK,
+    NEGATIVE,
+    POSITIVE,
+    SLOPE,
+    NonlinearityFamily,
+    Parameter,
+    ThetaEntry,
+)
 
 __all__ = [
+    "FAMILY",
     "DeadZone",
     "adaptive_deadzone_inverse",
     "adaptive_deadzone_inverse_kernel",
@@ -601,3 +614,36 @@ def adaptive_deadzone_inverse(
     array([ 1.,  1., -1.,  0., -0.,  0.])
     """
     return _deadzone_inverse_system(_check_channels(channels), None, check_m_min(m_min), dt, name)
+
+
+# -- the family's description (collected by adaptctl.blocks.registry) ------------------------
+
+
+def _from_theta(theta: np.ndarray) -> dict[str, np.ndarray]:
+    """Parameters of ``theta = [m_r, m_r b_r, m_l, m_l b_l]`` per channel (rows)."""
+    t = np.asarray(theta, dtype=float)
+    return dict(mr=t[:, 0], ml=t[:, 2], br=t[:, 1] / t[:, 0], bl=t[:, 3] / t[:, 2])
+
+
+def _example(width: float) -> dict[str, float]:
+    """A representative dead-zone of break points ``W`` and ``-0.8 W``."""
+    return dict(mr=0.9, ml=1.1, br=width, bl=-0.8 * width)
+
+
+#: The dead-zone family: ``theta* = [m_r, m_r b_r, m_l, m_l b_l]``, regressor ``omega =
+#: [chi_r v, -chi_r, chi_l v, -chi_l]``, the identity as nominal inverse.
+FAMILY = NonlinearityFamily(
+    name="deadzone",
+    parameters=(Parameter("mr", SLOPE, "right slope"), Parameter("ml", SLOPE, "left slope"),
+                Parameter("br", BREAK, "right break point, >= 0"),
+                Parameter("bl", BREAK, "left break point, <= 0")),
+    theta_entries=(ThetaEntry("m_r", SLOPE, proportional=True),
+                   ThetaEntry("m_r b_r", POSITIVE),
+                   ThetaEntry("m_l", SLOPE, proportional=True),
+                   ThetaEntry("m_l b_l", NEGATIVE)),
+    nominal_theta=(1.0, 0.0, 1.0, 0.0),
+    model=DeadZone, system=deadzone, inverse=deadzone_inverse,
+    adaptive_inverse=adaptive_deadzone_inverse, kernel_params=deadzone_params,
+    parameters_of=_from_theta, example=_example, memory=False,
+    description="dead-zone: slopes m_r, m_l, break points b_r >= 0 >= b_l (eq. (5))",
+)

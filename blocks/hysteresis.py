@@ -90,6 +90,9 @@ through a NaN input, which reaches no line, as in the reference).  Kernel parame
   channel-major ``[m, m cr, m cl, mt]``; the state is the memory estimate ``q_hat``;
 * adaptive (anchored) inverse: ``p = [M, discrete, tau, m_min]``, the estimates ``thetaN`` are
   its inputs; the states are the anchors ``v_r`` then the sides ``lambda``.
+
+The family's description, :data:`FAMILY` (:class:`adaptctl.blocks.NonlinearityFamily`), is what
+the designs, the ``design`` command and the scenarios use (:mod:`adaptctl.blocks.registry`).
 """
 
 from __future__ import annotations
@@ -124,9 +127,21 @@ from adaptctl.blocks._systems import (
     _state_values,
 )
 from adaptctl.blocks.adaptive_signals import _check_channels
+from adaptctl.blocks.family import (
+    BREAK,
+    INNER_SLOPE,
+    NEGATIVE,
+    POSITIVE,
+    SLOPE,
+    NonlinearityFamily,
+    Parameter,
+    ThetaEntry,
+)
 
 __all__ = [
+    "FAMILY",
     "Hysteresis",
+    "INNER_ACTIVITY",
     "adaptive_hysteresis_inverse",
     "adaptive_hysteresis_inverse_kernel",
     "hysteresis",
@@ -987,3 +1002,42 @@ def adaptive_hysteresis_inverse(
     )
     return attach_kernel(sys, lazy_kernel(__name__, "adaptive_hysteresis_inverse_kernel",
                                           channels, m_min, dt, tau))
+
+
+# -- the family's description (collected by adaptctl.blocks.registry) ------------------------
+
+#: The anchored inverse's inner-segment entry ``chi_t (v - v_r)`` is zero on the outer lines and,
+#: inside the band, at most the band's width: RMS about ``INNER_ACTIVITY u_j`` (on the 747
+#: scenario 0.02 and 0.08 rad against commands of 0.12 and 0.10 rad RMS).
+INNER_ACTIVITY = 0.07
+
+
+def _from_theta(theta: np.ndarray) -> dict[str, np.ndarray]:
+    """Parameters of ``theta = [m, m c_r, m c_l, m_t]`` per channel (rows)."""
+    t = np.asarray(theta, dtype=float)
+    return dict(m=t[:, 0], mt=t[:, 3], cr=t[:, 1] / t[:, 0], cl=t[:, 2] / t[:, 0])
+
+
+def _example(width: float) -> dict[str, float]:
+    """A representative hysteresis of crossings ``W`` and ``-0.8 W``."""
+    return dict(m=0.9, mt=0.3, cr=width, cl=-0.8 * width)
+
+
+#: The hysteresis family: ``theta* = [m, m c_r, m c_l, m_t]``, the anchored regressor
+#: ``omega = [v, -1, 0, 0]`` / ``[v, 0, -1, 0]`` / ``[v_r, -lambda, -(1 - lambda), v - v_r]``;
+#: nominal inverse: unit outer slope, no band, inner slope 1/2.
+FAMILY = NonlinearityFamily(
+    name="hysteresis",
+    parameters=(Parameter("m", SLOPE, "outer slope"),
+                Parameter("mt", INNER_SLOPE, "inner slope, below m"),
+                Parameter("cr", BREAK, "crossing of the lower line"),
+                Parameter("cl", BREAK, "crossing of the upper line, below cr")),
+    theta_entries=(ThetaEntry("m", SLOPE, proportional=True), ThetaEntry("m c_r", POSITIVE),
+                   ThetaEntry("m c_l", NEGATIVE),
+                   ThetaEntry("m_t", INNER_SLOPE, INNER_ACTIVITY, proportional=True)),
+    nominal_theta=(1.0, 0.0, 0.0, 0.5),
+    model=Hysteresis, system=hysteresis, inverse=hysteresis_inverse,
+    adaptive_inverse=adaptive_hysteresis_inverse, kernel_params=hysteresis_params,
+    parameters_of=_from_theta, example=_example, memory=True,
+    description="hysteresis: outer slope m, inner slope m_t < m, crossings c_r > c_l",
+)

@@ -109,6 +109,7 @@ from adaptctl.analysis.errors import (
 )
 from adaptctl.analysis.interactor import as_square_strictly_proper
 from adaptctl.analysis.validation import checked_scalar
+from adaptctl.blocks.registry import FAMILIES, family
 from adaptctl.mrac.basic import nominal_controller
 from adaptctl.mrac.closed_loop import closed_loop as _closed_loop
 from adaptctl.mrac.decompositions import ldu
@@ -397,7 +398,8 @@ def design_mrac(
         this model is seen by the design.
     method : {"ldu", "sdu"}, default "ldu"
     nonlinearity : {None, "deadzone", "backlash", "hysteresis"}
-        Form of the actuator nonlinearity (one per input channel); None: no inverse.
+        Form of the actuator nonlinearity (one per input channel), a name of
+        :data:`adaptctl.blocks.FAMILIES`; None: no inverse.
     a : float, optional
         Reference-model shift (continuous-time equivalent in discrete time); default
         ``0.4 rho(A_0)``.
@@ -448,7 +450,7 @@ def design_mrac(
     (0.1, True)
     """
     check_choice("method", method, METHODS)
-    check_choice("nonlinearity", nonlinearity, (None, *NONLINEARITIES))
+    check_choice("nonlinearity", nonlinearity, (None, *FAMILIES))
     gain_options = MRACGains.coerce(gains)
     bound_options = ProjectionBounds.coerce(bounds)
     ys = 1.0 if signal_scale is None else checked_scalar(signal_scale, "signal_scale",
@@ -489,7 +491,7 @@ def _controller(structure: DesignStructure, method: str, kind: str | None, adapt
     """The fixed nominal matching controller, or the adaptive LDU (eqs. (75)-(93)) or SDU
     (eq. (94)) controller with the design's gains and bounds."""
     xi, n, dt = structure.interactor, structure.plant.nstates, structure.dt
-    p = NONLINEARITIES[kind][0] if kind else 0
+    p = family(kind).n_theta if kind else 0
     if not adaptive:
         return nominal_controller(structure.matching.K1, structure.matching.K2, dt=dt or None)
     if method == "ldu":

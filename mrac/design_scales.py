@@ -11,27 +11,18 @@ from __future__ import annotations
 
 import numpy as np
 
+from adaptctl.blocks.registry import family
 from adaptctl.mrac.design_structure import DesignStructure
 from adaptctl.mrac.structure import RowStructure
 
-__all__ = ["estimator_filters", "signal_scales", "regressor_scales", "FILTER_FACTOR",
-           "ACTIVITY", "INNER_ACTIVITY"]
+__all__ = ["estimator_filters", "signal_scales", "regressor_scales", "FILTER_FACTOR"]
 
 FILTER_FACTOR = 10.0  # continuous filters (s + FILTER_FACTOR a)^n_i
-ACTIVITY = 0.7   # a branch indicator is on about half the time: RMS ~ 0.7
-#: The hysteresis inverse's inner-segment entry ``chi_t (v - v_r)`` is zero on the outer lines
-#: and, inside the band, at most the band's width: RMS about ``INNER_ACTIVITY u_j`` (on the
-#: 747 scenario 0.02 and 0.08 rad against commands of 0.12 and 0.10 rad RMS).
-INNER_ACTIVITY = 0.07
-#: Expected amplitude of each inverse regressor entry of a channel: ``factor u_j`` (entries
-#: proportional to the command ``v``) or ``factor`` (branch indicators), as ``(factor, uses
-#: u_j)``; the entries are those of the anchored regressors of :mod:`adaptctl.blocks`.
-_OMEGA_SCALES = {
-    "deadzone": ((ACTIVITY, True), (ACTIVITY, False), (ACTIVITY, True), (ACTIVITY, False)),
-    "backlash": ((ACTIVITY, True), (ACTIVITY, False), (ACTIVITY, False)),
-    "hysteresis": ((ACTIVITY, True), (ACTIVITY, False), (ACTIVITY, False),
-                   (INNER_ACTIVITY, True)),
-}
+# The expected amplitude of each inverse regressor entry of a channel (``factor u_j`` for the
+# entries proportional to the command ``v``, ``factor`` for branch indicators) is declared by
+# its family (:attr:`adaptctl.blocks.NonlinearityFamily.activity_scales`, the entries of the
+# anchored regressors of :mod:`adaptctl.blocks`): ``adaptctl.blocks.family.ACTIVITY`` for most
+# entries, the hysteresis module's ``INNER_ACTIVITY`` for its inner-segment entry.
 
 
 def estimator_filters(structure: DesignStructure, filter_pole: float | None
@@ -80,6 +71,7 @@ def regressor_scales(st: RowStructure, kind: str | None, scales: dict) -> np.nda
     u = scales["u_channels"]
     parts = np.abs(Wx) @ scales["x_states"] + np.abs(Wr) @ scales["r_channels"] + np.abs(Wu) @ u
     if kind:
-        s_om = np.array([f * uj if by_u else f for uj in u for f, by_u in _OMEGA_SCALES[kind]])
+        entries = family(kind).activity_scales
+        s_om = np.array([f * uj if by_u else f for uj in u for f, by_u in entries])
         parts = parts + np.abs(Wo) @ s_om + np.abs(Wa) @ u
     return np.maximum(parts, 1e-12)

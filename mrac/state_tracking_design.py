@@ -70,6 +70,8 @@ import numpy as np
 
 from adaptctl.analysis.errors import AdaptctlError, ShapeError, StateTrackingAssumptionError
 from adaptctl.analysis.validation import checked_array, checked_statespace
+from adaptctl.blocks.family import INNER_SLOPE, NEGATIVE, POSITIVE, SLOPE, NonlinearityFamily
+from adaptctl.blocks.registry import FAMILIES, family
 from adaptctl.mrac.closed_loop import closed_loop as _closed_loop
 from adaptctl.mrac.decompositions import ldu
 from adaptctl.mrac.design_checks import check_choice, check_known_keys, nonnegative
@@ -84,12 +86,12 @@ from adaptctl.mrac.state_tracking import (
 __all__ = ["StateTrackingDesign", "StateTrackingAssumptionError", "design_state_tracking",
            "NOMINAL_INVERSE_PARAMETERS"]
 
-#: Nominal (initial) inverse parameters per channel: the identity actuator.
-NOMINAL_INVERSE_PARAMETERS = {
-    "deadzone": (1.0, 0.0, 1.0, 0.0),       # [m_r, m_r b_r, m_l, m_l b_l]
-    "backlash": (1.0, 0.0, 0.0),            # [m, m c_r, m c_l]
-    "hysteresis": (1.0, 0.0, 0.0, 1.0),     # [m, m c_r, m c_l, m_t]
-}
+#: Nominal (initial) inverse parameters per channel: the identity actuator (every slope 1,
+#: every product ``m b`` 0), e.g. ``[m_r, m_r b_r, m_l, m_l b_l] = [1, 0, 1, 0]``.
+NOMINAL_INVERSE_PARAMETERS = {name: f.identity_theta for name, f in FAMILIES.items()}
+#: The box of an entry of ``theta_N`` by its role, from the slope range and the offset bound.
+_BOX_RULES = {SLOPE: lambda slope, b: slope, INNER_SLOPE: lambda slope, b: slope,
+              POSITIVE: lambda slope, b: (0.0, b), NEGATIVE: lambda slope, b: (-b, 0.0)}
 _GAINS = {"rate": 1.0, "inverse": 10.0}
 _BOUNDS = {"controller": 1.0, "slope": (0.25, 4.0), "offset": None}
 
@@ -247,35 +249,14 @@ def _default_reference(A, B, C, s):
     return Am, B @ K2
 
 
-def _inverse_block(kind: str | None, M: int, m_min: float):
-    from adaptctl.blocks import (
-        adaptive_backlash_inverse,
-        adaptive_deadzone_inverse,
-        adaptive_hysteresis_inverse,
-    )
-
-    if kind is None:
-        return None
-    make = {"deadzone": adaptive_deadzone_inverse, "backlash": adaptive_backlash_inverse,
-            "hysteresis": adaptive_hysteresis_inverse}[kind]
-    return make(M, m_min=m_min)
-
-
-def _inverse_box(kind: str, slope: tuple, offset: np.ndarray, M: int):
+def _inverse_box(fam: NonlinearityFamily, slope: tuple, offset: np.ndarray, M: int):
+    """Slopes (outer and inner) in ``slope``, products ``m b`` on their sign side, at most
+    ``offset[i]`` in magnitude."""
     lo_m, hi_m = slope
-    rows_lo, rows_hi = [], []
-    for i in range(M):
-        b = float(offset[i])
-        if kind == "deadzone":
-            rows_lo.append([lo_m, 0.0, lo_m, -b])
-            rows_hi.append([hi_m, b, hi_m, 0.0])
-        elif kind == "backlash":
-            rows_lo.append([lo_m, 0.0, -b])
-            rows_hi.append([hi_m, b, 0.0])
-        else:
-            rows_lo.append([lo_m, 0.0, -b, lo_m])
-            rows_hi.append([hi_m, b, 0.0, hi_m])
-    return np.array(rows_lo), np.array(rows_hi)
+    rows = [[_BOX_RULES[e.role]((lo_m, hi_m), float(offset[i])) for e in fam.theta_entries]
+            for i in range(M)]
+    box = np.array(rows, dtype=float)          # (M, p, 2)
+    return box[..., 0], box[..., 1]
 
 
 def design_state_tracking(
@@ -333,7 +314,7 @@ def design_state_tracking(
     if C.shape[0] != M or np.any(np.asarray(nominal.D) != 0):
         raise AdaptctlError(f"nominal must be square ({M} inputs, got {C.shape[0]} outputs) "
                             "and strictly proper (D = 0)")
-    check_choice("nonlinearity", nonlinearity, (None, *NOMINAL_INVERSE_PARAMETERS))
+    check_choice("nonlinearity", nonlinearity, (None, *FAMILIES))
     for given, known, what in ((gains, _GAINS, "gains"), (bounds, _BOUNDS, "bounds")):
         check_known_keys(what, given or {}, list(known))
     g = {**_GAINS, **{key: nonnegative(f"gains[{key!r}]", value)
@@ -352,8 +333,9 @@ def design_state_tracking(
         if np.any(np.linalg.eigvals(Am).real >= 0):
             raise AdaptctlError("reference A_m must be Hurwitz, eigenvalues "
                                 f"{np.linalg.eigvals(Am).round(4).tolist()}")
-    p = 0 if nonlinearity is None else len(NOMINAL_INVERSE_PARAMETERS[nonlinearity])
-    tn = None if p == 0 else np.array([NOMINAL_INVERSE_PARAMETERS[nonlinearity]] * M)
+    fam = None if nonlinearity is None else family(nonlinearity)
+    p = 0 if fam is None else fam.n_theta
+    tn = None if fam is None else np.array([fam.identity_theta] * M)
     try:
         init = state_tracking_parameters(A, B, Am, Bm, theta_n=tn)
     except ValueError as exc:
@@ -376,12 +358,12 @@ def design_state_tracking(
     # expected size of every regressor entry: omega_i = [-omega_Ni, eta_i, x, r]; omega_N has
     # entries ~ v (scale sigma_u) and indicator entries ~ 1; eta_i = [omega_Nj, a_j]_(j>i)
     # (or u_dj without an inverse) is taken at the scale sigma_u of channel j
-    v_entries = {"deadzone": (1, 0, 1, 0), "backlash": (1, 0, 0), "hysteresis": (1, 0, 0, 1)}
     entry_scale = []
     for i in range(M):
         parts = []
         if p:
-            parts.append(np.where(np.array(v_entries[nonlinearity]) == 1, su[i], 1.0))
+            by_v = np.array([proportional for _, proportional in fam.activity_scales])
+            parts.append(np.where(by_v, su[i], 1.0))
         for j in range(i + 1, M):
             parts.append(np.full(p + 1 if p else 1, su[j]))
         parts += [sx, s]
@@ -401,7 +383,7 @@ def design_state_tracking(
     offset = su if bd["offset"] is None else np.broadcast_to(
         np.asarray(bd["offset"], float), (M,))
     if p:
-        lo, hi = _inverse_box(nonlinearity, tuple(bd["slope"]), offset, M)
+        lo, hi = _inverse_box(fam, tuple(bd["slope"]), offset, M)
         idx = st.theta_n_index().reshape(M, p)
         for i in range(M):
             lower[idx[i]], upper[idx[i]] = lo[i], hi[i]
@@ -410,7 +392,7 @@ def design_state_tracking(
     ctrl = state_tracking_adaptive_controller(
         Am, Bm, init.L0, signs, n_params=max(p, 1), inverse=bool(p), initial=init,
         theta_n0=None, gamma_theta=row_gain, theta_bounds=box, P=P, name=name)
-    inv = _inverse_block(nonlinearity, M, float(bd["slope"][0]))
+    inv = None if fam is None else fam.adaptive_inverse(M, m_min=float(bd["slope"][0]))
     return StateTrackingDesign(
         nominal=nominal, reference_model=state_reference_model(Am, Bm, C), Am=Am, Bm=Bm, P=P,
         controller=ctrl, inverse=inv, nonlinearity=nonlinearity, signs=signs, L0=init.L0,

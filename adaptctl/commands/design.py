@@ -5,11 +5,13 @@ Builds :func:`adaptctl.mrac.design_mrac` from the nominal model in ``PLANT`` (a 
 ``d*_i``, gains, bounds, scales) and simulates it on the nominal model with the chosen actuator
 nonlinearity, next to the same adaptive controller without inverse.
 
-The simulated actuator (per channel, ``W`` = ``--width``, default ``u_s / 10`` with ``u_s`` the
-design's command scale): dead-zone ``m_r = 0.9``, ``m_l = 1.1``, ``b_r = W``, ``b_l = -0.8 W``;
-backlash ``m = 0.9``, ``c_r = W``, ``c_l = -0.8 W``; hysteresis ``m = 0.9``, ``m_t = 0.3``,
-``c_r = W``, ``c_l = -0.8 W``.  The reference makes ``y_m`` a sum of two sinusoids per output
-of amplitude ``--signal-scale`` at ``0.3 a .. 1.1 a`` rad/s, switched on smoothly.
+The simulated actuator is the family's representative one
+(:attr:`adaptctl.blocks.NonlinearityFamily.example`) on every channel, ``W`` = ``--width``,
+default ``u_s / 10`` with ``u_s`` the design's command scale: dead-zone ``m_r = 0.9``,
+``m_l = 1.1``, ``b_r = W``, ``b_l = -0.8 W``; backlash ``m = 0.9``, ``c_r = W``,
+``c_l = -0.8 W``; hysteresis ``m = 0.9``, ``m_t = 0.3``, ``c_r = W``, ``c_l = -0.8 W``.
+The reference makes ``y_m`` a sum of two sinusoids per output of amplitude ``--signal-scale``
+at ``0.3 a .. 1.1 a`` rad/s, switched on smoothly.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import numpy as np
 
 from adaptctl.analysis.errors import AdaptctlError
 from adaptctl.argtypes import nonnegative_float, positive_float, sampling_period
-from adaptctl.blocks import backlash, deadzone, hysteresis
+from adaptctl.blocks import FAMILIES, family
 from adaptctl.mrac import design_mrac, simulate_loop
 from adaptctl.plantfile import load_plant
 
@@ -30,11 +32,10 @@ __all__ = ["register", "design_report", "simulate_design"]
 
 
 def _actuator(kind: str, M: int, W: float, dt):
-    if kind == "deadzone":
-        return deadzone([0.9] * M, [1.1] * M, [W] * M, [-0.8 * W] * M, dt=dt, name="actuator")
-    if kind == "backlash":
-        return backlash([0.9] * M, [W] * M, [-0.8 * W] * M, dt=dt, name="actuator")
-    return hysteresis([0.9] * M, [0.3] * M, [W] * M, [-0.8 * W] * M, dt=dt, name="actuator")
+    """The family's representative actuator of size ``W`` on each of the ``M`` channels."""
+    fam = family(kind)
+    params = {key: [value] * M for key, value in fam.example(W).items()}
+    return fam.system(**params, dt=dt, name="actuator")
 
 
 def _reference(timepts: np.ndarray, M: int, a: float, scale: float, gain: float) -> np.ndarray:
@@ -138,7 +139,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog="example: adaptctl design plant.json --nonlinearity deadzone --method ldu --json",
     )
     p.add_argument("plant", help="'aircraft' (747 lateral, y=[phi, psi]) or a JSON plant file")
-    p.add_argument("--nonlinearity", choices=("deadzone", "backlash", "hysteresis", "none"),
+    p.add_argument("--nonlinearity", choices=(*FAMILIES, "none"),
                    default="deadzone", help="actuator nonlinearity form (default deadzone)")
     p.add_argument("--method", choices=("ldu", "sdu"), default="ldu",
                    help="decomposition of K_p (default ldu)")

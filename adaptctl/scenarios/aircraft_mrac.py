@@ -63,7 +63,8 @@ from adaptctl.analysis import simulate as fast_simulate
 from adaptctl.analysis.errors import AdaptctlError
 from adaptctl.argtypes import positive_float_up_to
 from adaptctl.argtypes import seed as seed_arg
-from adaptctl.blocks import Backlash, DeadZone, Hysteresis, backlash, deadzone, hysteresis
+from adaptctl.blocks import family
+from adaptctl.blocks.family import BREAK
 from adaptctl.mrac.design import MRACDesign, design_mrac
 from adaptctl.plants import aircraft_lateral, perturbed_plant
 from adaptctl.scenarios import Scenario, ScenarioResult
@@ -71,7 +72,7 @@ from adaptctl.scenarios._aircraft_plots import channel_panels, signal_rows
 
 __all__ = ["SCENARIO", "DESIGNS", "NONLINEARITY_DESIGNS", "simulation_problem", "simulate",
            "run", "metrics", "add_arguments", "add_mrac_arguments", "reference", "designs_for",
-           "true_nonlinearity", "true_plant", "build_designs"]
+           "true_nonlinearity", "true_plant", "build_designs", "TRUTH", "truth_parameters"]
 
 DESIGNS = ("adaptive_inverse", "no_inverse", "fixed_nominal")
 NONLINEARITY_DESIGNS = {None: ("adaptive", "fixed_nominal")}
@@ -85,7 +86,14 @@ SIGNAL_SCALE = 0.08
 AMPLITUDE = {False: 0.08, True: 0.06}   # continuous, discrete
 MODEL_ERROR = 0.2
 WIDTH = 0.05
-NONLINEARITY_CHOICES = ("deadzone", "backlash", "hysteresis", "none")
+#: The true actuators (rudder, aileron) per family: slopes as they are, break points and
+#: crossings (the parameters of role ``BREAK``) in units of the width ``W`` (module docstring).
+TRUTH = {
+    "deadzone": dict(mr=(0.8, 1.2), ml=(1.15, 0.85), br=(0.8, 1.2), bl=(-1.2, -0.7)),
+    "backlash": dict(m=(0.85, 1.2), cr=(0.8, 1.0), cl=(-0.6, -0.9)),
+    "hysteresis": dict(m=(0.9, 1.15), mt=(0.3, 0.25), cr=(1.0, 0.8), cl=(-0.7, -1.0)),
+}
+NONLINEARITY_CHOICES = (*TRUTH, "none")
 #: box of the dead-zone inverse used by the state-tracking scenario
 THETA_N_BOUNDS = ([0.5, 0.0, 0.5, -0.3], [2.0, 0.3, 2.0, 0.0])
 
@@ -129,19 +137,21 @@ def designs_for(nonlinearity: str | None) -> tuple[str, ...]:
     return NONLINEARITY_DESIGNS[None] if _kind(nonlinearity) is None else DESIGNS
 
 
-def _truth_params(kind: str, width: float) -> dict[str, list[float]]:
-    W = width
-    if kind == "deadzone":
-        return dict(mr=[0.8, 1.2], ml=[1.15, 0.85], br=[0.8 * W, 1.2 * W],
-                    bl=[-1.2 * W, -0.7 * W])
-    if kind == "backlash":
-        return dict(m=[0.85, 1.2], cr=[0.8 * W, 1.0 * W], cl=[-0.6 * W, -0.9 * W])
-    return dict(m=[0.9, 1.15], mt=[0.3, 0.25], cr=[1.0 * W, 0.8 * W], cl=[-0.7 * W, -1.0 * W])
+def truth_parameters(kind: str, width: float = WIDTH) -> dict[str, list[float]]:
+    """The scenario's true actuator parameters of a family for the width ``W`` (per channel).
 
+    The keyword arguments of the family's factory, in its order: :data:`TRUTH` with the break
+    points and crossings times ``W``.
 
-_MODELS = {"deadzone": (DeadZone, ("mr", "ml", "br", "bl"), deadzone),
-           "backlash": (Backlash, ("m", "cr", "cl"), backlash),
-           "hysteresis": (Hysteresis, ("m", "mt", "cr", "cl"), hysteresis)}
+    Examples
+    --------
+    >>> truth_parameters("backlash", 0.25)
+    {'m': [0.85, 1.2], 'cr': [0.2, 0.25], 'cl': [-0.15, -0.225]}
+    """
+    fam = family(_kind(kind))
+    table = TRUTH[fam.name]
+    return {p.name: [v * width if p.role == BREAK else v for v in table[p.name]]
+            for p in fam.parameters}
 
 
 def true_nonlinearity(kind: str, width: float = WIDTH, truth: dict | None = None,
@@ -154,17 +164,17 @@ def true_nonlinearity(kind: str, width: float = WIDTH, truth: dict | None = None
     >>> th.round(3).tolist()
     [[0.8, 0.032, 1.15, -0.069], [1.2, 0.072, 0.85, -0.03]]
     """
-    cls, keys, factory = _MODELS[kind]
-    params = _truth_params(kind, _positive(width, "width"))
+    fam = family(kind)
+    keys = fam.parameter_names
+    params = truth_parameters(kind, _positive(width, "width"))
     if truth:
         unknown = sorted(set(truth) - set(keys))
         if unknown:
             raise AdaptctlError(f"unknown {kind} parameters {unknown}; known: {list(keys)}")
         params.update({k: list(np.broadcast_to(np.asarray(v, float), (2,)))
                        for k, v in truth.items()})
-    models = [cls(*(params[k][i] for k in keys)) for i in range(2)]
-    theta = np.vstack([mdl.theta for mdl in models])
-    return factory(**params, dt=dt or 0, name="actuator"), theta
+    theta = fam.theta(params)        # each channel's model validates its parameters
+    return fam.system(**params, dt=dt or 0, name="actuator"), theta
 
 
 def true_plant(model_error: float = MODEL_ERROR, seed: int = 0, dt: float | None = None):

@@ -32,6 +32,8 @@ import numpy as np
 
 from adaptctl.analysis import SerialExecutor, monte_carlo
 from adaptctl.argtypes import seed as seed_arg
+from adaptctl.blocks import family
+from adaptctl.blocks.family import INNER_SLOPE, SLOPE
 from adaptctl.scenarios import Scenario, ScenarioResult
 from adaptctl.scenarios import aircraft_mrac as am
 
@@ -40,7 +42,7 @@ __all__ = ["SCENARIO", "N_SAMPLES", "T_FINAL", "draw", "build", "run"]
 N_SAMPLES = 100
 T_FINAL = 120.0
 DT = 0.5
-KINDS = ("deadzone", "backlash", "hysteresis")
+KINDS = tuple(am.TRUTH)     # the families the scenario has a true actuator of
 RATIOS = ("no_inverse", "fixed_nominal")
 
 
@@ -48,15 +50,17 @@ def draw(rng: np.random.Generator) -> dict[str, Any]:
     """One sample's parameters (see the module docstring)."""
     kind = KINDS[int(rng.integers(len(KINDS)))]
     width = float(rng.uniform(0.02, 0.08))
-    base = am._truth_params(kind, width)
+    fam = family(kind)
+    base = am.truth_parameters(kind, width)
+    factors = {SLOPE: (0.8, 1.25), INNER_SLOPE: (0.7, 1.3)}   # break points: as drawn by W
     truth = {}
-    for key, vals in base.items():
-        if key in ("mr", "ml", "m"):
-            truth[key] = [float(v * rng.uniform(0.8, 1.25)) for v in vals]
-        elif key == "mt":
-            truth[key] = [float(v * rng.uniform(0.7, 1.3)) for v in vals]
-    if kind == "hysteresis":
-        truth["mt"] = [min(mt, 0.8 * m) for mt, m in zip(truth["mt"], truth["m"], strict=True)]
+    for p in fam.parameters:
+        if p.role in factors:
+            truth[p.name] = [float(v * rng.uniform(*factors[p.role])) for v in base[p.name]]
+    for p in fam.parameters:     # an inner slope stays below the outer (the first) slope
+        if p.role == INNER_SLOPE:
+            outer = truth[next(q.name for q in fam.parameters if q.role == SLOPE)]
+            truth[p.name] = [min(mt, 0.8 * m) for mt, m in zip(truth[p.name], outer, strict=True)]
     return {"model_error": float(rng.uniform(0.0, 0.4)), "plant_seed": int(rng.integers(2**31)),
             "nonlinearity": kind, "width": width, "truth": truth,
             "amplitude": float(rng.uniform(0.04, 0.08)),

@@ -54,7 +54,7 @@ import numpy as np
 from adaptctl.analysis import initial_state, rk4_options
 from adaptctl.analysis import simulate as fast_simulate
 from adaptctl.argtypes import seed as seed_arg
-from adaptctl.blocks import backlash, deadzone, hysteresis
+from adaptctl.blocks import family
 from adaptctl.mrac import closed_loop, design_state_tracking, nominal_controller
 from adaptctl.plants import aircraft_lateral, perturbed_plant
 from adaptctl.scenarios import Scenario, ScenarioResult
@@ -69,7 +69,6 @@ STEP = 0.02
 ONSET = 3.0
 OUTPUTS = ("psi", "phi")
 STATE_UNITS = {"v": "m/s", "p": "rad/s", "r": "rad/s", "phi": "rad", "psi": "rad"}
-NONLINEARITIES = ("deadzone", "backlash", "hysteresis", "none")
 SETTINGS = dict(amplitude=0.02, model_error=0.2, seed=0, nonlinearity="deadzone",
                 actuator=None, unmatched_tolerance=0.1)
 #: True actuator parameters (rudder, aileron) per nonlinearity.
@@ -78,6 +77,7 @@ ACTUATORS = {
     "backlash": dict(m=(0.85, 1.2), cr=(0.04, 0.03), cl=(-0.03, -0.05)),
     "hysteresis": dict(m=(0.85, 1.2), mt=(0.4, 0.5), cr=(0.04, 0.03), cl=(-0.03, -0.05)),
 }
+NONLINEARITIES = (*ACTUATORS, "none")
 V_BOUND = Y_BOUND = 10.0
 
 
@@ -109,18 +109,11 @@ def _settings(options: dict[str, Any]) -> dict[str, Any]:
 
 def _actuator(kind: str, params: dict[str, Any] | None):
     """The true actuator block and its inverse parameters ``theta*`` (M, p)."""
+    fam = family(kind)
     p = {**ACTUATORS[kind], **(params or {})}
     a = {k: np.asarray(v, dtype=float) for k, v in p.items()}
-    if kind == "deadzone":
-        blk = deadzone(a["mr"], a["ml"], a["br"], a["bl"])
-        th = np.stack([a["mr"], a["mr"] * a["br"], a["ml"], a["ml"] * a["bl"]], axis=-1)
-    elif kind == "backlash":
-        blk = backlash(a["m"], a["cr"], a["cl"])
-        th = np.stack([a["m"], a["m"] * a["cr"], a["m"] * a["cl"]], axis=-1)
-    else:
-        blk = hysteresis(a["m"], a["mt"], a["cr"], a["cl"])
-        th = np.stack([a["m"], a["m"] * a["cr"], a["m"] * a["cl"], a["mt"]], axis=-1)
-    return blk, th
+    theta = fam.theta(a)        # refuses an unknown or missing parameter, naming it
+    return fam.system(**a), theta
 
 
 def designs(nonlinearity: str = "deadzone") -> tuple[str, ...]:
