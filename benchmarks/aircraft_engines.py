@@ -21,13 +21,14 @@ import numpy as np
 
 from adaptctl.analysis import compile_system, simulate
 from adaptctl.analysis.simulation.numba_codegen import NumbaSystem
+from adaptctl.blocks import FAMILIES
 from adaptctl.scenarios import aircraft_mrac, aircraft_mrac_discrete, aircraft_state_tracking
 
 REPEATS = 2
 SCENARIOS = {"aircraft-mrac": (aircraft_mrac, aircraft_mrac.designs_for),
              "aircraft-mrac-discrete": (aircraft_mrac_discrete, aircraft_mrac.designs_for),
              "aircraft-state-tracking": (aircraft_state_tracking, aircraft_state_tracking.designs)}
-NONLINEARITIES = ("deadzone", "backlash", "hysteresis", "none")
+NONLINEARITIES = (*FAMILIES, "none")
 
 
 def loop_times(prob):

@@ -23,12 +23,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
+from adaptctl.blocks import FAMILIES  # noqa: E402
 from adaptctl.scenarios import aircraft_mrac, aircraft_mrac_discrete  # noqa: E402
 
 SEEDS = 8
 
-CASES = [("deadzone", (0.2, 0.4)), ("backlash", (0.2, 0.4)), ("hysteresis", (0.2, 0.4)),
-         ("none", (0.3, 0.4))]
+CASES = [*((name, (0.2, 0.4)) for name in FAMILIES), ("none", (0.3, 0.4))]
 
 
 def main() -> None:
@@ -44,7 +44,7 @@ def main() -> None:
         print(f"\naircraft-mrac-discrete, E = 0.2, seeds 0..{SEEDS - 1}, adaptation "
               f"{adaptation}: min over the two baselines")
         worst = []
-        for nl in ("deadzone", "backlash", "hysteresis"):
+        for nl in FAMILIES:
             row = [min(aircraft_mrac_discrete.run(nonlinearity=nl, model_error=0.2, seed=s,
                                                   gains={"adaptation": adaptation})
                        .metrics["ratios"].values()) for s in range(SEEDS)]
