@@ -421,24 +421,6 @@ SPARSE_ZEROS = (
     "gives NaN u_d (and, for output tracking, NaN eps and filter derivatives) in the Python "
     "law, whose dense products give 0 * NaN = NaN, but finite values in the kernel, whose "
     "sparse plan skips the structural zeros")
-ROBOT_POSE = (
-    "an infinite joint angle (minimal: q1 = inf) makes the Python law raise ValueError('math "
-    "domain error') from math.cos in plants/five_bar/kinematics.py (no AdaptctlError); the "
-    "kernel returns NaN")
-ALL_NAN = (
-    "the kernel returns NaN in every entry when one entry is NaN (minimal: q1 = NaN; for the "
-    "loop also a disturbance d1 = NaN) where the Python law keeps the entries that do not "
-    "depend on it finite (the rates dq, the q2 output); an infinite angle makes the Python "
-    "law raise ValueError('math domain error') (plants/five_bar/kinematics.py)")
-DAE_X = (
-    "a non-finite DAE state makes the Python law raise instead of giving NaN (minimal: "
-    "px = NaN -> numpy LinAlgError 'SVD did not converge'; px = inf -> ValueError 'H is "
-    "singular' from analysis/dae/numeric.py, not an AdaptctlError); the kernel returns values")
-DAE_ZETA = (
-    "a non-finite zeta makes the Python law raise (minimal: zeta1_1 = NaN -> ValueError 'cannot "
-    "convert float NaN to integer', inf -> OverflowError, from the continuation step count of "
-    "inverse_transform); and v[0] = NaN makes the kernel's update all NaN where Python keeps "
-    "zeta1_1' = zeta1_2 finite")
 
 
 CASES: dict[str, Case] = {
@@ -498,13 +480,13 @@ CASES |= {
        for kind in ("known", "adaptive")},
     **{f"robot-{kind}": Case(functools.partial(_robot_block, kind),
                              _matrix(_robot_controller_point, scales=(1.0,)), exact=False,
-                             documented=(SingularConfigurationError,), xfail=ROBOT_POSE)
+                             documented=(SingularConfigurationError,))
        for kind in ("add", "plain")},
     "robot-closed_loop": Case(functools.partial(_robot_block, "loop"),
                               _matrix(_robot_loop_point, scales=(1.0,)), exact=False,
-                              documented=(SingularConfigurationError,), xfail=ALL_NAN),
+                              documented=(SingularConfigurationError,)),
     "five_bar": Case(_five_bar, _matrix(_five_bar_point, scales=(1.0,)), exact=False,
-                     documented=(SingularConfigurationError,), xfail=ALL_NAN),
+                     documented=(SingularConfigurationError,)),
     "backstepping-plant": Case(lambda: _backstepping().system.plant(BACKSTEPPING_THETA),
                                _matrix(_uniform(2.0), scales=(1.0,)), exact=False),
     "backstepping-controller": Case(lambda: _backstepping().controller,
@@ -521,10 +503,9 @@ CASES |= {
         lambda: _dae_design().standardized_closed_loop([0.5], theta_hat0=[0.1]).syslist[1],
         _matrix(_standardized_law_point, scales=(1.0,)), exact=False),
     "dae-standard_x": Case(lambda: _standardization().to_iosystem(theta=[0.5], coordinates="x"),
-                           _matrix(_consistent_x, scales=(1.0,)), exact=False, xfail=DAE_X),
+                           _matrix(_consistent_x, scales=(1.0,)), exact=False),
     "dae-standard_zeta": Case(lambda: _standardization().to_iosystem(theta=[0.5]),
-                              _matrix(_near_zeta_point, scales=(1.0,)), exact=False,
-                              xfail=DAE_ZETA),
+                              _matrix(_near_zeta_point, scales=(1.0,)), exact=False),
 }
 
 

@@ -4,9 +4,11 @@
 The fused symbolic forms of :class:`adaptctl.analysis.dae.numeric.NumericDAE` (``[H | F + G u + Phi
 theta + Psi w]`` at ``z = 0``, the state derivative ``x'`` and the outputs ``h``) compiled by
 :func:`adaptctl.analysis.simulation.sympy_kernels.sympy_function`; the update solves ``H z = -r_0``
-by Gaussian elimination with partial pivoting. Where :meth:`NumericDAE.xdot_solved` falls back
-(``H`` singular or a value not finite) the kernel returns NaN, and the numba engine evaluates
-the Python function there (which raises its named error or returns NaN itself).
+by Gaussian elimination with partial pivoting. Where :meth:`NumericDAE.xdot_solved` raises
+(``H`` singular) the kernel returns NaN, and the numba engine evaluates the Python function
+there (which raises its named error). A non-finite value in ``[H | r_0]`` (a diverging
+simulation) makes ``z`` NaN, and ``x'`` NaN where it depends on ``z`` or on that value, as in
+the Python function.
 
 Parameter vector (:func:`adaptctl.analysis.simulation.kernels.pack_params`): ``theta``, the sizes
 ``(nu, nz, nw)`` and the positions of the states appended to the outputs.
@@ -72,16 +74,18 @@ def _newton_solve(J, r):
 
 @njit(cache=True)
 def reduced_xdot(x, uu, ww, th, nz):
-    """x' with z from H z = -r_0 (NaN where H is singular or a value is not finite)."""
+    """x' with z from H z = -r_0: NaN where H is singular; z NaN where [H | r_0] is not
+    finite (the solve couples every entry), x' NaN where it depends on z or that value."""
     z = np.zeros(nz)
     if nz:
         Hr = hr(x, uu, z, th, ww)
         M = Hr.reshape((nz, nz + 1)).copy()
         if not np.all(np.isfinite(M)):
-            return np.full(x.size, np.nan)
-        z = _newton_solve(M[:, :nz], -M[:, nz])       # NaN where H is singular
-        if not np.all(np.isfinite(z)):
-            return np.full(x.size, np.nan)
+            z[:] = np.nan                             # a diverged state
+        else:
+            z = _newton_solve(M[:, :nz], -M[:, nz])   # NaN where H is singular
+            if not np.all(np.isfinite(z)):
+                return np.full(x.size, np.nan)
     return xd(x, uu, z, th, ww)
 
 
@@ -140,9 +144,10 @@ def standard_update(t, x, u, p):
     b = D[:, rows].copy()
     for i in range(m):
         b[i] += u[i]
-    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(b))):
-        return np.full(x.size, np.nan)
-    uu = np.linalg.solve(A, b)[:nu].copy()
+    if np.all(np.isfinite(A)) and np.all(np.isfinite(b)):
+        uu = np.linalg.solve(A, b)[:nu].copy()
+    else:
+        uu = np.full(nu, np.nan)          # a diverged state: the solve couples every entry
     return reduced_xdot(x, uu, u[m:m + nw].copy(), th, nz)
 
 
@@ -153,6 +158,8 @@ def inverse_transform(s, p):
     continuation from the operating point); NaN where it does not converge."""
     x0 = vector(p, 2)
     n = x0.size
+    if not np.all(np.isfinite(s)):
+        return np.full(n, np.nan)         # a diverged state: x depends on every coordinate
     target = np.zeros(n)
     target[:s.size] = s
     start = tt(x0)
@@ -175,9 +182,19 @@ def inverse_transform(s, p):
 
 @njit(cache=True)
 def zeta_update(t, s, u, p):
+    """The lower-triangular form (2-46) at x = inverse_transform(s); the eta rows are the
+    regular DAE's x' under the regular feedback."""
+    th, sizes = vector(p, 0), vector(p, 1)
+    nw, m, neta = int(sizes[2]), int(sizes[3]), vector(p, 3).size
     x = inverse_transform(s, p)
-    J = jj(x).reshape((x.size, x.size))
-    return (J @ standard_update(t, x, u, p))[:s.size]
+    nc = s.size - neta
+    out = np.empty(s.size)
+    out[:nc] = tri(x, s[:nc].copy(), u[:m].copy(), th, u[m:m + nw].copy())
+    if neta:
+        rate = standard_update(t, x, u, p)
+        for k in range(neta):
+            out[nc + k] = rate[index(p, 3, k)]
+    return out
 
 
 @njit(cache=True)
@@ -221,10 +238,13 @@ def standard_zeta_kernel(std, theta: np.ndarray) -> Kernel:
     """Kernel of :meth:`~adaptctl.analysis.dae.Standardization.to_iosystem` in ``(zeta, eta)``.
 
     ``x`` from the coordinates by the Newton continuation of
-    :meth:`~adaptctl.analysis.dae.Standardization.inverse_transform`; the right-hand side is the
-    time derivative of the coordinates along the regular DAE under the regular feedback,
-    ``d(zeta, eta)/dt = J(x) x'`` (``J`` the Jacobian of ``x -> (zeta, eta, mu)``), which on the
-    manifold is the lower-triangular form (2-46) the Python system evaluates term by term.
+    :meth:`~adaptctl.analysis.dae.Standardization.inverse_transform`; the right-hand side is,
+    as in the Python system, the lower-triangular form (2-46) term by term
+    (:attr:`~adaptctl.analysis.dae.Standardization.lower_triangular`: ``zeta_i^j' =
+    zeta_i^(j+1) + phi_i^j theta + psi_i^j w`` with ``phi, psi`` at ``x``) and, for ``eta``,
+    the regular DAE's ``x'`` under the regular feedback. A non-finite coordinate makes ``x``
+    NaN; a value is NaN where it depends on a non-finite value (``zeta1_1' = zeta1_2`` stays
+    finite under a NaN ``v``).
 
     Examples
     --------
@@ -244,16 +264,22 @@ def standard_zeta_kernel(std, theta: np.ndarray) -> Kernel:
     X = list(dae.x)
     coords = std.zeta.col_join(std.eta).col_join(std.hidden)
     feedback = std.decoupling_matrix.row_join((-std.b).col_join(-dae.F))
+    zeta = [sp.Symbol(name) for name in std.zeta_names]        # lower_triangular's symbols
+    v = [sp.Symbol(f"v{i + 1}") for i in range(len(std.chains))]
     fns = dict(hr=sympy_function(num.groups, list(num.H_r0), "dae_hr"),
                xd=sympy_function(num.groups, list(dae.xdot), "dae_xdot"),
                ho=sympy_function([X], list(dae.h), "dae_h"),
                fb=sympy_function([X], list(feedback), "dae_feedback"),
                tt=sympy_function([X], list(coords), "dae_coordinates"),
                jj=sympy_function([X], list(coords.jacobian(sp.Matrix(X))), "dae_coordinates_jac"),
+               tri=sympy_function([X, zeta, v, list(dae.theta), list(dae.w)],
+                                  list(std.lower_triangular), "dae_lower_triangular"),
                vector=vector, index=index, CONTINUATION=float(CONTINUATION_STEP))
-    prints = "".join(_kernel_fingerprint(fns[k]) for k in ("hr", "xd", "ho", "fb", "tt", "jj"))
+    prints = "".join(_kernel_fingerprint(fns[k])
+                     for k in ("hr", "xd", "ho", "fb", "tt", "jj", "tri"))
     module = cached_module(STANDARD_SOURCE, fns, "adaptctl_dae_standard", prints)
     params = pack_params(np.asarray(theta, dtype=float).reshape(-1),
                          [num.nu, num.nz, num.nw, len(std.chains)],
-                         np.array([std.point[x] for x in X], dtype=float))
+                         np.array([std.point[x] for x in X], dtype=float),
+                         np.asarray(std.eta_index, dtype=float))
     return Kernel(module.zeta_output, module.zeta_update, params, feedthrough=False)

@@ -9,12 +9,30 @@ import sympy as sp
 
 from adaptctl.analysis.dae.linalg import lambdify_matrix
 from adaptctl.analysis.dae.model import SemiExplicitDAE
+from adaptctl.analysis.errors import RankDropError
 
 #: Largest step, in the standard coordinates, of the continuation that carries a consistent
 #: point to new coordinates (the Python law and the compiled kernel take the same steps).
 CONTINUATION_STEP = 0.5
 
 __all__ = ["NumericDAE", "parameter_vector", "gauss_newton_project"]
+
+
+def _coupled_solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``A^-1 B``, or NaN in every entry if ``A`` or ``B`` is not finite.
+
+    A non-finite value is how a diverging simulation shows; every entry of a dense solve
+    depends on every entry of ``A`` and ``B`` (and LAPACK may call a matrix with a NaN
+    singular and raise), so the whole solution is NaN.
+
+    Examples
+    --------
+    >>> _coupled_solve(np.array([[2.0, 0.0], [0.0, 4.0]]), np.array([1.0, np.nan])).tolist()
+    [nan, nan]
+    """
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
+        return np.full(np.shape(B), np.nan)
+    return np.linalg.solve(A, B)
 
 
 def parameter_vector(dae: SemiExplicitDAE, theta, params: Mapping | None = None) -> np.ndarray:
@@ -87,15 +105,35 @@ class NumericDAE:
         return out
 
     def xdot(self, x, u, z, theta, w) -> np.ndarray:
-        """``f + g u + p z + phi theta + psi w`` at ``x``."""
-        return self._f(x).ravel() + self._combo(x, self._xmats, [u, z, theta, w])
+        """``f + g u + p z + phi theta + psi w`` at ``x``.
+
+        An entry made non-finite by a non-finite value is evaluated by the fused form of
+        ``x'`` instead (the expressions the compiled kernels evaluate): the products above
+        multiply it by structural zeros too, and ``0 * NaN`` would make NaN an entry that does
+        not depend on it (``px' = vx`` of a pendulum under a NaN force).
+        """
+        out = self._f(x).ravel() + self._combo(x, self._xmats, [u, z, theta, w])
+        if not np.all(np.isfinite(out)):
+            out = np.where(np.isfinite(out), out, self._xdot_all(x, u, z, theta, w).ravel())
+        return out
 
     def residual(self, x, u, z, theta, w) -> np.ndarray:
         """``F + G u + H z + Phi theta + Psi w`` at ``x``."""
         return self._F(x).ravel() + self._combo(x, self._cmats, [u, z, theta, w])
 
     def solve_z(self, x, u, theta, w) -> np.ndarray:
-        """Algebraic variables from the algebraic equation (needs ``H`` square, nonsingular)."""
+        """Algebraic variables from the algebraic equation (needs ``H`` square, nonsingular).
+
+        NaN if ``H`` or the rest of the equation is not finite (a diverging simulation; the
+        solve couples every entry); an entry of ``F + G u + Phi theta + Psi w`` made
+        non-finite by a non-finite value is evaluated by the fused form (as in :meth:`xdot`),
+        so that a structural zero of ``G`` does not make ``z`` depend on ``u``.
+
+        Raises
+        ------
+        RankDropError
+            If ``H`` is singular (condition number above ``1e12``) at a finite point.
+        """
         if self.nz == 0:
             return np.zeros(0)
         H = self._cmats[1](x)
@@ -105,9 +143,15 @@ class NumericDAE:
                 "the algebraic equation (regularize the DAE first)")
         rhs = -(self._F(x).ravel() + self._combo(x, [self._cmats[0], self._cmats[2],
                                                       self._cmats[3]], [u, theta, w]))
+        if not np.all(np.isfinite(rhs)):
+            fused = -self._H_r0(x, u, np.zeros(self.nz), theta, w)[:, self.nz]
+            rhs = np.where(np.isfinite(rhs), rhs, fused)
+        if not (np.all(np.isfinite(H)) and np.all(np.isfinite(rhs))):
+            return _coupled_solve(H, rhs)
         cond = np.linalg.cond(H)
         if not np.isfinite(cond) or cond > 1e12:
-            raise ValueError(f"H is singular (condition number {cond:.3g}) at x = {np.asarray(x)}")
+            raise RankDropError(
+                f"H is singular (condition number {cond:.3g}) at x = {np.asarray(x)}")
         return np.linalg.solve(H, rhs)
 
     def xdot_solved(self, x, u, theta, w) -> np.ndarray:
@@ -127,15 +171,17 @@ class NumericDAE:
         H, r0 = Hr[:, :self.nz], Hr[:, self.nz]
         if H.shape[0] != H.shape[1]:
             return self.xdot(x, u, self.solve_z(x, u, theta, w), theta, w)
-        try:
-            z = np.linalg.solve(H, -r0)
-        except np.linalg.LinAlgError:
-            z = np.full(self.nz, np.nan)
-        if not np.all(np.isfinite(z)):
-            if not np.all(np.isfinite(Hr)):
-                # a diverged state: let the simulation's divergence check report it
-                return np.full(len(self.dae.x), np.nan)
-            z = self.solve_z(x, u, theta, w)       # raises with the condition number
+        if not np.all(np.isfinite(Hr)):
+            # a diverged state: z is NaN, and so is x' where it depends on z or on the
+            # non-finite value; the divergence check of the simulation reports it
+            z = _coupled_solve(H, -r0)
+        else:
+            try:
+                z = np.linalg.solve(H, -r0)
+            except np.linalg.LinAlgError:
+                z = np.full(self.nz, np.nan)
+            if not np.all(np.isfinite(z)):
+                z = self.solve_z(x, u, theta, w)       # raises with the condition number
         return self._xdot_all(x, u, z, theta, w).ravel()
 
     def output(self, x) -> np.ndarray:

@@ -50,7 +50,12 @@ import sympy as sp
 from adaptctl.analysis.dae.characteristic import CharacteristicNumber, characteristic_number
 from adaptctl.analysis.dae.linalg import format_point, lambdify_matrix, numeric_rank
 from adaptctl.analysis.dae.model import SemiExplicitDAE, check_dae
-from adaptctl.analysis.dae.numeric import CONTINUATION_STEP, gauss_newton_project, parameter_vector
+from adaptctl.analysis.dae.numeric import (
+    CONTINUATION_STEP,
+    _coupled_solve,
+    gauss_newton_project,
+    parameter_vector,
+)
 from adaptctl.analysis.dae.points import as_point, sampler_for
 from adaptctl.analysis.dae.regularize import Regularization, regularize
 from adaptctl.analysis.errors import InvalidValueError, RankDropError, SingularDecouplingError
@@ -242,6 +247,9 @@ class Standardization:
     def feedback(self, x, v) -> np.ndarray:
         """Regular feedback ``u = alpha(x) + beta(x) v`` evaluated numerically.
 
+        NaN if ``x`` or ``v`` holds a non-finite value the solve ``D(x) xi = [v - b(x);
+        -F(x)]`` reads (a diverging simulation: the solve couples every entry).
+
         Examples
         --------
         >>> from adaptctl.analysis.dae import cartesian_pendulum, standardize
@@ -256,7 +264,7 @@ class Standardization:
             raise ValueError(f"v must have {M} entries (one per output); got {v.size}")
         D = self._num["D"](x)
         rhs = np.concatenate([v - self._num["b"](x).ravel(), -self._regnum._F(x).ravel()])
-        return np.linalg.solve(D, rhs)[:nu]
+        return _coupled_solve(D, rhs)[:nu]        # NaN if D or the rest is not finite
 
     def closed_loop_xdot(self, x, v, theta, w) -> np.ndarray:
         """``x'`` of the regular DAE under the regular feedback (``z`` from the constraint)."""
@@ -275,9 +283,9 @@ class Standardization:
             H = reg._cmats[1](x)
             Az = num["Az"](x)
             if nt:
-                top_t = top_t - Az @ np.linalg.solve(H, reg._cmats[2](x))
+                top_t = top_t - Az @ _coupled_solve(H, reg._cmats[2](x))
             if nw:
-                top_w = top_w - Az @ np.linalg.solve(H, reg._cmats[3](x))
+                top_w = top_w - Az @ _coupled_solve(H, reg._cmats[3](x))
         phis, psis = [], []
         for i, c in enumerate(self.chains):
             lt = num["low_theta"][i](x) if num["low_theta"][i] else np.zeros((c.number - 1, nt))
@@ -305,7 +313,8 @@ class Standardization:
         Newton iterations on ``(zeta(x), eta(x), mu(x)) = (zeta, eta, 0)`` started at the
         operating point, with continuation along the straight line from the point's
         coordinates for distant targets, so the solution stays on the branch of the operating
-        point (a pure function of its argument).
+        point (a pure function of its argument).  NaN in every entry if a coordinate is not
+        finite (a diverging simulation).
 
         Examples
         --------
@@ -321,6 +330,9 @@ class Standardization:
         if target.size != start.size:
             raise ValueError(f"expected {start.size - self.hidden.shape[0]} coordinates "
                              f"({self.zeta_names + self.eta_names}); got {target.size}")
+        if not np.all(np.isfinite(target)):
+            # a diverged state: every entry of x depends on every coordinate (one Newton solve)
+            return np.full(self._x0.size, np.nan)
         steps = max(1, int(np.ceil(np.linalg.norm(target - start) / CONTINUATION_STEP)))
         x = self._x0
         for k in range(1, steps + 1):
@@ -328,6 +340,15 @@ class Standardization:
             x = gauss_newton_project(lambda xx, goal=goal: T(xx).ravel() - goal, J, x,
                                      tol=tol if k == steps else 1e-8)
         return x
+
+    @cached_property
+    def _lower_triangular_fn(self):
+        """:attr:`lower_triangular` lambdified over ``(x, zeta, v, theta, w)``."""
+        dae = self.dae
+        zeta = [sp.Symbol(name) for name in self.zeta_names]
+        v = [sp.Symbol(f"v{i + 1}") for i in range(len(self.chains))]
+        return lambdify_matrix(self.lower_triangular,
+                               [list(dae.x), zeta, v, list(dae.theta), list(dae.w)])
 
     def _zeta_rhs(self, x, coords, v, theta, w) -> np.ndarray:
         phis, psis = self.triangular_entries(x)
@@ -337,9 +358,17 @@ class Standardization:
             nxt = np.concatenate([coords[pos + 1:pos + rho], [v[i]]])
             out.append(nxt + phis[i] @ theta + psis[i] @ w)
             pos += rho
+        chains = np.concatenate(out)
+        if not np.all(np.isfinite(chains)):
+            # an entry made non-finite by a non-finite value is evaluated by the symbolic form
+            # (the compiled kernel's): the products above multiply it by structural zeros too
+            # (zeta1_1' = zeta1_2 would be NaN for a NaN disturbance through 0 * NaN)
+            symbolic = self._lower_triangular_fn(x, coords[:pos], v, theta, w).ravel()
+            chains = np.where(np.isfinite(chains), chains, symbolic)
         if self.eta_index:
-            out.append(self.closed_loop_xdot(x, v, theta, w)[self.eta_index])
-        return np.concatenate(out)
+            return np.concatenate([chains,
+                                   self.closed_loop_xdot(x, v, theta, w)[self.eta_index]])
+        return chains
 
     def to_iosystem(self, theta=None, coordinates: str = "zeta", name: str | None = None
                     ) -> control.NonlinearIOSystem:

@@ -3,13 +3,16 @@
 The laws of :func:`adaptctl.mrac.disturbance_decoupling.robot.robot_backstepping_law` written for
 numba over a robot model's compiled terms: a model joins by a method ``numba_terms()`` returning
 ``(fn, p)``, ``fn(qa, dqa, a, b, theta, p) -> (q, W, Y, M_r, C_r, G_r)`` a numba-compiled
-function (``theta`` zeros when the true parameters are not needed; NaN where the model's
-Python ``terms`` raises), for example :meth:`adaptctl.plants.five_bar.FiveBarModel.numba_terms`.
-This
-package does not import the plant library: the model's function is put in the globals of a
-module generated from :data:`SOURCE`
-(:func:`adaptctl.analysis.simulation.sympy_kernels.cached_module`,
-one file per model function and sizes, cached on disk); the sizes (joints, disturbances,
+function (``theta`` zeros when the true parameters are not needed; every term NaN where the
+model's Python ``terms`` raises, NaN where a term depends on a non-finite argument otherwise),
+for example :meth:`adaptctl.plants.five_bar.FiveBarModel.numba_terms`. The kernels give NaN
+where the Python laws do: at a pose the model refuses (its terms NaN at finite angles and
+rates) every entry, at a non-finite state or input the entries that depend on it (the rates
+of the closed loop stay copies of its state; the mass-matrix solve couples both
+accelerations). This package does not import the plant library: the model's function is put
+in the globals of a module generated from :data:`SOURCE`
+(:func:`adaptctl.analysis.simulation.sympy_kernels.cached_module`, one file per model
+function and sizes, cached on disk); the sizes (joints, disturbances,
 estimates) are constants of that module, so that the compiler unrolls the short loops.
 
 Parameter vector of every kernel here (:func:`adaptctl.analysis.simulation.kernels.pack_params`):
@@ -98,6 +101,15 @@ def _solve_in_place(w, m0, x, x0):
         for j in range(i + 1, NA):
             acc -= w[m0 + i * NA + j] * x[x0 + j]
         x[x0 + i] = acc / w[m0 + i * NA + i]
+
+
+@njit(cache=True, inline="always")
+def _all_finite(v, n):
+    """Whether v[:n] is finite."""
+    for i in range(n):
+        if not math.isfinite(v[i]):
+            return False
+    return True
 
 
 @njit(cache=True, inline="always")
@@ -193,7 +205,6 @@ def loop_update_into(t, x, u, p, out, w):
         for j in range(M):
             acc += p[oB + i * M + j] * u[j]
         w[_BD + i] = acc
-    finite = True
     for i in range(NA):                          # tau + W^T B d - C_r q_a' - G_r
         acc = w[4 * NA + i]
         for j in range(NJ):
@@ -202,16 +213,20 @@ def loop_update_into(t, x, u, p, out, w):
             acc -= Cr[i * NA + j] * x[NA + j]
         acc -= Gr[i]
         out[NA + i] = acc
-        finite = finite and math.isfinite(acc)
+    regular = True
     for i in range(NA * NA):
         w[_MR + i] = Mr[i]
-        finite = finite and math.isfinite(Mr[i])
-    if not finite:
-        out[:] = np.nan                          # a pose the model refuses (terms are NaN)
+        regular = regular and math.isfinite(Mr[i])
+    if not regular and _all_finite(x, 2 * NA):
+        out[:] = np.nan           # NaN terms at finite angles and rates: a pose the model refuses
         return out
     for i in range(NA):
         out[i] = x[NA + i]
-    _solve_in_place(w, _MR, out, NA)
+    if regular:
+        _solve_in_place(w, _MR, out, NA)
+    else:                         # a diverged state: the solve couples every acceleration
+        for i in range(NA):
+            out[NA + i] = np.nan
     for j in range(NPAR):
         out[2 * NA + j] = w[_RATE + j]
     return out

@@ -663,7 +663,13 @@ def robot_closed_loop(
         dqa = x[na:2 * na]
         law = robot_backstepping_law(model, x[:na], dqa, x[2 * na:], q_d, gains, theta, B)
         tm = law.terms
-        acc = np.linalg.solve(tm.Mr, law.tau + tm.W.T @ (B @ u) - tm.Cr @ dqa - tm.Gr)
+        rhs = law.tau + tm.W.T @ (B @ u) - tm.Cr @ dqa - tm.Gr
+        if np.all(np.isfinite(tm.Mr)):
+            acc = np.linalg.solve(tm.Mr, rhs)
+        else:
+            # a diverged state (a NaN angle): the solve couples every acceleration, and
+            # LAPACK may call a NaN matrix singular
+            acc = np.full(na, np.nan)
         return np.concatenate([dqa, acc, law.theta_hat_rate])
 
     def outfcn(t, x, u, prm):

@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from adaptctl.plants.five_bar.kinematics import (
+    _angles,
     _check_regular,
     velocity_map,
     velocity_map_rate,
@@ -264,7 +265,7 @@ def reduced_terms(
     _check_regular(q)
     dqa = np.asarray(dqa, dtype=float)
     t = (0.0,) * 10 if theta is None else _theta(theta, p).tolist()
-    f = _terms_function()(*q.tolist(), *dqa.tolist(), *np.asarray(a, float).tolist(),
+    f = _terms_function()(*_angles(*q.tolist()), *dqa.tolist(), *np.asarray(a, float).tolist(),
                           *np.asarray(b, float).tolist(), *t, *p.l)
     # one buffer: W = [I; W_p], Wdot = [0; Wdot_p], then Y, M_r, C_r, G_r
     flat = np.array([1.0, 0.0, 0.0, 1.0, *f[0:4], 0.0, 0.0, 0.0, 0.0, *f[4:]])

@@ -10,8 +10,11 @@ numba.
 
 A kernel cannot raise :class:`~adaptctl.analysis.errors.SingularConfigurationError` with its
 message: where the Python functions raise it (the loop cannot close, links 3 and 4 aligned) the
-kernels return NaN, and the numba engine evaluates the block's Python function at that point
-to raise the named error (:class:`adaptctl.analysis.simulation.numba_codegen.NumbaSystem`).
+kernels return NaN in every entry, and the numba engine evaluates the block's Python function
+at that point to raise the named error
+(:class:`adaptctl.analysis.simulation.numba_codegen.NumbaSystem`). A non-finite angle is not
+such a pose but a diverging simulation: there the kernels, like the Python functions, give NaN
+exactly where a value depends on it (the rates stay copies of the state).
 """
 
 from __future__ import annotations
@@ -70,6 +73,8 @@ def passive(q1, q2, lengths, d, branch):
     :func:`adaptctl.plants.five_bar.kinematics._passive` (eqs. (4-13)-(4-14)) operation for
     operation.
     """
+    if not (math.isfinite(q1) and math.isfinite(q2)):
+        return np.nan, np.nan                    # a diverged state, not a refused pose
     l1, l2, l3, l4 = lengths[0], lengths[1], lengths[2], lengths[3]
     ax, ay = l1 * math.cos(q1), l1 * math.sin(q1)
     bx, by = d + l2 * math.cos(q2), l2 * math.sin(q2)
@@ -96,6 +101,14 @@ def passive(q1, q2, lengths, d, branch):
 # the robot as a block (five_bar_robot): p = pack_params(theta, l, d, branch, B)
 # --------------------------------------------------------------------------------------------
 
+@njit(cache=True, inline="always")
+def _refused(q1, q2, q3):
+    """Whether the pose ``(q1, q2)`` is one the Python functions refuse with a
+    :class:`~adaptctl.analysis.errors.SingularConfigurationError`: finite angles whose passive
+    angle is NaN (a non-finite angle is a diverged state, whose NaN propagates)."""
+    return q3 != q3 and math.isfinite(q1) and math.isfinite(q2)
+
+
 @njit(cache=True)
 def robot_update(t, x, u, p):
     """``M_r q_a'' = tau + W^T B d - C_r q_a' - G_r`` (:func:`five_bar_robot`'s ``updfcn``)."""
@@ -103,7 +116,7 @@ def robot_update(t, x, u, p):
     q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
     dx = np.empty(4)
     q3, q4 = passive(q1, q2, lengths, scalar(p, 2), scalar(p, 3))
-    if q3 != q3:
+    if _refused(q1, q2, q3):
         dx[:] = np.nan
         return dx
     q = np.array([q1, q2, q3, q4])
@@ -131,7 +144,7 @@ def robot_output(t, x, u, p):
     q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
     q3, q4 = passive(q1, q2, lengths, scalar(p, 2), scalar(p, 3))
     y = np.empty(8)
-    if q3 != q3:
+    if _refused(q1, q2, q3):
         y[:] = np.nan
         return y
     wp = velocities(np.array([q1, q2, q3, q4]), lengths)
@@ -170,9 +183,10 @@ MODEL_TERMS_WORK = 12
 @njit(cache=True, inline="always")
 def model_terms_into(qa, dqa, a, b, theta, p, w):
     """``(q, W, Y, M_r, C_r, G_r)`` of :meth:`FiveBarModel.terms` (``theta`` zeros: ``M_r,
-    C_r, G_r`` of zero parameters), the matrices flat (row-major); all NaN at a pose where the
-    Python method raises. ``q`` and ``W`` are views of the scratch ``w[:12]``
-    (:data:`MODEL_TERMS_WORK`), the others views of the compiled terms' array."""
+    C_r, G_r`` of zero parameters), the matrices flat (row-major); all NaN (but ``q_a``) at a
+    pose where the Python method raises, NaN where a term depends on a non-finite argument
+    otherwise. ``q`` and ``W`` are views of the scratch ``w[:12]`` (:data:`MODEL_TERMS_WORK`),
+    the others views of the compiled terms' array."""
     lengths = vector(p, 0)
     q3, q4 = passive(qa[0], qa[1], lengths, scalar(p, 1), scalar(p, 2))
     if q3 == q3 and abs(math.sin(qa[0] + q3 - qa[1] - q4)) < SINGULAR_TOL:
@@ -181,7 +195,7 @@ def model_terms_into(qa, dqa, a, b, theta, p, w):
     q[0], q[1], q[2], q[3] = qa[0], qa[1], q3, q4
     f = terms(q, dqa, a, b, theta, lengths)
     W = w[4:12]
-    if q3 != q3:
+    if _refused(qa[0], qa[1], q3):
         f[:] = np.nan
         W[:] = np.nan
     else:

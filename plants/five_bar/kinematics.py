@@ -115,6 +115,22 @@ def constraint_jacobian_rate(
     ])
 
 
+def _angles(*q: float) -> tuple[float, ...]:
+    """Joint angles as the closed-form terms of :mod:`~adaptctl.plants.five_bar.symbolic` take
+    them: an infinite angle as NaN.
+
+    The terms are lambdified with ``math`` and hold the angles only in sines and cosines, which
+    are NaN at +-inf in numpy and in the numba kernels but raise ``ValueError`` in ``math``; a
+    non-finite angle (a diverging simulation) then gives NaN wherever a term depends on it.
+
+    Examples
+    --------
+    >>> _angles(0.5, float("inf"), float("nan"))
+    (0.5, nan, nan)
+    """
+    return tuple(a if math.isfinite(a) else math.nan for a in q)
+
+
 def _wrap(angle: float) -> float:
     return math.atan2(math.sin(angle), math.cos(angle))
 
@@ -137,7 +153,9 @@ def passive_angles(
     Returns
     -------
     ndarray, shape (2,)
-        ``q3`` (relative to link 1) and ``q4`` (relative to link 2), wrapped to (-pi, pi].
+        ``q3`` (relative to link 1) and ``q4`` (relative to link 2), wrapped to (-pi, pi];
+        both NaN if an active angle is not finite (a diverging simulation: the passive angles
+        depend on both active ones).
 
     Raises
     ------
@@ -155,6 +173,10 @@ def passive_angles(
 
 def _passive(q1: float, q2: float, p: FiveBarParameters, branch: int) -> tuple[float, float]:
     """:func:`passive_angles` on Python floats (no validation of ``branch``): the hot path."""
+    if not (math.isfinite(q1) and math.isfinite(q2)):
+        # a diverged state: both passive angles depend on both active ones (NaN, as numpy's
+        # and numba's cos of +-inf; math.cos raises ValueError there)
+        return math.nan, math.nan
     l1, l2, l3, l4 = p.l
     ax, ay = l1 * math.cos(q1), l1 * math.sin(q1)
     bx, by = p.d + l2 * math.cos(q2), l2 * math.sin(q2)
@@ -187,8 +209,12 @@ def _passive(q1: float, q2: float, p: FiveBarParameters, branch: int) -> tuple[f
 
 
 def _check_regular(q: np.ndarray) -> None:
-    """Raise unless ``det Phi_p = l3 l4 sin(q1 + q3 - q2 - q4)`` is safely nonzero."""
-    s = math.sin(q[0] + q[2] - q[1] - q[3])
+    """Raise unless ``det Phi_p = l3 l4 sin(q1 + q3 - q2 - q4)`` is safely nonzero.
+
+    A non-finite angle is not a pose: it passes, and the terms are NaN where they depend on it.
+    """
+    angle = q[0] + q[2] - q[1] - q[3]
+    s = math.sin(angle) if math.isfinite(angle) else math.nan
     if abs(s) < SINGULAR_TOL:
         raise SingularConfigurationError(
             f"links 3 and 4 are aligned at q={q.tolist()} (sin(q1+q3-q2-q4) = {s:.3g}): "

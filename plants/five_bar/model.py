@@ -76,7 +76,8 @@ class FiveBarModel:
 
         Returns ``(fn, p)``: ``fn(qa, dqa, a, b, theta, p)`` (numba-compiled, ``theta`` zeros
         when the true parameters are not needed) gives ``(q, W, Y, M_r, C_r, G_r)`` as arrays,
-        all NaN at a pose where :meth:`terms` raises
+        all NaN (but ``q_a``) at a pose where :meth:`terms` raises and, as :meth:`terms`, NaN
+        where a term depends on a non-finite argument
         (:func:`adaptctl.plants.five_bar.kernels.model_terms`).
         """
         from adaptctl.plants.five_bar.kernels import model_terms, model_terms_params

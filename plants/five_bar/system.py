@@ -7,7 +7,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
-from adaptctl.plants.five_bar.kinematics import _passive
+from adaptctl.plants.five_bar.kinematics import _angles, _passive
 from adaptctl.plants.five_bar.parameters import FiveBarParameters, _branch, _params
 from adaptctl.plants.five_bar.symbolic import _TERMS, _terms_function, _velocity_function
 
@@ -80,8 +80,8 @@ def five_bar_robot(
         q1, q2, w1, w2 = np.asarray(x, dtype=float).tolist()
         u = np.asarray(u, dtype=float)
         d = u.tolist() if everywhere else [u[0], u[1], *(B @ u[2:]).tolist()]
-        q = (q1, q2, *_passive(q1, q2, p, branch))
-        f = terms(*q, w1, w2, 0.0, 0.0, 0.0, 0.0, *constants)
+        f = terms(*_angles(q1, q2, *_passive(q1, q2, p, branch)), w1, w2, 0.0, 0.0, 0.0, 0.0,
+                  *constants)
         wp = f[_TERMS["W_p"]]
         m11, m12, m21, m22 = f[_TERMS["M_r"]]
         c11, c12, c21, c22 = f[_TERMS["C_r"]]
@@ -95,7 +95,7 @@ def five_bar_robot(
     def outfcn(t, x, u, prm):
         q1, q2, w1, w2 = np.asarray(x, dtype=float).tolist()
         q3, q4 = _passive(q1, q2, p, branch)
-        wp = velocities(q1, q2, q3, q4, *p.l)
+        wp = velocities(*_angles(q1, q2, q3, q4), *p.l)
         return np.array([q1, q2, q3, q4, w1, w2, wp[0] * w1 + wp[1] * w2,
                          wp[2] * w1 + wp[3] * w2])
 
