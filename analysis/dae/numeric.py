@@ -15,10 +15,10 @@ from adaptctl.analysis.errors import RankDropError
 #: point to new coordinates (the Python law and the compiled kernel take the same steps).
 CONTINUATION_STEP = 0.5
 
-__all__ = ["NumericDAE", "parameter_vector", "gauss_newton_project"]
+__all__ = ["NumericDAE", "coupled_solve", "parameter_vector", "gauss_newton_project"]
 
 
-def _coupled_solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+def coupled_solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``A^-1 B``, or NaN in every entry if ``A`` or ``B`` is not finite.
 
     A non-finite value is how a diverging simulation shows; every entry of a dense solve
@@ -27,7 +27,7 @@ def _coupled_solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
     Examples
     --------
-    >>> _coupled_solve(np.array([[2.0, 0.0], [0.0, 4.0]]), np.array([1.0, np.nan])).tolist()
+    >>> coupled_solve(np.array([[2.0, 0.0], [0.0, 4.0]]), np.array([1.0, np.nan])).tolist()
     [nan, nan]
     """
     if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
@@ -147,7 +147,7 @@ class NumericDAE:
             fused = -self._H_r0(x, u, np.zeros(self.nz), theta, w)[:, self.nz]
             rhs = np.where(np.isfinite(rhs), rhs, fused)
         if not (np.all(np.isfinite(H)) and np.all(np.isfinite(rhs))):
-            return _coupled_solve(H, rhs)
+            return coupled_solve(H, rhs)
         cond = np.linalg.cond(H)
         if not np.isfinite(cond) or cond > 1e12:
             raise RankDropError(
@@ -174,7 +174,7 @@ class NumericDAE:
         if not np.all(np.isfinite(Hr)):
             # a diverged state: z is NaN, and so is x' where it depends on z or on the
             # non-finite value; the divergence check of the simulation reports it
-            z = _coupled_solve(H, -r0)
+            z = coupled_solve(H, -r0)
         else:
             try:
                 z = np.linalg.solve(H, -r0)

@@ -52,7 +52,7 @@ from adaptctl.analysis.dae.linalg import format_point, lambdify_matrix, numeric_
 from adaptctl.analysis.dae.model import SemiExplicitDAE, check_dae
 from adaptctl.analysis.dae.numeric import (
     CONTINUATION_STEP,
-    _coupled_solve,
+    coupled_solve,
     gauss_newton_project,
     parameter_vector,
 )
@@ -264,7 +264,7 @@ class Standardization:
             raise ValueError(f"v must have {M} entries (one per output); got {v.size}")
         D = self._num["D"](x)
         rhs = np.concatenate([v - self._num["b"](x).ravel(), -self._regnum._F(x).ravel()])
-        return _coupled_solve(D, rhs)[:nu]        # NaN if D or the rest is not finite
+        return coupled_solve(D, rhs)[:nu]        # NaN if D or the rest is not finite
 
     def closed_loop_xdot(self, x, v, theta, w) -> np.ndarray:
         """``x'`` of the regular DAE under the regular feedback (``z`` from the constraint)."""
@@ -283,9 +283,9 @@ class Standardization:
             H = reg._cmats[1](x)
             Az = num["Az"](x)
             if nt:
-                top_t = top_t - Az @ _coupled_solve(H, reg._cmats[2](x))
+                top_t = top_t - Az @ coupled_solve(H, reg._cmats[2](x))
             if nw:
-                top_w = top_w - Az @ _coupled_solve(H, reg._cmats[3](x))
+                top_w = top_w - Az @ coupled_solve(H, reg._cmats[3](x))
         phis, psis = [], []
         for i, c in enumerate(self.chains):
             lt = num["low_theta"][i](x) if num["low_theta"][i] else np.zeros((c.number - 1, nt))

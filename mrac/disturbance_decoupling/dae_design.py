@@ -58,6 +58,7 @@ from adaptctl.analysis.dae import (
     standardize,
 )
 from adaptctl.analysis.dae.linalg import lambdify_matrix
+from adaptctl.analysis.dae.numeric import coupled_solve
 from adaptctl.analysis.errors import (
     AdaptctlError,
     DAEAssumptionError,
@@ -279,7 +280,7 @@ def _controller_block(num, dae, std, refs, th_names, x0, name) -> AdaptiveIOSyst
         Dr = feedback(inp[:n])
         rhs = Dr[:, -1].copy()
         rhs[:M] += v
-        return np.linalg.solve(Dr[:, :-1], rhs)[:nu]
+        return coupled_solve(Dr[:, :-1], rhs)[:nu]      # NaN in, NaN out (as the kernel)
 
     sys = AdaptiveIOSystem(updfcn, outfcn, name=name, states=th_names,
                            inputs=list(dae.state_names) + list(refs),
