@@ -190,7 +190,7 @@ def pulse(
 
 
 def source(
-    fn: Callable[[float], ArrayLike], outputs: Sequence[str] | int, *, dt: float = 0,
+    fn: Callable[[float], ArrayLike], outputs: Sequence[str] | int, *, dt: float | None = None,
     name: str = "source",
 ) -> control.NonlinearIOSystem:
     """A system without inputs whose outputs are ``fn(t)``.
@@ -203,8 +203,9 @@ def source(
         ``numba.njit`` function), the source has a kernel for the numba engine.
     outputs : sequence of str or int
         Output signal names (or their number; then named ``y[i]``).
-    dt : float, optional
-        0 (continuous, default) or the sampling time.
+    dt : float or None, optional
+        None (default): the source has no states, so it takes the time base of the loop it
+        joins (python-control's unspecified time base); 0 (continuous) or the sampling time.
     name : str, optional
         System name.
 
@@ -230,8 +231,8 @@ def source(
         raise ShapeError(f"fn(0) gives {probe.size} values but {nout} outputs are declared")
 
     sys = control.NonlinearIOSystem(
-        None, _source_laws(fn, nout)[0], inputs=0, outputs=outputs, dt=sampling_time(dt),
-        name=name)
+        None, _source_laws(fn, nout)[0], inputs=0, outputs=outputs,
+        dt=None if dt is None else sampling_time(dt), name=name)
     return attach_kernel(sys, _once(lazy_kernel(__name__, "source_kernel", fn, nout)))
 
 

@@ -76,11 +76,12 @@ def _compiled(law):
     return njit(cache=True)(law)
 
 
-def test_a_deadzone_joins_a_discrete_loop_without_dt():
+def test_static_blocks_join_a_discrete_loop_without_dt():
     plant = control.ss(0.5, 1.0, 1.0, 0.0, dt=0.1, inputs="u[0]", outputs="y", name="plant")
     dz = blocks.deadzone(1.0, 1.0, 0.1, -0.1, name="dz")
     inverse = blocks.adaptive_deadzone_inverse(1)
     assert dz.dt is None and inverse.dt is None
+    assert blocks.source(lambda t: np.array([1.0]), ["r"]).dt is None
     loop = control.interconnect([plant, dz], inplist="v[0]", outlist="y", name="loop")
     assert loop.dt == 0.1
     res = control.input_output_response(loop, np.arange(5) * 0.1, np.ones(5))
