@@ -5,10 +5,13 @@
 what those calls use: the layout of the controller state (estimates, then one filter chain per
 filtered signal), the companion-form realisation of the filters ``h_i = 1/f_i`` and of
 ``h_i[xi_m[e]]``, the input slices, and the index arrays and stacked matrices of the per-call
-evaluation (:class:`EvaluationPlan`).
+evaluation (:class:`EvaluationPlan`), with the product over their nonzeros that a non-finite
+point takes (:func:`structural_dot`).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -18,7 +21,7 @@ from adaptctl.mrac.filters import proper_filter_output
 from adaptctl.mrac.projection import ParameterBox
 from adaptctl.mrac.structure import RowStructure
 
-__all__ = ["EvaluationPlan", "checked_point", "row_gains"]
+__all__ = ["EvaluationPlan", "all_finite", "checked_point", "row_gains", "structural_dot"]
 
 
 def row_gains(value, sizes: list[int], name: str, allow_zero: bool = True) -> list[np.ndarray]:
@@ -40,6 +43,32 @@ def row_gains(value, sizes: list[int], name: str, allow_zero: bool = True) -> li
         if not np.all(np.isfinite(g)) or np.any(g < 0) or (not allow_zero and np.any(g == 0)):
             raise ValueError(f"{name} must be finite and >= 0 (0 freezes), got {g.tolist()}")
     return vals
+
+
+def structural_dot(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``A @ b`` summed over the nonzero entries of ``A`` only.
+
+    The plans evaluate their linear maps as dense matrix products, whose zeros are exact zero
+    coefficients of the law; a dense product multiplies them with every operand, so one NaN or
+    +-inf operand (a diverging loop) makes every row NaN (``0 * NaN`` and ``0 * inf`` are NaN),
+    also the rows that do not depend on it. A law evaluates a product whose result is not
+    finite (:func:`all_finite`) a second time by this function, which skips the zeros as the
+    compiled kernels' sparse plans do: a row is NaN or +-inf only when one of its terms is.
+
+    Examples
+    --------
+    >>> A = np.array([[1.0, 0.0], [0.0, 2.0]])
+    >>> (A @ [np.nan, 1.0]).tolist(), structural_dot(A, np.array([np.nan, 1.0])).tolist()
+    ([nan, nan], [nan, 2.0])
+    """
+    with np.errstate(invalid="ignore", over="ignore"):
+        return np.where(A != 0.0, A * b, 0.0).sum(axis=-1)
+
+
+def all_finite(values: list[float]) -> bool:
+    """Whether the floats ``values`` are all finite (their sum is: an overflowing sum of finite
+    values counts as not, and the caller then evaluates structurally, which gives the same)."""
+    return math.isfinite(sum(values))
 
 
 def _consecutive(**sizes: int) -> dict[str, slice]:

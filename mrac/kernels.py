@@ -9,7 +9,9 @@ the law step by step: the estimates in use (``Theta`` clipped to its box), the w
 its products, the filter dynamics and outputs, the estimation errors (eq. (83); SDU eq. (94)),
 the normalisation ``m^2`` (eq. (88), :mod:`adaptctl.mrac.normalisation`), the laws (eqs. (85)-(87);
 SDU eq. (94)) with the box projection (eq. (91)), and the controller (66). The large matrices of the
-plan are stored sparse (CSR). The Python law stays the reference.
+plan are stored sparse (CSR). The Python law stays the reference, NaN for NaN: a non-finite
+estimate or signal makes NaN or +-inf the values with a term in it, here as in the law, which
+evaluates its products over their nonzero coefficients at such a point.
 """
 
 from __future__ import annotations
@@ -45,6 +47,8 @@ _LAYOUT = ParamLayout((
  _GV, _SEG, _ZETA_IDX, _TN_IDX, _EBAR, _DIDX, _TPTR, _TK, _TKL, _PROWS, _DS, _WX, _WR, _WO, _WA,
  _SEGU, _WU, _NZ_C, _NZ_CHI, _NZ_ETA, _NZ_ROW, _LS_W, _LS_RATE, _LS_CAP, _GT, _OFFS, _SIZES,
  _GROWS, _SIGNS) = _LAYOUT.slots
+# compiled from the law's one source; numba keys the cache of this module by this file's text
+# and does not see a change of mrac.least_squares compiled into it: change this text with it
 _metric_projection = njit(cache=True)(metric_projection)
 _information_update = njit(cache=True)(information_update)
 

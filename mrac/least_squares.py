@@ -152,6 +152,12 @@ def metric_projection(x: np.ndarray, G: np.ndarray, lo: np.ndarray, hi: np.ndarr
     is copied before ``out`` changes, and a point inside the box is returned as it is.  Plain
     loops, so that the compiled kernel (:mod:`adaptctl.mrac.kernels`) runs the same arithmetic.
 
+    A point outside the box whose gradient is not finite -- an entry NaN, or infinite where its
+    side of the box is unbounded, or a non-finite metric: a diverging loop -- has no projection
+    computed: the entries outside the box stay at the bound they overshoot (where an infinite
+    overshoot's projection tends), the others are NaN.  No linear solve then sees a non-finite
+    matrix (numba's ``np.linalg`` raises on one, numpy's returns what LAPACK makes of it).
+
     Examples
     --------
     >>> G = np.array([[1.0, 0.9], [0.9, 1.0]])
@@ -176,11 +182,6 @@ def metric_projection(x: np.ndarray, G: np.ndarray, lo: np.ndarray, hi: np.ndarr
         if G[j, j] > 0.0:
             idx[c] = j
             c += 1
-    Ga = np.empty((na, na))
-    for a in range(na):
-        for b in range(na):
-            Ga[a, b] = G[idx[a], idx[b]]
-    H = np.linalg.inv(Ga)
     xa, la, ha = np.empty(na), np.empty(na), np.empty(na)
     th = np.empty(na)
     state = np.zeros(na, dtype=np.int64)          # -1 at lo, +1 at hi, 0 free
@@ -191,6 +192,14 @@ def metric_projection(x: np.ndarray, G: np.ndarray, lo: np.ndarray, hi: np.ndarr
             state[a] = -1
         elif xa[a] > ha[a]:
             state[a] = 1
+    Ga = np.empty((na, na))
+    finite = True
+    for a in range(na):
+        for b in range(na):
+            Ga[a, b] = G[idx[a], idx[b]]
+            if not Ga[a, b] - Ga[a, b] == 0.0:
+                finite = False
+    H = np.linalg.inv(Ga) if finite else Ga
     g = np.empty(na)
     for _ in range(10 * na + 10):
         for a in range(na):                        # gradient H (theta - x)
@@ -198,6 +207,13 @@ def metric_projection(x: np.ndarray, G: np.ndarray, lo: np.ndarray, hi: np.ndarr
             for b in range(na):
                 acc += H[a, b] * (th[b] - xa[b])
             g[a] = acc
+            if not acc - acc == 0.0:
+                finite = False
+        if not finite:                             # no projection: the free entries NaN
+            for a in range(na):
+                if state[a] == 0:
+                    th[a] = np.nan
+            break
         nf = 0
         for a in range(na):
             if state[a] == 0:

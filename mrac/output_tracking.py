@@ -42,7 +42,11 @@ SDU estimator (``K_p = S D_s U_s``, eq. (94))
     design (c).
 
 Everything is a pure function of ``(t, x, u, params)``: estimates and filter states are states of
-the returned ``control.NonlinearIOSystem``.
+the returned ``control.NonlinearIOSystem``.  NaN for NaN: a non-finite estimate or signal (a
+diverging loop) makes NaN or +-inf exactly the values with a term in it; the linear maps of the
+evaluation plan, dense matrix products at a finite point, are then evaluated over their nonzero
+coefficients (:func:`adaptctl.mrac._output_tracking_plan.structural_dot`), as the compiled kernel
+(:mod:`adaptctl.mrac.kernels`) evaluates them always.
 """
 
 from __future__ import annotations
@@ -56,7 +60,13 @@ from adaptctl.analysis.errors import InvalidValueError
 from adaptctl.analysis.simulation import AdaptiveIOSystem
 from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
 from adaptctl.analysis.validation import checked_scalar
-from adaptctl.mrac._output_tracking_plan import EvaluationPlan, checked_point, row_gains
+from adaptctl.mrac._output_tracking_plan import (
+    EvaluationPlan,
+    all_finite,
+    checked_point,
+    row_gains,
+    structural_dot,
+)
 from adaptctl.mrac.filters import default_filters, monic_stable
 from adaptctl.mrac.least_squares import LeastSquares, information_update, metric_projection
 from adaptctl.mrac.normalisation import Normalisation, eta_size
@@ -214,13 +224,23 @@ class OutputTrackingLaw:
     def regressor(self, theta: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Concatenated regressor ``[omega_1, ..., omega_M]`` and ``u_d`` (eq. (66))."""
         plan = self.plan
-        base = plan.Wx @ u[plan.in_x] + plan.Wr @ u[plan.in_r]
+        ux, ur = u[plan.in_x], u[plan.in_r]
+        base = plan.Wx @ ux + plan.Wr @ ur
         if self.s.inverse:
-            w = base + plan.Wo @ u[plan.in_o] + plan.Wa @ u[plan.in_a]
-            return w, plan.SegU @ (theta * w)
+            uo, ua = u[plan.in_o], u[plan.in_a]
+            w = base + plan.Wo @ uo + plan.Wa @ ua
+            ud = plan.SegU @ (theta * w)
+            if not all_finite(ud.tolist()):             # NaN for NaN (module docstring)
+                w = (structural_dot(plan.Wx, ux) + structural_dot(plan.Wr, ur)
+                     + structural_dot(plan.Wo, uo) + structural_dot(plan.Wa, ua))
+                ud = structural_dot(plan.SegU, theta * w)
+            return w, ud
         ud = np.zeros(self.M)
         A = plan.SegU * theta
         b = A @ base
+        if not all_finite(b.tolist()):                  # NaN for NaN: x or r not finite
+            base = structural_dot(plan.Wx, ux) + structural_dot(plan.Wr, ur)
+            b = A @ base
         C = A @ plan.Wu  # strictly upper triangular: ud = b + C ud
         for i in range(self.M - 1, -1, -1):
             ud[i] = b[i] + C[i, i + 1:] @ ud[i + 1:]
@@ -272,9 +292,14 @@ class OutputTrackingLaw:
         ud = None
         if not self.s.inverse:
             work[plan.w_omega], ud = self.regressor(est[:nt], u)
-        np.dot(plan.Z_upd, ext[:3 * nt] * work[plan.w_factors], out=work[plan.sums])
+        factors = ext[:3 * nt] * work[plan.w_factors]
+        np.dot(plan.Z_upd, factors, out=work[plan.sums])
         np.dot(plan.BG, work[plan.w_tail], out=out[self.n_est:])
         vals = out[self.nstates:].tolist()
+        if not all_finite(vals):        # NaN for NaN: a non-finite operand of either product
+            work[plan.sums] = structural_dot(plan.Z_upd, factors)
+            out[self.n_est:] = structural_dot(plan.BG, work[plan.w_tail])
+            vals = out[self.nstates:].tolist()
         estl = est.tolist()
         eps = self._estimation_error(vals, estl)
         chi = vals[plan.v_chi]
@@ -320,6 +345,8 @@ class OutputTrackingLaw:
             w = plan.wsign * w
         if ud is None:
             ud = plan.SegU @ (theta * w)
+            if not all_finite(ud.tolist()):
+                ud = structural_dot(plan.SegU, theta * w)
         sig = dict(theta=theta, omega=w, ud=ud, e=u[plan.in_e],
                    ebar=np.array(vals[plan.vals_layout["ebar"]]), zeta=zeta, chi=np.array(chi))
         if self.estimator == "ldu":
@@ -439,12 +466,19 @@ class OutputTrackingLaw:
             buf = np.concatenate((x, u, plan.product_room))
             np.multiply(ext[:2 * nt], buf[plan.gidx], out=buf[plan.o_products])
             res = np.dot(plan.ZG_out, buf).tolist()
+            if not all_finite(res):                 # NaN for NaN (module docstring)
+                res = structural_dot(plan.ZG_out, buf).tolist()
             ud, vals = res[:M], res[M:]
         else:
             xu = np.concatenate((x, u))
             ud = self.regressor(est[:nt], u)[1].tolist()
             vals = np.dot(plan.Gv, xu).tolist()    # [ebar, etabar, -x_c0]
-            sz = (plan.Seg @ (est[:nt] * xu[plan.zeta_idx])).tolist()
+            if not all_finite(vals):
+                vals = structural_dot(plan.Gv, xu).tolist()
+            tz = est[:nt] * xu[plan.zeta_idx]
+            sz = (plan.Seg @ tz).tolist()
+            if not all_finite(sz):
+                sz = structural_dot(plan.Seg, tz).tolist()
             vals[plan.v_chi] = [c + s for c, s in zip(vals[plan.v_chi], sz, strict=True)]
         eps = self._estimation_error(vals, est.tolist())
         if self.s.inverse:

@@ -20,7 +20,11 @@ writes ``-Gamma_i ebar_i omega_Ni`` with the opposite sign convention for ``thet
 
 Both are realised by :class:`StateTrackingLaw` (``ebar = G e_x``,
 ``Theta_i' = -s_i Gamma_i ebar_i omega_i``): design (a) is the structure without ``Theta_0`` terms,
-with the ``K_1*, K_2*`` entries frozen, ``G = B^T P`` and ``s_i = 1``.
+with the ``K_1*, K_2*`` entries frozen, ``G = B^T P`` and ``s_i = 1``.  NaN for NaN: a
+non-finite estimate or signal (a diverging loop) makes NaN or +-inf exactly the values with a
+term in it; the regressor and ``u_d``, dense matrix products at a finite point, are then
+evaluated over their nonzero coefficients, as the compiled kernel
+(:mod:`adaptctl.mrac.state_tracking_kernels`) evaluates them always.
 """
 
 from __future__ import annotations
@@ -35,7 +39,12 @@ from adaptctl.analysis.signals import vector_names
 from adaptctl.analysis.simulation import AdaptiveIOSystem
 from adaptctl.analysis.simulation.kernels import attach_kernel, lazy_kernel
 from adaptctl.analysis.validation import checked_array, checked_state_data
-from adaptctl.mrac._output_tracking_plan import checked_point, row_gains
+from adaptctl.mrac._output_tracking_plan import (
+    all_finite,
+    checked_point,
+    row_gains,
+    structural_dot,
+)
 from adaptctl.mrac.decompositions import ldu
 from adaptctl.mrac.ldu_design import _theta_box, check_signs
 from adaptctl.mrac.parameters import StateTrackingParameters
@@ -166,14 +175,35 @@ class StateTrackingLaw:
         base = self.Wx @ u[self._x] + self.Wr @ u[self._r]
         if self.s.inverse:
             w = base + self.Wo @ u[self._o] + self.Wa @ u[self._a]
-            return w, self.SegU @ (theta * w)
+            ud = self.SegU @ (theta * w)
+            if not all_finite(ud.tolist()):             # NaN for NaN (module docstring)
+                w = (structural_dot(self.Wx, u[self._x]) + structural_dot(self.Wr, u[self._r])
+                     + structural_dot(self.Wo, u[self._o]) + structural_dot(self.Wa, u[self._a]))
+                ud = structural_dot(self.SegU, theta * w)
+            return w, ud
         A = self.SegU * theta
         b = A @ base
         C = A @ self.Wu
         ud = np.zeros(self.M)
         for i in range(self.M - 1, -1, -1):
             ud[i] = b[i] + C[i, i + 1:] @ ud[i + 1:]
-        return base + self.Wu @ ud, ud
+        w = base + self.Wu @ ud
+        if not all_finite(ud.tolist() + w.tolist()):    # NaN for NaN (module docstring)
+            return self._structural_regressor(theta, u)
+        return w, ud
+
+    def _structural_regressor(self, theta, u):
+        """The regressor without an inverse over the nonzeros of its maps, row by row from the
+        last (row ``i`` holds the ``u_d`` of the later rows), as the kernel evaluates it."""
+        x, r = u[self._x], u[self._r]
+        w, ud = np.zeros(self.n_theta), np.zeros(self.M)
+        offsets = [*self.s.offsets, self.n_theta]
+        for i in range(self.M - 1, -1, -1):
+            rows = slice(offsets[i], offsets[i + 1])
+            w[rows] = (structural_dot(self.Wx[rows], x) + structural_dot(self.Wr[rows], r)
+                       + structural_dot(self.Wu[rows], ud))
+            ud[i] = structural_dot(self.SegU[i:i + 1, rows], theta[rows] * w[rows])[0]
+        return w, ud
 
     def _theta(self, x):
         return np.minimum(np.maximum(np.asarray(x, float), self.box.lower), self.box.upper)
@@ -203,7 +233,10 @@ class StateTrackingLaw:
         theta = self._theta(x)
         ebar = np.dot(self.G, u[self._ex])
         if self.s.inverse:
-            ud = np.dot(self._SegU_signed, theta * u[self._gidx])
+            tw = theta * u[self._gidx]
+            ud = np.dot(self._SegU_signed, tw)
+            if not all_finite(ud.tolist()):             # NaN for NaN (module docstring)
+                ud = structural_dot(self._SegU_signed, tw)
             return np.concatenate((ud, theta[self._tn_idx], ebar))
         _, ud = self.regressor(theta, u)
         return np.concatenate((ud, ebar))

@@ -8,8 +8,9 @@ adaptive inverse) into one flat parameter vector; the compiled ``state_tracking_
 (``Theta`` clipped to its box), the regressor of controller (111) (a sparse gather of the inputs
 and, without an inverse, of the later rows' ``u_d``, solved row by row from the last),
 ``ebar = G e_x``, the law ``Theta_i' = -s_i Gamma_i ebar_i omega_i`` (eq. (117)) with the box
-projection. The loops work on a few small arrays per call (no concatenation, no matrix
-products). The Python law stays the reference.
+projection (at the faces of the entries with a finite bound, as the law's). The loops work on a
+few small arrays per call (no concatenation, no matrix products). The Python law stays the
+reference; at a non-finite point it evaluates the same sparse structure (NaN for NaN).
 
 Parameter slots (:func:`adaptctl.analysis.simulation.kernels.pack_params`): header ``[M, n_theta, n,
 p, inverse]``, box ``lower``, ``upper``, ``G`` (``M x n``), ``-s Gamma`` per entry, row offsets
@@ -137,8 +138,11 @@ def state_tracking_update(t, x, u, p):
     for i in range(M):
         for j in range(_int(p, _OFFS, i), _int(p, _OFFS, i + 1)):
             g = p[gain + j] * ebar[i] * w[j]
-            th = theta[j]
-            if (th <= p[lo + j] and g < 0.0) or (th >= p[hi + j] and g > 0.0):
+            th, lj, hj = theta[j], p[lo + j], p[hi + j]
+            # the faces are those of the entries with a finite bound: an estimate +-inf of an
+            # entry unbounded on both sides is at no face, its law is not projected
+            if (lj > -np.inf or hj < np.inf) and ((th <= lj and g < 0.0)
+                                                 or (th >= hj and g > 0.0)):
                 g = 0.0
             dx[j] = g
     return dx

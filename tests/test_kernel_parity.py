@@ -416,11 +416,6 @@ def _sine(t):
 
 #: Disagreements this test found (kernel against Python law), one reason per family; the
 #: library decides which side changes, then the mark goes (strict: a fixed case fails here).
-SPARSE_ZEROS = (
-    "NaN for NaN: a non-finite estimate or input (minimal: x = x0 with Theta[0] = NaN, u = 0) "
-    "gives NaN u_d (and, for output tracking, NaN eps and filter derivatives) in the Python "
-    "law, whose dense products give 0 * NaN = NaN, but finite values in the kernel, whose "
-    "sparse plan skips the structural zeros")
 
 
 CASES: dict[str, Case] = {
@@ -464,19 +459,11 @@ CASES |= {
                           exact=False),
     **{f"output_tracking-{kind}": Case(
         functools.partial(_output_tracking, kind),
-        _matrix(_least_squares_metric, hostile_states=_not_the_metric), exact=False,
-        xfail=SPARSE_ZEROS + (
-            "; with least squares the kernel's update also raises numba's LinAlgError ('Array "
-            "must not contain infs or NaNs') for e[0] = inf, where Python returns values"
-            if kind.endswith("least-squares") else ""))
+        _matrix(_least_squares_metric, hostile_states=_not_the_metric), exact=False)
        for kind in ("ldu", "ldu-no-inverse", "sdu", "ldu-discrete", "ldu-discrete-per-row",
                     "ldu-discrete-least-squares")},
     **{f"state_tracking-{kind}": Case(functools.partial(_state_tracking, kind),
-                                      _matrix(scales=(0.0, 1e-3, 0.1, 1.0, 10.0)), exact=False,
-                                      xfail=SPARSE_ZEROS + (
-                                          "; and Theta[4] = inf (outside its box) gives the "
-                                          "Python update rate 1.4e5, the kernel's 0"
-                                          if kind == "adaptive" else ""))
+                                      _matrix(scales=(0.0, 1e-3, 0.1, 1.0, 10.0)), exact=False)
        for kind in ("known", "adaptive")},
     **{f"robot-{kind}": Case(functools.partial(_robot_block, kind),
                              _matrix(_robot_controller_point, scales=(1.0,)), exact=False,
