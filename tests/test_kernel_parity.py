@@ -414,10 +414,8 @@ def _sine(t):
     return np.array([0.5 + 2.0 * np.sin(3.0 * t + 0.25), np.cos(t)])
 
 
-#: Disagreements this test found (kernel against Python law), one reason per family; the
-#: library decides which side changes, then the mark goes (strict: a fixed case fails here).
-
-
+#: One case per kernel. A disagreement found and not yet resolved is a strict ``xfail`` naming
+#: the drift (a fixed case then fails here until its mark goes); none is open today.
 CASES: dict[str, Case] = {
     # dead zone (static): the actuator, its fixed and its adaptive inverse
     "deadzone": Case(lambda: blocks.deadzone(*DZ), _elementwise(), exact=True),
