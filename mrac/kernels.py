@@ -29,24 +29,24 @@ __all__ = ["output_tracking_kernel"]
 _HEADER = (
     "M", "NT", "NEST", "NX", "NIN", "INV", "LDU", "DISC", "NPROJ", "CHI0", "ZZ", "M20", "M21",
     "ZETA0", "OM0", "OM1", "F0", "F1", "S0", "S1", "TAIL0", "NBUF", "X0", "X1", "R0", "R1", "O0",
-    "O1", "A0", "A1", "NVALS", "NWORK", "PERROW", "LS", "TAU0",
+    "O1", "A0", "A1", "NVALS", "NWORK", "PERROW", "LS", "TAU0", "PBOUNDS",
 )
 (_M, _NT, _NEST, _NX, _NIN, _INV, _LDU, _DISC, _NPROJ, _CHI0, _ZZ, _M20, _M21, _ZETA0, _OM0, _OM1,
  _F0, _F1, _S0, _S1, _TAIL0, _NBUF, _X0, _X1, _R0, _R1, _O0, _O1, _A0, _A1, _NVALS, _NWORK,
- _PERROW, _LS, _TAU0) = range(len(_HEADER))
+ _PERROW, _LS, _TAU0, _PBOUNDS) = range(len(_HEADER))
 # the slots of the packed plan, declared once; the constants are their first slots
 _LAYOUT = ParamLayout((
     "hdr", "upd_idx", "upd_lo", "upd_hi", "widx", "zupd", "bg", "neg_law", "row_of", "neg_gd",
     "gains", "tl_i", "tl_k", "face_j", "face_lo", "face_hi", "proj_lo", "proj_hi", "est_idx",
     "est_lo", "est_hi", "gidx", "zg", "gv", "seg", "zeta_idx", "tn_idx", "ebar", "didx", "tptr",
     "tk", "tkl", "prows", "ds", "wx", "wr", "wo", "wa", "segu", "wu", "nz_c", "nz_chi", "nz_eta",
-    "nz_row", "ls_w", "ls_rate", "ls_cap", "gt", "offs", "sizes", "grows", "signs",
+    "nz_row", "ls_w", "ls_rate", "ls_cap", "gt", "offs", "sizes", "grows", "signs", "p_bounds",
 ), sparse=frozenset({"zupd", "bg", "zg", "gv", "seg", "wx", "wr", "wo", "wa"}))
 (_HDR, _UPD_IDX, _UPD_LO, _UPD_HI, _WIDX, _ZUPD, _BG, _NEG_LAW, _ROW_OF, _NEG_GD, _GAINS, _TL_I,
  _TL_K, _FACE_J, _FACE_LO, _FACE_HI, _PROJ_LO, _PROJ_HI, _EST_IDX, _EST_LO, _EST_HI, _GIDX, _ZG,
  _GV, _SEG, _ZETA_IDX, _TN_IDX, _EBAR, _DIDX, _TPTR, _TK, _TKL, _PROWS, _DS, _WX, _WR, _WO, _WA,
  _SEGU, _WU, _NZ_C, _NZ_CHI, _NZ_ETA, _NZ_ROW, _LS_W, _LS_RATE, _LS_CAP, _GT, _OFFS, _SIZES,
- _GROWS, _SIGNS) = _LAYOUT.slots
+ _GROWS, _SIGNS, _P_BOUNDS) = _LAYOUT.slots
 # compiled from the law's one source; numba keys the cache of this module by this file's text
 # and does not see a change of mrac.least_squares compiled into it: change this text with it
 _metric_projection = njit(cache=True)(metric_projection)
@@ -65,7 +65,7 @@ def output_tracking_kernel(law) -> Kernel:
     >>> ctrl = ldu_adaptive_controller(interactor(P, a=0.5), P.nstates, [-1.0, 1.0])
     >>> k = output_tracking_kernel(ctrl.law)
     >>> int(k.params[0])                    # slots of the packed plan
-    70
+    71
 
     (``tests/mrac/test_numba_kernels.py`` compares ``k.update`` and ``k.output`` with the
     law's ``updfcn`` and ``outfcn``.)
@@ -85,7 +85,7 @@ def output_tracking_kernel(law) -> Kernel:
         R0=p.in_r.start, R1=p.in_r.stop, O0=p.in_o.start, O1=p.in_o.stop, A0=p.in_a.start,
         A1=p.in_a.stop, NVALS=p.n_vals, NWORK=_work_size(law),
         PERROW=int(law.normalisation.per_row), LS=int(law.ls is not None),
-        TAU0=p.est_layout["tau"].start if ldu else 0)
+        TAU0=p.est_layout["tau"].start if ldu else 0, PBOUNDS=int(law.P_bounds is not None))
     header = [values[name] for name in _HEADER]
     faces = np.array(p.faces, dtype=float).reshape(-1, 3)
     ptr, tk, tkl = [0], [], []
@@ -109,7 +109,8 @@ def output_tracking_kernel(law) -> Kernel:
         wx=p.Wx, wr=p.Wr, wo=Wo, wa=Wa, segu=p.SegU, wu=p.Wu, nz_c=nz.constant, nz_chi=nz.chi,
         nz_eta=nz.eta, nz_row=p.m2_row_of, ls_w=ls.weight if ls else [],
         ls_rate=ls.rate if ls else [], ls_cap=ls.cap if ls else 0.0, gt=law.gT_cat,
-        offs=s.offsets, sizes=s.sizes, grows=p.G_rows, signs=law.signs)
+        offs=s.offsets, sizes=s.sizes, grows=p.G_rows, signs=law.signs,
+        p_bounds=[] if law.P_bounds is None else list(law.P_bounds))
     return Kernel(output_tracking_output, output_tracking_update, params,
                   output_into=output_tracking_output_into,
                   update_into=output_tracking_update_into, work_size=header[_NWORK])
@@ -330,12 +331,50 @@ def output_tracking_update_into(t, x, u, p, out, w):
         if ls:
             _least_squares_step(p, w, e0, zeta0, m0, out, olo, ohi)
         return
+    if int(p[hdr + _PBOUNDS]):
+        ob = offset(p, _P_BOUNDS)
+        _project_p_rate(w, e0 + nt, nt, M, out, p[ob], p[ob + 1])
     oj, olo, ohi = offset(p, _FACE_J), offset(p, _FACE_LO), offset(p, _FACE_HI)
     for q in range(_size(p, _FACE_LO)):
         jj = int(p[oj + q])
         e, gg = w[e0 + jj], out[jj]
         if (e <= p[olo + q] and gg < 0.0) or (e >= p[ohi + q] and gg > 0.0):
             out[jj] = 0.0
+
+
+@njit(cache=True)
+def _project_p_rate(w, pe, po, M, out, lo, hi):
+    """SDU ``P'`` (at ``out[po:]``) with the components that push an eigenvalue of the estimate
+    ``P`` (at ``w[pe:]``, row-major) out of ``[lo, hi]`` removed in the eigenbasis of ``P``, as
+    ``OutputTrackingLaw._project_P_rate``; a non-finite ``P`` leaves the rates as they are."""
+    Pm = np.empty((M, M))
+    D = np.empty((M, M))
+    for i in range(M):
+        for k in range(M):
+            Pm[i, k] = 0.5 * (w[pe + i * M + k] + w[pe + k * M + i])
+            D[i, k] = out[po + i * M + k]
+    for i in range(M):
+        for k in range(M):
+            if not np.isfinite(Pm[i, k]):
+                return
+    ev, V = np.linalg.eigh(Pm)
+    inside = True
+    for k in range(M):
+        if not (ev[k] > lo and ev[k] < hi):
+            inside = False
+    if inside:
+        return
+    Dm = V.T @ D @ V
+    changed = False
+    for k in range(M):
+        if (ev[k] <= lo and Dm[k, k] < 0.0) or (ev[k] >= hi and Dm[k, k] > 0.0):
+            Dm[k, k] = 0.0
+            changed = True
+    if changed:
+        R = V @ Dm @ V.T
+        for i in range(M):
+            for k in range(M):
+                out[po + i * M + k] = R[i, k]
 
 
 @njit(cache=True)
